@@ -1,0 +1,4 @@
+//! lensmold: lens-array spec (TOML) -> exact lens array and aluminum mold (B-rep) -> STEP, STL, glB,
+//! aperture sheet and tolerance reports.
+//!
+//! Pipeline: `spec -> geometry -> export` and `spec -> geometry -> mechanics -> optics -> tolerance -> report`.
