@@ -2,3 +2,6 @@
 //! aperture sheet and tolerance reports.
 //!
 //! Pipeline: `spec -> geometry -> export` and `spec -> geometry -> mechanics -> optics -> tolerance -> report`.
+
+pub mod geometry;
+pub mod mechanics;

@@ -1,0 +1,57 @@
+//! Mechanics: how the silicone array deforms when the sheet it is bonded to bends cylindrically.
+//!
+//! Frame (the bending plane, mm): undeformed cell cross-section with the lens axis at `x = 0`, base
+//! on `z = 0`, apex at `(0, T)`. The base is bonded to an inextensible sheet that bends to curvature
+//! `κ`: base point `(x, 0)` goes to `o + (1/κ)(sin κx, cos κx)` with the centre of curvature
+//! `o = (0, −1/κ)` (below the base for convex bending `κ > 0`, above it for `κ < 0`), so arc length
+//! is kept and the deformed base passes through the origin with tangent `+x`. `y` (across the bend)
+//! is unchanged: plane strain. A 3-D point `(x, y, z)` of the cast part goes to `(X, y, Z)` with
+//! `(X, Z) = map(x, z)`.
+//!
+//! Every model implements [`DeformationModel`] and returns a [`DeformedCell`], which is all the
+//! optics needs: the fitted front sphere and the full plane map.
+
+use glam::{DMat2, DVec2};
+use std::sync::Arc;
+
+use crate::geometry::cell::LensCell;
+
+/// A plane-strain deformation of the cross-section: undeformed `(x, z)` → deformed `(X, Z)`.
+/// Defined at least on the undeformed cell cross-section `|x| <= w/2, 0 <= z <= T`.
+pub trait PlaneMap: Send + Sync + std::fmt::Debug {
+    /// Deformed position of the material point `p`.
+    fn map(&self, p: DVec2) -> DVec2;
+    /// Deformation gradient `F = ∂map/∂p` at `p` (columns are the images of `e_x` and `e_z`).
+    fn gradient(&self, p: DVec2) -> DMat2;
+}
+
+/// The state of one lens after bending to base curvature `κ`.
+#[derive(Debug, Clone)]
+pub struct DeformedCell {
+    /// Base curvature (1/mm), signed as in the module frame.
+    pub kappa: f64,
+    /// Deformed apex height along the lens axis, measured from the bent base (mm).
+    pub t_prime: f64,
+    /// Radius of the front sphere fitted to the deformed front surface (mm).
+    pub r_prime: f64,
+    /// Deformed apex position in the bending plane (on the axis `X = 0` for a symmetric unit cell).
+    pub apex: DVec2,
+    /// The whole deformation field, to carry the exact 3-D front surface (and the cell walls).
+    pub map: Arc<dyn PlaneMap>,
+}
+
+/// Errors a deformation model reports instead of returning NaN.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MechanicsError {
+    #[error("base curvature κT = {kappa_t} is outside the physical range κT > -0.5 (the slab would fold onto the centre of curvature)")]
+    CurvatureOutOfRange { kappa_t: f64 },
+    #[error("{0}")]
+    Solver(String),
+}
+
+/// A way of predicting the deformed lens from the undeformed cell and the base curvature.
+pub trait DeformationModel: Send + Sync {
+    /// Short stable name, reported in JSON (`analytic`, `fem-cell`, `fem-strip`).
+    fn name(&self) -> &'static str;
+    fn deform(&self, cell: &LensCell, kappa: f64) -> Result<DeformedCell, MechanicsError>;
+}
