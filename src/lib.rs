@@ -5,3 +5,4 @@
 
 pub mod geometry;
 pub mod mechanics;
+pub mod optics;

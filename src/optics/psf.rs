@@ -1,0 +1,432 @@
+//! Object-side PSF of the centre lens and `FOV_sim`, the scene-angle width holding a given fraction
+//! of its energy, computed to an explicit relative accuracy with the ray count reported.
+//!
+//! Scene model (the paper's): point sources on a surface concentric with the bent sheet, at distance
+//! `z` from the base (or at infinity), placed by their angle `ψ` seen from the centre of curvature `o`
+//! (eq 1). At infinity a source is a plane wave travelling along `−(sin ψ cos φ, sin φ, cos ψ cos φ)`;
+//! `φ` is the angle across the bend. At a finite distance it is an isotropic point at
+//! `o + (z + 1/κ)(sin ψ, ·, cos ψ)` (arc coordinate `s = ψ(z + 1/κ)` on the scene surface, written
+//! without `1/κ`).
+//!
+//! PSF: for each scene coordinate on a grid, a jittered-stratified `n × n` grid of rays on a launch
+//! plane just above the front covers the centre lens and its ring of neighbours; the detected power
+//! is what reaches the detector through the centre hole, whichever lens it entered (cross-talk through
+//! a neighbour is counted, and reported separately). Power is normalized by the power a cell's area
+//! `w²` receives at normal incidence, so 1 would mean a full cell's worth of light on the detector.
+//!
+//! `FOV_sim` (stated choice): the equal-tail interval holding `energy` (default 0.85) of the 1-D PSF
+//! along the bending direction, taken as a line scan at zero cross angle (the paper's Fig 8 scan);
+//! the trapezoid cumulative of the sampled PSF is inverted exactly on each linear piece.
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use super::rng::SplitMix64;
+use super::trace::{Fate, LensSystem, Ray};
+use super::{sinc, OpticsError};
+
+/// Where the scene is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Scene {
+    /// Plane waves; PSF coordinate is the angle `ψ` (rad).
+    Infinite,
+    /// Point sources on the concentric surface at this distance from the base (mm); PSF coordinate
+    /// is the arc `s` (mm) on the scene surface, the angle is `sκ/(1 + zκ)` (eq 1).
+    Finite(f64),
+}
+
+/// Which direction the PSF is scanned in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ScanAxis {
+    /// Along the bending direction (`ψ`, with `φ = 0`).
+    Bending,
+    /// Across it (`φ`, with `ψ = 0`).
+    Cross,
+}
+
+/// Ray counts by fate.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FateCounts {
+    pub detected: u64,
+    pub absorbed_sheet: u64,
+    pub absorbed_wall: u64,
+    pub missed: u64,
+    pub escaped: u64,
+    pub bounce_limit: u64,
+    pub no_convergence: u64,
+}
+
+impl FateCounts {
+    fn add_fate(&mut self, f: Fate) {
+        match f {
+            Fate::Detected => self.detected += 1,
+            Fate::AbsorbedSheet => self.absorbed_sheet += 1,
+            Fate::AbsorbedWall => self.absorbed_wall += 1,
+            Fate::Missed => self.missed += 1,
+            Fate::Escaped => self.escaped += 1,
+            Fate::BounceLimit => self.bounce_limit += 1,
+            Fate::NoConvergence => self.no_convergence += 1,
+        }
+    }
+    fn merge(&mut self, o: &Self) {
+        self.detected += o.detected;
+        self.absorbed_sheet += o.absorbed_sheet;
+        self.absorbed_wall += o.absorbed_wall;
+        self.missed += o.missed;
+        self.escaped += o.escaped;
+        self.bounce_limit += o.bounce_limit;
+        self.no_convergence += o.no_convergence;
+    }
+    /// Every ray, whatever its fate.
+    pub fn total(&self) -> u64 {
+        self.detected
+            + self.absorbed_sheet
+            + self.absorbed_wall
+            + self.missed
+            + self.escaped
+            + self.bounce_limit
+            + self.no_convergence
+    }
+}
+
+/// A sampled PSF.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Psf {
+    pub axis: ScanAxis,
+    pub scene: Scene,
+    /// Scene coordinates (rad at infinity, mm of scene arc at a finite distance), ascending.
+    pub coords: Vec<f64>,
+    /// Detected power through the centre hole, normalized per cell area (see module doc).
+    pub power: Vec<f64>,
+    /// The part of `power` that entered through a neighbouring lens.
+    pub crosstalk: Vec<f64>,
+    /// Rays per coordinate (`n²`).
+    pub rays_per_coord: u64,
+    /// Fates of every ray traced for this PSF (all holes, all lenses).
+    pub fates: FateCounts,
+}
+
+impl Psf {
+    /// Rays traced.
+    pub fn rays(&self) -> u64 {
+        self.rays_per_coord * self.coords.len() as u64
+    }
+    /// `∫P` by the trapezoid rule.
+    pub fn energy(&self) -> f64 {
+        trapezoid(&self.coords, &self.power)
+    }
+    /// Fraction of the PSF energy that came through a neighbouring lens.
+    pub fn crosstalk_fraction(&self) -> f64 {
+        let e = self.energy();
+        if e > 0.0 {
+            trapezoid(&self.coords, &self.crosstalk) / e
+        } else {
+            0.0
+        }
+    }
+}
+
+fn trapezoid(x: &[f64], y: &[f64]) -> f64 {
+    x.windows(2).zip(y.windows(2)).map(|(x, y)| 0.5 * (x[1] - x[0]) * (y[0] + y[1])).sum()
+}
+
+/// Direction (unit, travelling) of the plane wave from scene angles `ψ` (along) and `φ` (across).
+pub fn plane_wave_dir(psi: f64, phi: f64) -> DVec3 {
+    let (sp, cp) = psi.sin_cos();
+    let (sf, cf) = phi.sin_cos();
+    -DVec3::new(sp * cf, sf, cp * cf)
+}
+
+/// Position of a finite-distance source at scene arc `s` (along) and `y` (across) on the concentric
+/// surface at distance `z` from the base: `o + (z + 1/κ)(sin ψ, ·, cos ψ)` with `ψ = sκ/(1 + zκ)`.
+pub fn point_source(kappa: f64, z: f64, s: f64, y: f64) -> DVec3 {
+    let psi = s * kappa / (1.0 + z * kappa);
+    let half = 0.5 * psi;
+    // X = s·sinc ψ, Z = z cos ψ − s·sin(ψ/2)·sinc(ψ/2): exact, no 1/κ.
+    DVec3::new(s * sinc(psi), y, z * psi.cos() - s * half.sin() * sinc(half))
+}
+
+/// Smallest ring of neighbours that holds every lens whose light can reach the centre hole, from
+/// the hole's acceptance: a detected ray crosses the hole at most at `atan(d/t)` in the fill medium,
+/// i.e. at `θ_s = asin(n_f sin(atan(d/t))/η)` in the silicone, and light entering ring `r` must travel
+/// `(r − ½)w − d/2` sideways within the lens height. The bend's tilt `|κ|(r + 1)w` is added as margin.
+/// Returns `None` when the acceptance is not below 90° (no bound; the caller uses a wide ring).
+pub fn ring_bound(sys: &LensSystem) -> Option<u32> {
+    let ap = sys.aperture();
+    let c = sys.cell();
+    let sin_f = (ap.hole_diameter() / ap.sheet_thickness()).atan().sin() * ap.fill_index() / sys.eta();
+    if sin_f >= 1.0 {
+        return None;
+    }
+    let theta_s = sin_f.asin();
+    let height = sys.z_top();
+    for r in 1..=16u32 {
+        let lateral = (r as f64 - 0.5) * c.pitch() - 0.5 * ap.hole_diameter();
+        let need = (lateral / height).atan() - sys.kappa().abs() * (r as f64 + 1.0) * c.pitch();
+        if need > theta_s {
+            return Some(r - 1);
+        }
+    }
+    None
+}
+
+/// Sample the PSF of the centre lens at the scene coordinates `coords` with `n × n` rays each.
+pub fn scan(sys: &LensSystem, scene: Scene, axis: ScanAxis, coords: &[f64], n: usize, seed: u64) -> Psf {
+    let n = n.max(1);
+    let per: Vec<(f64, f64, FateCounts)> = coords
+        .par_iter()
+        .enumerate()
+        .map(|(i, &u)| scan_one(sys, scene, axis, u, n, seed, i as u64))
+        .collect();
+    let mut fates = FateCounts::default();
+    for p in &per {
+        fates.merge(&p.2);
+    }
+    Psf {
+        axis,
+        scene,
+        coords: coords.to_vec(),
+        power: per.iter().map(|p| p.0).collect(),
+        crosstalk: per.iter().map(|p| p.1).collect(),
+        rays_per_coord: (n * n) as u64,
+        fates,
+    }
+}
+
+/// One scene coordinate: `(power, crosstalk power, fates)`. Allocation-free inner loop.
+fn scan_one(sys: &LensSystem, scene: Scene, axis: ScanAxis, u: f64, n: usize, seed: u64, index: u64) -> (f64, f64, FateCounts) {
+    let c = sys.cell();
+    let w = c.pitch();
+    let kappa = sys.kappa();
+    let z_l = sys.z_top() + 0.01;
+    let drop = z_l - sys.z_bot();
+    let ring = sys.ring() as f64 + 0.5;
+    let grow = 1.0 + kappa.max(0.0) * sys.z_top();
+    let (source, dir0) = match scene {
+        Scene::Infinite => {
+            let (psi, phi) = match axis {
+                ScanAxis::Bending => (u, 0.0),
+                ScanAxis::Cross => (0.0, u),
+            };
+            (None, plane_wave_dir(psi, phi))
+        }
+        Scene::Finite(z) => {
+            let (s, y) = match axis {
+                ScanAxis::Bending => (u, 0.0),
+                ScanAxis::Cross => (0.0, u),
+            };
+            let src = point_source(kappa, z, s, y);
+            (Some(src), (DVec3::new(0.0, 0.0, sys.cell().thickness()) - src).normalize())
+        }
+    };
+    // Window: the ring's cells at the launch height, plus the sideways drift down to the lowest patch.
+    let xh = ring * w * grow + drop * (dir0.x / dir0.z).abs() + 1e-3;
+    let yh = ring * w + drop * (dir0.y / dir0.z).abs() + 1e-3;
+    let (dx, dy) = (2.0 * xh / n as f64, 2.0 * yh / n as f64);
+    let mut rng = SplitMix64::new(seed, index);
+    let (mut det, mut xt) = (0.0, 0.0);
+    let mut fates = FateCounts::default();
+    for a in 0..n {
+        for b in 0..n {
+            let x = -xh + (a as f64 + rng.next_f64()) * dx;
+            let y = -yh + (b as f64 + rng.next_f64()) * dy;
+            let origin = DVec3::new(x, y, z_l);
+            let (dir, weight) = match (source, scene) {
+                (Some(src), Scene::Finite(z)) => {
+                    let v = origin - src;
+                    let r2 = v.length_squared();
+                    let d = v / r2.sqrt();
+                    // Isotropic source: dΩ = cos θ dA / r², normalized by the solid angle w²/z².
+                    (d, d.z.abs() * z * z / r2)
+                }
+                _ => (dir0, dir0.z.abs()),
+            };
+            let o = sys.trace(Ray { origin, dir });
+            fates.add_fate(o.fate);
+            if o.fate == Fate::Detected && o.cell == (0, 0) {
+                det += weight;
+                if o.entry != (0, 0) {
+                    xt += weight;
+                }
+            }
+        }
+    }
+    let norm = dx * dy / (w * w);
+    (det * norm, xt * norm, fates)
+}
+
+/// The equal-tail interval `[lo, hi]` holding `energy` of the PSF, from the trapezoid cumulative.
+pub fn equal_tail(coords: &[f64], power: &[f64], energy: f64) -> Option<(f64, f64)> {
+    let total = trapezoid(coords, power);
+    if !(total > 0.0) {
+        return None;
+    }
+    let tail = 0.5 * (1.0 - energy) * total;
+    Some((invert_cumulative(coords, power, tail), invert_cumulative(coords, power, total - tail)))
+}
+
+/// Coordinate where the trapezoid cumulative of the piecewise-linear PSF reaches `target`.
+fn invert_cumulative(x: &[f64], p: &[f64], target: f64) -> f64 {
+    let mut acc = 0.0;
+    for i in 0..x.len() - 1 {
+        let h = x[i + 1] - x[i];
+        let seg = 0.5 * h * (p[i] + p[i + 1]);
+        if acc + seg >= target && seg > 0.0 {
+            // Solve p_i t + (p_{i+1} − p_i) t²/(2h) = target − acc for t in [0, h] (stable root).
+            let r = target - acc;
+            let a = (p[i + 1] - p[i]) / (2.0 * h);
+            let b = p[i];
+            let t = if a.abs() < 1e-300 { r / b } else { 2.0 * r / (b + (b * b + 4.0 * a * r).max(0.0).sqrt()) };
+            return x[i] + t.clamp(0.0, h);
+        }
+        acc += seg;
+    }
+    *x.last().unwrap()
+}
+
+/// Settings for [`fov_sim`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FovOptions {
+    /// Energy fraction inside the reported width (paper: 0.85).
+    pub energy: f64,
+    /// Target relative accuracy of the width.
+    pub rel_tol: f64,
+    /// Ray budget (all levels together); exceeding it is an error, not a silent answer.
+    pub max_rays: u64,
+    pub scene: Scene,
+    pub axis: ScanAxis,
+    pub seed: u64,
+    /// Level-0 sampling: coordinates over the support and rays per axis (level `l` doubles the
+    /// coordinates and multiplies the rays per axis by √2, i.e. 4× the rays per level).
+    pub coords0: usize,
+    pub rays0: usize,
+}
+
+impl Default for FovOptions {
+    fn default() -> Self {
+        Self {
+            energy: 0.85,
+            rel_tol: 1e-3,
+            max_rays: 2_000_000_000,
+            scene: Scene::Infinite,
+            axis: ScanAxis::Bending,
+            seed: 0x5EED_1E45,
+            coords0: 24,
+            rays0: 48,
+        }
+    }
+}
+
+/// Result of [`fov_sim`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct FovSim {
+    /// Width in scene coordinates (rad at infinity, mm of arc at a finite distance).
+    pub width: f64,
+    /// Width as an angle from `o` (rad): `width` at infinity, eq 1 at a finite distance.
+    pub angle: f64,
+    pub lo: f64,
+    pub hi: f64,
+    /// Refinement level chosen (the cheapest meeting `rel_tol`).
+    pub level: u32,
+    /// Estimated relative error of `width`: |w_l − w_(l−1)|/w_l.
+    pub est_rel_error: f64,
+    /// Rays traced in all levels and the support search.
+    pub rays_total: u64,
+    /// The PSF at the chosen level.
+    pub psf: Psf,
+    /// Per-level widths, for convergence reports: `(rays in that level, width)`.
+    pub history: Vec<(u64, f64)>,
+}
+
+/// Sampling at refinement level `l` from level-0 counts.
+pub fn level_counts(coords0: usize, rays0: usize, l: u32) -> (usize, usize) {
+    let m = coords0 << l;
+    let n = (rays0 as f64 * 2f64.powf(0.5 * l as f64)).round() as usize;
+    (m + 1, n)
+}
+
+/// Support of the PSF: a coarse scan over a wide range (±30° at infinity, the same angle at a finite
+/// distance) finds the first and last scene coordinates with light, widened by two coarse steps.
+pub fn support(sys: &LensSystem, opts: &FovOptions) -> Result<(f64, f64, u64), OpticsError> {
+    let half = match opts.scene {
+        Scene::Infinite => 30f64.to_radians(),
+        Scene::Finite(z) => (z + sys.cell().thickness()) * 30f64.to_radians().tan(),
+    };
+    let m = 241;
+    let n = 64;
+    let coords: Vec<f64> = (0..m).map(|i| -half + 2.0 * half * i as f64 / (m - 1) as f64).collect();
+    let psf = scan(sys, opts.scene, opts.axis, &coords, n, opts.seed ^ 0xC0A2_5E);
+    let lit: Vec<usize> = (0..m).filter(|&i| psf.power[i] > 0.0).collect();
+    let (Some(&first), Some(&last)) = (lit.first(), lit.last()) else {
+        return Err(OpticsError::NoSignal { half_range_deg: 30.0 });
+    };
+    let step = coords[1] - coords[0];
+    Ok((coords[first] - 2.0 * step, coords[last] + 2.0 * step, psf.rays()))
+}
+
+/// `FOV_sim` to relative accuracy `rel_tol`: refine until two successive levels agree, report the
+/// level, the rays and the estimate. Deterministic for a given seed, whatever the thread count.
+pub fn fov_sim(sys: &LensSystem, opts: &FovOptions) -> Result<FovSim, OpticsError> {
+    let (lo, hi, mut rays_total) = support(sys, opts)?;
+    let mut prev: Option<f64> = None;
+    let mut history: Vec<(u64, f64)> = Vec::new();
+    for l in 0..16u32 {
+        let (m, n) = level_counts(opts.coords0, opts.rays0, l);
+        let level_rays = (m * n * n) as u64;
+        if rays_total + level_rays > opts.max_rays {
+            let est = match (prev, history.len()) {
+                (Some(p), k) if k >= 2 => (p - history[k - 2].1).abs() / p,
+                _ => f64::INFINITY,
+            };
+            return Err(OpticsError::AccuracyNotReached { target: opts.rel_tol, max_rays: opts.max_rays, estimate: est });
+        }
+        let coords: Vec<f64> = (0..m).map(|i| lo + (hi - lo) * i as f64 / (m - 1) as f64).collect();
+        let psf = scan(sys, opts.scene, opts.axis, &coords, n, opts.seed.wrapping_add(l as u64));
+        rays_total += psf.rays();
+        let (a, b) = equal_tail(&psf.coords, &psf.power, opts.energy)
+            .ok_or(OpticsError::NoSignal { half_range_deg: 30.0 })?;
+        let width = b - a;
+        history.push((psf.rays(), width));
+        if let Some(p) = prev {
+            let est = (width - p).abs() / width;
+            if est <= opts.rel_tol {
+                let angle = match opts.scene {
+                    Scene::Infinite => width,
+                    Scene::Finite(z) => super::closed::eq1_fov(width, z, sys.kappa()),
+                };
+                return Ok(FovSim { width, angle, lo: a, hi: b, level: l, est_rel_error: est, rays_total, psf, history });
+            }
+        }
+        prev = Some(width);
+    }
+    Err(OpticsError::AccuracyNotReached { target: opts.rel_tol, max_rays: opts.max_rays, estimate: f64::NAN })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn equal_tail_of_a_triangle() {
+        // Triangle on [−1, 1], peak 1: the 85 % central interval is ±(1 − √0.15) by hand.
+        let x: Vec<f64> = (0..=200).map(|i| -1.0 + i as f64 / 100.0).collect();
+        let p: Vec<f64> = x.iter().map(|v| 1.0 - v.abs()).collect();
+        let (a, b) = equal_tail(&x, &p, 0.85).unwrap();
+        let exact = 1.0 - 0.15f64.sqrt();
+        assert!((b - exact).abs() < 1e-12 && (a + exact).abs() < 1e-12, "{a} {b}");
+    }
+
+    #[test]
+    fn point_source_matches_polar_form() {
+        let (kappa, z) = (0.004, 500.0);
+        for s in [-40.0, 3.0, 100.0] {
+            let p = point_source(kappa, z, s, 0.0);
+            let psi = s * kappa / (1.0 + z * kappa);
+            let r = z + 1.0 / kappa;
+            let exact = DVec3::new(r * psi.sin(), 0.0, r * psi.cos() - 1.0 / kappa);
+            assert!((p - exact).length() < 1e-9, "{p} {exact}");
+        }
+        // Flat: the plane z above the base.
+        assert_eq!(point_source(0.0, 300.0, 5.0, 1.0), DVec3::new(5.0, 1.0, 300.0));
+    }
+}

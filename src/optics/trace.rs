@@ -1,0 +1,702 @@
+//! The exact 3-D tracer: one lens cell with its ring of neighbours, bent or flat, and its aperture.
+//!
+//! Surfaces, in the order light meets them:
+//! 1. the front patches of the cells `|k|, |j| <= ring` — the fitted sphere of the deformation model
+//!    clipped to its (wedge-shaped) cell, or the exact mapped surface `{(map(x, front_z(x, y)), y)}`
+//!    intersected by Newton on its parameters; a ray is given to whichever patch it meets first, so
+//!    light entering a neighbour is traced through the neighbour;
+//! 2. the bent base `κ(X² + Z²) + 2Z = 0` (the plane `Z = 0` when flat), where the aperture sheet is
+//!    opaque except in the holes: a hole is a circular cylinder of diameter `hole_diameter` whose axis
+//!    is the base normal at its cell centre; light entering it refracts from the silicone into
+//!    `fill_index` (total internal reflection is followed back into the silicone);
+//! 3. the hole wall (absorbing) and the detector, the sheet's far face at depth `sheet_thickness`,
+//!    concentric with the base.
+//!
+//! The silicone is one body: below the front there are no internal walls, so a ray may reach any hole.
+//! Radiometry is geometric with unit transmission (no Fresnel losses: they are nearly uniform over the
+//! few degrees of a PSF and do not move its width). Every ray ends in exactly one [`Fate`].
+
+use glam::{DMat2, DVec2, DVec3};
+use std::sync::Arc;
+
+use super::{atanc, positive, sinc, OpticsError};
+use crate::geometry::cell::LensCell;
+use crate::mechanics::{DeformedCell, PlaneMap};
+
+/// A ray: origin and unit direction (mm).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ray {
+    pub origin: DVec3,
+    pub dir: DVec3,
+}
+
+/// The aperture sheet under the lens array.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Aperture {
+    sheet_thickness: f64,
+    hole_diameter: f64,
+    fill_index: f64,
+}
+
+impl Aperture {
+    /// `fill_index` is the refractive index of what fills the holes (1.0 = air).
+    pub fn new(sheet_thickness: f64, hole_diameter: f64, fill_index: f64) -> Result<Self, OpticsError> {
+        positive("aperture.sheet_thickness", sheet_thickness)?;
+        positive("aperture.hole_diameter", hole_diameter)?;
+        if !(fill_index.is_finite() && fill_index >= 1.0) {
+            return Err(OpticsError::BadParameter { name: "aperture.fill_index", value: fill_index, constraint: ">= 1" });
+        }
+        Ok(Self { sheet_thickness, hole_diameter, fill_index })
+    }
+    pub fn sheet_thickness(&self) -> f64 {
+        self.sheet_thickness
+    }
+    pub fn hole_diameter(&self) -> f64 {
+        self.hole_diameter
+    }
+    pub fn fill_index(&self) -> f64 {
+        self.fill_index
+    }
+}
+
+/// Which front surface of a deformed cell the tracer uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FrontModel {
+    /// The model's fitted sphere `(R', apex)`: one quadratic per ray, the fast path.
+    FittedSphere,
+    /// The model's exact mapped surface, Newton on `(x, λ)` to 1e-13 mm.
+    Exact,
+}
+
+/// How a ray ended. Exactly one per ray, so the counts add up to the rays launched.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Fate {
+    /// Reached the detector through a hole (`Outcome::cell` says which).
+    Detected,
+    /// Met the opaque top face of the aperture sheet.
+    AbsorbedSheet,
+    /// Met the wall of a hole.
+    AbsorbedWall,
+    /// Passed outside the modelled ring of front patches (entered a cell the model does not hold).
+    Missed,
+    /// Left through the front back into the scene (after total internal reflection).
+    Escaped,
+    /// Still bouncing after [`MAX_EVENTS`] surface events.
+    BounceLimit,
+    /// Newton on an exact surface did not converge (reported, never silently dropped).
+    NoConvergence,
+}
+
+/// Surface events after which a ray is given up (`Fate::BounceLimit`).
+pub const MAX_EVENTS: usize = 16;
+
+/// The end of a ray.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Outcome {
+    pub fate: Fate,
+    /// Cell `(k, j)` whose front the ray entered (`k` along the bend); `(i32::MIN, _)` if none.
+    pub entry: (i32, i32),
+    /// Cell `(k, j)` where the ray ended (its hole for `Detected`/`AbsorbedWall`).
+    pub cell: (i32, i32),
+    /// End point in the frame of `cell` (for `Detected`: the point on the detector, hole axis at 0).
+    pub local: DVec3,
+    /// Direction at the end, in the frame of `cell`.
+    pub dir: DVec3,
+}
+
+/// A ray's path with the aperture sheet made transparent ([`LensSystem::trace_unclipped`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UnclippedPath {
+    pub front: DVec3,
+    pub in_lens: DVec3,
+    pub base: DVec3,
+    pub in_hole: DVec3,
+    pub detector: DVec3,
+}
+
+/// Vector Snell refraction of unit `d` at a surface with unit normal `n` facing the incident side
+/// (`d·n < 0`), from index `n1` into `n2`. `None` on total internal reflection. The result is unit.
+#[inline]
+pub fn refract(d: DVec3, n: DVec3, n1: f64, n2: f64) -> Option<DVec3> {
+    let r = n1 / n2;
+    let c = -d.dot(n);
+    let k = 1.0 - r * r * (1.0 - c * c);
+    if k < 0.0 {
+        None
+    } else {
+        Some(r * d + (r * c - k.sqrt()) * n)
+    }
+}
+
+/// Mirror reflection of `d` at unit normal `n`.
+#[inline]
+pub fn reflect(d: DVec3, n: DVec3) -> DVec3 {
+    d - 2.0 * d.dot(n) * n
+}
+
+/// Smallest root `> eps` of `aλ² + 2bλ + c = 0` (stable: no cancellation, `a = 0` allowed).
+#[inline]
+fn first_root(a: f64, b: f64, c: f64, eps: f64) -> Option<f64> {
+    let disc = b * b - a * c;
+    if disc < 0.0 {
+        return None;
+    }
+    let q = -(b + disc.sqrt().copysign(b));
+    let r1 = if q != 0.0 { c / q } else { f64::INFINITY };
+    let r2 = if a != 0.0 { q / a } else { f64::INFINITY };
+    let (lo, hi) = if r1 <= r2 { (r1, r2) } else { (r2, r1) };
+    if lo > eps {
+        Some(lo)
+    } else if hi > eps && hi.is_finite() {
+        Some(hi)
+    } else {
+        None
+    }
+}
+
+/// First crossing `λ > eps` of the ray with the concentric surface through `(0, h)`:
+/// `κ(X² + Z² − h²) + 2(Z − h) = 0` (exact; the plane `Z = h` at `κ = 0`).
+#[inline]
+fn concentric_hit(kappa: f64, h: f64, p: DVec3, d: DVec3, eps: f64) -> Option<f64> {
+    let a = kappa * (d.x * d.x + d.z * d.z);
+    let b = kappa * (p.x * d.x + p.z * d.z) + d.z;
+    let c = kappa * (p.x * p.x + p.z * p.z - h * h) + 2.0 * (p.z - h);
+    first_root(a, b, c, eps)
+}
+
+/// Rigid placement of cell `k` along the bend: local (cell) coordinates → tracer coordinates,
+/// `P = R(θ)p + t` with `θ = κkw`, `R(θ)` taking `+z` to `(sin θ, cos θ)` and `t` the image of the
+/// cell's base centre `o + (1/κ)(sin θ, cos θ)`, written through `sinc` so it is exact at `κ = 0`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Frame {
+    c: f64,
+    s: f64,
+    tx: f64,
+    tz: f64,
+}
+
+impl Frame {
+    fn new(kappa: f64, pitch: f64, k: i32) -> Self {
+        let arc = k as f64 * pitch;
+        let theta = kappa * arc;
+        let (s, c) = theta.sin_cos();
+        let half = 0.5 * theta;
+        Self { c, s, tx: arc * sinc(theta), tz: -arc * half.sin() * sinc(half) }
+    }
+    #[inline]
+    fn to_local_p(&self, p: DVec3) -> DVec3 {
+        let (dx, dz) = (p.x - self.tx, p.z - self.tz);
+        DVec3::new(dx * self.c - dz * self.s, p.y, dx * self.s + dz * self.c)
+    }
+    #[inline]
+    fn to_local_d(&self, d: DVec3) -> DVec3 {
+        DVec3::new(d.x * self.c - d.z * self.s, d.y, d.x * self.s + d.z * self.c)
+    }
+    #[inline]
+    fn to_global_p(&self, p: DVec3) -> DVec3 {
+        DVec3::new(p.x * self.c + p.z * self.s + self.tx, p.y, -p.x * self.s + p.z * self.c + self.tz)
+    }
+    #[inline]
+    fn to_global_d(&self, d: DVec3) -> DVec3 {
+        DVec3::new(d.x * self.c + d.z * self.s, d.y, -d.x * self.s + d.z * self.c)
+    }
+}
+
+/// The front surface as the tracer holds it (local frame of a cell).
+#[derive(Debug, Clone)]
+enum Front {
+    Sphere { centre: DVec3, radius: f64 },
+    Mapped { map: Arc<dyn PlaneMap>, centre: DVec3, radius: f64 },
+}
+
+/// Newton settings for exact surfaces: converged when the step is below `NEWTON_TOL` mm.
+const NEWTON_TOL: f64 = 1e-13;
+const NEWTON_MAX: usize = 40;
+
+/// One lens with its `ring` of neighbours on each side (along and across the bend), its aperture
+/// and detector, bent to curvature `κ` (or flat). Immutable and `Sync`: trace from many threads.
+#[derive(Debug, Clone)]
+pub struct LensSystem {
+    cell: LensCell,
+    eta: f64,
+    aperture: Aperture,
+    kappa: f64,
+    ring: i32,
+    front: Front,
+    front_model: FrontModel,
+    /// Frames for `k = -(ring + 2) ..= ring + 2` (holes just outside the ring are still reachable).
+    frames: Vec<Frame>,
+    z_top: f64,
+    z_bot: f64,
+    /// Wedge test of a local point: inside iff `|x| cos β − z sin β <= wedge_d`, `β = κw/2`.
+    wedge_c: f64,
+    wedge_s: f64,
+    wedge_d: f64,
+    r_hole2: f64,
+}
+
+impl LensSystem {
+    /// The undeformed (flat) lens.
+    pub fn flat(cell: LensCell, eta: f64, aperture: Aperture, ring: u32) -> Result<Self, OpticsError> {
+        let front = Front::Sphere { centre: DVec3::new(0.0, 0.0, cell.centre_z()), radius: cell.radius() };
+        Self::build(cell, eta, aperture, 0.0, ring, front, FrontModel::FittedSphere)
+    }
+
+    /// A lens deformed by a mechanics model, traced with its fitted sphere or its exact surface.
+    pub fn deformed(
+        cell: LensCell,
+        eta: f64,
+        aperture: Aperture,
+        deformed: &DeformedCell,
+        model: FrontModel,
+        ring: u32,
+    ) -> Result<Self, OpticsError> {
+        let kappa = deformed.kappa;
+        super::check_kappa_t(kappa * cell.thickness())?;
+        let r = positive("deformed.r_prime", deformed.r_prime)?;
+        let apex = deformed.apex;
+        // The sphere's axis is the radial line through the apex: direction ∝ (κX, 1 + κZ).
+        let axis = DVec2::new(kappa * apex.x, 1.0 + kappa * apex.y).normalize();
+        let c2 = apex - r * axis;
+        let centre = DVec3::new(c2.x, 0.0, c2.y);
+        let front = match model {
+            FrontModel::FittedSphere => Front::Sphere { centre, radius: r },
+            FrontModel::Exact => Front::Mapped { map: deformed.map.clone(), centre, radius: r },
+        };
+        Self::build(cell, eta, aperture, kappa, ring, front, model)
+    }
+
+    fn build(
+        cell: LensCell,
+        eta: f64,
+        aperture: Aperture,
+        kappa: f64,
+        ring: u32,
+        front: Front,
+        front_model: FrontModel,
+    ) -> Result<Self, OpticsError> {
+        if !(eta.is_finite() && eta > 1.0) {
+            return Err(OpticsError::BadParameter { name: "material.refractive_index", value: eta, constraint: "> 1" });
+        }
+        if aperture.hole_diameter >= cell.pitch() {
+            return Err(OpticsError::HoleTooLarge { hole_diameter: aperture.hole_diameter, pitch: cell.pitch() });
+        }
+        if !kappa.is_finite() {
+            return Err(OpticsError::CurvatureOutOfRange { kappa_t: kappa });
+        }
+        let ring = ring.min(64) as i32;
+        let w = cell.pitch();
+        let frames = (-(ring + 2)..=ring + 2).map(|k| Frame::new(kappa, w, k)).collect();
+        let beta = 0.5 * kappa * w;
+        let (wedge_s, wedge_c) = beta.sin_cos();
+        let mut sys = Self {
+            cell,
+            eta,
+            aperture,
+            kappa,
+            ring,
+            front,
+            front_model,
+            frames,
+            z_top: 0.0,
+            z_bot: 0.0,
+            wedge_c,
+            wedge_s,
+            wedge_d: 0.5 * w * sinc(beta),
+            r_hole2: 0.25 * aperture.hole_diameter * aperture.hole_diameter,
+        };
+        sys.bound_front();
+        Ok(sys)
+    }
+
+    /// Conservative Z bounds of the front over the ring, from a dense sample of every patch plus a
+    /// margin: rays are only searched for front hits between these two levels.
+    fn bound_front(&mut self) {
+        let w = self.cell.pitch();
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        let n = 12;
+        for k in -self.ring..=self.ring {
+            let f = self.frame(k);
+            for a in 0..=n {
+                for b in 0..=n {
+                    let x = w * (a as f64 / n as f64 - 0.5);
+                    let y = w * (b as f64 / n as f64 - 0.5);
+                    let p = self.front_point_local(x, y);
+                    let g = f.to_global_p(p);
+                    lo = lo.min(g.z);
+                    hi = hi.max(g.z);
+                }
+            }
+        }
+        let margin = 1e-3 + 0.02 * (hi - lo);
+        self.z_top = hi + margin;
+        self.z_bot = lo - margin;
+    }
+
+    /// A point of the local front surface above material position `(x, y)` (for bounds and plots).
+    fn front_point_local(&self, x: f64, y: f64) -> DVec3 {
+        match &self.front {
+            Front::Sphere { centre, radius } => {
+                let (dx, dy) = (x * (1.0 + self.kappa * centre.z.max(0.0)), y);
+                let rho2 = (dx - centre.x).powi(2) + dy * dy;
+                let z = centre.z + (radius * radius - rho2.min(radius * radius)).sqrt();
+                DVec3::new(dx, dy, z)
+            }
+            Front::Mapped { map, .. } => {
+                let q = map.map(DVec2::new(x, self.cell.front_z(x, y)));
+                DVec3::new(q.x, y, q.y)
+            }
+        }
+    }
+
+    pub fn cell(&self) -> &LensCell {
+        &self.cell
+    }
+    pub fn eta(&self) -> f64 {
+        self.eta
+    }
+    pub fn aperture(&self) -> &Aperture {
+        &self.aperture
+    }
+    pub fn kappa(&self) -> f64 {
+        self.kappa
+    }
+    pub fn ring(&self) -> u32 {
+        self.ring as u32
+    }
+    pub fn front_model(&self) -> FrontModel {
+        self.front_model
+    }
+    /// Upper bound of the front surface over the ring (a launch plane just above it sees every patch).
+    pub fn z_top(&self) -> f64 {
+        self.z_top
+    }
+    /// Lower bound of the front surface over the ring.
+    pub fn z_bot(&self) -> f64 {
+        self.z_bot
+    }
+
+    #[inline]
+    fn frame(&self, k: i32) -> Frame {
+        let i = k + self.ring + 2;
+        if i >= 0 && (i as usize) < self.frames.len() {
+            self.frames[i as usize]
+        } else {
+            Frame::new(self.kappa, self.cell.pitch(), k)
+        }
+    }
+
+    /// Arc coordinate along the base of the radial line through `p`: `atan2(κX, 1 + κZ)/κ`, through
+    /// `atanc` so it is `X` at `κ = 0` and has no `1/κ`.
+    #[inline]
+    fn arc_of(&self, x: f64, z: f64) -> f64 {
+        let den = 1.0 + self.kappa * z;
+        let u = self.kappa * x / den;
+        if den > 0.0 {
+            x / den * atanc(u)
+        } else {
+            // Beyond the centre of curvature (only reachable far outside the lens): exact branch.
+            (self.kappa * x).atan2(den) / self.kappa
+        }
+    }
+
+    #[inline]
+    fn cell_index(&self, p: DVec3) -> (i32, i32) {
+        let w = self.cell.pitch();
+        let k = (self.arc_of(p.x, p.z) / w).round();
+        let j = (p.y / w).round();
+        (k.clamp(-1e6, 1e6) as i32, j.clamp(-1e6, 1e6) as i32)
+    }
+
+    /// Inside the local cell `(0, 0)` prism (walls on radial planes, `|y| <= w/2`)?
+    #[inline]
+    fn in_cell_local(&self, p: DVec3) -> bool {
+        p.y.abs() <= 0.5 * self.cell.pitch() && p.x.abs() * self.wedge_c - p.z * self.wedge_s <= self.wedge_d
+    }
+
+    /// First hit of the global ray with the front patches of the ring. `inside`: the ray travels in
+    /// the silicone (leaving through the front). Returns `(λ, cell, global normal facing outward)`.
+    fn front_hit(&self, p: DVec3, d: DVec3, inside: bool) -> Result<Option<(f64, (i32, i32), DVec3)>, ()> {
+        if d.z.abs() < 1e-300 {
+            return Ok(None);
+        }
+        // The ray segment between the two bound levels (or from its origin if it starts between).
+        let lam = |z: f64| (z - p.z) / d.z;
+        let (mut l0, mut l1) = (lam(self.z_top), lam(self.z_bot));
+        if l0 > l1 {
+            std::mem::swap(&mut l0, &mut l1);
+        }
+        l0 = l0.max(0.0);
+        if l1 <= 0.0 {
+            return Ok(None);
+        }
+        // Cell ranges spanned by the segment, widened by a hair so a ray exactly on a cell edge
+        // (the marginal ray at x = w/2) tries both cells; ties go to the cell nearer the centre.
+        let w = self.cell.pitch();
+        let (pa, pb) = (p + l0 * d, p + l1 * d);
+        let (ka, kb) = (self.arc_of(pa.x, pa.z) / w, self.arc_of(pb.x, pb.z) / w);
+        let idx = |v: f64| v.clamp(-1e6, 1e6).round() as i32;
+        let (klo, khi) = (idx(ka.min(kb) - 1e-9), idx(ka.max(kb) + 1e-9));
+        let (ya, yb) = (pa.y / w, pb.y / w);
+        let (jlo, jhi) = (idx(ya.min(yb) - 1e-9), idx(ya.max(yb) + 1e-9));
+        let mut best: Option<(f64, (i32, i32), DVec3)> = None;
+        for k in klo.max(-self.ring)..=khi.min(self.ring) {
+            let f = self.frame(k);
+            let dl = f.to_local_d(d);
+            for j in jlo.max(-self.ring)..=jhi.min(self.ring) {
+                let mut pl = f.to_local_p(p);
+                pl.y -= j as f64 * w;
+                if let Some((t, n)) = self.front_hit_local(pl, dl, inside)? {
+                    let better = best.map_or(true, |(bt, (bk, bj), _)| {
+                        t < bt - 1e-12 || (t <= bt + 1e-12 && k.abs() + j.abs() < bk.abs() + bj.abs())
+                    });
+                    if better {
+                        best = Some((t, (k, j), f.to_global_d(n)));
+                    }
+                }
+            }
+        }
+        Ok(best)
+    }
+
+    /// Front hit in a cell's local frame, clipped to that cell. Returns `(λ, outward unit normal)`.
+    #[inline]
+    fn front_hit_local(&self, p: DVec3, d: DVec3, inside: bool) -> Result<Option<(f64, DVec3)>, ()> {
+        match &self.front {
+            Front::Sphere { centre, radius } => {
+                let Some(t) = sphere_hit(p, d, *centre, *radius, inside) else { return Ok(None) };
+                let q = p + t * d;
+                if !self.in_cell_local(q) {
+                    return Ok(None);
+                }
+                Ok(Some((t, (q - *centre) / *radius)))
+            }
+            Front::Mapped { map, centre, radius } => self.mapped_hit(map.as_ref(), *centre, *radius, p, d, inside),
+        }
+    }
+
+    /// Newton on `map(x, front_z(x, y)) = ray(λ)` with `y = p.y + λ d.y`, started from the fitted
+    /// sphere's hit; the hit is accepted only inside the material cell `|x|, |y| <= w/2`.
+    fn mapped_hit(
+        &self,
+        map: &dyn PlaneMap,
+        centre: DVec3,
+        radius: f64,
+        p: DVec3,
+        d: DVec3,
+        inside: bool,
+    ) -> Result<Option<(f64, DVec3)>, ()> {
+        let w = self.cell.pitch();
+        let r = self.cell.radius();
+        // Starting guess: the fitted sphere (or the apex level) and the radial line through it.
+        let t0 = sphere_hit(p, d, centre, radius, inside).unwrap_or((self.cell.thickness() - p.z) / d.z);
+        let q0 = p + t0 * d;
+        let (mut x, mut t) = (self.arc_of(q0.x, q0.z), t0);
+        let lim = 0.75 * w;
+        for _ in 0..NEWTON_MAX {
+            x = x.clamp(-lim, lim);
+            let y = p.y + t * d.y;
+            let rho2 = x * x + y * y;
+            if rho2 >= r * r {
+                return Ok(None);
+            }
+            let root = (r * r - rho2).sqrt();
+            let h = self.cell.front_z(x, y);
+            let (hx, hy) = (-x / root, -y / root);
+            let m = map.map(DVec2::new(x, h));
+            let f = map.gradient(DVec2::new(x, h));
+            let g = m - DVec2::new(p.x + t * d.x, p.z + t * d.z);
+            let jx = f * DVec2::new(1.0, hx);
+            let jt = f * DVec2::new(0.0, hy * d.y) - DVec2::new(d.x, d.z);
+            let jac = DMat2::from_cols(jx, jt);
+            let det = jac.determinant();
+            if det.abs() < 1e-300 {
+                return Err(());
+            }
+            let step = jac.inverse() * g;
+            x -= step.x;
+            t -= step.y;
+            if step.x.abs() + step.y.abs() < NEWTON_TOL * (1.0 + t.abs()) {
+                let y = p.y + t * d.y;
+                if t <= 1e-12 || x.abs() > 0.5 * w || y.abs() > 0.5 * w {
+                    return Ok(None);
+                }
+                let root = (r * r - x * x - y * y).sqrt();
+                let h = self.cell.front_z(x, y);
+                let f = map.gradient(DVec2::new(x, h));
+                let su = f * DVec2::new(1.0, -x / root);
+                let sy2 = f * DVec2::new(0.0, -y / root);
+                let su3 = DVec3::new(su.x, 0.0, su.y);
+                let sy3 = DVec3::new(sy2.x, 1.0, sy2.y);
+                let mut n = su3.cross(sy3).normalize();
+                if n.z < 0.0 {
+                    n = -n;
+                }
+                return Ok(Some((t, n)));
+            }
+        }
+        Err(())
+    }
+
+    /// Trace one ray that starts in the scene medium (index 1) above the array.
+    pub fn trace(&self, ray: Ray) -> Outcome {
+        let eps = 1e-9;
+        let mut p = ray.origin;
+        let mut d = ray.dir;
+        let mut entry = (i32::MIN, 0);
+        let mut in_silicone = false;
+        for _ in 0..MAX_EVENTS {
+            if !in_silicone {
+                match self.front_hit(p, d, false) {
+                    Err(()) => return self.finish(Fate::NoConvergence, entry, (0, 0), p, d),
+                    Ok(None) => return self.finish(Fate::Missed, entry, self.cell_index(p), p, d),
+                    Ok(Some((t, c, n))) => {
+                        p += t * d;
+                        if entry.0 == i32::MIN {
+                            entry = c;
+                        }
+                        match refract(d, n, 1.0, self.eta) {
+                            Some(dn) => {
+                                d = dn;
+                                in_silicone = true;
+                            }
+                            None => d = reflect(d, n),
+                        }
+                    }
+                }
+                continue;
+            }
+            // In the silicone: upward rays leave through the front, downward ones meet the base.
+            let radial_up = self.kappa * p.x * d.x + (1.0 + self.kappa * p.z) * d.z > 0.0;
+            if radial_up {
+                match self.front_hit(p, d, true) {
+                    Err(()) => return self.finish(Fate::NoConvergence, entry, (0, 0), p, d),
+                    Ok(Some((t, _c, n))) => {
+                        p += t * d;
+                        let n_in = -n;
+                        match refract(d, n_in, self.eta, 1.0) {
+                            Some(dn) => return self.finish(Fate::Escaped, entry, self.cell_index(p), p, dn),
+                            None => d = reflect(d, n_in),
+                        }
+                        continue;
+                    }
+                    Ok(None) => {}
+                }
+            }
+            let Some(t) = concentric_hit(self.kappa, 0.0, p, d, eps) else {
+                return self.finish(Fate::Missed, entry, self.cell_index(p), p, d);
+            };
+            p += t * d;
+            let cell = self.cell_index(p);
+            if cell.0.abs() > self.ring + 1 || cell.1.abs() > self.ring + 1 {
+                return self.finish(Fate::Missed, entry, cell, p, d);
+            }
+            let f = self.frame(cell.0);
+            let mut q = f.to_local_p(p);
+            q.y -= cell.1 as f64 * self.cell.pitch();
+            if q.x * q.x + q.y * q.y >= self.r_hole2 {
+                return self.finish(Fate::AbsorbedSheet, entry, cell, p, d);
+            }
+            // Into the hole medium; the base normal (facing the silicone) is ∝ (κX, 0, 1 + κZ).
+            let n = DVec3::new(self.kappa * p.x, 0.0, 1.0 + self.kappa * p.z).normalize();
+            let Some(dh) = refract(d, n, self.eta, self.aperture.fill_index) else {
+                d = reflect(d, n);
+                continue;
+            };
+            let dl = f.to_local_d(dh);
+            return self.through_hole(q, dl, entry, cell);
+        }
+        self.finish(Fate::BounceLimit, entry, self.cell_index(p), p, d)
+    }
+
+    /// The same surfaces with the sheet made transparent: front → base → detector surface, ignoring
+    /// holes and walls (for focus figures and tracer cross-checks). Tracer coordinates; `None` if the
+    /// ray misses the front or is totally reflected.
+    pub fn trace_unclipped(&self, ray: Ray) -> Option<UnclippedPath> {
+        let (t, _, n) = self.front_hit(ray.origin, ray.dir, false).ok()??;
+        let front = ray.origin + t * ray.dir;
+        let d1 = refract(ray.dir, n, 1.0, self.eta)?;
+        let tb = concentric_hit(self.kappa, 0.0, front, d1, 1e-9)?;
+        let base = front + tb * d1;
+        let nb = DVec3::new(self.kappa * base.x, 0.0, 1.0 + self.kappa * base.z).normalize();
+        let d2 = refract(d1, nb, self.eta, self.aperture.fill_index)?;
+        let td = concentric_hit(self.kappa, -self.aperture.sheet_thickness, base, d2, 0.0)?;
+        Some(UnclippedPath { front, in_lens: d1, base, in_hole: d2, detector: base + td * d2 })
+    }
+
+    /// An outcome that ended at global `p`, expressed in the frame of `cell`.
+    fn finish(&self, fate: Fate, entry: (i32, i32), cell: (i32, i32), p: DVec3, d: DVec3) -> Outcome {
+        let f = self.frame(cell.0);
+        let mut local = f.to_local_p(p);
+        local.y -= cell.1 as f64 * self.cell.pitch();
+        Outcome { fate, entry, cell, local, dir: f.to_local_d(d) }
+    }
+
+    /// From the hole entrance `q` (local frame of `cell`) to the wall or the detector.
+    #[inline]
+    fn through_hole(&self, q: DVec3, d: DVec3, entry: (i32, i32), cell: (i32, i32)) -> Outcome {
+        let s = self.aperture.sheet_thickness;
+        let t_det = concentric_hit(self.kappa, -s, q, d, 0.0).unwrap_or(f64::INFINITY);
+        // Wall x² + y² = r²: the ray starts inside, so the exit root is the positive one.
+        let a = d.x * d.x + d.y * d.y;
+        let b = q.x * d.x + q.y * d.y;
+        let c = (q.x * q.x + q.y * q.y - self.r_hole2).min(0.0);
+        let disc = (b * b - a * c).max(0.0).sqrt();
+        let t_wall = if b >= 0.0 {
+            if b + disc > 0.0 { -c / (b + disc) } else { f64::INFINITY }
+        } else {
+            (-b + disc) / a
+        };
+        if t_det <= t_wall {
+            Outcome { fate: Fate::Detected, entry, cell, local: q + t_det * d, dir: d }
+        } else {
+            Outcome { fate: Fate::AbsorbedWall, entry, cell, local: q + t_wall * d, dir: d }
+        }
+    }
+}
+
+/// Entering (`inside = false`) or leaving root of a ray with a sphere.
+#[inline]
+fn sphere_hit(p: DVec3, d: DVec3, centre: DVec3, radius: f64, inside: bool) -> Option<f64> {
+    let oc = p - centre;
+    let b = oc.dot(d);
+    let c = oc.length_squared() - radius * radius;
+    let disc = b * b - c;
+    if disc < 0.0 {
+        return None;
+    }
+    let sq = disc.sqrt();
+    let t = if inside { -b + sq } else { -b - sq };
+    (t > 1e-12).then_some(t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stable_roots() {
+        // (λ − 1)(λ − 3) = λ² − 4λ + 3: a = 1, b = −2, c = 3.
+        assert_eq!(first_root(1.0, -2.0, 3.0, 0.0), Some(1.0));
+        // Linear: 2bλ + c = 0 with b = −1, c = 4 → λ = 2.
+        assert_eq!(first_root(0.0, -1.0, 4.0, 0.0), Some(2.0));
+        // Tiny a: the near root stays accurate ((λ − 2)(1e-12 λ − 1) expanded).
+        let r = first_root(1e-12, -0.5 * (1.0 + 2e-12), 2.0, 0.0).unwrap();
+        assert!((r - 2.0).abs() < 1e-15, "{r}");
+    }
+
+    #[test]
+    fn frame_round_trip_and_base_centre() {
+        let kappa = 0.085 / 23.0;
+        for k in [-3, -1, 0, 2] {
+            let f = Frame::new(kappa, 7.0, k);
+            let p = DVec3::new(0.3, -1.2, 4.0);
+            assert!((f.to_global_p(f.to_local_p(p)) - p).length() < 1e-13);
+            // The cell's base centre lies on the bent base at arc 7k.
+            let b = f.to_global_p(DVec3::ZERO);
+            let th = kappa * 7.0 * k as f64;
+            let exact = DVec3::new(th.sin() / kappa, 0.0, (th.cos() - 1.0) / kappa);
+            assert!((b - exact).length() < 1e-12);
+        }
+    }
+}
