@@ -16,6 +16,10 @@ use std::sync::Arc;
 
 use crate::geometry::cell::LensCell;
 
+pub mod analytic;
+
+pub use analytic::{Analytic, RivlinFlexure};
+
 /// A plane-strain deformation of the cross-section: undeformed `(x, z)` → deformed `(X, Z)`.
 /// Defined at least on the undeformed cell cross-section `|x| <= w/2, 0 <= z <= T`.
 pub trait PlaneMap: Send + Sync + std::fmt::Debug {
@@ -45,8 +49,23 @@ pub struct DeformedCell {
 pub enum MechanicsError {
     #[error("base curvature κT = {kappa_t} is outside the physical range κT > -0.5 (the slab would fold onto the centre of curvature)")]
     CurvatureOutOfRange { kappa_t: f64 },
+    #[error("base curvature κ = {kappa} is not a finite number")]
+    NonFiniteCurvature { kappa: f64 },
     #[error("{0}")]
     Solver(String),
+}
+
+/// The curvature domain every model shares: finite, and `κT > −0.5` (beyond it the ideal slab's top
+/// fibre would reach the centre of curvature).
+pub fn check_curvature(kappa: f64, thickness: f64) -> Result<(), MechanicsError> {
+    if !kappa.is_finite() {
+        return Err(MechanicsError::NonFiniteCurvature { kappa });
+    }
+    let kappa_t = kappa * thickness;
+    if kappa_t <= -0.5 {
+        return Err(MechanicsError::CurvatureOutOfRange { kappa_t });
+    }
+    Ok(())
 }
 
 /// A way of predicting the deformed lens from the undeformed cell and the base curvature.
