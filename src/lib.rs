@@ -3,5 +3,6 @@
 //!
 //! Pipeline: `spec -> geometry -> export` and `spec -> geometry -> mechanics -> optics -> tolerance -> report`.
 
+pub mod export;
 pub mod geometry;
 pub mod mechanics;

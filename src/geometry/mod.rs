@@ -1,2 +1,4 @@
-//! Exact geometry: the lens cell closed forms, the cast lens array and the mold as B-reps.
+//! Exact geometry: the lens cell closed forms, the cast lens array and the mold as B-reps, and their
+//! tessellation into welded triangle meshes.
 pub mod cell;
+pub mod mesh;

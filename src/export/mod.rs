@@ -1,0 +1,1 @@
+//! Exporters: one file per format, each a pure, deterministic writer into `impl Write`.
