@@ -3,6 +3,7 @@
 //!
 //! Pipeline: `spec -> geometry -> export` and `spec -> geometry -> mechanics -> optics -> tolerance -> report`.
 
+pub mod export;
 pub mod geometry;
 pub mod mechanics;
 pub mod optics;
