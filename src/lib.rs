@@ -7,3 +7,4 @@ pub mod export;
 pub mod geometry;
 pub mod mechanics;
 pub mod optics;
+pub mod report;

@@ -182,12 +182,12 @@ mod tests {
     fn prototype_numbers() {
         // Hand values: f = 1.41·7.5/0.41 = 25.7927 mm; air-filled hole: 23 + 2.7927/1.41 = 24.9806 mm.
         assert!((focal_length(ETA, 7.5) - 25.792_682_926_829_27).abs() < 1e-12);
-        assert!((paraxial_focus_from_apex(ETA, 7.5, 23.0, 1.0) - 24.980_626_189_241_68).abs() < 1e-12);
+        assert!((paraxial_focus_from_apex(ETA, 7.5, 23.0, 1.0) - 24.980_626_189_240_616).abs() < 1e-12);
         assert!((paraxial_focus_from_apex(ETA, 7.5, 23.0, ETA) - focal_length(ETA, 7.5)).abs() < 1e-12);
         // FOV_fix = 2·1.41·3.5·(25.7927 − 23)/(25.7927·23) rad.
         let fix = fov_fix(ETA, 7.0, 7.5, 23.0);
         assert!((fix - 2.0 * 1.41 * 3.5 * (1.0 / 23.0 - 0.41 / (1.41 * 7.5))).abs() < 1e-15);
-        assert!((fix.to_degrees() - 2.6594).abs() < 1e-3, "{}", fix.to_degrees());
+        assert!((fix.to_degrees() - 2.6622).abs() < 1e-3, "{}", fix.to_degrees());
         assert!((fov_des(7.0, 0.085 / 23.0).to_degrees() - 1.4823).abs() < 1e-3);
         // Under eq 14 the flat lens focuses on its base: FOV_fix = 0.
         assert!(fov_fix(ETA, 7.0, eq14_radius(ETA, 23.0), 23.0).abs() < 1e-15);

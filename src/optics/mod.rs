@@ -19,6 +19,7 @@ pub mod closed;
 pub mod focus;
 pub mod psf;
 pub mod rng;
+pub mod sweep;
 pub mod trace;
 
 pub use trace::{Aperture, Fate, FrontModel, LensSystem, Outcome, Ray};
@@ -68,14 +69,14 @@ pub(crate) fn sinc(u: f64) -> f64 {
     }
 }
 
-/// `atan(u)/u` with the removable singularity filled (Taylor below 1e-3, error below u⁸/9 ≈ 1e-25).
+/// `atan(u)/u` with the removable singularity filled: the alternating series to `u¹²` below 0.1
+/// (truncation below `u¹⁴/15 < 7e-16`, i.e. rounding), `atan(u)/u` above.
 #[inline]
 pub(crate) fn atanc(u: f64) -> f64 {
-    if u.abs() < 1e-3 {
-        let u2 = u * u;
-        1.0 - u2 * (1.0 / 3.0 - u2 * (1.0 / 5.0 - u2 / 7.0))
+    if u.abs() < 0.1 {
+        let v = u * u;
+        1.0 - v * (1.0 / 3.0 - v * (1.0 / 5.0 - v * (1.0 / 7.0 - v * (1.0 / 9.0 - v * (1.0 / 11.0 - v / 13.0)))))
     } else {
         u.atan() / u
     }
 }
-mod explore;

@@ -100,7 +100,7 @@ pub struct Psf {
     pub power: Vec<f64>,
     /// The part of `power` that entered through a neighbouring lens.
     pub crosstalk: Vec<f64>,
-    /// Rays per coordinate (`n²`).
+    /// Rays per coordinate (`n²` in the centre tile plus `(n/4)²` in each other tile).
     pub rays_per_coord: u64,
     /// Fates of every ray traced for this PSF (all holes, all lenses).
     pub fates: FateCounts,
@@ -142,8 +142,8 @@ pub fn plane_wave_dir(psi: f64, phi: f64) -> DVec3 {
 pub fn point_source(kappa: f64, z: f64, s: f64, y: f64) -> DVec3 {
     let psi = s * kappa / (1.0 + z * kappa);
     let half = 0.5 * psi;
-    // X = s·sinc ψ, Z = z cos ψ − s·sin(ψ/2)·sinc(ψ/2): exact, no 1/κ.
-    DVec3::new(s * sinc(psi), y, z * psi.cos() - s * half.sin() * sinc(half))
+    // With z + 1/κ = s/ψ: X = s·sinc ψ, Z = z − s·sin(ψ/2)·sinc(ψ/2). Exact, no 1/κ.
+    DVec3::new(s * sinc(psi), y, z - s * half.sin() * sinc(half))
 }
 
 /// Smallest ring of neighbours that holds every lens whose light can reach the centre hole, from
@@ -188,9 +188,16 @@ pub fn scan(sys: &LensSystem, scene: Scene, axis: ScanAxis, coords: &[f64], n: u
         coords: coords.to_vec(),
         power: per.iter().map(|p| p.0).collect(),
         crosstalk: per.iter().map(|p| p.1).collect(),
-        rays_per_coord: (n * n) as u64,
+        rays_per_coord: rays_per_coord(sys, n),
         fates,
     }
+}
+
+/// Rays one scene coordinate costs at `n` rays per axis.
+pub fn rays_per_coord(sys: &LensSystem, n: usize) -> u64 {
+    let tiles = (2 * sys.ring() as u64 + 1).pow(2);
+    let m = (n / 4).max(2) as u64;
+    (n * n) as u64 + (tiles - 1) * m * m
 }
 
 /// One scene coordinate: `(power, crosstalk power, fates)`. Allocation-free inner loop.
@@ -222,37 +229,52 @@ fn scan_one(sys: &LensSystem, scene: Scene, axis: ScanAxis, u: f64, n: usize, se
     // Window: the ring's cells at the launch height, plus the sideways drift down to the lowest patch.
     let xh = ring * w * grow + drop * (dir0.x / dir0.z).abs() + 1e-3;
     let yh = ring * w + drop * (dir0.y / dir0.z).abs() + 1e-3;
-    let (dx, dy) = (2.0 * xh / n as f64, 2.0 * yh / n as f64);
+    // The window is split into (2·ring + 1)² equal tiles; the centre tile, where nearly all detected
+    // light enters, gets n × n jittered-stratified rays, every other tile (n/4)² — still unbiased
+    // (each ray carries its tile's area over its tile's count), 6× cheaper for the same accuracy.
+    let tiles = 2 * sys.ring() as i64 + 1;
+    let (tw, th) = (2.0 * xh / tiles as f64, 2.0 * yh / tiles as f64);
     let mut rng = SplitMix64::new(seed, index);
     let (mut det, mut xt) = (0.0, 0.0);
     let mut fates = FateCounts::default();
-    for a in 0..n {
-        for b in 0..n {
-            let x = -xh + (a as f64 + rng.next_f64()) * dx;
-            let y = -yh + (b as f64 + rng.next_f64()) * dy;
-            let origin = DVec3::new(x, y, z_l);
-            let (dir, weight) = match (source, scene) {
-                (Some(src), Scene::Finite(z)) => {
-                    let v = origin - src;
-                    let r2 = v.length_squared();
-                    let d = v / r2.sqrt();
-                    // Isotropic source: dΩ = cos θ dA / r², normalized by the solid angle w²/z².
-                    (d, d.z.abs() * z * z / r2)
-                }
-                _ => (dir0, dir0.z.abs()),
-            };
-            let o = sys.trace(Ray { origin, dir });
-            fates.add_fate(o.fate);
-            if o.fate == Fate::Detected && o.cell == (0, 0) {
-                det += weight;
-                if o.entry != (0, 0) {
-                    xt += weight;
+    for ti in 0..tiles {
+        for tj in 0..tiles {
+            let centre = 2 * ti + 1 == tiles && 2 * tj + 1 == tiles;
+            let m = if centre { n } else { (n / 4).max(2) };
+            let (dx, dy) = (tw / m as f64, th / m as f64);
+            let (x0, y0) = (-xh + ti as f64 * tw, -yh + tj as f64 * th);
+            let (mut tdet, mut txt) = (0.0, 0.0);
+            for a in 0..m {
+                for b in 0..m {
+                    let x = x0 + (a as f64 + rng.next_f64()) * dx;
+                    let y = y0 + (b as f64 + rng.next_f64()) * dy;
+                    let origin = DVec3::new(x, y, z_l);
+                    let (dir, weight) = match (source, scene) {
+                        (Some(src), Scene::Finite(z)) => {
+                            let v = origin - src;
+                            let r2 = v.length_squared();
+                            let d = v / r2.sqrt();
+                            // Isotropic source: dΩ = cos θ dA / r², normalized by the solid angle w²/z².
+                            (d, d.z.abs() * z * z / r2)
+                        }
+                        _ => (dir0, dir0.z.abs()),
+                    };
+                    let o = sys.trace_fast(Ray { origin, dir });
+                    fates.add_fate(o.fate);
+                    if o.fate == Fate::Detected && o.cell == (0, 0) {
+                        tdet += weight;
+                        if o.entry != (0, 0) {
+                            txt += weight;
+                        }
+                    }
                 }
             }
+            let norm = dx * dy / (w * w);
+            det += tdet * norm;
+            xt += txt * norm;
         }
     }
-    let norm = dx * dy / (w * w);
-    (det * norm, xt * norm, fates)
+    (det, xt, fates)
 }
 
 /// The equal-tail interval `[lo, hi]` holding `energy` of the PSF, from the trapezoid cumulative.
@@ -296,8 +318,11 @@ pub struct FovOptions {
     pub scene: Scene,
     pub axis: ScanAxis,
     pub seed: u64,
-    /// Level-0 sampling: coordinates over the support and rays per axis (level `l` doubles the
-    /// coordinates and multiplies the rays per axis by √2, i.e. 4× the rays per level).
+    /// Level-0 sampling: coordinates per four coarse support steps (0.25° at infinity), and rays per
+    /// axis; level `l` halves the coordinate step and multiplies the rays per axis by 2^(1/4) (about
+    /// 2.8× the rays per level). The step dominates the error: the PSF has near-jumps where a caustic
+    /// of the aberrated beam crosses the hole edge, so the trapezoid cumulative converges like `h`,
+    /// while stratified pupil noise is ~1e-4 relative already at 64² rays.
     pub coords0: usize,
     pub rays0: usize,
 }
@@ -311,8 +336,8 @@ impl Default for FovOptions {
             scene: Scene::Infinite,
             axis: ScanAxis::Bending,
             seed: 0x5EED_1E45,
-            coords0: 24,
-            rays0: 48,
+            coords0: 8,
+            rays0: 64,
         }
     }
 }
@@ -328,7 +353,7 @@ pub struct FovSim {
     pub hi: f64,
     /// Refinement level chosen (the cheapest meeting `rel_tol`).
     pub level: u32,
-    /// Estimated relative error of `width`: |w_l − w_(l−1)|/w_l.
+    /// Estimated relative error of `width`: `max(|w_l − w_(l−1)|, |w_(l−1) − w_(l−2)|/2)/w_l`.
     pub est_rel_error: f64,
     /// Rays traced in all levels and the support search.
     pub rays_total: u64,
@@ -338,16 +363,12 @@ pub struct FovSim {
     pub history: Vec<(u64, f64)>,
 }
 
-/// Sampling at refinement level `l` from level-0 counts.
-pub fn level_counts(coords0: usize, rays0: usize, l: u32) -> (usize, usize) {
-    let m = coords0 << l;
-    let n = (rays0 as f64 * 2f64.powf(0.5 * l as f64)).round() as usize;
-    (m + 1, n)
-}
-
-/// Support of the PSF: a coarse scan over a wide range (±30° at infinity, the same angle at a finite
-/// distance) finds the first and last scene coordinates with light, widened by two coarse steps.
-pub fn support(sys: &LensSystem, opts: &FovOptions) -> Result<(f64, f64, u64), OpticsError> {
+/// Support of the PSF: a coarse scan (241 coordinates over ±30° at infinity, the same angle at a
+/// finite distance, 64² rays each) finds the lit runs of coordinates; each run is widened by two coarse
+/// steps and overlapping runs merged. A lobe whose throughput stays below one coarse ray's weight at
+/// every coarse coordinate can be missed (its energy is below ~1e-4 of a cell's). Returns the
+/// intervals (ascending), the coarse step and the rays spent.
+pub fn support(sys: &LensSystem, opts: &FovOptions) -> Result<(Vec<(f64, f64)>, f64, u64), OpticsError> {
     let half = match opts.scene {
         Scene::Infinite => 30f64.to_radians(),
         Scene::Finite(z) => (z + sys.cell().thickness()) * 30f64.to_radians().tan(),
@@ -356,23 +377,42 @@ pub fn support(sys: &LensSystem, opts: &FovOptions) -> Result<(f64, f64, u64), O
     let n = 64;
     let coords: Vec<f64> = (0..m).map(|i| -half + 2.0 * half * i as f64 / (m - 1) as f64).collect();
     let psf = scan(sys, opts.scene, opts.axis, &coords, n, opts.seed ^ 0xC0A2_5E);
-    let lit: Vec<usize> = (0..m).filter(|&i| psf.power[i] > 0.0).collect();
-    let (Some(&first), Some(&last)) = (lit.first(), lit.last()) else {
-        return Err(OpticsError::NoSignal { half_range_deg: 30.0 });
-    };
     let step = coords[1] - coords[0];
-    Ok((coords[first] - 2.0 * step, coords[last] + 2.0 * step, psf.rays()))
+    let mut runs: Vec<(f64, f64)> = Vec::new();
+    for i in (0..m).filter(|&i| psf.power[i] > 0.0) {
+        let (a, b) = (coords[i] - 2.0 * step, coords[i] + 2.0 * step);
+        match runs.last_mut() {
+            Some(last) if a <= last.1 + 1e-12 => last.1 = b,
+            _ => runs.push((a, b)),
+        }
+    }
+    if runs.is_empty() {
+        return Err(OpticsError::NoSignal { half_range_deg: 30.0 });
+    }
+    Ok((runs, step, psf.rays()))
+}
+
+/// Uniform grid of step `h` (or finer, so each interval has whole steps) over every interval.
+pub fn grid_over(runs: &[(f64, f64)], h: f64) -> Vec<f64> {
+    let mut v = Vec::new();
+    for &(a, b) in runs {
+        let m = ((b - a) / h).ceil().max(1.0) as usize;
+        v.extend((0..=m).map(|i| a + (b - a) * i as f64 / m as f64));
+    }
+    v
 }
 
 /// `FOV_sim` to relative accuracy `rel_tol`: refine until two successive levels agree, report the
 /// level, the rays and the estimate. Deterministic for a given seed, whatever the thread count.
 pub fn fov_sim(sys: &LensSystem, opts: &FovOptions) -> Result<FovSim, OpticsError> {
-    let (lo, hi, mut rays_total) = support(sys, opts)?;
+    let (runs, coarse, mut rays_total) = support(sys, opts)?;
     let mut prev: Option<f64> = None;
     let mut history: Vec<(u64, f64)> = Vec::new();
     for l in 0..16u32 {
-        let (m, n) = level_counts(opts.coords0, opts.rays0, l);
-        let level_rays = (m * n * n) as u64;
+        let n = (opts.rays0 as f64 * 2f64.powf(0.25 * l as f64)).round() as usize;
+        let h = coarse / (opts.coords0 as f64 / 4.0) / (1u64 << l) as f64;
+        let coords = grid_over(&runs, h);
+        let level_rays = coords.len() as u64 * rays_per_coord(sys, n);
         if rays_total + level_rays > opts.max_rays {
             let est = match (prev, history.len()) {
                 (Some(p), k) if k >= 2 => (p - history[k - 2].1).abs() / p,
@@ -380,15 +420,19 @@ pub fn fov_sim(sys: &LensSystem, opts: &FovOptions) -> Result<FovSim, OpticsErro
             };
             return Err(OpticsError::AccuracyNotReached { target: opts.rel_tol, max_rays: opts.max_rays, estimate: est });
         }
-        let coords: Vec<f64> = (0..m).map(|i| lo + (hi - lo) * i as f64 / (m - 1) as f64).collect();
         let psf = scan(sys, opts.scene, opts.axis, &coords, n, opts.seed.wrapping_add(l as u64));
         rays_total += psf.rays();
         let (a, b) = equal_tail(&psf.coords, &psf.power, opts.energy)
             .ok_or(OpticsError::NoSignal { half_range_deg: 30.0 })?;
         let width = b - a;
         history.push((psf.rays(), width));
-        if let Some(p) = prev {
-            let est = (width - p).abs() / width;
+        if let (Some(p), k) = (prev, history.len()) {
+            // Error estimate: the last change, but at least half the change before it, so one lucky
+            // small difference is not taken for convergence (first-order convergence in the step
+            // halves the error per level; the estimate is checked against references in the tests
+            // and the convergence study).
+            let before = if k >= 3 { (p - history[k - 3].1).abs() / 2.0 } else { f64::INFINITY };
+            let est = (width - p).abs().max(before) / width;
             if est <= opts.rel_tol {
                 let angle = match opts.scene {
                     Scene::Infinite => width,

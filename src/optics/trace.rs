@@ -403,9 +403,7 @@ impl LensSystem {
     #[inline]
     fn cell_index(&self, p: DVec3) -> (i32, i32) {
         let w = self.cell.pitch();
-        let k = (self.arc_of(p.x, p.z) / w).round();
-        let j = (p.y / w).round();
-        (k.clamp(-1e6, 1e6) as i32, j.clamp(-1e6, 1e6) as i32)
+        (round_i32(self.arc_of(p.x, p.z) / w), round_i32(p.y / w))
     }
 
     /// Inside the local cell `(0, 0)` prism (walls on radial planes, `|y| <= w/2`)?
@@ -435,7 +433,7 @@ impl LensSystem {
         let w = self.cell.pitch();
         let (pa, pb) = (p + l0 * d, p + l1 * d);
         let (ka, kb) = (self.arc_of(pa.x, pa.z) / w, self.arc_of(pb.x, pb.z) / w);
-        let idx = |v: f64| v.clamp(-1e6, 1e6).round() as i32;
+        let idx = round_i32;
         let (klo, khi) = (idx(ka.min(kb) - 1e-9), idx(ka.max(kb) + 1e-9));
         let (ya, yb) = (pa.y / w, pb.y / w);
         let (jlo, jhi) = (idx(ya.min(yb) - 1e-9), idx(ya.max(yb) + 1e-9));
@@ -536,6 +534,57 @@ impl LensSystem {
             }
         }
         Err(())
+    }
+
+    /// Trace one ray like [`LensSystem::trace`], through a specialised path for the common case: a
+    /// sphere front, and a ray that enters one cell's patch and meets the base inside the same cell.
+    /// Everything else (cell edges, cross-talk, total reflection, exact fronts) is handed to `trace`,
+    /// so the two agree ray for ray (to rounding; tested).
+    #[inline]
+    pub fn trace_fast(&self, ray: Ray) -> Outcome {
+        let Front::Sphere { centre, radius } = &self.front else { return self.trace(ray) };
+        let (o, d) = (ray.origin, ray.dir);
+        if d.z >= 0.0 {
+            return self.trace(ray);
+        }
+        let w = self.cell.pitch();
+        let (k, j) = self.cell_index(o);
+        if k.abs() > self.ring || j.abs() > self.ring {
+            return self.trace(ray);
+        }
+        let f = self.frame(k);
+        let mut p = f.to_local_p(o);
+        p.y -= j as f64 * w;
+        let dl = f.to_local_d(d);
+        // The segment between the launch point and the lowest front level must stay inside the cell
+        // (a convex prism), with a margin: then this patch is the only candidate.
+        let end = p + ((self.z_bot - o.z) / d.z) * dl;
+        let margin = 1e-9;
+        let inside = |q: DVec3| {
+            q.y.abs() <= 0.5 * w - margin && q.x.abs() * self.wedge_c - q.z * self.wedge_s <= self.wedge_d - margin
+        };
+        if o.z < self.z_top || !inside(p) || !inside(end) {
+            return self.trace(ray);
+        }
+        let Some(t) = sphere_hit(p, dl, *centre, *radius, false) else { return self.trace(ray) };
+        let hit = p + t * dl;
+        let n = (hit - *centre) / *radius;
+        let Some(d1) = refract(dl, n, 1.0, self.eta) else { return self.trace(ray) };
+        if self.kappa * hit.x * d1.x + (1.0 + self.kappa * hit.z) * d1.z >= 0.0 {
+            return self.trace(ray);
+        }
+        let Some(tb) = concentric_hit(self.kappa, 0.0, hit, d1, 1e-9) else { return self.trace(ray) };
+        let q = hit + tb * d1;
+        let r2 = q.x * q.x + q.y * q.y;
+        if r2 >= self.r_hole2 {
+            if inside(q) {
+                return Outcome { fate: Fate::AbsorbedSheet, entry: (k, j), cell: (k, j), local: q, dir: d1 };
+            }
+            return self.trace(ray);
+        }
+        let nb = DVec3::new(self.kappa * q.x, 0.0, 1.0 + self.kappa * q.z).normalize();
+        let Some(dh) = refract(d1, nb, self.eta, self.aperture.fill_index) else { return self.trace(ray) };
+        self.through_hole(q, dh, (k, j), (k, j))
     }
 
     /// Trace one ray that starts in the scene medium (index 1) above the array.
@@ -653,6 +702,14 @@ impl LensSystem {
             Outcome { fate: Fate::AbsorbedWall, entry, cell, local: q + t_wall * d, dir: d }
         }
     }
+}
+
+/// `v.round() as i32` (half away from zero), clamped to ±1e6, without the libm call `round` is on
+/// baseline x86-64 (no SSE4.1): truncation of `|v| + 0.5` is the same rounding.
+#[inline]
+fn round_i32(v: f64) -> i32 {
+    let a = (v.abs().min(1e6) + 0.5) as i32;
+    if v < 0.0 { -a } else { a }
 }
 
 /// Entering (`inside = false`) or leaving root of a ray with a sphere.

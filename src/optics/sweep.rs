@@ -1,0 +1,134 @@
+//! The κT sweep behind `lensmold trace`: for each curvature, the closed forms next to the traced
+//! `FOV_sim`, and the flat lens's focus figures. Plain data; [`crate::report::trace`] renders it.
+
+use crate::geometry::cell::LensCell;
+use crate::mechanics::DeformationModel;
+
+use super::closed;
+use super::focus::{flat_focus, FlatFocus};
+use super::psf::{fov_sim, ring_bound, FovOptions, FovSim};
+use super::trace::{Aperture, FrontModel, LensSystem};
+use super::{check_kappa_t, OpticsError};
+
+/// The default κT grid: flat to the paper's maximum 0.085, plus concave values.
+pub const DEFAULT_KAPPA_T: [f64; 12] = [-0.085, -0.06, -0.04, -0.02, 0.0, 0.0125, 0.025, 0.0375, 0.05, 0.0625, 0.075, 0.085];
+
+/// What one sweep computes.
+#[derive(Debug, Clone)]
+pub struct SweepConfig {
+    pub cell: LensCell,
+    pub eta: f64,
+    pub aperture: Aperture,
+    pub kappa_t: Vec<f64>,
+    pub front: FrontModel,
+    pub fov: FovOptions,
+    /// Also trace `FOV_sim` with the other front model (the accuracy ladder), at the same settings.
+    pub compare_fronts: bool,
+}
+
+/// One κT row.
+#[derive(Debug, Clone)]
+pub struct CurvePoint {
+    pub kappa_t: f64,
+    pub f_des_over_t: f64,
+    /// `ηR'/((η − 1)T)` with the model's `R'` and the spec's `R` (appendix B).
+    pub f_act_over_t: f64,
+    /// Eq 15 as the paper evaluates it (under eq 14's `R = T(η − 1)/η`), for comparison.
+    pub f_act_eq15_over_t: f64,
+    pub fov_des: f64,
+    pub fov_max: f64,
+    pub fov_fix: f64,
+    pub t_prime_over_t: f64,
+    pub r_prime: f64,
+    pub ring: u32,
+    pub sim: FovSim,
+    /// `FOV_sim` with the other front model, if asked.
+    pub sim_other: Option<FovSim>,
+}
+
+/// The whole sweep.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    pub model: &'static str,
+    pub curves: Vec<CurvePoint>,
+    pub flat: FlatFocus,
+    /// `FOV_sim` of the flat lens: what a rigid array keeps at every curvature (the paper's Fig 10).
+    pub fov_fix_sim: f64,
+}
+
+/// Ring of neighbours to model: the acceptance bound, at least 1 (so cross-talk is always measured),
+/// at most 3 when the hole admits every angle.
+fn ring_for(sys: &LensSystem) -> u32 {
+    ring_bound(sys).unwrap_or(3).clamp(1, 3)
+}
+
+/// Build the traced system for one curvature.
+pub fn system_at(cfg: &SweepConfig, model: &dyn DeformationModel, kappa_t: f64, front: FrontModel) -> Result<LensSystem, OpticsError> {
+    check_kappa_t(kappa_t)?;
+    let t = cfg.cell.thickness();
+    let kappa = kappa_t / t;
+    let probe = if kappa == 0.0 {
+        LensSystem::flat(cfg.cell, cfg.eta, cfg.aperture, 1)?
+    } else {
+        LensSystem::deformed(cfg.cell, cfg.eta, cfg.aperture, &model.deform(&cfg.cell, kappa)?, front, 1)?
+    };
+    let ring = ring_for(&probe);
+    if ring == 1 {
+        return Ok(probe);
+    }
+    if kappa == 0.0 {
+        LensSystem::flat(cfg.cell, cfg.eta, cfg.aperture, ring)
+    } else {
+        LensSystem::deformed(cfg.cell, cfg.eta, cfg.aperture, &model.deform(&cfg.cell, kappa)?, front, ring)
+    }
+}
+
+/// Run the sweep.
+pub fn sweep(cfg: &SweepConfig, model: &dyn DeformationModel) -> Result<Sweep, OpticsError> {
+    let c = cfg.cell;
+    let (t, eta, w) = (c.thickness(), cfg.eta, c.pitch());
+    let a = 0.5 * w;
+    let b = c.sag(a);
+    let mut curves = Vec::with_capacity(cfg.kappa_t.len());
+    for &kt in &cfg.kappa_t {
+        check_kappa_t(kt)?;
+        let kappa = kt / t;
+        let d = model.deform(&c, kappa)?;
+        let sys = system_at(cfg, model, kt, cfg.front)?;
+        let sim = fov_sim(&sys, &cfg.fov)?;
+        let sim_other = if cfg.compare_fronts && kappa != 0.0 {
+            let other = match cfg.front {
+                FrontModel::Exact => FrontModel::FittedSphere,
+                FrontModel::FittedSphere => FrontModel::Exact,
+            };
+            Some(fov_sim(&system_at(cfg, model, kt, other)?, &cfg.fov)?)
+        } else {
+            None
+        };
+        curves.push(CurvePoint {
+            kappa_t: kt,
+            f_des_over_t: closed::f_des_over_t(eta, kt)?,
+            f_act_over_t: closed::focal_length(eta, d.r_prime) / t,
+            f_act_eq15_over_t: closed::f_act_over_t_eq15(kt, a, b)?,
+            fov_des: closed::fov_des(w, kappa),
+            fov_max: closed::fov_max(eta, w, kappa, d.t_prime, d.r_prime),
+            fov_fix: closed::fov_fix(eta, w, c.radius(), t),
+            t_prime_over_t: d.t_prime / t,
+            r_prime: d.r_prime,
+            ring: sys.ring(),
+            sim,
+            sim_other,
+        });
+    }
+    let flat_sys = LensSystem::flat(c, eta, cfg.aperture, 1)?;
+    let flat = flat_focus(&flat_sys).ok_or(OpticsError::BadParameter {
+        name: "array.lens_radius",
+        value: c.radius(),
+        constraint: "such that the edge ray reaches the base",
+    })?;
+    let fov_fix_sim = match curves.iter().find(|p| p.kappa_t == 0.0) {
+        Some(p) => p.sim.angle,
+        None => fov_sim(&system_at(cfg, model, 0.0, cfg.front)?, &cfg.fov)?.angle,
+    };
+    Ok(Sweep { model: model.name(), curves, flat, fov_fix_sim })
+}

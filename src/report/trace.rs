@@ -1,0 +1,172 @@
+//! The `lensmold trace` report: the JSON document (stable, documented field names) and its plots.
+//!
+//! JSON fields (angles in degrees, lengths in mm, distances from the lens apex):
+//! - `model`: deformation model name; `front`: `exact` or `fitted-sphere`; `scene_distance_mm`
+//!   (`null` = infinity); `fov_energy`; `rel_tol` (target relative accuracy of `FOV_sim`).
+//! - `curves[]`, one per κT: `kappa_t, f_des_over_t, f_act_over_t` (appendix B with the spec's R),
+//!   `f_act_eq15_over_t` (eq 15, i.e. under eq 14), `fov_des_deg, fov_max_deg, fov_fix_deg,
+//!   fov_sim_deg`, `fov_sim_other_deg` (other front model, or null), `t_prime_over_t, r_prime_mm`,
+//!   `fov_sim_rays` (rays traced), `fov_sim_level`, `fov_sim_est_rel_error`, `crosstalk_fraction`
+//!   (share of the PSF energy that entered through a neighbouring lens), `ring` (neighbours modelled).
+//! - `flat`: `paraxial_focus_mm, marginal_focus_mm, corner_focus_mm, lsa_mm,
+//!   paraxial_focus_silicone_mm, marginal_focus_silicone_mm, detector_mm`, and `fov_sim_deg`
+//!   (what a rigid array keeps).
+//! - `psfs[]`: `kappa_t`, `angle_deg[]`, `power[]` (per cell area, see `optics::psf`).
+
+use serde::Serialize;
+
+use super::plot::{LinePlot, Series, Style};
+use crate::optics::sweep::Sweep;
+use crate::optics::FrontModel;
+
+#[derive(Debug, Clone, Serialize)]
+pub struct CurveRow {
+    pub kappa_t: f64,
+    pub f_des_over_t: f64,
+    pub f_act_over_t: f64,
+    pub f_act_eq15_over_t: f64,
+    pub fov_des_deg: f64,
+    pub fov_max_deg: f64,
+    pub fov_fix_deg: f64,
+    pub fov_sim_deg: f64,
+    pub fov_sim_other_deg: Option<f64>,
+    pub t_prime_over_t: f64,
+    pub r_prime_mm: f64,
+    pub fov_sim_rays: u64,
+    pub fov_sim_level: u32,
+    pub fov_sim_est_rel_error: f64,
+    pub crosstalk_fraction: f64,
+    pub ring: u32,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct FlatRow {
+    pub paraxial_focus_mm: f64,
+    pub marginal_focus_mm: f64,
+    pub corner_focus_mm: f64,
+    pub lsa_mm: f64,
+    pub paraxial_focus_silicone_mm: f64,
+    pub marginal_focus_silicone_mm: f64,
+    pub detector_mm: f64,
+    pub fov_sim_deg: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct PsfRow {
+    pub kappa_t: f64,
+    pub angle_deg: Vec<f64>,
+    pub power: Vec<f64>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct TraceReport {
+    pub spec_name: String,
+    pub model: String,
+    pub front: String,
+    pub scene_distance_mm: Option<f64>,
+    pub fov_energy: f64,
+    pub rel_tol: f64,
+    pub curves: Vec<CurveRow>,
+    pub flat: FlatRow,
+    pub psfs: Vec<PsfRow>,
+}
+
+pub fn front_name(f: FrontModel) -> &'static str {
+    match f {
+        FrontModel::Exact => "exact",
+        FrontModel::FittedSphere => "fitted-sphere",
+    }
+}
+
+impl TraceReport {
+    pub fn new(spec_name: &str, front: FrontModel, scene_distance_mm: Option<f64>, fov_energy: f64, rel_tol: f64, s: &Sweep) -> Self {
+        let deg = f64::to_degrees;
+        let curves = s
+            .curves
+            .iter()
+            .map(|p| CurveRow {
+                kappa_t: p.kappa_t,
+                f_des_over_t: p.f_des_over_t,
+                f_act_over_t: p.f_act_over_t,
+                f_act_eq15_over_t: p.f_act_eq15_over_t,
+                fov_des_deg: deg(p.fov_des),
+                fov_max_deg: deg(p.fov_max),
+                fov_fix_deg: deg(p.fov_fix),
+                fov_sim_deg: deg(p.sim.angle),
+                fov_sim_other_deg: p.sim_other.as_ref().map(|o| deg(o.angle)),
+                t_prime_over_t: p.t_prime_over_t,
+                r_prime_mm: p.r_prime,
+                fov_sim_rays: p.sim.rays_total,
+                fov_sim_level: p.sim.level,
+                fov_sim_est_rel_error: p.sim.est_rel_error,
+                crosstalk_fraction: p.sim.psf.crosstalk_fraction(),
+                ring: p.ring,
+            })
+            .collect();
+        let f = &s.flat;
+        let psfs = s
+            .curves
+            .iter()
+            .map(|p| PsfRow {
+                kappa_t: p.kappa_t,
+                angle_deg: p.sim.psf.coords.iter().map(|&c| if scene_distance_mm.is_some() { c } else { deg(c) }).collect(),
+                power: p.sim.psf.power.clone(),
+            })
+            .collect();
+        Self {
+            spec_name: spec_name.to_string(),
+            model: s.model.to_string(),
+            front: front_name(front).to_string(),
+            scene_distance_mm,
+            fov_energy,
+            rel_tol,
+            curves,
+            flat: FlatRow {
+                paraxial_focus_mm: f.paraxial_focus_mm,
+                marginal_focus_mm: f.marginal_focus_mm,
+                corner_focus_mm: f.corner_focus_mm,
+                lsa_mm: f.lsa_mm,
+                paraxial_focus_silicone_mm: f.paraxial_focus_silicone_mm,
+                marginal_focus_silicone_mm: f.marginal_focus_silicone_mm,
+                detector_mm: f.detector_mm,
+                fov_sim_deg: deg(s.fov_fix_sim),
+            },
+            psfs,
+        }
+    }
+
+    /// The paper's Figs 6 and 9 on our numbers: FOV_des, FOV_max, FOV_fix (closed form and traced
+    /// rigid lens) and FOV_sim against κT.
+    pub fn fov_plot(&self) -> LinePlot {
+        let x: Vec<f64> = self.curves.iter().map(|c| c.kappa_t).collect();
+        let col = |f: fn(&CurveRow) -> f64| self.curves.iter().map(f).collect::<Vec<f64>>();
+        let mut p = LinePlot::new(format!("Field of view vs curvature ({}, {} front)", self.spec_name, self.front), "κT", "FOV (deg)")
+            .with(Series::new("FOV_des = wκ", x.clone(), col(|c| c.fov_des_deg), Style::Solid))
+            .with(Series::new("FOV_max (limiting rays)", x.clone(), col(|c| c.fov_max_deg), Style::Dotted))
+            .with(Series::new("FOV_sim (traced, 85 %)", x.clone(), col(|c| c.fov_sim_deg), Style::LinePoints))
+            .with(Series::new("FOV_fix (rigid, closed)", x.clone(), col(|c| c.fov_fix_deg), Style::Dashed))
+            .with(Series::new("FOV_fix (rigid, traced)", x.clone(), vec![self.flat.fov_sim_deg; x.len()], Style::Dashed));
+        if self.curves.iter().any(|c| c.fov_sim_other_deg.is_some()) {
+            let other = if self.front == "exact" { "fitted sphere" } else { "exact front" };
+            p = p.with(Series::new(
+                format!("FOV_sim ({other})"),
+                x.clone(),
+                self.curves.iter().map(|c| c.fov_sim_other_deg.unwrap_or(c.fov_sim_deg)).collect(),
+                Style::Points,
+            ));
+        }
+        p
+    }
+
+    /// The paper's Fig 8: the object-side PSF of the centre lens per κT, each normalized to its peak.
+    pub fn psf_plot(&self) -> LinePlot {
+        let xl = if self.scene_distance_mm.is_some() { "scene arc s (mm)" } else { "scene angle ψ from o (deg)" };
+        let mut p = LinePlot::new("Object-side PSF of the centre lens (peak-normalized)", xl, "relative power");
+        for r in &self.psfs {
+            let peak = r.power.iter().cloned().fold(0.0, f64::max);
+            let y = r.power.iter().map(|v| if peak > 0.0 { v / peak } else { 0.0 }).collect();
+            p = p.with(Series::new(format!("κT = {}", r.kappa_t), r.angle_deg.clone(), y, Style::Solid));
+        }
+        p
+    }
+}

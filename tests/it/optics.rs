@@ -1,0 +1,261 @@
+//! Optics accuracy tests: the tracer against hand-derived formulas, series limits and conservation
+//! laws; FOV_sim against its own converged reference; κT domain errors. Expected values never come
+//! from the code under test. (The optiland cross-check is in `optics_optiland`.)
+
+use glam::{DVec2, DVec3};
+use proptest::prelude::*;
+
+use lensmold::geometry::cell::LensCell;
+use lensmold::mechanics::analytic::{r_prime_appendix_b, Analytic};
+use lensmold::mechanics::DeformationModel;
+use lensmold::optics::closed;
+use lensmold::optics::focus::{axis_crossing, flat_focus};
+use lensmold::optics::psf::{self, FovOptions, ScanAxis, Scene};
+use lensmold::optics::trace::refract;
+use lensmold::optics::{Aperture, Fate, FrontModel, LensSystem, OpticsError, Ray};
+
+const ETA: f64 = 1.41;
+
+fn proto() -> LensCell {
+    LensCell::new(7.0, 7.5, 23.0).unwrap()
+}
+fn air_holes() -> Aperture {
+    Aperture::new(2.0, 0.5, 1.0).unwrap()
+}
+fn flat() -> LensSystem {
+    LensSystem::flat(proto(), ETA, air_holes(), 1).unwrap()
+}
+fn bent(kappa_t: f64, front: FrontModel) -> LensSystem {
+    let d = Analytic.deform(&proto(), kappa_t / 23.0).unwrap();
+    LensSystem::deformed(proto(), ETA, air_holes(), &d, front, 1).unwrap()
+}
+
+/// Hand derivation for a ray parallel to the axis at height h on the sphere R, apex T, index η:
+/// incidence α = asin(h/R), refraction β = asin(h/(ηR)), so the ray turns by δ = α − β towards the
+/// axis from the hit point at height T − sag(h). Returns (hit z, δ).
+fn hand_refraction(h: f64, r: f64, t: f64, eta: f64) -> (f64, f64) {
+    let alpha = (h / r).asin();
+    let beta = (h / (eta * r)).asin();
+    (t - (r - (r * r - h * h).sqrt()), alpha - beta)
+}
+
+#[test]
+fn paraxial_limit_is_eq3() {
+    let sys = flat();
+    for h in [1e-3, 1e-4] {
+        let f = axis_crossing(&sys, h, 0.0, true).unwrap();
+        let eq3 = closed::focal_length(ETA, 7.5);
+        // Third-order spherical aberration: the deviation falls like h²; 1e-3 mm → ~1e-8 relative.
+        assert!((f - eq3).abs() / eq3 < 2e-7 * (h / 1e-3).powi(2) + 1e-12, "h {h}: {f} vs {eq3}");
+    }
+}
+
+#[test]
+fn exact_single_surface_refraction_matches_hand_formula() {
+    let sys = flat();
+    for i in 1..=35 {
+        let h = 0.1 * i as f64;
+        let (zh, delta) = hand_refraction(h, 7.5, 23.0, ETA);
+        let crossing_z = zh - h / delta.tan();
+        let got = axis_crossing(&sys, h, 0.0, true).unwrap();
+        assert!((got - (23.0 - crossing_z)).abs() < 1e-11, "h {h}: {got} vs {}", 23.0 - crossing_z);
+    }
+}
+
+#[test]
+fn flat_focus_figures_match_hand_derivation() {
+    let f = flat_focus(&flat()).unwrap();
+    // Paraxial: front focus 25.7927 in silicone, 2.7927 of it below the base, shrunk by 1/1.41 in air.
+    assert!((f.paraxial_focus_mm - (23.0 + (1.41 * 7.5 / 0.41 - 23.0) / 1.41)).abs() < 1e-12);
+    // Marginal ray h = w/2: meets the base at x_b, refracts into air (sin γ = η sin δ), crosses below.
+    let (zh, delta) = hand_refraction(3.5, 7.5, 23.0, ETA);
+    let xb = 3.5 - zh * delta.tan();
+    let gamma = (ETA * delta.sin()).asin();
+    let marginal = 23.0 + xb / gamma.tan();
+    assert!((f.marginal_focus_mm - marginal).abs() < 1e-11, "{} vs {marginal}", f.marginal_focus_mm);
+    assert!((f.marginal_focus_silicone_mm - (23.0 - (zh - 3.5 / delta.tan()))).abs() < 1e-11);
+    assert!((f.lsa_mm - (f.paraxial_focus_mm - marginal)).abs() < 1e-12);
+    // Corner ray h = w/√2 is meridional: the same hand formula in its own meridian.
+    let hc = 7.0 / 2f64.sqrt();
+    let (zc, dc) = hand_refraction(hc, 7.5, 23.0, ETA);
+    let xc = hc - zc * dc.tan();
+    let corner = if xc > 0.0 { 23.0 + xc / (ETA * dc.sin()).asin().tan() } else { 23.0 - (zc - hc / dc.tan()) };
+    assert!((f.corner_focus_mm - corner).abs() < 1e-10, "{} vs {corner}", f.corner_focus_mm);
+    // The note's claims, checked: focus lands on the diffuser (25 mm) within 0.02 mm with air holes,
+    // and the marginal focus is short by about a millimetre.
+    assert!((f.paraxial_focus_mm - 25.0).abs() < 0.02);
+    assert!(f.lsa_mm > 0.9 && f.lsa_mm < 1.2, "{}", f.lsa_mm);
+}
+
+#[test]
+fn every_ray_has_exactly_one_fate() {
+    // Rays over the centre cell at several angles: every one is accounted for by an absorber or the
+    // detector, none vanishes (no Missed/Escaped/BounceLimit/NoConvergence for light that enters the
+    // centre lens), and the fate counts add up to the launched rays.
+    for sys in [flat(), bent(0.085, FrontModel::FittedSphere), bent(-0.2, FrontModel::Exact)] {
+        let mut counts = std::collections::BTreeMap::new();
+        let n = 60;
+        for psi_deg in [-3.0f64, 0.0, 0.7, 5.0] {
+            let d = psf::plane_wave_dir(psi_deg.to_radians(), 0.2f64.to_radians());
+            for a in 0..n {
+                for b in 0..n {
+                    let x = -3.3 + 6.6 * (a as f64 + 0.5) / n as f64;
+                    let y = -3.3 + 6.6 * (b as f64 + 0.5) / n as f64;
+                    let o = sys.trace(Ray { origin: DVec3::new(x, y, sys.z_top() + 0.01), dir: d });
+                    *counts.entry(o.fate).or_insert(0u64) += 1;
+                }
+            }
+        }
+        let total: u64 = counts.values().sum();
+        assert_eq!(total, 4 * (n * n) as u64);
+        for f in [Fate::Missed, Fate::Escaped, Fate::BounceLimit, Fate::NoConvergence] {
+            assert!(!counts.contains_key(&f), "{f:?} in {counts:?}");
+        }
+        assert!(counts[&Fate::Detected] > 0 && counts[&Fate::AbsorbedSheet] > 0);
+    }
+}
+
+#[test]
+fn fast_path_agrees_with_general_tracer() {
+    let mut rng = lensmold::optics::rng::SplitMix64::new(7, 0);
+    for sys in [flat(), bent(0.085, FrontModel::FittedSphere), bent(-0.085, FrontModel::FittedSphere)] {
+        let mut agree = 0;
+        for _ in 0..20_000 {
+            let psi = (rng.next_f64() - 0.5) * 0.2;
+            let phi = (rng.next_f64() - 0.5) * 0.1;
+            let origin = DVec3::new((rng.next_f64() - 0.5) * 21.0, (rng.next_f64() - 0.5) * 21.0, sys.z_top() + 0.01);
+            let ray = Ray { origin, dir: psf::plane_wave_dir(psi, phi) };
+            let (a, b) = (sys.trace(ray), sys.trace_fast(ray));
+            assert_eq!((a.fate, a.cell, a.entry), (b.fate, b.cell, b.entry), "{ray:?}");
+            assert!((a.local - b.local).length() < 1e-9, "{:?} vs {:?}", a.local, b.local);
+            agree += 1;
+        }
+        assert_eq!(agree, 20_000);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, rng_algorithm: proptest::test_runner::RngAlgorithm::ChaCha, ..ProptestConfig::default() })]
+
+    /// Seeded random rays: the front hit lies on the sphere, and both refractions obey Snell in
+    /// vector form, n1 (d × n) = n2 (d' × n), to 1e-12.
+    #[test]
+    fn snell_holds_at_both_surfaces(x in -3.4f64..3.4, y in -3.4f64..3.4, psi in -0.3f64..0.3, phi in -0.3f64..0.3) {
+        let sys = flat();
+        let d = psf::plane_wave_dir(psi, phi);
+        let origin = DVec3::new(x, y, sys.z_top() + 0.01) - d * 0.0;
+        if let Some(p) = sys.trace_unclipped(Ray { origin, dir: d }) {
+            // The sphere of whichever cell the ray entered (flat: centres on the 7 mm grid).
+            let c = DVec3::new(7.0 * (p.front.x / 7.0).round(), 7.0 * (p.front.y / 7.0).round(), 23.0 - 7.5);
+            prop_assert!(((p.front - c).length() - 7.5).abs() < 1e-12);
+            let n = (p.front - c) / 7.5;
+            prop_assert!((d.cross(n) - ETA * p.in_lens.cross(n)).length() < 1e-12);
+            prop_assert!(p.base.z.abs() < 1e-12);
+            prop_assert!((ETA * p.in_lens.cross(DVec3::Z) - 1.0 * p.in_hole.cross(DVec3::Z)).length() < 1e-12);
+            prop_assert!((p.detector.z + 2.0).abs() < 1e-12);
+        }
+    }
+
+    /// The exact (mapped) front surface: the Newton hit is a point of the Rivlin image of the cast
+    /// front, and Snell holds there with the mapped surface's normal.
+    #[test]
+    fn exact_front_hits_the_mapped_surface(x in -3.0f64..3.0, y in -3.0f64..3.0, psi in -0.1f64..0.1, kt in -0.3f64..0.4) {
+        let d = Analytic.deform(&proto(), kt / 23.0).unwrap();
+        let sys = LensSystem::deformed(proto(), ETA, air_holes(), &d, FrontModel::Exact, 1).unwrap();
+        let dir = psf::plane_wave_dir(psi, 0.0);
+        if let Some(p) = sys.trace_unclipped(Ray { origin: DVec3::new(x, y, sys.z_top() + 0.01), dir }) {
+            // Rivlin's map keeps radial lines material: invert θ = κx by hand.
+            let kappa = kt / 23.0;
+            let xm = if kappa == 0.0 { p.front.x } else { (kappa * p.front.x).atan2(1.0 + kappa * p.front.z) / kappa };
+            // Only rays that entered the centre cell (material |x|, |y| <= w/2) are checked here.
+            prop_assume!(xm.abs() <= 3.5 && p.front.y.abs() <= 3.5);
+            let cell = proto();
+            let q = d.map.map(DVec2::new(xm, cell.front_z(xm, p.front.y)));
+            prop_assert!((q - DVec2::new(p.front.x, p.front.z)).length() < 1e-10);
+            // Normal by finite differences of the parametric surface.
+            let s = |u: f64, v: f64| { let m = d.map.map(DVec2::new(u, cell.front_z(u, v))); DVec3::new(m.x, v, m.y) };
+            let e = 1e-6;
+            let su = (s(xm + e, p.front.y) - s(xm - e, p.front.y)) / (2.0 * e);
+            let sv = (s(xm, p.front.y + e) - s(xm, p.front.y - e)) / (2.0 * e);
+            let n = su.cross(sv).normalize();
+            let n = if n.z < 0.0 { -n } else { n };
+            // Snell with the FD normal holds to the FD error (~1e-9).
+            prop_assert!((dir.cross(n) - ETA * p.in_lens.cross(n)).length() < 1e-8);
+        }
+    }
+}
+
+#[test]
+fn refract_handles_total_internal_reflection() {
+    let n = DVec3::Z;
+    // From silicone into air beyond the critical angle asin(1/1.41) = 45.2°: reflected.
+    let d = DVec3::new(50f64.to_radians().sin(), 0.0, -50f64.to_radians().cos());
+    assert!(refract(d, n, ETA, 1.0).is_none());
+    let d = DVec3::new(40f64.to_radians().sin(), 0.0, -40f64.to_radians().cos());
+    let t = refract(d, n, ETA, 1.0).unwrap();
+    assert!((t.x - ETA * 40f64.to_radians().sin()).abs() < 1e-15 && (t.length() - 1.0).abs() < 1e-15);
+}
+
+#[test]
+fn eq15_is_appendix_b_under_eq14() {
+    // With R = T(η − 1)/η, eq 15 must equal ηR'/((η − 1)T) with eq 13's R' (the mechanics home of eq 13).
+    let t = 23.0;
+    let r = closed::eq14_radius(ETA, t);
+    let cell = LensCell::new(7.0, r, t).unwrap();
+    let (a, b) = (3.5, cell.sag(3.5));
+    for kt in [-0.4, -0.085, -0.01, 0.001, 0.04, 0.085, 0.3] {
+        let rp = r_prime_appendix_b(&cell, kt / t);
+        let via13 = closed::focal_length(ETA, rp) / t;
+        let eq15 = closed::f_act_over_t_eq15(kt, a, b).unwrap();
+        assert!((via13 - eq15).abs() < 1e-13, "κT {kt}: {via13} vs {eq15}");
+    }
+    // The paper's prototype does not satisfy eq 14: its flat focal length is 25.79, not T = 23.
+    assert!((closed::focal_length(ETA, 7.5) / t - 1.0).abs() > 0.1);
+}
+
+#[test]
+fn kappa_t_beyond_the_fold_is_a_clear_error() {
+    assert!(matches!(closed::f_des_over_t(ETA, -0.5), Err(OpticsError::CurvatureOutOfRange { .. })));
+    let d = Analytic.deform(&proto(), -0.49 / 23.0).unwrap();
+    let mut bad = d.clone();
+    bad.kappa = -0.6 / 23.0;
+    let e = LensSystem::deformed(proto(), ETA, air_holes(), &bad, FrontModel::FittedSphere, 1).unwrap_err();
+    assert!(e.to_string().contains("κT = -0.6"), "{e}");
+    assert!(!e.to_string().ends_with('.'));
+    assert!(LensSystem::deformed(proto(), ETA, air_holes(), &d, FrontModel::Exact, 1).is_ok());
+    assert!(matches!(Aperture::new(2.0, 0.5, 0.5), Err(OpticsError::BadParameter { .. })));
+    assert!(matches!(LensSystem::flat(proto(), ETA, Aperture::new(2.0, 7.5, 1.0).unwrap(), 1), Err(OpticsError::HoleTooLarge { .. })));
+}
+
+#[test]
+fn psf_is_symmetric_and_crosstalk_is_blocked() {
+    // The flat lens is symmetric: P(ψ) = P(−ψ) up to sampling noise; across the bend likewise.
+    let sys = flat();
+    let coords: Vec<f64> = [-0.6f64, -0.3, 0.3, 0.6].iter().map(|d| d.to_radians()).collect();
+    for axis in [ScanAxis::Bending, ScanAxis::Cross] {
+        let p = psf::scan(&sys, Scene::Infinite, axis, &coords, 256, 3);
+        for (a, b) in [(0, 3), (1, 2)] {
+            let rel = (p.power[a] - p.power[b]).abs() / p.power[a].max(p.power[b]);
+            assert!(rel < 0.02, "{axis:?}: {} vs {}", p.power[a], p.power[b]);
+        }
+        assert_eq!(p.fates.total(), p.rays());
+    }
+    // Directly at a neighbour's axis direction nothing reaches the centre hole: the sheet blocks it.
+    let far = psf::scan(&sys, Scene::Infinite, ScanAxis::Bending, &[10f64.to_radians()], 256, 3);
+    assert_eq!(far.power[0], 0.0);
+}
+
+#[test]
+fn fov_sim_error_estimate_is_honest() {
+    // FOV_sim at 1e-2 must lie within 1e-2 of a reference computed at 1e-3 (finer levels, 4× rays per
+    // level): the estimator's claim is checked against more rays, not against itself.
+    let sys = flat();
+    let coarse = psf::fov_sim(&sys, &FovOptions { rel_tol: 1e-2, ..FovOptions::default() }).unwrap();
+    let fine = psf::fov_sim(&sys, &FovOptions { rel_tol: 2e-3, seed: 99, ..FovOptions::default() }).unwrap();
+    let rel = (coarse.width - fine.width).abs() / fine.width;
+    assert!(rel < 1e-2, "coarse {} fine {} rel {rel}", coarse.width, fine.width);
+    assert!(coarse.rays_total < fine.rays_total);
+    // Flat-state FOV of order one degree from the hole alone (the note's claim, checked).
+    let deg = fine.angle.to_degrees();
+    assert!(deg > 0.7 && deg < 1.4, "{deg}");
+}
