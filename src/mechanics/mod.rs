@@ -17,8 +17,13 @@ use std::sync::Arc;
 use crate::geometry::cell::LensCell;
 
 pub mod analytic;
+pub mod fem;
+pub mod material;
+pub mod slab;
 
 pub use analytic::{Analytic, RivlinFlexure};
+pub use fem::{BendingProblem, FemCell, FemOptions, FemStrip, Formulation};
+pub use material::NeoHookean;
 
 /// A plane-strain deformation of the cross-section: undeformed `(x, z)` → deformed `(X, Z)`.
 /// Defined at least on the undeformed cell cross-section `|x| <= w/2, 0 <= z <= T`.
@@ -53,6 +58,14 @@ pub enum MechanicsError {
     NonFiniteCurvature { kappa: f64 },
     #[error("{0}")]
     Solver(String),
+    #[error("invalid mechanics options: {0}")]
+    InvalidOptions(String),
+    #[error(transparent)]
+    Material(#[from] material::MaterialError),
+    #[error("fem setup failed: {0}")]
+    Setup(#[from] fem::SetupError),
+    #[error("fem solve did not reach κT = {kappa_t}: stopped at κT = {reached_kappa_t} after {halvings} step halvings ({reason})")]
+    Diverged { kappa_t: f64, reached_kappa_t: f64, halvings: usize, reason: String },
 }
 
 /// The curvature domain every model shares: finite, and `κT > −0.5` (beyond it the ideal slab's top

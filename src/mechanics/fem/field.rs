@@ -1,0 +1,169 @@
+//! The solved FEM displacement field as a [`PlaneMap`], in one lens's frame, and the fits of its
+//! deformed front profile.
+//!
+//! The map interpolates the Q9 solution with the element shape functions at the point's closed-form
+//! reference coordinates ([`Mesh::locate`]), then moves it into the lens frame: origin at the lens
+//! axis's foot on the bent base, `x` along the base tangent, `z` along the outward normal, which is the
+//! module frame of [`super::super`]. For a unit cell this frame is the global one.
+
+use glam::{DMat2, DVec2};
+use std::sync::Arc;
+
+use super::element::{shape, NODES};
+use super::mesh::Mesh;
+use crate::mechanics::PlaneMap;
+
+/// A lens's view of the solved field.
+#[derive(Debug, Clone)]
+pub struct FemField {
+    mesh: Arc<Mesh>,
+    x: Arc<Vec<DVec2>>,
+    /// Lens centre in mesh coordinates.
+    centre_x: f64,
+    /// Foot of the lens axis on the bent base and the base tangent there.
+    origin: DVec2,
+    tangent: DVec2,
+}
+
+impl FemField {
+    pub(crate) fn new(mesh: Arc<Mesh>, x: Arc<Vec<DVec2>>, centre_x: f64, origin: DVec2, tangent: DVec2) -> Self {
+        Self { mesh, x, centre_x, origin, tangent }
+    }
+
+    /// Deformed position and gradient in mesh (global) coordinates at undeformed mesh point `p`.
+    fn global(&self, p: DVec2) -> (DVec2, DMat2) {
+        let m = &*self.mesh;
+        let (e, xi, eta) = m.locate(p);
+        let conn = &m.elements[e];
+        let (n, dn) = shape(xi, eta);
+        let (mut pos, mut dxi, mut deta) = (DVec2::ZERO, DVec2::ZERO, DVec2::ZERO);
+        for a in 0..NODES {
+            let xa = self.x[conn[a]];
+            pos += xa * n[a];
+            dxi += xa * dn[a].x;
+            deta += xa * dn[a].y;
+        }
+        // undeformed map of this element: x = x0 + (ξ+1)Δx/2, z = S(η)·H(ξ)
+        let nex = m.xb.len() - 1;
+        let (ex, ez) = (e % nex, e / nex);
+        let dx = 0.5 * (m.xb[ex + 1] - m.xb[ex]);
+        let (s0, s1) = (m.sb[ez], m.sb[ez + 1]);
+        let s = s0 + 0.5 * (eta + 1.0) * (s1 - s0);
+        let (h, dh) = m.h_interp_d(ex, xi);
+        let jac = DMat2::from_cols(DVec2::new(dx, s * dh), DVec2::new(0.0, 0.5 * (s1 - s0) * h));
+        let f = DMat2::from_cols(dxi, deta) * jac.inverse();
+        (pos, f)
+    }
+
+    fn to_local(&self, v: DVec2) -> DVec2 {
+        let n = DVec2::new(-self.tangent.y, self.tangent.x);
+        DVec2::new(self.tangent.dot(v), n.dot(v))
+    }
+}
+
+impl PlaneMap for FemField {
+    fn map(&self, p: DVec2) -> DVec2 {
+        let (pos, _) = self.global(p + DVec2::X * self.centre_x);
+        self.to_local(pos - self.origin)
+    }
+
+    fn gradient(&self, p: DVec2) -> DMat2 {
+        let (_, f) = self.global(p + DVec2::X * self.centre_x);
+        DMat2::from_cols(self.to_local(f.x_axis), self.to_local(f.y_axis))
+    }
+}
+
+/// A circle fitted to a deformed front profile.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CircleFit {
+    pub centre: DVec2,
+    pub radius: f64,
+    /// Root-mean-square distance of the profile from the circle (mm).
+    pub rms: f64,
+}
+
+/// Least-squares circle through weighted points: minimises `Σ w (|p − c| − ρ)²` by Gauss–Newton from
+/// the algebraic (Kåsa) fit. Three unknowns; written out because a dependency for a 3×3 solve is not
+/// worth it. `None` for degenerate (collinear) input.
+pub fn fit_circle(points: &[(DVec2, f64)]) -> Option<CircleFit> {
+    let wsum: f64 = points.iter().map(|p| p.1).sum();
+    let mean = points.iter().fold(DVec2::ZERO, |a, p| a + p.0 * p.1) / wsum;
+    // Kåsa: |p − m|² = 2 c·(p − m) + k, linear in (c, k)
+    let mut a = [[0.0; 3]; 3];
+    let mut b = [0.0; 3];
+    for &(p, w) in points {
+        let d = p - mean;
+        let row = [2.0 * d.x, 2.0 * d.y, 1.0];
+        for r in 0..3 {
+            for s in 0..3 {
+                a[r][s] += w * row[r] * row[s];
+            }
+            b[r] += w * row[r] * d.length_squared();
+        }
+    }
+    let sol = solve3(a, b)?;
+    let mut c = DVec2::new(sol[0], sol[1]);
+    let mut rho = (sol[2] + c.length_squared()).sqrt();
+    for _ in 0..50 {
+        let mut a = [[0.0; 3]; 3];
+        let mut b = [0.0; 3];
+        for &(p, w) in points {
+            let d = p - mean - c;
+            let l = d.length();
+            let res = l - rho;
+            let jrow = [-d.x / l, -d.y / l, -1.0];
+            for r in 0..3 {
+                for s in 0..3 {
+                    a[r][s] += w * jrow[r] * jrow[s];
+                }
+                b[r] -= w * jrow[r] * res;
+            }
+        }
+        let step = solve3(a, b)?;
+        c += DVec2::new(step[0], step[1]);
+        rho += step[2];
+        if step.iter().fold(0.0f64, |m, v| m.max(v.abs())) < 1e-14 * rho {
+            break;
+        }
+    }
+    let rms = (points.iter().map(|&(p, w)| w * ((p - mean - c).length() - rho).powi(2)).sum::<f64>() / wsum).sqrt();
+    (rho.is_finite() && rho > 0.0).then_some(CircleFit { centre: c + mean, radius: rho, rms })
+}
+
+fn solve3(mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> Option<[f64; 3]> {
+    for k in 0..3 {
+        let p = (k..3).max_by(|&i, &j| a[i][k].abs().total_cmp(&a[j][k].abs()))?;
+        a.swap(k, p);
+        b.swap(k, p);
+        if !(a[k][k].abs() > 0.0) {
+            return None;
+        }
+        for i in k + 1..3 {
+            let f = a[i][k] / a[k][k];
+            for j in k..3 {
+                a[i][j] -= f * a[k][j];
+            }
+            b[i] -= f * b[k];
+        }
+    }
+    let mut x = [0.0; 3];
+    for k in (0..3).rev() {
+        x[k] = (b[k] - (k + 1..3).map(|j| a[k][j] * x[j]).sum::<f64>()) / a[k][k];
+    }
+    x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn circle_fit_recovers_an_exact_arc() {
+        let (c, r) = (DVec2::new(0.3, -7.1), 8.7);
+        let pts: Vec<_> = (0..21).map(|k| (c + r * DVec2::from_angle(1.2 + 0.03 * k as f64), 1.0)).collect();
+        let f = fit_circle(&pts).unwrap();
+        assert!((f.radius - r).abs() < 1e-10 && (f.centre - c).length() < 1e-10 && f.rms < 1e-10);
+        let line: Vec<_> = (0..5).map(|k| (DVec2::new(k as f64, 2.0 * k as f64), 1.0)).collect();
+        assert!(fit_circle(&line).is_none_or(|f| f.radius > 1e6));
+    }
+}
