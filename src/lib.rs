@@ -5,4 +5,5 @@
 
 pub mod export;
 pub mod geometry;
+pub mod spec;
 pub mod mechanics;

@@ -1,0 +1,318 @@
+//! The lens-array spec: TOML in, a validated [`Spec`] out.
+//!
+//! Parsing never stops at the first mistake: every problem is collected with its dotted key, the
+//! value, the constraint and the fix ([`SpecError::Invalid`]). A `Spec` that exists is buildable:
+//! downstream code never re-checks these invariants.
+
+mod read;
+
+pub use read::Problem;
+use read::{fmt_num, Reader, SectionKeys};
+use serde::Serialize;
+
+use crate::geometry::cell::LensCell;
+
+/// The paper's prototype, embedded so `lensmold build` works with no arguments.
+pub const DEFAULT_SPEC_TOML: &str = include_str!("../../templates/sims2016.toml");
+
+/// Largest number of lenses one build accepts (the B-rep, STEP and meshes grow linearly with it).
+pub const MAX_CELLS: u64 = 100_000;
+/// Largest number of triangles (lens array + mold) one build accepts: ~2.4 GB of mesh in memory.
+pub const MAX_TRIANGLES: u64 = 40_000_000;
+
+/// Why a spec was rejected.
+#[derive(Debug, thiserror::Error)]
+pub enum SpecError {
+    #[error("spec is not valid TOML: {0}")]
+    Toml(#[from] toml::de::Error),
+    #[error("{}", list(.0))]
+    Invalid(Vec<Problem>),
+}
+
+fn list(problems: &[Problem]) -> String {
+    let mut s = format!("spec has {} problem{}:", problems.len(), if problems.len() == 1 { "" } else { "s" });
+    for p in problems {
+        s.push_str("\n  ");
+        s.push_str(&p.to_string());
+    }
+    s
+}
+
+/// `[array]`: the lens grid. Rows run along y, columns along x.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ArraySpec {
+    pub rows: u32,
+    pub cols: u32,
+    pub pitch: f64,
+    pub lens_radius: f64,
+    pub thickness: f64,
+}
+
+/// `[material]`: the cast silicone.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MaterialSpec {
+    pub name: String,
+    pub refractive_index: f64,
+    pub poisson_ratio: f64,
+    pub shore_a: f64,
+    /// Linear cure shrinkage as a fraction (0.02 = 2 %).
+    pub linear_shrinkage: f64,
+}
+
+/// `[aperture]`: the sheet with one hole under each lens.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ApertureSpec {
+    pub sheet_thickness: f64,
+    pub hole_diameter: f64,
+    /// Refractive index of the hole's medium (1 = air).
+    pub fill_index: f64,
+    /// Laser kerf: cut paths are drawn at `hole_diameter - kerf`.
+    pub kerf: f64,
+}
+
+/// `[mold]`: the machined aluminium negative.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MoldSpec {
+    /// ± form deviation of the cavity (mm).
+    pub tolerance: f64,
+    pub wall: f64,
+    pub floor: f64,
+    pub pour_margin: f64,
+}
+
+/// `[mesh]`: tessellation accuracy of the STL/glB outputs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MeshSpec {
+    /// Largest distance of any point of any triangle from the exact surface (mm).
+    pub max_deviation: f64,
+}
+
+/// A validated lens-array spec. Fields are private: a `Spec` can only come from [`Spec::from_toml`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Spec {
+    name: String,
+    array: ArraySpec,
+    material: MaterialSpec,
+    aperture: ApertureSpec,
+    mold: MoldSpec,
+    mesh: MeshSpec,
+}
+
+const SECTIONS: &[SectionKeys] = &[
+    SectionKeys { name: "", keys: &["name"] },
+    SectionKeys { name: "array", keys: &["rows", "cols", "pitch", "lens_radius", "thickness"] },
+    SectionKeys {
+        name: "material",
+        keys: &["name", "refractive_index", "poisson_ratio", "shore_a", "linear_shrinkage"],
+    },
+    SectionKeys { name: "aperture", keys: &["sheet_thickness", "hole_diameter", "fill_index", "kerf"] },
+    SectionKeys { name: "mold", keys: &["tolerance", "wall", "floor", "pour_margin"] },
+    SectionKeys { name: "mesh", keys: &["max_deviation"] },
+];
+
+fn positive(r: &mut Reader, section: &str, key: &str, v: f64, what: &str) {
+    r.check(section, key, v, v.is_finite() && v > 0.0, format!("must be a finite length > 0 mm ({what})"));
+}
+
+impl Spec {
+    /// The embedded default spec (the paper's prototype).
+    pub fn default_spec() -> Self {
+        Self::from_toml(DEFAULT_SPEC_TOML).expect("the embedded default spec is valid (tested)")
+    }
+
+    /// Parse and validate; every problem is reported at once.
+    pub fn from_toml(text: &str) -> Result<Self, SpecError> {
+        let root: toml::Table = toml::from_str(text)?;
+        let mut r = Reader::new(&root, SECTIONS);
+
+        let name = r.string_or("", "name", "lens-array");
+        if name.is_empty()
+            || name.len() > 64
+            || !name.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
+            || name.starts_with('.')
+        {
+            r.problem("name", Some(format!("{name:?}")), "must be 1-64 characters of A-Z a-z 0-9 - _ . (it names the output folder), not starting with a dot");
+        }
+
+        if !r.has_section("array") {
+            r.problem("array", None, "the [array] section is required: add rows, cols, pitch, lens_radius and thickness (see `lensmold spec`)");
+        }
+        let a = "array";
+        let array = ArraySpec {
+            rows: r.req_count(a, "rows", "lenses along y"),
+            cols: r.req_count(a, "cols", "lenses along x"),
+            pitch: r.req_f64(a, "pitch", "lens spacing w in mm"),
+            lens_radius: r.req_f64(a, "lens_radius", "front sphere radius R in mm"),
+            thickness: r.req_f64(a, "thickness", "apex-to-base thickness T in mm"),
+        };
+        positive(&mut r, a, "pitch", array.pitch, "the lens spacing");
+        positive(&mut r, a, "lens_radius", array.lens_radius, "the front sphere radius");
+        positive(&mut r, a, "thickness", array.thickness, "apex to base");
+        let cells = array.rows as u64 * array.cols as u64;
+        if cells > MAX_CELLS {
+            r.problem(
+                "array.rows",
+                Some(format!("{} (x cols {} = {cells} lenses)", array.rows, array.cols)),
+                format!("the array is too large to build in memory: at most {MAX_CELLS} lenses; reduce array.rows or array.cols"),
+            );
+        }
+        let geometric = [array.pitch, array.lens_radius, array.thickness].iter().all(|v| v.is_finite() && *v > 0.0);
+        if geometric {
+            let half_diag = array.pitch * std::f64::consts::FRAC_1_SQRT_2;
+            r.check(
+                a,
+                "lens_radius",
+                array.lens_radius,
+                array.lens_radius > half_diag,
+                format!(
+                    "is not larger than the cell half-diagonal {} mm (pitch/√2): the sphere must cover its square cell; increase array.lens_radius or decrease array.pitch",
+                    fmt_num(half_diag)
+                ),
+            );
+            if array.lens_radius > half_diag {
+                let sag = array.lens_radius - (array.lens_radius.powi(2) - half_diag * half_diag).sqrt();
+                r.check(
+                    a,
+                    "thickness",
+                    array.thickness,
+                    array.thickness > sag,
+                    format!(
+                        "is not larger than the corner sag {} mm: the cell corners would have no material; increase array.thickness",
+                        fmt_num(sag)
+                    ),
+                );
+            }
+        }
+
+        let m = "material";
+        let material = MaterialSpec {
+            name: r.string_or(m, "name", "Momentive Silopren LSR 7005"),
+            refractive_index: r.f64_or(m, "refractive_index", 1.41),
+            poisson_ratio: r.f64_or(m, "poisson_ratio", 0.49),
+            shore_a: r.f64_or(m, "shore_a", 5.0),
+            linear_shrinkage: r.f64_or(m, "linear_shrinkage", 0.0),
+        };
+        let n = material.refractive_index;
+        r.check(m, "refractive_index", n, n.is_finite() && n > 1.0 && n < 5.0, "must be a refractive index in (1, 5): a lens needs an index above air's 1.0 (silicones are 1.40-1.43)");
+        let nu = material.poisson_ratio;
+        r.check(m, "poisson_ratio", nu, nu.is_finite() && nu > -1.0 && nu < 0.5, "must lie in (-1, 0.5), the range of a stable isotropic solid (use 0.49-0.4999 for silicone)");
+        let sh = material.shore_a;
+        r.check(m, "shore_a", sh, sh.is_finite() && (0.0..=100.0).contains(&sh), "must be a Shore A hardness in [0, 100]");
+        let s = material.linear_shrinkage;
+        r.check(m, "linear_shrinkage", s, s.is_finite() && (0.0..0.1).contains(&s), "must be a fraction in [0, 0.1) (0.02 = 2 %); take it from the silicone's datasheet");
+
+        let p = "aperture";
+        let aperture = ApertureSpec {
+            sheet_thickness: r.f64_or(p, "sheet_thickness", 2.0),
+            hole_diameter: r.f64_or(p, "hole_diameter", 0.5),
+            fill_index: r.f64_or(p, "fill_index", 1.0),
+            kerf: r.f64_or(p, "kerf", 0.0),
+        };
+        positive(&mut r, p, "sheet_thickness", aperture.sheet_thickness, "the aperture sheet");
+        positive(&mut r, p, "hole_diameter", aperture.hole_diameter, "one hole per lens");
+        if aperture.hole_diameter.is_finite() && array.pitch.is_finite() {
+            r.check(p, "hole_diameter", aperture.hole_diameter, aperture.hole_diameter < array.pitch, format!("must be smaller than array.pitch = {} mm or neighbouring holes merge; reduce aperture.hole_diameter", fmt_num(array.pitch)));
+        }
+        let fi = aperture.fill_index;
+        r.check(p, "fill_index", fi, fi.is_finite() && (1.0..5.0).contains(&fi), "must be a refractive index in [1, 5) (1.0 = air-filled holes)");
+        let k = aperture.kerf;
+        r.check(p, "kerf", k, k.is_finite() && k >= 0.0, "must be a finite width >= 0 mm");
+        if k.is_finite() && k > 0.0 && aperture.hole_diameter.is_finite() {
+            r.check(p, "kerf", k, k < aperture.hole_diameter, format!("must be smaller than aperture.hole_diameter = {} mm (the cut path would vanish); check the laser's kerf", fmt_num(aperture.hole_diameter)));
+        }
+
+        let o = "mold";
+        let mold = MoldSpec {
+            tolerance: r.f64_or(o, "tolerance", 0.05),
+            wall: r.f64_or(o, "wall", 15.0),
+            floor: r.f64_or(o, "floor", 10.0),
+            pour_margin: r.f64_or(o, "pour_margin", 3.0),
+        };
+        positive(&mut r, o, "tolerance", mold.tolerance, "the ± form deviation of the cavity");
+        positive(&mut r, o, "wall", mold.wall, "aluminium around the pocket");
+        positive(&mut r, o, "floor", mold.floor, "aluminium under the dimples");
+        positive(&mut r, o, "pour_margin", mold.pour_margin, "pocket depth above the fill line");
+
+        let default_dev = if mold.tolerance.is_finite() && mold.tolerance > 0.0 { mold.tolerance / 10.0 } else { 0.005 };
+        let mesh = MeshSpec { max_deviation: r.f64_or("mesh", "max_deviation", default_dev) };
+        let dev = mesh.max_deviation;
+        positive(&mut r, "mesh", "max_deviation", dev, "the largest triangle-to-surface distance");
+        if dev.is_finite() && dev > 0.0 && mold.tolerance.is_finite() && mold.tolerance > 0.0 {
+            r.check("mesh", "max_deviation", dev, dev <= mold.tolerance, format!("must not exceed mold.tolerance = {} mm or the STL itself is out of tolerance; reduce mesh.max_deviation", fmt_num(mold.tolerance)));
+        }
+        if r.problems.is_empty() {
+            let cell = LensCell::new(array.pitch, array.lens_radius, array.thickness)
+                .expect("cell invariants were checked above");
+            let tris = 2 * cells * cell.triangles_per_cell(dev);
+            if tris > MAX_TRIANGLES {
+                r.problem(
+                    "mesh.max_deviation",
+                    Some(fmt_num(dev)),
+                    format!(
+                        "needs about {tris} triangles, more than the {MAX_TRIANGLES} one build holds in memory; increase mesh.max_deviation or build fewer lenses"
+                    ),
+                );
+            }
+        }
+
+        if r.problems.is_empty() {
+            Ok(Self { name, array, material, aperture, mold, mesh })
+        } else {
+            Err(SpecError::Invalid(r.problems))
+        }
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    pub fn array(&self) -> &ArraySpec {
+        &self.array
+    }
+    pub fn material(&self) -> &MaterialSpec {
+        &self.material
+    }
+    pub fn aperture(&self) -> &ApertureSpec {
+        &self.aperture
+    }
+    pub fn mold(&self) -> &MoldSpec {
+        &self.mold
+    }
+    pub fn mesh(&self) -> &MeshSpec {
+        &self.mesh
+    }
+    /// The cured lens cell (the part's dimensions, after shrinkage).
+    pub fn cell(&self) -> LensCell {
+        LensCell::new(self.array.pitch, self.array.lens_radius, self.array.thickness)
+            .expect("validated in from_toml")
+    }
+    /// Linear factor applied to the cavity so the part shrinks to the spec's size: `1/(1 − s)`.
+    pub fn cavity_scale(&self) -> f64 {
+        1.0 / (1.0 - self.material.linear_shrinkage)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_spec_is_the_papers_prototype() {
+        let s = Spec::default_spec();
+        assert_eq!((s.array().rows, s.array().cols), (33, 33));
+        assert_eq!((s.array().pitch, s.array().lens_radius, s.array().thickness), (7.0, 7.5, 23.0));
+        assert_eq!(s.material().refractive_index, 1.41);
+        assert_eq!(s.material().poisson_ratio, 0.49);
+        assert_eq!(s.material().shore_a, 5.0);
+        assert_eq!((s.aperture().sheet_thickness, s.aperture().hole_diameter), (2.0, 0.5));
+        assert_eq!(s.mold().tolerance, 0.05);
+        assert_eq!(s.mesh().max_deviation, 0.005);
+    }
+
+    #[test]
+    fn only_array_is_required_and_defaults_follow_the_paper() {
+        let s = Spec::from_toml("[array]\nrows = 2\ncols = 3\npitch = 7\nlens_radius = 7.5\nthickness = 23\n").unwrap();
+        assert_eq!(s.material().refractive_index, 1.41);
+        assert_eq!(s.aperture().fill_index, 1.0);
+        assert_eq!(s.mesh().max_deviation, s.mold().tolerance / 10.0);
+    }
+}
