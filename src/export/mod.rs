@@ -1,1 +1,3 @@
 //! Exporters: one file per format, each a pure, deterministic writer into `impl Write`.
+pub mod step;
+pub mod stl;
