@@ -1,0 +1,234 @@
+//! `lensmold build [SPEC] [-o DIR]`: the main job. Spec → exact B-reps → STEP, STL, glB and a
+//! `build.json` manifest, all written atomically into one folder.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use anyhow::Context;
+use serde::Serialize;
+use sha2::{Digest, Sha256};
+
+use super::progress::Stages;
+use super::{CliError, SpecInput};
+use crate::export::step::{write_step, StepMeta};
+use crate::export::stl::write_stl;
+use crate::geometry::array::{self, MoldLevels};
+use crate::geometry::brep::Solid;
+use crate::geometry::tessellate::{self, Tessellation};
+use crate::spec::Spec;
+
+#[derive(Debug, clap::Args)]
+pub struct BuildArgs {
+    #[command(flatten)]
+    pub input: SpecInput,
+    /// Output folder [default: output/<spec name>]
+    #[arg(long, short)]
+    pub out: Option<PathBuf>,
+}
+
+/// One written file, as listed in `build.json`.
+#[derive(Debug, Serialize)]
+pub struct FileEntry {
+    pub name: String,
+    pub bytes: u64,
+    pub sha256: String,
+}
+
+/// Per-part figures in `build.json`.
+#[derive(Debug, Serialize)]
+pub struct PartReport {
+    /// Analytic volume (closed form + Gauss–Legendre), independent of the mesh.
+    pub volume_mm3: f64,
+    pub faces: usize,
+    pub spherical_faces: usize,
+    pub edges: usize,
+    pub triangles: usize,
+    /// Grid divisions per cell side chosen to meet `mesh.max_deviation`.
+    pub mesh_divisions_per_cell: u32,
+    /// Measured largest distance of any triangle point from the exact surface (f32 coordinates).
+    pub measured_max_deviation_mm: f64,
+    /// Volume enclosed by the mesh (always below the exact lens volume: chords cut inside).
+    pub mesh_volume_mm3: f64,
+    pub bounds_min: [f64; 3],
+    pub bounds_max: [f64; 3],
+}
+
+#[derive(Debug, Serialize)]
+struct Manifest<'a> {
+    lensmold_version: &'static str,
+    spec: &'a Spec,
+    files: Vec<FileEntry>,
+    lens_array: PartReport,
+    mold: PartReport,
+    mold_levels: MoldLevels,
+    tessellator: &'static str,
+    /// Wall-clock per stage (ms): the only run-dependent content of any output.
+    timings_ms: Vec<(String, f64)>,
+}
+
+fn part_report(solid: &Solid, volume: f64, t: &Tessellation) -> PartReport {
+    let (lo, hi) = t.mesh.bounds().unwrap_or_default();
+    PartReport {
+        volume_mm3: volume,
+        faces: solid.faces.len(),
+        spherical_faces: solid.sphere_faces(),
+        edges: solid.edges.len(),
+        triangles: t.mesh.triangles.len(),
+        mesh_divisions_per_cell: t.divisions,
+        measured_max_deviation_mm: t.measured_deviation,
+        mesh_volume_mm3: t.mesh.volume(),
+        bounds_min: lo.to_array(),
+        bounds_max: hi.to_array(),
+    }
+}
+
+/// STEP header time stamp: `SOURCE_DATE_EPOCH` if set (reproducible-builds convention), else the epoch,
+/// so the same spec always gives the same bytes.
+fn timestamp() -> String {
+    let secs: i64 = std::env::var("SOURCE_DATE_EPOCH").ok().and_then(|s| s.trim().parse().ok()).unwrap_or(0);
+    let days = secs.div_euclid(86_400);
+    let rem = secs.rem_euclid(86_400);
+    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}", rem / 3600, rem % 3600 / 60, rem % 60)
+}
+
+fn encode(f: impl FnOnce(&mut Vec<u8>) -> std::io::Result<()>) -> Vec<u8> {
+    let mut buf = Vec::new();
+    f(&mut buf).expect("writing into memory cannot fail");
+    buf
+}
+
+fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+}
+
+pub fn run(args: &BuildArgs, quiet: bool) -> Result<(), CliError> {
+    let spec = args.input.load()?;
+    let dir = args.out.clone().unwrap_or_else(|| Path::new("output").join(spec.name()));
+    let mut st = Stages::new(quiet);
+    let result = build(&spec, &dir, &mut st);
+    st.finish();
+    let summary = result?;
+    println!("{summary}");
+    Ok(())
+}
+
+/// Build everything for `spec` into `dir`; returns the stdout summary.
+pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String> {
+    let (lens, mold) = st.stage("building exact B-reps", || {
+        rayon::join(|| array::lens_array_solid(spec), || array::mold_solid(spec))
+    });
+    // The builders are exact by construction; a failed self-check is a bug, reported, not a panic.
+    let tol = 1e-9 * (1.0 + spec.array().pitch * spec.array().rows.max(spec.array().cols) as f64);
+    lens.check(tol).context("lens array B-rep self-check (a lensmold bug: please report it)")?;
+    mold.check(tol).context("mold B-rep self-check (a lensmold bug: please report it)")?;
+
+    let dev = spec.mesh().max_deviation;
+    let (lens_mesh, mold_mesh) = st.stage("tessellating", || {
+        rayon::join(|| tessellate::lens_array_mesh(spec, dev), || tessellate::mold_mesh(spec, dev))
+    });
+    let (lens_mesh, mold_mesh) = (lens_mesh.context("tessellating the lens array")?, mold_mesh.context("tessellating the mold")?);
+
+    let ts = timestamp();
+    let name = spec.name();
+    let lens_name = format!("{name} lens array");
+    let mold_name = format!("{name} mold");
+    let encoded: Vec<(&str, Vec<u8>)> = st.stage("encoding STEP and STL", || {
+        let jobs: Vec<(&str, Box<dyn Fn() -> Vec<u8> + Sync>)> = vec![
+            (
+                "lens-array.step",
+                Box::new(|| encode(|w| write_step(&lens, &StepMeta { name: "lens-array", description: &lens_name, timestamp: &ts }, w))),
+            ),
+            ("mold.step", Box::new(|| encode(|w| write_step(&mold, &StepMeta { name: "mold", description: &mold_name, timestamp: &ts }, w)))),
+            ("lens-array.stl", Box::new(|| encode(|w| write_stl(&lens_mesh.mesh, w)))),
+            ("mold.stl", Box::new(|| encode(|w| write_stl(&mold_mesh.mesh, w)))),
+        ];
+        use rayon::prelude::*;
+        jobs.par_iter().map(|(n, f)| (*n, f())).collect()
+    });
+    let files: Vec<FileEntry> = st.stage("hashing", || {
+        use rayon::prelude::*;
+        encoded
+            .par_iter()
+            .map(|(n, b)| FileEntry { name: n.to_string(), bytes: b.len() as u64, sha256: sha256_hex(b) })
+            .collect()
+    });
+
+    let lens_report = part_report(&lens, array::lens_array_volume(spec), &lens_mesh);
+    let mold_report = part_report(&mold, array::mold_volume(spec), &mold_mesh);
+    let summary = format!(
+        "built {name} into {}\n  lens array: {} spherical faces, volume {:.3} mm³, {} triangles (max deviation {:.4} mm)\n  mold:       block {:.1} x {:.1} x {:.1} mm, cavity scale {:.5}, volume {:.1} mm³, {} triangles (max deviation {:.4} mm)",
+        dir.display(),
+        lens_report.spherical_faces,
+        lens_report.volume_mm3,
+        lens_report.triangles,
+        lens_report.measured_max_deviation_mm,
+        array::mold_levels(spec).block[0],
+        array::mold_levels(spec).block[1],
+        array::mold_levels(spec).block[2],
+        array::mold_levels(spec).cavity_scale,
+        mold_report.volume_mm3,
+        mold_report.triangles,
+        mold_report.measured_max_deviation_mm,
+    );
+    let mut timings: Vec<(String, f64)> = st.timings.iter().map(|(n, d)| (n.clone(), ms(*d))).collect();
+    let t_write = std::time::Instant::now();
+    std::fs::create_dir_all(dir).with_context(|| format!("creating output folder {}", dir.display()))?;
+    let mut all: Vec<(String, Vec<u8>)> = encoded.into_iter().map(|(n, b)| (n.to_string(), b)).collect();
+    // The manifest's timings include everything but its own write, so it is produced last.
+    timings.push(("writing files".into(), ms(t_write.elapsed())));
+    timings.push(("total".into(), ms(st.total())));
+    let manifest = Manifest {
+        lensmold_version: env!("CARGO_PKG_VERSION"),
+        spec,
+        files,
+        lens_array: lens_report,
+        mold: mold_report,
+        mold_levels: array::mold_levels(spec),
+        tessellator: "structured meridian-angle grid per cell, exact per-triangle deviation",
+        timings_ms: timings,
+    };
+    let json = serde_json::to_vec_pretty(&manifest).context("serialising build.json")?;
+    all.push(("build.json".into(), json));
+    commit_files(dir, &all)?;
+    Ok(summary)
+}
+
+fn ms(d: Duration) -> f64 {
+    (d.as_secs_f64() * 1e6).round() / 1e3
+}
+
+/// Write every file to a temporary sibling first, then rename them all into place, so a failed or
+/// interrupted build leaves the previous outputs intact.
+fn commit_files(dir: &Path, files: &[(String, Vec<u8>)]) -> anyhow::Result<()> {
+    use std::io::Write;
+    let mut temps = Vec::with_capacity(files.len());
+    for (name, bytes) in files {
+        let mut t = tempfile::Builder::new()
+            .prefix(&format!(".{name}."))
+            .tempfile_in(dir)
+            .with_context(|| format!("creating a temporary file in {}", dir.display()))?;
+        t.write_all(bytes).with_context(|| format!("writing {}", dir.join(name).display()))?;
+        #[cfg(unix)]
+        {
+            // tempfile creates 0600; outputs are ordinary shared files.
+            use std::os::unix::fs::PermissionsExt;
+            let _ = t.as_file().set_permissions(std::fs::Permissions::from_mode(0o644));
+        }
+        t.as_file().sync_all().with_context(|| format!("syncing {}", dir.join(name).display()))?;
+        temps.push((t, dir.join(name)));
+    }
+    for (t, path) in temps {
+        t.persist(&path).with_context(|| format!("renaming into {}", path.display()))?;
+    }
+    Ok(())
+}

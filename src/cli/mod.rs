@@ -1,0 +1,107 @@
+//! Command-line interface: one module per subcommand. Only this module opens files.
+//!
+//! Exit codes: 0 success; 1 a check ran and failed; 2 an error (bad spec, bad arguments, IO).
+
+pub mod build;
+pub mod progress;
+pub mod spec;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use crate::spec::{Spec, SpecError};
+
+/// Mold-and-fabrication CAD generator for the deformable lens arrays of flexible sheet cameras.
+///
+/// Exit codes: 0 success, 1 a check ran and failed, 2 error (invalid spec, bad arguments, IO).
+#[derive(Debug, Parser)]
+#[command(name = "lensmold", version, about, long_about = None)]
+pub struct Cli {
+    /// Hide progress output on stderr (it is also hidden when stderr is not a terminal).
+    #[arg(long, short, global = true)]
+    pub quiet: bool,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Build the mold and lens array (STEP, STL, glB) and build.json into an output folder.
+    Build(build::BuildArgs),
+    /// Print the default spec (the paper's prototype), a starting point: `lensmold spec > mine.toml`.
+    Spec(spec::SpecArgs),
+}
+
+/// The spec argument shared by subcommands: a TOML file, `-` for stdin, or nothing for the
+/// embedded default (the paper's 33x33 prototype).
+#[derive(Debug, Clone, clap::Args)]
+pub struct SpecInput {
+    /// Spec file (TOML); `-` reads stdin; omitted: the embedded default spec (`lensmold spec`).
+    pub spec: Option<PathBuf>,
+}
+
+/// A failure the CLI reports; the variant picks the exit code.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// Invalid input: exit code 2.
+    #[error("{0:#}")]
+    Usage(anyhow::Error),
+    /// A check ran and failed: exit code 1.
+    #[error("{0}")]
+    CheckFailed(String),
+}
+
+impl From<anyhow::Error> for CliError {
+    fn from(e: anyhow::Error) -> Self {
+        CliError::Usage(e)
+    }
+}
+
+impl SpecInput {
+    /// Read and validate the spec; errors name the file.
+    pub fn load(&self) -> anyhow::Result<Spec> {
+        use anyhow::Context;
+        let (label, text) = match &self.spec {
+            None => return Ok(Spec::default_spec()),
+            Some(p) if p.as_os_str() == "-" => {
+                let mut s = String::new();
+                std::io::Read::read_to_string(&mut std::io::stdin(), &mut s).context("reading the spec from stdin")?;
+                ("<stdin>".to_string(), s)
+            }
+            Some(p) => {
+                let s = std::fs::read_to_string(p).with_context(|| format!("reading spec {}", p.display()))?;
+                (p.display().to_string(), s)
+            }
+        };
+        Spec::from_toml(&text).map_err(|e: SpecError| anyhow::anyhow!(e)).with_context(|| format!("in {label}"))
+    }
+}
+
+/// Entry point used by `main`: parse, run, print errors as `error: …`, return the exit code.
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    let result = match cli.command {
+        Command::Build(args) => build::run(&args, cli.quiet),
+        Command::Spec(args) => spec::run(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(CliError::Usage(e)) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+        Err(CliError::CheckFailed(msg)) => {
+            eprintln!("check failed: {msg}");
+            ExitCode::from(1)
+        }
+    }
+}
