@@ -1,0 +1,9 @@
+//! The single integration test binary (one link step instead of one per file): every topic is a module.
+//!
+//! `tests/run` is the way to run these: it installs the interop validators (OpenCASCADE, trimesh,
+//! the Khronos glTF validator) that `interop` drives, then runs `cargo test --release`.
+//! Add a topic as `mod <topic>;` on its own line, kept sorted, so parallel branches merge cleanly.
+
+mod checkers;
+mod cli_util;
+mod interop;
