@@ -5,5 +5,7 @@
 //! Add a topic as `mod <topic>;` on its own line, kept sorted, so parallel branches merge cleanly.
 
 mod checkers;
+mod cli;
 mod cli_util;
 mod interop;
+mod spec;
