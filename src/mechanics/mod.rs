@@ -10,6 +10,8 @@
 //!
 //! Every model implements [`DeformationModel`] and returns a [`DeformedCell`], which is all the
 //! optics needs: the fitted front sphere and the full plane map.
+#![allow(clippy::needless_range_loop, reason = "index loops mirror the tensor index notation of the numerics")]
+#![allow(clippy::neg_cmp_op_on_partial_ord, reason = "`!(x > 0.0)` is meant to be true for NaN")]
 
 use glam::{DMat2, DVec2};
 use std::sync::Arc;

@@ -98,7 +98,9 @@ pub fn solve_slab(m: &NeoHookean, thickness: f64, kappa: f64, steps: usize) -> R
         if !(ds > 0.0 && b > 0.0) {
             return None;
         }
-        Some((derivatives(m, ds, b).0 / m.mu(), prof))
+        // radial stress at the top, scaled by the stiffest modulus so the tolerance means the same
+        // thing at any ν
+        Some((derivatives(m, ds, b).0 / (m.mu() + m.bulk()), prof))
     };
     let residual = |lam0: f64| integrate(lam0, false).map(|r| r.0);
     let fail = || MechanicsError::Solver(format!("slab reference shooting failed at κT = {}", kappa * thickness));

@@ -78,14 +78,15 @@ impl FemOptions {
     /// paper's cell (`benches/mechanics.rs` prints the convergence table this is read from; the
     /// error is relative to a Richardson-extrapolated reference).
     pub fn for_accuracy(rel: f64) -> Self {
-        // (relative error bound, elements across, elements through) — from the measured table
-        const LADDER: [(f64, usize, usize); 4] = [(1e-3, 2, 4), (1e-4, 4, 8), (1e-5, 6, 12), (1e-6, 10, 20)];
-        let (_, nx, nz) = LADDER.iter().copied().find(|l| l.0 <= rel).unwrap_or(LADDER[LADDER.len() - 1]);
+        // (relative error bound, elements across = through) with grading 2 — from the measured table
+        const LADDER: [(f64, usize); 4] = [(1e-3, 6), (3e-4, 8), (1e-4, 12), (1e-5, 32)];
+        let (_, n) = LADDER.iter().copied().find(|l| l.0 <= rel).unwrap_or(LADDER[LADDER.len() - 1]);
+        let (nx, nz) = (n, n);
         Self {
             formulation: Formulation::Q9P1,
             elements_x: nx,
             elements_z: nz,
-            grading: 1.0,
+            grading: 2.0,
             tolerance: 1e-10,
             max_iterations: 25,
             max_line_search: 30,
