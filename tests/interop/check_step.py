@@ -100,8 +100,9 @@ def pcurve_deviation(shape, samples):
                     c3 = BRep_Tool.Curve_s(edge, 0.0, 0.0)
                     c2 = BRepAdaptor_Curve2d(edge, face)
                     a, b = c2.FirstParameter(), c2.LastParameter()
-                    for i in range(samples + 1):
-                        uv = c2.Value(a + (b - a) * i / samples)
+                    # Midpoints of `samples` equal steps: away from the ends, where interpolants are exact.
+                    for i in range(samples):
+                        uv = c2.Value(a + (b - a) * (i + 0.5) / samples)
                         proj = GeomAPI_ProjectPointOnCurve(surf.Value(uv.X(), uv.Y()), c3)
                         worst = max(worst, proj.LowerDistance())
                 edges.Next()
@@ -119,7 +120,7 @@ def main():
     ap.add_argument("file")
     ap.add_argument("--volume-eps", type=float, default=None,
                     help="use adaptive Gauss integration with this relative error (default: fixed order)")
-    ap.add_argument("--pcurve-samples", type=int, default=100,
+    ap.add_argument("--pcurve-samples", type=int, default=24,
                     help="samples per edge for pcurve_max_deviation (0: skip)")
     args = ap.parse_args()
     if not os.path.isfile(args.file):

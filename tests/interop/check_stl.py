@@ -15,6 +15,22 @@ import sys
 import traceback
 
 
+def weld(corners):
+    """Exact weld: corners with identical coordinates become one vertex, anything else stays apart.
+    Sorting the coordinates' bit patterns (after +0.0 folds -0.0 into 0.0) is np.unique(axis=0)
+    without its 10 s on a million triangles."""
+    import numpy as np
+
+    keys = np.ascontiguousarray(corners + 0.0).view(np.uint64)
+    order = np.lexsort(keys.T[::-1])
+    sorted_keys = keys[order]
+    starts = np.ones(len(keys), dtype=bool)
+    starts[1:] = (sorted_keys[1:] != sorted_keys[:-1]).any(axis=1)
+    inverse = np.empty(len(keys), dtype=np.int64)
+    inverse[order] = np.cumsum(starts) - 1
+    return corners[order[starts]], inverse.reshape(-1, 3)
+
+
 def main():
     if len(sys.argv) != 2:
         raise SystemExit("usage: check_stl.py FILE")
@@ -24,10 +40,7 @@ def main():
 
     with open(sys.argv[1], "rb") as f:
         raw = load_stl(f)
-    corners = np.asarray(raw["vertices"], dtype=np.float64).reshape(-1, 3)
-    # Exact weld: identical coordinates become one vertex, anything else stays apart.
-    vertices, inverse = np.unique(corners, axis=0, return_inverse=True)
-    faces = inverse.reshape(-1, 3)
+    vertices, faces = weld(np.asarray(raw["vertices"], dtype=np.float64).reshape(-1, 3))
     mesh = trimesh.Trimesh(vertices=vertices, faces=faces, process=False, validate=False)
 
     a, b, c = (vertices[faces[:, i]] for i in range(3))
