@@ -9,3 +9,4 @@ mod cli;
 mod cli_util;
 mod interop;
 mod spec;
+mod step_truck;
