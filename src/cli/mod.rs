@@ -2,6 +2,7 @@
 //!
 //! Exit codes: 0 success; 1 a check ran and failed; 2 an error (bad spec, bad arguments, IO).
 
+pub mod atomic;
 pub mod build;
 pub mod progress;
 pub mod spec;

@@ -7,6 +7,7 @@
 mod checkers;
 mod cli;
 mod cli_util;
+mod gltf;
 mod interop;
 mod spec;
 mod step_truck;
