@@ -3,8 +3,10 @@
 //!
 //! Pipeline: `spec -> geometry -> export` and `spec -> geometry -> mechanics -> optics -> tolerance -> report`.
 
+pub mod cli;
 pub mod export;
 pub mod geometry;
+pub mod spec;
 pub mod mechanics;
 pub mod optics;
 pub mod report;

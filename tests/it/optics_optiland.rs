@@ -6,18 +6,11 @@
 use std::path::PathBuf;
 use std::process::Command;
 
+use crate::interop::python;
+
 use glam::DVec3;
 use lensmold::geometry::cell::LensCell;
 use lensmold::optics::{Aperture, Fate, LensSystem, Ray};
-
-/// The venv's Python: `$LENSMOLD_PYTHON`, else `.venv/bin/python` in the crate root.
-fn python() -> PathBuf {
-    let p = std::env::var_os("LENSMOLD_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python"));
-    assert!(p.is_file(), "no interop Python at {}; run tests/run to install optiland", p.display());
-    p
-}
 
 fn optiland(cfg: &serde_json::Value) -> serde_json::Value {
     let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/interop/optiland_check.py");
