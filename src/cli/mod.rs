@@ -6,6 +6,7 @@ pub mod atomic;
 pub mod build;
 pub mod progress;
 pub mod spec;
+pub mod trace;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -33,6 +34,8 @@ pub enum Command {
     Build(build::BuildArgs),
     /// Print the default spec (the paper's prototype), a starting point: `lensmold spec > mine.toml`.
     Spec(spec::SpecArgs),
+    /// Trace the optics of one lens across sheet curvatures: closed forms, FOV_sim, PSFs, focus.
+    Trace(trace::TraceArgs),
 }
 
 /// The spec argument shared by subcommands: a TOML file, `-` for stdin, or nothing for the
@@ -93,6 +96,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Build(args) => build::run(&args, cli.quiet),
         Command::Spec(args) => spec::run(&args),
+        Command::Trace(args) => trace::run(&args, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

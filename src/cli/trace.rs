@@ -1,0 +1,163 @@
+//! `lensmold trace [SPEC] [--kappa-t LIST] [--json]`: the optics of one lens of the array across a
+//! range of sheet curvatures — the paper's closed forms next to the exact traced `FOV_sim` — plus the
+//! flat lens's focus figures. Writes `trace.json`, `fov.svg`/`fov.json` (Figs 6 and 9) and
+//! `psf.svg`/`psf.json` (Fig 8) atomically into the output folder; prints a table, or with `--json`
+//! the same document as `trace.json` on stdout.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context;
+
+use super::{CliError, SpecInput};
+use crate::mechanics::analytic::Analytic;
+use crate::optics::psf::{FovOptions, Scene};
+use crate::optics::sweep::{sweep, SweepConfig, DEFAULT_KAPPA_T};
+use crate::optics::{Aperture, FrontModel};
+use crate::report::trace::TraceReport;
+
+/// Front surface the tracer uses for a deformed lens.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FrontArg {
+    /// The deformation model's exact mapped surface (Newton intersection).
+    Exact,
+    /// The model's fitted sphere (R', apex): faster, approximate.
+    FittedSphere,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct TraceArgs {
+    #[command(flatten)]
+    pub input: SpecInput,
+    /// Normalized curvatures κT to evaluate, comma-separated (κT > -0.5)
+    /// [default: -0.085,-0.06,-0.04,-0.02,0,0.0125,…,0.085]
+    #[arg(long = "kappa-t", value_delimiter = ',', allow_negative_numbers = true)]
+    pub kappa_t: Option<Vec<f64>>,
+    /// Print the JSON report on stdout instead of the table (the files are written either way).
+    #[arg(long)]
+    pub json: bool,
+    /// Output folder [default: output/<spec name>/trace]
+    #[arg(long, short)]
+    pub out: Option<PathBuf>,
+    /// Front surface of the deformed lens.
+    #[arg(long, value_enum, default_value = "exact")]
+    pub front: FrontArg,
+    /// Also trace FOV_sim with the other front surface (shows the fitted sphere's error).
+    #[arg(long)]
+    pub compare_fronts: bool,
+    /// Target relative accuracy of FOV_sim; the ray count is chosen to meet it and reported.
+    #[arg(long, default_value_t = 1e-3)]
+    pub rel_tol: f64,
+    /// Energy fraction inside FOV_sim.
+    #[arg(long, default_value_t = 0.85)]
+    pub fov_energy: f64,
+    /// Scene distance from the base (mm) [default: infinity]
+    #[arg(long)]
+    pub scene_distance: Option<f64>,
+}
+
+pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
+    let spec = args.input.load()?;
+    let dir = args.out.clone().unwrap_or_else(|| Path::new("output").join(spec.name()).join("trace"));
+    if !(args.rel_tol > 0.0 && args.rel_tol < 1.0) {
+        return Err(anyhow::anyhow!("--rel-tol {} must be in (0, 1)", args.rel_tol).into());
+    }
+    if !(args.fov_energy > 0.0 && args.fov_energy < 1.0) {
+        return Err(anyhow::anyhow!("--fov-energy {} must be in (0, 1)", args.fov_energy).into());
+    }
+    if let Some(z) = args.scene_distance {
+        if !(z.is_finite() && z > 0.0) {
+            return Err(anyhow::anyhow!("--scene-distance {z} must be a finite distance > 0 mm").into());
+        }
+    }
+    let kappa_t = args.kappa_t.clone().unwrap_or_else(|| DEFAULT_KAPPA_T.to_vec());
+    for &kt in &kappa_t {
+        crate::optics::check_kappa_t(kt).with_context(|| format!("--kappa-t {kt}"))?;
+    }
+    let ap = spec.aperture();
+    let aperture = Aperture::new(ap.sheet_thickness, ap.hole_diameter, ap.fill_index).context("aperture")?;
+    let front = match args.front {
+        FrontArg::Exact => FrontModel::Exact,
+        FrontArg::FittedSphere => FrontModel::FittedSphere,
+    };
+    let scene = args.scene_distance.map_or(Scene::Infinite, Scene::Finite);
+    let cfg = SweepConfig {
+        cell: spec.cell(),
+        eta: spec.material().refractive_index,
+        aperture,
+        kappa_t,
+        front,
+        fov: FovOptions { energy: args.fov_energy, rel_tol: args.rel_tol, scene, ..FovOptions::default() },
+        compare_fronts: args.compare_fronts,
+    };
+    let t0 = Instant::now();
+    if !quiet {
+        eprintln!("tracing {} curvatures to {:.0e} relative ...", cfg.kappa_t.len(), cfg.fov.rel_tol);
+    }
+    let result = sweep(&cfg, &Analytic).context("tracing")?;
+    let report = TraceReport::new(spec.name(), front, args.scene_distance, args.fov_energy, args.rel_tol, &result);
+    if !quiet {
+        let rays: u64 = report.curves.iter().map(|c| c.fov_sim_rays).sum();
+        eprintln!("traced {rays} rays in {:.1} s", t0.elapsed().as_secs_f64());
+    }
+
+    let json = serde_json::to_vec_pretty(&report).context("serializing trace.json")?;
+    let mut files: Vec<(&str, Vec<u8>)> = vec![("trace.json", json.clone())];
+    for (name, plot) in [("fov", report.fov_plot()), ("psf", report.psf_plot())] {
+        let mut svg = Vec::new();
+        plot.write_svg(&mut svg).context("rendering plot")?;
+        let mut data = Vec::new();
+        plot.write_json(&mut data).context("rendering plot data")?;
+        files.push((if name == "fov" { "fov.svg" } else { "psf.svg" }, svg));
+        files.push((if name == "fov" { "fov.json" } else { "psf.json" }, data));
+    }
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating output folder {}", dir.display()))?;
+    super::atomic::write_files(&dir, &files).with_context(|| format!("writing {}", dir.display()))?;
+
+    let mut out = std::io::stdout().lock();
+    // A closed pipe (`lensmold trace | head`) is not an error worth a message.
+    let _ = if args.json {
+        out.write_all(&json).and_then(|_| out.write_all(b"\n"))
+    } else {
+        out.write_all(table(&report, &dir).as_bytes())
+    };
+    Ok(())
+}
+
+/// The human-readable summary: one row per κT, then the flat-lens focus figures.
+fn table(r: &TraceReport, dir: &Path) -> String {
+    let mut s = format!(
+        "lensmold trace: {} (model {}, {} front, FOV at {:.0} % energy, target {:.0e} relative)\n",
+        r.spec_name,
+        r.model,
+        r.front,
+        100.0 * r.fov_energy,
+        r.rel_tol
+    );
+    s.push_str("    κT  f_des/T  f_act/T  FOV_des  FOV_max  FOV_fix  FOV_sim    T'/T     R'/mm   rays      xtalk\n");
+    for c in &r.curves {
+        s.push_str(&format!(
+            "{:>6.4}  {:>7.4}  {:>7.4}  {:>6.3}°  {:>6.3}°  {:>6.3}°  {:>6.3}°  {:>7.5}  {:>7.4}  {:>9}  {:>8.1e}\n",
+            c.kappa_t,
+            c.f_des_over_t,
+            c.f_act_over_t,
+            c.fov_des_deg,
+            c.fov_max_deg,
+            c.fov_fix_deg,
+            c.fov_sim_deg,
+            c.t_prime_over_t,
+            c.r_prime_mm,
+            c.fov_sim_rays,
+            c.crosstalk_fraction
+        ));
+    }
+    let f = &r.flat;
+    s.push_str(&format!(
+        "flat lens (mm from apex): paraxial focus {:.4}, marginal (h = w/2) {:.4}, corner {:.4}, LSA {:.4}; \
+         detector at {:.4}; rigid-array FOV_sim {:.3}°\n",
+        f.paraxial_focus_mm, f.marginal_focus_mm, f.corner_focus_mm, f.lsa_mm, f.detector_mm, f.fov_sim_deg
+    ));
+    s.push_str(&format!("wrote {}/{{trace.json, fov.svg, fov.json, psf.svg, psf.json}}\n", dir.display()));
+    s
+}
