@@ -252,15 +252,15 @@ fn strip_is_mirror_symmetric_and_tends_to_the_unit_cell_inside() {
         let lens = |i| strip.lens(&cell, i).unwrap();
         for i in 0..n / 2 {
             let (a, b) = (lens(i), lens(n - 1 - i));
-            assert!((a.fit.radius - b.fit.radius).abs() < 1e-9, "lens {i}");
+            assert!((a.deformed.r_prime - b.deformed.r_prime).abs() < 1e-9, "lens {i}");
             assert!((a.deformed.apex.x + b.deformed.apex.x).abs() < 1e-9 && (a.deformed.t_prime - b.deformed.t_prime).abs() < 1e-9);
         }
         let centre = lens(n / 2);
         assert!(centre.deformed.apex.x.abs() < 1e-9);
         // the free lateral faces disturb a boundary layer about a thickness deep: the edge lens is
         // far from the interior one, and the centre lens approaches the unit cell as the strip grows
-        assert!(centre.fit.radius - lens(0).fit.radius > 0.1);
-        gaps.push((centre.fit.radius - unit.fit.radius).abs());
+        assert!(centre.deformed.r_prime - lens(0).deformed.r_prime > 0.1);
+        gaps.push((centre.deformed.r_prime - unit.deformed.r_prime).abs());
     }
     assert!(gaps[1] < 0.5 * gaps[0], "centre-lens gap to the unit cell {gaps:?}");
 }
@@ -273,7 +273,7 @@ fn mesh_convergence_of_r_prime_is_better_than_second_order() {
         .iter()
         .map(|&n| {
             let o = FemOptions { elements_x: n, elements_z: n, grading: 2.0, ..FemOptions::default() };
-            solve_cell(silicone(0.49), o, k).lens(&cell, 0).unwrap().fit.radius
+            solve_cell(silicone(0.49), o, k).lens(&cell, 0).unwrap().deformed.r_prime
         })
         .collect();
     let order = ((r[0] - r[1]) / (r[1] - r[2])).abs().log2();
@@ -326,6 +326,7 @@ fn flat_state_is_the_undeformed_cell() {
     assert!((lens.deformed.t_prime - T).abs() < 1e-12);
     // R' of the flat FEM profile is R up to the quadratic edge interpolation of the sphere
     assert!((lens.fit.radius / cell.radius() - 1.0).abs() < 1e-5, "{}", lens.fit.radius);
+    assert!((lens.deformed.r_prime / cell.radius() - 1.0).abs() < 1e-5, "{}", lens.deformed.r_prime);
 }
 
 #[test]
@@ -347,7 +348,7 @@ fn concave_bending_thickens_and_matches_the_slab_trend() {
     let cell = paper_cell();
     let k = -0.085 / T;
     let lens = solve_cell(silicone(0.49), opts(Formulation::Q9P1, 4, 4), k).lens(&cell, 0).unwrap();
-    assert!(lens.deformed.t_prime > T && lens.fit.radius < cell.radius());
+    assert!(lens.deformed.t_prime > T && lens.deformed.r_prime < cell.radius());
     let ideal = t_prime(T, k);
     assert!((lens.deformed.t_prime / ideal - 1.0).abs() < 5e-3);
 }

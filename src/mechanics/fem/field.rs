@@ -130,6 +130,35 @@ pub fn fit_circle(points: &[(DVec2, f64)]) -> Option<CircleFit> {
     (rho.is_finite() && rho > 0.0).then_some(CircleFit { centre: c + mean, radius: rho, rms })
 }
 
+/// Least-squares circle through the point `apex` with its centre on the line `apex − ρ·axis` (`axis` a
+/// unit vector): the one-parameter fit, which is the sphere the tracer rebuilds from `(apex, R')`.
+/// Scalar Gauss–Newton from `start`.
+pub fn fit_circle_through(points: &[(DVec2, f64)], apex: DVec2, axis: DVec2, start: f64) -> Option<CircleFit> {
+    let mut rho = start;
+    for _ in 0..100 {
+        let (mut jj, mut jr) = (0.0, 0.0);
+        for &(p, w) in points {
+            let d = p - apex + axis * rho;
+            let l = d.length();
+            let j = d.dot(axis) / l - 1.0;
+            jj += w * j * j;
+            jr += w * j * (l - rho);
+        }
+        if !(jj > 0.0) {
+            return None;
+        }
+        let step = -jr / jj;
+        rho += step;
+        if step.abs() < 1e-14 * rho.abs() {
+            break;
+        }
+    }
+    let wsum: f64 = points.iter().map(|p| p.1).sum();
+    let centre = apex - axis * rho;
+    let rms = (points.iter().map(|&(p, w)| w * ((p - centre).length() - rho).powi(2)).sum::<f64>() / wsum).sqrt();
+    (rho.is_finite() && rho > 0.0).then_some(CircleFit { centre, radius: rho, rms })
+}
+
 fn solve3(mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> Option<[f64; 3]> {
     for k in 0..3 {
         let p = (k..3).max_by(|&i, &j| a[i][k].abs().total_cmp(&a[j][k].abs()))?;
@@ -163,6 +192,8 @@ mod tests {
         let pts: Vec<_> = (0..21).map(|k| (c + r * DVec2::from_angle(1.2 + 0.03 * k as f64), 1.0)).collect();
         let f = fit_circle(&pts).unwrap();
         assert!((f.radius - r).abs() < 1e-10 && (f.centre - c).length() < 1e-10 && f.rms < 1e-10);
+        let through = fit_circle_through(&pts, c + r * DVec2::from_angle(1.5), DVec2::from_angle(1.5), 5.0).unwrap();
+        assert!((through.radius - r).abs() < 1e-10 && (through.centre - c).length() < 1e-9);
         let line: Vec<_> = (0..5).map(|k| (DVec2::new(k as f64, 2.0 * k as f64), 1.0)).collect();
         assert!(fit_circle(&line).is_none_or(|f| f.radius > 1e6));
     }

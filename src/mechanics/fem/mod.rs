@@ -24,7 +24,7 @@ use glam::DVec2;
 use std::sync::Arc;
 
 pub use element::Formulation;
-pub use field::{fit_circle, CircleFit, FemField};
+pub use field::{fit_circle, fit_circle_through, CircleFit, FemField};
 pub use mesh::Mesh;
 pub use solve::{NewtonOptions, NewtonStats, NodeBc, Problem, SetupError, StepFailure};
 
@@ -342,9 +342,13 @@ pub struct LensResult {
     pub index: usize,
     /// Lens centre along the undeformed base (mm, mesh coordinates).
     pub centre_x: f64,
-    /// The deformation handed to the optics (`r_prime` is the least-squares fit).
+    /// The deformation handed to the optics: `apex` is the image of the material apex and `r_prime`
+    /// the least-squares circle through it with its centre on the radial line through it (the sphere
+    /// the tracer rebuilds from `(apex, R')`), see [`LensResult::sphere`].
     pub deformed: DeformedCell,
-    /// Least-squares circle fit of the deformed `y = 0` front profile over the cell, lens frame.
+    /// That constrained fit (centre, radius, rms distance of the profile from it).
+    pub sphere: CircleFit,
+    /// Unconstrained least-squares circle fit of the deformed `y = 0` front profile, lens frame.
     pub fit: CircleFit,
     /// Appendix B's circle measured on the FEM: through the apex and the two cell-edge points.
     pub r_prime_chord: f64,
@@ -411,20 +415,24 @@ impl BentState {
         }
         let fail = || MechanicsError::InvalidOptions("deformed front profile is degenerate".into());
         let fit = fit_circle(&pts).ok_or_else(fail)?;
+        // the radial line through the apex: direction ∝ apex − o with o = (0, −1/κ), exact at κ = 0
+        let axis = DVec2::new(self.kappa * apex.x, 1.0 + self.kappa * apex.y).normalize();
+        let sphere = fit_circle_through(&pts, apex, axis, fit.radius).ok_or_else(fail)?;
         let edge = |x: f64| field.map(DVec2::new(x, cell.front_z(x, 0.0)));
         let (pl, pr) = (edge(-0.5 * w), edge(0.5 * w));
         let chord = pr - pl;
         let a1 = 0.5 * chord.length();
         let b1 = chord.perp_dot(apex - pl).abs() / chord.length();
         let r_prime_chord = (a1 * a1 + b1 * b1) / (2.0 * b1);
-        let values = [apex.x, apex.y, fit.radius, r_prime_chord];
+        let values = [apex.x, apex.y, fit.radius, sphere.radius, r_prime_chord];
         if values.iter().any(|v| !v.is_finite()) {
             return Err(fail());
         }
         Ok(LensResult {
             index: i,
             centre_x: c,
-            deformed: DeformedCell { kappa: self.kappa, t_prime: apex.y, r_prime: fit.radius, apex, map: Arc::new(field) },
+            deformed: DeformedCell { kappa: self.kappa, t_prime: apex.y, r_prime: sphere.radius, apex, map: Arc::new(field) },
+            sphere,
             fit,
             r_prime_chord,
         })
