@@ -29,7 +29,7 @@ pub enum MaterialError {
     PoissonRatio { nu: f64 },
     #[error("shear modulus {mu} MPa must be finite and positive")]
     Modulus { mu: f64 },
-    #[error("shore a hardness {shore_a} is outside (0, 100)")]
+    #[error("shore a hardness {shore_a} is outside [0, 100) where gent's relation is finite")]
     ShoreA { shore_a: f64 },
 }
 
@@ -56,7 +56,7 @@ impl NeoHookean {
 
     /// From Shore A hardness through Gent's relation, `μ = E/(2(1 + ν))`.
     pub fn from_shore_a(shore_a: f64, nu: f64) -> Result<Self, MaterialError> {
-        if !(shore_a > 0.0 && shore_a < 100.0) {
+        if !((0.0..100.0).contains(&shore_a)) {
             return Err(MaterialError::ShoreA { shore_a });
         }
         Self::new(gent_young_modulus(shore_a) / (2.0 * (1.0 + nu)), nu)
@@ -172,7 +172,7 @@ mod tests {
         assert!(NeoHookean::new(0.1, -1.0).is_err());
         assert!(NeoHookean::new(0.0, 0.3).is_err());
         assert!(NeoHookean::new(f64::NAN, 0.3).is_err());
-        assert!(NeoHookean::from_shore_a(0.0, 0.49).is_err());
+        assert!(NeoHookean::from_shore_a(100.0, 0.49).is_err());
         assert!(NeoHookean::from_shore_a(f64::NAN, 0.49).is_err());
     }
 

@@ -89,3 +89,63 @@ pub trait DeformationModel: Send + Sync {
     fn name(&self) -> &'static str;
     fn deform(&self, cell: &LensCell, kappa: f64) -> Result<DeformedCell, MechanicsError>;
 }
+
+/// The models `lensmold` offers, by their stable names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModelKind {
+    /// Ideal incompressible closed form (eq 7, eq 13) with Rivlin's flexure field.
+    Analytic,
+    /// FEM unit cell (an interior lens of an infinite array).
+    FemCell,
+    /// FEM strip of `lenses` lenses with free lateral faces; reports the centre lens.
+    FemStrip,
+}
+
+impl ModelKind {
+    pub const ALL: [ModelKind; 3] = [ModelKind::Analytic, ModelKind::FemCell, ModelKind::FemStrip];
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            ModelKind::Analytic => "analytic",
+            ModelKind::FemCell => "fem-cell",
+            ModelKind::FemStrip => "fem-strip",
+        }
+    }
+}
+
+impl std::str::FromStr for ModelKind {
+    type Err = MechanicsError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| MechanicsError::InvalidOptions(format!("unknown deformation model `{s}` (expected analytic, fem-cell or fem-strip)")))
+    }
+}
+
+/// Everything needed to build any model: the material, the accuracy target on `R'` (relative, picks
+/// the mesh through [`FemOptions::for_accuracy`]) and the strip width in lenses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModelConfig {
+    pub material: NeoHookean,
+    pub accuracy: f64,
+    pub strip_lenses: usize,
+}
+
+/// Build the model `kind` as a trait object for the optics.
+pub fn build_model(kind: ModelKind, cfg: &ModelConfig) -> Result<Box<dyn DeformationModel>, MechanicsError> {
+    if !(cfg.accuracy > 0.0 && cfg.accuracy.is_finite()) {
+        return Err(MechanicsError::InvalidOptions(format!("accuracy {} must be finite and positive", cfg.accuracy)));
+    }
+    let options = FemOptions::for_accuracy(cfg.accuracy);
+    Ok(match kind {
+        ModelKind::Analytic => Box::new(Analytic),
+        ModelKind::FemCell => Box::new(FemCell { material: cfg.material, options }),
+        ModelKind::FemStrip => {
+            if cfg.strip_lenses == 0 {
+                return Err(MechanicsError::InvalidOptions("a strip needs at least one lens".into()));
+            }
+            Box::new(FemStrip { material: cfg.material, options, lenses: cfg.strip_lenses })
+        }
+    })
+}

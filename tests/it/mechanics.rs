@@ -414,3 +414,37 @@ fn strong_concave_bending_ends_in_an_answer_or_an_error_never_nan() {
         }
     }
 }
+
+#[test]
+fn models_are_built_by_name_and_agree_on_the_flat_state() {
+    use lensmold::mechanics::{build_model, ModelConfig, ModelKind};
+    let cfg = ModelConfig { material: silicone(0.49), accuracy: 1e-3, strip_lenses: 3 };
+    let cell = paper_cell();
+    for kind in ModelKind::ALL {
+        let parsed: ModelKind = kind.name().parse().unwrap();
+        let model = build_model(parsed, &cfg).unwrap();
+        assert_eq!(model.name(), kind.name());
+        let flat = model.deform(&cell, 0.0).unwrap();
+        assert!((flat.t_prime - T).abs() < 1e-9 && (flat.r_prime / cell.radius() - 1.0).abs() < 1e-4, "{}: {flat:?}", kind.name());
+    }
+    assert!("fem".parse::<ModelKind>().is_err());
+    assert!(build_model(ModelKind::FemCell, &ModelConfig { accuracy: 0.0, ..cfg }).is_err());
+}
+
+#[test]
+fn outline_and_profile_are_the_deformed_boundary() {
+    let cell = paper_cell();
+    let k = 0.085 / T;
+    let s = solve_cell(silicone(0.49), opts(Formulation::Q9P1, 2, 2), k);
+    let out = s.outline();
+    let (ncol, nrow) = s.mesh().grid();
+    assert_eq!(out.len(), 2 * (ncol - 1) + 2 * (nrow - 1) + 1);
+    assert_eq!(out[0], out[out.len() - 1], "closed");
+    // the base run lies on the arc of curvature κ through the origin
+    for p in &out[..ncol] {
+        assert!(((*p - DVec2::new(0.0, -1.0 / k)).length() - 1.0 / k).abs() < 1e-9);
+    }
+    let prof = s.profile(&cell, 0, 10);
+    assert!((prof[5] - s.lens(&cell, 0).unwrap().deformed.apex).length() < 1e-12);
+    assert!(s.undeformed_outline().iter().all(|p| p.y >= 0.0));
+}

@@ -309,6 +309,15 @@ impl BendingProblem {
     }
 }
 
+fn boundary(mesh: &Mesh) -> Vec<usize> {
+    let (ncol, nrow) = mesh.grid();
+    let mut b: Vec<usize> = (0..ncol).map(|i| mesh.node(i, 0)).collect();
+    b.extend((1..nrow).map(|j| mesh.node(ncol - 1, j)));
+    b.extend((0..ncol - 1).rev().map(|i| mesh.node(i, nrow - 1)));
+    b.extend((0..nrow - 1).rev().map(|j| mesh.node(0, j)));
+    b
+}
+
 fn describe(why: StepFailure) -> String {
     match why {
         StepFailure::Inverted => "an element inverted (J <= 0)".into(),
@@ -378,6 +387,32 @@ impl BentState {
 
     pub fn lens_count(&self) -> usize {
         self.centres.len()
+    }
+
+    /// Closed boundary of the deformed cross-section through the boundary nodes (base left to right,
+    /// right face up, front right to left, left face down, closed by repeating the first point), mesh
+    /// frame: the paper's Fig 7 outline.
+    pub fn outline(&self) -> Vec<DVec2> {
+        boundary(&self.mesh).into_iter().map(|n| self.x[n]).collect()
+    }
+
+    /// The same boundary undeformed.
+    pub fn undeformed_outline(&self) -> Vec<DVec2> {
+        boundary(&self.mesh).into_iter().map(|n| self.mesh.nodes[n]).collect()
+    }
+
+    /// Deformed `y = 0` front profile of lens `i` in its own frame at `samples + 1` points evenly spaced
+    /// in undeformed `x` across the cell.
+    pub fn profile(&self, cell: &LensCell, i: usize, samples: usize) -> Vec<DVec2> {
+        let f = self.field(i);
+        let w = self.pitch;
+        let n = samples.max(1);
+        (0..=n)
+            .map(|k| {
+                let x = -0.5 * w + w * k as f64 / n as f64;
+                f.map(DVec2::new(x, cell.front_z(x, 0.0)))
+            })
+            .collect()
     }
 
     /// The field seen from lens `i`'s frame.
