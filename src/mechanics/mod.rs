@@ -149,3 +149,17 @@ pub fn build_model(kind: ModelKind, cfg: &ModelConfig) -> Result<Box<dyn Deforma
         }
     })
 }
+
+impl ModelConfig {
+    /// The model a spec asks for (`[mechanics]`), with its `[material]`: μ from Shore A (Gent), `ν`.
+    pub fn from_spec(spec: &crate::spec::Spec) -> Result<(ModelKind, ModelConfig), MechanicsError> {
+        let m = spec.material();
+        let kind: ModelKind = spec.mechanics().model.parse()?;
+        let cfg = ModelConfig {
+            material: NeoHookean::from_shore_a(m.shore_a, m.poisson_ratio)?,
+            accuracy: spec.mechanics().accuracy,
+            strip_lenses: spec.mechanics().strip_lenses as usize,
+        };
+        Ok((kind, cfg))
+    }
+}

@@ -87,6 +87,20 @@ pub struct MeshSpec {
     pub max_deviation: f64,
 }
 
+/// `[mechanics]`: how `lensmold trace` predicts the bent lens (see `lensmold::mechanics`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MechanicsSpec {
+    /// Deformation model: `analytic`, `fem-cell` or `fem-strip`.
+    pub model: String,
+    /// Relative error target on R' for the FEM models; picks the mesh.
+    pub accuracy: f64,
+    /// Lenses across the `fem-strip` cross-section (along x, the bending direction).
+    pub strip_lenses: u32,
+}
+
+/// Largest `mechanics.strip_lenses` (a 1000-lens strip is ~1.2 M unknowns at the default accuracy).
+pub const MAX_STRIP_LENSES: u32 = 1000;
+
 /// A validated lens-array spec. Fields are private: a `Spec` can only come from [`Spec::from_toml`].
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Spec {
@@ -96,6 +110,7 @@ pub struct Spec {
     aperture: ApertureSpec,
     mold: MoldSpec,
     mesh: MeshSpec,
+    mechanics: MechanicsSpec,
 }
 
 const SECTIONS: &[SectionKeys] = &[
@@ -108,6 +123,7 @@ const SECTIONS: &[SectionKeys] = &[
     SectionKeys { name: "aperture", keys: &["sheet_thickness", "hole_diameter", "fill_index", "kerf"] },
     SectionKeys { name: "mold", keys: &["tolerance", "wall", "floor", "pour_margin"] },
     SectionKeys { name: "mesh", keys: &["max_deviation"] },
+    SectionKeys { name: "mechanics", keys: &["model", "accuracy", "strip_lenses"] },
 ];
 
 fn positive(r: &mut Reader, section: &str, key: &str, v: f64, what: &str) {
@@ -240,6 +256,22 @@ impl Spec {
         if dev.is_finite() && dev > 0.0 && mold.tolerance.is_finite() && mold.tolerance > 0.0 {
             r.check("mesh", "max_deviation", dev, dev <= mold.tolerance, format!("must not exceed mold.tolerance = {} mm or the STL itself is out of tolerance; reduce mesh.max_deviation", fmt_num(mold.tolerance)));
         }
+        let c = "mechanics";
+        let mechanics = MechanicsSpec {
+            model: r.string_or(c, "model", "fem-cell"),
+            accuracy: r.f64_or(c, "accuracy", 1e-4),
+            strip_lenses: 0,
+        };
+        if !["analytic", "fem-cell", "fem-strip"].contains(&mechanics.model.as_str()) {
+            r.problem("mechanics.model", Some(format!("{:?}", mechanics.model)), "must be one of \"analytic\", \"fem-cell\", \"fem-strip\"");
+        }
+        let acc = mechanics.accuracy;
+        r.check(c, "accuracy", acc, acc.is_finite() && (1e-6..=0.1).contains(&acc), "must be a relative error target on R' in [1e-6, 0.1] (1e-4 costs ~20 ms per curvature for a unit cell)");
+        let lenses = r.f64_or(c, "strip_lenses", array.cols as f64);
+        let lenses_ok = lenses.is_finite() && lenses == lenses.trunc() && lenses >= 1.0 && lenses <= MAX_STRIP_LENSES as f64;
+        r.check(c, "strip_lenses", lenses, lenses_ok, format!("must be a whole number of lenses in [1, {MAX_STRIP_LENSES}] (default array.cols)"));
+        let mechanics = MechanicsSpec { strip_lenses: if lenses_ok { lenses as u32 } else { 1 }, ..mechanics };
+
         if r.problems.is_empty() {
             let cell = LensCell::new(array.pitch, array.lens_radius, array.thickness)
                 .expect("cell invariants were checked above");
@@ -256,7 +288,7 @@ impl Spec {
         }
 
         if r.problems.is_empty() {
-            Ok(Self { name, array, material, aperture, mold, mesh })
+            Ok(Self { name, array, material, aperture, mold, mesh, mechanics })
         } else {
             Err(SpecError::Invalid(r.problems))
         }
@@ -279,6 +311,9 @@ impl Spec {
     }
     pub fn mesh(&self) -> &MeshSpec {
         &self.mesh
+    }
+    pub fn mechanics(&self) -> &MechanicsSpec {
+        &self.mechanics
     }
     /// The cured lens cell (the part's dimensions, after shrinkage).
     pub fn cell(&self) -> LensCell {

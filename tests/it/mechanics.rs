@@ -448,3 +448,60 @@ fn outline_and_profile_are_the_deformed_boundary() {
     assert!((prof[5] - s.lens(&cell, 0).unwrap().deformed.apex).length() < 1e-12);
     assert!(s.undeformed_outline().iter().all(|p| p.y >= 0.0));
 }
+
+mod spec_section {
+    //! `[mechanics]` of the spec: defaults, and one test per validation rule.
+    use lensmold::mechanics::{ModelConfig, ModelKind};
+    use lensmold::spec::{Spec, SpecError};
+
+    const ARRAY: &str = "[array]\nrows = 3\ncols = 5\npitch = 7\nlens_radius = 7.5\nthickness = 23\n";
+
+    fn problems(mechanics: &str) -> Vec<String> {
+        match Spec::from_toml(&format!("{ARRAY}[mechanics]\n{mechanics}\n")) {
+            Ok(_) => panic!("spec unexpectedly valid: {mechanics}"),
+            Err(SpecError::Invalid(ps)) => ps.iter().map(|p| p.to_string()).collect(),
+            Err(e) => vec![e.to_string()],
+        }
+    }
+
+    fn assert_problem(mechanics: &str, key: &str, needle: &str) {
+        let ps = problems(mechanics);
+        assert!(ps.iter().any(|p| p.starts_with(key) && p.contains(needle)), "expected {key} / {needle:?}, got {ps:#?}");
+    }
+
+    #[test]
+    fn defaults_are_the_fem_cell_at_1e_4_and_the_array_width() {
+        let s = Spec::from_toml(ARRAY).unwrap();
+        assert_eq!((s.mechanics().model.as_str(), s.mechanics().accuracy, s.mechanics().strip_lenses), ("fem-cell", 1e-4, 5));
+        let (kind, cfg) = ModelConfig::from_spec(&s).unwrap();
+        assert_eq!(kind, ModelKind::FemCell);
+        assert_eq!((cfg.accuracy, cfg.strip_lenses), (1e-4, 5));
+        assert_eq!(Spec::default_spec().mechanics().strip_lenses, 33);
+    }
+
+    #[test]
+    fn model_must_be_known() {
+        assert_problem("model = \"abaqus\"", "mechanics.model", "one of \"analytic\", \"fem-cell\", \"fem-strip\"");
+        let s = Spec::from_toml(&format!("{ARRAY}[mechanics]\nmodel = \"fem-strip\"\nstrip_lenses = 3\n")).unwrap();
+        assert_eq!(ModelConfig::from_spec(&s).unwrap().0, ModelKind::FemStrip);
+    }
+
+    #[test]
+    fn accuracy_range() {
+        assert_problem("accuracy = 0", "mechanics.accuracy", "[1e-6, 0.1]");
+        assert_problem("accuracy = 0.5", "mechanics.accuracy", "[1e-6, 0.1]");
+    }
+
+    #[test]
+    fn strip_lenses_whole_and_bounded() {
+        assert_problem("strip_lenses = 0", "mechanics.strip_lenses", "whole number of lenses");
+        assert_problem("strip_lenses = 2.5", "mechanics.strip_lenses", "whole number of lenses");
+        assert_problem("strip_lenses = 5000", "mechanics.strip_lenses", "[1, 1000]");
+    }
+
+    #[test]
+    fn unknown_mechanics_key_is_rejected() {
+        let ps = problems("acuracy = 1e-3");
+        assert!(ps.iter().any(|p| p.contains("mechanics.acuracy") && p.contains("accuracy")), "{ps:#?}");
+    }
+}
