@@ -152,6 +152,22 @@ fn study() {
         );
     }
 
+    eprintln!("== R'(κT) and T'(κT): closed form (appendix B, eq 7) vs FEM unit cell (12x12)");
+    let cellm = lensmold::mechanics::FemCell::new(silicone(0.49), FemOptions::for_accuracy(1e-4));
+    for kt in [-0.085, -0.06, -0.04, -0.02, 0.0, 0.02, 0.04, 0.06, 0.085] {
+        let kk = kt / T;
+        let (a, f) = (Analytic.deform(&c, kk).unwrap(), cellm.deform(&c, kk).unwrap());
+        eprintln!(
+            "  κT {kt:+.3}: R' {:.4} vs {:.4} ({:+.2} %)   T' {:.4} vs {:.4} ({:+.3} %)",
+            a.r_prime,
+            f.r_prime,
+            100.0 * (a.r_prime / f.r_prime - 1.0),
+            a.t_prime,
+            f.t_prime,
+            100.0 * (a.t_prime / f.t_prime - 1.0)
+        );
+    }
+
     eprintln!("== strip of 33 lenses (12x12 per lens): R' and T' from the free edge to the centre");
     let t0 = Instant::now();
     let s = BendingProblem::strip(&c, 33, silicone(0.49), FemOptions::for_accuracy(1e-4)).unwrap().solve(k).unwrap();

@@ -140,12 +140,12 @@ pub fn build_model(kind: ModelKind, cfg: &ModelConfig) -> Result<Box<dyn Deforma
     let options = FemOptions::for_accuracy(cfg.accuracy);
     Ok(match kind {
         ModelKind::Analytic => Box::new(Analytic),
-        ModelKind::FemCell => Box::new(FemCell { material: cfg.material, options }),
+        ModelKind::FemCell => Box::new(FemCell::new(cfg.material, options)),
         ModelKind::FemStrip => {
             if cfg.strip_lenses == 0 {
                 return Err(MechanicsError::InvalidOptions("a strip needs at least one lens".into()));
             }
-            Box::new(FemStrip { material: cfg.material, options, lenses: cfg.strip_lenses })
+            Box::new(FemStrip::new(cfg.material, options, cfg.strip_lenses))
         }
     })
 }

@@ -284,7 +284,7 @@ fn mesh_convergence_of_r_prime_is_better_than_second_order() {
 fn fem_flattens_less_than_appendix_b_predicts() {
     let cell = paper_cell();
     let k = 0.085 / T;
-    let fem = FemCell { material: silicone(0.49), options: FemOptions::default() }.deform(&cell, k).unwrap();
+    let fem = FemCell::new(silicone(0.49), FemOptions::default()).deform(&cell, k).unwrap();
     let b = r_prime_appendix_b(&cell, k);
     assert!(fem.r_prime > cell.radius() && fem.r_prime < b, "fem {} appendix b {b}", fem.r_prime);
     assert!((b / fem.r_prime - 1.0) > 0.01, "appendix b is within 1 % of the fem");
@@ -393,11 +393,11 @@ fn newton_that_cannot_converge_is_a_clear_error() {
 #[test]
 fn curvature_outside_the_physical_range_is_an_error() {
     let cell = paper_cell();
-    let model = FemCell { material: silicone(0.49), options: opts(Formulation::Q9P1, 2, 2) };
+    let model = FemCell::new(silicone(0.49), opts(Formulation::Q9P1, 2, 2));
     for kt in [-0.5, -1.0, f64::NAN, f64::INFINITY] {
         assert!(model.deform(&cell, kt / T).is_err(), "κT = {kt}");
     }
-    let strip = FemStrip { material: silicone(0.49), options: opts(Formulation::Q9P1, 2, 2), lenses: 0 };
+    let strip = FemStrip::new(silicone(0.49), opts(Formulation::Q9P1, 2, 2), 0);
     assert!(strip.deform(&cell, 0.01).is_err());
     let bad = FemOptions { elements_x: 0, ..FemOptions::default() };
     assert!(matches!(BendingProblem::unit_cell(&cell, silicone(0.49), bad), Err(MechanicsError::InvalidOptions(_))));
@@ -406,7 +406,7 @@ fn curvature_outside_the_physical_range_is_an_error() {
 #[test]
 fn strong_concave_bending_ends_in_an_answer_or_an_error_never_nan() {
     let cell = paper_cell();
-    let model = FemCell { material: silicone(0.49), options: FemOptions { max_halvings: 6, ..opts(Formulation::Q9P1, 3, 3) } };
+    let model = FemCell::new(silicone(0.49), FemOptions { max_halvings: 6, ..opts(Formulation::Q9P1, 3, 3) });
     for kt in [-0.3, -0.45] {
         match model.deform(&cell, kt / T) {
             Ok(d) => assert!(d.t_prime.is_finite() && d.r_prime.is_finite() && d.t_prime > T, "κT {kt}: {d:?}"),
@@ -504,4 +504,19 @@ mod spec_section {
         let ps = problems("acuracy = 1e-3");
         assert!(ps.iter().any(|p| p.contains("mechanics.acuracy") && p.contains("accuracy")), "{ps:#?}");
     }
+}
+
+#[test]
+fn cached_setup_gives_the_fresh_answer_and_follows_the_cell() {
+    let (a, b) = (paper_cell(), LensCell::new(5.0, 6.0, 15.0).unwrap());
+    let o = opts(Formulation::Q9P1, 3, 3);
+    let model = FemCell::new(silicone(0.49), o);
+    let k = 0.05 / T;
+    let first = model.deform(&a, k).unwrap();
+    let other = model.deform(&b, k).unwrap();
+    let again = model.deform(&a, k).unwrap();
+    let fresh = FemCell::new(silicone(0.49), o).deform(&b, k).unwrap();
+    assert_eq!((first.r_prime, first.t_prime), (again.r_prime, again.t_prime));
+    assert_eq!((other.r_prime, other.t_prime), (fresh.r_prime, fresh.t_prime));
+    assert!((other.t_prime - first.t_prime).abs() > 1.0);
 }

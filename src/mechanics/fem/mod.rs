@@ -474,11 +474,44 @@ impl BentState {
     }
 }
 
+/// The last set-up problem of a model, keyed by its cell: the tracer asks one model for many
+/// curvatures of the same cell, and the mesh, Gauss data and symbolic factorisation do not change.
+#[derive(Debug, Default)]
+struct SetupCache(std::sync::Mutex<Option<(LensCell, Arc<BendingProblem>)>>);
+
+impl SetupCache {
+    fn get(&self, cell: &LensCell, make: impl FnOnce() -> Result<BendingProblem, MechanicsError>) -> Result<Arc<BendingProblem>, MechanicsError> {
+        // a poisoned lock only means another thread panicked mid-insert: the cache is then rebuilt
+        let mut slot = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((c, p)) = slot.as_ref() {
+            if c == cell {
+                return Ok(p.clone());
+            }
+        }
+        let p = Arc::new(make()?);
+        *slot = Some((*cell, p.clone()));
+        Ok(p)
+    }
+}
+
 /// The FEM unit cell as a [`DeformationModel`] (`fem-cell`).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug)]
 pub struct FemCell {
-    pub material: NeoHookean,
-    pub options: FemOptions,
+    material: NeoHookean,
+    options: FemOptions,
+    cache: SetupCache,
+}
+
+impl FemCell {
+    pub fn new(material: NeoHookean, options: FemOptions) -> Self {
+        Self { material, options, cache: SetupCache::default() }
+    }
+
+    /// The full solved state (every node, solver statistics) rather than just the lens.
+    pub fn solve(&self, cell: &LensCell, kappa: f64) -> Result<BentState, MechanicsError> {
+        check_curvature(kappa, cell.thickness())?;
+        self.cache.get(cell, || BendingProblem::unit_cell(cell, self.material, self.options))?.solve(kappa)
+    }
 }
 
 impl DeformationModel for FemCell {
@@ -487,19 +520,33 @@ impl DeformationModel for FemCell {
     }
 
     fn deform(&self, cell: &LensCell, kappa: f64) -> Result<DeformedCell, MechanicsError> {
-        check_curvature(kappa, cell.thickness())?;
-        let p = BendingProblem::unit_cell(cell, self.material, self.options)?;
-        Ok(p.solve(kappa)?.lens(cell, 0)?.deformed)
+        Ok(self.solve(cell, kappa)?.lens(cell, 0)?.deformed)
     }
 }
 
 /// The FEM strip as a [`DeformationModel`] (`fem-strip`); `deform` reports the centre lens (the one
-/// the paper traced), [`BentState::lens`] gives any other.
-#[derive(Debug, Clone, Copy)]
+/// the paper traced), [`FemStrip::solve`] gives the whole strip.
+#[derive(Debug)]
 pub struct FemStrip {
-    pub material: NeoHookean,
-    pub options: FemOptions,
-    pub lenses: usize,
+    material: NeoHookean,
+    options: FemOptions,
+    lenses: usize,
+    cache: SetupCache,
+}
+
+impl FemStrip {
+    pub fn new(material: NeoHookean, options: FemOptions, lenses: usize) -> Self {
+        Self { material, options, lenses, cache: SetupCache::default() }
+    }
+
+    pub fn lenses(&self) -> usize {
+        self.lenses
+    }
+
+    pub fn solve(&self, cell: &LensCell, kappa: f64) -> Result<BentState, MechanicsError> {
+        check_curvature(kappa, cell.thickness())?;
+        self.cache.get(cell, || BendingProblem::strip(cell, self.lenses, self.material, self.options))?.solve(kappa)
+    }
 }
 
 impl DeformationModel for FemStrip {
@@ -508,8 +555,6 @@ impl DeformationModel for FemStrip {
     }
 
     fn deform(&self, cell: &LensCell, kappa: f64) -> Result<DeformedCell, MechanicsError> {
-        check_curvature(kappa, cell.thickness())?;
-        let p = BendingProblem::strip(cell, self.lenses, self.material, self.options)?;
-        Ok(p.solve(kappa)?.lens(cell, self.lenses / 2)?.deformed)
+        Ok(self.solve(cell, kappa)?.lens(cell, self.lenses / 2)?.deformed)
     }
 }
