@@ -252,15 +252,15 @@ fn strip_is_mirror_symmetric_and_tends_to_the_unit_cell_inside() {
         let lens = |i| strip.lens(&cell, i).unwrap();
         for i in 0..n / 2 {
             let (a, b) = (lens(i), lens(n - 1 - i));
-            assert!((a.fit.radius - b.fit.radius).abs() < 1e-9, "lens {i}");
+            assert!((a.deformed.r_prime - b.deformed.r_prime).abs() < 1e-9, "lens {i}");
             assert!((a.deformed.apex.x + b.deformed.apex.x).abs() < 1e-9 && (a.deformed.t_prime - b.deformed.t_prime).abs() < 1e-9);
         }
         let centre = lens(n / 2);
         assert!(centre.deformed.apex.x.abs() < 1e-9);
         // the free lateral faces disturb a boundary layer about a thickness deep: the edge lens is
         // far from the interior one, and the centre lens approaches the unit cell as the strip grows
-        assert!(centre.fit.radius - lens(0).fit.radius > 0.1);
-        gaps.push((centre.fit.radius - unit.fit.radius).abs());
+        assert!(centre.deformed.r_prime - lens(0).deformed.r_prime > 0.1);
+        gaps.push((centre.deformed.r_prime - unit.deformed.r_prime).abs());
     }
     assert!(gaps[1] < 0.5 * gaps[0], "centre-lens gap to the unit cell {gaps:?}");
 }
@@ -273,7 +273,7 @@ fn mesh_convergence_of_r_prime_is_better_than_second_order() {
         .iter()
         .map(|&n| {
             let o = FemOptions { elements_x: n, elements_z: n, grading: 2.0, ..FemOptions::default() };
-            solve_cell(silicone(0.49), o, k).lens(&cell, 0).unwrap().fit.radius
+            solve_cell(silicone(0.49), o, k).lens(&cell, 0).unwrap().deformed.r_prime
         })
         .collect();
     let order = ((r[0] - r[1]) / (r[1] - r[2])).abs().log2();
@@ -284,7 +284,7 @@ fn mesh_convergence_of_r_prime_is_better_than_second_order() {
 fn fem_flattens_less_than_appendix_b_predicts() {
     let cell = paper_cell();
     let k = 0.085 / T;
-    let fem = FemCell { material: silicone(0.49), options: FemOptions::default() }.deform(&cell, k).unwrap();
+    let fem = FemCell::new(silicone(0.49), FemOptions::default()).deform(&cell, k).unwrap();
     let b = r_prime_appendix_b(&cell, k);
     assert!(fem.r_prime > cell.radius() && fem.r_prime < b, "fem {} appendix b {b}", fem.r_prime);
     assert!((b / fem.r_prime - 1.0) > 0.01, "appendix b is within 1 % of the fem");
@@ -326,6 +326,7 @@ fn flat_state_is_the_undeformed_cell() {
     assert!((lens.deformed.t_prime - T).abs() < 1e-12);
     // R' of the flat FEM profile is R up to the quadratic edge interpolation of the sphere
     assert!((lens.fit.radius / cell.radius() - 1.0).abs() < 1e-5, "{}", lens.fit.radius);
+    assert!((lens.deformed.r_prime / cell.radius() - 1.0).abs() < 1e-5, "{}", lens.deformed.r_prime);
 }
 
 #[test]
@@ -347,7 +348,7 @@ fn concave_bending_thickens_and_matches_the_slab_trend() {
     let cell = paper_cell();
     let k = -0.085 / T;
     let lens = solve_cell(silicone(0.49), opts(Formulation::Q9P1, 4, 4), k).lens(&cell, 0).unwrap();
-    assert!(lens.deformed.t_prime > T && lens.fit.radius < cell.radius());
+    assert!(lens.deformed.t_prime > T && lens.deformed.r_prime < cell.radius());
     let ideal = t_prime(T, k);
     assert!((lens.deformed.t_prime / ideal - 1.0).abs() < 5e-3);
 }
@@ -392,11 +393,11 @@ fn newton_that_cannot_converge_is_a_clear_error() {
 #[test]
 fn curvature_outside_the_physical_range_is_an_error() {
     let cell = paper_cell();
-    let model = FemCell { material: silicone(0.49), options: opts(Formulation::Q9P1, 2, 2) };
+    let model = FemCell::new(silicone(0.49), opts(Formulation::Q9P1, 2, 2));
     for kt in [-0.5, -1.0, f64::NAN, f64::INFINITY] {
         assert!(model.deform(&cell, kt / T).is_err(), "κT = {kt}");
     }
-    let strip = FemStrip { material: silicone(0.49), options: opts(Formulation::Q9P1, 2, 2), lenses: 0 };
+    let strip = FemStrip::new(silicone(0.49), opts(Formulation::Q9P1, 2, 2), 0);
     assert!(strip.deform(&cell, 0.01).is_err());
     let bad = FemOptions { elements_x: 0, ..FemOptions::default() };
     assert!(matches!(BendingProblem::unit_cell(&cell, silicone(0.49), bad), Err(MechanicsError::InvalidOptions(_))));
@@ -405,11 +406,117 @@ fn curvature_outside_the_physical_range_is_an_error() {
 #[test]
 fn strong_concave_bending_ends_in_an_answer_or_an_error_never_nan() {
     let cell = paper_cell();
-    let model = FemCell { material: silicone(0.49), options: FemOptions { max_halvings: 6, ..opts(Formulation::Q9P1, 3, 3) } };
+    let model = FemCell::new(silicone(0.49), FemOptions { max_halvings: 6, ..opts(Formulation::Q9P1, 3, 3) });
     for kt in [-0.3, -0.45] {
         match model.deform(&cell, kt / T) {
             Ok(d) => assert!(d.t_prime.is_finite() && d.r_prime.is_finite() && d.t_prime > T, "κT {kt}: {d:?}"),
             Err(e) => assert!(matches!(e, MechanicsError::Diverged { .. }), "κT {kt}: {e}"),
         }
     }
+}
+
+#[test]
+fn models_are_built_by_name_and_agree_on_the_flat_state() {
+    use lensmold::mechanics::{build_model, ModelConfig, ModelKind};
+    let cfg = ModelConfig { material: silicone(0.49), accuracy: 1e-3, strip_lenses: 3 };
+    let cell = paper_cell();
+    for kind in ModelKind::ALL {
+        let parsed: ModelKind = kind.name().parse().unwrap();
+        let model = build_model(parsed, &cfg).unwrap();
+        assert_eq!(model.name(), kind.name());
+        let flat = model.deform(&cell, 0.0).unwrap();
+        assert!((flat.t_prime - T).abs() < 1e-9 && (flat.r_prime / cell.radius() - 1.0).abs() < 1e-4, "{}: {flat:?}", kind.name());
+    }
+    assert!("fem".parse::<ModelKind>().is_err());
+    assert!(build_model(ModelKind::FemCell, &ModelConfig { accuracy: 0.0, ..cfg }).is_err());
+}
+
+#[test]
+fn outline_and_profile_are_the_deformed_boundary() {
+    let cell = paper_cell();
+    let k = 0.085 / T;
+    let s = solve_cell(silicone(0.49), opts(Formulation::Q9P1, 2, 2), k);
+    let out = s.outline();
+    let (ncol, nrow) = s.mesh().grid();
+    assert_eq!(out.len(), 2 * (ncol - 1) + 2 * (nrow - 1) + 1);
+    assert_eq!(out[0], out[out.len() - 1], "closed");
+    // the base run lies on the arc of curvature κ through the origin
+    for p in &out[..ncol] {
+        assert!(((*p - DVec2::new(0.0, -1.0 / k)).length() - 1.0 / k).abs() < 1e-9);
+    }
+    let prof = s.profile(&cell, 0, 10);
+    assert!((prof[5] - s.lens(&cell, 0).unwrap().deformed.apex).length() < 1e-12);
+    assert!(s.undeformed_outline().iter().all(|p| p.y >= 0.0));
+}
+
+mod spec_section {
+    //! `[mechanics]` of the spec: defaults, and one test per validation rule.
+    use lensmold::mechanics::{ModelConfig, ModelKind};
+    use lensmold::spec::{Spec, SpecError};
+
+    const ARRAY: &str = "[array]\nrows = 3\ncols = 5\npitch = 7\nlens_radius = 7.5\nthickness = 23\n";
+
+    fn problems(mechanics: &str) -> Vec<String> {
+        match Spec::from_toml(&format!("{ARRAY}[mechanics]\n{mechanics}\n")) {
+            Ok(_) => panic!("spec unexpectedly valid: {mechanics}"),
+            Err(SpecError::Invalid(ps)) => ps.iter().map(|p| p.to_string()).collect(),
+            Err(e) => vec![e.to_string()],
+        }
+    }
+
+    fn assert_problem(mechanics: &str, key: &str, needle: &str) {
+        let ps = problems(mechanics);
+        assert!(ps.iter().any(|p| p.starts_with(key) && p.contains(needle)), "expected {key} / {needle:?}, got {ps:#?}");
+    }
+
+    #[test]
+    fn defaults_are_the_fem_cell_at_1e_4_and_the_array_width() {
+        let s = Spec::from_toml(ARRAY).unwrap();
+        assert_eq!((s.mechanics().model.as_str(), s.mechanics().accuracy, s.mechanics().strip_lenses), ("fem-cell", 1e-4, 5));
+        let (kind, cfg) = ModelConfig::from_spec(&s).unwrap();
+        assert_eq!(kind, ModelKind::FemCell);
+        assert_eq!((cfg.accuracy, cfg.strip_lenses), (1e-4, 5));
+        assert_eq!(Spec::default_spec().mechanics().strip_lenses, 33);
+    }
+
+    #[test]
+    fn model_must_be_known() {
+        assert_problem("model = \"abaqus\"", "mechanics.model", "one of \"analytic\", \"fem-cell\", \"fem-strip\"");
+        let s = Spec::from_toml(&format!("{ARRAY}[mechanics]\nmodel = \"fem-strip\"\nstrip_lenses = 3\n")).unwrap();
+        assert_eq!(ModelConfig::from_spec(&s).unwrap().0, ModelKind::FemStrip);
+    }
+
+    #[test]
+    fn accuracy_range() {
+        assert_problem("accuracy = 0", "mechanics.accuracy", "[1e-6, 0.1]");
+        assert_problem("accuracy = 0.5", "mechanics.accuracy", "[1e-6, 0.1]");
+    }
+
+    #[test]
+    fn strip_lenses_whole_and_bounded() {
+        assert_problem("strip_lenses = 0", "mechanics.strip_lenses", "whole number of lenses");
+        assert_problem("strip_lenses = 2.5", "mechanics.strip_lenses", "whole number of lenses");
+        assert_problem("strip_lenses = 5000", "mechanics.strip_lenses", "[1, 1000]");
+    }
+
+    #[test]
+    fn unknown_mechanics_key_is_rejected() {
+        let ps = problems("acuracy = 1e-3");
+        assert!(ps.iter().any(|p| p.contains("mechanics.acuracy") && p.contains("accuracy")), "{ps:#?}");
+    }
+}
+
+#[test]
+fn cached_setup_gives_the_fresh_answer_and_follows_the_cell() {
+    let (a, b) = (paper_cell(), LensCell::new(5.0, 6.0, 15.0).unwrap());
+    let o = opts(Formulation::Q9P1, 3, 3);
+    let model = FemCell::new(silicone(0.49), o);
+    let k = 0.05 / T;
+    let first = model.deform(&a, k).unwrap();
+    let other = model.deform(&b, k).unwrap();
+    let again = model.deform(&a, k).unwrap();
+    let fresh = FemCell::new(silicone(0.49), o).deform(&b, k).unwrap();
+    assert_eq!((first.r_prime, first.t_prime), (again.r_prime, again.t_prime));
+    assert_eq!((other.r_prime, other.t_prime), (fresh.r_prime, fresh.t_prime));
+    assert!((other.t_prime - first.t_prime).abs() > 1.0);
 }

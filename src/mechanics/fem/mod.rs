@@ -24,7 +24,7 @@ use glam::DVec2;
 use std::sync::Arc;
 
 pub use element::Formulation;
-pub use field::{fit_circle, CircleFit, FemField};
+pub use field::{fit_circle, fit_circle_through, CircleFit, FemField};
 pub use mesh::Mesh;
 pub use solve::{NewtonOptions, NewtonStats, NodeBc, Problem, SetupError, StepFailure};
 
@@ -309,6 +309,15 @@ impl BendingProblem {
     }
 }
 
+fn boundary(mesh: &Mesh) -> Vec<usize> {
+    let (ncol, nrow) = mesh.grid();
+    let mut b: Vec<usize> = (0..ncol).map(|i| mesh.node(i, 0)).collect();
+    b.extend((1..nrow).map(|j| mesh.node(ncol - 1, j)));
+    b.extend((0..ncol - 1).rev().map(|i| mesh.node(i, nrow - 1)));
+    b.extend((0..nrow - 1).rev().map(|j| mesh.node(0, j)));
+    b
+}
+
 fn describe(why: StepFailure) -> String {
     match why {
         StepFailure::Inverted => "an element inverted (J <= 0)".into(),
@@ -342,9 +351,13 @@ pub struct LensResult {
     pub index: usize,
     /// Lens centre along the undeformed base (mm, mesh coordinates).
     pub centre_x: f64,
-    /// The deformation handed to the optics (`r_prime` is the least-squares fit).
+    /// The deformation handed to the optics: `apex` is the image of the material apex and `r_prime`
+    /// the least-squares circle through it with its centre on the radial line through it (the sphere
+    /// the tracer rebuilds from `(apex, R')`), see [`LensResult::sphere`].
     pub deformed: DeformedCell,
-    /// Least-squares circle fit of the deformed `y = 0` front profile over the cell, lens frame.
+    /// That constrained fit (centre, radius, rms distance of the profile from it).
+    pub sphere: CircleFit,
+    /// Unconstrained least-squares circle fit of the deformed `y = 0` front profile, lens frame.
     pub fit: CircleFit,
     /// Appendix B's circle measured on the FEM: through the apex and the two cell-edge points.
     pub r_prime_chord: f64,
@@ -374,6 +387,32 @@ impl BentState {
 
     pub fn lens_count(&self) -> usize {
         self.centres.len()
+    }
+
+    /// Closed boundary of the deformed cross-section through the boundary nodes (base left to right,
+    /// right face up, front right to left, left face down, closed by repeating the first point), mesh
+    /// frame: the paper's Fig 7 outline.
+    pub fn outline(&self) -> Vec<DVec2> {
+        boundary(&self.mesh).into_iter().map(|n| self.x[n]).collect()
+    }
+
+    /// The same boundary undeformed.
+    pub fn undeformed_outline(&self) -> Vec<DVec2> {
+        boundary(&self.mesh).into_iter().map(|n| self.mesh.nodes[n]).collect()
+    }
+
+    /// Deformed `y = 0` front profile of lens `i` in its own frame at `samples + 1` points evenly spaced
+    /// in undeformed `x` across the cell.
+    pub fn profile(&self, cell: &LensCell, i: usize, samples: usize) -> Vec<DVec2> {
+        let f = self.field(i);
+        let w = self.pitch;
+        let n = samples.max(1);
+        (0..=n)
+            .map(|k| {
+                let x = -0.5 * w + w * k as f64 / n as f64;
+                f.map(DVec2::new(x, cell.front_z(x, 0.0)))
+            })
+            .collect()
     }
 
     /// The field seen from lens `i`'s frame.
@@ -411,31 +450,68 @@ impl BentState {
         }
         let fail = || MechanicsError::InvalidOptions("deformed front profile is degenerate".into());
         let fit = fit_circle(&pts).ok_or_else(fail)?;
+        // the radial line through the apex: direction ∝ apex − o with o = (0, −1/κ), exact at κ = 0
+        let axis = DVec2::new(self.kappa * apex.x, 1.0 + self.kappa * apex.y).normalize();
+        let sphere = fit_circle_through(&pts, apex, axis, fit.radius).ok_or_else(fail)?;
         let edge = |x: f64| field.map(DVec2::new(x, cell.front_z(x, 0.0)));
         let (pl, pr) = (edge(-0.5 * w), edge(0.5 * w));
         let chord = pr - pl;
         let a1 = 0.5 * chord.length();
         let b1 = chord.perp_dot(apex - pl).abs() / chord.length();
         let r_prime_chord = (a1 * a1 + b1 * b1) / (2.0 * b1);
-        let values = [apex.x, apex.y, fit.radius, r_prime_chord];
+        let values = [apex.x, apex.y, fit.radius, sphere.radius, r_prime_chord];
         if values.iter().any(|v| !v.is_finite()) {
             return Err(fail());
         }
         Ok(LensResult {
             index: i,
             centre_x: c,
-            deformed: DeformedCell { kappa: self.kappa, t_prime: apex.y, r_prime: fit.radius, apex, map: Arc::new(field) },
+            deformed: DeformedCell { kappa: self.kappa, t_prime: apex.y, r_prime: sphere.radius, apex, map: Arc::new(field) },
+            sphere,
             fit,
             r_prime_chord,
         })
     }
 }
 
+/// The last set-up problem of a model, keyed by its cell: the tracer asks one model for many
+/// curvatures of the same cell, and the mesh, Gauss data and symbolic factorisation do not change.
+#[derive(Debug, Default)]
+struct SetupCache(std::sync::Mutex<Option<(LensCell, Arc<BendingProblem>)>>);
+
+impl SetupCache {
+    fn get(&self, cell: &LensCell, make: impl FnOnce() -> Result<BendingProblem, MechanicsError>) -> Result<Arc<BendingProblem>, MechanicsError> {
+        // a poisoned lock only means another thread panicked mid-insert: the cache is then rebuilt
+        let mut slot = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((c, p)) = slot.as_ref() {
+            if c == cell {
+                return Ok(p.clone());
+            }
+        }
+        let p = Arc::new(make()?);
+        *slot = Some((*cell, p.clone()));
+        Ok(p)
+    }
+}
+
 /// The FEM unit cell as a [`DeformationModel`] (`fem-cell`).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug)]
 pub struct FemCell {
-    pub material: NeoHookean,
-    pub options: FemOptions,
+    material: NeoHookean,
+    options: FemOptions,
+    cache: SetupCache,
+}
+
+impl FemCell {
+    pub fn new(material: NeoHookean, options: FemOptions) -> Self {
+        Self { material, options, cache: SetupCache::default() }
+    }
+
+    /// The full solved state (every node, solver statistics) rather than just the lens.
+    pub fn solve(&self, cell: &LensCell, kappa: f64) -> Result<BentState, MechanicsError> {
+        check_curvature(kappa, cell.thickness())?;
+        self.cache.get(cell, || BendingProblem::unit_cell(cell, self.material, self.options))?.solve(kappa)
+    }
 }
 
 impl DeformationModel for FemCell {
@@ -444,19 +520,33 @@ impl DeformationModel for FemCell {
     }
 
     fn deform(&self, cell: &LensCell, kappa: f64) -> Result<DeformedCell, MechanicsError> {
-        check_curvature(kappa, cell.thickness())?;
-        let p = BendingProblem::unit_cell(cell, self.material, self.options)?;
-        Ok(p.solve(kappa)?.lens(cell, 0)?.deformed)
+        Ok(self.solve(cell, kappa)?.lens(cell, 0)?.deformed)
     }
 }
 
 /// The FEM strip as a [`DeformationModel`] (`fem-strip`); `deform` reports the centre lens (the one
-/// the paper traced), [`BentState::lens`] gives any other.
-#[derive(Debug, Clone, Copy)]
+/// the paper traced), [`FemStrip::solve`] gives the whole strip.
+#[derive(Debug)]
 pub struct FemStrip {
-    pub material: NeoHookean,
-    pub options: FemOptions,
-    pub lenses: usize,
+    material: NeoHookean,
+    options: FemOptions,
+    lenses: usize,
+    cache: SetupCache,
+}
+
+impl FemStrip {
+    pub fn new(material: NeoHookean, options: FemOptions, lenses: usize) -> Self {
+        Self { material, options, lenses, cache: SetupCache::default() }
+    }
+
+    pub fn lenses(&self) -> usize {
+        self.lenses
+    }
+
+    pub fn solve(&self, cell: &LensCell, kappa: f64) -> Result<BentState, MechanicsError> {
+        check_curvature(kappa, cell.thickness())?;
+        self.cache.get(cell, || BendingProblem::strip(cell, self.lenses, self.material, self.options))?.solve(kappa)
+    }
 }
 
 impl DeformationModel for FemStrip {
@@ -465,8 +555,6 @@ impl DeformationModel for FemStrip {
     }
 
     fn deform(&self, cell: &LensCell, kappa: f64) -> Result<DeformedCell, MechanicsError> {
-        check_curvature(kappa, cell.thickness())?;
-        let p = BendingProblem::strip(cell, self.lenses, self.material, self.options)?;
-        Ok(p.solve(kappa)?.lens(cell, self.lenses / 2)?.deformed)
+        Ok(self.solve(cell, kappa)?.lens(cell, self.lenses / 2)?.deformed)
     }
 }
