@@ -1,0 +1,56 @@
+//! Optics speed: ray-lens-aperture traces per second (one ray through a front patch, the base, the
+//! aperture sheet or hole and the detector, neighbours included) on the PSF workload, for the flat
+//! lens, the bent lens with its fitted sphere (fast path) and with the exact mapped front (Newton);
+//! and the cost of `FOV_sim` per accuracy target.
+//!
+//! `cargo bench --bench optics` (criterion prints elements/s = rays/s; both cores via rayon).
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+
+use lensmold::geometry::cell::LensCell;
+use lensmold::mechanics::analytic::Analytic;
+use lensmold::mechanics::DeformationModel;
+use lensmold::optics::psf::{self, FovOptions, ScanAxis, Scene};
+use lensmold::optics::{Aperture, FrontModel, LensSystem};
+
+fn systems() -> Vec<(&'static str, LensSystem)> {
+    let cell = LensCell::new(7.0, 7.5, 23.0).unwrap();
+    let ap = Aperture::new(2.0, 0.5, 1.0).unwrap();
+    let d = Analytic.deform(&cell, 0.085 / 23.0).unwrap();
+    vec![
+        ("flat", LensSystem::flat(cell, 1.41, ap, 1).unwrap()),
+        ("bent-0.085-fitted", LensSystem::deformed(cell, 1.41, ap, &d, FrontModel::FittedSphere, 1).unwrap()),
+        ("bent-0.085-exact", LensSystem::deformed(cell, 1.41, ap, &d, FrontModel::Exact, 1).unwrap()),
+    ]
+}
+
+fn rays_per_second(c: &mut Criterion) {
+    let mut g = c.benchmark_group("trace");
+    g.sample_size(10);
+    // The PSF workload: 16 scene angles across the main lobe, 256² rays in the centre tile each.
+    let coords: Vec<f64> = (0..16).map(|i| (-0.8 + 0.1 * i as f64).to_radians()).collect();
+    for (name, sys) in systems() {
+        let n = if name.ends_with("exact") { 128 } else { 256 };
+        let rays = coords.len() as u64 * psf::rays_per_coord(&sys, n);
+        g.throughput(Throughput::Elements(rays));
+        g.bench_function(BenchmarkId::new("psf-scan", name), |b| {
+            b.iter(|| psf::scan(&sys, Scene::Infinite, ScanAxis::Bending, &coords, n, 1))
+        });
+    }
+    g.finish();
+}
+
+fn fov_sim_cost(c: &mut Criterion) {
+    let mut g = c.benchmark_group("fov_sim");
+    g.sample_size(10);
+    let (_, flat) = systems().remove(0);
+    for tol in [1e-2, 3e-3, 1e-3] {
+        g.bench_function(BenchmarkId::new("flat", format!("{tol:.0e}")), |b| {
+            b.iter(|| psf::fov_sim(&flat, &FovOptions { rel_tol: tol, ..FovOptions::default() }).unwrap())
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, rays_per_second, fov_sim_cost);
+criterion_main!(benches);
