@@ -8,5 +8,6 @@ mod checkers;
 mod cli;
 mod cli_util;
 mod interop;
+mod outputs;
 mod spec;
 mod step_truck;
