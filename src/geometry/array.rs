@@ -233,16 +233,81 @@ pub fn lens_array_solid(spec: &Spec) -> Solid {
     s
 }
 
-/// The mold: an aluminium block with a pocket whose floor carries the concave dimples.
+/// How far from a pocket corner each relief circle cuts the two walls: a quarter of its radius.
+pub fn relief_overlap(radius: f64) -> f64 {
+    0.25 * radius
+}
+
+/// Offset (per axis, outward) of a relief centre from its pocket corner, such that the circle of
+/// `radius` cuts both walls [`relief_overlap`] from the corner.
+pub fn relief_offset(radius: f64) -> f64 {
+    let d = relief_overlap(radius);
+    0.5 * (-d + (2.0 * radius * radius - d * d).sqrt())
+}
+
+/// How far a relief reaches into the wall beyond the pocket, per axis.
+pub fn relief_reach(radius: f64) -> f64 {
+    relief_offset(radius) + radius
+}
+
+/// The four dog-bone reliefs: vertical holes of the corner end mill's radius, one per pocket corner,
+/// from the rim down to the field corner height, so the cast part's square corners can be milled.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Reliefs {
+    pub radius: f64,
+    /// Distance from the corner at which the circle cuts each wall.
+    pub overlap: f64,
+    /// Centres, counter-clockwise from the `(0, 0)` corner.
+    pub centres: [[f64; 2]; 4],
+    /// Flat bottom (the height of the field's corner points).
+    pub bottom_z: f64,
+    pub top_z: f64,
+}
+
+/// Pocket corners counter-clockwise from the origin, and the direction of the wall leaving each.
+fn pocket_corners(lv: &MoldLevels) -> ([DVec2; 4], [DVec2; 4]) {
+    let [px, py] = lv.pocket;
+    (
+        [DVec2::ZERO, DVec2::new(px, 0.0), DVec2::new(px, py), DVec2::new(0.0, py)],
+        [DVec2::X, DVec2::Y, -DVec2::X, -DVec2::Y],
+    )
+}
+
+pub fn mold_reliefs(spec: &Spec) -> Reliefs {
+    let lv = mold_levels(spec);
+    let r = spec.mold().corner_radius;
+    let (q, d) = pocket_corners(&lv);
+    let off = relief_offset(r);
+    let centres = std::array::from_fn(|k| {
+        // Outward diagonal of corner k: minus the leaving and plus the arriving wall direction.
+        let out = -d[k] + d[(k + 3) % 4];
+        (q[k] + off * out).to_array()
+    });
+    Reliefs { radius: r, overlap: relief_overlap(r), centres, bottom_z: mold_field(spec).corner_z(), top_z: lv.top_z }
+}
+
+/// Cavity volume one relief adds outside the pocket: the disc minus its cap inside the pocket
+/// quadrant (triangle corner–A–B plus the circular segment over chord AB), times its depth.
+pub fn relief_volume(rel: &Reliefs) -> f64 {
+    let (r, d) = (rel.radius, rel.overlap);
+    let theta = 2.0 * (d / (std::f64::consts::SQRT_2 * r)).asin();
+    let inside = 0.5 * d * d + 0.5 * r * r * (theta - theta.sin());
+    (std::f64::consts::PI * r * r - inside) * (rel.top_z - rel.bottom_z)
+}
+
+/// The mold: an aluminium block with a pocket whose floor carries the concave dimples, and a
+/// dog-bone relief in each pocket corner.
 pub fn mold_solid(spec: &Spec) -> Solid {
     let f = mold_field(spec);
     let lv = mold_levels(spec);
+    let rel = mold_reliefs(spec);
     let wall = spec.mold().wall;
     let mut s = Solid::default();
     let fe = add_field(&mut s, &f);
     let (nx, ny) = (f.cols as usize, f.rows as usize);
     let [px, py] = lv.pocket;
     let zt = lv.top_z;
+    let zb = rel.bottom_z;
     let rect = |s: &mut Solid, x0: f64, y0: f64, x1: f64, y1: f64, z: f64| -> [u32; 4] {
         [
             s.add_vertex(DVec3::new(x0, y0, z)),
@@ -251,39 +316,87 @@ pub fn mold_solid(spec: &Spec) -> Solid {
             s.add_vertex(DVec3::new(x0, y1, z)),
         ]
     };
-    let q = rect(&mut s, 0.0, 0.0, px, py, zt);
     let o = rect(&mut s, -wall, -wall, px + wall, py + wall, zt);
     let d = rect(&mut s, -wall, -wall, px + wall, py + wall, 0.0);
     let low = [fe.corner[0][0], fe.corner[0][nx], fe.corner[ny][nx], fe.corner[ny][0]];
-    // Pocket corner lines (field corner up to the rim), rim, outer top, outer verticals, bottom.
-    let k: Vec<u32> = (0..4).map(|i| s.add_line(low[i], q[i])).collect();
-    let r: Vec<u32> = (0..4).map(|i| s.add_line(q[i], q[(i + 1) % 4])).collect();
+    let (q, dir) = pocket_corners(&lv);
+    // Per corner k: where the relief cuts the arriving wall (in) and the leaving wall (out), at the
+    // relief bottom and at the rim; the floor segments from the field corner; the verticals; the arcs.
+    struct Corner {
+        s_in: u32,
+        s_out: u32,
+        v_in: u32,
+        v_out: u32,
+        arc_low: u32,
+        arc_top: u32,
+    }
+    let corners: Vec<Corner> = (0..4)
+        .map(|k| {
+            let p_in = q[k] - rel.overlap * dir[(k + 3) % 4];
+            let p_out = q[k] + rel.overlap * dir[k];
+            let c = DVec2::from_array(rel.centres[k]);
+            let l_in = s.add_vertex(p_in.extend(zb));
+            let l_out = s.add_vertex(p_out.extend(zb));
+            let u_in = s.add_vertex(p_in.extend(zt));
+            let u_out = s.add_vertex(p_out.extend(zt));
+            Corner {
+                s_in: s.add_line(low[k], l_in),
+                s_out: s.add_line(low[k], l_out),
+                v_in: s.add_line(l_in, u_in),
+                v_out: s.add_line(l_out, u_out),
+                // The long way round, outside the pocket: counter-clockwise about +z.
+                arc_low: s.add_arc(l_in, l_out, c.extend(zb), DVec3::Z),
+                arc_top: s.add_arc(u_in, u_out, c.extend(zt), DVec3::Z),
+            }
+        })
+        .collect();
+    // Rim segments between the reliefs, outer top, outer verticals, bottom.
+    let rim: Vec<u32> = (0..4).map(|w| s.add_line(s.edges[corners[w].v_out as usize].end, s.edges[corners[(w + 1) % 4].v_in as usize].end)).collect();
     let t: Vec<u32> = (0..4).map(|i| s.add_line(o[i], o[(i + 1) % 4])).collect();
     let u: Vec<u32> = (0..4).map(|i| s.add_line(d[i], o[i])).collect();
     let b: Vec<u32> = (0..4).map(|i| s.add_line(d[i], d[(i + 1) % 4])).collect();
 
-    // Pocket walls, outward normals pointing into the pocket.
-    let mut south: Vec<EdgeUse> = (0..nx).rev().map(|i| rev(fe.h[0][i])).collect();
-    south.extend([fwd(k[0]), fwd(r[0]), rev(k[1])]);
-    let mut east: Vec<EdgeUse> = (0..ny).rev().map(|j| rev(fe.v[nx][j])).collect();
-    east.extend([fwd(k[1]), fwd(r[1]), rev(k[2])]);
-    let mut north: Vec<EdgeUse> = (0..nx).map(|i| fwd(fe.h[ny][i])).collect();
-    north.extend([fwd(k[2]), fwd(r[2]), rev(k[3])]);
-    let mut west: Vec<EdgeUse> = (0..ny).map(|j| fwd(fe.v[0][j])).collect();
-    west.extend([fwd(k[3]), fwd(r[3]), rev(k[0])]);
+    // Pocket walls (outward normals into the pocket): the arc chain from corner w+1 back to corner w,
+    // then up through the relief notch at corner w, along the rim, and down the notch at corner w+1.
+    let chains: [Vec<EdgeUse>; 4] = [
+        (0..nx).rev().map(|i| rev(fe.h[0][i])).collect(),
+        (0..ny).rev().map(|j| rev(fe.v[nx][j])).collect(),
+        (0..nx).map(|i| fwd(fe.h[ny][i])).collect(),
+        (0..ny).map(|j| fwd(fe.v[0][j])).collect(),
+    ];
+    let normals = [DVec3::Y, -DVec3::X, -DVec3::Y, DVec3::X];
+    for w in 0..4 {
+        let (cw, cn) = (&corners[w], &corners[(w + 1) % 4]);
+        let mut lp = chains[w].clone();
+        lp.extend([fwd(cw.s_out), fwd(cw.v_out), fwd(rim[w]), rev(cn.v_in), rev(cn.s_in)]);
+        s.faces.push(Face { surface: plane(q[w].extend(zt), normals[w]), same_sense: true, loops: vec![lp] });
+    }
+    for (k, c) in corners.iter().enumerate() {
+        let centre = DVec2::from_array(rel.centres[k]);
+        // Relief wall: aluminium outside the cylinder, so the solid's normal points to the axis.
+        let ref_dir = (q[k] - centre).normalize().extend(0.0);
+        s.faces.push(Face {
+            surface: Surface::Cylinder { origin: centre.extend(zb), axis: DVec3::Z, ref_dir, radius: rel.radius },
+            same_sense: false,
+            loops: vec![vec![fwd(c.v_in), fwd(c.arc_top), rev(c.v_out), rev(c.arc_low)]],
+        });
+        // Relief floor: the disc outside the pocket, at the field corner height.
+        s.faces.push(Face {
+            surface: plane(centre.extend(zb), DVec3::Z),
+            same_sense: true,
+            loops: vec![vec![fwd(c.arc_low), rev(c.s_out), fwd(c.s_in)]],
+        });
+    }
+    // Top: outer boundary counter-clockwise from above; the rim with its relief arcs as the hole.
+    let mut hole = Vec::new();
+    for w in (0..4).rev() {
+        hole.push(rev(rim[w]));
+        hole.push(rev(corners[w].arc_top));
+    }
     let p0 = DVec3::new(0.0, 0.0, zt);
-    let p2 = DVec3::new(px, py, zt);
     let (o0, o2) = (DVec3::new(-wall, -wall, 0.0), DVec3::new(px + wall, py + wall, 0.0));
     let faces: Vec<(Vec<Vec<EdgeUse>>, Surface)> = vec![
-        (vec![south], plane(p0, DVec3::Y)),
-        (vec![east], plane(p2, -DVec3::X)),
-        (vec![north], plane(p2, -DVec3::Y)),
-        (vec![west], plane(p0, DVec3::X)),
-        // Top: outer boundary counter-clockwise from above, the rim as its hole (clockwise).
-        (
-            vec![vec![fwd(t[0]), fwd(t[1]), fwd(t[2]), fwd(t[3])], vec![rev(r[3]), rev(r[2]), rev(r[1]), rev(r[0])]],
-            plane(p0, DVec3::Z),
-        ),
+        (vec![vec![fwd(t[0]), fwd(t[1]), fwd(t[2]), fwd(t[3])], hole], plane(p0, DVec3::Z)),
         (vec![vec![fwd(b[0]), fwd(u[1]), rev(t[0]), rev(u[0])]], plane(o0, -DVec3::Y)),
         (vec![vec![fwd(b[1]), fwd(u[2]), rev(t[1]), rev(u[1])]], plane(o2, DVec3::X)),
         (vec![vec![fwd(b[2]), fwd(u[3]), rev(t[2]), rev(u[2])]], plane(o2, DVec3::Y)),
@@ -308,7 +421,7 @@ pub fn mold_volume(spec: &Spec) -> f64 {
     let s = lv.cavity_scale;
     let block = lv.block.iter().product::<f64>();
     let headroom = lv.pocket[0] * lv.pocket[1] * spec.mold().pour_margin;
-    block - headroom - s * s * s * lens_array_volume(spec)
+    block - headroom - s * s * s * lens_array_volume(spec) - 4.0 * relief_volume(&mold_reliefs(spec))
 }
 
 /// The cell of the cavity (scaled), used where the mold's own closed forms are needed.
@@ -360,7 +473,8 @@ mod tests {
         let lv = mold_levels(&sp);
         let expect = lv.block[0] * lv.block[1] * lv.block[2]
             - lv.pocket[0] * lv.pocket[1] * 3.0
-            - 12.0 * cav.volume();
+            - 12.0 * cav.volume()
+            - 4.0 * relief_volume(&mold_reliefs(&sp));
         assert!((mold_volume(&sp) - expect).abs() / expect < 1e-13);
     }
 }

@@ -13,10 +13,10 @@
 //! Deviation of a flat triangle from a sphere is computed exactly, not sampled: over the triangle,
 //! `|‖p − c‖ − R|` peaks either at the point nearest the centre or at a vertex.
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 
-use super::array::{lens_field, mold_field, mold_levels, Field};
+use super::array::{lens_field, mold_field, mold_levels, mold_reliefs, Field};
 use super::mesh::TriMesh;
 use crate::spec::Spec;
 
@@ -274,63 +274,143 @@ pub fn lens_array_mesh(spec: &Spec, max_deviation: f64) -> Result<Tessellation, 
     Ok(Tessellation { mesh, divisions: n, max_deviation, measured_deviation: measured })
 }
 
+/// Triangulate a planar polygon given as mesh vertex indices (outer loop, then holes) and append the
+/// triangles wound counter-clockwise about `normal`. `earcut` keeps every vertex as long as no three
+/// consecutive ones are collinear, which holds for every loop it is given here (arcs, notches).
+fn planar_polygon(mesh: &mut TriMesh, loops: &[Vec<u32>], normal: DVec3) {
+    let u = normal.any_orthonormal_vector();
+    let v = normal.cross(u);
+    let flat: Vec<u32> = loops.concat();
+    let mut holes = Vec::new();
+    let mut at = 0u32;
+    for lp in &loops[..loops.len() - 1] {
+        at += lp.len() as u32;
+        holes.push(at);
+    }
+    let pts: Vec<[f64; 2]> = flat.iter().map(|&i| {
+        let p = mesh.positions[i as usize];
+        [p.dot(u), p.dot(v)]
+    }).collect();
+    let mut out: Vec<u32> = Vec::new();
+    earcut::Earcut::new().earcut(pts.iter().copied(), &holes, &mut out);
+    for t in out.chunks_exact(3) {
+        let [a, b, c] = [flat[t[0] as usize], flat[t[1] as usize], flat[t[2] as usize]];
+        let [pa, pb, pc] = [a, b, c].map(|i| mesh.positions[i as usize]);
+        if (pb - pa).cross(pc - pa).dot(normal) >= 0.0 {
+            mesh.triangles.push([a, b, c]);
+        } else {
+            mesh.triangles.push([a, c, b]);
+        }
+    }
+}
+
+/// Largest distance of a vertical triangle (all three points on the relief cylinder's facets) from
+/// the cylinder about the vertical line through `axis` with `radius`: exact, via the triangle's
+/// projection onto the horizontal plane.
+fn triangle_cylinder_deviation(p: [DVec3; 3], axis: glam::DVec2, radius: f64) -> f64 {
+    let q = p.map(|x| x.truncate() - axis);
+    let far = q.iter().map(|x| x.length()).fold(0.0, f64::max);
+    let mut near = f64::INFINITY;
+    for k in 0..3 {
+        let (a, b) = (q[k], q[(k + 1) % 3]);
+        let ab = b - a;
+        let t = if ab.length_squared() > 0.0 { (-a.dot(ab) / ab.length_squared()).clamp(0.0, 1.0) } else { 0.0 };
+        near = near.min((a + ab * t).length());
+    }
+    (radius - near).max(far - radius)
+}
+
+/// Segments per full turn so chords of a circle of `radius` stay within `max_deviation`.
+fn arc_segments(radius: f64, sweep: f64, max_deviation: f64) -> usize {
+    let step = 2.0 * (1.0 - (max_deviation / radius).min(1.0)).acos();
+    ((sweep / step).ceil() as usize).max(2)
+}
+
 /// The mold as a welded, outward-wound mesh within `max_deviation` of the exact solid.
 pub fn mold_mesh(spec: &Spec, max_deviation: f64) -> Result<Tessellation, TessError> {
     let f = mold_field(spec);
     let lv = mold_levels(spec);
+    let rel = mold_reliefs(spec);
     let wall = spec.mold().wall;
     let (n, diag) = choose_divisions(&f, max_deviation)?;
     let mut mesh = TriMesh::default();
     let g = field_mesh(&f, n, &diag, &mut mesh);
     let n_field = mesh.triangles.len();
     let low = rings(&g);
-    let rim = lifted(&mut mesh, &low, lv.top_z);
-    // Pocket walls, outward normals pointing into the pocket.
-    for s in 0..4 {
-        for k in 0..low[s].len() - 1 {
-            let (l0, l1, u0, u1) = (low[s][k], low[s][k + 1], rim[s][k], rim[s][k + 1]);
-            match s {
-                0 | 1 => quad(&mut mesh, l1, l0, u0, u1),
-                _ => quad(&mut mesh, l0, l1, u1, u0),
-            }
-        }
-    }
     let [px, py] = lv.pocket;
-    let mut corner = |x: f64, y: f64, z: f64| {
-        mesh.positions.push(DVec3::new(x, y, z));
+    let corners = [DVec2::ZERO, DVec2::new(px, 0.0), DVec2::new(px, py), DVec2::new(0.0, py)];
+    let field_corner = [g.index(0, 0), g.index(g.nx, 0), g.index(g.nx, g.ny), g.index(0, g.ny)];
+    let push = |mesh: &mut TriMesh, p: DVec3| {
+        mesh.positions.push(p);
         (mesh.positions.len() - 1) as u32
     };
+    // Relief arcs (the long way round, counter-clockwise), bottom and top, sharing angles.
+    let mut arcs_low: Vec<Vec<u32>> = Vec::new();
+    let mut arcs_top: Vec<Vec<u32>> = Vec::new();
+    let mut cyl_tris = Vec::new();
+    for k in 0..4 {
+        let c = DVec2::from_array(rel.centres[k]);
+        let dir_out = [DVec2::X, DVec2::Y, -DVec2::X, -DVec2::Y];
+        let p_in = corners[k] - rel.overlap * dir_out[(k + 3) % 4];
+        let p_out = corners[k] + rel.overlap * dir_out[k];
+        let a0 = (p_in - c).to_angle();
+        let mut a1 = (p_out - c).to_angle();
+        while a1 <= a0 {
+            a1 += std::f64::consts::TAU;
+        }
+        let m = arc_segments(rel.radius, a1 - a0, max_deviation);
+        let pts: Vec<DVec2> = (0..=m)
+            .map(|i| match i {
+                0 => p_in,
+                i if i == m => p_out,
+                i => c + rel.radius * DVec2::from_angle(a0 + (a1 - a0) * i as f64 / m as f64),
+            })
+            .collect();
+        let lo: Vec<u32> = pts.iter().map(|p| push(&mut mesh, p.extend(rel.bottom_z))).collect();
+        let hi: Vec<u32> = pts.iter().map(|p| push(&mut mesh, p.extend(rel.top_z))).collect();
+        let start = mesh.triangles.len();
+        for i in 0..m {
+            quad(&mut mesh, lo[i], hi[i], hi[i + 1], lo[i + 1]);
+        }
+        cyl_tris.push((start..mesh.triangles.len(), c));
+        // Relief floor: the arc and the field corner, counter-clockwise from above.
+        let mut disc = lo.clone();
+        disc.push(field_corner[k]);
+        planar_polygon(&mut mesh, &[disc], DVec3::Z);
+        arcs_low.push(lo);
+        arcs_top.push(hi);
+    }
+    // Pocket walls: the arc chain, then the notch up to the rim and down again at the next corner.
+    let normals = [DVec3::Y, -DVec3::X, -DVec3::Y, DVec3::X];
+    for w in 0..4 {
+        let mut lp: Vec<u32> = if w < 2 { low[w].iter().rev().copied().collect() } else { low[w].clone() };
+        let next = (w + 1) % 4;
+        lp.extend([*arcs_low[w].last().unwrap(), *arcs_top[w].last().unwrap(), arcs_top[next][0], arcs_low[next][0]]);
+        planar_polygon(&mut mesh, &[lp], normals[w]);
+    }
     let o: Vec<u32> = [(-wall, -wall), (px + wall, -wall), (px + wall, py + wall), (-wall, py + wall)]
         .iter()
-        .map(|&(x, y)| corner(x, y, lv.top_z))
+        .map(|&(x, y)| push(&mut mesh, DVec3::new(x, y, lv.top_z)))
         .collect();
-    let d: Vec<u32> =
-        [(-wall, -wall), (px + wall, -wall), (px + wall, py + wall), (-wall, py + wall)].iter().map(|&(x, y)| corner(x, y, 0.0)).collect();
-    // Top frame: four trapezoids, each fanned from its two outer corners over the collinear rim points.
-    let inner: [Vec<u32>; 4] = [
-        rim[0].clone(),
-        rim[1].clone(),
-        rim[2].iter().rev().copied().collect(),
-        rim[3].iter().rev().copied().collect(),
-    ];
-    for s in 0..4 {
-        let (oa, ob) = (o[s], o[(s + 1) % 4]);
-        let ch = &inner[s];
-        let m = ch.len() / 2;
-        for k in 0..m {
-            mesh.triangles.push([oa, ch[k + 1], ch[k]]);
-        }
-        mesh.triangles.push([oa, ob, ch[m]]);
-        for k in m..ch.len() - 1 {
-            mesh.triangles.push([ob, ch[k + 1], ch[k]]);
-        }
-    }
+    let d: Vec<u32> = [(-wall, -wall), (px + wall, -wall), (px + wall, py + wall), (-wall, py + wall)]
+        .iter()
+        .map(|&(x, y)| push(&mut mesh, DVec3::new(x, y, 0.0)))
+        .collect();
+    // Top: the outer rectangle with the rim (relief arcs included) as its hole.
+    let hole: Vec<u32> = (0..4).rev().flat_map(|w| arcs_top[w].iter().rev().copied().collect::<Vec<_>>()).collect();
+    planar_polygon(&mut mesh, &[o.clone(), hole], DVec3::Z);
     for s in 0..4 {
         let (a, b) = (s, (s + 1) % 4);
         quad(&mut mesh, d[a], d[b], o[b], o[a]);
     }
     quad(&mut mesh, d[0], d[3], d[2], d[1]);
-    let measured = field_deviation(&f, &mesh, n_field, n);
+    let mut measured = field_deviation(&f, &mesh, n_field, n);
+    for (range, c) in cyl_tris {
+        for t in &mesh.triangles[range] {
+            let p = t.map(|i| mesh.positions[i as usize].as_vec3().as_dvec3());
+            measured = measured.max(triangle_cylinder_deviation(p, c, rel.radius));
+        }
+    }
     Ok(Tessellation { mesh, divisions: n, max_deviation, measured_deviation: measured })
 }
 
@@ -395,8 +475,11 @@ mod tests {
             let caps_area = 6.0 * 49.0 * 1.6;
             let vl = lens.mesh.volume();
             assert!(vl < exact_lens && exact_lens - vl < dev * caps_area, "lens volume {vl} vs {exact_lens}");
+            // The mold mesh encloses more aluminium: chords of the dimples and of the relief walls.
+            let rel = super::super::array::mold_reliefs(&sp);
+            let relief_walls = 4.0 * std::f64::consts::TAU * rel.radius * (rel.top_z - rel.bottom_z);
             let vm = mold.mesh.volume();
-            assert!(vm > exact_mold && vm - exact_mold < dev * caps_area * 1.1, "mold volume {vm} vs {exact_mold}");
+            assert!(vm > exact_mold && vm - exact_mold < dev * (caps_area * 1.1 + relief_walls), "mold volume {vm} vs {exact_mold}");
         }
     }
 }

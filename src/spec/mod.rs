@@ -78,6 +78,8 @@ pub struct MoldSpec {
     pub wall: f64,
     pub floor: f64,
     pub pour_margin: f64,
+    /// Radius of the end mill that cuts the pocket's corner reliefs (dog-bones).
+    pub corner_radius: f64,
 }
 
 /// `[mesh]`: tessellation accuracy of the STL/glB outputs.
@@ -106,7 +108,7 @@ const SECTIONS: &[SectionKeys] = &[
         keys: &["name", "refractive_index", "poisson_ratio", "shore_a", "linear_shrinkage"],
     },
     SectionKeys { name: "aperture", keys: &["sheet_thickness", "hole_diameter", "fill_index", "kerf"] },
-    SectionKeys { name: "mold", keys: &["tolerance", "wall", "floor", "pour_margin"] },
+    SectionKeys { name: "mold", keys: &["tolerance", "wall", "floor", "pour_margin", "corner_radius"] },
     SectionKeys { name: "mesh", keys: &["max_deviation"] },
 ];
 
@@ -227,11 +229,21 @@ impl Spec {
             wall: r.f64_or(o, "wall", 15.0),
             floor: r.f64_or(o, "floor", 10.0),
             pour_margin: r.f64_or(o, "pour_margin", 3.0),
+            corner_radius: r.f64_or(o, "corner_radius", 3.0),
         };
         positive(&mut r, o, "tolerance", mold.tolerance, "the ± form deviation of the cavity");
         positive(&mut r, o, "wall", mold.wall, "aluminium around the pocket");
         positive(&mut r, o, "floor", mold.floor, "aluminium under the dimples");
         positive(&mut r, o, "pour_margin", mold.pour_margin, "pocket depth above the fill line");
+        positive(&mut r, o, "corner_radius", mold.corner_radius, "the end mill cutting the pocket-corner reliefs");
+        let cr = mold.corner_radius;
+        if cr.is_finite() && cr > 0.0 && mold.wall.is_finite() && mold.wall > 0.0 {
+            let reach = crate::geometry::array::relief_reach(cr);
+            r.check(o, "corner_radius", cr, reach < mold.wall, format!("makes corner reliefs reaching {} mm into the wall, which is only mold.wall = {} mm; reduce mold.corner_radius or increase mold.wall", fmt_num(reach), fmt_num(mold.wall)));
+        }
+        if cr.is_finite() && cr > 0.0 && array.pitch.is_finite() && array.pitch > 0.0 {
+            r.check(o, "corner_radius", cr, cr < 2.0 * array.pitch, format!("must be below 2 x array.pitch = {} mm so the relief stays within the corner lens's cell; use a smaller end mill", fmt_num(2.0 * array.pitch)));
+        }
 
         let default_dev = if mold.tolerance.is_finite() && mold.tolerance > 0.0 { mold.tolerance / 10.0 } else { 0.005 };
         let mesh = MeshSpec { max_deviation: r.f64_or("mesh", "max_deviation", default_dev) };
