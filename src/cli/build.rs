@@ -1,5 +1,5 @@
 //! `lensmold build [SPEC] [-o DIR]`: the main job. Spec → exact B-reps → STEP, STL, glB and a
-//! `build.json` manifest, all written atomically into one folder.
+//! `build.json` manifest, all written atomically into one folder ([`super::atomic`]).
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -8,8 +8,10 @@ use anyhow::Context;
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 
+use super::atomic::Staged;
 use super::progress::Stages;
 use super::{CliError, SpecInput};
+use crate::export::gltf::{write_glb, GlbOptions};
 use crate::export::step::{write_step, StepMeta};
 use crate::export::stl::write_stl;
 use crate::geometry::array::{self, MoldLevels};
@@ -101,10 +103,12 @@ fn timestamp() -> String {
     format!("{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}", rem / 3600, rem % 3600 / 60, rem % 60)
 }
 
-fn encode(f: impl FnOnce(&mut Vec<u8>) -> std::io::Result<()>) -> Vec<u8> {
+fn encode<E: std::error::Error + Send + Sync + 'static>(
+    f: impl FnOnce(&mut Vec<u8>) -> Result<(), E>,
+) -> anyhow::Result<Vec<u8>> {
     let mut buf = Vec::new();
-    f(&mut buf).expect("writing into memory cannot fail");
-    buf
+    f(&mut buf)?;
+    Ok(buf)
 }
 
 fn sha256_hex(bytes: &[u8]) -> String {
@@ -142,8 +146,9 @@ pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String>
     let name = spec.name();
     let lens_name = format!("{name} lens array");
     let mold_name = format!("{name} mold");
-    let encoded: Vec<(&str, Vec<u8>)> = st.stage("encoding STEP and STL", || {
-        let jobs: Vec<(&str, Box<dyn Fn() -> Vec<u8> + Sync>)> = vec![
+    // Each job encodes one file and hashes it, all in parallel.
+    let encoded: Vec<(&str, anyhow::Result<(String, Vec<u8>)>)> = st.stage("encoding and hashing files", || {
+        let jobs: Vec<(&str, Box<dyn Fn() -> anyhow::Result<Vec<u8>> + Sync>)> = vec![
             (
                 "lens-array.step",
                 Box::new(|| encode(|w| write_step(&lens, &StepMeta { name: "lens-array", description: &lens_name, timestamp: &ts }, w))),
@@ -151,17 +156,24 @@ pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String>
             ("mold.step", Box::new(|| encode(|w| write_step(&mold, &StepMeta { name: "mold", description: &mold_name, timestamp: &ts }, w)))),
             ("lens-array.stl", Box::new(|| encode(|w| write_stl(&lens_mesh.mesh, w)))),
             ("mold.stl", Box::new(|| encode(|w| write_stl(&mold_mesh.mesh, w)))),
+            (
+                "mold.glb",
+                Box::new(|| {
+                    let opts = GlbOptions { name: mold_name.clone(), ..GlbOptions::default() };
+                    encode(|w| write_glb(&mold_mesh.mesh, &opts, w))
+                }),
+            ),
         ];
         use rayon::prelude::*;
-        jobs.par_iter().map(|(n, f)| (*n, f())).collect()
+        jobs.par_iter().map(|(n, f)| (*n, f().map(|b| (sha256_hex(&b), b)))).collect()
     });
-    let files: Vec<FileEntry> = st.stage("hashing", || {
-        use rayon::prelude::*;
-        encoded
-            .par_iter()
-            .map(|(n, b)| FileEntry { name: n.to_string(), bytes: b.len() as u64, sha256: sha256_hex(b) })
-            .collect()
-    });
+    let mut files = Vec::with_capacity(encoded.len());
+    let mut blobs = Vec::with_capacity(encoded.len());
+    for (n, r) in encoded {
+        let (sha256, bytes) = r.with_context(|| format!("encoding {n}"))?;
+        files.push(FileEntry { name: n.to_string(), bytes: bytes.len() as u64, sha256 });
+        blobs.push((n, bytes));
+    }
 
     let lens_report = part_report(&lens, array::lens_array_volume(spec), &lens_mesh);
     let mold_report = part_report(&mold, array::mold_volume(spec), &mold_mesh);
@@ -181,10 +193,13 @@ pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String>
         mold_report.measured_max_deviation_mm,
     );
     let mut timings: Vec<(String, f64)> = st.timings.iter().map(|(n, d)| (n.clone(), ms(*d))).collect();
+    // Stage (write + sync) every file, then the manifest with the staging time, then rename them all.
     let t_write = std::time::Instant::now();
     std::fs::create_dir_all(dir).with_context(|| format!("creating output folder {}", dir.display()))?;
-    let mut all: Vec<(String, Vec<u8>)> = encoded.into_iter().map(|(n, b)| (n.to_string(), b)).collect();
-    // The manifest's timings include everything but its own write, so it is produced last.
+    let mut staged = Staged::default();
+    for (n, bytes) in &blobs {
+        staged.stage(&dir.join(n), |w| w.write_all(bytes))?;
+    }
     timings.push(("writing files".into(), ms(t_write.elapsed())));
     timings.push(("total".into(), ms(st.total())));
     let manifest = Manifest {
@@ -198,37 +213,11 @@ pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String>
         timings_ms: timings,
     };
     let json = serde_json::to_vec_pretty(&manifest).context("serialising build.json")?;
-    all.push(("build.json".into(), json));
-    commit_files(dir, &all)?;
+    staged.stage(&dir.join("build.json"), |w| w.write_all(&json))?;
+    staged.commit()?;
     Ok(summary)
 }
 
 fn ms(d: Duration) -> f64 {
     (d.as_secs_f64() * 1e6).round() / 1e3
-}
-
-/// Write every file to a temporary sibling first, then rename them all into place, so a failed or
-/// interrupted build leaves the previous outputs intact.
-fn commit_files(dir: &Path, files: &[(String, Vec<u8>)]) -> anyhow::Result<()> {
-    use std::io::Write;
-    let mut temps = Vec::with_capacity(files.len());
-    for (name, bytes) in files {
-        let mut t = tempfile::Builder::new()
-            .prefix(&format!(".{name}."))
-            .tempfile_in(dir)
-            .with_context(|| format!("creating a temporary file in {}", dir.display()))?;
-        t.write_all(bytes).with_context(|| format!("writing {}", dir.join(name).display()))?;
-        #[cfg(unix)]
-        {
-            // tempfile creates 0600; outputs are ordinary shared files.
-            use std::os::unix::fs::PermissionsExt;
-            let _ = t.as_file().set_permissions(std::fs::Permissions::from_mode(0o644));
-        }
-        t.as_file().sync_all().with_context(|| format!("syncing {}", dir.join(name).display()))?;
-        temps.push((t, dir.join(name)));
-    }
-    for (t, path) in temps {
-        t.persist(&path).with_context(|| format!("renaming into {}", path.display()))?;
-    }
-    Ok(())
 }
