@@ -9,6 +9,7 @@ mod cli;
 mod cli_util;
 mod gltf;
 mod interop;
+mod mechanics;
 mod outputs;
 mod spec;
 mod step_truck;
