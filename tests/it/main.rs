@@ -12,5 +12,6 @@ mod interop;
 mod mechanics;
 mod optics;
 mod optics_optiland;
+mod outputs;
 mod spec;
 mod step_truck;
