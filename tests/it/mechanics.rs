@@ -520,3 +520,26 @@ fn cached_setup_gives_the_fresh_answer_and_follows_the_cell() {
     assert_eq!((other.r_prime, other.t_prime), (fresh.r_prime, fresh.t_prime));
     assert!((other.t_prime - first.t_prime).abs() > 1.0);
 }
+
+#[test]
+fn unit_cell_field_extends_periodically_to_the_neighbours() {
+    // the unit cell is an interior lens of an infinite array: the cell n pitches away is the same
+    // deformation rotated by κnw about the centre of curvature, so the field is continuous across
+    // the cell walls and equals the analytic rotation of the cell's own field
+    let cell = paper_cell();
+    let k = 0.085 / T;
+    let f = solve_cell(silicone(0.49), opts(Formulation::Q9P1, 3, 3), k).field(0);
+    let wall = DVec2::new(3.5, 10.0);
+    let (inside, outside) = (f.map(wall - DVec2::X * 1e-12), f.map(wall + DVec2::X * 1e-12));
+    assert!((inside - outside).length() < 1e-9);
+    let p = DVec2::new(1.3, 17.0);
+    let (q, q2) = (f.map(p), f.map(p + DVec2::X * 14.0));
+    let o = DVec2::new(0.0, -1.0 / k);
+    let (a, b) = (q - o, q2 - o);
+    assert!((a.length() - b.length()).abs() < 1e-9, "same radius");
+    assert!((a.angle_to(b) + k * 14.0).abs() < 1e-12, "rotated by κ·2w (clockwise)");
+    // Rivlin's map is periodic the same way, exactly
+    let r = lensmold::mechanics::RivlinFlexure { kappa: k };
+    let (ra, rb) = (r.map(p) - o, r.map(p + DVec2::X * 14.0) - o);
+    assert!((ra.angle_to(rb) + k * 14.0).abs() < 1e-12);
+}

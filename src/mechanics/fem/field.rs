@@ -23,11 +23,37 @@ pub struct FemField {
     /// Foot of the lens axis on the bent base and the base tangent there.
     origin: DVec2,
     tangent: DVec2,
+    /// For a unit cell: `(pitch, κ)`, so the field extends periodically to the whole array (the cell
+    /// `n` pitches away is this one rotated by `κ·n·w` about the centre of curvature).
+    periodic: Option<(f64, f64)>,
 }
 
 impl FemField {
-    pub(crate) fn new(mesh: Arc<Mesh>, x: Arc<Vec<DVec2>>, centre_x: f64, origin: DVec2, tangent: DVec2) -> Self {
-        Self { mesh, x, centre_x, origin, tangent }
+    pub(crate) fn new(
+        mesh: Arc<Mesh>,
+        x: Arc<Vec<DVec2>>,
+        centre_x: f64,
+        origin: DVec2,
+        tangent: DVec2,
+        periodic: Option<(f64, f64)>,
+    ) -> Self {
+        Self { mesh, x, centre_x, origin, tangent, periodic }
+    }
+
+    /// Mesh-frame position and gradient, with the periodic extension of a unit cell: reduce `x` into
+    /// the cell by `n` pitches, then rotate by `θ = κnw` about `o`, written as `Rq + b(nw)` with the
+    /// stable base point `b` so it holds at `κ = 0` too.
+    fn extended(&self, p: DVec2) -> (DVec2, DMat2) {
+        match self.periodic {
+            Some((w, kappa)) if p.x.abs() > 0.5 * w => {
+                let n = (p.x / w).round();
+                let (q, f) = self.global(DVec2::new(p.x - n * w, p.y));
+                let (sin, cos) = (kappa * n * w).sin_cos();
+                let rot = DMat2::from_cols(DVec2::new(cos, -sin), DVec2::new(sin, cos));
+                (rot * q + super::base_point(kappa, n * w), rot * f)
+            }
+            _ => self.global(p),
+        }
     }
 
     /// Deformed position and gradient in mesh (global) coordinates at undeformed mesh point `p`.
@@ -63,12 +89,12 @@ impl FemField {
 
 impl PlaneMap for FemField {
     fn map(&self, p: DVec2) -> DVec2 {
-        let (pos, _) = self.global(p + DVec2::X * self.centre_x);
+        let (pos, _) = self.extended(p + DVec2::X * self.centre_x);
         self.to_local(pos - self.origin)
     }
 
     fn gradient(&self, p: DVec2) -> DMat2 {
-        let (_, f) = self.global(p + DVec2::X * self.centre_x);
+        let (_, f) = self.extended(p + DVec2::X * self.centre_x);
         DMat2::from_cols(self.to_local(f.x_axis), self.to_local(f.y_axis))
     }
 }

@@ -305,6 +305,7 @@ impl BendingProblem {
             centres: self.centres.clone(),
             pitch: self.pitch,
             thickness: self.thickness,
+            sides: self.sides,
         })
     }
 }
@@ -373,6 +374,7 @@ pub struct BentState {
     centres: Vec<f64>,
     pitch: f64,
     thickness: f64,
+    sides: Sides,
 }
 
 impl BentState {
@@ -419,7 +421,8 @@ impl BentState {
     pub fn field(&self, i: usize) -> FemField {
         let c = self.centres[i];
         let n = base_normal(self.kappa, c);
-        FemField::new(self.mesh.clone(), self.x.clone(), c, base_point(self.kappa, c), DVec2::new(n.y, -n.x))
+        let periodic = (self.sides == Sides::Radial).then_some((self.pitch, self.kappa));
+        FemField::new(self.mesh.clone(), self.x.clone(), c, base_point(self.kappa, c), DVec2::new(n.y, -n.x), periodic)
     }
 
     /// Lens `i` measured: apex, `T'`, fitted `R'`, chord `R'`.
