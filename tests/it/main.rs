@@ -10,5 +10,6 @@ mod cli_util;
 mod gltf;
 mod interop;
 mod mechanics;
+mod outputs;
 mod spec;
 mod step_truck;
