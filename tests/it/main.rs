@@ -7,6 +7,7 @@
 mod checkers;
 mod cli;
 mod cli_util;
+mod geometry_props;
 mod gltf;
 mod interop;
 mod mechanics;
