@@ -2,7 +2,7 @@
 //! range of sheet curvatures — the paper's closed forms next to the exact traced `FOV_sim` — plus the
 //! flat lens's focus figures. Writes `trace.json`, `fov.svg`/`fov.json` (Figs 6 and 9) and
 //! `psf.svg`/`psf.json` (Fig 8) atomically into the output folder; prints a table, or with `--json`
-//! the same document as `trace.json` on stdout.
+//! the same document as `trace.json` on stdout. `psf-cross.svg`/`.json` is the PSF across the bend.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -104,13 +104,17 @@ pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
 
     let json = serde_json::to_vec_pretty(&report).context("serializing trace.json")?;
     let mut files: Vec<(&str, Vec<u8>)> = vec![("trace.json", json.clone())];
-    for (name, plot) in [("fov", report.fov_plot()), ("psf", report.psf_plot())] {
+    for (svg_name, json_name, plot) in [
+        ("fov.svg", "fov.json", report.fov_plot()),
+        ("psf.svg", "psf.json", report.psf_plot()),
+        ("psf-cross.svg", "psf-cross.json", report.psf_cross_plot()),
+    ] {
         let mut svg = Vec::new();
         plot.write_svg(&mut svg).context("rendering plot")?;
         let mut data = Vec::new();
         plot.write_json(&mut data).context("rendering plot data")?;
-        files.push((if name == "fov" { "fov.svg" } else { "psf.svg" }, svg));
-        files.push((if name == "fov" { "fov.json" } else { "psf.json" }, data));
+        files.push((svg_name, svg));
+        files.push((json_name, data));
     }
     std::fs::create_dir_all(&dir).with_context(|| format!("creating output folder {}", dir.display()))?;
     super::atomic::write_files(&dir, &files).with_context(|| format!("writing {}", dir.display()))?;
@@ -158,6 +162,6 @@ fn table(r: &TraceReport, dir: &Path) -> String {
          detector at {:.4}; rigid-array FOV_sim {:.3}°\n",
         f.paraxial_focus_mm, f.marginal_focus_mm, f.corner_focus_mm, f.lsa_mm, f.detector_mm, f.fov_sim_deg
     ));
-    s.push_str(&format!("wrote {}/{{trace.json, fov.svg, fov.json, psf.svg, psf.json}}\n", dir.display()));
+    s.push_str(&format!("wrote {}/{{trace.json, fov.svg, psf.svg, psf-cross.svg}} (+ .json data of each plot)\n", dir.display()));
     s
 }

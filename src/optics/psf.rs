@@ -126,8 +126,20 @@ impl Psf {
     }
 }
 
+/// Gap threshold of a coordinate grid made of uniform runs ([`grid_over`]): a segment longer than 1.5×
+/// the shortest one joins two runs and carries no energy (the coarse scan found that stretch dark).
+fn gap_limit(x: &[f64]) -> f64 {
+    let h = x.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min);
+    1.5 * h
+}
+
+/// `∫y dx` by the trapezoid rule within runs (gaps between runs contribute nothing).
 fn trapezoid(x: &[f64], y: &[f64]) -> f64 {
-    x.windows(2).zip(y.windows(2)).map(|(x, y)| 0.5 * (x[1] - x[0]) * (y[0] + y[1])).sum()
+    let gap = gap_limit(x);
+    x.windows(2)
+        .zip(y.windows(2))
+        .map(|(x, y)| if x[1] - x[0] > gap { 0.0 } else { 0.5 * (x[1] - x[0]) * (y[0] + y[1]) })
+        .sum()
 }
 
 /// Direction (unit, travelling) of the plane wave from scene angles `ψ` (along) and `φ` (across).
@@ -290,8 +302,12 @@ pub fn equal_tail(coords: &[f64], power: &[f64], energy: f64) -> Option<(f64, f6
 /// Coordinate where the trapezoid cumulative of the piecewise-linear PSF reaches `target`.
 fn invert_cumulative(x: &[f64], p: &[f64], target: f64) -> f64 {
     let mut acc = 0.0;
+    let gap = gap_limit(x);
     for i in 0..x.len() - 1 {
         let h = x[i + 1] - x[i];
+        if h > gap {
+            continue;
+        }
         let seg = 0.5 * h * (p[i] + p[i + 1]);
         if acc + seg >= target && seg > 0.0 {
             // Solve p_i t + (p_{i+1} − p_i) t²/(2h) = target − acc for t in [0, h] (stable root).
@@ -357,6 +373,8 @@ pub struct FovSim {
     pub est_rel_error: f64,
     /// Rays traced in all levels and the support search.
     pub rays_total: u64,
+    /// Rays per axis in the centre tile at the chosen level.
+    pub rays_per_axis: usize,
     /// The PSF at the chosen level.
     pub psf: Psf,
     /// Per-level widths, for convergence reports: `(rays in that level, width)`.
@@ -438,7 +456,7 @@ pub fn fov_sim(sys: &LensSystem, opts: &FovOptions) -> Result<FovSim, OpticsErro
                     Scene::Infinite => width,
                     Scene::Finite(z) => super::closed::eq1_fov(width, z, sys.kappa()),
                 };
-                return Ok(FovSim { width, angle, lo: a, hi: b, level: l, est_rel_error: est, rays_total, psf, history });
+                return Ok(FovSim { width, angle, lo: a, hi: b, level: l, est_rel_error: est, rays_total, rays_per_axis: n, psf, history });
             }
         }
         prev = Some(width);
@@ -458,6 +476,17 @@ mod tests {
         let (a, b) = equal_tail(&x, &p, 0.85).unwrap();
         let exact = 1.0 - 0.15f64.sqrt();
         assert!((b - exact).abs() < 1e-12 && (a + exact).abs() < 1e-12, "{a} {b}");
+    }
+
+    #[test]
+    fn gaps_between_runs_carry_no_energy() {
+        // Two unit boxes sampled on separate runs with nonzero ends: the 8-wide gap must not count.
+        let mut x: Vec<f64> = (0..=10).map(|i| i as f64 * 0.1).collect();
+        x.extend((0..=10).map(|i| 9.0 + i as f64 * 0.1));
+        let p = vec![1.0; x.len()];
+        assert!((trapezoid(&x, &p) - 2.0).abs() < 1e-12);
+        let (a, b) = equal_tail(&x, &p, 0.5).unwrap();
+        assert!((a - 0.5).abs() < 1e-12 && (b - 9.5).abs() < 1e-12, "{a} {b}");
     }
 
     #[test]

@@ -6,7 +6,7 @@ use crate::mechanics::DeformationModel;
 
 use super::closed;
 use super::focus::{flat_focus, FlatFocus};
-use super::psf::{fov_sim, ring_bound, FovOptions, FovSim};
+use super::psf::{fov_sim, ring_bound, scan, FovOptions, FovSim, Psf, ScanAxis};
 use super::trace::{Aperture, FrontModel, LensSystem};
 use super::{check_kappa_t, OpticsError};
 
@@ -44,6 +44,8 @@ pub struct CurvePoint {
     pub sim: FovSim,
     /// `FOV_sim` with the other front model, if asked.
     pub sim_other: Option<FovSim>,
+    /// The PSF across the bend (`φ` at `ψ = 0`), sampled like the chosen level along it.
+    pub psf_cross: Psf,
 }
 
 /// The whole sweep.
@@ -105,6 +107,10 @@ pub fn sweep(cfg: &SweepConfig, model: &dyn DeformationModel) -> Result<Sweep, O
         } else {
             None
         };
+        let half = sim.hi.abs().max(sim.lo.abs()) * 2.0;
+        let m = sim.psf.coords.len().clamp(33, 401);
+        let cross_coords: Vec<f64> = (0..m).map(|i| -half + 2.0 * half * i as f64 / (m - 1) as f64).collect();
+        let psf_cross = scan(&sys, cfg.fov.scene, ScanAxis::Cross, &cross_coords, sim.rays_per_axis, cfg.fov.seed ^ 0xC2055);
         curves.push(CurvePoint {
             kappa_t: kt,
             f_des_over_t: closed::f_des_over_t(eta, kt)?,
@@ -118,6 +124,7 @@ pub fn sweep(cfg: &SweepConfig, model: &dyn DeformationModel) -> Result<Sweep, O
             ring: sys.ring(),
             sim,
             sim_other,
+            psf_cross,
         });
     }
     let flat_sys = LensSystem::flat(c, eta, cfg.aperture, 1)?;

@@ -11,7 +11,8 @@
 //! - `flat`: `paraxial_focus_mm, marginal_focus_mm, corner_focus_mm, lsa_mm,
 //!   paraxial_focus_silicone_mm, marginal_focus_silicone_mm, detector_mm`, and `fov_sim_deg`
 //!   (what a rigid array keeps).
-//! - `psfs[]`: `kappa_t`, `angle_deg[]`, `power[]` (per cell area, see `optics::psf`).
+//! - `psfs[]`: `kappa_t`, `angle_deg[]`, `power[]` (per cell area, see `optics::psf`), the FOV_sim
+//!   interval `fov_lo_deg, fov_hi_deg`, and the scan across the bend `cross_angle_deg[], cross_power[]`.
 
 use serde::Serialize;
 
@@ -54,8 +55,15 @@ pub struct FlatRow {
 #[derive(Debug, Clone, Serialize)]
 pub struct PsfRow {
     pub kappa_t: f64,
+    /// Along the bend (ψ, deg; or scene arc in mm at a finite distance).
     pub angle_deg: Vec<f64>,
     pub power: Vec<f64>,
+    /// The equal-tail FOV_sim interval along the bend.
+    pub fov_lo_deg: f64,
+    pub fov_hi_deg: f64,
+    /// Across the bend (φ at ψ = 0), same units.
+    pub cross_angle_deg: Vec<f64>,
+    pub cross_power: Vec<f64>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -107,10 +115,17 @@ impl TraceReport {
         let psfs = s
             .curves
             .iter()
-            .map(|p| PsfRow {
-                kappa_t: p.kappa_t,
-                angle_deg: p.sim.psf.coords.iter().map(|&c| if scene_distance_mm.is_some() { c } else { deg(c) }).collect(),
-                power: p.sim.psf.power.clone(),
+            .map(|p| {
+                let u = |c: f64| if scene_distance_mm.is_some() { c } else { deg(c) };
+                PsfRow {
+                    kappa_t: p.kappa_t,
+                    angle_deg: p.sim.psf.coords.iter().map(|&c| u(c)).collect(),
+                    power: p.sim.psf.power.clone(),
+                    fov_lo_deg: u(p.sim.lo),
+                    fov_hi_deg: u(p.sim.hi),
+                    cross_angle_deg: p.psf_cross.coords.iter().map(|&c| u(c)).collect(),
+                    cross_power: p.psf_cross.power.clone(),
+                }
             })
             .collect();
         Self {
@@ -162,10 +177,29 @@ impl TraceReport {
     pub fn psf_plot(&self) -> LinePlot {
         let xl = if self.scene_distance_mm.is_some() { "scene arc s (mm)" } else { "scene angle ψ from o (deg)" };
         let mut p = LinePlot::new("Object-side PSF of the centre lens (peak-normalized)", xl, "relative power");
+        // Frame the main lobes (cross-talk ghosts far out, if any, are in the JSON and in the energy).
+        let half = self.psfs.iter().map(|r| r.fov_lo_deg.abs().max(r.fov_hi_deg.abs())).fold(0.0, f64::max) * 1.8;
+        if half > 0.0 {
+            p.x_range = Some((-half, half));
+        }
         for r in &self.psfs {
             let peak = r.power.iter().cloned().fold(0.0, f64::max);
             let y = r.power.iter().map(|v| if peak > 0.0 { v / peak } else { 0.0 }).collect();
             p = p.with(Series::new(format!("κT = {}", r.kappa_t), r.angle_deg.clone(), y, Style::Solid));
+        }
+        p
+    }
+
+    /// The PSF across the bend per κT (peak-normalized), on the same scale as [`Self::psf_plot`].
+    pub fn psf_cross_plot(&self) -> LinePlot {
+        let mut p = self.psf_plot();
+        p.title = "Object-side PSF across the bend (φ at ψ = 0, peak-normalized)".into();
+        p.x_label = if self.scene_distance_mm.is_some() { "scene offset across (mm)".into() } else { "scene angle φ across the bend (deg)".into() };
+        p.series.clear();
+        for r in &self.psfs {
+            let peak = r.cross_power.iter().cloned().fold(0.0, f64::max);
+            let y = r.cross_power.iter().map(|v| if peak > 0.0 { v / peak } else { 0.0 }).collect();
+            p = p.with(Series::new(format!("κT = {}", r.kappa_t), r.cross_angle_deg.clone(), y, Style::Solid));
         }
         p
     }

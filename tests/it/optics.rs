@@ -259,3 +259,35 @@ fn fov_sim_error_estimate_is_honest() {
     let deg = fine.angle.to_degrees();
     assert!(deg > 0.7 && deg < 1.4, "{deg}");
 }
+
+#[test]
+fn cli_trace_writes_json_and_plots() {
+    use crate::cli_util::Dir;
+    let dir = Dir::new();
+    let out = dir
+        .command()
+        .args(["trace", "--kappa-t", "0,0.085", "--front", "fitted-sphere", "--rel-tol", "3e-2", "--json", "-o", "tr"])
+        .run()
+        .assert_success();
+    let v: serde_json::Value = serde_json::from_str(&out.stdout).expect("--json prints one JSON document");
+    let curves = v["curves"].as_array().unwrap();
+    assert_eq!(curves.len(), 2);
+    for key in ["kappa_t", "f_des_over_t", "f_act_over_t", "fov_des_deg", "fov_max_deg", "fov_fix_deg", "fov_sim_deg", "t_prime_over_t", "r_prime_mm"] {
+        assert!(curves[1][key].is_f64(), "{key}");
+    }
+    // Closed forms checked by hand: FOV_des = 7·0.085/23 rad, T'/T = 2/(√1.17 + 1) (eq 7).
+    assert!((curves[1]["fov_des_deg"].as_f64().unwrap() - (7.0 * 0.085 / 23.0f64).to_degrees()).abs() < 1e-12);
+    assert!((curves[1]["t_prime_over_t"].as_f64().unwrap() - 2.0 / (1.17f64.sqrt() + 1.0)).abs() < 1e-12);
+    assert!((v["flat"]["paraxial_focus_mm"].as_f64().unwrap() - 24.980_626_189_240_616).abs() < 1e-9);
+    assert!(v["flat"]["marginal_focus_mm"].as_f64().unwrap() < 24.0);
+    // FOV_sim grows with curvature (the adaptation the paper is about).
+    assert!(curves[1]["fov_sim_deg"].as_f64().unwrap() > curves[0]["fov_sim_deg"].as_f64().unwrap());
+    let files = dir.files();
+    for f in ["tr/trace.json", "tr/fov.svg", "tr/fov.json", "tr/psf.svg", "tr/psf.json"] {
+        assert!(files.iter().any(|x| x == f), "{f} missing from {files:?}");
+    }
+    assert_eq!(dir.read("tr/trace.json"), format!("{}", out.stdout.trim_end()).into_bytes());
+    // Bad curvature: exit code 2 with the value named.
+    let bad = dir.command().args(["trace", "--kappa-t", "-0.6", "-o", "tr2"]).run().assert_code(2);
+    assert!(bad.stderr.contains("-0.6") && bad.stderr.contains("κT"), "{}", bad.stderr);
+}
