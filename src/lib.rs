@@ -5,6 +5,7 @@
 
 pub mod cli;
 pub mod export;
+pub mod fabrication;
 pub mod geometry;
 pub mod spec;
 pub mod mechanics;

@@ -8,6 +8,7 @@ use anyhow::Context;
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 
+use super::fabricate::{self, SheetReport};
 use super::progress::Stages;
 use super::{CliError, SpecInput};
 use crate::export::step::{write_step, StepMeta};
@@ -61,6 +62,9 @@ struct Manifest<'a> {
     lens_array: PartReport,
     mold: PartReport,
     mold_levels: MoldLevels,
+    aperture_sheet: SheetReport,
+    /// Machining aids, shrinkage registration and design-for-manufacture warnings (fabrication.md).
+    fabrication: &'a crate::fabrication::machining::Fabrication,
     tessellator: &'static str,
     /// Wall-clock per stage (ms): the only run-dependent content of any output.
     timings_ms: Vec<(String, f64)>,
@@ -137,6 +141,7 @@ pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String>
         rayon::join(|| tessellate::lens_array_mesh(spec, dev), || tessellate::mold_mesh(spec, dev))
     });
     let (lens_mesh, mold_mesh) = (lens_mesh.context("tessellating the lens array")?, mold_mesh.context("tessellating the mold")?);
+    let fab = st.stage("aperture sheet, drawings, machining aids", || fabricate::prepare(spec))?;
 
     let ts = timestamp();
     let name = spec.name();
@@ -153,7 +158,9 @@ pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String>
             ("mold.stl", Box::new(|| encode(|w| write_stl(&mold_mesh.mesh, w)))),
         ];
         use rayon::prelude::*;
-        jobs.par_iter().map(|(n, f)| (*n, f())).collect()
+        let (mut encoded, fab_files): (Vec<_>, _) = rayon::join(|| jobs.par_iter().map(|(n, f)| (*n, f())).collect(), || fab.encode(spec, &ts));
+        encoded.extend(fab_files);
+        encoded
     });
     let files: Vec<FileEntry> = st.stage("hashing", || {
         use rayon::prelude::*;
@@ -179,7 +186,7 @@ pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String>
         mold_report.volume_mm3,
         mold_report.triangles,
         mold_report.measured_max_deviation_mm,
-    );
+    ) + &fab.summary(spec);
     let mut timings: Vec<(String, f64)> = st.timings.iter().map(|(n, d)| (n.clone(), ms(*d))).collect();
     let t_write = std::time::Instant::now();
     std::fs::create_dir_all(dir).with_context(|| format!("creating output folder {}", dir.display()))?;
@@ -194,6 +201,8 @@ pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String>
         lens_array: lens_report,
         mold: mold_report,
         mold_levels: array::mold_levels(spec),
+        aperture_sheet: fab.sheet_report(spec),
+        fabrication: &fab.report,
         tessellator: "structured meridian-angle grid per cell, exact per-triangle deviation",
         timings_ms: timings,
     };

@@ -3,6 +3,7 @@
 //! Exit codes: 0 success; 1 a check ran and failed; 2 an error (bad spec, bad arguments, IO).
 
 pub mod build;
+pub mod fabricate;
 pub mod progress;
 pub mod spec;
 

@@ -1,3 +1,6 @@
 //! Exporters: one file per format, each a pure, deterministic writer into `impl Write`.
+pub mod dxf;
+pub mod excellon;
 pub mod step;
 pub mod stl;
+pub mod svg;

@@ -4,9 +4,11 @@
 //! the Khronos glTF validator) that `interop` drives, then runs `cargo test --release`.
 //! Add a topic as `mod <topic>;` on its own line, kept sorted, so parallel branches merge cleanly.
 
+mod aperture;
 mod checkers;
 mod cli;
 mod cli_util;
+mod drawing;
 mod interop;
 mod spec;
 mod step_truck;

@@ -1,0 +1,424 @@
+//! The mold's shop drawing as a [`Drawing`] (written as `mold-drawing.dxf` and `.svg`): a top view, a
+//! section A–A through the middle row of dimples with the exact arcs, an enlarged detail B of the
+//! first two dimples, key dimensions, the ISO 1101 surface-profile tolerance and a title block.
+//!
+//! All values are as machined (the cavity already scaled for shrinkage) and in the mold frame of
+//! `mold.step`: block bottom at `z = 0`, pocket corner at the origin. The top view is drawn at its
+//! own x, y; the section and the detail are placed below it (section x = mold x, y = section origin
+//! + z). Dimensions are drawn as lines, arrow heads and text (not associative DIMENSION entities, which
+//! need per-dimension anonymous blocks that every reader renders differently).
+
+use glam::DVec2;
+
+use super::drawing::{bulge, Align, Drawing, LineType, Shape, Vertex};
+use super::machining::Fabrication;
+use crate::geometry::array::{mold_field, mold_levels};
+use crate::spec::Spec;
+
+/// Layer names of the shop drawing.
+pub const TOP_VIEW: &str = "TOP_VIEW";
+pub const RIDGES: &str = "RIDGES";
+pub const CENTRES: &str = "CENTRES";
+pub const SECTION_LINE: &str = "SECTION_LINE";
+pub const SECTION_A: &str = "SECTION_A";
+pub const DETAIL_B: &str = "DETAIL_B";
+pub const FILL_LINE: &str = "FILL_LINE";
+pub const DIMENSIONS: &str = "DIMENSIONS";
+pub const TOLERANCE: &str = "TOLERANCE";
+pub const NOTES: &str = "NOTES";
+
+/// Text height (mm) of dimensions and notes, ISO 3098's 3.5 mm for titles and 2.5 mm otherwise.
+const TEXT: f64 = 2.5;
+const ARROW: f64 = 2.5;
+
+/// A length for a dimension text: at most 3 decimals, trailing zeros trimmed.
+pub fn fmt_dim(v: f64) -> String {
+    let mut s = format!("{v:.3}");
+    while s.ends_with('0') {
+        s.pop();
+    }
+    if s.ends_with('.') {
+        s.pop();
+    }
+    if s == "-0" {
+        s = "0".into();
+    }
+    s
+}
+
+/// Where the views sit and what they show; the drawing is built from it, and tests read it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShopLayout {
+    /// Drawing y of the section view's `z = 0` (section x = mold x).
+    pub section_origin_y: f64,
+    /// Grid row the section cuts through (its dimple centres), and that row's y in the mold frame.
+    pub section_row: u32,
+    pub section_y: f64,
+    /// Detail B: scale, the section-frame point `(x, z)` that maps to `detail_origin`.
+    pub detail_scale: f64,
+    pub detail_anchor: DVec2,
+    pub detail_origin: DVec2,
+}
+
+impl ShopLayout {
+    /// Section point `(x, z)` in drawing coordinates.
+    pub fn section(&self, x: f64, z: f64) -> DVec2 {
+        DVec2::new(x, self.section_origin_y + z)
+    }
+    /// Section point `(x, z)` in the enlarged detail.
+    pub fn detail(&self, x: f64, z: f64) -> DVec2 {
+        self.detail_origin + self.detail_scale * (DVec2::new(x, z) - self.detail_anchor)
+    }
+}
+
+/// Standard enlargement for the detail view: the largest of 1, 2, 5, 10, 20, 50 that keeps two and a
+/// half dimples within ~90 mm.
+fn detail_scale(pitch: f64) -> f64 {
+    let target = 90.0 / (2.5 * pitch);
+    [50.0, 20.0, 10.0, 5.0, 2.0, 1.0].into_iter().find(|&k| k <= target).unwrap_or(1.0)
+}
+
+pub fn shop_layout(spec: &Spec) -> ShopLayout {
+    let lv = mold_levels(spec);
+    let f = mold_field(spec);
+    let wall = spec.mold().wall;
+    let row = spec.array().rows / 2;
+    let section_origin_y = -wall - 40.0 - lv.top_z;
+    let k = detail_scale(f.pitch);
+    let anchor = DVec2::new(-0.3 * f.pitch, lv.dimple_bottom_z - 0.2 * f.pitch);
+    let top = lv.dimple_bottom_z + f.radius + 0.15 * f.pitch;
+    let origin = DVec2::new(-wall, section_origin_y - 45.0 - k * (top - anchor.y));
+    ShopLayout {
+        section_origin_y,
+        section_row: row,
+        section_y: f.y(row) + 0.5 * f.pitch,
+        detail_scale: k,
+        detail_anchor: anchor,
+        detail_origin: origin,
+    }
+}
+
+/// Which way a linear dimension measures.
+#[derive(Clone, Copy, PartialEq)]
+enum Axis {
+    X,
+    Y,
+}
+
+/// A filled arrow head with its tip at `tip`, pointing along unit `dir`.
+fn arrow(d: &mut Drawing, layer: usize, tip: DVec2, dir: DVec2) {
+    let back = tip - ARROW * dir;
+    let side = dir.perp() * (ARROW / 6.0);
+    d.add(layer, Shape::Triangle([tip, back + side, back - side]));
+}
+
+/// A linear dimension between feature points `p1` and `p2` measured along `axis`, its dimension line
+/// `at` (a y for X, an x for Y), with extension lines, arrow heads and `text` (the true value, which
+/// differs from the drawn distance in a scaled detail).
+fn dim(d: &mut Drawing, layer: usize, p1: DVec2, p2: DVec2, axis: Axis, at: f64, text: &str) {
+    let (gap, over) = (1.0, 2.0);
+    let (a, b, u) = match axis {
+        Axis::X => (DVec2::new(p1.x.min(p2.x), at), DVec2::new(p1.x.max(p2.x), at), DVec2::X),
+        Axis::Y => (DVec2::new(at, p1.y.min(p2.y)), DVec2::new(at, p1.y.max(p2.y)), DVec2::Y),
+    };
+    for (p, q) in [(p1, if (p1 - a).dot(u).abs() < (p1 - b).dot(u).abs() { a } else { b }), (p2, if (p2 - a).dot(u).abs() < (p2 - b).dot(u).abs() { a } else { b })] {
+        let dir = (q - p).normalize_or_zero();
+        if dir != DVec2::ZERO {
+            d.line(layer, p + gap * dir, q + over * dir);
+        }
+    }
+    let len = (b - a).length();
+    let text_len = 0.7 * TEXT * text.chars().count() as f64;
+    let inside = len > 2.0 * ARROW + 1.0;
+    if inside {
+        d.line(layer, a, b);
+        arrow(d, layer, a, -u);
+        arrow(d, layer, b, u);
+    } else {
+        // Too short for arrows inside: arrows outside pointing in, with short tails.
+        d.line(layer, a - (ARROW + 2.0) * u, b + (ARROW + 2.0) * u);
+        arrow(d, layer, a, u);
+        arrow(d, layer, b, -u);
+    }
+    let fits = len > text_len + 2.0;
+    let (pos, align) = if fits { (0.5 * (a + b), Align::Centre) } else { (b + (ARROW + 3.0) * u, Align::Left) };
+    let lift = u.perp() * 0.8;
+    let angle = if axis == Axis::Y { std::f64::consts::FRAC_PI_2 } else { 0.0 };
+    d.add(layer, Shape::Text { at: pos + lift, height: TEXT, text: text.to_string(), align, angle });
+}
+
+/// An ISO 1101 feature control frame (symbol cell, tolerance cell) with its lower-left corner at `at`.
+fn control_frame(d: &mut Drawing, layer: usize, at: DVec2, symbol: &str, value: &str) -> DVec2 {
+    let h = 2.4 * TEXT;
+    let w2 = 0.9 * TEXT * value.chars().count() as f64 + 2.0;
+    d.polygon(layer, &[at, at + DVec2::new(h + w2, 0.0), at + DVec2::new(h + w2, h), at + DVec2::new(0.0, h)]);
+    d.line(layer, at + DVec2::new(h, 0.0), at + DVec2::new(h, h));
+    d.text(layer, at + DVec2::new(0.5 * h, 0.5 * (h - TEXT)), TEXT, symbol, Align::Centre);
+    d.text(layer, at + DVec2::new(h + 0.5 * w2, 0.5 * (h - TEXT)), TEXT, value, Align::Centre);
+    // Where a leader attaches: the middle of the frame's left side.
+    at + DVec2::new(0.0, 0.5 * h)
+}
+
+/// The section profile through a row of dimple centres, in section coordinates `(x, z)`: the closed
+/// boundary of the cut block, counter-clockwise, with each dimple an exact arc of radius `s·R` (a
+/// bulged vertex). The section plane contains the sphere centres, so the arcs are great circles.
+pub fn section_profile(spec: &Spec) -> Vec<Vertex> {
+    let lv = mold_levels(spec);
+    let f = mold_field(spec);
+    let wall = spec.mold().wall;
+    let [px, _] = lv.pocket;
+    let top = lv.top_z;
+    let half = 0.5 * f.pitch;
+    // Height of the arcs' ends: the cell edges, half a pitch from the sphere centres.
+    let z_edge = f.centre_z - (f.radius * f.radius - half * half).sqrt();
+    let v = |x: f64, z: f64, bulge: f64| Vertex { p: DVec2::new(x, z), bulge };
+    let mut out = vec![v(-wall, 0.0, 0.0), v(px + wall, 0.0, 0.0), v(px + wall, top, 0.0), v(px, top, 0.0)];
+    // Right to left along the dimples: each arc runs clockwise about its centre, below it.
+    for i in (0..f.cols).rev() {
+        let (a, b) = (DVec2::new(f.x(i + 1), z_edge), DVec2::new(f.x(i), z_edge));
+        let c = DVec2::new(f.x(i) + half, f.centre_z);
+        out.push(Vertex { p: a, bulge: bulge(a, b, c, false) });
+    }
+    out.extend([v(0.0, z_edge, 0.0), v(0.0, top, 0.0), v(-wall, top, 0.0)]);
+    out
+}
+
+/// Build the shop drawing; `fab` supplies the tool notes.
+pub fn shop_drawing(spec: &Spec, fab: &Fabrication) -> Drawing {
+    let lv = mold_levels(spec);
+    let f = mold_field(spec);
+    let (a, m) = (spec.array(), spec.mold());
+    let wall = m.wall;
+    let [px, py] = lv.pocket;
+    let lay = shop_layout(spec);
+    let half = 0.5 * f.pitch;
+    let z_edge = f.centre_z - (f.radius * f.radius - half * half).sqrt();
+    let z_corner = f.corner_z();
+    let tol_zone = fmt_dim(fab.profile_tolerance_zone_mm);
+
+    let mut d = Drawing::new(format!("lensmold {}: {} mold shop drawing", env!("CARGO_PKG_VERSION"), spec.name()));
+    d.notes = vec![
+        "units mm; mold frame of mold.step (block bottom z = 0, pocket corner at the origin); all values as machined".to_string(),
+        format!("cavity scaled x{} for material.linear_shrinkage = {}", lv.cavity_scale, spec.material().linear_shrinkage),
+    ];
+    let top_view = d.layer(TOP_VIEW, 7, LineType::Continuous, 50);
+    let ridges = d.layer(RIDGES, 8, LineType::Continuous, 18);
+    let centres = d.layer(CENTRES, 4, LineType::Center, 18);
+    let sec_line = d.layer(SECTION_LINE, 1, LineType::Center, 35);
+    let section = d.layer(SECTION_A, 7, LineType::Continuous, 50);
+    let detail = d.layer(DETAIL_B, 7, LineType::Continuous, 50);
+    let fill = d.layer(FILL_LINE, 6, LineType::Phantom, 18);
+    let dims = d.layer(DIMENSIONS, 3, LineType::Continuous, 18);
+    let tolerance = d.layer(TOLERANCE, 1, LineType::Continuous, 25);
+    let notes = d.layer(NOTES, 7, LineType::Continuous, 25);
+
+    // --- Top view -------------------------------------------------------------------------------
+    let rect = |x0: f64, y0: f64, x1: f64, y1: f64| [DVec2::new(x0, y0), DVec2::new(x1, y0), DVec2::new(x1, y1), DVec2::new(x0, y1)];
+    d.polygon(top_view, &rect(-wall, -wall, px + wall, py + wall));
+    d.polygon(top_view, &rect(0.0, 0.0, px, py));
+    for i in 1..f.cols {
+        d.line(ridges, DVec2::new(f.x(i), 0.0), DVec2::new(f.x(i), py));
+    }
+    for j in 1..f.rows {
+        d.line(ridges, DVec2::new(0.0, f.y(j)), DVec2::new(px, f.y(j)));
+    }
+    let mark = 0.15 * f.pitch;
+    for j in 0..f.rows {
+        for i in 0..f.cols {
+            let c = f.centre(i, j).truncate();
+            d.line(centres, c - DVec2::X * mark, c + DVec2::X * mark);
+            d.line(centres, c - DVec2::Y * mark, c + DVec2::Y * mark);
+        }
+    }
+    // Section plane A–A through the middle row, arrows toward +y (the direction of viewing).
+    let (xa, xb) = (-wall - 5.0, px + wall + 5.0);
+    d.line(sec_line, DVec2::new(xa, lay.section_y), DVec2::new(xb, lay.section_y));
+    for x in [xa + 2.0, xb - 2.0] {
+        let base = DVec2::new(x, lay.section_y);
+        d.line(sec_line, base, base + DVec2::new(0.0, 6.0));
+        arrow(&mut d, sec_line, base + DVec2::new(0.0, 6.0 + ARROW), DVec2::Y);
+        d.text(sec_line, base + DVec2::new(0.0, 6.0 + ARROW + 1.5), 3.5, "A", Align::Centre);
+    }
+    // Top-view dimensions: block and pocket along x above, along y to the right; pitch at a corner.
+    let ytop = py + wall;
+    dim(&mut d, dims, DVec2::new(-wall, ytop), DVec2::new(px + wall, ytop), Axis::X, ytop + 18.0, &fmt_dim(px + 2.0 * wall));
+    dim(&mut d, dims, DVec2::new(0.0, py), DVec2::new(px, py), Axis::X, ytop + 9.0, &fmt_dim(px));
+    let xr = px + wall;
+    dim(&mut d, dims, DVec2::new(xr, -wall), DVec2::new(xr, py + wall), Axis::Y, xr + 22.0, &fmt_dim(py + 2.0 * wall));
+    dim(&mut d, dims, DVec2::new(px, 0.0), DVec2::new(px, py), Axis::Y, xr + 13.0, &fmt_dim(py));
+    if f.cols >= 2 {
+        let (c0, c1) = (f.centre(0, 0).truncate(), f.centre(1, 0).truncate());
+        dim(&mut d, dims, c0, c1, Axis::X, -0.5 * wall, &fmt_dim(f.pitch));
+    }
+    let c00 = f.centre(0, 0).truncate();
+    dim(&mut d, dims, DVec2::new(0.0, 0.0), c00, Axis::X, -0.75 * wall, &fmt_dim(half));
+    dim(&mut d, dims, DVec2::new(-wall, 0.0), DVec2::ZERO, Axis::X, -wall - 6.0, &format!("{} WALL", fmt_dim(wall)));
+    d.text(
+        notes,
+        DVec2::new(-wall, ytop + 26.0),
+        3.5,
+        format!("TOP VIEW - {} x {} DIMPLES SR{} ON {} GRID", a.cols, a.rows, fmt_dim(f.radius), fmt_dim(f.pitch)),
+        Align::Left,
+    );
+
+    // --- Section A–A ----------------------------------------------------------------------------
+    let prof = section_profile(spec);
+    let mapped: Vec<Vertex> = prof.iter().map(|v| Vertex { p: lay.section(v.p.x, v.p.y), bulge: v.bulge }).collect();
+    d.add(section, Shape::Polyline { vertices: mapped, closed: true });
+    d.line(fill, lay.section(0.0, lv.fill_z), lay.section(px, lv.fill_z));
+    d.text(fill, lay.section(px - 2.0, lv.fill_z + 1.0), TEXT, "FILL LINE (cast base plane)", Align::Right);
+    let s0 = lay.section(0.0, 0.0).y;
+    dim(&mut d, dims, lay.section(-wall, 0.0), lay.section(px + wall, 0.0), Axis::X, s0 - 10.0, &fmt_dim(px + 2.0 * wall));
+    dim(&mut d, dims, lay.section(0.0, z_edge), lay.section(px, z_edge), Axis::X, s0 - 18.0, &fmt_dim(px));
+    let xl = -wall;
+    dim(&mut d, dims, lay.section(xl, 0.0), lay.section(xl, lv.dimple_bottom_z), Axis::Y, xl - 8.0, &format!("{} FLOOR", fmt_dim(lv.dimple_bottom_z)));
+    dim(&mut d, dims, lay.section(xl, 0.0), lay.section(xl, lv.top_z), Axis::Y, xl - 16.0, &fmt_dim(lv.top_z));
+    let xr = px + wall;
+    dim(&mut d, dims, lay.section(px, lv.dimple_bottom_z), lay.section(px, lv.top_z), Axis::Y, xr + 8.0, &format!("{} DEPTH", fmt_dim(lv.top_z - lv.dimple_bottom_z)));
+    dim(&mut d, dims, lay.section(px, lv.fill_z), lay.section(px, lv.top_z), Axis::Y, xr + 16.0, &format!("{} POUR", fmt_dim(lv.top_z - lv.fill_z)));
+    d.text(notes, lay.section(-wall, lv.top_z + 6.0), 3.5, format!("SECTION A-A (row {} of {}, through the dimple centres)", lay.section_row + 1, a.rows), Align::Left);
+    // Where detail B is taken: a circle around the first dimples at the wall.
+    let b_centre = lay.section(f.x(f.cols.min(2)) * 0.5, z_edge);
+    let b_radius = 0.8 * f.pitch * f64::from(f.cols.min(2)) + 2.0;
+    d.circle(notes, b_centre, b_radius);
+    d.text(notes, b_centre + DVec2::new(0.75, 0.75) * b_radius, 3.5, "B", Align::Left);
+
+    // --- Detail B: the first two dimples, enlarged ---------------------------------------------
+    let k = lay.detail_scale;
+    let ncells = f.cols.min(2);
+    let wall_top = z_edge + 0.6 * f.pitch;
+    // The pocket wall's face (x = 0) down to the first arc, then the arcs.
+    let mut det = vec![Vertex { p: lay.detail(0.0, wall_top), bulge: 0.0 }];
+    for i in 0..ncells {
+        let (pa, pb) = (DVec2::new(f.x(i), z_edge), DVec2::new(f.x(i + 1), z_edge));
+        let c = DVec2::new(f.x(i) + half, f.centre_z);
+        det.push(Vertex { p: lay.detail(pa.x, pa.y), bulge: bulge(pa, pb, c, true) });
+    }
+    let end = f.x(ncells);
+    det.push(Vertex { p: lay.detail(end, z_edge), bulge: 0.0 });
+    d.add(detail, Shape::Polyline { vertices: det, closed: false });
+    // A break line across the wall where the detail stops (the wall goes on up and outward).
+    let zz = 0.04 * f.pitch;
+    let brk: Vec<DVec2> = [(-0.3, 0.0), (-0.2, zz), (-0.1, -zz), (0.0, 0.0)]
+        .iter()
+        .map(|&(x, dz)| lay.detail(x * f.pitch, wall_top + dz))
+        .collect();
+    d.add(detail, Shape::Polyline { vertices: brk.iter().map(|&p| Vertex { p, bulge: 0.0 }).collect(), closed: false });
+    for i in 0..ncells {
+        let cx = f.x(i) + half;
+        d.line(centres, lay.detail(cx, lv.dimple_bottom_z - 0.15 * f.pitch), lay.detail(cx, f.centre_z + 0.1 * f.pitch));
+        d.line(centres, lay.detail(cx - 0.1 * f.pitch, f.centre_z), lay.detail(cx + 0.1 * f.pitch, f.centre_z));
+    }
+    let cz = f.centre_z;
+    if ncells >= 2 {
+        let (c0, c1) = (lay.detail(half, cz), lay.detail(f.x(1) + half, cz));
+        dim(&mut d, dims, c0, c1, Axis::X, c0.y + 6.0, &fmt_dim(f.pitch));
+    }
+    // Radius: from the second (or only) dimple's centre down-right to its arc.
+    let ci = ncells - 1;
+    let cc = DVec2::new(f.x(ci) + half, cz);
+    let ang = -std::f64::consts::FRAC_PI_2 + 0.5 * (half / f.radius).asin();
+    let on_arc = cc + f.radius * DVec2::from_angle(ang);
+    d.line(dims, lay.detail(cc.x, cc.y), lay.detail(on_arc.x, on_arc.y));
+    arrow(&mut d, dims, lay.detail(on_arc.x, on_arc.y), (on_arc - cc).normalize());
+    let mid = lay.detail(cc.x, cc.y) + 0.5 * k * (on_arc - cc);
+    d.text(dims, mid + DVec2::new(2.0, 0.0), TEXT, format!("SR{}", fmt_dim(f.radius)), Align::Left);
+    // Depths of the ridges above the dimple bottom: at the cell edges (in this section) and corners.
+    let xd = lay.detail(-0.3 * f.pitch, 0.0).x - 4.0;
+    dim(&mut d, dims, lay.detail(half, lv.dimple_bottom_z), lay.detail(0.0, z_edge), Axis::Y, xd, &fmt_dim(z_edge - lv.dimple_bottom_z));
+    // ISO 1101 profile of a surface on every dimple: zone 2·tol about the nominal sphere.
+    let target = DVec2::new(f.x(0) + 0.3 * f.pitch, 0.0);
+    let target = DVec2::new(target.x, f.centre_z - (f.radius * f.radius - (target.x - half).powi(2)).sqrt());
+    let frame_at = lay.detail(f.x(0) + 0.15 * f.pitch, lv.dimple_bottom_z) + DVec2::new(0.0, -22.0);
+    let attach = control_frame(&mut d, tolerance, frame_at, "⌓", &tol_zone);
+    d.line(tolerance, attach, attach - DVec2::new(4.0, 0.0));
+    let t = lay.detail(target.x, target.y);
+    d.line(tolerance, attach - DVec2::new(4.0, 0.0), t);
+    arrow(&mut d, tolerance, t, (t - (attach - DVec2::new(4.0, 0.0))).normalize());
+    d.text(tolerance, frame_at + DVec2::new(0.0, 2.4 * TEXT + 1.5), TEXT, format!("{}x ALL DIMPLE SURFACES", a.rows * a.cols), Align::Left);
+    d.text(notes, lay.detail(-0.3 * f.pitch, f.centre_z) + DVec2::new(0.0, 16.0), 3.5, format!("DETAIL B (SECTION A-A AT THE POCKET WALL), SCALE {}:1", k), Align::Left);
+
+    // --- Title block and notes -------------------------------------------------------------------
+    let tb = DVec2::new(lay.detail(2.2 * f.pitch, 0.0).x + 25.0, lay.detail(0.0, f.centre_z).y + 16.0);
+    let ball = &fab.ball_end_mill;
+    let (tool, rim) = match (ball.recommended_diameter_mm, ball.table.iter().find(|r| Some(r.diameter_mm) == ball.recommended_diameter_mm)) {
+        (Some(dm), Some(row)) => (
+            format!(
+                "4. Finish the dimples: Ø{} ball-end mill, stepover {} on the surface (raster {}), scallop <= {}",
+                fmt_dim(dm),
+                fmt_dim(row.stepover_mm.unwrap_or_default()),
+                fmt_dim(row.raster_stepover_mm.unwrap_or_default()),
+                fmt_dim(ball.scallop_target_mm)
+            ),
+            ball.rim_diameter_mm
+                .filter(|r| *r != dm)
+                .map(|r| format!("    and a rim pass along the pocket walls with a Ø{} ball (fabrication.md)", fmt_dim(r))),
+        ),
+        _ => ("4. No standard ball-end mill fits the dimples: see fabrication.md".to_string(), None),
+    };
+    let mut lines = vec![
+        (3.5, format!("{} - ALUMINIUM MOLD, {} x {} LENS ARRAY", spec.name().to_uppercase(), a.cols, a.rows)),
+        (TEXT, format!("lensmold {} - units mm - scale 1:1 (detail B {}:1)", env!("CARGO_PKG_VERSION"), k)),
+        (TEXT, format!("Block {} x {} x {}, aluminium (the paper's mold: 6061)", fmt_dim(px + 2.0 * wall), fmt_dim(py + 2.0 * wall), fmt_dim(lv.top_z))),
+        (TEXT, format!("Cavity scaled x{} for {} % linear cure shrinkage: values as machined", fmt_dim_fine(lv.cavity_scale), fmt_dim(100.0 * spec.material().linear_shrinkage))),
+        (TEXT, format!("1. Dimples: profile of a surface {tol_zone} (2 x ±{}, ISO 1101) about spheres SR{}", fmt_dim(m.tolerance), fmt_dim(f.radius))),
+        (TEXT, format!("2. Sphere centres {} above the dimple bottoms on a {} grid, first at ({}, {})", fmt_dim(f.radius), fmt_dim(f.pitch), fmt_dim(half), fmt_dim(half))),
+        (TEXT, format!("3. Ridges {} above the dimple bottoms at cell edges, {} at corners; sharp:", fmt_dim(z_edge - lv.dimple_bottom_z), fmt_dim(z_corner - lv.dimple_bottom_z))),
+        (TEXT, "    equal spheres meet in vertical planes, do not deburr the cavity".to_string()),
+        (TEXT, tool),
+    ];
+    if let Some(rim) = rim {
+        lines.push((TEXT, rim));
+    }
+    lines.push((TEXT, "5. Cavity finish as fine as practical: the lens surfaces are cast from it".to_string()));
+    let width = lines.iter().map(|(h, t)| 0.7 * h * t.chars().count() as f64).fold(0.0, f64::max) + 6.0;
+    let height = lines.len() as f64 * 6.0 + 4.0;
+    d.polygon(notes, &rect(tb.x, tb.y - height, tb.x + width, tb.y));
+    for (n, (h, text)) in lines.into_iter().enumerate() {
+        d.text(notes, DVec2::new(tb.x + 3.0, tb.y - 6.0 * (n as f64 + 1.0)), h, text, Align::Left);
+    }
+    d
+}
+
+/// A scale factor for text: 5 decimals, trailing zeros trimmed.
+fn fmt_dim_fine(v: f64) -> String {
+    let mut s = format!("{v:.5}");
+    while s.ends_with('0') {
+        s.pop();
+    }
+    if s.ends_with('.') {
+        s.pop();
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dimension_text_is_trimmed() {
+        assert_eq!(fmt_dim(7.0), "7");
+        assert_eq!(fmt_dim(7.5), "7.5");
+        assert_eq!(fmt_dim(0.86698), "0.867");
+        assert_eq!(fmt_dim(-0.0001), "0");
+    }
+
+    #[test]
+    fn section_arcs_are_great_circles_of_the_cavity() {
+        let sp = Spec::from_toml("[array]\nrows = 3\ncols = 4\npitch = 7\nlens_radius = 7.5\nthickness = 23\n[material]\nlinear_shrinkage = 0.02\n").unwrap();
+        let f = mold_field(&sp);
+        let prof = section_profile(&sp);
+        let arcs: Vec<_> = prof.iter().enumerate().filter(|(_, v)| v.bulge != 0.0).collect();
+        assert_eq!(arcs.len(), 4);
+        for (k, v) in arcs {
+            let q = prof[(k + 1) % prof.len()].p;
+            // Radius from chord and bulge: r = c(1 + b²)/(4|b|); the lowest point is the dimple bottom.
+            let c = (q - v.p).length();
+            let r = c * (1.0 + v.bulge * v.bulge) / (4.0 * v.bulge.abs());
+            assert!((r - f.radius).abs() < 1e-12, "{r} vs {}", f.radius);
+            let sag = 0.5 * c * v.bulge.abs();
+            assert!((v.p.y - sag - sp.mold().floor).abs() < 1e-12);
+        }
+    }
+}
