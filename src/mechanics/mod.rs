@@ -10,6 +10,8 @@
 //!
 //! Every model implements [`DeformationModel`] and returns a [`DeformedCell`], which is all the
 //! optics needs: the fitted front sphere and the full plane map.
+#![allow(clippy::needless_range_loop, reason = "index loops mirror the tensor index notation of the numerics")]
+#![allow(clippy::neg_cmp_op_on_partial_ord, reason = "`!(x > 0.0)` is meant to be true for NaN")]
 
 use glam::{DMat2, DVec2};
 use std::sync::Arc;
@@ -17,8 +19,13 @@ use std::sync::Arc;
 use crate::geometry::cell::LensCell;
 
 pub mod analytic;
+pub mod fem;
+pub mod material;
+pub mod slab;
 
 pub use analytic::{Analytic, RivlinFlexure};
+pub use fem::{BendingProblem, FemCell, FemOptions, FemStrip, Formulation};
+pub use material::NeoHookean;
 
 /// A plane-strain deformation of the cross-section: undeformed `(x, z)` → deformed `(X, Z)`.
 /// Defined at least on the undeformed cell cross-section `|x| <= w/2, 0 <= z <= T`.
@@ -53,6 +60,14 @@ pub enum MechanicsError {
     NonFiniteCurvature { kappa: f64 },
     #[error("{0}")]
     Solver(String),
+    #[error("invalid mechanics options: {0}")]
+    InvalidOptions(String),
+    #[error(transparent)]
+    Material(#[from] material::MaterialError),
+    #[error("fem setup failed: {0}")]
+    Setup(#[from] fem::SetupError),
+    #[error("fem solve did not reach κT = {kappa_t}: stopped at κT = {reached_kappa_t} after {halvings} step halvings ({reason})")]
+    Diverged { kappa_t: f64, reached_kappa_t: f64, halvings: usize, reason: String },
 }
 
 /// The curvature domain every model shares: finite, and `κT > −0.5` (beyond it the ideal slab's top
@@ -73,4 +88,78 @@ pub trait DeformationModel: Send + Sync {
     /// Short stable name, reported in JSON (`analytic`, `fem-cell`, `fem-strip`).
     fn name(&self) -> &'static str;
     fn deform(&self, cell: &LensCell, kappa: f64) -> Result<DeformedCell, MechanicsError>;
+}
+
+/// The models `lensmold` offers, by their stable names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModelKind {
+    /// Ideal incompressible closed form (eq 7, eq 13) with Rivlin's flexure field.
+    Analytic,
+    /// FEM unit cell (an interior lens of an infinite array).
+    FemCell,
+    /// FEM strip of `lenses` lenses with free lateral faces; reports the centre lens.
+    FemStrip,
+}
+
+impl ModelKind {
+    pub const ALL: [ModelKind; 3] = [ModelKind::Analytic, ModelKind::FemCell, ModelKind::FemStrip];
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            ModelKind::Analytic => "analytic",
+            ModelKind::FemCell => "fem-cell",
+            ModelKind::FemStrip => "fem-strip",
+        }
+    }
+}
+
+impl std::str::FromStr for ModelKind {
+    type Err = MechanicsError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| MechanicsError::InvalidOptions(format!("unknown deformation model `{s}` (expected analytic, fem-cell or fem-strip)")))
+    }
+}
+
+/// Everything needed to build any model: the material, the accuracy target on `R'` (relative, picks
+/// the mesh through [`FemOptions::for_accuracy`]) and the strip width in lenses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModelConfig {
+    pub material: NeoHookean,
+    pub accuracy: f64,
+    pub strip_lenses: usize,
+}
+
+/// Build the model `kind` as a trait object for the optics.
+pub fn build_model(kind: ModelKind, cfg: &ModelConfig) -> Result<Box<dyn DeformationModel>, MechanicsError> {
+    if !(cfg.accuracy > 0.0 && cfg.accuracy.is_finite()) {
+        return Err(MechanicsError::InvalidOptions(format!("accuracy {} must be finite and positive", cfg.accuracy)));
+    }
+    let options = FemOptions::for_accuracy(cfg.accuracy);
+    Ok(match kind {
+        ModelKind::Analytic => Box::new(Analytic),
+        ModelKind::FemCell => Box::new(FemCell::new(cfg.material, options)),
+        ModelKind::FemStrip => {
+            if cfg.strip_lenses == 0 {
+                return Err(MechanicsError::InvalidOptions("a strip needs at least one lens".into()));
+            }
+            Box::new(FemStrip::new(cfg.material, options, cfg.strip_lenses))
+        }
+    })
+}
+
+impl ModelConfig {
+    /// The model a spec asks for (`[mechanics]`), with its `[material]`: μ from Shore A (Gent), `ν`.
+    pub fn from_spec(spec: &crate::spec::Spec) -> Result<(ModelKind, ModelConfig), MechanicsError> {
+        let m = spec.material();
+        let kind: ModelKind = spec.mechanics().model.parse()?;
+        let cfg = ModelConfig {
+            material: NeoHookean::from_shore_a(m.shore_a, m.poisson_ratio)?,
+            accuracy: spec.mechanics().accuracy,
+            strip_lenses: spec.mechanics().strip_lenses as usize,
+        };
+        Ok((kind, cfg))
+    }
 }

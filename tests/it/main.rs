@@ -9,6 +9,8 @@ mod checkers;
 mod cli;
 mod cli_util;
 mod drawing;
+mod gltf;
 mod interop;
+mod mechanics;
 mod spec;
 mod step_truck;
