@@ -9,3 +9,5 @@ pub mod fabrication;
 pub mod geometry;
 pub mod spec;
 pub mod mechanics;
+pub mod optics;
+pub mod report;
