@@ -156,10 +156,10 @@ pub struct Fabrication {
     pub warnings: Vec<DfmWarning>,
 }
 
-/// The pocket's concave corner radius, once the spec has one; `None` while the pocket corners are
-/// sharp.
-pub fn pocket_corner_radius(_spec: &Spec) -> Option<f64> {
-    None
+/// The pocket's concave corner radius: the end mill that cuts the corner reliefs (dog-bones),
+/// `mold.corner_radius`. An `Option` so a pocket without reliefs needs no special case downstream.
+pub fn pocket_corner_radius(spec: &Spec) -> Option<f64> {
+    Some(spec.mold().corner_radius)
 }
 
 pub fn ball_end_mill(spec: &Spec) -> BallEndMill {
@@ -283,11 +283,15 @@ fn warnings(spec: &Spec, ball: &BallEndMill, sh: &ShrinkageRegistration) -> Vec<
     match ball.recommended_diameter_mm.and_then(|d| ball.table.iter().find(|r| r.diameter_mm == d)) {
         None => warn("no-ball-fits", format!("no standard ball-end mill (smallest Ø{} mm) fits a dimple of radius {:.4} mm: the dimple bottoms cannot be reached", STANDARD_BALLS_MM[0], ball.cavity_radius_mm)),
         Some(row) => {
-            if row.reach_to_diameter > MAX_REACH_RATIO {
-                warn("tool-reach", format!(
-                    "the Ø{} mm ball must reach {:.2} mm below the block top ({:.1} x its diameter, above {MAX_REACH_RATIO}): use a long-neck tool or reduce mold.pour_margin",
-                    row.diameter_mm, ball.reach_depth_mm, row.reach_to_diameter
-                ));
+            // Both the dimple tool and the rim tool work at the full depth.
+            let rim = ball.rim_diameter_mm.and_then(|d| ball.table.iter().find(|r| r.diameter_mm == d));
+            for (role, r) in std::iter::once(("dimple", row)).chain(rim.filter(|r| r.diameter_mm != row.diameter_mm).map(|r| ("rim-pass", r))) {
+                if r.reach_to_diameter > MAX_REACH_RATIO {
+                    warn("tool-reach", format!(
+                        "the Ø{} mm {role} ball must reach {:.2} mm below the block top ({:.1} x its diameter, above {MAX_REACH_RATIO}): use a long-neck tool or reduce mold.pour_margin",
+                        r.diameter_mm, ball.reach_depth_mm, r.reach_to_diameter
+                    ));
+                }
             }
             let pitch = spec.cavity_scale() * a.pitch;
             if let Some(band) = row.wall_fillet_band_mm.filter(|b| *b > MAX_FILLET_BAND_FRACTION * pitch) {

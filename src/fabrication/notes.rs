@@ -6,6 +6,7 @@ use std::io::{self, Write};
 
 use super::machining::{Fabrication, MAX_FILLET_BAND_FRACTION, SCALLOP_FRACTION};
 use super::sheet::{drawn_hole_diameter, fiducial_arm, fiducial_points};
+use super::shop::fmt_dim;
 use crate::geometry::aperture::sheet_layout;
 use crate::spec::Spec;
 
@@ -55,8 +56,8 @@ pub fn write_fabrication_md(spec: &Spec, fab: &Fabrication, plate: PlateMeshFigu
     if fids.is_empty() {
         writeln!(w, "- Fiducials: none (the array has no interior cell corner); register the sheet by its outline.")?;
     } else {
-        let list: Vec<String> = fids.iter().map(|f| format!("({}, {})", f.x, f.y)).collect();
-        writeln!(w, "- Fiducials (layer FIDUCIALS, engrave only): crosses ±{} on the cell corners {}. On the cast part these points are where four lens faces meet (visible through the clear base); on the mold, the peaks between four dimples. Align each cross under its cusp.", fiducial_arm(spec), list.join(", "))?;
+        let list: Vec<String> = fids.iter().map(|f| format!("({}, {})", fmt_dim(f.x), fmt_dim(f.y))).collect();
+        writeln!(w, "- Fiducials (layer FIDUCIALS, engrave only): crosses of arm ±{} on the cell corners {}. On the cast part these points are where four lens faces meet (visible through the clear base); on the mold, the peaks between four dimples. Align each cross under its cusp.", fmt_dim(fiducial_arm(spec)), list.join(", "))?;
     }
     writeln!(w, "- Plate mesh: {} segments per hole; measured largest distance of the hole walls from the exact cylinders {:.5} (bound `mesh.max_deviation` = {}).", plate.segments_per_hole, plate.measured_deviation_mm, spec.mesh().max_deviation)?;
 

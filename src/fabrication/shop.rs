@@ -12,7 +12,7 @@ use glam::DVec2;
 
 use super::drawing::{bulge, Align, Drawing, LineType, Shape, Vertex};
 use super::machining::Fabrication;
-use crate::geometry::array::{mold_field, mold_levels};
+use crate::geometry::array::{mold_field, mold_levels, mold_reliefs};
 use crate::spec::Spec;
 
 /// Layer names of the shop drawing.
@@ -183,6 +183,25 @@ pub fn section_profile(spec: &Spec) -> Vec<Vertex> {
     out
 }
 
+/// The pocket's outline in the top view, counter-clockwise: the four walls, each corner replaced by
+/// its dog-bone relief — an arc of the corner radius the long way round, outside the pocket, from
+/// where it cuts the arriving wall to where it cuts the leaving one.
+pub fn pocket_outline(spec: &Spec) -> Vec<Vertex> {
+    let [px, py] = mold_levels(spec).pocket;
+    let rel = mold_reliefs(spec);
+    let corners = [DVec2::ZERO, DVec2::new(px, 0.0), DVec2::new(px, py), DVec2::new(0.0, py)];
+    let leaving = [DVec2::X, DVec2::Y, -DVec2::X, -DVec2::Y];
+    let mut out = Vec::with_capacity(8);
+    for k in 0..4 {
+        let p_in = corners[k] - rel.overlap * leaving[(k + 3) % 4];
+        let p_out = corners[k] + rel.overlap * leaving[k];
+        let c = DVec2::from_array(rel.centres[k]);
+        out.push(Vertex { p: p_in, bulge: bulge(p_in, p_out, c, true) });
+        out.push(Vertex { p: p_out, bulge: 0.0 });
+    }
+    out
+}
+
 /// Build the shop drawing; `fab` supplies the tool notes.
 pub fn shop_drawing(spec: &Spec, fab: &Fabrication) -> Drawing {
     let lv = mold_levels(spec);
@@ -215,7 +234,23 @@ pub fn shop_drawing(spec: &Spec, fab: &Fabrication) -> Drawing {
     // --- Top view -------------------------------------------------------------------------------
     let rect = |x0: f64, y0: f64, x1: f64, y1: f64| [DVec2::new(x0, y0), DVec2::new(x1, y0), DVec2::new(x1, y1), DVec2::new(x0, y1)];
     d.polygon(top_view, &rect(-wall, -wall, px + wall, py + wall));
-    d.polygon(top_view, &rect(0.0, 0.0, px, py));
+    d.add(top_view, Shape::Polyline { vertices: pocket_outline(spec), closed: true });
+    let rel = mold_reliefs(spec);
+    let c3 = DVec2::from_array(rel.centres[2]);
+    // Leader from inside the wall band above the pocket, text ending left of it.
+    let tip = c3 + rel.radius * DVec2::from_angle(0.75 * std::f64::consts::PI);
+    let from = tip + DVec2::new(-5.0, 0.4 * wall);
+    d.line(dims, from, tip);
+    arrow(&mut d, dims, tip, (tip - from).normalize());
+    d.line(dims, from, from - DVec2::new(4.0, 0.0));
+    d.text(
+        dims,
+        from - DVec2::new(5.0, 0.5 * TEXT),
+        TEXT,
+        format!("4x R{} CORNER RELIEF, DEPTH {}", fmt_dim(rel.radius), fmt_dim(rel.top_z - rel.bottom_z)),
+        Align::Right,
+    );
+
     for i in 1..f.cols {
         d.line(ridges, DVec2::new(f.x(i), 0.0), DVec2::new(f.x(i), py));
     }

@@ -56,7 +56,24 @@ fn build_writes_every_file_deterministically_and_lists_it() {
     let files = manifest["files"].as_array().unwrap();
     let mut names: Vec<&str> = files.iter().map(|f| f["name"].as_str().unwrap()).collect();
     names.sort();
-    assert_eq!(names, ["lens-array.step", "lens-array.stl", "mold.glb", "mold.step", "mold.stl"]);
+    assert_eq!(
+        names,
+        [
+            "aperture-sheet.drl",
+            "aperture-sheet.dxf",
+            "aperture-sheet.step",
+            "aperture-sheet.stl",
+            "aperture-sheet.svg",
+            "fabrication.md",
+            "lens-array.step",
+            "lens-array.stl",
+            "mold-drawing.dxf",
+            "mold-drawing.svg",
+            "mold.glb",
+            "mold.step",
+            "mold.stl"
+        ]
+    );
     for f in files {
         let name = f["name"].as_str().unwrap();
         let bytes_a = dir.read(&format!("a/{name}"));

@@ -19,12 +19,13 @@ struct Case {
     wall: f64,
     floor: f64,
     pour: f64,
+    corner_radius: f64,
 }
 
-const DEFAULT: Case = Case { toml: "", rows: 33, cols: 33, pitch: 7.0, radius: 7.5, thickness: 23.0, shrinkage: 0.0, tolerance: 0.05, wall: 15.0, floor: 10.0, pour: 3.0 };
+const DEFAULT: Case = Case { toml: "", rows: 33, cols: 33, pitch: 7.0, radius: 7.5, thickness: 23.0, shrinkage: 0.0, tolerance: 0.05, wall: 15.0, floor: 10.0, pour: 3.0, corner_radius: 3.0 };
 
 const SHRINK: Case = Case {
-    toml: "name = \"shrink\"\n[array]\nrows = 4\ncols = 6\npitch = 5\nlens_radius = 4\nthickness = 12\n[material]\nlinear_shrinkage = 0.025\n[mold]\ntolerance = 0.02\nwall = 8\nfloor = 6\npour_margin = 2\n",
+    toml: "name = \"shrink\"\n[array]\nrows = 4\ncols = 6\npitch = 5\nlens_radius = 4\nthickness = 12\n[material]\nlinear_shrinkage = 0.025\n[mold]\ntolerance = 0.02\nwall = 8\nfloor = 6\npour_margin = 2\ncorner_radius = 1.5\n",
     rows: 4,
     cols: 6,
     pitch: 5.0,
@@ -35,6 +36,7 @@ const SHRINK: Case = Case {
     wall: 8.0,
     floor: 6.0,
     pour: 2.0,
+    corner_radius: 1.5,
 };
 
 const SINGLE_ROW: Case = Case {
@@ -49,6 +51,7 @@ const SINGLE_ROW: Case = Case {
     wall: 4.8,
     floor: 10.0,
     pour: 3.0,
+    corner_radius: 3.0,
 };
 
 fn build(case: &Case) -> (Dir, String) {
@@ -133,6 +136,23 @@ fn check_drawing_dxf(dir: &Dir, c: &Case) {
             assert!((e[k] - w[k]).abs() < 1e-9, "top view outline {e:?} vs {w:?}");
         }
     }
+    // The pocket's four corner reliefs: arcs of mold.corner_radius (default 3) centred on the outward
+    // diagonals, cutting both walls a quarter radius from the corner: (d + o)² + o² = r², d = r/4.
+    let rc = c.corner_radius;
+    let dq = 0.25 * rc;
+    let o = 0.5 * (-dq + (2.0 * rc * rc - dq * dq).sqrt());
+    let relief_arcs = tv[1]["arcs"].as_array().unwrap();
+    assert_eq!(relief_arcs.len(), 4, "{relief_arcs:?}");
+    let mut centres: Vec<[f64; 2]> = relief_arcs.iter().map(|a| [f(&a[0]), f(&a[1])]).collect();
+    centres.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    let mut want_c = vec![[-o, -o], [-o, py + o], [px + o, -o], [px + o, py + o]];
+    want_c.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    for (a, (g, w)) in relief_arcs.iter().zip(centres.iter().zip(&want_c)) {
+        assert!((f(&a[2]) - rc).abs() < 1e-9, "relief radius {}", a[2]);
+        assert!((g[0] - w[0]).abs() < 1e-9 && (g[1] - w[1]).abs() < 1e-9, "relief centre {g:?} vs {w:?}");
+        // The long way round: more than a half turn outside the pocket.
+        assert!((f(&a[4]) - f(&a[3])).rem_euclid(360.0) > 180.0);
+    }
     let marks = r["counts"]["CENTRES"]["LINE"].as_u64().unwrap();
     assert_eq!(marks, 2 * (c.rows * c.cols) as u64 + 2 * c.cols.min(2) as u64);
     // Key dimensions and the ISO 1101 surface-profile frame (symbol U+2313, zone 2·tol).
@@ -192,8 +212,7 @@ fn check_machining(dir: &Dir, c: &Case, stdout: &str) {
     let ball = &fab["ball_end_mill"];
     assert!((f(&ball["cavity_radius_mm"]) - sr).abs() < 1e-12);
     // ≤ R and ≤ the pocket's concave corner radius when the spec has one.
-    let corner = m["spec"]["mold"]["corner_radius"].as_f64().unwrap_or(f64::INFINITY);
-    let max_r = sr.min(corner);
+    let max_r = sr.min(c.corner_radius);
     assert!((f(&ball["max_radius_mm"]) - max_r).abs() < 1e-12);
     let h = 0.2 * c.tolerance;
     assert!((f(&ball["scallop_target_mm"]) - h).abs() < 1e-15);
@@ -255,7 +274,8 @@ fn default_shop_drawing_and_machining_aids() {
     let m: Value = serde_json::from_slice(&dir.read("out/build.json")).unwrap();
     assert!((f(&m["fabrication"]["shrinkage"]["edge_misregistration_mm"]) - 0.56).abs() < 1e-12);
     let c = codes(&dir);
-    for want in ["shrinkage-misregistration", "hole-aspect", "wall-fillet"] {
+    // The Ø2 rim-pass ball reaches 26 mm: 13 diameters.
+    for want in ["shrinkage-misregistration", "hole-aspect", "wall-fillet", "tool-reach"] {
         assert!(c.iter().any(|x| x == want), "{want} missing from {c:?}");
     }
     assert!(!c.iter().any(|x| x == "thin-wall" || x == "hole-below-kerf"), "{c:?}");
