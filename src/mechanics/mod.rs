@@ -163,3 +163,36 @@ impl ModelConfig {
         Ok((kind, cfg))
     }
 }
+
+/// A model that remembers what it computed (per cell and curvature), so the tracer's sweep and the
+/// reports can ask the same question twice at the cost of once. Deterministic: the cached value is the
+/// one the inner model returned.
+pub struct Memoized {
+    inner: Box<dyn DeformationModel>,
+    cache: std::sync::Mutex<Vec<(LensCell, u64, DeformedCell)>>,
+}
+
+impl Memoized {
+    pub fn new(inner: Box<dyn DeformationModel>) -> Self {
+        Self { inner, cache: std::sync::Mutex::new(Vec::new()) }
+    }
+}
+
+impl DeformationModel for Memoized {
+    fn name(&self) -> &'static str {
+        self.inner.name()
+    }
+
+    fn deform(&self, cell: &LensCell, kappa: f64) -> Result<DeformedCell, MechanicsError> {
+        let key = kappa.to_bits();
+        {
+            let cache = self.cache.lock().unwrap_or_else(|e| e.into_inner());
+            if let Some((_, _, d)) = cache.iter().find(|(c, k, _)| c == cell && *k == key) {
+                return Ok(d.clone());
+            }
+        }
+        let d = self.inner.deform(cell, kappa)?;
+        self.cache.lock().unwrap_or_else(|e| e.into_inner()).push((*cell, key, d.clone()));
+        Ok(d)
+    }
+}

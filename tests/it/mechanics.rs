@@ -543,3 +543,17 @@ fn unit_cell_field_extends_periodically_to_the_neighbours() {
     let (ra, rb) = (r.map(p) - o, r.map(p + DVec2::X * 14.0) - o);
     assert!((ra.angle_to(rb) + k * 14.0).abs() < 1e-12);
 }
+
+#[test]
+fn memoized_model_returns_the_inner_answer() {
+    use lensmold::mechanics::Memoized;
+    let cell = paper_cell();
+    let m = Memoized::new(Box::new(FemCell::new(silicone(0.49), opts(Formulation::Q9P1, 2, 2))));
+    assert_eq!(m.name(), "fem-cell");
+    let a = m.deform(&cell, 0.03 / T).unwrap();
+    let b = m.deform(&cell, 0.03 / T).unwrap();
+    let direct = FemCell::new(silicone(0.49), opts(Formulation::Q9P1, 2, 2)).deform(&cell, 0.03 / T).unwrap();
+    assert_eq!((a.r_prime, a.t_prime), (b.r_prime, b.t_prime));
+    assert_eq!((a.r_prime, a.t_prime), (direct.r_prime, direct.t_prime));
+    assert!(m.deform(&cell, -0.6 / T).is_err());
+}
