@@ -168,6 +168,24 @@ fn study() {
         );
     }
 
+    eprintln!("== concave stability limit (Newton reaches an equilibrium whose tangent is indefinite)");
+    // Biot: a plane-strain incompressible neo-Hookean surface wrinkles at compressive stretch 0.5437;
+    // the flat slab's top hoop stretch is √(1 + 2κT), so κT = (0.5437² − 1)/2 = −0.352
+    eprintln!("  Biot's surface-wrinkling threshold for the flat slab: κT = {:.4}", (0.5437f64.powi(2) - 1.0) / 2.0);
+    let limit = |bp: BendingProblem| match bp.solve(-0.45 / T) {
+        Ok(_) => "none above −0.45".to_string(),
+        Err(lensmold::mechanics::MechanicsError::Diverged { reached_kappa_t, .. }) => format!("{reached_kappa_t:.4}"),
+        Err(e) => e.to_string(),
+    };
+    for n in [8, 12, 24] {
+        let o = FemOptions { elements_x: n, elements_z: n, ..FemOptions::default() };
+        eprintln!(
+            "  {n:2}x{n:<2}: flat slab stops at κT = {}, lens cell at κT = {}",
+            limit(BendingProblem::flat_slab(7.0, T, silicone(0.49), o).unwrap()),
+            limit(BendingProblem::unit_cell(&c, silicone(0.49), o).unwrap())
+        );
+    }
+
     eprintln!("== strip of 33 lenses (12x12 per lens): R' and T' from the free edge to the centre");
     let t0 = Instant::now();
     let s = BendingProblem::strip(&c, 33, silicone(0.49), FemOptions::for_accuracy(1e-4)).unwrap().solve(k).unwrap();

@@ -413,6 +413,10 @@ fn strong_concave_bending_ends_in_an_answer_or_an_error_never_nan() {
             Err(e) => assert!(matches!(e, MechanicsError::Diverged { .. }), "κT {kt}: {e}"),
         }
     }
+    // at this mesh the concave cell loses stability near κT = −0.33 (measured: −0.33, −0.30, −0.27,
+    // −0.26 for 4², 8², 12², 24² elements): past it the solve says so instead of returning a state
+    let e = FemCell::new(silicone(0.49), FemOptions { max_halvings: 6, ..opts(Formulation::Q9P1, 4, 4) }).deform(&cell, -0.45 / T).unwrap_err();
+    assert!(e.to_string().contains("lost stability") || e.to_string().contains("did not converge"), "{e}");
 }
 
 #[test]

@@ -91,7 +91,7 @@ impl FemOptions {
             max_iterations: 25,
             max_line_search: 30,
             max_step_kappa_t: 0.1,
-            max_halvings: 16,
+            max_halvings: 10,
             predictor: Predictor::Rivlin,
         }
     }
@@ -324,6 +324,9 @@ fn describe(why: StepFailure) -> String {
         StepFailure::Inverted => "an element inverted (J <= 0)".into(),
         StepFailure::Indefinite => "the tangent lost positive definiteness (unstable state, e.g. surface wrinkling)".into(),
         StepFailure::LineSearch => "the energy line search found no decrease".into(),
+        StepFailure::Unstable => {
+            "the equilibrium lost stability: its tangent is indefinite (the compressed front wrinkles or creases)".into()
+        }
         StepFailure::NotConverged { update } => format!("newton did not converge (last update {update:.3e} of the thickness)"),
     }
 }

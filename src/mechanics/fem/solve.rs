@@ -57,6 +57,9 @@ pub enum StepFailure {
     Indefinite,
     /// No step along the Newton direction lowers the energy.
     LineSearch,
+    /// Newton reached an equilibrium whose tangent is not positive definite (only a shifted tangent
+    /// factorises there): the state is unstable, e.g. the compressed front creases.
+    Unstable,
     /// `max_iterations` reached; the last update size relative to the length scale.
     NotConverged { update: f64 },
 }
@@ -380,8 +383,11 @@ impl Problem {
             }
             std::mem::swap(&mut q, &mut qt);
             x.copy_from_slice(&trial);
-            if alpha == 1.0 && shift == 0.0 && update <= opt.tolerance * opt.length {
-                return Ok(stats);
+            if alpha == 1.0 && update <= opt.tolerance * opt.length {
+                if shift == 0.0 {
+                    return Ok(stats);
+                }
+                return Err(StepFailure::Unstable);
             }
         }
     }
