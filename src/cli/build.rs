@@ -14,7 +14,7 @@ use super::{CliError, SpecInput};
 use crate::export::gltf::{write_glb, GlbOptions};
 use crate::export::step::{write_step, StepMeta};
 use crate::export::stl::write_stl;
-use crate::geometry::array::{self, MoldLevels};
+use crate::geometry::array::{self, MoldLevels, Reliefs};
 use crate::geometry::brep::Solid;
 use crate::geometry::tessellate::{self, Tessellation};
 use crate::spec::Spec;
@@ -55,6 +55,38 @@ pub struct PartReport {
     pub bounds_max: [f64; 3],
 }
 
+/// The mold's levels and corner reliefs (mold frame, mm), for the machinist.
+#[derive(Debug, Serialize)]
+struct LevelsReport {
+    cavity_scale: f64,
+    dimple_bottom_z: f64,
+    fill_z: f64,
+    top_z: f64,
+    pocket: [f64; 2],
+    block: [f64; 3],
+    corner_relief_radius: f64,
+    corner_relief_overlap: f64,
+    corner_relief_centres: [[f64; 2]; 4],
+    corner_relief_bottom_z: f64,
+}
+
+impl LevelsReport {
+    fn new(lv: &MoldLevels, rel: &Reliefs) -> Self {
+        Self {
+            cavity_scale: lv.cavity_scale,
+            dimple_bottom_z: lv.dimple_bottom_z,
+            fill_z: lv.fill_z,
+            top_z: lv.top_z,
+            pocket: lv.pocket,
+            block: lv.block,
+            corner_relief_radius: rel.radius,
+            corner_relief_overlap: rel.overlap,
+            corner_relief_centres: rel.centres,
+            corner_relief_bottom_z: rel.bottom_z,
+        }
+    }
+}
+
 #[derive(Debug, Serialize)]
 struct Manifest<'a> {
     lensmold_version: &'static str,
@@ -62,7 +94,7 @@ struct Manifest<'a> {
     files: Vec<FileEntry>,
     lens_array: PartReport,
     mold: PartReport,
-    mold_levels: MoldLevels,
+    mold_levels: LevelsReport,
     tessellator: &'static str,
     /// Wall-clock per stage (ms): the only run-dependent content of any output.
     timings_ms: Vec<(String, f64)>,
@@ -208,7 +240,7 @@ pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String>
         files,
         lens_array: lens_report,
         mold: mold_report,
-        mold_levels: array::mold_levels(spec),
+        mold_levels: LevelsReport::new(&array::mold_levels(spec), &array::mold_reliefs(spec)),
         tessellator: "structured meridian-angle grid per cell, exact per-triangle deviation",
         timings_ms: timings,
     };

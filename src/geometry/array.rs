@@ -140,7 +140,7 @@ pub fn lens_field(spec: &Spec) -> Field {
 }
 
 /// Heights of the mold's levels (mold frame), for drawings and reports.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MoldLevels {
     /// Linear scale applied to the cavity, `1/(1 − shrinkage)`.
     pub cavity_scale: f64,
@@ -252,7 +252,7 @@ pub fn relief_reach(radius: f64) -> f64 {
 
 /// The four dog-bone reliefs: vertical holes of the corner end mill's radius, one per pocket corner,
 /// from the rim down to the field corner height, so the cast part's square corners can be milled.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Reliefs {
     pub radius: f64,
     /// Distance from the corner at which the circle cuts each wall.
