@@ -8,3 +8,5 @@ pub mod export;
 pub mod geometry;
 pub mod spec;
 pub mod mechanics;
+pub mod optics;
+pub mod report;

@@ -11,6 +11,8 @@ mod geometry_props;
 mod gltf;
 mod interop;
 mod mechanics;
+mod optics;
+mod optics_optiland;
 mod outputs;
 mod spec;
 mod step_truck;
