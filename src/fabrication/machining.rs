@@ -9,7 +9,7 @@
 use serde::Serialize;
 
 use crate::geometry::aperture::sheet_layout;
-use crate::geometry::array::{mold_levels, MoldLevels};
+use crate::geometry::array::mold_levels;
 use crate::spec::Spec;
 
 /// Standard metric ball-end mill diameters (mm) a job shop stocks.
@@ -152,7 +152,6 @@ pub struct Fabrication {
     pub shrinkage: ShrinkageRegistration,
     /// ISO 1101 / ASME Y14.5 surface-profile zone width for the dimples: `2 × mold.tolerance`.
     pub profile_tolerance_zone_mm: f64,
-    pub mold_levels: MoldLevels,
     pub warnings: Vec<DfmWarning>,
 }
 
@@ -252,7 +251,6 @@ pub fn fabrication(spec: &Spec) -> Fabrication {
         ball_end_mill: ball,
         shrinkage: shrink,
         profile_tolerance_zone_mm: 2.0 * spec.mold().tolerance,
-        mold_levels: mold_levels(spec),
         warnings,
     }
 }

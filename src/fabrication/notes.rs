@@ -8,6 +8,7 @@ use super::machining::{Fabrication, MAX_FILLET_BAND_FRACTION, SCALLOP_FRACTION};
 use super::sheet::{drawn_hole_diameter, fiducial_arm, fiducial_points};
 use super::shop::fmt_dim;
 use crate::geometry::aperture::sheet_layout;
+use crate::geometry::array::mold_levels;
 use crate::spec::Spec;
 
 /// Figures of the aperture plate's mesh, measured by the build.
@@ -24,7 +25,7 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 pub fn write_fabrication_md(spec: &Spec, fab: &Fabrication, plate: PlateMeshFigures, w: &mut impl Write) -> io::Result<()> {
     let (a, p, m) = (spec.array(), spec.aperture(), spec.mold());
     let l = sheet_layout(spec);
-    let lv = &fab.mold_levels;
+    let lv = &mold_levels(spec);
     let ball = &fab.ball_end_mill;
     let sh = &fab.shrinkage;
     let s = lv.cavity_scale;
