@@ -9,12 +9,13 @@ use serde::Serialize;
 use sha2::{Digest, Sha256};
 
 use super::atomic::Staged;
+use super::fabricate::{self, SheetReport};
 use super::progress::Stages;
 use super::{CliError, SpecInput};
 use crate::export::gltf::{write_glb, GlbOptions};
 use crate::export::step::{write_step, StepMeta};
 use crate::export::stl::write_stl;
-use crate::geometry::array::{self, MoldLevels};
+use crate::geometry::array::{self, MoldLevels, Reliefs};
 use crate::geometry::brep::Solid;
 use crate::geometry::tessellate::{self, Tessellation};
 use crate::spec::Spec;
@@ -55,6 +56,38 @@ pub struct PartReport {
     pub bounds_max: [f64; 3],
 }
 
+/// The mold's levels and corner reliefs (mold frame, mm), for the machinist.
+#[derive(Debug, Serialize)]
+struct LevelsReport {
+    cavity_scale: f64,
+    dimple_bottom_z: f64,
+    fill_z: f64,
+    top_z: f64,
+    pocket: [f64; 2],
+    block: [f64; 3],
+    corner_relief_radius: f64,
+    corner_relief_overlap: f64,
+    corner_relief_centres: [[f64; 2]; 4],
+    corner_relief_bottom_z: f64,
+}
+
+impl LevelsReport {
+    fn new(lv: &MoldLevels, rel: &Reliefs) -> Self {
+        Self {
+            cavity_scale: lv.cavity_scale,
+            dimple_bottom_z: lv.dimple_bottom_z,
+            fill_z: lv.fill_z,
+            top_z: lv.top_z,
+            pocket: lv.pocket,
+            block: lv.block,
+            corner_relief_radius: rel.radius,
+            corner_relief_overlap: rel.overlap,
+            corner_relief_centres: rel.centres,
+            corner_relief_bottom_z: rel.bottom_z,
+        }
+    }
+}
+
 #[derive(Debug, Serialize)]
 struct Manifest<'a> {
     lensmold_version: &'static str,
@@ -62,7 +95,10 @@ struct Manifest<'a> {
     files: Vec<FileEntry>,
     lens_array: PartReport,
     mold: PartReport,
-    mold_levels: MoldLevels,
+    mold_levels: LevelsReport,
+    aperture_sheet: SheetReport,
+    /// Machining aids, shrinkage registration and design-for-manufacture warnings (fabrication.md).
+    fabrication: &'a crate::fabrication::machining::Fabrication,
     tessellator: &'static str,
     /// Wall-clock per stage (ms): the only run-dependent content of any output.
     timings_ms: Vec<(String, f64)>,
@@ -141,6 +177,7 @@ pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String>
         rayon::join(|| tessellate::lens_array_mesh(spec, dev), || tessellate::mold_mesh(spec, dev))
     });
     let (lens_mesh, mold_mesh) = (lens_mesh.context("tessellating the lens array")?, mold_mesh.context("tessellating the mold")?);
+    let fab = st.stage("aperture sheet, drawings, machining aids", || fabricate::prepare(spec))?;
 
     let ts = timestamp();
     let name = spec.name();
@@ -165,7 +202,10 @@ pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String>
             ),
         ];
         use rayon::prelude::*;
-        jobs.par_iter().map(|(n, f)| (*n, f().map(|b| (sha256_hex(&b), b)))).collect()
+        let (mut encoded, fab_files): (Vec<_>, Vec<_>) =
+            rayon::join(|| jobs.par_iter().map(|(n, f)| (*n, f().map(|b| (sha256_hex(&b), b)))).collect(), || fab.encode(spec, &ts));
+        encoded.par_extend(fab_files.into_par_iter().map(|(n, b)| (n, Ok((sha256_hex(&b), b)))));
+        encoded
     });
     let mut files = Vec::with_capacity(encoded.len());
     let mut blobs = Vec::with_capacity(encoded.len());
@@ -191,7 +231,7 @@ pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String>
         mold_report.volume_mm3,
         mold_report.triangles,
         mold_report.measured_max_deviation_mm,
-    );
+    ) + &fab.summary(spec);
     let mut timings: Vec<(String, f64)> = st.timings.iter().map(|(n, d)| (n.clone(), ms(*d))).collect();
     // Stage (write + sync) every file, then the manifest with the staging time, then rename them all.
     let t_write = std::time::Instant::now();
@@ -208,7 +248,9 @@ pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String>
         files,
         lens_array: lens_report,
         mold: mold_report,
-        mold_levels: array::mold_levels(spec),
+        mold_levels: LevelsReport::new(&array::mold_levels(spec), &array::mold_reliefs(spec)),
+        aperture_sheet: fab.sheet_report(spec),
+        fabrication: &fab.report,
         tessellator: "structured meridian-angle grid per cell, exact per-triangle deviation",
         timings_ms: timings,
     };

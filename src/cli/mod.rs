@@ -4,6 +4,7 @@
 
 pub mod atomic;
 pub mod build;
+pub mod fabricate;
 pub mod progress;
 pub mod spec;
 pub mod trace;

@@ -413,6 +413,10 @@ fn strong_concave_bending_ends_in_an_answer_or_an_error_never_nan() {
             Err(e) => assert!(matches!(e, MechanicsError::Diverged { .. }), "κT {kt}: {e}"),
         }
     }
+    // at this mesh the concave cell loses stability near κT = −0.33 (measured: −0.33, −0.30, −0.27,
+    // −0.26 for 4², 8², 12², 24² elements): past it the solve says so instead of returning a state
+    let e = FemCell::new(silicone(0.49), FemOptions { max_halvings: 6, ..opts(Formulation::Q9P1, 4, 4) }).deform(&cell, -0.45 / T).unwrap_err();
+    assert!(e.to_string().contains("lost stability") || e.to_string().contains("did not converge"), "{e}");
 }
 
 #[test]
@@ -542,4 +546,18 @@ fn unit_cell_field_extends_periodically_to_the_neighbours() {
     let r = lensmold::mechanics::RivlinFlexure { kappa: k };
     let (ra, rb) = (r.map(p) - o, r.map(p + DVec2::X * 14.0) - o);
     assert!((ra.angle_to(rb) + k * 14.0).abs() < 1e-12);
+}
+
+#[test]
+fn memoized_model_returns_the_inner_answer() {
+    use lensmold::mechanics::Memoized;
+    let cell = paper_cell();
+    let m = Memoized::new(Box::new(FemCell::new(silicone(0.49), opts(Formulation::Q9P1, 2, 2))));
+    assert_eq!(m.name(), "fem-cell");
+    let a = m.deform(&cell, 0.03 / T).unwrap();
+    let b = m.deform(&cell, 0.03 / T).unwrap();
+    let direct = FemCell::new(silicone(0.49), opts(Formulation::Q9P1, 2, 2)).deform(&cell, 0.03 / T).unwrap();
+    assert_eq!((a.r_prime, a.t_prime), (b.r_prime, b.t_prime));
+    assert_eq!((a.r_prime, a.t_prime), (direct.r_prime, direct.t_prime));
+    assert!(m.deform(&cell, -0.6 / T).is_err());
 }
