@@ -55,6 +55,10 @@ pub struct TraceArgs {
     /// Scene distance from the base (mm) [default: infinity]
     #[arg(long)]
     pub scene_distance: Option<f64>,
+    /// Instead of the sweep: the convergence study of FOV_sim with ray count at each --kappa-t
+    /// (fixed levels against a reference two levels finer); writes convergence.svg/json.
+    #[arg(long)]
+    pub convergence: bool,
 }
 
 pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
@@ -91,6 +95,9 @@ pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
         fov: FovOptions { energy: args.fov_energy, rel_tol: args.rel_tol, scene, ..FovOptions::default() },
         compare_fronts: args.compare_fronts,
     };
+    if args.convergence {
+        return convergence(&cfg, &dir, quiet);
+    }
     let t0 = Instant::now();
     if !quiet {
         eprintln!("tracing {} curvatures to {:.0e} relative ...", cfg.kappa_t.len(), cfg.fov.rel_tol);
@@ -164,4 +171,67 @@ fn table(r: &TraceReport, dir: &Path) -> String {
     ));
     s.push_str(&format!("wrote {}/{{trace.json, fov.svg, psf.svg, psf-cross.svg}} (+ .json data of each plot)\n", dir.display()));
     s
+}
+
+/// Levels of the convergence study; the reference is `CONV_LEVELS + 2`.
+const CONV_LEVELS: u32 = 5;
+
+/// FOV_sim against ray count per κT: relative error of each level against a reference two levels
+/// finer, and the first level whose error is within the target. Prints a table, writes the plot.
+fn convergence(cfg: &SweepConfig, dir: &Path, quiet: bool) -> Result<(), CliError> {
+    use crate::optics::psf::fov_levels;
+    use crate::optics::sweep::system_at;
+    use crate::report::plot::{LinePlot, Series, Style};
+    let mut plot = LinePlot::new("FOV_sim convergence with ray count", "rays (level alone)", "relative error vs reference");
+    plot.log_y = true;
+    let mut text = format!(
+        "FOV_sim convergence ({} front, target {:.0e}; reference = level {})\n",
+        crate::report::trace::front_name(cfg.front),
+        cfg.fov.rel_tol,
+        CONV_LEVELS + 2
+    );
+    let mut rows = Vec::new();
+    for &kt in &cfg.kappa_t {
+        let sys = system_at(cfg, &Analytic, kt, cfg.front).context("building the lens system")?;
+        let t0 = Instant::now();
+        let pts = fov_levels(&sys, &cfg.fov, CONV_LEVELS + 2).context("tracing")?;
+        if !quiet {
+            eprintln!("κT {kt}: {} levels in {:.1} s", pts.len(), t0.elapsed().as_secs_f64());
+        }
+        let reference = pts.last().unwrap().width;
+        let body = &pts[..pts.len() - 2];
+        let err: Vec<f64> = body.iter().map(|p| (p.width - reference).abs() / reference).collect();
+        let first = body.iter().zip(&err).find(|(_, e)| **e <= cfg.fov.rel_tol).map(|(p, _)| p.rays);
+        text.push_str(&format!("κT {kt}: reference {:.6}° from {} rays\n", reference.to_degrees(), pts.last().unwrap().rays));
+        for (p, e) in body.iter().zip(&err) {
+            text.push_str(&format!("  level {}  rays {:>11}  FOV_sim {:.6}°  rel. error {:.2e}\n", p.level, p.rays, p.width.to_degrees(), e));
+        }
+        text.push_str(&match first {
+            Some(r) => format!("  first level within {:.0e}: {r} rays\n", cfg.fov.rel_tol),
+            None => format!("  no level within {:.0e}\n", cfg.fov.rel_tol),
+        });
+        plot = plot.with(Series::new(format!("κT = {kt}"), body.iter().map(|p| p.rays as f64).collect(), err.clone(), Style::LinePoints));
+        rows.push(serde_json::json!({
+            "kappa_t": kt,
+            "reference_deg": reference.to_degrees(),
+            "reference_rays": pts.last().unwrap().rays,
+            "levels": body.iter().zip(&err).map(|(p, e)| serde_json::json!({"level": p.level, "rays": p.rays, "fov_sim_deg": p.width.to_degrees(), "rel_error": e})).collect::<Vec<_>>(),
+            "rays_for_target": first,
+        }));
+    }
+    let target = cfg.fov.rel_tol;
+    let xs: Vec<f64> = plot.series.iter().flat_map(|s| s.x.clone()).collect();
+    let (lo, hi) = (xs.iter().cloned().fold(f64::INFINITY, f64::min), xs.iter().cloned().fold(0.0, f64::max));
+    plot = plot.with(Series::new("target", vec![lo, hi], vec![target, target], Style::Dashed));
+    let mut svg = Vec::new();
+    plot.write_svg(&mut svg).context("rendering plot")?;
+    let mut data = Vec::new();
+    plot.write_json(&mut data).context("rendering plot data")?;
+    let doc = serde_json::to_vec_pretty(&serde_json::json!({ "front": crate::report::trace::front_name(cfg.front), "target": target, "curves": rows }))
+        .context("serializing convergence")?;
+    std::fs::create_dir_all(dir).with_context(|| format!("creating output folder {}", dir.display()))?;
+    super::atomic::write_files(dir, &[("convergence.json", doc), ("convergence-plot.json", data), ("convergence.svg", svg)])
+        .with_context(|| format!("writing {}", dir.display()))?;
+    let _ = std::io::stdout().lock().write_all(text.as_bytes());
+    Ok(())
 }

@@ -420,6 +420,36 @@ pub fn grid_over(runs: &[(f64, f64)], h: f64) -> Vec<f64> {
     v
 }
 
+/// One point of a convergence study: `FOV_sim` at a fixed refinement level (no adaptivity).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LevelPoint {
+    pub level: u32,
+    /// Rays of this level alone (what a run stopping here would have traced at its last level).
+    pub rays: u64,
+    pub width: f64,
+}
+
+/// `FOV_sim` at levels `0..=levels` with the sampling of [`fov_sim`] (same support, steps and ray
+/// counts), for measuring its error against a converged reference.
+pub fn fov_levels(sys: &LensSystem, opts: &FovOptions, levels: u32) -> Result<Vec<LevelPoint>, OpticsError> {
+    let (runs, coarse, _) = support(sys, opts)?;
+    (0..=levels)
+        .map(|l| {
+            let (coords, n) = level_grid(&runs, coarse, opts, l);
+            let psf = scan(sys, opts.scene, opts.axis, &coords, n, opts.seed.wrapping_add(l as u64));
+            let (a, b) = equal_tail(&psf.coords, &psf.power, opts.energy).ok_or(OpticsError::NoSignal { half_range_deg: 30.0 })?;
+            Ok(LevelPoint { level: l, rays: psf.rays(), width: b - a })
+        })
+        .collect()
+}
+
+/// Coordinates and rays per axis of refinement level `l`.
+fn level_grid(runs: &[(f64, f64)], coarse: f64, opts: &FovOptions, l: u32) -> (Vec<f64>, usize) {
+    let n = (opts.rays0 as f64 * 2f64.powf(0.25 * l as f64)).round() as usize;
+    let h = coarse / (opts.coords0 as f64 / 4.0) / (1u64 << l) as f64;
+    (grid_over(runs, h), n)
+}
+
 /// `FOV_sim` to relative accuracy `rel_tol`: refine until two successive levels agree, report the
 /// level, the rays and the estimate. Deterministic for a given seed, whatever the thread count.
 pub fn fov_sim(sys: &LensSystem, opts: &FovOptions) -> Result<FovSim, OpticsError> {
@@ -427,9 +457,7 @@ pub fn fov_sim(sys: &LensSystem, opts: &FovOptions) -> Result<FovSim, OpticsErro
     let mut prev: Option<f64> = None;
     let mut history: Vec<(u64, f64)> = Vec::new();
     for l in 0..16u32 {
-        let n = (opts.rays0 as f64 * 2f64.powf(0.25 * l as f64)).round() as usize;
-        let h = coarse / (opts.coords0 as f64 / 4.0) / (1u64 << l) as f64;
-        let coords = grid_over(&runs, h);
+        let (coords, n) = level_grid(&runs, coarse, opts, l);
         let level_rays = coords.len() as u64 * rays_per_coord(sys, n);
         if rays_total + level_rays > opts.max_rays {
             let est = match (prev, history.len()) {
