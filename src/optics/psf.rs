@@ -22,7 +22,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use super::rng::SplitMix64;
-use super::trace::{Fate, LensSystem, Ray};
+use super::trace::{Fate, LensSystem, Ray, LANES};
 use super::{sinc, OpticsError};
 
 /// Where the scene is.
@@ -256,6 +256,49 @@ fn scan_one(sys: &LensSystem, scene: Scene, axis: ScanAxis, u: f64, n: usize, se
             let (dx, dy) = (tw / m as f64, th / m as f64);
             let (x0, y0) = (-xh + ti as f64 * tw, -yh + tj as f64 * th);
             let (mut tdet, mut txt) = (0.0, 0.0);
+            let mut tally = |fate: Fate, entry: (i32, i32), cell: (i32, i32), weight: f64, fates: &mut FateCounts| {
+                fates.add_fate(fate);
+                if fate == Fate::Detected && cell == (0, 0) {
+                    tdet += weight;
+                    if entry != (0, 0) {
+                        txt += weight;
+                    }
+                }
+            };
+            if source.is_none() {
+                // Plane wave: whole batches of LANES rays down each column, the remainder one by one;
+                // the jitter is drawn in the same order as the one-by-one loop, so results agree.
+                let weight = dir0.z.abs();
+                let mut xs = [0.0; LANES];
+                let mut ys = [0.0; LANES];
+                let mut out = [(Fate::Missed, (0, 0), (0, 0)); LANES];
+                for a in 0..m {
+                    let mut b = 0;
+                    while b < m {
+                        let lanes = (m - b).min(LANES);
+                        for l in 0..lanes {
+                            xs[l] = x0 + (a as f64 + rng.next_f64()) * dx;
+                            ys[l] = y0 + ((b + l) as f64 + rng.next_f64()) * dy;
+                        }
+                        if lanes == LANES {
+                            sys.trace_lanes(&xs, &ys, z_l, dir0, &mut out);
+                            for o in &out {
+                                tally(o.0, o.1, o.2, weight, &mut fates);
+                            }
+                        } else {
+                            for l in 0..lanes {
+                                let o = sys.trace_fast(Ray { origin: DVec3::new(xs[l], ys[l], z_l), dir: dir0 });
+                                tally(o.fate, o.entry, o.cell, weight, &mut fates);
+                            }
+                        }
+                        b += lanes;
+                    }
+                }
+                let norm = dx * dy / (w * w);
+                det += tdet * norm;
+                xt += txt * norm;
+                continue;
+            }
             for a in 0..m {
                 for b in 0..m {
                     let x = x0 + (a as f64 + rng.next_f64()) * dx;
@@ -272,13 +315,7 @@ fn scan_one(sys: &LensSystem, scene: Scene, axis: ScanAxis, u: f64, n: usize, se
                         _ => (dir0, dir0.z.abs()),
                     };
                     let o = sys.trace_fast(Ray { origin, dir });
-                    fates.add_fate(o.fate);
-                    if o.fate == Fate::Detected && o.cell == (0, 0) {
-                        tdet += weight;
-                        if o.entry != (0, 0) {
-                            txt += weight;
-                        }
-                    }
+                    tally(o.fate, o.entry, o.cell, weight, &mut fates);
                 }
             }
             let norm = dx * dy / (w * w);

@@ -87,6 +87,9 @@ pub enum Fate {
     NoConvergence,
 }
 
+/// Rays per [`LensSystem::trace_lanes`] call.
+pub const LANES: usize = 8;
+
 /// Surface events after which a ray is given up (`Fate::BounceLimit`).
 pub const MAX_EVENTS: usize = 16;
 
@@ -585,6 +588,155 @@ impl LensSystem {
         let nb = DVec3::new(self.kappa * q.x, 0.0, 1.0 + self.kappa * q.z).normalize();
         let Some(dh) = refract(d1, nb, self.eta, self.aperture.fill_index) else { return self.trace(ray) };
         self.through_hole(q, dh, (k, j), (k, j))
+    }
+
+    /// Trace [`LANES`] parallel rays (common direction `d`, origins `(xs[i], ys[i], z0)`) like
+    /// [`LensSystem::trace_fast`], but stage by stage across the lanes: the front and base stages are
+    /// straight-line code over arrays (independent lanes the compiler can interleave or vectorize),
+    /// instead of one long dependent chain per ray. Lanes that leave the common case (another cell, an
+    /// edge, total reflection, an exact front) are traced by [`LensSystem::trace`]. Writes
+    /// `(fate, entry cell, end cell)` per lane.
+    pub fn trace_lanes(&self, xs: &[f64; LANES], ys: &[f64; LANES], z0: f64, d: DVec3, out: &mut [(Fate, (i32, i32), (i32, i32)); LANES]) {
+        let general = |i: usize| {
+            let o = self.trace(Ray { origin: DVec3::new(xs[i], ys[i], z0), dir: d });
+            (o.fate, o.entry, o.cell)
+        };
+        let Front::Sphere { centre, radius } = &self.front else {
+            for i in 0..LANES {
+                out[i] = general(i);
+            }
+            return;
+        };
+        let (k, j) = self.cell_index(DVec3::new(xs[0], ys[0], z0));
+        if d.z >= 0.0 || z0 < self.z_top || k.abs() > self.ring || j.abs() > self.ring {
+            for i in 0..LANES {
+                out[i] = general(i);
+            }
+            return;
+        }
+        let w = self.cell.pitch();
+        let f = self.frame(k);
+        let dl = f.to_local_d(d);
+        let (cx, cz, rr) = (centre.x, centre.z, *radius);
+        let t_end = (self.z_bot - z0) / d.z;
+        let kap = self.kappa;
+        let inv_r = 1.0 / rr;
+        let eta_r = 1.0 / self.eta;
+        let (wc, ws, wd) = (self.wedge_c, self.wedge_s, self.wedge_d - 1e-9);
+        let yh = 0.5 * w - 1e-9;
+        let inside = |x: f64, y: f64, z: f64| y.abs() <= yh && x.abs() * wc - z * ws <= wd;
+        let mut ok = [false; LANES];
+        let mut hx = [0.0; LANES];
+        let mut hy = [0.0; LANES];
+        let mut hz = [0.0; LANES];
+        let mut dx = [0.0; LANES];
+        let mut dy = [0.0; LANES];
+        let mut dz = [0.0; LANES];
+        // Stage 1: local frame, segment-in-cell test, sphere hit and front refraction.
+        for i in 0..LANES {
+            let (ex, ez) = (xs[i] - f.tx, z0 - f.tz);
+            let px = ex * f.c - ez * f.s;
+            let pz = ex * f.s + ez * f.c;
+            let py = ys[i] - j as f64 * w;
+            let in0 = inside(px, py, pz) && inside(px + t_end * dl.x, py + t_end * dl.y, pz + t_end * dl.z);
+            let (ox, oy, oz) = (px - cx, py, pz - cz);
+            let b = ox * dl.x + oy * dl.y + oz * dl.z;
+            let c = ox * ox + oy * oy + oz * oz - rr * rr;
+            let disc = b * b - c;
+            let t = -b - disc.max(0.0).sqrt();
+            let (qx, qy, qz) = (px + t * dl.x, py + t * dl.y, pz + t * dl.z);
+            let (nx, ny, nz) = ((qx - cx) * inv_r, qy * inv_r, (qz - cz) * inv_r);
+            let cosi = -(dl.x * nx + dl.y * ny + dl.z * nz);
+            let kk = 1.0 - eta_r * eta_r * (1.0 - cosi * cosi);
+            let g = eta_r * cosi - kk.max(0.0).sqrt();
+            ok[i] = in0 && disc >= 0.0 && t > 1e-12 && kk >= 0.0;
+            hx[i] = qx;
+            hy[i] = qy;
+            hz[i] = qz;
+            dx[i] = eta_r * dl.x + g * nx;
+            dy[i] = eta_r * dl.y + g * ny;
+            dz[i] = eta_r * dl.z + g * nz;
+        }
+        // Stage 2: the bent base (the stable root selection of `first_root`), hole or sheet.
+        let mut bx = [0.0; LANES];
+        let mut by = [0.0; LANES];
+        let mut bz = [0.0; LANES];
+        let mut r2 = [0.0; LANES];
+        for i in 0..LANES {
+            let (px, pz, ddx, ddz) = (hx[i], hz[i], dx[i], dz[i]);
+            let down = kap * px * ddx + (1.0 + kap * pz) * ddz < 0.0;
+            let a = kap * (ddx * ddx + ddz * ddz);
+            let b = kap * (px * ddx + pz * ddz) + ddz;
+            let c = kap * (px * px + pz * pz) + 2.0 * pz;
+            let disc = b * b - a * c;
+            let q = -(b + disc.max(0.0).sqrt().copysign(b));
+            let s1 = if q != 0.0 { c / q } else { f64::INFINITY };
+            let s2 = if a != 0.0 { q / a } else { f64::INFINITY };
+            let (lo, hi) = if s1 <= s2 { (s1, s2) } else { (s2, s1) };
+            let tb = if lo > 1e-9 { lo } else if hi > 1e-9 && hi.is_finite() { hi } else { f64::NAN };
+            ok[i] = ok[i] && down && disc >= 0.0 && tb.is_finite();
+            bx[i] = px + tb * ddx;
+            by[i] = hy[i] + tb * dy[i];
+            bz[i] = pz + tb * ddz;
+            r2[i] = bx[i] * bx[i] + by[i] * by[i];
+        }
+        // Stage 3 (hole lanes): refraction into the hole medium, detector and wall roots (the same
+        // arithmetic as `refract` and `through_hole`, lane by lane).
+        let nf_r = self.eta / self.aperture.fill_index;
+        let sh = self.aperture.sheet_thickness;
+        let mut fate = [Fate::Missed; LANES];
+        let mut tir = [false; LANES];
+        for i in 0..LANES {
+            let (qx, qy, qz) = (bx[i], by[i], bz[i]);
+            let (nx, nz) = (kap * qx, 1.0 + kap * qz);
+            let inv = 1.0 / (nx * nx + nz * nz).sqrt();
+            let (nx, nz) = (nx * inv, nz * inv);
+            let cosi = -(dx[i] * nx + dz[i] * nz);
+            let kk = 1.0 - nf_r * nf_r * (1.0 - cosi * cosi);
+            let g = nf_r * cosi - kk.max(0.0).sqrt();
+            let (hx, hy, hz) = (nf_r * dx[i] + g * nx, nf_r * dy[i], nf_r * dz[i] + g * nz);
+            tir[i] = kk < 0.0;
+            // Detector: κ(X² + Z² − s²) + 2(Z + s) = 0, smallest root > 0.
+            let a = kap * (hx * hx + hz * hz);
+            let b = kap * (qx * hx + qz * hz) + hz;
+            let c = kap * (qx * qx + qz * qz - sh * sh) + 2.0 * (qz + sh);
+            let disc = b * b - a * c;
+            let q = -(b + disc.max(0.0).sqrt().copysign(b));
+            let s1 = if q != 0.0 { c / q } else { f64::INFINITY };
+            let s2 = if a != 0.0 { q / a } else { f64::INFINITY };
+            let (lo, hi) = if s1 <= s2 { (s1, s2) } else { (s2, s1) };
+            let t_det = if disc < 0.0 {
+                f64::INFINITY
+            } else if lo > 0.0 {
+                lo
+            } else if hi > 0.0 && hi.is_finite() {
+                hi
+            } else {
+                f64::INFINITY
+            };
+            // Wall x² + y² = r²: exit root of a ray starting inside.
+            let aw = hx * hx + hy * hy;
+            let bw = qx * hx + qy * hy;
+            let cw = (qx * qx + qy * qy - self.r_hole2).min(0.0);
+            let dw = (bw * bw - aw * cw).max(0.0).sqrt();
+            let t_wall = if bw >= 0.0 {
+                if bw + dw > 0.0 { -cw / (bw + dw) } else { f64::INFINITY }
+            } else {
+                (-bw + dw) / aw
+            };
+            fate[i] = if t_det <= t_wall { Fate::Detected } else { Fate::AbsorbedWall };
+        }
+        for i in 0..LANES {
+            out[i] = if !ok[i] {
+                general(i)
+            } else if r2[i] >= self.r_hole2 {
+                if inside(bx[i], by[i], bz[i]) { (Fate::AbsorbedSheet, (k, j), (k, j)) } else { general(i) }
+            } else if tir[i] {
+                general(i)
+            } else {
+                (fate[i], (k, j), (k, j))
+            };
+        }
     }
 
     /// Trace one ray that starts in the scene medium (index 1) above the array.

@@ -131,6 +131,25 @@ fn fast_path_agrees_with_general_tracer() {
             agree += 1;
         }
         assert_eq!(agree, 20_000);
+        // The lane-batched kernel: same fates and cells as one-by-one tracing, batch by batch.
+        use lensmold::optics::trace::LANES;
+        for _ in 0..3000 {
+            let d = psf::plane_wave_dir((rng.next_f64() - 0.5) * 0.2, (rng.next_f64() - 0.5) * 0.1);
+            let (cx, cy) = ((rng.next_f64() - 0.5) * 21.0, (rng.next_f64() - 0.5) * 21.0);
+            let mut xs = [0.0; LANES];
+            let mut ys = [0.0; LANES];
+            for l in 0..LANES {
+                xs[l] = cx + rng.next_f64() * 0.5;
+                ys[l] = cy + rng.next_f64() * 2.0;
+            }
+            let z0 = sys.z_top() + 0.01;
+            let mut out = [(Fate::Missed, (0, 0), (0, 0)); LANES];
+            sys.trace_lanes(&xs, &ys, z0, d, &mut out);
+            for l in 0..LANES {
+                let o = sys.trace(Ray { origin: DVec3::new(xs[l], ys[l], z0), dir: d });
+                assert_eq!(out[l], (o.fate, o.entry, o.cell), "lane {l}");
+            }
+        }
     }
 }
 
