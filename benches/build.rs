@@ -7,7 +7,8 @@
 //! - `tessellate/truck/<tol>`: truck-meshalgo on a 3x3 array read back from our STEP, for the
 //!   speed/accuracy comparison (its `tol` is not a deviation bound, so the measured one is printed).
 //! Before timing, it prints the accuracy side of the chart: requested bound, measured deviation,
-//! triangles.
+//! triangles; and it draws cost against measured deviation for both tessellators into
+//! `target/criterion/charts/tessellation.svg` (with the JSON it is drawn from).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use lensmold::cli::build::build;
@@ -56,6 +57,7 @@ fn bench_truck(c: &mut Criterion) {
     let table = truck_stepio::r#in::Table::from_step(std::str::from_utf8(&buf).unwrap()).unwrap();
     let cshell = table.to_compressed_shell(table.shell.values().next().unwrap()).unwrap();
     let field = lens_field(&spec);
+    let mut chart = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut g = c.benchmark_group("tessellate/truck");
     g.sample_size(10);
     println!("3x3 lens array: truck-meshalgo vs lensmold\n  tool      param     measured_mm  triangles");
@@ -76,14 +78,41 @@ fn bench_truck(c: &mut Criterion) {
             worst = worst.max(triangle_sphere_deviation(a, b, cc, field.centre(i, j), 7.5));
         }
         println!("  truck     tol {tol:<6}  {worst:<11.6}  {tris}");
+        chart.0.push(worst);
+        chart.1.push(median_ms(|| drop(cshell.triangulation(tol))));
         g.bench_with_input(BenchmarkId::from_parameter(tol), &tol, |b, &tol| b.iter(|| cshell.triangulation(tol)));
     }
-    for dev in [0.02, 0.01, 0.005] {
+    for dev in [0.02, 0.01, 0.005, 0.0025] {
         let t = lens_array_mesh(&spec, dev).unwrap();
         println!("  lensmold  dev {dev:<6}  {:<11.6}  {}", t.measured_deviation, t.mesh.triangles.len());
+        chart.2.push(t.measured_deviation);
+        chart.3.push(median_ms(|| drop(lens_array_mesh(&spec, dev).unwrap())));
         g.bench_with_input(BenchmarkId::new("lensmold", dev), &dev, |b, &dev| b.iter(|| lens_array_mesh(&spec, dev).unwrap()));
     }
     g.finish();
+    use lensmold::report::plot::{LinePlot, Series, Style};
+    let mut plot = LinePlot::new("3x3 lens array: tessellation cost vs measured deviation", "measured max deviation (mm)", "time per tessellation (ms)")
+        .with(Series::new("truck-meshalgo", chart.0, chart.1, Style::LinePoints))
+        .with(Series::new("lensmold structured grid", chart.2, chart.3, Style::LinePoints));
+    plot.log_y = true;
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/criterion/charts");
+    std::fs::create_dir_all(&dir).unwrap();
+    plot.write_svg(&mut std::fs::File::create(dir.join("tessellation.svg")).unwrap()).unwrap();
+    plot.write_json(&mut std::fs::File::create(dir.join("tessellation.json")).unwrap()).unwrap();
+    println!("chart: {}", dir.join("tessellation.svg").display());
+}
+
+/// Median wall time of 7 runs, in ms (for the chart; criterion's figures are the reference).
+fn median_ms(mut f: impl FnMut()) -> f64 {
+    let mut t: Vec<f64> = (0..7)
+        .map(|_| {
+            let t0 = std::time::Instant::now();
+            f();
+            t0.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[3]
 }
 
 criterion_group!(benches, bench_build, bench_tessellate, bench_truck);
