@@ -125,7 +125,7 @@ impl Fabricated {
             "\n  aperture sheet: {} holes Ø{} mm (cut paths Ø{} mm), {} cylindrical faces, {} triangles (max deviation {:.4} mm)",
             sheet_layout(spec).centres.len(),
             spec.aperture().hole_diameter,
-            sheet::drawn_hole_diameter(spec),
+            shop::fmt_dim(sheet::drawn_hole_diameter(spec)),
             aperture::cylinder_faces(&self.plate),
             self.plate_mesh.mesh.triangles.len(),
             self.plate_mesh.measured_deviation

@@ -49,7 +49,7 @@ pub fn write_fabrication_md(spec: &Spec, fab: &Fabrication, plate: PlateMeshFigu
     writeln!(w, "- {} x {} holes, finished diameter {} on a {} pitch, in a {} x {} sheet {} thick.", a.cols, a.rows, p.hole_diameter, a.pitch, l.size.x, l.size.y, p.sheet_thickness)?;
     writeln!(w, "- Frame: the lens-array frame of `lens-array.step` (the sheet is glued under the base plane `z = 0`); hole (i, j) at ((i + 1/2)·{w}, (j + 1/2)·{w}), under the lens axes of the cured array.", w = a.pitch)?;
     if p.kerf > 0.0 {
-        writeln!(w, "- Kerf: `aperture.kerf` = {k}. The DXF/SVG hole paths are drawn at {d} = {h} − {k} and the outline {o} outside the sheet, so the laser (which removes kerf/2 each side of its path) leaves the finished sizes. The Excellon file and the STEP/STL use the finished diameter.", k = p.kerf, d = drawn_hole_diameter(spec), h = p.hole_diameter, o = 0.5 * p.kerf)?;
+        writeln!(w, "- Kerf: `aperture.kerf` = {k}. The DXF/SVG hole paths are drawn at {d} = {h} − {k} and the outline {o} outside the sheet, so the laser (which removes kerf/2 each side of its path) leaves the finished sizes. The Excellon file and the STEP/STL use the finished diameter.", k = fmt_dim(p.kerf), d = fmt_dim(drawn_hole_diameter(spec)), h = fmt_dim(p.hole_diameter), o = fmt_dim(0.5 * p.kerf))?;
     } else {
         writeln!(w, "- Kerf: `aperture.kerf` = 0, so the cut paths are the finished edges; set it to your laser's kerf to compensate.")?;
     }

@@ -16,6 +16,7 @@
 use glam::DVec2;
 
 use super::drawing::{Align, Drawing, LineType};
+use super::shop::fmt_dim;
 use crate::geometry::aperture::sheet_layout;
 use crate::spec::Spec;
 
@@ -59,10 +60,12 @@ pub fn aperture_sheet_drawing(spec: &Spec) -> Drawing {
     let mut d = Drawing::new(format!("lensmold {}: {} aperture sheet", env!("CARGO_PKG_VERSION"), spec.name()));
     let kerf_note = if k > 0.0 {
         format!(
-            "kerf compensated for aperture.kerf = {k} mm: HOLES drawn at diameter {} = {} - {k} mm, OUTLINE offset {} mm outward",
-            drawn_hole_diameter(spec),
-            p.hole_diameter,
-            0.5 * k
+            "kerf compensated for aperture.kerf = {} mm: HOLES drawn at diameter {} = {} - {} mm, OUTLINE offset {} mm outward",
+            fmt_dim(k),
+            fmt_dim(drawn_hole_diameter(spec)),
+            fmt_dim(p.hole_diameter),
+            fmt_dim(k),
+            fmt_dim(0.5 * k)
         )
     } else {
         "no kerf compensation (aperture.kerf = 0): paths are the finished edges".to_string()

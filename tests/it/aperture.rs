@@ -117,7 +117,10 @@ fn check_dxf(dir: &Dir, case: &Case) {
     assert!(fid["LINE"].as_u64().unwrap() >= 2 && fid.as_object().unwrap().len() == 1, "{fid}");
     let label = r["texts"]["LABEL"].to_string();
     if case.kerf > 0.0 {
-        assert!(label.contains("kerf") && label.contains(&format!("{}", case.hole - case.kerf)), "{label}");
+        // Stated to 3 decimals, trailing zeros trimmed (0.8 − 0.1 → "0.7").
+        let drawn = format!("{:.3}", case.hole - case.kerf);
+        let drawn = drawn.trim_end_matches('0').trim_end_matches('.');
+        assert!(label.contains("kerf") && label.contains(&format!("diameter {drawn} ")), "{label}");
     }
 }
 
