@@ -182,13 +182,21 @@ pub fn ring_bound(sys: &LensSystem) -> Option<u32> {
     None
 }
 
-/// Sample the PSF of the centre lens at the scene coordinates `coords` with `n × n` rays each.
+/// Sample the PSF of the centre lens at the scene coordinates `coords` with `n × n` rays each in the
+/// centre tile and `(n/4)²` in each neighbour tile.
 pub fn scan(sys: &LensSystem, scene: Scene, axis: ScanAxis, coords: &[f64], n: usize, seed: u64) -> Psf {
+    scan_with(sys, scene, axis, coords, n, seed, 4)
+}
+
+/// [`scan`] with `(n/div)²` rays in each neighbour tile (`div = 1`: uniform density, used by the
+/// support search so faint cross-talk lobes through neighbours are not missed).
+pub fn scan_with(sys: &LensSystem, scene: Scene, axis: ScanAxis, coords: &[f64], n: usize, seed: u64, div: usize) -> Psf {
     let n = n.max(1);
+    let div = div.max(1);
     let per: Vec<(f64, f64, FateCounts)> = coords
         .par_iter()
         .enumerate()
-        .map(|(i, &u)| scan_one(sys, scene, axis, u, n, seed, i as u64))
+        .map(|(i, &u)| scan_one(sys, scene, axis, u, n, seed, i as u64, div))
         .collect();
     let mut fates = FateCounts::default();
     for p in &per {
@@ -200,20 +208,25 @@ pub fn scan(sys: &LensSystem, scene: Scene, axis: ScanAxis, coords: &[f64], n: u
         coords: coords.to_vec(),
         power: per.iter().map(|p| p.0).collect(),
         crosstalk: per.iter().map(|p| p.1).collect(),
-        rays_per_coord: rays_per_coord(sys, n),
+        rays_per_coord: rays_per_coord_with(sys, n, div),
         fates,
     }
 }
 
 /// Rays one scene coordinate costs at `n` rays per axis.
 pub fn rays_per_coord(sys: &LensSystem, n: usize) -> u64 {
+    rays_per_coord_with(sys, n, 4)
+}
+
+fn rays_per_coord_with(sys: &LensSystem, n: usize, div: usize) -> u64 {
     let tiles = (2 * sys.ring() as u64 + 1).pow(2);
-    let m = (n / 4).max(2) as u64;
+    let m = (n / div).max(2) as u64;
     (n * n) as u64 + (tiles - 1) * m * m
 }
 
 /// One scene coordinate: `(power, crosstalk power, fates)`. Allocation-free inner loop.
-fn scan_one(sys: &LensSystem, scene: Scene, axis: ScanAxis, u: f64, n: usize, seed: u64, index: u64) -> (f64, f64, FateCounts) {
+#[allow(clippy::too_many_arguments)] // one PSF sample: every argument is one of its coordinates
+fn scan_one(sys: &LensSystem, scene: Scene, axis: ScanAxis, u: f64, n: usize, seed: u64, index: u64, div: usize) -> (f64, f64, FateCounts) {
     let c = sys.cell();
     let w = c.pitch();
     let kappa = sys.kappa();
@@ -242,7 +255,7 @@ fn scan_one(sys: &LensSystem, scene: Scene, axis: ScanAxis, u: f64, n: usize, se
     let xh = ring * w * grow + drop * (dir0.x / dir0.z).abs() + 1e-3;
     let yh = ring * w + drop * (dir0.y / dir0.z).abs() + 1e-3;
     // The window is split into (2·ring + 1)² equal tiles; the centre tile, where nearly all detected
-    // light enters, gets n × n jittered-stratified rays, every other tile (n/4)² — still unbiased
+    // light enters, gets n × n jittered-stratified rays, every other tile (n/div)² — still unbiased
     // (each ray carries its tile's area over its tile's count), 6× cheaper for the same accuracy.
     let tiles = 2 * sys.ring() as i64 + 1;
     let (tw, th) = (2.0 * xh / tiles as f64, 2.0 * yh / tiles as f64);
@@ -252,7 +265,7 @@ fn scan_one(sys: &LensSystem, scene: Scene, axis: ScanAxis, u: f64, n: usize, se
     for ti in 0..tiles {
         for tj in 0..tiles {
             let centre = 2 * ti + 1 == tiles && 2 * tj + 1 == tiles;
-            let m = if centre { n } else { (n / 4).max(2) };
+            let m = if centre { n } else { (n / div).max(2) };
             let (dx, dy) = (tw / m as f64, th / m as f64);
             let (x0, y0) = (-xh + ti as f64 * tw, -yh + tj as f64 * th);
             let (mut tdet, mut txt) = (0.0, 0.0);
@@ -419,7 +432,7 @@ pub struct FovSim {
 }
 
 /// Support of the PSF: a coarse scan (241 coordinates over ±30° at infinity, the same angle at a
-/// finite distance, 64² rays each) finds the lit runs of coordinates; each run is widened by two coarse
+/// finite distance, 64² rays in every tile) finds the lit runs of coordinates; each run is widened by two coarse
 /// steps and overlapping runs merged. A lobe whose throughput stays below one coarse ray's weight at
 /// every coarse coordinate can be missed (its energy is below ~1e-4 of a cell's). Returns the
 /// intervals (ascending), the coarse step and the rays spent.
@@ -431,7 +444,7 @@ pub fn support(sys: &LensSystem, opts: &FovOptions) -> Result<(Vec<(f64, f64)>, 
     let m = 241;
     let n = 64;
     let coords: Vec<f64> = (0..m).map(|i| -half + 2.0 * half * i as f64 / (m - 1) as f64).collect();
-    let psf = scan(sys, opts.scene, opts.axis, &coords, n, opts.seed ^ 0xC0A2_5E);
+    let psf = scan_with(sys, opts.scene, opts.axis, &coords, n, opts.seed ^ 0xC0A2_5E, 1);
     let step = coords[1] - coords[0];
     let mut runs: Vec<(f64, f64)> = Vec::new();
     for i in (0..m).filter(|&i| psf.power[i] > 0.0) {

@@ -4,7 +4,8 @@
 //! - `model`: deformation model name; `front`: `exact` or `fitted-sphere`; `scene_distance_mm`
 //!   (`null` = infinity); `fov_energy`; `rel_tol` (target relative accuracy of `FOV_sim`).
 //! - `curves[]`, one per κT: `kappa_t, f_des_over_t, f_act_over_t` (appendix B with the spec's R),
-//!   `f_act_eq15_over_t` (eq 15, i.e. under eq 14), `fov_des_deg, fov_max_deg, fov_fix_deg,
+//!   `f_act_eq15_over_t` (eq 15, i.e. under eq 14), `fov_des_deg` (signed wκ: negative when concave),
+//!   `fov_max_deg, fov_fix_deg,
 //!   fov_sim_deg`, `fov_sim_other_deg` (other front model, or null), `t_prime_over_t, r_prime_mm`,
 //!   `fov_sim_rays` (rays traced), `fov_sim_level`, `fov_sim_est_rel_error`, `crosstalk_fraction`
 //!   (share of the PSF energy that entered through a neighbouring lens), `ring` (neighbours modelled).
@@ -153,10 +154,14 @@ impl TraceReport {
     /// The paper's Figs 6 and 9 on our numbers: FOV_des, FOV_max, FOV_fix (closed form and traced
     /// rigid lens) and FOV_sim against κT.
     pub fn fov_plot(&self) -> LinePlot {
-        let x: Vec<f64> = self.curves.iter().map(|c| c.kappa_t).collect();
-        let col = |f: fn(&CurveRow) -> f64| self.curves.iter().map(f).collect::<Vec<f64>>();
+        // Drawn in ascending κT whatever order the user asked for.
+        let mut rows: Vec<&CurveRow> = self.curves.iter().collect();
+        rows.sort_by(|a, b| a.kappa_t.total_cmp(&b.kappa_t));
+        let x: Vec<f64> = rows.iter().map(|c| c.kappa_t).collect();
+        let col = |f: fn(&CurveRow) -> f64| rows.iter().map(|c| f(c)).collect::<Vec<f64>>();
         let mut p = LinePlot::new(format!("Field of view vs curvature ({}, {} front)", self.spec_name, self.front), "κT", "FOV (deg)")
-            .with(Series::new("FOV_des = wκ", x.clone(), col(|c| c.fov_des_deg), Style::Solid))
+            // Concave sheets (κ < 0) see their segments in reverse order; the width to cover is |wκ|.
+            .with(Series::new("|FOV_des| = w|κ|", x.clone(), col(|c| c.fov_des_deg.abs()), Style::Solid))
             .with(Series::new("FOV_max (limiting rays)", x.clone(), col(|c| c.fov_max_deg), Style::Dotted))
             .with(Series::new("FOV_sim (traced, 85 %)", x.clone(), col(|c| c.fov_sim_deg), Style::LinePoints))
             .with(Series::new("FOV_fix (rigid, closed)", x.clone(), col(|c| c.fov_fix_deg), Style::Dashed))
@@ -166,7 +171,7 @@ impl TraceReport {
             p = p.with(Series::new(
                 format!("FOV_sim ({other})"),
                 x.clone(),
-                self.curves.iter().map(|c| c.fov_sim_other_deg.unwrap_or(c.fov_sim_deg)).collect(),
+                rows.iter().map(|c| c.fov_sim_other_deg.unwrap_or(c.fov_sim_deg)).collect(),
                 Style::Points,
             ));
         }
