@@ -236,6 +236,8 @@ pub struct LensSystem {
     wedge_s: f64,
     wedge_d: f64,
     r_hole2: f64,
+    /// The CPU has AVX2: [`LensSystem::trace_lanes`] takes the 4-wide build.
+    avx2: bool,
 }
 
 impl LensSystem {
@@ -307,6 +309,7 @@ impl LensSystem {
             wedge_s,
             wedge_d: 0.5 * w * sinc(beta),
             r_hole2: 0.25 * aperture.hole_diameter * aperture.hole_diameter,
+            avx2: cpu_has_avx2(),
         };
         sys.bound_front();
         Ok(sys)
@@ -354,6 +357,11 @@ impl LensSystem {
 
     pub fn cell(&self) -> &LensCell {
         &self.cell
+    }
+    #[cfg(test)]
+    pub(crate) fn with_avx2(mut self, on: bool) -> Self {
+        self.avx2 = on && cpu_has_avx2();
+        self
     }
     pub fn eta(&self) -> f64 {
         self.eta
@@ -597,6 +605,27 @@ impl LensSystem {
     /// edge, total reflection, an exact front) are traced by [`LensSystem::trace`]. Writes
     /// `(fate, entry cell, end cell)` per lane.
     pub fn trace_lanes(&self, xs: &[f64; LANES], ys: &[f64; LANES], z0: f64, d: DVec3, out: &mut [(Fate, (i32, i32), (i32, i32)); LANES]) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if self.avx2 {
+                // SAFETY: `avx2` is set only when the running CPU reports AVX2 (checked in `build`).
+                unsafe { self.trace_lanes_avx2(xs, ys, z0, d, out) };
+                return;
+            }
+        }
+        self.trace_lanes_impl(xs, ys, z0, d, out)
+    }
+
+    /// The same code compiled with AVX2 enabled, so the lane loops run 4 wide. No FMA: results stay
+    /// bit-identical to the baseline build (Rust never contracts `a * b + c` on its own).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn trace_lanes_avx2(&self, xs: &[f64; LANES], ys: &[f64; LANES], z0: f64, d: DVec3, out: &mut [(Fate, (i32, i32), (i32, i32)); LANES]) {
+        self.trace_lanes_impl(xs, ys, z0, d, out)
+    }
+
+    #[inline(always)]
+    fn trace_lanes_impl(&self, xs: &[f64; LANES], ys: &[f64; LANES], z0: f64, d: DVec3, out: &mut [(Fate, (i32, i32), (i32, i32)); LANES]) {
         let general = |i: usize| {
             let o = self.trace(Ray { origin: DVec3::new(xs[i], ys[i], z0), dir: d });
             (o.fate, o.entry, o.cell)
@@ -853,6 +882,17 @@ impl LensSystem {
         } else {
             Outcome { fate: Fate::AbsorbedWall, entry, cell, local: q + t_wall * d, dir: d }
         }
+    }
+}
+
+fn cpu_has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
     }
 }
 
