@@ -432,7 +432,7 @@ pub struct FovSim {
 }
 
 /// Support of the PSF: a coarse scan (241 coordinates over ±30° at infinity, the same angle at a
-/// finite distance, 64² rays in every tile) finds the lit runs of coordinates; each run is widened by two coarse
+/// finite distance, 96² rays in every tile) finds the lit runs of coordinates; each run is widened by two coarse
 /// steps and overlapping runs merged. A lobe whose throughput stays below one coarse ray's weight at
 /// every coarse coordinate can be missed (its energy is below ~1e-4 of a cell's). Returns the
 /// intervals (ascending), the coarse step and the rays spent.
@@ -442,7 +442,9 @@ pub fn support(sys: &LensSystem, opts: &FovOptions) -> Result<(Vec<(f64, f64)>, 
         Scene::Finite(z) => (z + sys.cell().thickness()) * 30f64.to_radians().tan(),
     };
     let m = 241;
-    let n = 64;
+    // 96² rays per tile: a cross-talk lobe of ~1e-3 of the main lobe's power still gets ~10 detected
+    // rays per coordinate (at 64², one side's lobe was missed now and then, biasing FOV_sim ~0.4 %).
+    let n = 96;
     let coords: Vec<f64> = (0..m).map(|i| -half + 2.0 * half * i as f64 / (m - 1) as f64).collect();
     let psf = scan_with(sys, opts.scene, opts.axis, &coords, n, opts.seed ^ 0xC0A2_5E, 1);
     let step = coords[1] - coords[0];
