@@ -1,8 +1,10 @@
 //! `lensmold trace [SPEC] [--kappa-t LIST] [--json]`: the optics of one lens of the array across a
 //! range of sheet curvatures — the paper's closed forms next to the exact traced `FOV_sim` — plus the
 //! flat lens's focus figures. Writes `trace.json`, `fov.svg`/`fov.json` (Figs 6 and 9) and
-//! `psf.svg`/`psf.json` (Fig 8) atomically into the output folder; prints a table, or with `--json`
-//! the same document as `trace.json` on stdout.
+//! `psf.svg`/`psf.json` (Fig 8), and the deformation (`--model`, default the spec's
+//! `mechanics.model`): `mechanics.json`, `section.svg` (Fig 7), `profiles.svg`, `r_prime.svg` (each
+//! with its `.json`), atomically into the output folder; prints a table, or with `--json` the same
+//! document as `trace.json` on stdout.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -11,10 +13,11 @@ use std::time::Instant;
 use anyhow::Context;
 
 use super::{CliError, SpecInput};
-use crate::mechanics::analytic::Analytic;
+use crate::mechanics::{build_model, Memoized, ModelConfig, ModelKind};
 use crate::optics::psf::{FovOptions, Scene};
 use crate::optics::sweep::{sweep, SweepConfig, DEFAULT_KAPPA_T};
 use crate::optics::{Aperture, FrontModel};
+use crate::report::mechanics::MechanicsReport;
 use crate::report::trace::TraceReport;
 
 /// Front surface the tracer uses for a deformed lens.
@@ -24,6 +27,17 @@ pub enum FrontArg {
     Exact,
     /// The model's fitted sphere (R', apex): faster, approximate.
     FittedSphere,
+}
+
+/// Deformation model of the bent lens.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ModelArg {
+    /// Ideal incompressible closed form (eq 7, eq 13) with Rivlin's flexure field.
+    Analytic,
+    /// FEM unit cell: an interior lens of the array.
+    FemCell,
+    /// FEM strip of `mechanics.strip_lenses` lenses with free ends; reports the centre lens.
+    FemStrip,
 }
 
 #[derive(Debug, clap::Args)]
@@ -55,6 +69,9 @@ pub struct TraceArgs {
     /// Scene distance from the base (mm) [default: infinity]
     #[arg(long)]
     pub scene_distance: Option<f64>,
+    /// Deformation model [default: the spec's mechanics.model, fem-cell]
+    #[arg(long, value_enum)]
+    pub model: Option<ModelArg>,
 }
 
 pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
@@ -95,7 +112,17 @@ pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
     if !quiet {
         eprintln!("tracing {} curvatures to {:.0e} relative ...", cfg.kappa_t.len(), cfg.fov.rel_tol);
     }
-    let result = sweep(&cfg, &Analytic).context("tracing")?;
+    let (spec_kind, mcfg) = ModelConfig::from_spec(&spec).context("mechanics model")?;
+    let kind = match args.model {
+        None => spec_kind,
+        Some(ModelArg::Analytic) => ModelKind::Analytic,
+        Some(ModelArg::FemCell) => ModelKind::FemCell,
+        Some(ModelArg::FemStrip) => ModelKind::FemStrip,
+    };
+    // memoized: the mechanics report below asks the model the same curvatures again
+    let model = Memoized::new(build_model(kind, &mcfg).context("mechanics model")?);
+    let result = sweep(&cfg, &model).context("tracing")?;
+    let mech = MechanicsReport::new(&cfg.cell, kind, &mcfg, &model, &cfg.kappa_t).context("mechanics report")?;
     let report = TraceReport::new(spec.name(), front, args.scene_distance, args.fov_energy, args.rel_tol, &result);
     if !quiet {
         let rays: u64 = report.curves.iter().map(|c| c.fov_sim_rays).sum();
@@ -111,6 +138,18 @@ pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
         plot.write_json(&mut data).context("rendering plot data")?;
         files.push((if name == "fov" { "fov.svg" } else { "psf.svg" }, svg));
         files.push((if name == "fov" { "fov.json" } else { "psf.json" }, data));
+    }
+    files.push(("mechanics.json", serde_json::to_vec_pretty(&mech).context("serializing mechanics.json")?));
+    for (svg_name, json_name, plot) in [
+        ("section.svg", "section.json", mech.section_plot()),
+        ("profiles.svg", "profiles.json", mech.profiles_plot()),
+        ("r_prime.svg", "r_prime.json", mech.r_prime_plot()),
+    ] {
+        let (mut svg, mut data) = (Vec::new(), Vec::new());
+        plot.write_svg(&mut svg).context("rendering plot")?;
+        plot.write_json(&mut data).context("rendering plot data")?;
+        files.push((svg_name, svg));
+        files.push((json_name, data));
     }
     std::fs::create_dir_all(&dir).with_context(|| format!("creating output folder {}", dir.display()))?;
     super::atomic::write_files(&dir, &files).with_context(|| format!("writing {}", dir.display()))?;
@@ -158,6 +197,9 @@ fn table(r: &TraceReport, dir: &Path) -> String {
          detector at {:.4}; rigid-array FOV_sim {:.3}°\n",
         f.paraxial_focus_mm, f.marginal_focus_mm, f.corner_focus_mm, f.lsa_mm, f.detector_mm, f.fov_sim_deg
     ));
-    s.push_str(&format!("wrote {}/{{trace.json, fov.svg, fov.json, psf.svg, psf.json}}\n", dir.display()));
+    s.push_str(&format!(
+        "wrote {}/{{trace.json, fov.svg, fov.json, psf.svg, psf.json, mechanics.json, section.svg, profiles.svg, r_prime.svg + .json}}\n",
+        dir.display()
+    ));
     s
 }

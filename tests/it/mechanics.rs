@@ -561,3 +561,42 @@ fn memoized_model_returns_the_inner_answer() {
     assert_eq!((a.r_prime, a.t_prime), (direct.r_prime, direct.t_prime));
     assert!(m.deform(&cell, -0.6 / T).is_err());
 }
+
+mod trace_cli {
+    //! `lensmold trace` with the deformation models: the real executable in a temp dir.
+    use crate::cli_util::Dir;
+
+    const SPEC: &str = "name = \"m\"\n[array]\nrows = 1\ncols = 5\npitch = 7\nlens_radius = 7.5\nthickness = 23\n\
+                        [mechanics]\nmodel = \"fem-strip\"\nstrip_lenses = 5\n";
+
+    #[test]
+    fn trace_uses_the_spec_model_and_writes_the_mechanics_plots() {
+        let dir = Dir::new();
+        dir.create("m.toml", SPEC);
+        let args = ["trace", "m.toml", "-o", "t", "--kappa-t", "0.085", "--rel-tol", "0.1", "--front", "fitted-sphere", "--json"];
+        let out = dir.command().args(args).run().assert_success();
+        let trace: serde_json::Value = serde_json::from_str(&out.stdout).unwrap();
+        assert_eq!(trace["model"], "fem-strip");
+        for f in ["mechanics.json", "section.svg", "section.json", "profiles.svg", "profiles.json", "r_prime.svg", "r_prime.json"] {
+            assert!(dir.exists(&format!("t/{f}")), "{f} missing: {:?}", dir.files());
+        }
+        let mech: serde_json::Value = serde_json::from_slice(&dir.read("t/mechanics.json")).unwrap();
+        assert_eq!((mech["model"].as_str(), mech["strip_lenses"].as_u64()), (Some("fem-strip"), Some(5)));
+        let row = &mech["rows"][0];
+        let num = |k: &str| row[k].as_f64().unwrap_or_else(|| panic!("{k}: {row}"));
+        // the closed form and the unit cell beside the strip's centre lens (values from the bench study)
+        assert!((num("r_prime_appendix_b_mm") - 9.0219).abs() < 1e-3);
+        assert!((num("r_prime_fem_cell_mm") - 8.792).abs() < 2e-3);
+        assert_eq!(num("r_prime_mm"), trace["curves"][0]["r_prime_mm"].as_f64().unwrap());
+        assert_eq!(row["profile_mm"].as_array().unwrap().len(), 33);
+        assert!(String::from_utf8(dir.read("t/section.svg")).unwrap().starts_with("<svg"));
+    }
+
+    #[test]
+    fn unknown_model_is_a_usage_error() {
+        let dir = Dir::new();
+        let out = dir.command().args(["trace", "--model", "abaqus"]).run().assert_code(2);
+        assert!(out.stderr.contains("fem-cell"), "{}", out.stderr);
+        assert!(dir.files().is_empty());
+    }
+}
