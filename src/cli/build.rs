@@ -9,6 +9,7 @@ use serde::Serialize;
 use sha2::{Digest, Sha256};
 
 use super::atomic::Staged;
+use super::fabricate::{self, SheetReport};
 use super::progress::Stages;
 use super::{CliError, SpecInput};
 use crate::export::gltf::{write_glb, GlbOptions};
@@ -95,6 +96,9 @@ struct Manifest<'a> {
     lens_array: PartReport,
     mold: PartReport,
     mold_levels: LevelsReport,
+    aperture_sheet: SheetReport,
+    /// Machining aids, shrinkage registration and design-for-manufacture warnings (fabrication.md).
+    fabrication: &'a crate::fabrication::machining::Fabrication,
     tessellator: &'static str,
     /// Wall-clock per stage (ms): the only run-dependent content of any output.
     timings_ms: Vec<(String, f64)>,
@@ -173,6 +177,7 @@ pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String>
         rayon::join(|| tessellate::lens_array_mesh(spec, dev), || tessellate::mold_mesh(spec, dev))
     });
     let (lens_mesh, mold_mesh) = (lens_mesh.context("tessellating the lens array")?, mold_mesh.context("tessellating the mold")?);
+    let fab = st.stage("aperture sheet, drawings, machining aids", || fabricate::prepare(spec))?;
 
     let ts = timestamp();
     let name = spec.name();
@@ -197,7 +202,10 @@ pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String>
             ),
         ];
         use rayon::prelude::*;
-        jobs.par_iter().map(|(n, f)| (*n, f().map(|b| (sha256_hex(&b), b)))).collect()
+        let (mut encoded, fab_files): (Vec<_>, Vec<_>) =
+            rayon::join(|| jobs.par_iter().map(|(n, f)| (*n, f().map(|b| (sha256_hex(&b), b)))).collect(), || fab.encode(spec, &ts));
+        encoded.par_extend(fab_files.into_par_iter().map(|(n, b)| (n, Ok((sha256_hex(&b), b)))));
+        encoded
     });
     let mut files = Vec::with_capacity(encoded.len());
     let mut blobs = Vec::with_capacity(encoded.len());
@@ -223,7 +231,7 @@ pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String>
         mold_report.volume_mm3,
         mold_report.triangles,
         mold_report.measured_max_deviation_mm,
-    );
+    ) + &fab.summary(spec);
     let mut timings: Vec<(String, f64)> = st.timings.iter().map(|(n, d)| (n.clone(), ms(*d))).collect();
     // Stage (write + sync) every file, then the manifest with the staging time, then rename them all.
     let t_write = std::time::Instant::now();
@@ -241,6 +249,8 @@ pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String>
         lens_array: lens_report,
         mold: mold_report,
         mold_levels: LevelsReport::new(&array::mold_levels(spec), &array::mold_reliefs(spec)),
+        aperture_sheet: fab.sheet_report(spec),
+        fabrication: &fab.report,
         tessellator: "structured meridian-angle grid per cell, exact per-triangle deviation",
         timings_ms: timings,
     };

@@ -22,7 +22,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use super::rng::SplitMix64;
-use super::trace::{Fate, LensSystem, Ray};
+use super::trace::{Fate, LensSystem, Ray, LANES};
 use super::{sinc, OpticsError};
 
 /// Where the scene is.
@@ -126,8 +126,20 @@ impl Psf {
     }
 }
 
+/// Gap threshold of a coordinate grid made of uniform runs ([`grid_over`]): a segment longer than 1.5×
+/// the shortest one joins two runs and carries no energy (the coarse scan found that stretch dark).
+fn gap_limit(x: &[f64]) -> f64 {
+    let h = x.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min);
+    1.5 * h
+}
+
+/// `∫y dx` by the trapezoid rule within runs (gaps between runs contribute nothing).
 fn trapezoid(x: &[f64], y: &[f64]) -> f64 {
-    x.windows(2).zip(y.windows(2)).map(|(x, y)| 0.5 * (x[1] - x[0]) * (y[0] + y[1])).sum()
+    let gap = gap_limit(x);
+    x.windows(2)
+        .zip(y.windows(2))
+        .map(|(x, y)| if x[1] - x[0] > gap { 0.0 } else { 0.5 * (x[1] - x[0]) * (y[0] + y[1]) })
+        .sum()
 }
 
 /// Direction (unit, travelling) of the plane wave from scene angles `ψ` (along) and `φ` (across).
@@ -244,6 +256,49 @@ fn scan_one(sys: &LensSystem, scene: Scene, axis: ScanAxis, u: f64, n: usize, se
             let (dx, dy) = (tw / m as f64, th / m as f64);
             let (x0, y0) = (-xh + ti as f64 * tw, -yh + tj as f64 * th);
             let (mut tdet, mut txt) = (0.0, 0.0);
+            let mut tally = |fate: Fate, entry: (i32, i32), cell: (i32, i32), weight: f64, fates: &mut FateCounts| {
+                fates.add_fate(fate);
+                if fate == Fate::Detected && cell == (0, 0) {
+                    tdet += weight;
+                    if entry != (0, 0) {
+                        txt += weight;
+                    }
+                }
+            };
+            if source.is_none() {
+                // Plane wave: whole batches of LANES rays down each column, the remainder one by one;
+                // the jitter is drawn in the same order as the one-by-one loop, so results agree.
+                let weight = dir0.z.abs();
+                let mut xs = [0.0; LANES];
+                let mut ys = [0.0; LANES];
+                let mut out = [(Fate::Missed, (0, 0), (0, 0)); LANES];
+                for a in 0..m {
+                    let mut b = 0;
+                    while b < m {
+                        let lanes = (m - b).min(LANES);
+                        for l in 0..lanes {
+                            xs[l] = x0 + (a as f64 + rng.next_f64()) * dx;
+                            ys[l] = y0 + ((b + l) as f64 + rng.next_f64()) * dy;
+                        }
+                        if lanes == LANES {
+                            sys.trace_lanes(&xs, &ys, z_l, dir0, &mut out);
+                            for o in &out {
+                                tally(o.0, o.1, o.2, weight, &mut fates);
+                            }
+                        } else {
+                            for l in 0..lanes {
+                                let o = sys.trace_fast(Ray { origin: DVec3::new(xs[l], ys[l], z_l), dir: dir0 });
+                                tally(o.fate, o.entry, o.cell, weight, &mut fates);
+                            }
+                        }
+                        b += lanes;
+                    }
+                }
+                let norm = dx * dy / (w * w);
+                det += tdet * norm;
+                xt += txt * norm;
+                continue;
+            }
             for a in 0..m {
                 for b in 0..m {
                     let x = x0 + (a as f64 + rng.next_f64()) * dx;
@@ -260,13 +315,7 @@ fn scan_one(sys: &LensSystem, scene: Scene, axis: ScanAxis, u: f64, n: usize, se
                         _ => (dir0, dir0.z.abs()),
                     };
                     let o = sys.trace_fast(Ray { origin, dir });
-                    fates.add_fate(o.fate);
-                    if o.fate == Fate::Detected && o.cell == (0, 0) {
-                        tdet += weight;
-                        if o.entry != (0, 0) {
-                            txt += weight;
-                        }
-                    }
+                    tally(o.fate, o.entry, o.cell, weight, &mut fates);
                 }
             }
             let norm = dx * dy / (w * w);
@@ -290,8 +339,12 @@ pub fn equal_tail(coords: &[f64], power: &[f64], energy: f64) -> Option<(f64, f6
 /// Coordinate where the trapezoid cumulative of the piecewise-linear PSF reaches `target`.
 fn invert_cumulative(x: &[f64], p: &[f64], target: f64) -> f64 {
     let mut acc = 0.0;
+    let gap = gap_limit(x);
     for i in 0..x.len() - 1 {
         let h = x[i + 1] - x[i];
+        if h > gap {
+            continue;
+        }
         let seg = 0.5 * h * (p[i] + p[i + 1]);
         if acc + seg >= target && seg > 0.0 {
             // Solve p_i t + (p_{i+1} − p_i) t²/(2h) = target − acc for t in [0, h] (stable root).
@@ -357,6 +410,8 @@ pub struct FovSim {
     pub est_rel_error: f64,
     /// Rays traced in all levels and the support search.
     pub rays_total: u64,
+    /// Rays per axis in the centre tile at the chosen level.
+    pub rays_per_axis: usize,
     /// The PSF at the chosen level.
     pub psf: Psf,
     /// Per-level widths, for convergence reports: `(rays in that level, width)`.
@@ -402,6 +457,36 @@ pub fn grid_over(runs: &[(f64, f64)], h: f64) -> Vec<f64> {
     v
 }
 
+/// One point of a convergence study: `FOV_sim` at a fixed refinement level (no adaptivity).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LevelPoint {
+    pub level: u32,
+    /// Rays of this level alone (what a run stopping here would have traced at its last level).
+    pub rays: u64,
+    pub width: f64,
+}
+
+/// `FOV_sim` at levels `0..=levels` with the sampling of [`fov_sim`] (same support, steps and ray
+/// counts), for measuring its error against a converged reference.
+pub fn fov_levels(sys: &LensSystem, opts: &FovOptions, levels: u32) -> Result<Vec<LevelPoint>, OpticsError> {
+    let (runs, coarse, _) = support(sys, opts)?;
+    (0..=levels)
+        .map(|l| {
+            let (coords, n) = level_grid(&runs, coarse, opts, l);
+            let psf = scan(sys, opts.scene, opts.axis, &coords, n, opts.seed.wrapping_add(l as u64));
+            let (a, b) = equal_tail(&psf.coords, &psf.power, opts.energy).ok_or(OpticsError::NoSignal { half_range_deg: 30.0 })?;
+            Ok(LevelPoint { level: l, rays: psf.rays(), width: b - a })
+        })
+        .collect()
+}
+
+/// Coordinates and rays per axis of refinement level `l`.
+fn level_grid(runs: &[(f64, f64)], coarse: f64, opts: &FovOptions, l: u32) -> (Vec<f64>, usize) {
+    let n = (opts.rays0 as f64 * 2f64.powf(0.25 * l as f64)).round() as usize;
+    let h = coarse / (opts.coords0 as f64 / 4.0) / (1u64 << l) as f64;
+    (grid_over(runs, h), n)
+}
+
 /// `FOV_sim` to relative accuracy `rel_tol`: refine until two successive levels agree, report the
 /// level, the rays and the estimate. Deterministic for a given seed, whatever the thread count.
 pub fn fov_sim(sys: &LensSystem, opts: &FovOptions) -> Result<FovSim, OpticsError> {
@@ -409,9 +494,7 @@ pub fn fov_sim(sys: &LensSystem, opts: &FovOptions) -> Result<FovSim, OpticsErro
     let mut prev: Option<f64> = None;
     let mut history: Vec<(u64, f64)> = Vec::new();
     for l in 0..16u32 {
-        let n = (opts.rays0 as f64 * 2f64.powf(0.25 * l as f64)).round() as usize;
-        let h = coarse / (opts.coords0 as f64 / 4.0) / (1u64 << l) as f64;
-        let coords = grid_over(&runs, h);
+        let (coords, n) = level_grid(&runs, coarse, opts, l);
         let level_rays = coords.len() as u64 * rays_per_coord(sys, n);
         if rays_total + level_rays > opts.max_rays {
             let est = match (prev, history.len()) {
@@ -438,7 +521,7 @@ pub fn fov_sim(sys: &LensSystem, opts: &FovOptions) -> Result<FovSim, OpticsErro
                     Scene::Infinite => width,
                     Scene::Finite(z) => super::closed::eq1_fov(width, z, sys.kappa()),
                 };
-                return Ok(FovSim { width, angle, lo: a, hi: b, level: l, est_rel_error: est, rays_total, psf, history });
+                return Ok(FovSim { width, angle, lo: a, hi: b, level: l, est_rel_error: est, rays_total, rays_per_axis: n, psf, history });
             }
         }
         prev = Some(width);
@@ -458,6 +541,17 @@ mod tests {
         let (a, b) = equal_tail(&x, &p, 0.85).unwrap();
         let exact = 1.0 - 0.15f64.sqrt();
         assert!((b - exact).abs() < 1e-12 && (a + exact).abs() < 1e-12, "{a} {b}");
+    }
+
+    #[test]
+    fn gaps_between_runs_carry_no_energy() {
+        // Two unit boxes sampled on separate runs with nonzero ends: the 8-wide gap must not count.
+        let mut x: Vec<f64> = (0..=10).map(|i| i as f64 * 0.1).collect();
+        x.extend((0..=10).map(|i| 9.0 + i as f64 * 0.1));
+        let p = vec![1.0; x.len()];
+        assert!((trapezoid(&x, &p) - 2.0).abs() < 1e-12);
+        let (a, b) = equal_tail(&x, &p, 0.5).unwrap();
+        assert!((a - 0.5).abs() < 1e-12 && (b - 9.5).abs() < 1e-12, "{a} {b}");
     }
 
     #[test]
