@@ -285,7 +285,8 @@ fn cli_trace_writes_json_and_plots() {
     let dir = Dir::new();
     let out = dir
         .command()
-        .args(["trace", "--kappa-t", "0,0.085", "--front", "fitted-sphere", "--rel-tol", "3e-2", "--json", "-o", "tr"])
+        // the closed forms below are the analytic model's (the spec's default model is fem-cell)
+        .args(["trace", "--model", "analytic", "--kappa-t", "0,0.085", "--front", "fitted-sphere", "--rel-tol", "3e-2", "--json", "-o", "tr"])
         .run()
         .assert_success();
     let v: serde_json::Value = serde_json::from_str(&out.stdout).expect("--json prints one JSON document");
