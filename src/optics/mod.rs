@@ -16,6 +16,7 @@
 //! No IO here: callers get plain data; [`crate::report`] and the CLI render it.
 
 pub mod closed;
+pub mod column;
 pub mod focus;
 pub mod psf;
 pub mod rng;

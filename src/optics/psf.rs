@@ -21,8 +21,9 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
+use super::column::{Column, Sink, Tally};
 use super::rng::SplitMix64;
-use super::trace::{Fate, LensSystem, Ray, LANES};
+use super::trace::{Fate, LensSystem, Ray};
 use super::{sinc, OpticsError};
 
 /// Where the scene is.
@@ -57,16 +58,15 @@ pub struct FateCounts {
 }
 
 impl FateCounts {
-    fn add_fate(&mut self, f: Fate) {
-        match f {
-            Fate::Detected => self.detected += 1,
-            Fate::AbsorbedSheet => self.absorbed_sheet += 1,
-            Fate::AbsorbedWall => self.absorbed_wall += 1,
-            Fate::Missed => self.missed += 1,
-            Fate::Escaped => self.escaped += 1,
-            Fate::BounceLimit => self.bounce_limit += 1,
-            Fate::NoConvergence => self.no_convergence += 1,
-        }
+    /// Add counts indexed by `fate as usize` (declaration order of [`Fate`]).
+    fn add_counts(&mut self, c: &[u64; 7]) {
+        self.detected += c[Fate::Detected as usize];
+        self.absorbed_sheet += c[Fate::AbsorbedSheet as usize];
+        self.absorbed_wall += c[Fate::AbsorbedWall as usize];
+        self.missed += c[Fate::Missed as usize];
+        self.escaped += c[Fate::Escaped as usize];
+        self.bounce_limit += c[Fate::BounceLimit as usize];
+        self.no_convergence += c[Fate::NoConvergence as usize];
     }
     fn merge(&mut self, o: &Self) {
         self.detected += o.detected;
@@ -269,68 +269,52 @@ fn scan_one(sys: &LensSystem, scene: Scene, axis: ScanAxis, u: f64, n: usize, se
             let (dx, dy) = (tw / m as f64, th / m as f64);
             let (x0, y0) = (-xh + ti as f64 * tw, -yh + tj as f64 * th);
             let (mut tdet, mut txt) = (0.0, 0.0);
-            let mut tally = |fate: Fate, entry: (i32, i32), cell: (i32, i32), weight: f64, fates: &mut FateCounts| {
-                fates.add_fate(fate);
-                if fate == Fate::Detected && cell == (0, 0) {
-                    tdet += weight;
-                    if entry != (0, 0) {
-                        txt += weight;
-                    }
-                }
+            // Counter-based jitter: stratum (a, b) of this tile gets `jitter(key, a·m + b)`.
+            let key = rng.next_u64();
+            let column = |a: usize| Column {
+                key,
+                a: a as u32,
+                m: m as u32,
+                x0,
+                dx,
+                y0,
+                dy,
             };
-            if source.is_none() {
-                // Plane wave: whole batches of LANES rays down each column, the remainder one by one;
-                // the jitter is drawn in the same order as the one-by-one loop, so results agree.
-                let weight = dir0.z.abs();
-                let mut xs = [0.0; LANES];
-                let mut ys = [0.0; LANES];
-                let mut out = [(Fate::Missed, (0, 0), (0, 0)); LANES];
-                for a in 0..m {
-                    let mut b = 0;
-                    while b < m {
-                        let lanes = (m - b).min(LANES);
-                        for l in 0..lanes {
-                            xs[l] = x0 + (a as f64 + rng.next_f64()) * dx;
-                            ys[l] = y0 + ((b + l) as f64 + rng.next_f64()) * dy;
-                        }
-                        if lanes == LANES {
-                            sys.trace_lanes(&xs, &ys, z_l, dir0, &mut out);
-                            for o in &out {
-                                tally(o.0, o.1, o.2, weight, &mut fates);
-                            }
-                        } else {
-                            for l in 0..lanes {
-                                let o = sys.trace_fast(Ray { origin: DVec3::new(xs[l], ys[l], z_l), dir: dir0 });
-                                tally(o.fate, o.entry, o.cell, weight, &mut fates);
-                            }
-                        }
-                        b += lanes;
-                    }
-                }
-                let norm = dx * dy / (w * w);
-                det += tdet * norm;
-                xt += txt * norm;
-                continue;
-            }
-            for a in 0..m {
-                for b in 0..m {
-                    let x = x0 + (a as f64 + rng.next_f64()) * dx;
-                    let y = y0 + (b as f64 + rng.next_f64()) * dy;
-                    let origin = DVec3::new(x, y, z_l);
-                    let (dir, weight) = match (source, scene) {
-                        (Some(src), Scene::Finite(z)) => {
+            let mut t = Tally::default();
+            match (source, scene) {
+                (Some(src), Scene::Finite(z)) => {
+                    for a in 0..m {
+                        let col = column(a);
+                        for b in 0..m as u32 {
+                            let origin = col.origin(b, z_l);
                             let v = origin - src;
                             let r2 = v.length_squared();
-                            let d = v / r2.sqrt();
+                            let dir = v / r2.sqrt();
                             // Isotropic source: dΩ = cos θ dA / r², normalized by the solid angle w²/z².
-                            (d, d.z.abs() * z * z / r2)
+                            let weight = dir.z.abs() * z * z / r2;
+                            let o = sys.trace_fast(Ray { origin, dir });
+                            t.ray(b, o.fate, o.entry, o.cell);
+                            if o.fate == Fate::Detected && o.cell == (0, 0) {
+                                tdet += weight;
+                                if o.entry != (0, 0) {
+                                    txt += weight;
+                                }
+                            }
                         }
-                        _ => (dir0, dir0.z.abs()),
-                    };
-                    let o = sys.trace_fast(Ray { origin, dir });
-                    tally(o.fate, o.entry, o.cell, weight, &mut fates);
+                    }
+                }
+                _ => {
+                    // Plane wave: whole columns through the SIMD filter, every ray of equal weight.
+                    let plan = sys.column_plan(dir0, z_l);
+                    for a in 0..m {
+                        sys.trace_column(&plan, &column(a), &mut t);
+                    }
+                    let weight = dir0.z.abs();
+                    tdet = t.centre as f64 * weight;
+                    txt = t.crosstalk as f64 * weight;
                 }
             }
+            fates.add_counts(&t.fates);
             let norm = dx * dy / (w * w);
             det += tdet * norm;
             xt += txt * norm;

@@ -87,9 +87,6 @@ pub enum Fate {
     NoConvergence,
 }
 
-/// Rays per [`LensSystem::trace_lanes`] call.
-pub const LANES: usize = 8;
-
 /// Surface events after which a ray is given up (`Fate::BounceLimit`).
 pub const MAX_EVENTS: usize = 16;
 
@@ -171,11 +168,11 @@ fn concentric_hit(kappa: f64, h: f64, p: DVec3, d: DVec3, eps: f64) -> Option<f6
 /// `P = R(θ)p + t` with `θ = κkw`, `R(θ)` taking `+z` to `(sin θ, cos θ)` and `t` the image of the
 /// cell's base centre `o + (1/κ)(sin θ, cos θ)`, written through `sinc` so it is exact at `κ = 0`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Frame {
-    c: f64,
-    s: f64,
-    tx: f64,
-    tz: f64,
+pub(super) struct Frame {
+    pub(super) c: f64,
+    pub(super) s: f64,
+    pub(super) tx: f64,
+    pub(super) tz: f64,
 }
 
 impl Frame {
@@ -192,7 +189,7 @@ impl Frame {
         DVec3::new(dx * self.c - dz * self.s, p.y, dx * self.s + dz * self.c)
     }
     #[inline]
-    fn to_local_d(&self, d: DVec3) -> DVec3 {
+    pub(super) fn to_local_d(&self, d: DVec3) -> DVec3 {
         DVec3::new(d.x * self.c - d.z * self.s, d.y, d.x * self.s + d.z * self.c)
     }
     #[inline]
@@ -207,7 +204,7 @@ impl Frame {
 
 /// The front surface as the tracer holds it (local frame of a cell).
 #[derive(Debug, Clone)]
-enum Front {
+pub(super) enum Front {
     Sphere { centre: DVec3, radius: f64 },
     Mapped { map: Arc<dyn PlaneMap>, centre: DVec3, radius: f64 },
 }
@@ -223,21 +220,19 @@ pub struct LensSystem {
     cell: LensCell,
     eta: f64,
     aperture: Aperture,
-    kappa: f64,
-    ring: i32,
-    front: Front,
+    pub(super) kappa: f64,
+    pub(super) ring: i32,
+    pub(super) front: Front,
     front_model: FrontModel,
     /// Frames for `k = -(ring + 2) ..= ring + 2` (holes just outside the ring are still reachable).
     frames: Vec<Frame>,
-    z_top: f64,
-    z_bot: f64,
+    pub(super) z_top: f64,
+    pub(super) z_bot: f64,
     /// Wedge test of a local point: inside iff `|x| cos β − z sin β <= wedge_d`, `β = κw/2`.
-    wedge_c: f64,
-    wedge_s: f64,
-    wedge_d: f64,
-    r_hole2: f64,
-    /// The CPU has AVX2: [`LensSystem::trace_lanes`] takes the 4-wide build.
-    avx2: bool,
+    pub(super) wedge_c: f64,
+    pub(super) wedge_s: f64,
+    pub(super) wedge_d: f64,
+    pub(super) r_hole2: f64,
 }
 
 impl LensSystem {
@@ -309,7 +304,6 @@ impl LensSystem {
             wedge_s,
             wedge_d: 0.5 * w * sinc(beta),
             r_hole2: 0.25 * aperture.hole_diameter * aperture.hole_diameter,
-            avx2: cpu_has_avx2(),
         };
         sys.bound_front();
         Ok(sys)
@@ -358,11 +352,6 @@ impl LensSystem {
     pub fn cell(&self) -> &LensCell {
         &self.cell
     }
-    #[cfg(test)]
-    pub(crate) fn with_avx2(mut self, on: bool) -> Self {
-        self.avx2 = on && cpu_has_avx2();
-        self
-    }
     pub fn eta(&self) -> f64 {
         self.eta
     }
@@ -388,7 +377,7 @@ impl LensSystem {
     }
 
     #[inline]
-    fn frame(&self, k: i32) -> Frame {
+    pub(super) fn frame(&self, k: i32) -> Frame {
         let i = k + self.ring + 2;
         if i >= 0 && (i as usize) < self.frames.len() {
             self.frames[i as usize]
@@ -598,176 +587,6 @@ impl LensSystem {
         self.through_hole(q, dh, (k, j), (k, j))
     }
 
-    /// Trace [`LANES`] parallel rays (common direction `d`, origins `(xs[i], ys[i], z0)`) like
-    /// [`LensSystem::trace_fast`], but stage by stage across the lanes: the front and base stages are
-    /// straight-line code over arrays (independent lanes the compiler can interleave or vectorize),
-    /// instead of one long dependent chain per ray. Lanes that leave the common case (another cell, an
-    /// edge, total reflection, an exact front) are traced by [`LensSystem::trace`]. Writes
-    /// `(fate, entry cell, end cell)` per lane.
-    pub fn trace_lanes(&self, xs: &[f64; LANES], ys: &[f64; LANES], z0: f64, d: DVec3, out: &mut [(Fate, (i32, i32), (i32, i32)); LANES]) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if self.avx2 {
-                // SAFETY: `avx2` is set only when the running CPU reports AVX2 (checked in `build`).
-                unsafe { self.trace_lanes_avx2(xs, ys, z0, d, out) };
-                return;
-            }
-        }
-        self.trace_lanes_impl(xs, ys, z0, d, out)
-    }
-
-    /// The same code compiled with AVX2 enabled, so the lane loops run 4 wide. No FMA: results stay
-    /// bit-identical to the baseline build (Rust never contracts `a * b + c` on its own).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn trace_lanes_avx2(&self, xs: &[f64; LANES], ys: &[f64; LANES], z0: f64, d: DVec3, out: &mut [(Fate, (i32, i32), (i32, i32)); LANES]) {
-        self.trace_lanes_impl(xs, ys, z0, d, out)
-    }
-
-    #[inline(always)]
-    fn trace_lanes_impl(&self, xs: &[f64; LANES], ys: &[f64; LANES], z0: f64, d: DVec3, out: &mut [(Fate, (i32, i32), (i32, i32)); LANES]) {
-        let general = |i: usize| {
-            let o = self.trace(Ray { origin: DVec3::new(xs[i], ys[i], z0), dir: d });
-            (o.fate, o.entry, o.cell)
-        };
-        let Front::Sphere { centre, radius } = &self.front else {
-            for i in 0..LANES {
-                out[i] = general(i);
-            }
-            return;
-        };
-        let (k, j) = self.cell_index(DVec3::new(xs[0], ys[0], z0));
-        if d.z >= 0.0 || z0 < self.z_top || k.abs() > self.ring || j.abs() > self.ring {
-            for i in 0..LANES {
-                out[i] = general(i);
-            }
-            return;
-        }
-        let w = self.cell.pitch();
-        let f = self.frame(k);
-        let dl = f.to_local_d(d);
-        let (cx, cz, rr) = (centre.x, centre.z, *radius);
-        let t_end = (self.z_bot - z0) / d.z;
-        let kap = self.kappa;
-        let inv_r = 1.0 / rr;
-        let eta_r = 1.0 / self.eta;
-        let (wc, ws, wd) = (self.wedge_c, self.wedge_s, self.wedge_d - 1e-9);
-        let yh = 0.5 * w - 1e-9;
-        let inside = |x: f64, y: f64, z: f64| y.abs() <= yh && x.abs() * wc - z * ws <= wd;
-        let mut ok = [false; LANES];
-        let mut hx = [0.0; LANES];
-        let mut hy = [0.0; LANES];
-        let mut hz = [0.0; LANES];
-        let mut dx = [0.0; LANES];
-        let mut dy = [0.0; LANES];
-        let mut dz = [0.0; LANES];
-        // Stage 1: local frame, segment-in-cell test, sphere hit and front refraction.
-        for i in 0..LANES {
-            let (ex, ez) = (xs[i] - f.tx, z0 - f.tz);
-            let px = ex * f.c - ez * f.s;
-            let pz = ex * f.s + ez * f.c;
-            let py = ys[i] - j as f64 * w;
-            let in0 = inside(px, py, pz) && inside(px + t_end * dl.x, py + t_end * dl.y, pz + t_end * dl.z);
-            let (ox, oy, oz) = (px - cx, py, pz - cz);
-            let b = ox * dl.x + oy * dl.y + oz * dl.z;
-            let c = ox * ox + oy * oy + oz * oz - rr * rr;
-            let disc = b * b - c;
-            let t = -b - disc.max(0.0).sqrt();
-            let (qx, qy, qz) = (px + t * dl.x, py + t * dl.y, pz + t * dl.z);
-            let (nx, ny, nz) = ((qx - cx) * inv_r, qy * inv_r, (qz - cz) * inv_r);
-            let cosi = -(dl.x * nx + dl.y * ny + dl.z * nz);
-            let kk = 1.0 - eta_r * eta_r * (1.0 - cosi * cosi);
-            let g = eta_r * cosi - kk.max(0.0).sqrt();
-            ok[i] = in0 && disc >= 0.0 && t > 1e-12 && kk >= 0.0;
-            hx[i] = qx;
-            hy[i] = qy;
-            hz[i] = qz;
-            dx[i] = eta_r * dl.x + g * nx;
-            dy[i] = eta_r * dl.y + g * ny;
-            dz[i] = eta_r * dl.z + g * nz;
-        }
-        // Stage 2: the bent base (the stable root selection of `first_root`), hole or sheet.
-        let mut bx = [0.0; LANES];
-        let mut by = [0.0; LANES];
-        let mut bz = [0.0; LANES];
-        let mut r2 = [0.0; LANES];
-        for i in 0..LANES {
-            let (px, pz, ddx, ddz) = (hx[i], hz[i], dx[i], dz[i]);
-            let down = kap * px * ddx + (1.0 + kap * pz) * ddz < 0.0;
-            let a = kap * (ddx * ddx + ddz * ddz);
-            let b = kap * (px * ddx + pz * ddz) + ddz;
-            let c = kap * (px * px + pz * pz) + 2.0 * pz;
-            let disc = b * b - a * c;
-            let q = -(b + disc.max(0.0).sqrt().copysign(b));
-            let s1 = if q != 0.0 { c / q } else { f64::INFINITY };
-            let s2 = if a != 0.0 { q / a } else { f64::INFINITY };
-            let (lo, hi) = if s1 <= s2 { (s1, s2) } else { (s2, s1) };
-            let tb = if lo > 1e-9 { lo } else if hi > 1e-9 && hi.is_finite() { hi } else { f64::NAN };
-            ok[i] = ok[i] && down && disc >= 0.0 && tb.is_finite();
-            bx[i] = px + tb * ddx;
-            by[i] = hy[i] + tb * dy[i];
-            bz[i] = pz + tb * ddz;
-            r2[i] = bx[i] * bx[i] + by[i] * by[i];
-        }
-        // Stage 3 (hole lanes): refraction into the hole medium, detector and wall roots (the same
-        // arithmetic as `refract` and `through_hole`, lane by lane).
-        let nf_r = self.eta / self.aperture.fill_index;
-        let sh = self.aperture.sheet_thickness;
-        let mut fate = [Fate::Missed; LANES];
-        let mut tir = [false; LANES];
-        for i in 0..LANES {
-            let (qx, qy, qz) = (bx[i], by[i], bz[i]);
-            let (nx, nz) = (kap * qx, 1.0 + kap * qz);
-            let inv = 1.0 / (nx * nx + nz * nz).sqrt();
-            let (nx, nz) = (nx * inv, nz * inv);
-            let cosi = -(dx[i] * nx + dz[i] * nz);
-            let kk = 1.0 - nf_r * nf_r * (1.0 - cosi * cosi);
-            let g = nf_r * cosi - kk.max(0.0).sqrt();
-            let (hx, hy, hz) = (nf_r * dx[i] + g * nx, nf_r * dy[i], nf_r * dz[i] + g * nz);
-            tir[i] = kk < 0.0;
-            // Detector: κ(X² + Z² − s²) + 2(Z + s) = 0, smallest root > 0.
-            let a = kap * (hx * hx + hz * hz);
-            let b = kap * (qx * hx + qz * hz) + hz;
-            let c = kap * (qx * qx + qz * qz - sh * sh) + 2.0 * (qz + sh);
-            let disc = b * b - a * c;
-            let q = -(b + disc.max(0.0).sqrt().copysign(b));
-            let s1 = if q != 0.0 { c / q } else { f64::INFINITY };
-            let s2 = if a != 0.0 { q / a } else { f64::INFINITY };
-            let (lo, hi) = if s1 <= s2 { (s1, s2) } else { (s2, s1) };
-            let t_det = if disc < 0.0 {
-                f64::INFINITY
-            } else if lo > 0.0 {
-                lo
-            } else if hi > 0.0 && hi.is_finite() {
-                hi
-            } else {
-                f64::INFINITY
-            };
-            // Wall x² + y² = r²: exit root of a ray starting inside.
-            let aw = hx * hx + hy * hy;
-            let bw = qx * hx + qy * hy;
-            let cw = (qx * qx + qy * qy - self.r_hole2).min(0.0);
-            let dw = (bw * bw - aw * cw).max(0.0).sqrt();
-            let t_wall = if bw >= 0.0 {
-                if bw + dw > 0.0 { -cw / (bw + dw) } else { f64::INFINITY }
-            } else {
-                (-bw + dw) / aw
-            };
-            fate[i] = if t_det <= t_wall { Fate::Detected } else { Fate::AbsorbedWall };
-        }
-        for i in 0..LANES {
-            out[i] = if !ok[i] {
-                general(i)
-            } else if r2[i] >= self.r_hole2 {
-                if inside(bx[i], by[i], bz[i]) { (Fate::AbsorbedSheet, (k, j), (k, j)) } else { general(i) }
-            } else if tir[i] {
-                general(i)
-            } else {
-                (fate[i], (k, j), (k, j))
-            };
-        }
-    }
-
     /// Trace one ray that starts in the scene medium (index 1) above the array.
     pub fn trace(&self, ray: Ray) -> Outcome {
         let eps = 1e-9;
@@ -885,21 +704,10 @@ impl LensSystem {
     }
 }
 
-fn cpu_has_avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
-
 /// `v.round() as i32` (half away from zero), clamped to ±1e6, without the libm call `round` is on
 /// baseline x86-64 (no SSE4.1): truncation of `|v| + 0.5` is the same rounding.
 #[inline]
-fn round_i32(v: f64) -> i32 {
+pub(super) fn round_i32(v: f64) -> i32 {
     let a = (v.abs().min(1e6) + 0.5) as i32;
     if v < 0.0 { -a } else { a }
 }

@@ -9,6 +9,7 @@ use lensmold::geometry::cell::LensCell;
 use lensmold::mechanics::analytic::{r_prime_appendix_b, Analytic};
 use lensmold::mechanics::DeformationModel;
 use lensmold::optics::closed;
+use lensmold::optics::column::{Column, Sink, Tally, FILTER_GUARD};
 use lensmold::optics::focus::{axis_crossing, flat_focus};
 use lensmold::optics::psf::{self, FovOptions, ScanAxis, Scene};
 use lensmold::optics::trace::refract;
@@ -131,26 +132,88 @@ fn fast_path_agrees_with_general_tracer() {
             agree += 1;
         }
         assert_eq!(agree, 20_000);
-        // The lane-batched kernel: same fates and cells as one-by-one tracing, batch by batch.
-        use lensmold::optics::trace::LANES;
-        for _ in 0..3000 {
-            let d = psf::plane_wave_dir((rng.next_f64() - 0.5) * 0.2, (rng.next_f64() - 0.5) * 0.1);
-            let (cx, cy) = ((rng.next_f64() - 0.5) * 21.0, (rng.next_f64() - 0.5) * 21.0);
-            let mut xs = [0.0; LANES];
-            let mut ys = [0.0; LANES];
-            for l in 0..LANES {
-                xs[l] = cx + rng.next_f64() * 0.5;
-                ys[l] = cy + rng.next_f64() * 2.0;
-            }
-            let z0 = sys.z_top() + 0.01;
-            let mut out = [(Fate::Missed, (0, 0), (0, 0)); LANES];
-            sys.trace_lanes(&xs, &ys, z0, d, &mut out);
-            for l in 0..LANES {
-                let o = sys.trace(Ray { origin: DVec3::new(xs[l], ys[l], z0), dir: d });
-                assert_eq!(out[l], (o.fate, o.entry, o.cell), "lane {l}");
+    }
+}
+
+/// Records every ray a column reports.
+#[derive(Default)]
+struct Record(Vec<(u32, Fate, (i32, i32), (i32, i32))>);
+
+impl Sink for Record {
+    fn ray(&mut self, b: u32, fate: Fate, entry: (i32, i32), cell: (i32, i32)) {
+        self.0.push((b, fate, entry, cell));
+    }
+}
+
+/// Columns through the SIMD filter against ray-by-ray `trace_fast`: the same fate, entry and end
+/// cell for every stratum, with the filter's margin at its default and cut tenfold. Rays are
+/// crowded where decisions are close: launch points over the centre lens at near-normal incidence
+/// focus onto the hole (0.25 mm radius) and its edge, and the partial last batches of odd-length
+/// columns are covered. A tenth of the margin still agreeing on every ray bounds the f32 error of
+/// the filter below FILTER_GUARD / 10.
+#[test]
+fn column_filter_agrees_with_double_precision_ray_by_ray() {
+    let big_holes = Aperture::new(1.5, 1.2, 1.33).unwrap();
+    let systems = [
+        flat(),
+        bent(0.085, FrontModel::FittedSphere),
+        bent(-0.085, FrontModel::FittedSphere),
+        LensSystem::flat(proto(), ETA, big_holes, 1).unwrap(),
+    ];
+    let mut rng = lensmold::optics::rng::SplitMix64::new(11, 0);
+    let (mut settled_checked, mut near_edge) = (0u64, 0u64);
+    for sys in &systems {
+        for guard in [FILTER_GUARD, FILTER_GUARD / 10.0] {
+            for _ in 0..500 {
+                let d = psf::plane_wave_dir(
+                    (rng.next_f64() - 0.5) * 0.06,
+                    (rng.next_f64() - 0.5) * 0.04,
+                );
+                let z0 = sys.z_top() + 0.01;
+                let plan = sys.column_plan_with_guard(d, z0, guard);
+                // Mostly over the centre lens, some over the whole ring.
+                let span = if rng.next_f64() < 0.8 { 7.0 } else { 21.0 };
+                let m = 1 + (rng.next_u64() % 300) as u32;
+                let col = Column {
+                    key: rng.next_u64(),
+                    a: (rng.next_u64() % 64) as u32,
+                    m,
+                    x0: (rng.next_f64() - 0.5) * span - 0.02,
+                    dx: 6e-4,
+                    y0: -0.5 * span,
+                    dy: span / m as f64,
+                };
+                let mut rec = Record::default();
+                sys.trace_column(&plan, &col, &mut rec);
+                rec.0.sort_by_key(|r| r.0);
+                assert_eq!(rec.0.len(), m as usize);
+                for (b, fate, entry, cell) in rec.0 {
+                    let o = sys.trace_fast(Ray {
+                        origin: col.origin(b, z0),
+                        dir: d,
+                    });
+                    assert_eq!(
+                        (fate, entry, cell),
+                        (o.fate, o.entry, o.cell),
+                        "κ {} guard {guard} column {col:?} stratum {b}",
+                        sys.kappa()
+                    );
+                    settled_checked += 1;
+                    if o.fate == Fate::Detected || o.fate == Fate::AbsorbedWall {
+                        near_edge += 1;
+                    }
+                }
+                // The tally sink sees the same totals.
+                let mut t = Tally::default();
+                sys.trace_column(&plan, &col, &mut t);
+                assert_eq!(t.fates.iter().sum::<u64>(), m as u64);
             }
         }
     }
+    assert!(
+        settled_checked > 500_000 && near_edge > 50_000,
+        "{settled_checked} {near_edge}"
+    );
 }
 
 proptest! {

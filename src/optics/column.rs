@@ -1,0 +1,642 @@
+//! The PSF scan's inner loop: a column of jittered strata on the launch plane, traced by a
+//! single-precision SIMD filter that settles the rays whose fate is certain and hands every other
+//! ray to the double-precision [`LensSystem::trace_fast`].
+//!
+//! A plane-wave PSF sample traces ~10⁵ parallel rays through one lens cell and its neighbours. Per
+//! ray the exact tracer does a sphere hit, a refraction, the bent-base root and, in the hole, a second
+//! refraction and the detector root: about 40 `f64` operations with six square roots and three
+//! divisions, on one ray at a time. Here the same chain runs in `f32`, 8 rays per AVX2 instruction
+//! with FMA. Every decision `trace_fast` takes on the way (the segment from the launch plane to the
+//! lowest front level stays inside one cell; the sphere is hit, not grazed; refraction, no total
+//! reflection; heading down; the near base root; outside or inside the hole; inside the cell; the
+//! detector point inside or outside the hole, which decides detector vs. wall because the hole is
+//! convex) is accepted only when it holds with the margin `guard` (default [`FILTER_GUARD`]), far
+//! above the `f32` error of the chain, so `f64` would take the same branch. Rays within the margin
+//! of an edge (about 1 % of them) are traced in `f64`. The fates are therefore exactly those of
+//! `trace_fast`, ray for ray (tested with the margin cut tenfold, on rays crowded at the edges).
+//!
+//! Written with `std::arch` intrinsics because no maintained crate offers runtime-dispatched
+//! 256-bit `f32` SIMD with FMA on stable Rust (`wide` picks its instruction set at compile time, so a
+//! portable build would run it 4 wide without FMA, 3× slower here). On CPUs without AVX2 + FMA the
+//! column is traced ray by ray with `trace_fast`: the same fates, slower.
+
+use glam::DVec3;
+
+use super::atanc;
+use super::rng::jitter;
+use super::trace::{round_i32, Fate, Frame, Front, LensSystem, Ray};
+
+/// Margin (mm) of every positional decision of the `f32` filter (and its square-root analogue for
+/// the squared quantities). The chain has ~60 operations on values below 40 mm with no
+/// ill-conditioned step once grazing rays go to `f64` ([`FILTER_DISC`]); its error is a few 1e-6 mm.
+/// The tests cut the margin to a tenth and still find no disagreement with `f64`.
+pub const FILTER_GUARD: f64 = 1e-3;
+
+/// Smallest `b² − c` (mm²) of the front-sphere quadratic the filter accepts: below it the ray is
+/// within 0.5 mm of grazing the sphere, where the root loses precision, and `f64` decides.
+const FILTER_DISC: f32 = 0.25;
+
+/// Rays per SIMD batch.
+pub const LANES: u32 = 16;
+
+/// One column of jittered strata on the launch plane `Z = z0`: ray `b` (`0 <= b < m`) starts at
+/// `(x0 + (a + u)·dx, y0 + (b + v)·dy, z0)` with `(u, v) = jitter(key, a·m + b)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Column {
+    pub key: u64,
+    pub a: u32,
+    pub m: u32,
+    pub x0: f64,
+    pub dx: f64,
+    pub y0: f64,
+    pub dy: f64,
+}
+
+impl Column {
+    /// Launch point of stratum `b` (the `f64` formula the SIMD path reproduces bit for bit).
+    #[inline]
+    pub fn origin(&self, b: u32, z0: f64) -> DVec3 {
+        let (u, v) = jitter(self.key, self.a * self.m + b);
+        DVec3::new(
+            self.x0 + (self.a as f64 + u) * self.dx,
+            self.y0 + (b as f64 + v) * self.dy,
+            z0,
+        )
+    }
+}
+
+/// Where a column's ray fates go.
+pub trait Sink {
+    /// Stratum `b` ended with `fate`, having entered through `entry` and ended in `cell`.
+    fn ray(&mut self, b: u32, fate: Fate, entry: (i32, i32), cell: (i32, i32));
+    /// The strata `b0 + i` for the set bits `i` of `mask` all ended with `fate` in `cell`, entered there.
+    #[inline]
+    fn settled(&mut self, b0: u32, mut mask: u32, fate: Fate, cell: (i32, i32)) {
+        while mask != 0 {
+            let i = mask.trailing_zeros();
+            self.ray(b0 + i, fate, cell, cell);
+            mask &= mask - 1;
+        }
+    }
+}
+
+/// Counts by fate (indexed by `fate as usize`), and the rays detected through the centre hole,
+/// split by whether they entered through the centre lens.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Tally {
+    pub fates: [u64; 7],
+    /// Detected through the hole of cell (0, 0).
+    pub centre: u64,
+    /// Of those, entered through a neighbouring lens (cross-talk).
+    pub crosstalk: u64,
+}
+
+impl Sink for Tally {
+    #[inline]
+    fn ray(&mut self, _b: u32, fate: Fate, entry: (i32, i32), cell: (i32, i32)) {
+        self.fates[fate as usize] += 1;
+        if fate == Fate::Detected && cell == (0, 0) {
+            self.centre += 1;
+            if entry != (0, 0) {
+                self.crosstalk += 1;
+            }
+        }
+    }
+    #[inline]
+    fn settled(&mut self, _b0: u32, mask: u32, fate: Fate, cell: (i32, i32)) {
+        let n = mask.count_ones() as u64;
+        self.fates[fate as usize] += n;
+        if fate == Fate::Detected && cell == (0, 0) {
+            self.centre += n;
+        }
+    }
+}
+
+/// The set-up of [`LensSystem::trace_column`] for one launch plane and direction.
+#[derive(Debug, Clone)]
+pub struct ColumnPlan {
+    d: DVec3,
+    z0: f64,
+    /// The `f32` filter's constants; `None` when the rays are never the common case (an exact front,
+    /// upward rays, a launch plane below the front) or the CPU lacks AVX2 + FMA.
+    filter: Option<FilterPlan>,
+}
+
+#[derive(Debug, Clone)]
+struct FilterPlan {
+    inv_den: f64,
+    inv_w: f64,
+    w: f64,
+    frames: Vec<FramePlan>,
+    c: FilterConsts,
+}
+
+/// The filter's scalar constants (broadcast once per column).
+#[derive(Debug, Clone, Copy)]
+struct FilterConsts {
+    t_end: f32,
+    cx: f32,
+    cz: f32,
+    r2: f32,
+    inv_r: f32,
+    er: f32,
+    nf: f32,
+    kap: f32,
+    sh: f32,
+    wc: f32,
+    ws: f32,
+    wd: f32,
+    yh: f32,
+    rh2_out: f32,
+    rh2_in: f32,
+}
+
+/// One cell frame of the ring: the frame, the direction in it (`f32`), and the launch-point
+/// offsets `ez·s + cx`, `ez·c − cz` (`ez = z0 − t_z`) of the local transform.
+#[derive(Debug, Clone, Copy)]
+struct FramePlan {
+    f: Frame,
+    dl: [f32; 3],
+    kx: f64,
+    kz: f64,
+}
+
+fn cpu_has_avx2_fma() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+impl LensSystem {
+    /// The column set-up for rays launched from the plane `Z = z0` along the unit `d`.
+    pub fn column_plan(&self, d: DVec3, z0: f64) -> ColumnPlan {
+        self.column_plan_with_guard(d, z0, FILTER_GUARD)
+    }
+
+    /// [`LensSystem::column_plan`] with the filter margin `guard` (mm); the tests shrink it to show
+    /// the default's safety factor.
+    pub fn column_plan_with_guard(&self, d: DVec3, z0: f64, guard: f64) -> ColumnPlan {
+        let den = 1.0 + self.kappa * z0;
+        let filter = match &self.front {
+            Front::Sphere { centre, radius }
+                if d.z < 0.0 && z0 >= self.z_top && den > 0.0 && cpu_has_avx2_fma() =>
+            {
+                let w = self.cell().pitch();
+                let r_hole = self.r_hole2.sqrt();
+                let g = guard;
+                let frames = (-self.ring..=self.ring)
+                    .map(|k| {
+                        let f = self.frame(k);
+                        let dl = f.to_local_d(d);
+                        let ez = z0 - f.tz;
+                        FramePlan {
+                            f,
+                            dl: [dl.x as f32, dl.y as f32, dl.z as f32],
+                            kx: ez * f.s + centre.x,
+                            kz: ez * f.c - centre.z,
+                        }
+                    })
+                    .collect();
+                let c = FilterConsts {
+                    t_end: ((self.z_bot - z0) / d.z) as f32,
+                    cx: centre.x as f32,
+                    cz: centre.z as f32,
+                    r2: (radius * radius) as f32,
+                    inv_r: (1.0 / radius) as f32,
+                    er: (1.0 / self.eta()) as f32,
+                    nf: (self.eta() / self.aperture().fill_index()) as f32,
+                    kap: self.kappa as f32,
+                    sh: self.aperture().sheet_thickness() as f32,
+                    wc: self.wedge_c as f32,
+                    ws: self.wedge_s as f32,
+                    wd: (self.wedge_d - g) as f32,
+                    yh: (0.5 * w - g) as f32,
+                    rh2_out: ((r_hole + g) * (r_hole + g)) as f32,
+                    rh2_in: ((r_hole - g).max(0.0) * (r_hole - g).max(0.0)) as f32,
+                };
+                Some(FilterPlan {
+                    inv_den: 1.0 / den,
+                    inv_w: 1.0 / w,
+                    w,
+                    frames,
+                    c,
+                })
+            }
+            _ => None,
+        };
+        ColumnPlan { d, z0, filter }
+    }
+
+    /// Trace every stratum of `col` along the plan's direction and report each fate to `sink`:
+    /// exactly the fates of [`LensSystem::trace_fast`] ray by ray (see the module doc), in batches
+    /// of [`LANES`] through the `f32` filter where the CPU allows.
+    pub fn trace_column<S: Sink>(&self, plan: &ColumnPlan, col: &Column, sink: &mut S) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if let Some(fp) = &plan.filter {
+                // SAFETY: `filter` is set only when the running CPU reports AVX2 and FMA.
+                unsafe { self.column_avx2(plan, fp, col, sink) };
+                return;
+            }
+        }
+        self.column_exact(plan, col, 0, sink);
+    }
+
+    /// Strata `b0..m` one by one in `f64`.
+    fn column_exact<S: Sink>(&self, plan: &ColumnPlan, col: &Column, b0: u32, sink: &mut S) {
+        for b in b0..col.m {
+            let o = self.trace_fast(Ray {
+                origin: col.origin(b, plan.z0),
+                dir: plan.d,
+            });
+            sink.ray(b, o.fate, o.entry, o.cell);
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn column_avx2<S: Sink>(&self, plan: &ColumnPlan, fp: &FilterPlan, col: &Column, sink: &mut S) {
+        use x16::{D, V};
+        let c = &fp.c;
+        let ring = self.ring;
+        let z0 = plan.z0;
+        let (k1, k2) = (col.key as u32, (col.key >> 32) as u32);
+        let (x0, dx, y0, dy, av) = (
+            D::splat(col.x0),
+            D::splat(col.dx),
+            D::splat(col.y0),
+            D::splat(col.dy),
+            D::splat(col.a as f64),
+        );
+        let s = V::splat;
+        let (one, zero, two) = (s(1.0), s(0.0), s(2.0));
+        let (wc, ws, wd, yh) = (s(c.wc), s(c.ws), s(c.wd), s(c.yh));
+        let (cx, cz, kap, te) = (s(c.cx), s(c.cz), s(c.kap), s(c.t_end));
+        let (rh2_out, rh2_in) = (s(c.rh2_out), s(c.rh2_in));
+        let inside = |x: V, y: V, z: V| y.abs().le(yh).and(x.abs().fms(wc, z.mul(ws)).le(wd));
+        let mut b = 0u32;
+        while b < col.m {
+            // Lanes past the column's end (a partial last batch) are computed and discarded.
+            let live: u32 = if col.m - b >= LANES {
+                u32::MAX >> (32 - LANES)
+            } else {
+                (1u32 << (col.m - b)) - 1
+            };
+            // Jitter and f64 launch points: the arithmetic of `Column::origin`, lane by lane.
+            let base = col.a * col.m + b;
+            let (ux, uy) = (x16::jitter24(base, k1), x16::jitter24(base, k2));
+            let xs = x0.add(av.add(ux).mul(dx));
+            let ys = y0.add(D::iota(b as f64).add(uy).mul(dy));
+            // The cell of lane 0 (as `cell_index`); lanes launched over another cell fail `inside`.
+            let (xa, ya) = (xs.first(), ys.first());
+            let arc = xa * fp.inv_den * atanc(self.kappa * xa * fp.inv_den);
+            let (k, j) = (round_i32(arc * fp.inv_w), round_i32(ya * fp.inv_w));
+            let (mut sheet, mut det, mut wall) = (0u32, 0u32, 0u32);
+            if k.abs() <= ring && j.abs() <= ring {
+                let f = &fp.frames[(k + ring) as usize];
+                // Cell frame, relative to the sphere centre, then f32 (|o| < 2R).
+                let ex = xs.sub(D::splat(f.f.tx));
+                let ox = ex.fms(D::splat(f.f.c), D::splat(f.kx)).to_f32();
+                let oz = ex.fma(D::splat(f.f.s), D::splat(f.kz)).to_f32();
+                let oy = ys.sub(D::splat(j as f64 * fp.w)).to_f32();
+                let (ddx, ddy, ddz) = (s(f.dl[0]), s(f.dl[1]), s(f.dl[2]));
+                // Segment from the launch plane to the lowest front level inside this cell.
+                let (px, pz) = (ox.add(cx), oz.add(cz));
+                let in0 = inside(px, oy, pz).and(inside(
+                    te.fma(ddx, px),
+                    te.fma(ddy, oy),
+                    te.fma(ddz, pz),
+                ));
+                // Front sphere (|d| = 1): λ = −b − √(b² − c).
+                let bq = ox.fma(ddx, oy.fma(ddy, oz.mul(ddz)));
+                let cq = ox.fma(ox, oy.fma(oy, oz.fms(oz, s(c.r2))));
+                let disc = bq.fms(bq, cq);
+                let t = zero.sub(bq).sub(disc.max(zero).sqrt());
+                let (sx, sy, sz) = (t.fma(ddx, ox), t.fma(ddy, oy), t.fma(ddz, oz));
+                let ir = s(c.inv_r);
+                let (nx, ny, nz) = (sx.mul(ir), sy.mul(ir), sz.mul(ir));
+                let (qx, qy, qz) = (sx.add(cx), sy, sz.add(cz));
+                // Refraction into the silicone.
+                let er = s(c.er);
+                let cosi = zero.sub(ddx.fma(nx, ddy.fma(ny, ddz.mul(nz))));
+                let kk = er.mul(er).fnma(cosi.fnma(cosi, one), one);
+                let gg = er.fms(cosi, kk.max(zero).sqrt());
+                let (ux, uy, uz) = (
+                    er.fma(ddx, gg.mul(nx)),
+                    er.fma(ddy, gg.mul(ny)),
+                    er.fma(ddz, gg.mul(nz)),
+                );
+                // Bent base κ(X² + Z²) + 2Z = 0 from q along u: the near root c/q of the stable
+                // pair, certain when the ray clearly heads down and the far root q/a is beyond it.
+                let down = kap.mul(qx).fma(ux, kap.fma(qz, one).mul(uz));
+                let a2 = kap.mul(ux.fma(ux, uz.mul(uz)));
+                let bb = kap.fma(qx.fma(ux, qz.mul(uz)), uz);
+                let cc = kap.fma(qx.fma(qx, qz.mul(qz)), two.mul(qz));
+                let disc2 = bb.fms(bb, a2.mul(cc));
+                let qq = disc2.max(zero).sqrt().sub(bb);
+                let tb = cc.div(qq);
+                let (bx, by, bz) = (tb.fma(ux, qx), tb.fma(uy, qy), tb.fma(uz, qz));
+                let ok = in0
+                    .and(disc.gt(s(FILTER_DISC)))
+                    .and(t.gt(s(1e-3)))
+                    .and(kk.gt(s(1e-2)))
+                    .and(down.lt(s(-1e-2)))
+                    .and(bb.lt(s(-1e-2)))
+                    .and(disc2.gt(s(1e-4)))
+                    .and(tb.gt(s(1e-2)))
+                    .and(two.mul(a2).mul(tb).lt(qq));
+                let r2 = bx.fma(bx, by.mul(by));
+                sheet = ok.and(r2.ge(rh2_out)).and(inside(bx, by, bz)).mask() & live;
+                let hole = ok.and(r2.le(rh2_in));
+                if hole.mask() & live != 0 {
+                    // Into the fill medium at the base normal ∝ (κX, 0, 1 + κZ), then the detector
+                    // κ(X² + Z² − s²) + 2(Z + s) = 0 (near root). The hole is convex and the ray starts
+                    // inside it: detected iff its detector point is inside (else the wall took it).
+                    let nf = s(c.nf);
+                    let (mx, mz) = (kap.mul(bx), kap.fma(bz, one));
+                    let inv = one.div(mx.fma(mx, mz.mul(mz)).sqrt());
+                    let (mx, mz) = (mx.mul(inv), mz.mul(inv));
+                    let cosh = zero.sub(ux.fma(mx, uz.mul(mz)));
+                    let kh = nf.mul(nf).fnma(cosh.fnma(cosh, one), one);
+                    let gh = nf.fms(cosh, kh.max(zero).sqrt());
+                    let (hx, hy, hz) = (nf.fma(ux, gh.mul(mx)), nf.mul(uy), nf.fma(uz, gh.mul(mz)));
+                    let sh = s(c.sh);
+                    let a3 = kap.mul(hx.fma(hx, hz.mul(hz)));
+                    let b3 = kap.fma(bx.fma(hx, bz.mul(hz)), hz);
+                    let c3 = kap.fma(bx.fma(bx, bz.fms(bz, sh.mul(sh))), two.mul(bz.add(sh)));
+                    let disc3 = b3.fms(b3, a3.mul(c3));
+                    let q3 = disc3.max(zero).sqrt().sub(b3);
+                    let td = c3.div(q3);
+                    let (ex, ey) = (td.fma(hx, bx), td.fma(hy, by));
+                    let re2 = ex.fma(ex, ey.mul(ey));
+                    let h = hole
+                        .and(kh.gt(s(1e-2)))
+                        .and(b3.lt(s(-1e-2)))
+                        .and(disc3.gt(s(1e-4)))
+                        .and(td.gt(zero))
+                        .and(two.mul(a3).mul(td).lt(q3));
+                    det = h.and(re2.le(rh2_in)).mask() & live;
+                    wall = h.and(re2.ge(rh2_out)).mask() & live;
+                }
+            }
+            let cell = (k, j);
+            sink.settled(b, sheet, Fate::AbsorbedSheet, cell);
+            sink.settled(b, det, Fate::Detected, cell);
+            sink.settled(b, wall, Fate::AbsorbedWall, cell);
+            let mut rest = !(sheet | det | wall) & live;
+            while rest != 0 {
+                let i = rest.trailing_zeros();
+                let o = self.trace_fast(Ray {
+                    origin: col.origin(b + i, z0),
+                    dir: plan.d,
+                });
+                sink.ray(b + i, o.fate, o.entry, o.cell);
+                rest &= rest - 1;
+            }
+            b += LANES;
+        }
+    }
+}
+
+/// 16-lane vectors for the AVX2 + FMA filter: every operation is issued on two (f32) or four (f64)
+/// registers back to back, so independent dependency chains overlap (one 8-lane chain alone is
+/// bound by the latency of its square roots and divisions).
+#[cfg(target_arch = "x86_64")]
+mod x16 {
+    use std::arch::x86_64::*;
+
+    /// 16 `f32` lanes; comparisons return all-ones lanes as masks.
+    #[derive(Clone, Copy)]
+    pub(super) struct V([__m256; 2]);
+
+    /// 16 `f64` lanes.
+    #[derive(Clone, Copy)]
+    pub(super) struct D([__m256d; 4]);
+
+    macro_rules! v2 {
+        ($f:ident, $a:expr, $b:expr) => {
+            V([$f($a.0[0], $b.0[0]), $f($a.0[1], $b.0[1])])
+        };
+    }
+    macro_rules! v3 {
+        ($f:ident, $a:expr, $b:expr, $c:expr) => {
+            V([$f($a.0[0], $b.0[0], $c.0[0]), $f($a.0[1], $b.0[1], $c.0[1])])
+        };
+    }
+    macro_rules! d2 {
+        ($f:ident, $a:expr, $b:expr) => {
+            D([
+                $f($a.0[0], $b.0[0]),
+                $f($a.0[1], $b.0[1]),
+                $f($a.0[2], $b.0[2]),
+                $f($a.0[3], $b.0[3]),
+            ])
+        };
+    }
+    macro_rules! d3 {
+        ($f:ident, $a:expr, $b:expr, $c:expr) => {
+            D([
+                $f($a.0[0], $b.0[0], $c.0[0]),
+                $f($a.0[1], $b.0[1], $c.0[1]),
+                $f($a.0[2], $b.0[2], $c.0[2]),
+                $f($a.0[3], $b.0[3], $c.0[3]),
+            ])
+        };
+    }
+
+    impl V {
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn splat(x: f32) -> V {
+            V([_mm256_set1_ps(x); 2])
+        }
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn add(self, o: V) -> V {
+            v2!(_mm256_add_ps, self, o)
+        }
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn sub(self, o: V) -> V {
+            v2!(_mm256_sub_ps, self, o)
+        }
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn mul(self, o: V) -> V {
+            v2!(_mm256_mul_ps, self, o)
+        }
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn div(self, o: V) -> V {
+            v2!(_mm256_div_ps, self, o)
+        }
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn max(self, o: V) -> V {
+            v2!(_mm256_max_ps, self, o)
+        }
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn and(self, o: V) -> V {
+            v2!(_mm256_and_ps, self, o)
+        }
+        /// `self·b + c`.
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn fma(self, b: V, c: V) -> V {
+            v3!(_mm256_fmadd_ps, self, b, c)
+        }
+        /// `self·b − c`.
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn fms(self, b: V, c: V) -> V {
+            v3!(_mm256_fmsub_ps, self, b, c)
+        }
+        /// `c − self·b`.
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn fnma(self, b: V, c: V) -> V {
+            v3!(_mm256_fnmadd_ps, self, b, c)
+        }
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn sqrt(self) -> V {
+            V([_mm256_sqrt_ps(self.0[0]), _mm256_sqrt_ps(self.0[1])])
+        }
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn abs(self) -> V {
+            self.and(V([_mm256_castsi256_ps(_mm256_set1_epi32(0x7fff_ffff)); 2]))
+        }
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn lt(self, o: V) -> V {
+            V([
+                _mm256_cmp_ps::<_CMP_LT_OQ>(self.0[0], o.0[0]),
+                _mm256_cmp_ps::<_CMP_LT_OQ>(self.0[1], o.0[1]),
+            ])
+        }
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn le(self, o: V) -> V {
+            V([
+                _mm256_cmp_ps::<_CMP_LE_OQ>(self.0[0], o.0[0]),
+                _mm256_cmp_ps::<_CMP_LE_OQ>(self.0[1], o.0[1]),
+            ])
+        }
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn gt(self, o: V) -> V {
+            V([
+                _mm256_cmp_ps::<_CMP_GT_OQ>(self.0[0], o.0[0]),
+                _mm256_cmp_ps::<_CMP_GT_OQ>(self.0[1], o.0[1]),
+            ])
+        }
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn ge(self, o: V) -> V {
+            V([
+                _mm256_cmp_ps::<_CMP_GE_OQ>(self.0[0], o.0[0]),
+                _mm256_cmp_ps::<_CMP_GE_OQ>(self.0[1], o.0[1]),
+            ])
+        }
+        /// Bit `i` set iff lane `i` is set (a comparison result).
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn mask(self) -> u32 {
+            (_mm256_movemask_ps(self.0[0]) as u32) | ((_mm256_movemask_ps(self.0[1]) as u32) << 8)
+        }
+    }
+
+    impl D {
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn splat(x: f64) -> D {
+            D([_mm256_set1_pd(x); 4])
+        }
+        /// `(b, b + 1, …, b + 15)`.
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn iota(b: f64) -> D {
+            let l = |i: f64| _mm256_setr_pd(b + i, b + i + 1.0, b + i + 2.0, b + i + 3.0);
+            D([l(0.0), l(4.0), l(8.0), l(12.0)])
+        }
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn add(self, o: D) -> D {
+            d2!(_mm256_add_pd, self, o)
+        }
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn sub(self, o: D) -> D {
+            d2!(_mm256_sub_pd, self, o)
+        }
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn mul(self, o: D) -> D {
+            d2!(_mm256_mul_pd, self, o)
+        }
+        /// `self·b + c` (fused: this feeds only the f32 filter, never an f64 result).
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn fma(self, b: D, c: D) -> D {
+            d3!(_mm256_fmadd_pd, self, b, c)
+        }
+        /// `self·b − c` (fused, as `fma`).
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn fms(self, b: D, c: D) -> D {
+            d3!(_mm256_fmsub_pd, self, b, c)
+        }
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn first(self) -> f64 {
+            _mm256_cvtsd_f64(self.0[0])
+        }
+        /// Rounded to f32, lane order kept.
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn to_f32(self) -> V {
+            let j =
+                |l: __m256d, h: __m256d| _mm256_set_m128(_mm256_cvtpd_ps(h), _mm256_cvtpd_ps(l));
+            V([j(self.0[0], self.0[1]), j(self.0[2], self.0[3])])
+        }
+    }
+
+    /// lowbias32 (`rng::lowbias32`) of 8 lanes.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    fn hash8(x: __m256i) -> __m256i {
+        let x = _mm256_xor_si256(x, _mm256_srli_epi32::<16>(x));
+        let x = _mm256_mullo_epi32(x, _mm256_set1_epi32(0x7feb_352d));
+        let x = _mm256_xor_si256(x, _mm256_srli_epi32::<15>(x));
+        let x = _mm256_mullo_epi32(x, _mm256_set1_epi32(0x846c_a68bu32 as i32));
+        _mm256_xor_si256(x, _mm256_srli_epi32::<16>(x))
+    }
+
+    /// `(lowbias32((base + i) ^ key) >> 8) · 2⁻²⁴` for lanes `i = 0..16`: one coordinate of
+    /// `rng::jitter`, bit for bit.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    pub fn jitter24(base: u32, key: u32) -> D {
+        let k = _mm256_set1_epi32(key as i32);
+        let b = _mm256_set1_epi32(base as i32);
+        let lo = _mm256_add_epi32(b, _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+        let hi = _mm256_add_epi32(b, _mm256_setr_epi32(8, 9, 10, 11, 12, 13, 14, 15));
+        let hl = _mm256_srli_epi32::<8>(hash8(_mm256_xor_si256(lo, k)));
+        let hh = _mm256_srli_epi32::<8>(hash8(_mm256_xor_si256(hi, k)));
+        let scale = _mm256_set1_pd(1.0 / (1u32 << 24) as f64);
+        let cv = |v: __m128i| _mm256_mul_pd(_mm256_cvtepi32_pd(v), scale);
+        D([
+            cv(_mm256_castsi256_si128(hl)),
+            cv(_mm256_extracti128_si256::<1>(hl)),
+            cv(_mm256_castsi256_si128(hh)),
+            cv(_mm256_extracti128_si256::<1>(hh)),
+        ])
+    }
+}
