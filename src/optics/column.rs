@@ -6,14 +6,16 @@
 //! ray the exact tracer does a sphere hit, a refraction, the bent-base root and, in the hole, a second
 //! refraction and the detector root: about 40 `f64` operations with six square roots and three
 //! divisions, on one ray at a time. Here the same chain runs in `f32`, 8 rays per AVX2 instruction
-//! with FMA. Every decision `trace_fast` takes on the way (the segment from the launch plane to the
-//! lowest front level stays inside one cell; the sphere is hit, not grazed; refraction, no total
+//! with FMA. Every decision on the way (the launch point and the sphere hit lie in one cell's prism,
+//! so no other patch was met first; the sphere is hit, not grazed; refraction, no total
 //! reflection; heading down; the near base root; outside or inside the hole; inside the cell; the
 //! detector point inside or outside the hole, which decides detector vs. wall because the hole is
-//! convex) is accepted only when it holds with the margin `guard` (default [`FILTER_GUARD`]), far
-//! above the `f32` error of the chain, so `f64` would take the same branch. Rays within the margin
+//! convex; which cell's base and hole the ray reaches; whether that cell is outside the modelled
+//! ring) is accepted only when it holds with the margin `guard` (default [`FILTER_GUARD`]), far above
+//! the measured `f32` error of the chain, so `f64` would take the same branch. Rays within the margin
 //! of an edge (about 1 % of them) are traced in `f64`. The fates are therefore exactly those of
-//! `trace_fast`, ray for ray (tested with the margin cut tenfold, on rays crowded at the edges).
+//! `trace_fast`, ray for ray (tested at the default margin and at a tenth of it, on rays crowded at
+//! the hole edges and tilted up to 30° across cell walls).
 //!
 //! Written with `std::arch` intrinsics because no maintained crate offers runtime-dispatched
 //! 256-bit `f32` SIMD with FMA on stable Rust (`wide` picks its instruction set at compile time, so a
@@ -26,10 +28,11 @@ use super::atanc;
 use super::rng::jitter;
 use super::trace::{round_i32, Fate, Frame, Front, LensSystem, Ray};
 
-/// Margin (mm) of every positional decision of the `f32` filter (and its square-root analogue for
-/// the squared quantities). The chain has ~60 operations on values below 40 mm with no
-/// ill-conditioned step once grazing rays go to `f64` ([`FILTER_DISC`]); its error is a few 1e-6 mm.
-/// The tests cut the margin to a tenth and still find no disagreement with `f64`.
+/// Margin (mm) of every positional decision of the `f32` filter (and its square analogue for the
+/// squared radii). The chain has ~70 operations on values below 40 mm with no ill-conditioned step
+/// once grazing rays go to `f64` ([`FILTER_DISC`]); the largest error of its base and detector points
+/// measured against `f64` is 2.6e-5 mm (test `column_filter_agrees_with_double_precision_ray_by_ray`,
+/// which asserts it stays below a tenth of this margin).
 pub const FILTER_GUARD: f64 = 1e-3;
 
 /// Smallest `b² − c` (mm²) of the front-sphere quadratic the filter accepts: below it the ray is
@@ -65,16 +68,43 @@ impl Column {
     }
 }
 
+/// The cells of one settled batch, lane by lane: every lane entered through the front patch
+/// `(entry_k, entry_j[i])` and ended in cell `(end_k[i], end_j[i])`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LaneCells {
+    pub entry_k: i32,
+    pub entry_j: [i32; LANES as usize],
+    pub end_k: [i32; LANES as usize],
+    pub end_j: [i32; LANES as usize],
+    /// Bit `i`: lane `i` entered through the centre lens `(0, 0)`.
+    pub entry_centre: u32,
+    /// Bit `i`: lane `i` ended in the centre cell `(0, 0)`.
+    pub end_centre: u32,
+}
+
+/// The filter's `f32` positions of one batch, for measuring its error against `f64` (tests): per
+/// lane, the base point and (where the hole stage ran) the detector point, each as `(x, y)` in the
+/// frame of the cell the base point lies in (hole axis at the origin), as `Outcome::local` has them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Probe {
+    pub base: [[f32; LANES as usize]; 2],
+    pub det: Option<[[f32; LANES as usize]; 2]>,
+}
+
 /// Where a column's ray fates go.
 pub trait Sink {
+    /// Whether [`Sink::probe`] wants the filter's positions (costs stores; off in production).
+    const PROBE: bool = false;
+    /// The `f32` positions of the batch starting at stratum `b0` (called only if `PROBE`).
+    fn probe(&mut self, _b0: u32, _p: &Probe) {}
     /// Stratum `b` ended with `fate`, having entered through `entry` and ended in `cell`.
     fn ray(&mut self, b: u32, fate: Fate, entry: (i32, i32), cell: (i32, i32));
-    /// The strata `b0 + i` for the set bits `i` of `mask` all ended with `fate` in `cell`, entered there.
+    /// The strata `b0 + i` for the set bits `i` of `mask` all ended with `fate`, in the cells `lanes`.
     #[inline]
-    fn settled(&mut self, b0: u32, mut mask: u32, fate: Fate, cell: (i32, i32)) {
+    fn settled(&mut self, b0: u32, mut mask: u32, fate: Fate, lanes: &LaneCells) {
         while mask != 0 {
-            let i = mask.trailing_zeros();
-            self.ray(b0 + i, fate, cell, cell);
+            let i = mask.trailing_zeros() as usize;
+            self.ray(b0 + i as u32, fate, (lanes.entry_k, lanes.entry_j[i]), (lanes.end_k[i], lanes.end_j[i]));
             mask &= mask - 1;
         }
     }
@@ -103,11 +133,12 @@ impl Sink for Tally {
         }
     }
     #[inline]
-    fn settled(&mut self, _b0: u32, mask: u32, fate: Fate, cell: (i32, i32)) {
-        let n = mask.count_ones() as u64;
-        self.fates[fate as usize] += n;
-        if fate == Fate::Detected && cell == (0, 0) {
-            self.centre += n;
+    fn settled(&mut self, _b0: u32, mask: u32, fate: Fate, lanes: &LaneCells) {
+        self.fates[fate as usize] += mask.count_ones() as u64;
+        if fate == Fate::Detected {
+            let centre = mask & lanes.end_centre;
+            self.centre += centre.count_ones() as u64;
+            self.crosstalk += (centre & !lanes.entry_centre).count_ones() as u64;
         }
     }
 }
@@ -134,7 +165,6 @@ struct FilterPlan {
 /// The filter's scalar constants (broadcast once per column).
 #[derive(Debug, Clone, Copy)]
 struct FilterConsts {
-    t_end: f32,
     cx: f32,
     cz: f32,
     r2: f32,
@@ -203,7 +233,6 @@ impl LensSystem {
                     })
                     .collect();
                 let c = FilterConsts {
-                    t_end: ((self.z_bot - z0) / d.z) as f32,
                     cx: centre.x as f32,
                     cz: centre.z as f32,
                     r2: (radius * radius) as f32,
@@ -266,52 +295,52 @@ impl LensSystem {
         let ring = self.ring;
         let z0 = plan.z0;
         let (k1, k2) = (col.key as u32, (col.key >> 32) as u32);
-        let (x0, dx, y0, dy, av) = (
-            D::splat(col.x0),
-            D::splat(col.dx),
-            D::splat(col.y0),
-            D::splat(col.dy),
-            D::splat(col.a as f64),
-        );
+        let (x0, dx, y0, dy, av) = (D::splat(col.x0), D::splat(col.dx), D::splat(col.y0), D::splat(col.dy), D::splat(col.a as f64));
         let s = V::splat;
         let (one, zero, two) = (s(1.0), s(0.0), s(2.0));
         let (wc, ws, wd, yh) = (s(c.wc), s(c.ws), s(c.wd), s(c.yh));
-        let (cx, cz, kap, te) = (s(c.cx), s(c.cz), s(c.kap), s(c.t_end));
+        let (cx, cz, kap) = (s(c.cx), s(c.cz), s(c.kap));
         let (rh2_out, rh2_in) = (s(c.rh2_out), s(c.rh2_in));
+        let (wf, inv_wf, theta) = (s(fp.w as f32), s((1.0 / fp.w) as f32), s((self.kappa * fp.w) as f32));
+        let (ring_f, ring1_f) = (s(ring as f32), s((ring + 1) as f32));
         let inside = |x: V, y: V, z: V| y.abs().le(yh).and(x.abs().fms(wc, z.mul(ws)).le(wd));
+        // Distance-to-axis coordinates of a point p (frame k) in the frame of cell k + dk, rotated
+        // about o by φ = dk·κw: x' = p_x cos φ − p_z sin φ − dk·w·sinc φ (exact, no 1/κ), with the
+        // even series of cos and sinc (|φ| < 0.65 here: truncation < 1e-7 relative).
+        let rot_x = |px: V, pz: V, dk: V| {
+            let phi = dk.mul(theta);
+            let p2 = phi.mul(phi);
+            let cos = one.sub(p2.mul(s(0.5).sub(p2.mul(s(1.0 / 24.0).sub(p2.mul(s(1.0 / 720.0)))))));
+            let sinc = one.sub(p2.mul(s(1.0 / 6.0).sub(p2.mul(s(1.0 / 120.0).sub(p2.mul(s(1.0 / 5040.0)))))));
+            px.mul(cos).sub(pz.mul(phi.mul(sinc))).sub(dk.mul(wf).mul(sinc))
+        };
         let mut b = 0u32;
         while b < col.m {
             // Lanes past the column's end (a partial last batch) are computed and discarded.
-            let live: u32 = if col.m - b >= LANES {
-                u32::MAX >> (32 - LANES)
-            } else {
-                (1u32 << (col.m - b)) - 1
-            };
+            let live: u32 = if col.m - b >= LANES { u32::MAX >> (32 - LANES) } else { (1u32 << (col.m - b)) - 1 };
             // Jitter and f64 launch points: the arithmetic of `Column::origin`, lane by lane.
             let base = col.a * col.m + b;
             let (ux, uy) = (x16::jitter24(base, k1), x16::jitter24(base, k2));
             let xs = x0.add(av.add(ux).mul(dx));
             let ys = y0.add(D::iota(b as f64).add(uy).mul(dy));
-            // The cell of lane 0 (as `cell_index`); lanes launched over another cell fail `inside`.
-            let (xa, ya) = (xs.first(), ys.first());
+            // The cell column k of lane 0 (as `cell_index`), the row j of every lane; lanes launched
+            // over another column fail `inside`.
+            let xa = xs.first();
             let arc = xa * fp.inv_den * atanc(self.kappa * xa * fp.inv_den);
-            let (k, j) = (round_i32(arc * fp.inv_w), round_i32(ya * fp.inv_w));
-            let (mut sheet, mut det, mut wall) = (0u32, 0u32, 0u32);
-            if k.abs() <= ring && j.abs() <= ring {
+            let k = round_i32(arc * fp.inv_w);
+            let mut lanes = LaneCells { entry_k: k, entry_j: [0; 16], end_k: [0; 16], end_j: [0; 16], entry_centre: 0, end_centre: 0 };
+            let (mut sheet, mut det, mut wall, mut missed) = (0u32, 0u32, 0u32, 0u32);
+            if k.abs() <= ring {
                 let f = &fp.frames[(k + ring) as usize];
+                let jd = ys.mul(D::splat(fp.inv_w)).round();
+                let jf = jd.to_f32();
                 // Cell frame, relative to the sphere centre, then f32 (|o| < 2R).
                 let ex = xs.sub(D::splat(f.f.tx));
                 let ox = ex.fms(D::splat(f.f.c), D::splat(f.kx)).to_f32();
                 let oz = ex.fma(D::splat(f.f.s), D::splat(f.kz)).to_f32();
-                let oy = ys.sub(D::splat(j as f64 * fp.w)).to_f32();
+                let oy = ys.sub(jd.mul(D::splat(fp.w))).to_f32();
                 let (ddx, ddy, ddz) = (s(f.dl[0]), s(f.dl[1]), s(f.dl[2]));
-                // Segment from the launch plane to the lowest front level inside this cell.
                 let (px, pz) = (ox.add(cx), oz.add(cz));
-                let in0 = inside(px, oy, pz).and(inside(
-                    te.fma(ddx, px),
-                    te.fma(ddy, oy),
-                    te.fma(ddz, pz),
-                ));
                 // Front sphere (|d| = 1): λ = −b − √(b² − c).
                 let bq = ox.fma(ddx, oy.fma(ddy, oz.mul(ddz)));
                 let cq = ox.fma(ox, oy.fma(oy, oz.fms(oz, s(c.r2))));
@@ -321,16 +350,15 @@ impl LensSystem {
                 let ir = s(c.inv_r);
                 let (nx, ny, nz) = (sx.mul(ir), sy.mul(ir), sz.mul(ir));
                 let (qx, qy, qz) = (sx.add(cx), sy, sz.add(cz));
+                // The launch point and the hit lie in this cell's prism (convex), so the ray met no
+                // other patch before this one: the front inside the prism is this patch alone.
+                let in0 = inside(px, oy, pz).and(inside(qx, qy, qz)).and(jf.abs().le(ring_f));
                 // Refraction into the silicone.
                 let er = s(c.er);
                 let cosi = zero.sub(ddx.fma(nx, ddy.fma(ny, ddz.mul(nz))));
                 let kk = er.mul(er).fnma(cosi.fnma(cosi, one), one);
                 let gg = er.fms(cosi, kk.max(zero).sqrt());
-                let (ux, uy, uz) = (
-                    er.fma(ddx, gg.mul(nx)),
-                    er.fma(ddy, gg.mul(ny)),
-                    er.fma(ddz, gg.mul(nz)),
-                );
+                let (ux, uy, uz) = (er.fma(ddx, gg.mul(nx)), er.fma(ddy, gg.mul(ny)), er.fma(ddz, gg.mul(nz)));
                 // Bent base κ(X² + Z²) + 2Z = 0 from q along u: the near root c/q of the stable
                 // pair, certain when the ray clearly heads down and the far root q/a is beyond it.
                 let down = kap.mul(qx).fma(ux, kap.fma(qz, one).mul(uz));
@@ -341,6 +369,17 @@ impl LensSystem {
                 let qq = disc2.max(zero).sqrt().sub(bb);
                 let tb = cc.div(qq);
                 let (bx, by, bz) = (tb.fma(ux, qx), tb.fma(uy, qy), tb.fma(uz, qz));
+                // The cell the base point lies in: arc of its radial line atan(κX/(1 + κZ))/κ (odd
+                // series, |u| ≤ 0.1: truncation < 1e-9) and row, each at least g from a cell edge.
+                let den = kap.fma(bz, one);
+                let xb = bx.div(den);
+                let u = kap.mul(xb);
+                let u2 = u.mul(u);
+                let arc = xb.mul(one.sub(u2.mul(s(1.0 / 3.0).sub(u2.mul(s(0.2).sub(u2.mul(s(1.0 / 7.0))))))));
+                let dk = arc.mul(inv_wf).round();
+                let dj = by.mul(inv_wf).round();
+                let cell_ok = arc.sub(dk.mul(wf)).abs().le(yh).and(by.sub(dj.mul(wf)).abs().le(yh)).and(u.abs().le(s(0.1)));
+                let (kb, jb) = (dk.add(s(k as f32)), dj.add(jf));
                 let ok = in0
                     .and(disc.gt(s(FILTER_DISC)))
                     .and(t.gt(s(1e-3)))
@@ -349,10 +388,18 @@ impl LensSystem {
                     .and(bb.lt(s(-1e-2)))
                     .and(disc2.gt(s(1e-4)))
                     .and(tb.gt(s(1e-2)))
-                    .and(two.mul(a2).mul(tb).lt(qq));
-                let r2 = bx.fma(bx, by.mul(by));
-                sheet = ok.and(r2.ge(rh2_out)).and(inside(bx, by, bz)).mask() & live;
+                    .and(two.mul(a2).mul(tb).lt(qq))
+                    .and(cell_ok);
+                let beyond = kb.abs().gt(ring1_f).or(jb.abs().gt(ring1_f));
+                missed = ok.and(beyond).mask() & live;
+                let ok = ok.andnot(beyond);
+                // Distance to the axis of that cell's hole.
+                let hx0 = rot_x(bx, bz, dk);
+                let hy0 = by.sub(dj.mul(wf));
+                let r2 = hx0.fma(hx0, hy0.mul(hy0));
+                sheet = ok.and(r2.ge(rh2_out)).mask() & live;
                 let hole = ok.and(r2.le(rh2_in));
+                let mut probe = if S::PROBE { Some(Probe { base: [hx0.to_array(), hy0.to_array()], det: None }) } else { None };
                 if hole.mask() & live != 0 {
                     // Into the fill medium at the base normal ∝ (κX, 0, 1 + κZ), then the detector
                     // κ(X² + Z² − s²) + 2(Z + s) = 0 (near root). The hole is convex and the ray starts
@@ -372,7 +419,8 @@ impl LensSystem {
                     let disc3 = b3.fms(b3, a3.mul(c3));
                     let q3 = disc3.max(zero).sqrt().sub(b3);
                     let td = c3.div(q3);
-                    let (ex, ey) = (td.fma(hx, bx), td.fma(hy, by));
+                    let (ex, ey, ez) = (td.fma(hx, bx), td.fma(hy, by), td.fma(hz, bz));
+                    let (ex, ey) = (rot_x(ex, ez, dk), ey.sub(dj.mul(wf)));
                     let re2 = ex.fma(ex, ey.mul(ey));
                     let h = hole
                         .and(kh.gt(s(1e-2)))
@@ -382,19 +430,28 @@ impl LensSystem {
                         .and(two.mul(a3).mul(td).lt(q3));
                     det = h.and(re2.le(rh2_in)).mask() & live;
                     wall = h.and(re2.ge(rh2_out)).mask() & live;
+                    if let Some(p) = probe.as_mut() {
+                        p.det = Some([ex.to_array(), ey.to_array()]);
+                    }
                 }
+                if let Some(p) = probe {
+                    sink.probe(b, &p);
+                }
+                lanes.entry_j = jf.to_i32();
+                lanes.end_k = kb.to_i32();
+                lanes.end_j = jb.to_i32();
+                let centre_j = jf.abs().lt(s(0.5)).mask();
+                lanes.entry_centre = if k == 0 { centre_j } else { 0 };
+                lanes.end_centre = kb.abs().lt(s(0.5)).and(jb.abs().lt(s(0.5))).mask();
             }
-            let cell = (k, j);
-            sink.settled(b, sheet, Fate::AbsorbedSheet, cell);
-            sink.settled(b, det, Fate::Detected, cell);
-            sink.settled(b, wall, Fate::AbsorbedWall, cell);
-            let mut rest = !(sheet | det | wall) & live;
+            sink.settled(b, sheet, Fate::AbsorbedSheet, &lanes);
+            sink.settled(b, det, Fate::Detected, &lanes);
+            sink.settled(b, wall, Fate::AbsorbedWall, &lanes);
+            sink.settled(b, missed, Fate::Missed, &lanes);
+            let mut rest = !(sheet | det | wall | missed) & live;
             while rest != 0 {
                 let i = rest.trailing_zeros();
-                let o = self.trace_fast(Ray {
-                    origin: col.origin(b + i, z0),
-                    dir: plan.d,
-                });
+                let o = self.trace_fast(Ray { origin: col.origin(b + i, z0), dir: plan.d });
                 sink.ray(b + i, o.fate, o.entry, o.cell);
                 rest &= rest - 1;
             }
@@ -484,6 +541,49 @@ mod x16 {
         #[inline]
         pub fn and(self, o: V) -> V {
             v2!(_mm256_and_ps, self, o)
+        }
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn or(self, o: V) -> V {
+            v2!(_mm256_or_ps, self, o)
+        }
+        /// `self & !o` (masks).
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn andnot(self, o: V) -> V {
+            v2!(_mm256_andnot_ps, o, self)
+        }
+        /// Round to the nearest integer (ties to even).
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn round(self) -> V {
+            const R: i32 = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
+            V([_mm256_round_ps::<R>(self.0[0]), _mm256_round_ps::<R>(self.0[1])])
+        }
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn to_array(self) -> [f32; 16] {
+            let mut out = [0f32; 16];
+            let (lo, hi) = out.split_at_mut(8);
+            // SAFETY: each half holds exactly 8 f32, unaligned stores.
+            unsafe {
+                _mm256_storeu_ps(lo.as_mut_ptr(), self.0[0]);
+                _mm256_storeu_ps(hi.as_mut_ptr(), self.0[1]);
+            }
+            out
+        }
+        /// The lanes (integers) as `i32`.
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn to_i32(self) -> [i32; 16] {
+            let mut out = [0i32; 16];
+            let (lo, hi) = out.split_at_mut(8);
+            // SAFETY: each half holds exactly 8 i32, unaligned stores.
+            unsafe {
+                _mm256_storeu_si256(lo.as_mut_ptr() as *mut __m256i, _mm256_cvtps_epi32(self.0[0]));
+                _mm256_storeu_si256(hi.as_mut_ptr() as *mut __m256i, _mm256_cvtps_epi32(self.0[1]));
+            }
+            out
         }
         /// `self·b + c`.
         #[target_feature(enable = "avx2,fma")]
@@ -592,6 +692,13 @@ mod x16 {
         #[inline]
         pub fn fms(self, b: D, c: D) -> D {
             d3!(_mm256_fmsub_pd, self, b, c)
+        }
+        /// Round to the nearest integer (ties to even).
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn round(self) -> D {
+            const R: i32 = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
+            D([_mm256_round_pd::<R>(self.0[0]), _mm256_round_pd::<R>(self.0[1]), _mm256_round_pd::<R>(self.0[2]), _mm256_round_pd::<R>(self.0[3])])
         }
         #[target_feature(enable = "avx2,fma")]
         #[inline]

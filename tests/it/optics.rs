@@ -9,7 +9,7 @@ use lensmold::geometry::cell::LensCell;
 use lensmold::mechanics::analytic::{r_prime_appendix_b, Analytic};
 use lensmold::mechanics::DeformationModel;
 use lensmold::optics::closed;
-use lensmold::optics::column::{Column, Sink, Tally, FILTER_GUARD};
+use lensmold::optics::column::{Column, LaneCells, Probe, Sink, Tally, FILTER_GUARD};
 use lensmold::optics::focus::{axis_crossing, flat_focus};
 use lensmold::optics::psf::{self, FovOptions, ScanAxis, Scene};
 use lensmold::optics::trace::refract;
@@ -135,13 +135,31 @@ fn fast_path_agrees_with_general_tracer() {
     }
 }
 
-/// Records every ray a column reports.
+/// Records every ray a column reports, and the filter's f32 positions.
 #[derive(Default)]
-struct Record(Vec<(u32, Fate, (i32, i32), (i32, i32))>);
+struct Record(
+    Vec<(u32, Fate, (i32, i32), (i32, i32))>,
+    std::collections::HashMap<u32, ([f32; 2], Option<[f32; 2]>)>,
+    std::collections::HashSet<u32>,
+);
 
 impl Sink for Record {
+    const PROBE: bool = true;
     fn ray(&mut self, b: u32, fate: Fate, entry: (i32, i32), cell: (i32, i32)) {
         self.0.push((b, fate, entry, cell));
+    }
+    fn settled(&mut self, b0: u32, mut mask: u32, fate: Fate, lanes: &LaneCells) {
+        while mask != 0 {
+            let i = mask.trailing_zeros() as usize;
+            self.2.insert(b0 + i as u32);
+            self.ray(b0 + i as u32, fate, (lanes.entry_k, lanes.entry_j[i]), (lanes.end_k[i], lanes.end_j[i]));
+            mask &= mask - 1;
+        }
+    }
+    fn probe(&mut self, b0: u32, p: &Probe) {
+        for i in 0..16 {
+            self.1.insert(b0 + i as u32, ([p.base[0][i], p.base[1][i]], p.det.map(|d| [d[0][i], d[1][i]])));
+        }
     }
 }
 
@@ -158,17 +176,19 @@ fn column_filter_agrees_with_double_precision_ray_by_ray() {
         flat(),
         bent(0.085, FrontModel::FittedSphere),
         bent(-0.085, FrontModel::FittedSphere),
+        bent(-0.3, FrontModel::FittedSphere),
         LensSystem::flat(proto(), ETA, big_holes, 1).unwrap(),
     ];
     let mut rng = lensmold::optics::rng::SplitMix64::new(11, 0);
-    let (mut settled_checked, mut near_edge) = (0u64, 0u64);
+    let (mut settled_checked, mut near_edge, mut crossed) = (0u64, 0u64, 0u64);
+    let mut max_err = 0f64;
     for sys in &systems {
         for guard in [FILTER_GUARD, FILTER_GUARD / 10.0] {
             for _ in 0..500 {
-                let d = psf::plane_wave_dir(
-                    (rng.next_f64() - 0.5) * 0.06,
-                    (rng.next_f64() - 0.5) * 0.04,
-                );
+                // Near-normal incidence (rays focus onto the hole and its edge) or up to ±30° (rays
+                // cross into neighbouring cells and their holes, or leave the modelled ring).
+                let tilt = if rng.next_f64() < 0.5 { 0.06 } else { 1.05 };
+                let d = psf::plane_wave_dir((rng.next_f64() - 0.5) * tilt, (rng.next_f64() - 0.5) * tilt * 0.7);
                 let z0 = sys.z_top() + 0.01;
                 let plan = sys.column_plan_with_guard(d, z0, guard);
                 // Mostly over the centre lens, some over the whole ring.
@@ -188,10 +208,17 @@ fn column_filter_agrees_with_double_precision_ray_by_ray() {
                 rec.0.sort_by_key(|r| r.0);
                 assert_eq!(rec.0.len(), m as usize);
                 for (b, fate, entry, cell) in rec.0 {
-                    let o = sys.trace_fast(Ray {
-                        origin: col.origin(b, z0),
-                        dir: d,
-                    });
+                    let o = sys.trace_fast(Ray { origin: col.origin(b, z0), dir: d });
+                    // The filter's positions against f64 where both describe the same point: the
+                    // base point of sheet rays, the detector point of detected rays it settled.
+                    if let (true, Some((base, det))) = (rec.2.contains(&b), rec.1.get(&b)) {
+                        let err = |p: [f32; 2]| ((p[0] as f64 - o.local.x).powi(2) + (p[1] as f64 - o.local.y).powi(2)).sqrt();
+                        match (o.fate, det) {
+                            (Fate::AbsorbedSheet, _) => max_err = max_err.max(err(*base)),
+                            (Fate::Detected, Some(e)) => max_err = max_err.max(err(*e)),
+                            _ => {}
+                        }
+                    }
                     assert_eq!(
                         (fate, entry, cell),
                         (o.fate, o.entry, o.cell),
@@ -202,6 +229,9 @@ fn column_filter_agrees_with_double_precision_ray_by_ray() {
                     if o.fate == Fate::Detected || o.fate == Fate::AbsorbedWall {
                         near_edge += 1;
                     }
+                    if o.cell != o.entry {
+                        crossed += 1;
+                    }
                 }
                 // The tally sink sees the same totals.
                 let mut t = Tally::default();
@@ -211,9 +241,12 @@ fn column_filter_agrees_with_double_precision_ray_by_ray() {
         }
     }
     assert!(
-        settled_checked > 500_000 && near_edge > 50_000,
-        "{settled_checked} {near_edge}"
+        settled_checked > 500_000 && near_edge > 50_000 && crossed > 50_000,
+        "{settled_checked} {near_edge} {crossed}"
     );
+    // The measured f32 error of the decision positions is far inside the margin.
+    eprintln!("largest f32 position error of the column filter: {max_err:.3e} mm (margin {FILTER_GUARD} mm)");
+    assert!(max_err > 0.0 && max_err < FILTER_GUARD / 10.0, "{max_err}");
 }
 
 proptest! {
