@@ -1,7 +1,8 @@
 //! Optics speed: ray-lens-aperture traces per second (one ray through a front patch, the base, the
 //! aperture sheet or hole and the detector, neighbours included) on the PSF workload, for the flat
-//! lens, the bent lens with its fitted sphere (fast path) and with the exact mapped front (Newton);
-//! and the cost of `FOV_sim` per accuracy target.
+//! lens, the bent lens with its fitted sphere (the SIMD column filter) and with the exact mapped front
+//! (Newton); the same flat workload traced ray by ray in f64 (`trace_fast`, the reference the filter
+//! agrees with ray for ray), and the cost of `FOV_sim` per accuracy target.
 //!
 //! `cargo bench --bench optics` (criterion prints elements/s = rays/s; both cores via rayon).
 
@@ -11,7 +12,8 @@ use lensmold::geometry::cell::LensCell;
 use lensmold::mechanics::analytic::Analytic;
 use lensmold::mechanics::DeformationModel;
 use lensmold::optics::psf::{self, FovOptions, ScanAxis, Scene};
-use lensmold::optics::{Aperture, FrontModel, LensSystem};
+use lensmold::optics::column::{Column, Tally};
+use lensmold::optics::{Aperture, Fate, FrontModel, LensSystem, Ray};
 
 fn systems() -> Vec<(&'static str, LensSystem)> {
     let cell = LensCell::new(7.0, 7.5, 23.0).unwrap();
@@ -37,6 +39,34 @@ fn rays_per_second(c: &mut Criterion) {
             b.iter(|| psf::scan(&sys, Scene::Infinite, ScanAxis::Bending, &coords, n, 1))
         });
     }
+    // The reference: the same strata of the flat lens, one `trace_fast` call per ray.
+    let (_, flat) = systems().remove(0);
+    let z0 = flat.z_top() + 0.01;
+    let d = psf::plane_wave_dir(0.2f64.to_radians(), 0.0);
+    let m = 256u32;
+    g.throughput(Throughput::Elements(m as u64 * m as u64));
+    g.bench_function(BenchmarkId::new("f64-per-ray", "flat"), |b| {
+        b.iter(|| {
+            let mut detected = 0u64;
+            for a in 0..m {
+                let col = Column { key: 9, a, m, x0: -3.5, dx: 7.0 / m as f64, y0: -3.5, dy: 7.0 / m as f64 };
+                for s in 0..m {
+                    detected += (flat.trace_fast(Ray { origin: col.origin(s, z0), dir: d }).fate == Fate::Detected) as u64;
+                }
+            }
+            detected
+        })
+    });
+    g.bench_function(BenchmarkId::new("column-filter", "flat"), |b| {
+        let plan = flat.column_plan(d, z0);
+        b.iter(|| {
+            let mut t = Tally::default();
+            for a in 0..m {
+                flat.trace_column(&plan, &Column { key: 9, a, m, x0: -3.5, dx: 7.0 / m as f64, y0: -3.5, dy: 7.0 / m as f64 }, &mut t);
+            }
+            t.centre
+        })
+    });
     g.finish();
 }
 
