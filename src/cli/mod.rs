@@ -36,6 +36,9 @@ pub enum Command {
     /// Print the default spec (the paper's prototype), a starting point: `lensmold spec > mine.toml`.
     Spec(spec::SpecArgs),
     /// Trace the optics of one lens across sheet curvatures: closed forms, FOV_sim, PSFs, focus.
+    ///
+    /// The optics settings come from the spec's [optics] section; each flag below overrides the key of
+    /// the same name (a flag is checked by the same rule as the key).
     Trace(trace::TraceArgs),
 }
 

@@ -15,7 +15,7 @@ use anyhow::Context;
 use super::{CliError, SpecInput};
 use crate::mechanics::{build_model, DeformationModel, Memoized, ModelConfig, ModelKind};
 use crate::optics::psf::{FovOptions, Scene};
-use crate::optics::sweep::{sweep, SweepConfig, DEFAULT_KAPPA_T};
+use crate::optics::sweep::{sweep, SweepConfig};
 use crate::optics::{Aperture, FrontModel};
 use crate::report::mechanics::MechanicsReport;
 use crate::report::trace::TraceReport;
@@ -40,13 +40,30 @@ pub enum ModelArg {
     FemStrip,
 }
 
+/// A scene distance on the command line: mm from the base, or `infinity`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SceneDistanceArg(pub Option<f64>);
+
+impl std::str::FromStr for SceneDistanceArg {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        if s == "infinity" || s == "inf" {
+            return Ok(Self(None));
+        }
+        s.parse::<f64>().map(|z| Self(Some(z))).map_err(|_| format!("{s:?} is neither a distance in mm nor \"infinity\""))
+    }
+}
+
+/// `lensmold trace`: every optics flag overrides the spec's `[optics]` key of the same name (see
+/// `lensmold spec`); without the flag the spec's value is used, and the spec's defaults are the
+/// built-in ones.
 #[derive(Debug, clap::Args)]
 pub struct TraceArgs {
     #[command(flatten)]
     pub input: SpecInput,
     /// Normalized curvatures κT to evaluate, comma-separated (κT > -0.5)
-    /// [default: -0.085,-0.06,-0.04,-0.02,0,0.0125,…,0.085]
-    #[arg(long = "kappa-t", value_delimiter = ',', allow_negative_numbers = true)]
+    /// [default: optics.kappa_t of the spec; built in: -0.085,-0.06,-0.04,-0.02,0,0.0125,…,0.085]
+    #[arg(long = "kappa-t", value_delimiter = ',', allow_hyphen_values = true)]
     pub kappa_t: Option<Vec<f64>>,
     /// Print the JSON report on stdout instead of the table (the files are written either way).
     #[arg(long)]
@@ -54,21 +71,29 @@ pub struct TraceArgs {
     /// Output folder [default: output/<spec name>/trace]
     #[arg(long, short)]
     pub out: Option<PathBuf>,
-    /// Front surface of the deformed lens.
-    #[arg(long, value_enum, default_value = "exact")]
-    pub front: FrontArg,
+    /// Front surface of the deformed lens [default: optics.front of the spec; built in: exact]
+    #[arg(long, value_enum)]
+    pub front: Option<FrontArg>,
     /// Also trace FOV_sim with the other front surface (shows the fitted sphere's error).
     #[arg(long)]
     pub compare_fronts: bool,
-    /// Target relative accuracy of FOV_sim; the ray count is chosen to meet it and reported.
-    #[arg(long, default_value_t = 1e-3)]
-    pub rel_tol: f64,
-    /// Energy fraction inside FOV_sim.
-    #[arg(long, default_value_t = 0.85)]
-    pub fov_energy: f64,
-    /// Scene distance from the base (mm) [default: infinity]
+    /// Target relative accuracy of FOV_sim; the ray count is chosen to meet it and reported
+    /// [default: optics.rel_tol of the spec; built in: 1e-3]
     #[arg(long)]
-    pub scene_distance: Option<f64>,
+    pub rel_tol: Option<f64>,
+    /// Energy fraction inside FOV_sim [default: optics.fov_energy of the spec; built in: 0.85]
+    #[arg(long)]
+    pub fov_energy: Option<f64>,
+    /// Scene distance from the base in mm, or `infinity`
+    /// [default: optics.scene_distance of the spec; built in: infinity]
+    #[arg(long)]
+    pub scene_distance: Option<SceneDistanceArg>,
+    /// Seed of the jittered ray sampling [default: optics.seed of the spec]
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Ray budget of one FOV_sim; exceeding it is an error [default: optics.max_rays of the spec]
+    #[arg(long)]
+    pub max_rays: Option<u64>,
     /// Instead of the sweep: the convergence study of FOV_sim with ray count at each --kappa-t
     /// (fixed levels against a reference two levels finer); writes convergence.svg/json.
     #[arg(long)]
@@ -78,38 +103,85 @@ pub struct TraceArgs {
     pub model: Option<ModelArg>,
 }
 
+/// The optics settings in force: the spec's `[optics]` with the flags given on the command line
+/// applied over it, each flag checked by the spec's own rule.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Resolved {
+    pub kappa_t: Vec<f64>,
+    pub scene_distance: Option<f64>,
+    pub fov_energy: f64,
+    pub rel_tol: f64,
+    pub front: FrontModel,
+    pub seed: u64,
+    pub max_rays: u64,
+}
+
+impl TraceArgs {
+    /// Apply the flags over `spec`'s `[optics]`; a flag that breaks a rule is an error naming it.
+    pub fn resolve(&self, spec: &crate::spec::Spec) -> anyhow::Result<Resolved> {
+        use crate::spec::optics as rules;
+        use clap::ValueEnum;
+        let o = spec.optics();
+        let flag = |name: &str, v: String, rule: Result<(), String>| rule.map_err(|m| anyhow::anyhow!("--{name} {v}: {m}"));
+        let kappa_t = match &self.kappa_t {
+            Some(list) => {
+                for &kt in list {
+                    flag("kappa-t", kt.to_string(), rules::kappa_t_rule(kt))?;
+                }
+                list.clone()
+            }
+            None => o.kappa_t.clone(),
+        };
+        let scene_distance = match self.scene_distance {
+            Some(SceneDistanceArg(Some(z))) => {
+                flag("scene-distance", z.to_string(), rules::scene_distance_rule(z, spec.array().thickness))?;
+                Some(z)
+            }
+            Some(SceneDistanceArg(None)) => None,
+            None => o.scene_distance,
+        };
+        let fov_energy = self.fov_energy.unwrap_or(o.fov_energy);
+        flag("fov-energy", fov_energy.to_string(), rules::fov_energy_rule(fov_energy))?;
+        let rel_tol = self.rel_tol.unwrap_or(o.rel_tol);
+        flag("rel-tol", rel_tol.to_string(), rules::rel_tol_rule(rel_tol))?;
+        let front = match self.front {
+            Some(f) => f,
+            None => FrontArg::from_str(&o.front, false).map_err(|e| anyhow::anyhow!("optics.front: {e}"))?,
+        };
+        let max_rays = self.max_rays.unwrap_or(o.max_rays);
+        if max_rays == 0 {
+            anyhow::bail!("--max-rays 0: must be a whole number >= 1 (the ray budget of one FOV_sim)");
+        }
+        Ok(Resolved {
+            kappa_t,
+            scene_distance,
+            fov_energy,
+            rel_tol,
+            front: match front {
+                FrontArg::Exact => FrontModel::Exact,
+                FrontArg::FittedSphere => FrontModel::FittedSphere,
+            },
+            seed: self.seed.unwrap_or(o.seed),
+            max_rays,
+        })
+    }
+}
+
 pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
     let spec = args.input.load()?;
     let dir = args.out.clone().unwrap_or_else(|| Path::new("output").join(spec.name()).join("trace"));
-    if !(args.rel_tol > 0.0 && args.rel_tol < 1.0) {
-        return Err(anyhow::anyhow!("--rel-tol {} must be in (0, 1)", args.rel_tol).into());
-    }
-    if !(args.fov_energy > 0.0 && args.fov_energy < 1.0) {
-        return Err(anyhow::anyhow!("--fov-energy {} must be in (0, 1)", args.fov_energy).into());
-    }
-    if let Some(z) = args.scene_distance {
-        if !(z.is_finite() && z > 0.0) {
-            return Err(anyhow::anyhow!("--scene-distance {z} must be a finite distance > 0 mm").into());
-        }
-    }
-    let kappa_t = args.kappa_t.clone().unwrap_or_else(|| DEFAULT_KAPPA_T.to_vec());
-    for &kt in &kappa_t {
-        crate::optics::check_kappa_t(kt).with_context(|| format!("--kappa-t {kt}"))?;
-    }
+    let o = args.resolve(&spec)?;
     let ap = spec.aperture();
     let aperture = Aperture::new(ap.sheet_thickness, ap.hole_diameter, ap.fill_index).context("aperture")?;
-    let front = match args.front {
-        FrontArg::Exact => FrontModel::Exact,
-        FrontArg::FittedSphere => FrontModel::FittedSphere,
-    };
-    let scene = args.scene_distance.map_or(Scene::Infinite, Scene::Finite);
+    let front = o.front;
+    let scene = o.scene_distance.map_or(Scene::Infinite, Scene::Finite);
     let cfg = SweepConfig {
         cell: spec.cell(),
         eta: spec.material().refractive_index,
         aperture,
-        kappa_t,
+        kappa_t: o.kappa_t.clone(),
         front,
-        fov: FovOptions { energy: args.fov_energy, rel_tol: args.rel_tol, scene, ..FovOptions::default() },
+        fov: FovOptions { energy: o.fov_energy, rel_tol: o.rel_tol, scene, seed: o.seed, max_rays: o.max_rays, ..FovOptions::default() },
         compare_fronts: args.compare_fronts,
     };
     let (spec_kind, mcfg) = ModelConfig::from_spec(&spec).context("mechanics model")?;
@@ -130,7 +202,7 @@ pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
     }
     let result = sweep(&cfg, &model).context("tracing")?;
     let mech = MechanicsReport::new(&cfg.cell, kind, &mcfg, &model, &cfg.kappa_t).context("mechanics report")?;
-    let report = TraceReport::new(spec.name(), front, args.scene_distance, args.fov_energy, args.rel_tol, &result);
+    let report = TraceReport::new(spec.name(), front, o.scene_distance, o.fov_energy, o.rel_tol, &result);
     if !quiet {
         let rays: u64 = report.curves.iter().map(|c| c.fov_sim_rays).sum();
         eprintln!("traced {rays} rays in {:.1} s", t0.elapsed().as_secs_f64());

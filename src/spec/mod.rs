@@ -4,8 +4,10 @@
 //! value, the constraint and the fix ([`SpecError::Invalid`]). A `Spec` that exists is buildable:
 //! downstream code never re-checks these invariants.
 
+pub mod optics;
 mod read;
 
+pub use optics::OpticsSpec;
 pub use read::Problem;
 use read::{fmt_num, Reader, SectionKeys};
 use serde::Serialize;
@@ -113,6 +115,7 @@ pub struct Spec {
     mold: MoldSpec,
     mesh: MeshSpec,
     mechanics: MechanicsSpec,
+    optics: OpticsSpec,
 }
 
 const SECTIONS: &[SectionKeys] = &[
@@ -126,6 +129,7 @@ const SECTIONS: &[SectionKeys] = &[
     SectionKeys { name: "mold", keys: &["tolerance", "wall", "floor", "pour_margin", "corner_radius"] },
     SectionKeys { name: "mesh", keys: &["max_deviation"] },
     SectionKeys { name: "mechanics", keys: &["model", "accuracy", "strip_lenses"] },
+    SectionKeys { name: "optics", keys: &["kappa_t", "scene_distance", "fov_energy", "rel_tol", "front", "seed", "max_rays"] },
 ];
 
 fn positive(r: &mut Reader, section: &str, key: &str, v: f64, what: &str) {
@@ -283,6 +287,7 @@ impl Spec {
         let lenses_ok = lenses.is_finite() && lenses == lenses.trunc() && lenses >= 1.0 && lenses <= MAX_STRIP_LENSES as f64;
         r.check(c, "strip_lenses", lenses, lenses_ok, format!("must be a whole number of lenses in [1, {MAX_STRIP_LENSES}] (default array.cols)"));
         let mechanics = MechanicsSpec { strip_lenses: if lenses_ok { lenses as u32 } else { 1 }, ..mechanics };
+        let optics = optics::read(&mut r, array.thickness);
 
         if r.problems.is_empty() {
             let cell = LensCell::new(array.pitch, array.lens_radius, array.thickness)
@@ -300,7 +305,7 @@ impl Spec {
         }
 
         if r.problems.is_empty() {
-            Ok(Self { name, array, material, aperture, mold, mesh, mechanics })
+            Ok(Self { name, array, material, aperture, mold, mesh, mechanics, optics })
         } else {
             Err(SpecError::Invalid(r.problems))
         }
@@ -326,6 +331,9 @@ impl Spec {
     }
     pub fn mechanics(&self) -> &MechanicsSpec {
         &self.mechanics
+    }
+    pub fn optics(&self) -> &OpticsSpec {
+        &self.optics
     }
     /// The cured lens cell (the part's dimensions, after shrinkage).
     pub fn cell(&self) -> LensCell {
@@ -353,6 +361,8 @@ mod tests {
         assert_eq!((s.aperture().sheet_thickness, s.aperture().hole_diameter), (2.0, 0.5));
         assert_eq!(s.mold().tolerance, 0.05);
         assert_eq!(s.mesh().max_deviation, 0.005);
+        // The template shows every [optics] key at the built-in default.
+        assert_eq!(s.optics(), &OpticsSpec::default());
     }
 
     #[test]
@@ -361,5 +371,7 @@ mod tests {
         assert_eq!(s.material().refractive_index, 1.41);
         assert_eq!(s.aperture().fill_index, 1.0);
         assert_eq!(s.mesh().max_deviation, s.mold().tolerance / 10.0);
+        assert_eq!(s.optics(), &OpticsSpec::default());
+        assert_eq!(s.optics().kappa_t, crate::optics::sweep::DEFAULT_KAPPA_T.to_vec());
     }
 }

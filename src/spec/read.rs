@@ -182,6 +182,55 @@ impl<'a> Reader<'a> {
         }
     }
 
+    /// A list of numbers (integers accepted); `default` if absent. A value that is not an array, or an
+    /// element that is not a number, records a problem (the element by index) and yields `None`.
+    pub fn f64_list_or(&mut self, section: &str, key: &str, default: &[f64], hint: &str) -> Option<Vec<f64>> {
+        let dotted = Self::dotted(section, key);
+        match self.raw(section, key) {
+            None => Some(default.to_vec()),
+            Some(Value::Array(items)) => {
+                let mut out = Vec::with_capacity(items.len());
+                for (i, v) in items.iter().enumerate() {
+                    match v {
+                        Value::Float(f) => out.push(*f),
+                        Value::Integer(n) => out.push(*n as f64),
+                        other => {
+                            self.problem(&format!("{dotted}[{i}]"), Some(fmt_value(other)), "must be a number");
+                            return None;
+                        }
+                    }
+                }
+                Some(out)
+            }
+            Some(other) => {
+                self.problem(&dotted, Some(fmt_value(other)), format!("must be a list of numbers in brackets ({hint})"));
+                None
+            }
+        }
+    }
+
+    /// A whole number `>= min`; `default` if absent, `None` (with a problem) if mistyped or too small.
+    pub fn u64_or(&mut self, section: &str, key: &str, default: u64, min: u64, hint: &str) -> Option<u64> {
+        let dotted = Self::dotted(section, key);
+        match self.raw(section, key) {
+            None => Some(default),
+            Some(Value::Integer(i)) if *i >= 0 && *i as u64 >= min => Some(*i as u64),
+            Some(other) => {
+                self.problem(&dotted, Some(fmt_value(other)), format!("must be a whole number >= {min} ({hint})"));
+                None
+            }
+        }
+    }
+
+    /// The raw value of a key, for keys that accept more than one type (a number or a keyword).
+    pub fn value(&self, section: &str, key: &str) -> Option<&'a Value> {
+        self.raw(section, key)
+    }
+
+    pub fn fmt_value(v: &Value) -> String {
+        fmt_value(v)
+    }
+
     pub fn string_or(&mut self, section: &str, key: &str, default: &str) -> String {
         match self.raw(section, key) {
             None => default.to_string(),

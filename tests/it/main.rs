@@ -14,6 +14,7 @@ mod gltf;
 mod interop;
 mod mechanics;
 mod optics;
+mod optics_cli;
 mod optics_optiland;
 mod outputs;
 mod spec;

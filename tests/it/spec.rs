@@ -189,3 +189,69 @@ fn corner_relief_must_fit() {
     let ps = problems("[array]\nrows = 3\ncols = 3\npitch = 1\nlens_radius = 1\nthickness = 3\n");
     assert!(ps.iter().any(|p| p.starts_with("mold.corner_radius = 3.0") && p.contains("2 x array.pitch")), "{ps:#?}");
 }
+
+#[test]
+fn optics_kappa_t_must_be_a_list_of_numbers() {
+    assert_problem("optics:kappa_t = 0.05", "optics.kappa_t = 0.05", "list of numbers");
+    assert_problem("optics:kappa_t = [0, \"flat\"]", "optics.kappa_t[1] = \"flat\"", "must be a number");
+}
+
+#[test]
+fn optics_kappa_t_must_not_be_empty() {
+    assert_problem("optics:kappa_t = []", "optics.kappa_t = []", "at least one curvature");
+}
+
+#[test]
+fn optics_kappa_t_beyond_the_fold() {
+    assert_problem("optics:kappa_t = [0, -0.5]", "optics.kappa_t[1] = -0.5", "> -0.5");
+    assert_problem("optics:kappa_t = [nan]", "optics.kappa_t[0] = NaN", "finite");
+}
+
+#[test]
+fn optics_scene_distance_above_the_lenses() {
+    // 2 x array.thickness = 46 mm is the bound; 40 is inside it, 0 and negative are not distances.
+    assert_problem("optics:scene_distance = 40", "optics.scene_distance = 40.0", "greater than 46.0");
+    assert_problem("optics:scene_distance = -5", "optics.scene_distance = -5.0", "\"infinity\"");
+    let s = Spec::from_toml(&with("optics:scene_distance = 200")).unwrap();
+    assert_eq!(s.optics().scene_distance, Some(200.0));
+    let s = Spec::from_toml(&with("optics:scene_distance = \"infinity\"")).unwrap();
+    assert_eq!(s.optics().scene_distance, None);
+}
+
+#[test]
+fn optics_scene_distance_word_is_infinity() {
+    assert_problem("optics:scene_distance = \"far\"", "optics.scene_distance = \"far\"", "only word accepted is \"infinity\"");
+}
+
+#[test]
+fn optics_fov_energy_range() {
+    assert_problem("optics:fov_energy = 1.2", "optics.fov_energy = 1.2", "must be in (0, 1)");
+    assert_problem("optics:fov_energy = 0", "optics.fov_energy = 0.0", "fix: use 0.85");
+}
+
+#[test]
+fn optics_rel_tol_range() {
+    assert_problem("optics:rel_tol = 0", "optics.rel_tol = 0.0", "must be in (0, 1)");
+    assert_problem("optics:rel_tol = 1", "optics.rel_tol = 1.0", "fix: use 1e-3");
+}
+
+#[test]
+fn optics_front_names() {
+    assert_problem("optics:front = \"sphere\"", "optics.front = \"sphere\"", "\"exact\"");
+}
+
+#[test]
+fn optics_seed_is_a_whole_number() {
+    assert_problem("optics:seed = -1", "optics.seed = -1", "whole number >= 0");
+    assert_problem("optics:seed = 1.5", "optics.seed = 1.5", "whole number");
+}
+
+#[test]
+fn optics_max_rays_is_positive() {
+    assert_problem("optics:max_rays = 0", "optics.max_rays = 0", "whole number >= 1");
+}
+
+#[test]
+fn optics_unknown_key_suggests() {
+    assert_problem("optics:rel_tolerance = 1e-3", "optics.rel_tolerance", "did you mean `optics.rel_tol`");
+}
