@@ -19,6 +19,7 @@ pub mod closed;
 pub mod focus;
 pub mod psf;
 pub mod rng;
+pub mod stops;
 pub mod sweep;
 pub mod trace;
 
