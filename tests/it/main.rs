@@ -15,6 +15,7 @@ mod interop;
 mod mechanics;
 mod optics;
 mod optics_cli;
+mod optics_fov;
 mod optics_optiland;
 mod outputs;
 mod spec;
