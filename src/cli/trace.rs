@@ -40,6 +40,13 @@ pub enum ModelArg {
     FemStrip,
 }
 
+/// A study run instead of the sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum StudyArg {
+    /// Why FOV_sim differs from FOV_des: scene distance, the two-stop model, aperture scan.
+    FovGap,
+}
+
 /// A scene distance on the command line: mm from the base, or `infinity`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SceneDistanceArg(pub Option<f64>);
@@ -101,6 +108,13 @@ pub struct TraceArgs {
     /// Deformation model [default: the spec's mechanics.model, fem-cell]
     #[arg(long, value_enum)]
     pub model: Option<ModelArg>,
+    /// Instead of the sweep, a study. `fov-gap`: FOV_sim against FOV_des by scene distance, the
+    /// two-stop model at infinity and an aperture scan; writes fov-gap.json and
+    /// fov-gap-{scene,model,aperture}.svg (+ .json). It traces --kappa-t (default 0,0.05,0.085) with
+    /// --rel-tol (default 3e-3) and --front (default fitted-sphere) — its own defaults, not the spec's
+    /// [optics] ones, to run in about two minutes; --scene-distance is ignored (it scans distances).
+    #[arg(long, value_enum)]
+    pub study: Option<StudyArg>,
 }
 
 /// The optics settings in force: the spec's `[optics]` with the flags given on the command line
@@ -195,6 +209,9 @@ pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
     let model = Memoized::new(build_model(kind, &mcfg).context("mechanics model")?);
     if args.convergence {
         return convergence(&cfg, &model, &dir, quiet);
+    }
+    if let Some(StudyArg::FovGap) = args.study {
+        return fov_gap(args, &spec, &o, aperture, &model, &dir, quiet);
     }
     let t0 = Instant::now();
     if !quiet {
@@ -349,4 +366,118 @@ fn convergence(cfg: &SweepConfig, model: &dyn DeformationModel, dir: &Path, quie
         .with_context(|| format!("writing {}", dir.display()))?;
     let _ = std::io::stdout().lock().write_all(text.as_bytes());
     Ok(())
+}
+
+/// `--study fov-gap`: run [`crate::optics::gap::study`], write `fov-gap.json` and its plots, print the
+/// findings.
+fn fov_gap(args: &TraceArgs, spec: &crate::spec::Spec, o: &Resolved, aperture: Aperture, model: &dyn DeformationModel, dir: &Path, quiet: bool) -> Result<(), CliError> {
+    use crate::optics::gap::{study, GapConfig, STUDY_FRONT, STUDY_KAPPA_T, STUDY_REL_TOL};
+    use crate::report::gap::GapReport;
+    let rel_tol = args.rel_tol.unwrap_or(STUDY_REL_TOL);
+    let front = if args.front.is_some() { o.front } else { STUDY_FRONT };
+    let fov = FovOptions { energy: o.fov_energy, rel_tol, seed: o.seed, max_rays: o.max_rays, ..FovOptions::default() };
+    let mut cfg = GapConfig::new(spec.cell(), spec.material().refractive_index, aperture, front, fov);
+    cfg.traced_kappa_t = args.kappa_t.clone().unwrap_or_else(|| STUDY_KAPPA_T.to_vec());
+    let t0 = Instant::now();
+    let result = study(&cfg, model, |stage| {
+        if !quiet {
+            eprintln!("[{:>5.1} s] {stage}", t0.elapsed().as_secs_f64());
+        }
+    })
+    .context("fov-gap study")?;
+    let front_label = crate::report::trace::front_name(front);
+    let report = GapReport::new(spec.name(), front_label, rel_tol, o.fov_energy, cfg.model_samples, cfg.model_tol, &cfg.model_kappa_t, &result);
+    let mut files: Vec<(&str, Vec<u8>)> = vec![("fov-gap.json", serde_json::to_vec_pretty(&report).context("serializing fov-gap.json")?)];
+    for (svg_name, json_name, plot) in [
+        ("fov-gap-scene.svg", "fov-gap-scene.json", report.scene_plot()),
+        ("fov-gap-model.svg", "fov-gap-model.json", report.model_plot()),
+        ("fov-gap-aperture.svg", "fov-gap-aperture.json", report.aperture_plot()),
+    ] {
+        let (mut svg, mut data) = (Vec::new(), Vec::new());
+        plot.write_svg(&mut svg).context("rendering plot")?;
+        plot.write_json(&mut data).context("rendering plot data")?;
+        files.push((svg_name, svg));
+        files.push((json_name, data));
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("creating output folder {}", dir.display()))?;
+    super::atomic::write_files(dir, &files).with_context(|| format!("writing {}", dir.display()))?;
+    if !quiet {
+        eprintln!("study done in {:.1} s", t0.elapsed().as_secs_f64());
+    }
+    let _ = std::io::stdout().lock().write_all(gap_table(&report, dir).as_bytes());
+    Ok(())
+}
+
+/// The study's findings as text.
+fn gap_table(r: &crate::report::gap::GapReport, dir: &Path) -> String {
+    let z = |d: Option<f64>| d.map_or("∞".to_string(), |z| format!("{z:.0} mm"));
+    let mut s = format!(
+        "lensmold trace --study fov-gap: {} (model {}, {} front, FOV_sim at {:.0} % energy to {:.0e})\n",
+        r.spec_name,
+        r.model,
+        r.front,
+        100.0 * r.fov_energy,
+        r.rel_tol
+    );
+    s.push_str("1. scene distance — z* where the (isoplanatic) model FOV from o equals FOV_des:\n  ");
+    s.push_str(&r.z_star.iter().map(|p| format!("κT {}: {}", p.kappa_t, p.z_mm.map_or("none".into(), |v| format!("{v:.0} mm")))).collect::<Vec<_>>().join(", "));
+    s.push_str("\n      κT         z   FOV_sim     model   FOV_des  (angles from o; flat at finite z is 0 by eq 1)\n");
+    for t in &r.traced {
+        s.push_str(&format!("  {:>6.4}  {:>8}  {:>7.3}°  {:>7.3}°  {:>7.3}°\n", t.kappa_t, z(t.distance_mm), t.fov_sim_deg, t.isoplanatic_deg, t.fov_des_deg));
+    }
+    s.push_str("2. at infinity (deg): P_d, S_d = detector defocus and hole widths; FOV_max of the lens as built and of the eq-14 lens\n");
+    s.push_str("      κT  FOV_des  FOV_max/2  eq14/2     P_d     S_d    slit  paraxial  isoplan.\n");
+    for d in &r.decomposition {
+        s.push_str(&format!(
+            "  {:>6.4}  {:>7.3}  {:>9.3}  {:>6.3}  {:>6.3}  {:>6.3}  {:>6.3}  {:>8.3}  {:>8.3}\n",
+            d.kappa_t,
+            d.fov_des_deg,
+            0.5 * d.fov_max_deg,
+            0.5 * d.fov_max_eq14_deg,
+            d.widths.pupil_detector,
+            d.widths.stop_detector,
+            d.slit_deg,
+            d.paraxial_deg,
+            d.isoplanatic_deg
+        ));
+    }
+    let best = |f: fn(&crate::report::gap::ApertureRow) -> f64| {
+        r.apertures.iter().filter(|a| f(a).is_finite()).min_by(|a, b| f(a).total_cmp(&f(b)))
+    };
+    s.push_str("3. aperture scan (model; RMS over κT > 0 of the deviation from FOV_des):\n");
+    if let Some(b) = best(|a| a.rms_increment_inf_deg) {
+        s.push_str(&format!("  FOV(κT) − FOV(0) at infinity: best hole {} mm, sheet {} mm, RMS {:.3}°", b.hole_mm, b.sheet_mm, b.rms_increment_inf_deg));
+    }
+    if let Some(p) = r.apertures.iter().find(|a| a.hole_mm == 0.5 && a.sheet_mm == 2.0) {
+        s.push_str(&format!(" (prototype 0.5 / 2 mm: {:.3}°)\n", p.rms_increment_inf_deg));
+    } else {
+        s.push('\n');
+    }
+    if let Some(b) = best(|a| a.rms_zstar_deg.unwrap_or(f64::NAN)) {
+        s.push_str(&format!(
+            "  FOV(κT) at z = {}: best hole {} mm, sheet {} mm, RMS {:.3}°\n",
+            z(r.z_design_mm),
+            b.hole_mm,
+            b.sheet_mm,
+            b.rms_zstar_deg.unwrap_or(f64::NAN)
+        ));
+    }
+    if r.best_traced.len() == 2 {
+        let (a, b) = (&r.best_traced[0], &r.best_traced[1]);
+        s.push_str(&format!(
+            "  traced, best at infinity: FOV_sim {:.3}° → {:.3}° (κT {} → {}), increase {:.3}° vs FOV_des {:.3}° (model {:.3}°)\n",
+            a.fov_sim_deg,
+            b.fov_sim_deg,
+            a.kappa_t,
+            b.kappa_t,
+            b.fov_sim_deg - a.fov_sim_deg,
+            b.fov_des_deg,
+            b.isoplanatic_deg - a.isoplanatic_deg
+        ));
+    }
+    s.push_str(&format!(
+        "wrote {}/{{fov-gap.json, fov-gap-scene.svg, fov-gap-model.svg, fov-gap-aperture.svg}} (+ .json data of each plot)\n",
+        dir.display()
+    ));
+    s
 }

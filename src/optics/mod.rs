@@ -17,6 +17,7 @@
 
 pub mod closed;
 pub mod focus;
+pub mod gap;
 pub mod psf;
 pub mod rng;
 pub mod stops;

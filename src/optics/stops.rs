@@ -325,7 +325,8 @@ impl StopModel {
 
     /// The PSF at `coords`.
     pub fn psf(&self, scene: Scene, coords: &[f64], tol: f64) -> Vec<f64> {
-        coords.iter().map(|&c| self.power(scene, c, tol)).collect()
+        use rayon::prelude::*;
+        coords.par_iter().map(|&c| self.power(scene, c, tol)).collect()
     }
 
     /// Half-width of the PSF's support (scene coordinates): beyond it some stop's disk has left the

@@ -1,7 +1,9 @@
 //! Reports: serializable summaries and SVG plots. Writers take `impl Write`; only the CLI opens files.
 //!
 //! [`plot`] is the shared SVG line-plot writer (every plot ships with its JSON source data);
-//! [`trace`] is the `lensmold trace` report, [`mechanics`] its deformation part.
+//! [`trace`] is the `lensmold trace` report, [`mechanics`] its deformation part, [`gap`] the
+//! `--study fov-gap` report.
+pub mod gap;
 pub mod mechanics;
 pub mod plot;
 pub mod trace;

@@ -149,3 +149,46 @@ fn finite_scene_converges_to_infinity_at_the_model_rate() {
         assert!((et - em).abs() < 2.0 * WIDTH_TOL * m_inf, "z {z}: e traced {et} vs model {em}");
     }
 }
+
+#[test]
+fn fov_gap_study_finds_where_fov_sim_meets_fov_des() {
+    // A reduced study (three model κT, one aperture, two traced points): the model's z* — the scene
+    // distance at which its FOV from o equals FOV_des = wκ — is where the tracer's FOV_sim meets
+    // FOV_des too (within 5 %), while at infinity FOV_sim is more than twice FOV_des. The report and
+    // its plots render from it.
+    use lensmold::optics::gap::{study, GapConfig};
+    use lensmold::report::gap::GapReport;
+    let cell = LensCell::new(7.0, 7.5, 23.0).unwrap();
+    let ap = Aperture::new(2.0, 0.5, 1.0).unwrap();
+    let fov = psf::FovOptions { rel_tol: 3e-2, ..Default::default() };
+    let mut cfg = GapConfig::new(cell, ETA, ap, FrontModel::FittedSphere, fov);
+    cfg.traced_kappa_t = vec![0.085];
+    cfg.traced_distances = vec![];
+    cfg.model_kappa_t = vec![0.0, 0.0425, 0.085];
+    cfg.model_distances = vec![];
+    cfg.holes = vec![0.5];
+    cfg.sheets = vec![2.0];
+    cfg.trace_best = false;
+    let s = study(&cfg, &Analytic, |_| {}).unwrap();
+    let z = s.z_design.expect("z* exists for the prototype");
+    assert!(z > 50.0 && z < 500.0, "{z}");
+    let des: f64 = 7.0 * 0.085 / 23.0;
+    let at = |d: Option<f64>| s.traced.iter().find(|p| p.distance == d).unwrap();
+    let (near, inf) = (at(Some(z)), at(None));
+    eprintln!("z* {z} mm: FOV_sim {:.4}° (model {:.4}°), at infinity {:.4}°, FOV_des {:.4}°", near.fov_sim.to_degrees(), near.isoplanatic.to_degrees(), inf.fov_sim.to_degrees(), des.to_degrees());
+    assert!((near.fov_sim / des - 1.0).abs() < 0.05);
+    assert!(inf.fov_sim > 2.0 * des);
+    // The isoplanatic model follows the tracer within 5 % at both distances.
+    for p in [near, inf] {
+        assert!((p.isoplanatic / p.fov_sim - 1.0).abs() < 0.05, "{p:?}");
+    }
+    let r = GapReport::new("t", "fitted-sphere", 3e-2, 0.85, cfg.model_samples, cfg.model_tol, &cfg.model_kappa_t, &s);
+    for plot in [r.scene_plot(), r.model_plot(), r.aperture_plot()] {
+        let mut svg = Vec::new();
+        plot.write_svg(&mut svg).unwrap();
+        assert!(String::from_utf8(svg).unwrap().starts_with("<svg"));
+    }
+    let v: serde_json::Value = serde_json::from_slice(&serde_json::to_vec(&r).unwrap()).unwrap();
+    assert_eq!(v["z_design_mm"], z);
+    assert_eq!(v["apertures"].as_array().unwrap().len(), 1);
+}
