@@ -446,8 +446,12 @@ impl CSet {
         s.push(b.0, b.1);
         s
     }
+    /// Add `[lo, hi] ∩ [−1, 1]` if not empty. Four slots suffice: the integrand intersects the full
+    /// set with one interval, then sets of at most two, and `n` disjoint intervals ∩ `m` make at most
+    /// `n + m − 1`.
     fn push(&mut self, lo: f64, hi: f64) {
         let (lo, hi) = (lo.max(-1.0), hi.min(1.0));
+        debug_assert!(!(lo < hi && self.n >= 4), "CSet overflow");
         if lo < hi && self.n < 4 {
             self.iv[self.n] = (lo, hi);
             self.n += 1;
