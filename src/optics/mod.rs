@@ -18,8 +18,10 @@
 pub mod closed;
 pub mod column;
 pub mod focus;
+pub mod gap;
 pub mod psf;
 pub mod rng;
+pub mod stops;
 pub mod sweep;
 pub mod trace;
 

@@ -14,6 +14,8 @@ mod gltf;
 mod interop;
 mod mechanics;
 mod optics;
+mod optics_cli;
+mod optics_fov;
 mod optics_optiland;
 mod outputs;
 mod spec;
