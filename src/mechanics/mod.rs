@@ -34,6 +34,10 @@ pub trait PlaneMap: Send + Sync + std::fmt::Debug {
     fn map(&self, p: DVec2) -> DVec2;
     /// Deformation gradient `F = ∂map/∂p` at `p` (columns are the images of `e_x` and `e_z`).
     fn gradient(&self, p: DVec2) -> DMat2;
+    /// Both at once (a Newton step needs both; an FEM field locates its element once).
+    fn map_with_gradient(&self, p: DVec2) -> (DVec2, DMat2) {
+        (self.map(p), self.gradient(p))
+    }
 }
 
 /// The state of one lens after bending to base curvature `κ`.

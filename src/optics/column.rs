@@ -17,6 +17,9 @@
 //! `trace_fast`, ray for ray (tested at the default margin and at a tenth of it, on rays crowded at
 //! the hole edges and tilted up to 30° across cell walls).
 //!
+//! The kernel is built twice, for the bent lens and for the flat one (plane base and detector, the κ
+//! terms dropped), from the same source (`const BENT`).
+//!
 //! Written with `std::arch` intrinsics because no maintained crate offers runtime-dispatched
 //! 256-bit `f32` SIMD with FMA on stable Rust (`wide` picks its instruction set at compile time, so a
 //! portable build would run it 4 wide without FMA, 3× slower here). On CPUs without AVX2 + FMA the
@@ -32,8 +35,8 @@ use super::trace::{round_i32, Fate, Frame, Front, LensSystem, Ray};
 /// squared radii). The chain has ~70 operations on values below 40 mm with no ill-conditioned step
 /// once grazing rays go to `f64` ([`FILTER_DISC`]); the largest error of its base and detector points
 /// measured against `f64` is 2.6e-5 mm (test `column_filter_agrees_with_double_precision_ray_by_ray`,
-/// which asserts it stays below a tenth of this margin).
-pub const FILTER_GUARD: f64 = 1e-3;
+/// which asserts it stays below a tenth of this margin; the margin is 19x it).
+pub const FILTER_GUARD: f64 = 5e-4;
 
 /// Smallest `b² − c` (mm²) of the front-sphere quadratic the filter accepts: below it the ray is
 /// within 0.5 mm of grazing the sphere, where the root loses precision, and `f64` decides.
@@ -268,8 +271,15 @@ impl LensSystem {
         #[cfg(target_arch = "x86_64")]
         {
             if let Some(fp) = &plan.filter {
-                // SAFETY: `filter` is set only when the running CPU reports AVX2 and FMA.
-                unsafe { self.column_avx2(plan, fp, col, sink) };
+                // SAFETY: `filter` is set only when the running CPU reports AVX2 and FMA. The flat
+                // lens gets its own build with the κ terms dropped (plane base and detector).
+                unsafe {
+                    if self.kappa == 0.0 {
+                        self.column_avx2::<S, false>(plan, fp, col, sink)
+                    } else {
+                        self.column_avx2::<S, true>(plan, fp, col, sink)
+                    }
+                };
                 return;
             }
         }
@@ -289,7 +299,7 @@ impl LensSystem {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn column_avx2<S: Sink>(&self, plan: &ColumnPlan, fp: &FilterPlan, col: &Column, sink: &mut S) {
+    fn column_avx2<S: Sink, const BENT: bool>(&self, plan: &ColumnPlan, fp: &FilterPlan, col: &Column, sink: &mut S) {
         use x16::{D, V};
         let c = &fp.c;
         let ring = self.ring;
@@ -361,40 +371,48 @@ impl LensSystem {
                 let (ux, uy, uz) = (er.fma(ddx, gg.mul(nx)), er.fma(ddy, gg.mul(ny)), er.fma(ddz, gg.mul(nz)));
                 // Bent base κ(X² + Z²) + 2Z = 0 from q along u: the near root c/q of the stable
                 // pair, certain when the ray clearly heads down and the far root q/a is beyond it.
-                let down = kap.mul(qx).fma(ux, kap.fma(qz, one).mul(uz));
-                let a2 = kap.mul(ux.fma(ux, uz.mul(uz)));
-                let bb = kap.fma(qx.fma(ux, qz.mul(uz)), uz);
-                let cc = kap.fma(qx.fma(qx, qz.mul(qz)), two.mul(qz));
-                let disc2 = bb.fms(bb, a2.mul(cc));
-                let qq = disc2.max(zero).sqrt().sub(bb);
-                let tb = cc.div(qq);
+                // Flat (compiled separately): the plane Z = 0, λ = −Z/u_z.
+                let (tb, base_ok) = if BENT {
+                    let down = kap.mul(qx).fma(ux, kap.fma(qz, one).mul(uz));
+                    let a2 = kap.mul(ux.fma(ux, uz.mul(uz)));
+                    let bb = kap.fma(qx.fma(ux, qz.mul(uz)), uz);
+                    let cc = kap.fma(qx.fma(qx, qz.mul(qz)), two.mul(qz));
+                    let disc2 = bb.fms(bb, a2.mul(cc));
+                    let qq = disc2.max(zero).sqrt().sub(bb);
+                    let tb = cc.div(qq);
+                    let ok = down.lt(s(-1e-2)).and(bb.lt(s(-1e-2))).and(disc2.gt(s(1e-4))).and(two.mul(a2).mul(tb).lt(qq));
+                    (tb, ok)
+                } else {
+                    (zero.sub(qz).div(uz), uz.lt(s(-1e-2)))
+                };
                 let (bx, by, bz) = (tb.fma(ux, qx), tb.fma(uy, qy), tb.fma(uz, qz));
                 // The cell the base point lies in: arc of its radial line atan(κX/(1 + κZ))/κ (odd
                 // series, |u| ≤ 0.1: truncation < 1e-9) and row, each at least g from a cell edge.
-                let den = kap.fma(bz, one);
-                let xb = bx.div(den);
-                let u = kap.mul(xb);
-                let u2 = u.mul(u);
-                let arc = xb.mul(one.sub(u2.mul(s(1.0 / 3.0).sub(u2.mul(s(0.2).sub(u2.mul(s(1.0 / 7.0))))))));
+                // 1/(1 + e), e = κZ = O(u²) on the base: the series to e³ (|e| < 0.005: error < 1e-9).
+                let (arc, arc_ok) = if BENT {
+                    let e = kap.mul(bz);
+                    let xb = bx.mul(one.sub(e.mul(one.sub(e.mul(one.sub(e))))));
+                    let u = kap.mul(xb);
+                    let u2 = u.mul(u);
+                    (xb.mul(one.sub(u2.mul(s(1.0 / 3.0).sub(u2.mul(s(0.2).sub(u2.mul(s(1.0 / 7.0)))))))), u.abs().le(s(0.1)))
+                } else {
+                    (bx, one.ge(zero))
+                };
                 let dk = arc.mul(inv_wf).round();
                 let dj = by.mul(inv_wf).round();
-                let cell_ok = arc.sub(dk.mul(wf)).abs().le(yh).and(by.sub(dj.mul(wf)).abs().le(yh)).and(u.abs().le(s(0.1)));
+                let cell_ok = arc.sub(dk.mul(wf)).abs().le(yh).and(by.sub(dj.mul(wf)).abs().le(yh)).and(arc_ok);
                 let (kb, jb) = (dk.add(s(k as f32)), dj.add(jf));
-                let ok = in0
-                    .and(disc.gt(s(FILTER_DISC)))
-                    .and(t.gt(s(1e-3)))
-                    .and(kk.gt(s(1e-2)))
-                    .and(down.lt(s(-1e-2)))
-                    .and(bb.lt(s(-1e-2)))
-                    .and(disc2.gt(s(1e-4)))
-                    .and(tb.gt(s(1e-2)))
-                    .and(two.mul(a2).mul(tb).lt(qq))
-                    .and(cell_ok);
+                let ok = in0.and(disc.gt(s(FILTER_DISC))).and(t.gt(s(1e-3))).and(kk.gt(s(1e-2))).and(base_ok).and(tb.gt(s(1e-2))).and(cell_ok);
                 let beyond = kb.abs().gt(ring1_f).or(jb.abs().gt(ring1_f));
                 missed = ok.and(beyond).mask() & live;
                 let ok = ok.andnot(beyond);
-                // Distance to the axis of that cell's hole.
-                let hx0 = rot_x(bx, bz, dk);
+                // Distance to the axis of that cell's hole (in the lens's own cell, the frame is this one).
+                let shifted = dk.ne(zero).mask() & live != 0;
+                let hx0 = match (shifted, BENT) {
+                    (true, true) => rot_x(bx, bz, dk),
+                    (true, false) => bx.sub(dk.mul(wf)),
+                    (false, _) => bx,
+                };
                 let hy0 = by.sub(dj.mul(wf));
                 let r2 = hx0.fma(hx0, hy0.mul(hy0));
                 sheet = ok.and(r2.ge(rh2_out)).mask() & live;
@@ -405,29 +423,33 @@ impl LensSystem {
                     // κ(X² + Z² − s²) + 2(Z + s) = 0 (near root). The hole is convex and the ray starts
                     // inside it: detected iff its detector point is inside (else the wall took it).
                     let nf = s(c.nf);
-                    let (mx, mz) = (kap.mul(bx), kap.fma(bz, one));
-                    let inv = one.div(mx.fma(mx, mz.mul(mz)).sqrt());
-                    let (mx, mz) = (mx.mul(inv), mz.mul(inv));
+                    // |(κX, 1 + κZ)|² = 1 + κ(κ(X² + Z²) + 2Z) = 1 on the base: already unit.
+                    let (mx, mz) = if BENT { (kap.mul(bx), kap.fma(bz, one)) } else { (zero, one) };
                     let cosh = zero.sub(ux.fma(mx, uz.mul(mz)));
                     let kh = nf.mul(nf).fnma(cosh.fnma(cosh, one), one);
                     let gh = nf.fms(cosh, kh.max(zero).sqrt());
                     let (hx, hy, hz) = (nf.fma(ux, gh.mul(mx)), nf.mul(uy), nf.fma(uz, gh.mul(mz)));
                     let sh = s(c.sh);
-                    let a3 = kap.mul(hx.fma(hx, hz.mul(hz)));
-                    let b3 = kap.fma(bx.fma(hx, bz.mul(hz)), hz);
-                    let c3 = kap.fma(bx.fma(bx, bz.fms(bz, sh.mul(sh))), two.mul(bz.add(sh)));
-                    let disc3 = b3.fms(b3, a3.mul(c3));
-                    let q3 = disc3.max(zero).sqrt().sub(b3);
-                    let td = c3.div(q3);
+                    let (td, det_ok) = if BENT {
+                        let a3 = kap.mul(hx.fma(hx, hz.mul(hz)));
+                        let b3 = kap.fma(bx.fma(hx, bz.mul(hz)), hz);
+                        let c3 = kap.fma(bx.fma(bx, bz.fms(bz, sh.mul(sh))), two.mul(bz.add(sh)));
+                        let disc3 = b3.fms(b3, a3.mul(c3));
+                        let q3 = disc3.max(zero).sqrt().sub(b3);
+                        let td = c3.div(q3);
+                        (td, b3.lt(s(-1e-2)).and(disc3.gt(s(1e-4))).and(two.mul(a3).mul(td).lt(q3)))
+                    } else {
+                        (zero.sub(bz.add(sh)).div(hz), hz.lt(s(-1e-2)))
+                    };
                     let (ex, ey, ez) = (td.fma(hx, bx), td.fma(hy, by), td.fma(hz, bz));
-                    let (ex, ey) = (rot_x(ex, ez, dk), ey.sub(dj.mul(wf)));
+                    let ex = match (shifted, BENT) {
+                        (true, true) => rot_x(ex, ez, dk),
+                        (true, false) => ex.sub(dk.mul(wf)),
+                        (false, _) => ex,
+                    };
+                    let ey = ey.sub(dj.mul(wf));
                     let re2 = ex.fma(ex, ey.mul(ey));
-                    let h = hole
-                        .and(kh.gt(s(1e-2)))
-                        .and(b3.lt(s(-1e-2)))
-                        .and(disc3.gt(s(1e-4)))
-                        .and(td.gt(zero))
-                        .and(two.mul(a3).mul(td).lt(q3));
+                    let h = hole.and(kh.gt(s(1e-2))).and(det_ok).and(td.gt(zero));
                     det = h.and(re2.le(rh2_in)).mask() & live;
                     wall = h.and(re2.ge(rh2_out)).mask() & live;
                     if let Some(p) = probe.as_mut() {
@@ -628,6 +650,11 @@ mod x16 {
                 _mm256_cmp_ps::<_CMP_LE_OQ>(self.0[0], o.0[0]),
                 _mm256_cmp_ps::<_CMP_LE_OQ>(self.0[1], o.0[1]),
             ])
+        }
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn ne(self, o: V) -> V {
+            V([_mm256_cmp_ps::<_CMP_NEQ_OQ>(self.0[0], o.0[0]), _mm256_cmp_ps::<_CMP_NEQ_OQ>(self.0[1], o.0[1])])
         }
         #[target_feature(enable = "avx2,fma")]
         #[inline]

@@ -501,8 +501,7 @@ impl LensSystem {
             let root = (r * r - rho2).sqrt();
             let h = self.cell.front_z(x, y);
             let (hx, hy) = (-x / root, -y / root);
-            let m = map.map(DVec2::new(x, h));
-            let f = map.gradient(DVec2::new(x, h));
+            let (m, f) = map.map_with_gradient(DVec2::new(x, h));
             let g = m - DVec2::new(p.x + t * d.x, p.z + t * d.z);
             let jx = f * DVec2::new(1.0, hx);
             let jt = f * DVec2::new(0.0, hy * d.y) - DVec2::new(d.x, d.z);

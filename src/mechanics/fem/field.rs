@@ -97,6 +97,11 @@ impl PlaneMap for FemField {
         let (_, f) = self.extended(p + DVec2::X * self.centre_x);
         DMat2::from_cols(self.to_local(f.x_axis), self.to_local(f.y_axis))
     }
+
+    fn map_with_gradient(&self, p: DVec2) -> (DVec2, DMat2) {
+        let (pos, f) = self.extended(p + DVec2::X * self.centre_x);
+        (self.to_local(pos - self.origin), DMat2::from_cols(self.to_local(f.x_axis), self.to_local(f.y_axis)))
+    }
 }
 
 /// A circle fitted to a deformed front profile.
