@@ -101,6 +101,9 @@ pub struct TraceArgs {
     /// Ray budget of one FOV_sim; exceeding it is an error [default: optics.max_rays of the spec]
     #[arg(long)]
     pub max_rays: Option<u64>,
+    /// Weight detected rays by their Fresnel transmittance, true or false [default: optics.fresnel of the spec]
+    #[arg(long)]
+    pub fresnel: Option<bool>,
     /// Instead of the sweep: the convergence study of FOV_sim with ray count at each --kappa-t
     /// (fixed levels against a reference two levels finer); writes convergence.svg/json.
     #[arg(long)]
@@ -128,6 +131,7 @@ pub struct Resolved {
     pub front: FrontModel,
     pub seed: u64,
     pub max_rays: u64,
+    pub fresnel: bool,
 }
 
 impl TraceArgs {
@@ -177,6 +181,7 @@ impl TraceArgs {
             },
             seed: self.seed.unwrap_or(o.seed),
             max_rays,
+            fresnel: self.fresnel.unwrap_or(o.fresnel),
         })
     }
 }
@@ -197,6 +202,7 @@ pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
         front,
         fov: FovOptions { energy: o.fov_energy, rel_tol: o.rel_tol, scene, seed: o.seed, max_rays: o.max_rays, ..FovOptions::default() },
         compare_fronts: args.compare_fronts,
+        fresnel: o.fresnel,
     };
     let (spec_kind, mcfg) = ModelConfig::from_spec(&spec).context("mechanics model")?;
     let kind = match args.model {

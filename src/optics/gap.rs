@@ -285,6 +285,8 @@ pub fn study(cfg: &GapConfig, model: &dyn DeformationModel, mut progress: impl F
         front: cfg.front,
         fov: cfg.fov,
         compare_fronts: false,
+        // The two-stop model is geometric: compare like with like.
+        fresnel: false,
     };
     let trace_point = |ap: Aperture, kt: f64, distance: Option<f64>| -> Result<TracedPoint, OpticsError> {
         let sc = sweep_cfg(ap);

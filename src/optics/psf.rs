@@ -291,10 +291,13 @@ fn scan_one(sys: &LensSystem, scene: Scene, axis: ScanAxis, u: f64, n: usize, se
                             let r2 = v.length_squared();
                             let dir = v / r2.sqrt();
                             // Isotropic source: dΩ = cos θ dA / r², normalized by the solid angle w²/z².
-                            let weight = dir.z.abs() * z * z / r2;
+                            let mut weight = dir.z.abs() * z * z / r2;
                             let o = sys.trace_fast(Ray { origin, dir });
                             t.ray(b, o.fate, o.entry, o.cell);
                             if o.fate == Fate::Detected && o.cell == (0, 0) {
+                                if sys.fresnel() {
+                                    weight *= sys.trace_transmitted(Ray { origin, dir }).1;
+                                }
                                 tdet += weight;
                                 if o.entry != (0, 0) {
                                     txt += weight;
@@ -304,14 +307,26 @@ fn scan_one(sys: &LensSystem, scene: Scene, axis: ScanAxis, u: f64, n: usize, se
                     }
                 }
                 _ => {
-                    // Plane wave: whole columns through the SIMD filter, every ray of equal weight.
+                    // Plane wave: whole columns through the SIMD filter, every ray of equal weight
+                    // (times its Fresnel transmittance, traced again for the detected ones, if on).
                     let plan = sys.column_plan(dir0, z_l);
-                    for a in 0..m {
-                        sys.trace_column(&plan, &column(a), &mut t);
-                    }
                     let weight = dir0.z.abs();
-                    tdet = t.centre as f64 * weight;
-                    txt = t.crosstalk as f64 * weight;
+                    if sys.fresnel() {
+                        let mut f = Transmitted { tally: t, sys, col: column(0), z0: z_l, dir: dir0, centre: 0.0, crosstalk: 0.0 };
+                        for a in 0..m {
+                            f.col = column(a);
+                            sys.trace_column(&plan, &f.col.clone(), &mut f);
+                        }
+                        t = f.tally;
+                        tdet = f.centre * weight;
+                        txt = f.crosstalk * weight;
+                    } else {
+                        for a in 0..m {
+                            sys.trace_column(&plan, &column(a), &mut t);
+                        }
+                        tdet = t.centre as f64 * weight;
+                        txt = t.crosstalk as f64 * weight;
+                    }
                 }
             }
             fates.add_counts(&t.fates);
@@ -321,6 +336,31 @@ fn scan_one(sys: &LensSystem, scene: Scene, axis: ScanAxis, u: f64, n: usize, se
         }
     }
     (det, xt, fates)
+}
+
+/// A [`Tally`] whose rays detected through the centre hole also add up their Fresnel transmittance
+/// (each such ray traced again by [`LensSystem::trace_transmitted`]).
+struct Transmitted<'a> {
+    tally: Tally,
+    sys: &'a LensSystem,
+    col: Column,
+    z0: f64,
+    dir: DVec3,
+    centre: f64,
+    crosstalk: f64,
+}
+
+impl Sink for Transmitted<'_> {
+    fn ray(&mut self, b: u32, fate: Fate, entry: (i32, i32), cell: (i32, i32)) {
+        self.tally.ray(b, fate, entry, cell);
+        if fate == Fate::Detected && cell == (0, 0) {
+            let w = self.sys.trace_transmitted(Ray { origin: self.col.origin(b, self.z0), dir: self.dir }).1;
+            self.centre += w;
+            if entry != (0, 0) {
+                self.crosstalk += w;
+            }
+        }
+    }
 }
 
 /// The equal-tail interval `[lo, hi]` holding `energy` of the PSF, from the trapezoid cumulative.

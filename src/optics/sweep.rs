@@ -24,6 +24,8 @@ pub struct SweepConfig {
     pub fov: FovOptions,
     /// Also trace `FOV_sim` with the other front model (the accuracy ladder), at the same settings.
     pub compare_fronts: bool,
+    /// Weight detected rays by their Fresnel transmittance ([`LensSystem::with_fresnel`]).
+    pub fresnel: bool,
 }
 
 /// One κT row.
@@ -56,6 +58,8 @@ pub struct Sweep {
     pub flat: FlatFocus,
     /// `FOV_sim` of the flat lens: what a rigid array keeps at every curvature (the paper's Fig 10).
     pub fov_fix_sim: f64,
+    /// Whether detected rays were weighted by their Fresnel transmittance.
+    pub fresnel: bool,
 }
 
 /// Ring of neighbours to model: the acceptance bound, at least 1 (so cross-talk is always measured),
@@ -76,13 +80,14 @@ pub fn system_at(cfg: &SweepConfig, model: &dyn DeformationModel, kappa_t: f64, 
     };
     let ring = ring_for(&probe);
     if ring == 1 {
-        return Ok(probe);
+        return Ok(probe.with_fresnel(cfg.fresnel));
     }
-    if kappa == 0.0 {
-        LensSystem::flat(cfg.cell, cfg.eta, cfg.aperture, ring)
+    let sys = if kappa == 0.0 {
+        LensSystem::flat(cfg.cell, cfg.eta, cfg.aperture, ring)?
     } else {
-        LensSystem::deformed(cfg.cell, cfg.eta, cfg.aperture, &model.deform(&cfg.cell, kappa)?, front, ring)
-    }
+        LensSystem::deformed(cfg.cell, cfg.eta, cfg.aperture, &model.deform(&cfg.cell, kappa)?, front, ring)?
+    };
+    Ok(sys.with_fresnel(cfg.fresnel))
 }
 
 /// Run the sweep.
@@ -137,5 +142,5 @@ pub fn sweep(cfg: &SweepConfig, model: &dyn DeformationModel) -> Result<Sweep, O
         Some(p) => p.sim.angle,
         None => fov_sim(&system_at(cfg, model, 0.0, cfg.front)?, &cfg.fov)?.angle,
     };
-    Ok(Sweep { model: model.name(), curves, flat, fov_fix_sim })
+    Ok(Sweep { model: model.name(), curves, flat, fov_fix_sim, fresnel: cfg.fresnel })
 }

@@ -13,8 +13,9 @@
 //!    concentric with the base.
 //!
 //! The silicone is one body: below the front there are no internal walls, so a ray may reach any hole.
-//! Radiometry is geometric with unit transmission (no Fresnel losses: they are nearly uniform over the
-//! few degrees of a PSF and do not move its width). Every ray ends in exactly one [`Fate`].
+//! Radiometry is geometric with unit transmission by default; [`LensSystem::with_fresnel`] weights
+//! each detected ray by the unpolarized Fresnel transmittance of its two refractions (the measured
+//! effect on `FOV_sim` is in the tests). Every ray ends in exactly one [`Fate`].
 
 use glam::{DMat2, DVec2, DVec3};
 use std::sync::Arc;
@@ -128,6 +129,15 @@ pub fn refract(d: DVec3, n: DVec3, n1: f64, n2: f64) -> Option<DVec3> {
     }
 }
 
+/// Unpolarized Fresnel transmittance `1 − (R_s + R_p)/2` of a refraction from index `n1` into `n2`,
+/// with `cos_i`, `cos_t` the cosines of the incidence and refraction angles (both `>= 0`).
+#[inline]
+pub fn fresnel_transmittance(n1: f64, n2: f64, cos_i: f64, cos_t: f64) -> f64 {
+    let rs = (n1 * cos_i - n2 * cos_t) / (n1 * cos_i + n2 * cos_t);
+    let rp = (n1 * cos_t - n2 * cos_i) / (n1 * cos_t + n2 * cos_i);
+    1.0 - 0.5 * (rs * rs + rp * rp)
+}
+
 /// Mirror reflection of `d` at unit normal `n`.
 #[inline]
 pub fn reflect(d: DVec3, n: DVec3) -> DVec3 {
@@ -233,6 +243,8 @@ pub struct LensSystem {
     pub(super) wedge_s: f64,
     pub(super) wedge_d: f64,
     pub(super) r_hole2: f64,
+    /// Weight detected rays by their Fresnel transmittance ([`LensSystem::with_fresnel`]).
+    fresnel: bool,
 }
 
 impl LensSystem {
@@ -304,6 +316,7 @@ impl LensSystem {
             wedge_s,
             wedge_d: 0.5 * w * sinc(beta),
             r_hole2: 0.25 * aperture.hole_diameter * aperture.hole_diameter,
+            fresnel: false,
         };
         sys.bound_front();
         Ok(sys)
@@ -351,6 +364,16 @@ impl LensSystem {
 
     pub fn cell(&self) -> &LensCell {
         &self.cell
+    }
+    /// The same system with Fresnel losses on or off: with them, the PSF weights every detected ray
+    /// by [`LensSystem::trace_transmitted`]'s transmittance (unpolarized light); without (the
+    /// default), transmission is 1 and only the geometry of the paths counts.
+    pub fn with_fresnel(mut self, on: bool) -> Self {
+        self.fresnel = on;
+        self
+    }
+    pub fn fresnel(&self) -> bool {
+        self.fresnel
     }
     pub fn eta(&self) -> f64 {
         self.eta
@@ -588,6 +611,24 @@ impl LensSystem {
 
     /// Trace one ray that starts in the scene medium (index 1) above the array.
     pub fn trace(&self, ray: Ray) -> Outcome {
+        self.trace_impl::<false>(ray).0
+    }
+
+    /// [`LensSystem::trace`] and the ray's Fresnel transmittance: the product of the unpolarized
+    /// [`fresnel_transmittance`] of every refraction on its path (the reflected parts are not
+    /// followed; total internal reflections keep all the power).
+    pub fn trace_transmitted(&self, ray: Ray) -> (Outcome, f64) {
+        self.trace_impl::<true>(ray)
+    }
+
+    fn trace_impl<const FRESNEL: bool>(&self, ray: Ray) -> (Outcome, f64) {
+        let mut power = 1.0;
+        let o = self.trace_path::<FRESNEL>(ray, &mut power);
+        (o, power)
+    }
+
+    #[inline(always)]
+    fn trace_path<const FRESNEL: bool>(&self, ray: Ray, power: &mut f64) -> Outcome {
         let eps = 1e-9;
         let mut p = ray.origin;
         let mut d = ray.dir;
@@ -605,6 +646,9 @@ impl LensSystem {
                         }
                         match refract(d, n, 1.0, self.eta) {
                             Some(dn) => {
+                                if FRESNEL {
+                                    *power *= fresnel_transmittance(1.0, self.eta, -d.dot(n), -dn.dot(n));
+                                }
                                 d = dn;
                                 in_silicone = true;
                             }
@@ -651,6 +695,9 @@ impl LensSystem {
                 d = reflect(d, n);
                 continue;
             };
+            if FRESNEL {
+                *power *= fresnel_transmittance(self.eta, self.aperture.fill_index, -d.dot(n), -dh.dot(n));
+            }
             let dl = f.to_local_d(dh);
             return self.through_hole(q, dl, entry, cell);
         }

@@ -2,7 +2,8 @@
 //!
 //! JSON fields (angles in degrees, lengths in mm, distances from the lens apex):
 //! - `model`: deformation model name; `front`: `exact` or `fitted-sphere`; `scene_distance_mm`
-//!   (`null` = infinity); `fov_energy`; `rel_tol` (target relative accuracy of `FOV_sim`).
+//!   (`null` = infinity); `fov_energy`; `rel_tol` (target relative accuracy of `FOV_sim`); `fresnel`
+//!   (detected rays weighted by their Fresnel transmittance, else unit transmission).
 //! - `curves[]`, one per κT: `kappa_t, f_des_over_t, f_act_over_t` (appendix B with the spec's R),
 //!   `f_act_eq15_over_t` (eq 15, i.e. under eq 14), `fov_des_deg` (signed wκ: negative when concave),
 //!   `fov_max_deg, fov_fix_deg,
@@ -75,6 +76,7 @@ pub struct TraceReport {
     pub scene_distance_mm: Option<f64>,
     pub fov_energy: f64,
     pub rel_tol: f64,
+    pub fresnel: bool,
     pub curves: Vec<CurveRow>,
     pub flat: FlatRow,
     pub psfs: Vec<PsfRow>,
@@ -136,6 +138,7 @@ impl TraceReport {
             scene_distance_mm,
             fov_energy,
             rel_tol,
+            fresnel: s.fresnel,
             curves,
             flat: FlatRow {
                 paraxial_focus_mm: f.paraxial_focus_mm,

@@ -129,7 +129,7 @@ const SECTIONS: &[SectionKeys] = &[
     SectionKeys { name: "mold", keys: &["tolerance", "wall", "floor", "pour_margin", "corner_radius"] },
     SectionKeys { name: "mesh", keys: &["max_deviation"] },
     SectionKeys { name: "mechanics", keys: &["model", "accuracy", "strip_lenses"] },
-    SectionKeys { name: "optics", keys: &["kappa_t", "scene_distance", "fov_energy", "rel_tol", "front", "seed", "max_rays"] },
+    SectionKeys { name: "optics", keys: &["kappa_t", "scene_distance", "fov_energy", "rel_tol", "front", "seed", "max_rays", "fresnel"] },
 ];
 
 fn positive(r: &mut Reader, section: &str, key: &str, v: f64, what: &str) {

@@ -27,6 +27,8 @@ pub struct OpticsSpec {
     pub seed: u64,
     /// Ray budget of one `FOV_sim` (support search and all levels); exceeding it is an error.
     pub max_rays: u64,
+    /// Weight detected rays by their Fresnel transmittance (unpolarized); off: unit transmission.
+    pub fresnel: bool,
 }
 
 /// The default front model's name.
@@ -45,6 +47,7 @@ impl Default for OpticsSpec {
             front: DEFAULT_FRONT.to_string(),
             seed: f.seed,
             max_rays: f.max_rays,
+            fresnel: false,
         }
     }
 }
@@ -155,5 +158,6 @@ pub(super) fn read(r: &mut Reader, thickness: f64) -> OpticsSpec {
     let max_rays = r
         .u64_or(s, "max_rays", d.max_rays, 1, "the ray budget of one FOV_sim, support search and all levels")
         .unwrap_or(d.max_rays);
-    OpticsSpec { kappa_t, scene_distance, fov_energy, rel_tol, front, seed, max_rays }
+    let fresnel = r.bool_or(s, "fresnel", d.fresnel);
+    OpticsSpec { kappa_t, scene_distance, fov_energy, rel_tol, front, seed, max_rays, fresnel }
 }

@@ -231,6 +231,17 @@ impl<'a> Reader<'a> {
         fmt_value(v)
     }
 
+    pub fn bool_or(&mut self, section: &str, key: &str, default: bool) -> bool {
+        match self.raw(section, key) {
+            None => default,
+            Some(Value::Boolean(b)) => *b,
+            Some(other) => {
+                self.problem(&Self::dotted(section, key), Some(fmt_value(other)), "must be true or false (no quotes)");
+                default
+            }
+        }
+    }
+
     pub fn string_or(&mut self, section: &str, key: &str, default: &str) -> String {
         match self.raw(section, key) {
             None => default.to_string(),

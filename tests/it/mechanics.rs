@@ -530,7 +530,6 @@ fn unit_cell_field_extends_periodically_to_the_neighbours() {
     // the unit cell is an interior lens of an infinite array: the cell n pitches away is the same
     // deformation rotated by κnw about the centre of curvature, so the field is continuous across
     // the cell walls and equals the analytic rotation of the cell's own field
-    let cell = paper_cell();
     let k = 0.085 / T;
     let f = solve_cell(silicone(0.49), opts(Formulation::Q9P1, 3, 3), k).field(0);
     let wall = DVec2::new(3.5, 10.0);

@@ -407,3 +407,46 @@ fn cli_trace_writes_json_and_plots() {
     let bad = dir.command().args(["trace", "--kappa-t", "-0.6", "-o", "tr2"]).run().assert_code(2);
     assert!(bad.stderr.contains("-0.6") && bad.stderr.contains("κT"), "{}", bad.stderr);
 }
+
+/// Unpolarized Fresnel transmittance against the textbook values for air → glass (n = 1.5):
+/// R = ((n − 1)/(n + 1))² = 0.04 at normal incidence; at 45°, R_s = 0.0920 and R_p = 0.0085 (Hecht,
+/// Optics, §4.6); at Brewster's angle atan(1.5), R_p = 0 and R_s = sin²(θ_i − θ_t) = 0.1479.
+#[test]
+fn fresnel_transmittance_matches_textbook_values() {
+    use lensmold::optics::trace::fresnel_transmittance;
+    let t = |theta_i: f64| {
+        let (n1, n2) = (1.0, 1.5);
+        let st = n1 * theta_i.sin() / n2;
+        fresnel_transmittance(n1, n2, theta_i.cos(), (1.0 - st * st).sqrt())
+    };
+    assert!((t(0.0) - 0.96).abs() < 1e-12);
+    assert!((t(45f64.to_radians()) - (1.0 - 0.5 * (0.0920 + 0.0085))).abs() < 1e-4, "{}", t(45f64.to_radians()));
+    assert!((t(1.5f64.atan()) - (1.0 - 0.5 * 0.1479)).abs() < 1e-4);
+    // Reversibility (Stokes): the same interface crossed the other way transmits the same.
+    let (ci, ct) = (30f64.to_radians().cos(), (30f64.to_radians().sin() / 1.5).asin().cos());
+    assert!((fresnel_transmittance(1.0, 1.5, ci, ct) - fresnel_transmittance(1.5, 1.0, ct, ci)).abs() < 1e-15);
+}
+
+/// The axial ray of the flat lens crosses both surfaces at normal incidence: its transmittance is
+/// (1 − ((η − 1)/(η + 1))²)² with air in the holes; and Fresnel weighting moves FOV_sim by less than
+/// the default accuracy target 1e-3
+/// (the loss varies little across the few degrees of the PSF; the measured change is printed).
+#[test]
+fn fresnel_losses_on_the_axis_and_their_effect_on_fov_sim() {
+    let sys = flat();
+    let (o, t) = sys.trace_transmitted(Ray { origin: DVec3::new(0.0, 0.0, sys.z_top() + 0.01), dir: -DVec3::Z });
+    assert_eq!(o.fate, Fate::Detected);
+    let r = ((ETA - 1.0) / (ETA + 1.0)).powi(2);
+    assert!((t - (1.0 - r) * (1.0 - r)).abs() < 1e-12, "{t}");
+    let opts = FovOptions { rel_tol: 3e-3, ..FovOptions::default() };
+    for sys in [flat(), bent(0.085, FrontModel::FittedSphere)] {
+        let plain = psf::fov_sim(&sys, &opts).unwrap();
+        let lossy = psf::fov_sim(&sys.clone().with_fresnel(true), &opts).unwrap();
+        let rel = lossy.width / plain.width - 1.0;
+        let energy = lossy.psf.energy() / plain.psf.energy();
+        eprintln!("κ {:.5}: FOV_sim {:.4}° → {:.4}° with Fresnel ({rel:+.2e}); PSF energy × {energy:.4}", sys.kappa(), plain.angle.to_degrees(), lossy.angle.to_degrees());
+        assert!(rel.abs() < 1e-3, "{rel}");
+        // Two refractions at 0–40° incidence pass 0.90–0.95 of the power.
+        assert!(energy > 0.88 && energy < 0.95, "{energy}");
+    }
+}

@@ -252,6 +252,13 @@ fn optics_max_rays_is_positive() {
 }
 
 #[test]
+fn optics_fresnel_is_a_boolean() {
+    assert_problem("optics:fresnel = \"yes\"", "optics.fresnel = \"yes\"", "true or false");
+    assert_problem("optics:fresnel = 1", "optics.fresnel = 1", "true or false");
+    assert!(Spec::from_toml(&with("optics:fresnel = true")).unwrap().optics().fresnel);
+}
+
+#[test]
 fn optics_unknown_key_suggests() {
     assert_problem("optics:rel_tolerance = 1e-3", "optics.rel_tolerance", "did you mean `optics.rel_tol`");
 }
