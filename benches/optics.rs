@@ -12,7 +12,7 @@ use lensmold::geometry::cell::LensCell;
 use lensmold::mechanics::analytic::Analytic;
 use lensmold::mechanics::DeformationModel;
 use lensmold::optics::psf::{self, FovOptions, ScanAxis, Scene};
-use lensmold::optics::column::{Column, Tally};
+use lensmold::optics::column::{Column, Light, Tally};
 use lensmold::optics::{Aperture, Fate, FrontModel, LensSystem, Ray};
 
 fn systems() -> Vec<(&'static str, LensSystem)> {
@@ -58,7 +58,7 @@ fn rays_per_second(c: &mut Criterion) {
         })
     });
     g.bench_function(BenchmarkId::new("column-filter", "flat"), |b| {
-        let plan = flat.column_plan(d, z0);
+        let plan = flat.column_plan(Light::Parallel(d), z0);
         b.iter(|| {
             let mut t = Tally::default();
             for a in 0..m {

@@ -146,10 +146,41 @@ impl Sink for Tally {
     }
 }
 
-/// The set-up of [`LensSystem::trace_column`] for one launch plane and direction.
+/// Where a column's rays come from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Light {
+    /// A plane wave travelling along this unit direction.
+    Parallel(DVec3),
+    /// An isotropic point source at this position (above the launch plane).
+    Point(DVec3),
+}
+
+impl ColumnPlan {
+    /// The point source, if the light is one.
+    pub fn source(&self) -> Option<DVec3> {
+        match self.light {
+            Light::Point(src) => Some(src),
+            Light::Parallel(_) => None,
+        }
+    }
+
+    /// Direction of the ray launched at `origin`: the plane wave's, or `(origin − source)/|…|`.
+    #[inline]
+    pub fn dir(&self, origin: DVec3) -> DVec3 {
+        match self.light {
+            Light::Parallel(d) => d,
+            Light::Point(src) => {
+                let v = origin - src;
+                v / v.length_squared().sqrt()
+            }
+        }
+    }
+}
+
+/// The set-up of [`LensSystem::trace_column`] for one launch plane and light.
 #[derive(Debug, Clone)]
 pub struct ColumnPlan {
-    d: DVec3,
+    light: Light,
     z0: f64,
     /// The `f32` filter's constants; `None` when the rays are never the common case (an exact front,
     /// upward rays, a launch plane below the front) or the CPU lacks AVX2 + FMA.
@@ -206,19 +237,21 @@ fn cpu_has_avx2_fma() -> bool {
 }
 
 impl LensSystem {
-    /// The column set-up for rays launched from the plane `Z = z0` along the unit `d`.
-    pub fn column_plan(&self, d: DVec3, z0: f64) -> ColumnPlan {
-        self.column_plan_with_guard(d, z0, FILTER_GUARD)
+    /// The column set-up for rays launched from the plane `Z = z0` by `light`.
+    pub fn column_plan(&self, light: Light, z0: f64) -> ColumnPlan {
+        self.column_plan_with_guard(light, z0, FILTER_GUARD)
     }
 
     /// [`LensSystem::column_plan`] with the filter margin `guard` (mm); the tests shrink it to show
     /// the default's safety factor.
-    pub fn column_plan_with_guard(&self, d: DVec3, z0: f64, guard: f64) -> ColumnPlan {
+    pub fn column_plan_with_guard(&self, light: Light, z0: f64, guard: f64) -> ColumnPlan {
         let den = 1.0 + self.kappa * z0;
+        let (d, downward) = match light {
+            Light::Parallel(d) => (d, d.z < 0.0),
+            Light::Point(src) => (DVec3::NEG_Z, src.z > z0 && src.is_finite()),
+        };
         let filter = match &self.front {
-            Front::Sphere { centre, radius }
-                if d.z < 0.0 && z0 >= self.z_top && den > 0.0 && cpu_has_avx2_fma() =>
-            {
+            Front::Sphere { centre, radius } if downward && z0 >= self.z_top && den > 0.0 && cpu_has_avx2_fma() => {
                 let w = self.cell().pitch();
                 let r_hole = self.r_hole2.sqrt();
                 let g = guard;
@@ -261,7 +294,7 @@ impl LensSystem {
             }
             _ => None,
         };
-        ColumnPlan { d, z0, filter }
+        ColumnPlan { light, z0, filter }
     }
 
     /// Trace every stratum of `col` along the plan's direction and report each fate to `sink`:
@@ -289,10 +322,8 @@ impl LensSystem {
     /// Strata `b0..m` one by one in `f64`.
     fn column_exact<S: Sink>(&self, plan: &ColumnPlan, col: &Column, b0: u32, sink: &mut S) {
         for b in b0..col.m {
-            let o = self.trace_fast(Ray {
-                origin: col.origin(b, plan.z0),
-                dir: plan.d,
-            });
+            let origin = col.origin(b, plan.z0);
+            let o = self.trace_fast(Ray { origin, dir: plan.dir(origin) });
             sink.ray(b, o.fate, o.entry, o.cell);
         }
     }
@@ -349,7 +380,17 @@ impl LensSystem {
                 let ox = ex.fms(D::splat(f.f.c), D::splat(f.kx)).to_f32();
                 let oz = ex.fma(D::splat(f.f.s), D::splat(f.kz)).to_f32();
                 let oy = ys.sub(jd.mul(D::splat(fp.w))).to_f32();
-                let (ddx, ddy, ddz) = (s(f.dl[0]), s(f.dl[1]), s(f.dl[2]));
+                let (ddx, ddy, ddz) = match plan.light {
+                    Light::Parallel(_) => (s(f.dl[0]), s(f.dl[1]), s(f.dl[2])),
+                    Light::Point(src) => {
+                        // Per lane: (origin − source)/|…| (as `ColumnPlan::dir`), into the cell frame.
+                        let (vx, vy, vz) = (xs.sub(D::splat(src.x)), ys.sub(D::splat(src.y)), D::splat(z0 - src.z));
+                        let r = vx.mul(vx).add(vy.mul(vy)).add(vz.mul(vz)).sqrt();
+                        let (gx, gy, gz) = (vx.div(r), vy.div(r), vz.div(r));
+                        let (fc, fs) = (D::splat(f.f.c), D::splat(f.f.s));
+                        (gx.mul(fc).sub(gz.mul(fs)).to_f32(), gy.to_f32(), gx.mul(fs).add(gz.mul(fc)).to_f32())
+                    }
+                };
                 let (px, pz) = (ox.add(cx), oz.add(cz));
                 // Front sphere (|d| = 1): λ = −b − √(b² − c).
                 let bq = ox.fma(ddx, oy.fma(ddy, oz.mul(ddz)));
@@ -473,7 +514,8 @@ impl LensSystem {
             let mut rest = !(sheet | det | wall | missed) & live;
             while rest != 0 {
                 let i = rest.trailing_zeros();
-                let o = self.trace_fast(Ray { origin: col.origin(b + i, z0), dir: plan.d });
+                let origin = col.origin(b + i, z0);
+                let o = self.trace_fast(Ray { origin, dir: plan.dir(origin) });
                 sink.ray(b + i, o.fate, o.entry, o.cell);
                 rest &= rest - 1;
             }
@@ -707,6 +749,16 @@ mod x16 {
         #[inline]
         pub fn mul(self, o: D) -> D {
             d2!(_mm256_mul_pd, self, o)
+        }
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn div(self, o: D) -> D {
+            d2!(_mm256_div_pd, self, o)
+        }
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn sqrt(self) -> D {
+            D([_mm256_sqrt_pd(self.0[0]), _mm256_sqrt_pd(self.0[1]), _mm256_sqrt_pd(self.0[2]), _mm256_sqrt_pd(self.0[3])])
         }
         /// `self·b + c` (fused: this feeds only the f32 filter, never an f64 result).
         #[target_feature(enable = "avx2,fma")]

@@ -21,7 +21,7 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use super::column::{Column, Sink, Tally};
+use super::column::{Column, ColumnPlan, Light, Sink, Tally};
 use super::rng::SplitMix64;
 use super::trace::{Fate, LensSystem, Ray};
 use super::{sinc, OpticsError};
@@ -268,7 +268,6 @@ fn scan_one(sys: &LensSystem, scene: Scene, axis: ScanAxis, u: f64, n: usize, se
             let m = if centre { n } else { (n / div).max(2) };
             let (dx, dy) = (tw / m as f64, th / m as f64);
             let (x0, y0) = (-xh + ti as f64 * tw, -yh + tj as f64 * th);
-            let (mut tdet, mut txt) = (0.0, 0.0);
             // Counter-based jitter: stratum (a, b) of this tile gets `jitter(key, a·m + b)`.
             let key = rng.next_u64();
             let column = |a: usize| Column {
@@ -281,54 +280,33 @@ fn scan_one(sys: &LensSystem, scene: Scene, axis: ScanAxis, u: f64, n: usize, se
                 dy,
             };
             let mut t = Tally::default();
-            match (source, scene) {
-                (Some(src), Scene::Finite(z)) => {
-                    for a in 0..m {
-                        let col = column(a);
-                        for b in 0..m as u32 {
-                            let origin = col.origin(b, z_l);
-                            let v = origin - src;
-                            let r2 = v.length_squared();
-                            let dir = v / r2.sqrt();
-                            // Isotropic source: dΩ = cos θ dA / r², normalized by the solid angle w²/z².
-                            let mut weight = dir.z.abs() * z * z / r2;
-                            let o = sys.trace_fast(Ray { origin, dir });
-                            t.ray(b, o.fate, o.entry, o.cell);
-                            if o.fate == Fate::Detected && o.cell == (0, 0) {
-                                if sys.fresnel() {
-                                    weight *= sys.trace_transmitted(Ray { origin, dir }).1;
-                                }
-                                tdet += weight;
-                                if o.entry != (0, 0) {
-                                    txt += weight;
-                                }
-                            }
-                        }
-                    }
+            let plan = match source {
+                Some(src) => sys.column_plan(Light::Point(src), z_l),
+                None => sys.column_plan(Light::Parallel(dir0), z_l),
+            };
+            let (tdet, txt) = if source.is_none() && !sys.fresnel() {
+                // Plane wave, unit transmission: every ray of equal weight, counted in bulk.
+                for a in 0..m {
+                    sys.trace_column(&plan, &column(a), &mut t);
                 }
-                _ => {
-                    // Plane wave: whole columns through the SIMD filter, every ray of equal weight
-                    // (times its Fresnel transmittance, traced again for the detected ones, if on).
-                    let plan = sys.column_plan(dir0, z_l);
-                    let weight = dir0.z.abs();
-                    if sys.fresnel() {
-                        let mut f = Transmitted { tally: t, sys, col: column(0), z0: z_l, dir: dir0, centre: 0.0, crosstalk: 0.0 };
-                        for a in 0..m {
-                            f.col = column(a);
-                            sys.trace_column(&plan, &f.col.clone(), &mut f);
-                        }
-                        t = f.tally;
-                        tdet = f.centre * weight;
-                        txt = f.crosstalk * weight;
-                    } else {
-                        for a in 0..m {
-                            sys.trace_column(&plan, &column(a), &mut t);
-                        }
-                        tdet = t.centre as f64 * weight;
-                        txt = t.crosstalk as f64 * weight;
-                    }
+                let weight = dir0.z.abs();
+                (t.centre as f64 * weight, t.crosstalk as f64 * weight)
+            } else {
+                // Each ray detected through the centre hole carries its own weight.
+                let point = match scene {
+                    Scene::Finite(z) => Some(z),
+                    Scene::Infinite => None,
+                };
+                let mut f = Weighted { tally: t, sys, plan: &plan, col: column(0), z0: z_l, point, centre: 0.0, crosstalk: 0.0 };
+                for a in 0..m {
+                    let col = column(a);
+                    f.col = col;
+                    sys.trace_column(&plan, &col, &mut f);
                 }
-            }
+                t = f.tally;
+                let weight = if point.is_some() { 1.0 } else { dir0.z.abs() };
+                (f.centre * weight, f.crosstalk * weight)
+            };
             fates.add_counts(&t.fates);
             let norm = dx * dy / (w * w);
             det += tdet * norm;
@@ -338,23 +316,34 @@ fn scan_one(sys: &LensSystem, scene: Scene, axis: ScanAxis, u: f64, n: usize, se
     (det, xt, fates)
 }
 
-/// A [`Tally`] whose rays detected through the centre hole also add up their Fresnel transmittance
-/// (each such ray traced again by [`LensSystem::trace_transmitted`]).
-struct Transmitted<'a> {
+/// A [`Tally`] whose rays detected through the centre hole also add up their weights: the point
+/// source's `cos θ z²/r²` (solid angle of the ray's pupil element, normalized by `w²/z²`) at a finite
+/// distance `point = Some(z)`, times the Fresnel transmittance (traced again by
+/// [`LensSystem::trace_transmitted`]) if the system has Fresnel losses on.
+struct Weighted<'a> {
     tally: Tally,
     sys: &'a LensSystem,
+    plan: &'a ColumnPlan,
     col: Column,
     z0: f64,
-    dir: DVec3,
+    point: Option<f64>,
     centre: f64,
     crosstalk: f64,
 }
 
-impl Sink for Transmitted<'_> {
+impl Sink for Weighted<'_> {
     fn ray(&mut self, b: u32, fate: Fate, entry: (i32, i32), cell: (i32, i32)) {
         self.tally.ray(b, fate, entry, cell);
         if fate == Fate::Detected && cell == (0, 0) {
-            let w = self.sys.trace_transmitted(Ray { origin: self.col.origin(b, self.z0), dir: self.dir }).1;
+            let origin = self.col.origin(b, self.z0);
+            let dir = self.plan.dir(origin);
+            let mut w = match (self.point, self.plan.source()) {
+                (Some(z), Some(src)) => dir.z.abs() * z * z / (origin - src).length_squared(),
+                _ => 1.0,
+            };
+            if self.sys.fresnel() {
+                w *= self.sys.trace_transmitted(Ray { origin, dir }).1;
+            }
             self.centre += w;
             if entry != (0, 0) {
                 self.crosstalk += w;

@@ -9,7 +9,7 @@ use lensmold::geometry::cell::LensCell;
 use lensmold::mechanics::analytic::{r_prime_appendix_b, Analytic};
 use lensmold::mechanics::DeformationModel;
 use lensmold::optics::closed;
-use lensmold::optics::column::{Column, LaneCells, Probe, Sink, Tally, FILTER_GUARD};
+use lensmold::optics::column::{Column, LaneCells, Light, Probe, Sink, Tally, FILTER_GUARD};
 use lensmold::optics::focus::{axis_crossing, flat_focus};
 use lensmold::optics::psf::{self, FovOptions, ScanAxis, Scene};
 use lensmold::optics::trace::refract;
@@ -190,7 +190,14 @@ fn column_filter_agrees_with_double_precision_ray_by_ray() {
                 let tilt = if rng.next_f64() < 0.5 { 0.06 } else { 1.05 };
                 let d = psf::plane_wave_dir((rng.next_f64() - 0.5) * tilt, (rng.next_f64() - 0.5) * tilt * 0.7);
                 let z0 = sys.z_top() + 0.01;
-                let plan = sys.column_plan_with_guard(d, z0, guard);
+                // A third of the columns lit by a point source 50–500 mm above the base instead.
+                let light = if rng.next_f64() < 0.33 {
+                    let z = 50.0 + 450.0 * rng.next_f64();
+                    Light::Point(DVec3::new(-d.x / d.z * z, -d.y / d.z * z, z))
+                } else {
+                    Light::Parallel(d)
+                };
+                let plan = sys.column_plan_with_guard(light, z0, guard);
                 // Mostly over the centre lens, some over the whole ring.
                 let span = if rng.next_f64() < 0.8 { 7.0 } else { 21.0 };
                 let m = 1 + (rng.next_u64() % 300) as u32;
@@ -208,7 +215,8 @@ fn column_filter_agrees_with_double_precision_ray_by_ray() {
                 rec.0.sort_by_key(|r| r.0);
                 assert_eq!(rec.0.len(), m as usize);
                 for (b, fate, entry, cell) in rec.0 {
-                    let o = sys.trace_fast(Ray { origin: col.origin(b, z0), dir: d });
+                    let origin = col.origin(b, z0);
+                    let o = sys.trace_fast(Ray { origin, dir: plan.dir(origin) });
                     // The filter's positions against f64 where both describe the same point: the
                     // base point of sheet rays, the detector point of detected rays it settled.
                     if let (true, Some((base, det))) = (rec.2.contains(&b), rec.1.get(&b)) {
