@@ -39,6 +39,14 @@ fn rays_per_second(c: &mut Criterion) {
             b.iter(|| psf::scan(&sys, Scene::Infinite, ScanAxis::Bending, &coords, n, 1))
         });
     }
+    // A finite scene (point sources 122 mm above the base, the distance at which FOV_sim tracks
+    // FOV_des): the PSF coordinate is the scene arc, 16 arcs across the main lobe.
+    let (_, bent) = systems().remove(1);
+    let arcs: Vec<f64> = (0..16).map(|i| -1.6 + 0.2 * i as f64).collect();
+    g.throughput(Throughput::Elements(arcs.len() as u64 * psf::rays_per_coord(&bent, 256)));
+    g.bench_function(BenchmarkId::new("psf-scan", "bent-0.085-fitted-z122"), |b| {
+        b.iter(|| psf::scan(&bent, Scene::Finite(122.0), ScanAxis::Bending, &arcs, 256, 1))
+    });
     // The reference: the same strata of the flat lens, one `trace_fast` call per ray.
     let (_, flat) = systems().remove(0);
     let z0 = flat.z_top() + 0.01;
