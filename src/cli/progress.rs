@@ -42,3 +42,16 @@ impl Stages {
         self.bar.finish_and_clear();
     }
 }
+
+/// A counted bar ("{pos}/{len} {msg}") for work in steps, shown only on a terminal and without
+/// `--quiet` (hidden otherwise, so it costs nothing).
+pub fn steps(quiet: bool, len: u64) -> ProgressBar {
+    use std::io::IsTerminal;
+    if quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::hidden());
+    }
+    let b = ProgressBar::new(len);
+    b.set_style(ProgressStyle::with_template("{spinner} [{elapsed_precise}] {pos}/{len} {msg}").expect("static template"));
+    b.enable_steady_tick(Duration::from_millis(100));
+    b
+}

@@ -220,15 +220,20 @@ pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
         return fov_gap(args, &spec, &o, aperture, &model, &dir, quiet);
     }
     let t0 = Instant::now();
-    if !quiet {
-        eprintln!("tracing {} curvatures to {:.0e} relative ...", cfg.kappa_t.len(), cfg.fov.rel_tol);
-    }
-    let result = sweep(&cfg, &model).context("tracing")?;
+    let bar = super::progress::steps(quiet, cfg.kappa_t.len() as u64);
+    bar.set_message(format!("tracing κT = {} to {:.0e} relative", cfg.kappa_t[0], cfg.fov.rel_tol));
+    let result = sweep(&cfg, &model, &mut |i, p| {
+        bar.inc(1);
+        let next = cfg.kappa_t.get(i + 1).map_or(String::new(), |k| format!("; tracing κT = {k}"));
+        bar.set_message(format!("κT = {}: FOV_sim {:.3}° ({} rays){next}", p.kappa_t, p.sim.angle.to_degrees(), p.sim.rays_total));
+    })
+    .context("tracing")?;
+    bar.finish_and_clear();
     let mech = MechanicsReport::new(&cfg.cell, kind, &mcfg, &model, &cfg.kappa_t).context("mechanics report")?;
     let report = TraceReport::new(spec.name(), front, o.scene_distance, o.fov_energy, o.rel_tol, &result);
     if !quiet {
         let rays: u64 = report.curves.iter().map(|c| c.fov_sim_rays).sum();
-        eprintln!("traced {rays} rays in {:.1} s", t0.elapsed().as_secs_f64());
+        eprintln!("traced {rays} rays in {:.1} s ({} front)", t0.elapsed().as_secs_f64(), crate::report::trace::front_name(front));
     }
 
     let json = serde_json::to_vec_pretty(&report).context("serializing trace.json")?;

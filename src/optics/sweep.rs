@@ -91,7 +91,8 @@ pub fn system_at(cfg: &SweepConfig, model: &dyn DeformationModel, kappa_t: f64, 
 }
 
 /// Run the sweep.
-pub fn sweep(cfg: &SweepConfig, model: &dyn DeformationModel) -> Result<Sweep, OpticsError> {
+/// `progress(i, point)` is called as each κT is done (for a progress display; no IO here).
+pub fn sweep(cfg: &SweepConfig, model: &dyn DeformationModel, progress: &mut dyn FnMut(usize, &CurvePoint)) -> Result<Sweep, OpticsError> {
     let c = cfg.cell;
     let (t, eta, w) = (c.thickness(), cfg.eta, c.pitch());
     let a = 0.5 * w;
@@ -131,6 +132,7 @@ pub fn sweep(cfg: &SweepConfig, model: &dyn DeformationModel) -> Result<Sweep, O
             sim_other,
             psf_cross,
         });
+        progress(curves.len() - 1, curves.last().expect("just pushed"));
     }
     let flat_sys = LensSystem::flat(c, eta, cfg.aperture, 1)?;
     let flat = flat_focus(&flat_sys).ok_or(OpticsError::BadParameter {
