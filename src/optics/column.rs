@@ -17,8 +17,9 @@
 //! `trace_fast`, ray for ray (tested at the default margin and at a tenth of it, on rays crowded at
 //! the hole edges and tilted up to 30° across cell walls).
 //!
-//! The kernel is built twice, for the bent lens and for the flat one (plane base and detector, the κ
-//! terms dropped), from the same source (`const BENT`).
+//! The kernel is built four times from the same source: for the bent lens and for the flat one
+//! (plane base and detector, the κ terms dropped; `const BENT`), each for a plane wave and for a
+//! point source (per-lane directions; `const POINT`).
 //!
 //! Written with `std::arch` intrinsics because no maintained crate offers runtime-dispatched
 //! 256-bit `f32` SIMD with FMA on stable Rust (`wide` picks its instruction set at compile time, so a
@@ -307,10 +308,11 @@ impl LensSystem {
                 // SAFETY: `filter` is set only when the running CPU reports AVX2 and FMA. The flat
                 // lens gets its own build with the κ terms dropped (plane base and detector).
                 unsafe {
-                    if self.kappa == 0.0 {
-                        self.column_avx2::<S, false>(plan, fp, col, sink)
-                    } else {
-                        self.column_avx2::<S, true>(plan, fp, col, sink)
+                    match (self.kappa == 0.0, plan.light) {
+                        (true, Light::Parallel(_)) => self.column_avx2::<S, false, false>(plan, fp, col, sink),
+                        (true, Light::Point(_)) => self.column_avx2::<S, false, true>(plan, fp, col, sink),
+                        (false, Light::Parallel(_)) => self.column_avx2::<S, true, false>(plan, fp, col, sink),
+                        (false, Light::Point(_)) => self.column_avx2::<S, true, true>(plan, fp, col, sink),
                     }
                 };
                 return;
@@ -330,7 +332,7 @@ impl LensSystem {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn column_avx2<S: Sink, const BENT: bool>(&self, plan: &ColumnPlan, fp: &FilterPlan, col: &Column, sink: &mut S) {
+    fn column_avx2<S: Sink, const BENT: bool, const POINT: bool>(&self, plan: &ColumnPlan, fp: &FilterPlan, col: &Column, sink: &mut S) {
         use x16::{D, V};
         let c = &fp.c;
         let ring = self.ring;
@@ -381,8 +383,7 @@ impl LensSystem {
                 let oz = ex.fma(D::splat(f.f.s), D::splat(f.kz)).to_f32();
                 let oy = ys.sub(jd.mul(D::splat(fp.w))).to_f32();
                 let (ddx, ddy, ddz) = match plan.light {
-                    Light::Parallel(_) => (s(f.dl[0]), s(f.dl[1]), s(f.dl[2])),
-                    Light::Point(src) => {
+                    Light::Point(src) if POINT => {
                         // Per lane: (origin − source)/|…| (as `ColumnPlan::dir`), into the cell frame.
                         let (vx, vy, vz) = (xs.sub(D::splat(src.x)), ys.sub(D::splat(src.y)), D::splat(z0 - src.z));
                         let r = vx.mul(vx).add(vy.mul(vy)).add(vz.mul(vz)).sqrt();
@@ -390,6 +391,7 @@ impl LensSystem {
                         let (fc, fs) = (D::splat(f.f.c), D::splat(f.f.s));
                         (gx.mul(fc).sub(gz.mul(fs)).to_f32(), gy.to_f32(), gx.mul(fs).add(gz.mul(fc)).to_f32())
                     }
+                    _ => (s(f.dl[0]), s(f.dl[1]), s(f.dl[2])),
                 };
                 let (px, pz) = (ox.add(cx), oz.add(cz));
                 // Front sphere (|d| = 1): λ = −b − √(b² − c).
