@@ -253,7 +253,9 @@ fn column_filter_agrees_with_double_precision_ray_by_ray() {
         "{settled_checked} {near_edge} {crossed}"
     );
     // The measured f32 error of the decision positions is far inside the margin.
-    eprintln!("largest f32 position error of the column filter: {max_err:.3e} mm (margin {FILTER_GUARD} mm)");
+    eprintln!(
+        "{settled_checked} rays ({near_edge} at a hole, {crossed} across cells): largest f32 position error of the column filter {max_err:.3e} mm (margin {FILTER_GUARD} mm)"
+    );
     assert!(max_err > 0.0 && max_err < FILTER_GUARD / 10.0, "{max_err}");
 }
 
