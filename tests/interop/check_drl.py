@@ -15,7 +15,6 @@ import json
 import os
 import re
 import sys
-import traceback
 
 
 def main():
@@ -74,10 +73,6 @@ def main():
 
 
 if __name__ == "__main__":
-    try:
-        main()
-    except BaseException as e:  # noqa: BLE001 - the contract is one JSON object, whatever went wrong
-        if isinstance(e, SystemExit) and e.code in (0, None):
-            raise
-        print(json.dumps({"error": f"{type(e).__name__}: {e}", "traceback": traceback.format_exc()}))
-        sys.exit(1)
+    from json_main import run
+
+    run(main)

@@ -17,7 +17,6 @@ import os
 import re
 import sys
 import tempfile
-import traceback
 
 
 def parse_text(path):
@@ -233,10 +232,6 @@ def main():
 
 
 if __name__ == "__main__":
-    try:
-        main()
-    except BaseException as e:  # noqa: BLE001 - the contract is one JSON object, whatever went wrong
-        if isinstance(e, SystemExit) and e.code == 0:
-            raise
-        print(json.dumps({"error": f"{type(e).__name__}: {e}", "traceback": traceback.format_exc()}))
-        sys.exit(1)
+    from json_main import run
+
+    run(main)

@@ -12,7 +12,6 @@ many stored facet normals disagree with the winding. On any exception: {"error":
 
 import json
 import sys
-import traceback
 
 
 def weld(corners):
@@ -73,8 +72,6 @@ def main():
 
 
 if __name__ == "__main__":
-    try:
-        main()
-    except BaseException as e:  # noqa: BLE001 - the contract is one JSON object, whatever went wrong
-        print(json.dumps({"error": f"{type(e).__name__}: {e}", "traceback": traceback.format_exc()}))
-        sys.exit(1)
+    from json_main import run
+
+    run(main)

@@ -14,7 +14,6 @@ import json
 import os
 import re
 import sys
-import traceback
 import xml.etree.ElementTree as ET
 
 SVG = "{http://www.w3.org/2000/svg}"
@@ -67,10 +66,6 @@ def main():
 
 
 if __name__ == "__main__":
-    try:
-        main()
-    except BaseException as e:  # noqa: BLE001 - the contract is one JSON object, whatever went wrong
-        if isinstance(e, SystemExit) and e.code in (0, None):
-            raise
-        print(json.dumps({"error": f"{type(e).__name__}: {e}", "traceback": traceback.format_exc()}))
-        sys.exit(1)
+    from json_main import run
+
+    run(main)

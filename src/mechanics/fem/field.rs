@@ -88,14 +88,13 @@ impl FemField {
 }
 
 impl PlaneMap for FemField {
+    // `extended` evaluates position and gradient together, so the two single queries share it.
     fn map(&self, p: DVec2) -> DVec2 {
-        let (pos, _) = self.extended(p + DVec2::X * self.centre_x);
-        self.to_local(pos - self.origin)
+        self.map_with_gradient(p).0
     }
 
     fn gradient(&self, p: DVec2) -> DMat2 {
-        let (_, f) = self.extended(p + DVec2::X * self.centre_x);
-        DMat2::from_cols(self.to_local(f.x_axis), self.to_local(f.y_axis))
+        self.map_with_gradient(p).1
     }
 
     fn map_with_gradient(&self, p: DVec2) -> (DVec2, DMat2) {
