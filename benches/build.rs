@@ -41,7 +41,9 @@ fn bench_tessellate(c: &mut Criterion) {
     for dev in [0.05, 0.02, 0.01, 0.005, 0.002, 0.001] {
         let t = lens_array_mesh(&spec, dev).unwrap();
         println!("  {dev:<8}  {:<11.6}  {:<9}  {}", t.measured_deviation, t.divisions, t.mesh.triangles.len());
-        g.bench_with_input(BenchmarkId::from_parameter(dev), &dev, |b, &dev| b.iter(|| lens_array_mesh(&spec, dev).unwrap()));
+        g.bench_with_input(BenchmarkId::from_parameter(dev), &dev, |b, &dev| {
+            b.iter(|| lens_array_mesh(&spec, dev).unwrap())
+        });
     }
     g.finish();
 }
@@ -68,10 +70,16 @@ fn bench_truck(c: &mut Criterion) {
         let mut tris = 0usize;
         for tri in poly.faces().triangle_iter() {
             tris += 1;
-            let [a, b, cc] = [tri[0].pos, tri[1].pos, tri[2].pos].map(|i| glam::DVec3::new(pos[i].x, pos[i].y, pos[i].z));
+            let [a, b, cc] =
+                [tri[0].pos, tri[1].pos, tri[2].pos].map(|i| glam::DVec3::new(pos[i].x, pos[i].y, pos[i].z));
             let m = (a + b + cc) / 3.0;
             // Only triangles of the caps (planar walls and base are exact).
-            if m.z < field.corner_z() - 1e-6 || m.x.abs() < 1e-9 || m.y.abs() < 1e-9 || (m.x - 21.0).abs() < 1e-9 || (m.y - 21.0).abs() < 1e-9 {
+            if m.z < field.corner_z() - 1e-6
+                || m.x.abs() < 1e-9
+                || m.y.abs() < 1e-9
+                || (m.x - 21.0).abs() < 1e-9
+                || (m.y - 21.0).abs() < 1e-9
+            {
                 continue;
             }
             let (i, j) = (((m.x / 7.0) as u32).min(2), ((m.y / 7.0) as u32).min(2));
@@ -87,13 +95,19 @@ fn bench_truck(c: &mut Criterion) {
         println!("  lensmold  dev {dev:<6}  {:<11.6}  {}", t.measured_deviation, t.mesh.triangles.len());
         chart.2.push(t.measured_deviation);
         chart.3.push(median_ms(|| drop(lens_array_mesh(&spec, dev).unwrap())));
-        g.bench_with_input(BenchmarkId::new("lensmold", dev), &dev, |b, &dev| b.iter(|| lens_array_mesh(&spec, dev).unwrap()));
+        g.bench_with_input(BenchmarkId::new("lensmold", dev), &dev, |b, &dev| {
+            b.iter(|| lens_array_mesh(&spec, dev).unwrap())
+        });
     }
     g.finish();
     use lensmold::report::plot::{LinePlot, Series, Style};
-    let mut plot = LinePlot::new("3x3 lens array: tessellation cost vs measured deviation", "measured max deviation (mm)", "time per tessellation (ms)")
-        .with(Series::new("truck-meshalgo", chart.0, chart.1, Style::LinePoints))
-        .with(Series::new("lensmold structured grid", chart.2, chart.3, Style::LinePoints));
+    let mut plot = LinePlot::new(
+        "3x3 lens array: tessellation cost vs measured deviation",
+        "measured max deviation (mm)",
+        "time per tessellation (ms)",
+    )
+    .with(Series::new("truck-meshalgo", chart.0, chart.1, Style::LinePoints))
+    .with(Series::new("lensmold structured grid", chart.2, chart.3, Style::LinePoints));
     plot.log_y = true;
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/criterion/charts");
     std::fs::create_dir_all(&dir).unwrap();

@@ -17,7 +17,9 @@ use lensmold::geometry::cell::LensCell;
 use lensmold::mechanics::analytic::{r_prime_appendix_b, t_prime};
 use lensmold::mechanics::fem::{fit_circle, Formulation};
 use lensmold::mechanics::slab::solve_slab;
-use lensmold::mechanics::{Analytic, BendingProblem, DeformationModel, FemOptions, NeoHookean, PlaneMap, RivlinFlexure};
+use lensmold::mechanics::{
+    Analytic, BendingProblem, DeformationModel, FemOptions, NeoHookean, PlaneMap, RivlinFlexure,
+};
 
 const T: f64 = 23.0;
 const KT: f64 = 0.085;
@@ -49,7 +51,13 @@ fn unit(form: Formulation, n: usize, kt: f64) -> Run {
     let t0 = Instant::now();
     let s = BendingProblem::unit_cell(&c, silicone(0.49), mesh(form, n)).unwrap().solve(kt / T).unwrap();
     let l = s.lens(&c, 0).unwrap();
-    Run { r_apex: l.deformed.r_prime, r_free: l.fit.radius, t: l.deformed.t_prime, secs: t0.elapsed().as_secs_f64(), its: s.stats.newton_iterations }
+    Run {
+        r_apex: l.deformed.r_prime,
+        r_free: l.fit.radius,
+        t: l.deformed.t_prime,
+        secs: t0.elapsed().as_secs_f64(),
+        its: s.stats.newton_iterations,
+    }
 }
 
 fn study() {
@@ -66,7 +74,13 @@ fn study() {
         );
         for form in [Formulation::Q9, Formulation::Q9P1] {
             for n in [1, 2, 4] {
-                let o = FemOptions { formulation: form, elements_x: n, elements_z: 2 * n, grading: 1.0, ..FemOptions::default() };
+                let o = FemOptions {
+                    formulation: form,
+                    elements_x: n,
+                    elements_z: 2 * n,
+                    grading: 1.0,
+                    ..FemOptions::default()
+                };
                 let s = BendingProblem::flat_slab(7.0, T, m, o).unwrap().solve(k).unwrap();
                 let o_ = DVec2::new(0.0, -1.0 / k);
                 let worst = s

@@ -11,8 +11,8 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 use lensmold::geometry::cell::LensCell;
 use lensmold::mechanics::analytic::Analytic;
 use lensmold::mechanics::DeformationModel;
-use lensmold::optics::psf::{self, FovOptions, ScanAxis, Scene};
 use lensmold::optics::column::{Column, Light, Tally};
+use lensmold::optics::psf::{self, FovOptions, ScanAxis, Scene};
 use lensmold::optics::{Aperture, Fate, FrontModel, LensSystem, Ray};
 
 fn systems() -> Vec<(&'static str, LensSystem)> {
@@ -59,7 +59,8 @@ fn rays_per_second(c: &mut Criterion) {
             for a in 0..m {
                 let col = Column { key: 9, a, m, x0: -3.5, dx: 7.0 / m as f64, y0: -3.5, dy: 7.0 / m as f64 };
                 for s in 0..m {
-                    detected += (flat.trace_fast(Ray { origin: col.origin(s, z0), dir: d }).fate == Fate::Detected) as u64;
+                    detected +=
+                        (flat.trace_fast(Ray { origin: col.origin(s, z0), dir: d }).fate == Fate::Detected) as u64;
                 }
             }
             detected
@@ -70,7 +71,11 @@ fn rays_per_second(c: &mut Criterion) {
         b.iter(|| {
             let mut t = Tally::default();
             for a in 0..m {
-                flat.trace_column(&plan, &Column { key: 9, a, m, x0: -3.5, dx: 7.0 / m as f64, y0: -3.5, dy: 7.0 / m as f64 }, &mut t);
+                flat.trace_column(
+                    &plan,
+                    &Column { key: 9, a, m, x0: -3.5, dx: 7.0 / m as f64, y0: -3.5, dy: 7.0 / m as f64 },
+                    &mut t,
+                );
             }
             t.centre
         })

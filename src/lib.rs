@@ -7,7 +7,7 @@ pub mod cli;
 pub mod export;
 pub mod fabrication;
 pub mod geometry;
-pub mod spec;
 pub mod mechanics;
 pub mod optics;
 pub mod report;
+pub mod spec;

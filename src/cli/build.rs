@@ -164,9 +164,8 @@ pub fn run(args: &BuildArgs, quiet: bool) -> Result<(), CliError> {
 
 /// Build everything for `spec` into `dir`; returns the stdout summary.
 pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String> {
-    let (lens, mold) = st.stage("building exact B-reps", || {
-        rayon::join(|| array::lens_array_solid(spec), || array::mold_solid(spec))
-    });
+    let (lens, mold) =
+        st.stage("building exact B-reps", || rayon::join(|| array::lens_array_solid(spec), || array::mold_solid(spec)));
     // The builders are exact by construction; a failed self-check is a bug, reported, not a panic.
     let tol = 1e-9 * (1.0 + spec.array().pitch * spec.array().rows.max(spec.array().cols) as f64);
     lens.check(tol).context("lens array B-rep self-check (a lensmold bug: please report it)")?;
@@ -176,7 +175,8 @@ pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String>
     let (lens_mesh, mold_mesh) = st.stage("tessellating", || {
         rayon::join(|| tessellate::lens_array_mesh(spec, dev), || tessellate::mold_mesh(spec, dev))
     });
-    let (lens_mesh, mold_mesh) = (lens_mesh.context("tessellating the lens array")?, mold_mesh.context("tessellating the mold")?);
+    let (lens_mesh, mold_mesh) =
+        (lens_mesh.context("tessellating the lens array")?, mold_mesh.context("tessellating the mold")?);
     let fab = st.stage("aperture sheet, drawings, machining aids", || fabricate::prepare(spec))?;
 
     let ts = timestamp();
@@ -188,9 +188,20 @@ pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String>
         let jobs: Vec<(&str, Box<dyn Fn() -> anyhow::Result<Vec<u8>> + Sync>)> = vec![
             (
                 "lens-array.step",
-                Box::new(|| encode(|w| write_step(&lens, &StepMeta { name: "lens-array", description: &lens_name, timestamp: &ts }, w))),
+                Box::new(|| {
+                    encode(|w| {
+                        write_step(&lens, &StepMeta { name: "lens-array", description: &lens_name, timestamp: &ts }, w)
+                    })
+                }),
             ),
-            ("mold.step", Box::new(|| encode(|w| write_step(&mold, &StepMeta { name: "mold", description: &mold_name, timestamp: &ts }, w)))),
+            (
+                "mold.step",
+                Box::new(|| {
+                    encode(|w| {
+                        write_step(&mold, &StepMeta { name: "mold", description: &mold_name, timestamp: &ts }, w)
+                    })
+                }),
+            ),
             ("lens-array.stl", Box::new(|| encode(|w| write_stl(&lens_mesh.mesh, w)))),
             ("mold.stl", Box::new(|| encode(|w| write_stl(&mold_mesh.mesh, w)))),
             (
@@ -202,8 +213,10 @@ pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String>
             ),
         ];
         use rayon::prelude::*;
-        let (mut encoded, fab_files): (Vec<_>, Vec<_>) =
-            rayon::join(|| jobs.par_iter().map(|(n, f)| (*n, f().map(|b| (sha256_hex(&b), b)))).collect(), || fab.encode(spec, &ts));
+        let (mut encoded, fab_files): (Vec<_>, Vec<_>) = rayon::join(
+            || jobs.par_iter().map(|(n, f)| (*n, f().map(|b| (sha256_hex(&b), b)))).collect(),
+            || fab.encode(spec, &ts),
+        );
         encoded.par_extend(fab_files.into_par_iter().map(|(n, b)| (n, Ok((sha256_hex(&b), b)))));
         encoded
     });

@@ -55,7 +55,8 @@ pub fn prepare(spec: &Spec) -> anyhow::Result<Fabricated> {
     let plate = aperture::plate_solid(spec);
     let tol = 1e-9 * (1.0 + spec.array().pitch * spec.array().rows.max(spec.array().cols) as f64);
     plate.check(tol).context("aperture sheet B-rep self-check (a lensmold bug: please report it)")?;
-    let plate_mesh = aperture::plate_mesh(spec, spec.mesh().max_deviation).context("tessellating the aperture sheet")?;
+    let plate_mesh =
+        aperture::plate_mesh(spec, spec.mesh().max_deviation).context("tessellating the aperture sheet")?;
     let report = machining::fabrication(spec);
     let sheet_drawing = sheet::aperture_sheet_drawing(spec);
     let shop_drawing = shop::shop_drawing(spec, &report);
@@ -81,15 +82,39 @@ impl Fabricated {
             layout.centres.len(),
             spec.aperture().hole_diameter
         );
-        let figures = PlateMeshFigures { segments_per_hole: self.plate_mesh.divisions, measured_deviation_mm: self.plate_mesh.measured_deviation };
+        let figures = PlateMeshFigures {
+            segments_per_hole: self.plate_mesh.divisions,
+            measured_deviation_mm: self.plate_mesh.measured_deviation,
+        };
         let jobs: Vec<(&'static str, Box<dyn Fn() -> Vec<u8> + Sync + '_>)> = vec![
-            ("aperture-sheet.step", Box::new(|| encode(|w| write_step(&self.plate, &StepMeta { name: "aperture-sheet", description: &description, timestamp }, w)))),
+            (
+                "aperture-sheet.step",
+                Box::new(|| {
+                    encode(|w| {
+                        write_step(
+                            &self.plate,
+                            &StepMeta { name: "aperture-sheet", description: &description, timestamp },
+                            w,
+                        )
+                    })
+                }),
+            ),
             ("aperture-sheet.stl", Box::new(|| encode(|w| write_stl(&self.plate_mesh.mesh, w)))),
             ("aperture-sheet.dxf", Box::new(|| encode(|w| write_dxf(&self.sheet_drawing, w)))),
             ("aperture-sheet.svg", Box::new(|| encode(|w| write_svg(&self.sheet_drawing, w)))),
             (
                 "aperture-sheet.drl",
-                Box::new(|| encode(|w| write_excellon(&layout.centres, spec.array().cols as usize, spec.aperture().hole_diameter, &drill_comment, w))),
+                Box::new(|| {
+                    encode(|w| {
+                        write_excellon(
+                            &layout.centres,
+                            spec.array().cols as usize,
+                            spec.aperture().hole_diameter,
+                            &drill_comment,
+                            w,
+                        )
+                    })
+                }),
             ),
             ("mold-drawing.dxf", Box::new(|| encode(|w| write_dxf(&self.shop_drawing, w)))),
             ("mold-drawing.svg", Box::new(|| encode(|w| write_svg(&self.shop_drawing, w)))),

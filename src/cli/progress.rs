@@ -51,7 +51,9 @@ pub fn steps(quiet: bool, len: u64) -> ProgressBar {
         return ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::hidden());
     }
     let b = ProgressBar::new(len);
-    b.set_style(ProgressStyle::with_template("{spinner} [{elapsed_precise}] {pos}/{len} {msg}").expect("static template"));
+    b.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {pos}/{len} {msg}").expect("static template"),
+    );
     b.enable_steady_tick(Duration::from_millis(100));
     b
 }

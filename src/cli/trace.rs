@@ -57,7 +57,9 @@ impl std::str::FromStr for SceneDistanceArg {
         if s == "infinity" || s == "inf" {
             return Ok(Self(None));
         }
-        s.parse::<f64>().map(|z| Self(Some(z))).map_err(|_| format!("{s:?} is neither a distance in mm nor \"infinity\""))
+        s.parse::<f64>()
+            .map(|z| Self(Some(z)))
+            .map_err(|_| format!("{s:?} is neither a distance in mm nor \"infinity\""))
     }
 }
 
@@ -140,7 +142,8 @@ impl TraceArgs {
         use crate::spec::optics as rules;
         use clap::ValueEnum;
         let o = spec.optics();
-        let flag = |name: &str, v: String, rule: Result<(), String>| rule.map_err(|m| anyhow::anyhow!("--{name} {v}: {m}"));
+        let flag =
+            |name: &str, v: String, rule: Result<(), String>| rule.map_err(|m| anyhow::anyhow!("--{name} {v}: {m}"));
         let kappa_t = match &self.kappa_t {
             Some(list) => {
                 for &kt in list {
@@ -200,7 +203,14 @@ pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
         aperture,
         kappa_t: o.kappa_t.clone(),
         front,
-        fov: FovOptions { energy: o.fov_energy, rel_tol: o.rel_tol, scene, seed: o.seed, max_rays: o.max_rays, ..FovOptions::default() },
+        fov: FovOptions {
+            energy: o.fov_energy,
+            rel_tol: o.rel_tol,
+            scene,
+            seed: o.seed,
+            max_rays: o.max_rays,
+            ..FovOptions::default()
+        },
         compare_fronts: args.compare_fronts,
         fresnel: o.fresnel,
     };
@@ -225,7 +235,12 @@ pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
     let result = sweep(&cfg, &model, &mut |i, p| {
         bar.inc(1);
         let next = cfg.kappa_t.get(i + 1).map_or(String::new(), |k| format!("; tracing κT = {k}"));
-        bar.set_message(format!("κT = {}: FOV_sim {:.3}° ({} rays){next}", p.kappa_t, p.sim.angle.to_degrees(), p.sim.rays_total));
+        bar.set_message(format!(
+            "κT = {}: FOV_sim {:.3}° ({} rays){next}",
+            p.kappa_t,
+            p.sim.angle.to_degrees(),
+            p.sim.rays_total
+        ));
     })
     .context("tracing")?;
     bar.finish_and_clear();
@@ -233,7 +248,11 @@ pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
     let report = TraceReport::new(spec.name(), front, o.scene_distance, o.fov_energy, o.rel_tol, &result);
     if !quiet {
         let rays: u64 = report.curves.iter().map(|c| c.fov_sim_rays).sum();
-        eprintln!("traced {rays} rays in {:.1} s ({} front)", t0.elapsed().as_secs_f64(), crate::report::trace::front_name(front));
+        eprintln!(
+            "traced {rays} rays in {:.1} s ({} front)",
+            t0.elapsed().as_secs_f64(),
+            crate::report::trace::front_name(front)
+        );
     }
 
     let json = serde_json::to_vec_pretty(&report).context("serializing trace.json")?;
@@ -325,7 +344,8 @@ fn convergence(cfg: &SweepConfig, model: &dyn DeformationModel, dir: &Path, quie
     use crate::optics::psf::fov_levels;
     use crate::optics::sweep::system_at;
     use crate::report::plot::{LinePlot, Series, Style};
-    let mut plot = LinePlot::new("FOV_sim convergence with ray count", "rays (level alone)", "relative error vs reference");
+    let mut plot =
+        LinePlot::new("FOV_sim convergence with ray count", "rays (level alone)", "relative error vs reference");
     plot.log_y = true;
     let mut text = format!(
         "FOV_sim convergence ({} front, target {:.0e}; reference = level {})\n",
@@ -345,15 +365,30 @@ fn convergence(cfg: &SweepConfig, model: &dyn DeformationModel, dir: &Path, quie
         let body = &pts[..pts.len() - 2];
         let err: Vec<f64> = body.iter().map(|p| (p.width - reference).abs() / reference).collect();
         let first = body.iter().zip(&err).find(|(_, e)| **e <= cfg.fov.rel_tol).map(|(p, _)| p.rays);
-        text.push_str(&format!("κT {kt}: reference {:.6}° from {} rays\n", reference.to_degrees(), pts.last().unwrap().rays));
+        text.push_str(&format!(
+            "κT {kt}: reference {:.6}° from {} rays\n",
+            reference.to_degrees(),
+            pts.last().unwrap().rays
+        ));
         for (p, e) in body.iter().zip(&err) {
-            text.push_str(&format!("  level {}  rays {:>11}  FOV_sim {:.6}°  rel. error {:.2e}\n", p.level, p.rays, p.width.to_degrees(), e));
+            text.push_str(&format!(
+                "  level {}  rays {:>11}  FOV_sim {:.6}°  rel. error {:.2e}\n",
+                p.level,
+                p.rays,
+                p.width.to_degrees(),
+                e
+            ));
         }
         text.push_str(&match first {
             Some(r) => format!("  first level within {:.0e}: {r} rays\n", cfg.fov.rel_tol),
             None => format!("  no level within {:.0e}\n", cfg.fov.rel_tol),
         });
-        plot = plot.with(Series::new(format!("κT = {kt}"), body.iter().map(|p| p.rays as f64).collect(), err.clone(), Style::LinePoints));
+        plot = plot.with(Series::new(
+            format!("κT = {kt}"),
+            body.iter().map(|p| p.rays as f64).collect(),
+            err.clone(),
+            Style::LinePoints,
+        ));
         rows.push(serde_json::json!({
             "kappa_t": kt,
             "reference_deg": reference.to_degrees(),
@@ -370,18 +405,31 @@ fn convergence(cfg: &SweepConfig, model: &dyn DeformationModel, dir: &Path, quie
     plot.write_svg(&mut svg).context("rendering plot")?;
     let mut data = Vec::new();
     plot.write_json(&mut data).context("rendering plot data")?;
-    let doc = serde_json::to_vec_pretty(&serde_json::json!({ "front": crate::report::trace::front_name(cfg.front), "target": target, "curves": rows }))
-        .context("serializing convergence")?;
+    let doc = serde_json::to_vec_pretty(
+        &serde_json::json!({ "front": crate::report::trace::front_name(cfg.front), "target": target, "curves": rows }),
+    )
+    .context("serializing convergence")?;
     std::fs::create_dir_all(dir).with_context(|| format!("creating output folder {}", dir.display()))?;
-    super::atomic::write_files(dir, &[("convergence.json", doc), ("convergence-plot.json", data), ("convergence.svg", svg)])
-        .with_context(|| format!("writing {}", dir.display()))?;
+    super::atomic::write_files(
+        dir,
+        &[("convergence.json", doc), ("convergence-plot.json", data), ("convergence.svg", svg)],
+    )
+    .with_context(|| format!("writing {}", dir.display()))?;
     let _ = std::io::stdout().lock().write_all(text.as_bytes());
     Ok(())
 }
 
 /// `--study fov-gap`: run [`crate::optics::gap::study`], write `fov-gap.json` and its plots, print the
 /// findings.
-fn fov_gap(args: &TraceArgs, spec: &crate::spec::Spec, o: &Resolved, aperture: Aperture, model: &dyn DeformationModel, dir: &Path, quiet: bool) -> Result<(), CliError> {
+fn fov_gap(
+    args: &TraceArgs,
+    spec: &crate::spec::Spec,
+    o: &Resolved,
+    aperture: Aperture,
+    model: &dyn DeformationModel,
+    dir: &Path,
+    quiet: bool,
+) -> Result<(), CliError> {
     use crate::optics::gap::{study, GapConfig, STUDY_FRONT, STUDY_KAPPA_T, STUDY_REL_TOL};
     use crate::report::gap::GapReport;
     let rel_tol = args.rel_tol.unwrap_or(STUDY_REL_TOL);
@@ -397,8 +445,18 @@ fn fov_gap(args: &TraceArgs, spec: &crate::spec::Spec, o: &Resolved, aperture: A
     })
     .context("fov-gap study")?;
     let front_label = crate::report::trace::front_name(front);
-    let report = GapReport::new(spec.name(), front_label, rel_tol, o.fov_energy, cfg.model_samples, cfg.model_tol, &cfg.model_kappa_t, &result);
-    let mut files: Vec<(&str, Vec<u8>)> = vec![("fov-gap.json", serde_json::to_vec_pretty(&report).context("serializing fov-gap.json")?)];
+    let report = GapReport::new(
+        spec.name(),
+        front_label,
+        rel_tol,
+        o.fov_energy,
+        cfg.model_samples,
+        cfg.model_tol,
+        &cfg.model_kappa_t,
+        &result,
+    );
+    let mut files: Vec<(&str, Vec<u8>)> =
+        vec![("fov-gap.json", serde_json::to_vec_pretty(&report).context("serializing fov-gap.json")?)];
     for (svg_name, json_name, plot) in [
         ("fov-gap-scene.svg", "fov-gap-scene.json", report.scene_plot()),
         ("fov-gap-model.svg", "fov-gap-model.json", report.model_plot()),
@@ -431,10 +489,23 @@ fn gap_table(r: &crate::report::gap::GapReport, dir: &Path) -> String {
         r.rel_tol
     );
     s.push_str("1. scene distance — z* where the (isoplanatic) model FOV from o equals FOV_des:\n  ");
-    s.push_str(&r.z_star.iter().map(|p| format!("κT {}: {}", p.kappa_t, p.z_mm.map_or("none".into(), |v| format!("{v:.0} mm")))).collect::<Vec<_>>().join(", "));
+    s.push_str(
+        &r.z_star
+            .iter()
+            .map(|p| format!("κT {}: {}", p.kappa_t, p.z_mm.map_or("none".into(), |v| format!("{v:.0} mm"))))
+            .collect::<Vec<_>>()
+            .join(", "),
+    );
     s.push_str("\n      κT         z   FOV_sim     model   FOV_des  (angles from o; flat at finite z is 0 by eq 1)\n");
     for t in &r.traced {
-        s.push_str(&format!("  {:>6.4}  {:>8}  {:>7.3}°  {:>7.3}°  {:>7.3}°\n", t.kappa_t, z(t.distance_mm), t.fov_sim_deg, t.isoplanatic_deg, t.fov_des_deg));
+        s.push_str(&format!(
+            "  {:>6.4}  {:>8}  {:>7.3}°  {:>7.3}°  {:>7.3}°\n",
+            t.kappa_t,
+            z(t.distance_mm),
+            t.fov_sim_deg,
+            t.isoplanatic_deg,
+            t.fov_des_deg
+        ));
     }
     s.push_str("2. at infinity (deg): P_d, S_d = detector defocus and hole widths; FOV_max of the lens as built and of the eq-14 lens\n");
     s.push_str("      κT  FOV_des  FOV_max/2  eq14/2     P_d     S_d    slit  paraxial  isoplan.\n");
@@ -457,7 +528,10 @@ fn gap_table(r: &crate::report::gap::GapReport, dir: &Path) -> String {
     };
     s.push_str("3. aperture scan (model; RMS over κT > 0 of the deviation from FOV_des):\n");
     if let Some(b) = best(|a| a.rms_increment_inf_deg) {
-        s.push_str(&format!("  FOV(κT) − FOV(0) at infinity: best hole {} mm, sheet {} mm, RMS {:.3}°", b.hole_mm, b.sheet_mm, b.rms_increment_inf_deg));
+        s.push_str(&format!(
+            "  FOV(κT) − FOV(0) at infinity: best hole {} mm, sheet {} mm, RMS {:.3}°",
+            b.hole_mm, b.sheet_mm, b.rms_increment_inf_deg
+        ));
     }
     if let Some(p) = r.apertures.iter().find(|a| a.hole_mm == 0.5 && a.sheet_mm == 2.0) {
         s.push_str(&format!(" (prototype 0.5 / 2 mm: {:.3}°)\n", p.rms_increment_inf_deg));

@@ -169,7 +169,11 @@ pub fn write_dxf(drawing: &Drawing, w: &mut impl Write) -> io::Result<()> {
     // R2000 objects that are not built in must be declared as classes.
     o.pair(0, "SECTION");
     o.pair(2, "CLASSES");
-    for (name, cpp) in [("ACDBDICTIONARYWDFLT", "AcDbDictionaryWithDefault"), ("ACDBPLACEHOLDER", "AcDbPlaceHolder"), ("LAYOUT", "AcDbLayout")] {
+    for (name, cpp) in [
+        ("ACDBDICTIONARYWDFLT", "AcDbDictionaryWithDefault"),
+        ("ACDBPLACEHOLDER", "AcDbPlaceHolder"),
+        ("LAYOUT", "AcDbLayout"),
+    ] {
         o.pair(0, "CLASS");
         o.pair(1, name);
         o.pair(2, cpp);
@@ -255,9 +259,10 @@ fn tables(o: &mut Out, d: &Drawing, hd: &Handles, lo: DVec2, hi: DVec2) {
         v
     };
     let t = table_start(o, "LTYPE", 3 + used.len());
-    for (name, desc, pattern) in [("ByBlock", "", &[][..]), ("ByLayer", "", &[][..]), ("Continuous", "Solid line", &[][..])]
-        .into_iter()
-        .chain(used.iter().map(|lt| lt.pattern()))
+    for (name, desc, pattern) in
+        [("ByBlock", "", &[][..]), ("ByLayer", "", &[][..]), ("Continuous", "Solid line", &[][..])]
+            .into_iter()
+            .chain(used.iter().map(|lt| lt.pattern()))
     {
         record(o, "LTYPE", t, "AcDbLinetypeTableRecord", name);
         o.pair(3, desc);
@@ -314,7 +319,9 @@ fn tables(o: &mut Out, d: &Drawing, hd: &Handles, lo: DVec2, hi: DVec2) {
     o.pair(330, 0);
     o.pair(100, "AcDbSymbolTable");
     o.pair(70, 2);
-    for (h, name, layout) in [(hd.model_record, "*Model_Space", hd.layout_model), (hd.paper_record, "*Paper_Space", hd.layout_paper)] {
+    for (h, name, layout) in
+        [(hd.model_record, "*Model_Space", hd.layout_model), (hd.paper_record, "*Paper_Space", hd.layout_paper)]
+    {
         o.pair(0, "BLOCK_RECORD");
         o.pair(5, format!("{h:X}"));
         o.pair(330, format!("{:X}", hd.block_record_table));
@@ -464,7 +471,9 @@ fn objects(o: &mut Out, hd: &Handles) {
     o.pair(0, "ACDBPLACEHOLDER");
     o.pair(5, hex(hd.plotstyle_normal));
     o.pair(330, hex(hd.plotstyle_dict));
-    for (h, name, record, tab) in [(hd.layout_model, "Model", hd.model_record, 0), (hd.layout_paper, "Layout1", hd.paper_record, 1)] {
+    for (h, name, record, tab) in
+        [(hd.layout_model, "Model", hd.model_record, 0), (hd.layout_paper, "Layout1", hd.paper_record, 1)]
+    {
         o.pair(0, "LAYOUT");
         o.pair(5, hex(h));
         o.pair(330, hex(hd.layout_dict));
@@ -472,7 +481,22 @@ fn objects(o: &mut Out, hd: &Handles) {
         o.pair(1, "");
         o.pair(4, "A3");
         o.pair(6, "");
-        for (code, v) in [(40, 7.5), (41, 20.0), (42, 7.5), (43, 20.0), (44, 420.0), (45, 297.0), (46, 0.0), (47, 0.0), (48, 0.0), (49, 0.0), (140, 0.0), (141, 0.0), (142, 1.0), (143, 1.0)] {
+        for (code, v) in [
+            (40, 7.5),
+            (41, 20.0),
+            (42, 7.5),
+            (43, 20.0),
+            (44, 420.0),
+            (45, 297.0),
+            (46, 0.0),
+            (47, 0.0),
+            (48, 0.0),
+            (49, 0.0),
+            (140, 0.0),
+            (141, 0.0),
+            (142, 1.0),
+            (143, 1.0),
+        ] {
             o.real(code, v);
         }
         o.pair(70, if tab == 0 { 1024 } else { 0 });

@@ -10,7 +10,13 @@ use super::dxf::num;
 
 /// Write a drill file for `holes` (mm, lens-array frame) of one `diameter`. `comment` goes into the
 /// header (Excellon `;` comment lines).
-pub fn write_excellon(holes: &[DVec2], cols: usize, diameter: f64, comment: &str, w: &mut impl Write) -> io::Result<()> {
+pub fn write_excellon(
+    holes: &[DVec2],
+    cols: usize,
+    diameter: f64,
+    comment: &str,
+    w: &mut impl Write,
+) -> io::Result<()> {
     let mut s = String::with_capacity(24 * holes.len() + 256);
     s.push_str("M48\n");
     for line in comment.lines() {
@@ -23,7 +29,8 @@ pub fn write_excellon(holes: &[DVec2], cols: usize, diameter: f64, comment: &str
     s.push_str("%\nG90\nG05\nT1\n");
     // Rows alternate direction (boustrophedon); `holes` is row-major with `cols` per row.
     for (j, row) in holes.chunks(cols.max(1)).enumerate() {
-        let ordered: Box<dyn Iterator<Item = &DVec2>> = if j % 2 == 0 { Box::new(row.iter()) } else { Box::new(row.iter().rev()) };
+        let ordered: Box<dyn Iterator<Item = &DVec2>> =
+            if j % 2 == 0 { Box::new(row.iter()) } else { Box::new(row.iter().rev()) };
         for p in ordered {
             s.push_str(&format!("X{}Y{}\n", num(p.x), num(p.y)));
         }

@@ -207,10 +207,8 @@ fn bounds(values: &[[f32; 3]]) -> (json::Value, json::Value) {
 
 fn document(s: &Shaded, opts: &GlbOptions, bin_len: u64) -> json::Root {
     let mut root = json::Root::default();
-    root.asset = json::Asset {
-        generator: Some(format!("lensmold {}", env!("CARGO_PKG_VERSION"))),
-        ..json::Asset::default()
-    };
+    root.asset =
+        json::Asset { generator: Some(format!("lensmold {}", env!("CARGO_PKG_VERSION"))), ..json::Asset::default() };
     let buffer = root.push(json::Buffer {
         byte_length: USize64(bin_len),
         name: None,
@@ -321,7 +319,8 @@ mod tests {
 
     /// A regular octahedron with vertices at distance `r` on the axes, wound outward.
     fn octahedron(r: f64) -> TriMesh {
-        let positions = vec![DVec3::X, -DVec3::X, DVec3::Y, -DVec3::Y, DVec3::Z, -DVec3::Z].into_iter().map(|v| v * r).collect();
+        let positions =
+            vec![DVec3::X, -DVec3::X, DVec3::Y, -DVec3::Y, DVec3::Z, -DVec3::Z].into_iter().map(|v| v * r).collect();
         let mut triangles = Vec::new();
         for (x, y) in [(0, 2), (2, 1), (1, 3), (3, 0)] {
             triangles.push([x, y, 4]);
@@ -414,12 +413,15 @@ mod tests {
         let p = parse(&glb(&mesh, &GlbOptions::default()));
         let n = p.root.accessors[0].count.0 as usize;
         let pos = f32s(&p.bin, 0, n * 3);
-        let idx: Vec<u32> =
-            p.bin[n * 24..].chunks(4).map(|c| u32::from_le_bytes(c.try_into().unwrap())).collect();
+        let idx: Vec<u32> = p.bin[n * 24..].chunks(4).map(|c| u32::from_le_bytes(c.try_into().unwrap())).collect();
         for (t, out) in mesh.triangles.iter().zip(idx.chunks(3)) {
             for (&i, &o) in t.iter().zip(out) {
                 let want = mesh.positions[i as usize] * MM_TO_M;
-                let got = DVec3::new(pos[3 * o as usize] as f64, pos[3 * o as usize + 1] as f64, pos[3 * o as usize + 2] as f64);
+                let got = DVec3::new(
+                    pos[3 * o as usize] as f64,
+                    pos[3 * o as usize + 1] as f64,
+                    pos[3 * o as usize + 2] as f64,
+                );
                 assert!((got - want).length() < 1e-9, "corner of {t:?}: {got} vs {want}");
             }
         }

@@ -88,7 +88,10 @@ impl Writer {
 
 /// Escape a string for a STEP literal (`'` doubled; non-ASCII replaced, the file is ASCII).
 fn literal(s: &str) -> String {
-    s.chars().map(|c| if c.is_ascii() && !c.is_ascii_control() { c } else { '_' }).collect::<String>().replace('\'', "''")
+    s.chars()
+        .map(|c| if c.is_ascii() && !c.is_ascii_control() { c } else { '_' })
+        .collect::<String>()
+        .replace('\'', "''")
 }
 
 /// Write `solid` as a complete AP214 STEP file.

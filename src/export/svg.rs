@@ -98,7 +98,13 @@ pub fn write_svg(drawing: &Drawing, w: &mut impl Write) -> io::Result<()> {
                     let _ = writeln!(s, "<path d=\"M{} L{}\"/>", pt(*a), pt(*b));
                 }
                 Shape::Circle { centre, radius } => {
-                    let _ = writeln!(s, "<circle cx=\"{}\" cy=\"{}\" r=\"{}\"/>", num(centre.x), num(-centre.y), num(*radius));
+                    let _ = writeln!(
+                        s,
+                        "<circle cx=\"{}\" cy=\"{}\" r=\"{}\"/>",
+                        num(centre.x),
+                        num(-centre.y),
+                        num(*radius)
+                    );
                 }
                 Shape::Arc { centre, radius, start, end } => {
                     let a = *centre + *radius * DVec2::from_angle(*start);
@@ -114,7 +120,13 @@ pub fn write_svg(drawing: &Drawing, w: &mut impl Write) -> io::Result<()> {
                     let _ = writeln!(s, "<path d=\"{}\"/>", polyline_path(vertices, *closed));
                 }
                 Shape::Triangle([a, b, c]) => {
-                    let _ = writeln!(s, "<path d=\"M{} L{} L{} Z\" fill=\"{colour}\" stroke=\"none\"/>", pt(*a), pt(*b), pt(*c));
+                    let _ = writeln!(
+                        s,
+                        "<path d=\"M{} L{} L{} Z\" fill=\"{colour}\" stroke=\"none\"/>",
+                        pt(*a),
+                        pt(*b),
+                        pt(*c)
+                    );
                 }
                 Shape::Text { at, height, text, align, angle } => {
                     let anchor = match align {

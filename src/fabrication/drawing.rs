@@ -60,15 +60,35 @@ pub struct Vertex {
 
 #[derive(Debug, Clone, PartialEq)]
 pub enum Shape {
-    Line { a: DVec2, b: DVec2 },
-    Circle { centre: DVec2, radius: f64 },
+    Line {
+        a: DVec2,
+        b: DVec2,
+    },
+    Circle {
+        centre: DVec2,
+        radius: f64,
+    },
     /// Counter-clockwise from `start` to `end` (radians).
-    Arc { centre: DVec2, radius: f64, start: f64, end: f64 },
-    Polyline { vertices: Vec<Vertex>, closed: bool },
+    Arc {
+        centre: DVec2,
+        radius: f64,
+        start: f64,
+        end: f64,
+    },
+    Polyline {
+        vertices: Vec<Vertex>,
+        closed: bool,
+    },
     /// A filled triangle (arrow heads).
     Triangle([DVec2; 3]),
     /// Single-line text; `height` is the cap height (mm), `angle` the baseline direction (radians).
-    Text { at: DVec2, height: f64, text: String, align: Align, angle: f64 },
+    Text {
+        at: DVec2,
+        height: f64,
+        text: String,
+        align: Align,
+        angle: f64,
+    },
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -209,7 +229,13 @@ mod tests {
         // A half-circle bulging down from (0,0) to (2,0) (clockwise seen from +z... counter-clockwise
         // about its centre going from left to right passes below).
         let b = bulge(DVec2::ZERO, DVec2::new(2.0, 0.0), DVec2::new(1.0, 0.0), true);
-        d.add(l, Shape::Polyline { vertices: vec![Vertex { p: DVec2::ZERO, bulge: b }, Vertex { p: DVec2::new(2.0, 0.0), bulge: 0.0 }], closed: false });
+        d.add(
+            l,
+            Shape::Polyline {
+                vertices: vec![Vertex { p: DVec2::ZERO, bulge: b }, Vertex { p: DVec2::new(2.0, 0.0), bulge: 0.0 }],
+                closed: false,
+            },
+        );
         let (lo, hi) = d.bounds().unwrap();
         assert!((lo - DVec2::new(0.0, -1.0)).length() < 1e-12, "{lo}");
         assert!((hi - DVec2::new(2.0, 1.5)).length() < 1e-12, "{hi}");

@@ -203,7 +203,9 @@ pub fn ball_end_mill(spec: &Spec) -> BallEndMill {
             }
         })
         .collect();
-    let largest = |ok: &dyn Fn(&BallRow) -> bool| table.iter().filter(|r| r.usable && ok(r)).map(|r| r.diameter_mm).reduce(f64::max);
+    let largest = |ok: &dyn Fn(&BallRow) -> bool| {
+        table.iter().filter(|r| r.usable && ok(r)).map(|r| r.diameter_mm).reduce(f64::max)
+    };
     let recommended = largest(&|_| true);
     let rim = largest(&|r| r.wall_fillet_band_mm.is_some_and(|b| b <= MAX_FILLET_BAND_FRACTION * pitch));
     BallEndMill {

@@ -22,7 +22,12 @@ fn opt(v: Option<f64>, digits: usize) -> String {
     v.map_or("–".to_string(), |v| format!("{v:.digits$}"))
 }
 
-pub fn write_fabrication_md(spec: &Spec, fab: &Fabrication, plate: PlateMeshFigures, w: &mut impl Write) -> io::Result<()> {
+pub fn write_fabrication_md(
+    spec: &Spec,
+    fab: &Fabrication,
+    plate: PlateMeshFigures,
+    w: &mut impl Write,
+) -> io::Result<()> {
     let (a, p, m) = (spec.array(), spec.aperture(), spec.mold());
     let l = sheet_layout(spec);
     let lv = &mold_levels(spec);
@@ -30,23 +35,47 @@ pub fn write_fabrication_md(spec: &Spec, fab: &Fabrication, plate: PlateMeshFigu
     let sh = &fab.shrinkage;
     let s = lv.cavity_scale;
     writeln!(w, "# {}: fabrication notes\n", spec.name())?;
-    writeln!(w, "Written by lensmold {} with the files next to it; the resolved spec is in `build.json`. Lengths in mm.\n", env!("CARGO_PKG_VERSION"))?;
+    writeln!(
+        w,
+        "Written by lensmold {} with the files next to it; the resolved spec is in `build.json`. Lengths in mm.\n",
+        env!("CARGO_PKG_VERSION")
+    )?;
 
     writeln!(w, "## Files\n")?;
     writeln!(w, "| file | what | for |\n|---|---|---|")?;
     for (f, what, who) in [
         ("mold.step", "the mold block with its dimpled pocket, exact spheres (AP214)", "CAM programming"),
-        ("mold-drawing.dxf / .svg", "shop drawing: top view, section A-A with exact arcs, detail B, dimensions, profile tolerance", "the machinist, inspection"),
-        ("aperture-sheet.dxf / .svg", "cut file: HOLES, OUTLINE, FIDUCIALS, LABEL layers, kerf compensated", "laser cutter"),
-        ("aperture-sheet.drl", "Excellon drill file, one tool at the finished hole diameter", "PCB-style drilling machines"),
-        ("aperture-sheet.step / .stl", "the sheet as a plate with exact cylindrical through-holes", "CNC drilling, 3-D printing"),
+        (
+            "mold-drawing.dxf / .svg",
+            "shop drawing: top view, section A-A with exact arcs, detail B, dimensions, profile tolerance",
+            "the machinist, inspection",
+        ),
+        (
+            "aperture-sheet.dxf / .svg",
+            "cut file: HOLES, OUTLINE, FIDUCIALS, LABEL layers, kerf compensated",
+            "laser cutter",
+        ),
+        (
+            "aperture-sheet.drl",
+            "Excellon drill file, one tool at the finished hole diameter",
+            "PCB-style drilling machines",
+        ),
+        (
+            "aperture-sheet.step / .stl",
+            "the sheet as a plate with exact cylindrical through-holes",
+            "CNC drilling, 3-D printing",
+        ),
         ("lens-array.step / .stl", "the cured part, for checking the cast", "inspection"),
     ] {
         writeln!(w, "| `{f}` | {what} | {who} |")?;
     }
 
     writeln!(w, "\n## Aperture sheet\n")?;
-    writeln!(w, "- {} x {} holes, finished diameter {} on a {} pitch, in a {} x {} sheet {} thick.", a.cols, a.rows, p.hole_diameter, a.pitch, l.size.x, l.size.y, p.sheet_thickness)?;
+    writeln!(
+        w,
+        "- {} x {} holes, finished diameter {} on a {} pitch, in a {} x {} sheet {} thick.",
+        a.cols, a.rows, p.hole_diameter, a.pitch, l.size.x, l.size.y, p.sheet_thickness
+    )?;
     writeln!(w, "- Frame: the lens-array frame of `lens-array.step` (the sheet is glued under the base plane `z = 0`); hole (i, j) at ((i + 1/2)·{w}, (j + 1/2)·{w}), under the lens axes of the cured array.", w = a.pitch)?;
     if p.kerf > 0.0 {
         writeln!(w, "- Kerf: `aperture.kerf` = {k}. The DXF/SVG hole paths are drawn at {d} = {h} − {k} and the outline {o} outside the sheet, so the laser (which removes kerf/2 each side of its path) leaves the finished sizes. The Excellon file and the STEP/STL use the finished diameter.", k = fmt_dim(p.kerf), d = fmt_dim(drawn_hole_diameter(spec)), h = fmt_dim(p.hole_diameter), o = fmt_dim(0.5 * p.kerf))?;
@@ -104,16 +133,36 @@ pub fn write_fabrication_md(spec: &Spec, fab: &Fabrication, plate: PlateMeshFigu
     }
 
     writeln!(w, "\n## Shrinkage and registration\n")?;
-    writeln!(w, "- Applied: linear shrinkage {} → cavity scale {:.6}. The sheet is cut to the cured (spec) pitch {}.", sh.linear_shrinkage, sh.cavity_scale, a.pitch)?;
+    writeln!(
+        w,
+        "- Applied: linear shrinkage {} → cavity scale {:.6}. The sheet is cut to the cured (spec) pitch {}.",
+        sh.linear_shrinkage, sh.cavity_scale, a.pitch
+    )?;
     writeln!(
         w,
         "- If the real shrinkage differs by ±{:.1} % (absolute), the cured pitch is off by that over (1 − shrinkage), and a lens axis at distance ρ from the array centre moves ρ·δ/(1 − shrinkage) from its hole (sheet aligned at the centre; aligned at one corner, the far corner sees twice the corner figure):\n",
         100.0 * sh.shrinkage_error
     )?;
-    writeln!(w, "| lens | distance from centre | misregistration at ±{:.1} % | hole radius |\n|---|---:|---:|---:|", 100.0 * sh.shrinkage_error)?;
-    writeln!(w, "| outermost along the long side | {:.3} | ±{:.4} | {} |", sh.centre_to_edge_lens_mm, sh.edge_misregistration_mm, sh.hole_radius_mm)?;
-    writeln!(w, "| corner | {:.3} | ±{:.4} | {} |", sh.centre_to_corner_lens_mm, sh.corner_misregistration_mm, sh.hole_radius_mm)?;
-    writeln!(w, "\nThe corner lenses stay within a hole radius of their holes only if the shrinkage is known to ±{:.4} %.", 100.0 * sh.max_shrinkage_error_for_hole_radius)?;
+    writeln!(
+        w,
+        "| lens | distance from centre | misregistration at ±{:.1} % | hole radius |\n|---|---:|---:|---:|",
+        100.0 * sh.shrinkage_error
+    )?;
+    writeln!(
+        w,
+        "| outermost along the long side | {:.3} | ±{:.4} | {} |",
+        sh.centre_to_edge_lens_mm, sh.edge_misregistration_mm, sh.hole_radius_mm
+    )?;
+    writeln!(
+        w,
+        "| corner | {:.3} | ±{:.4} | {} |",
+        sh.centre_to_corner_lens_mm, sh.corner_misregistration_mm, sh.hole_radius_mm
+    )?;
+    writeln!(
+        w,
+        "\nThe corner lenses stay within a hole radius of their holes only if the shrinkage is known to ±{:.4} %.",
+        100.0 * sh.max_shrinkage_error_for_hole_radius
+    )?;
 
     writeln!(w, "\n## Design-for-manufacture warnings\n")?;
     if fab.warnings.is_empty() {

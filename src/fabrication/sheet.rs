@@ -88,7 +88,12 @@ pub fn aperture_sheet_drawing(spec: &Spec) -> Drawing {
     let o = 0.5 * k;
     d.polygon(
         outline,
-        &[DVec2::new(-o, -o), DVec2::new(l.size.x + o, -o), DVec2::new(l.size.x + o, l.size.y + o), DVec2::new(-o, l.size.y + o)],
+        &[
+            DVec2::new(-o, -o),
+            DVec2::new(l.size.x + o, -o),
+            DVec2::new(l.size.x + o, l.size.y + o),
+            DVec2::new(-o, l.size.y + o),
+        ],
     );
     let arm = fiducial_arm(spec);
     for f in fiducial_points(spec) {
@@ -98,7 +103,15 @@ pub fn aperture_sheet_drawing(spec: &Spec) -> Drawing {
     // Label below the sheet, outside the cut.
     let h = 2.5;
     let lines = [
-        format!("{} aperture sheet - {} x {} holes Ø{} on {} mm pitch - sheet {} mm", spec.name(), a.cols, a.rows, p.hole_diameter, a.pitch, p.sheet_thickness),
+        format!(
+            "{} aperture sheet - {} x {} holes Ø{} on {} mm pitch - sheet {} mm",
+            spec.name(),
+            a.cols,
+            a.rows,
+            p.hole_diameter,
+            a.pitch,
+            p.sheet_thickness
+        ),
         kerf_note,
         "cut HOLES then OUTLINE; FIDUCIALS engrave only (crosses on lens-cell corners); units mm".to_string(),
     ];
@@ -116,7 +129,10 @@ mod tests {
     #[test]
     fn fiducials_sit_on_interior_corners_clear_of_every_hole() {
         for (rows, cols) in [(3, 4), (2, 2), (1, 5)] {
-            let sp = Spec::from_toml(&format!("[array]\nrows = {rows}\ncols = {cols}\npitch = 7\nlens_radius = 7.5\nthickness = 23\n")).unwrap();
+            let sp = Spec::from_toml(&format!(
+                "[array]\nrows = {rows}\ncols = {cols}\npitch = 7\nlens_radius = 7.5\nthickness = 23\n"
+            ))
+            .unwrap();
             let f = fiducial_points(&sp);
             let expect = if rows < 2 || cols < 2 { 0 } else { 4.min(((cols - 1).min(2) * (rows - 1).min(2)) as usize) };
             assert_eq!(f.len(), expect, "{rows}x{cols}");

@@ -121,7 +121,10 @@ fn dim(d: &mut Drawing, layer: usize, p1: DVec2, p2: DVec2, axis: Axis, at: f64,
         Axis::X => (DVec2::new(p1.x.min(p2.x), at), DVec2::new(p1.x.max(p2.x), at), DVec2::X),
         Axis::Y => (DVec2::new(at, p1.y.min(p2.y)), DVec2::new(at, p1.y.max(p2.y)), DVec2::Y),
     };
-    for (p, q) in [(p1, if (p1 - a).dot(u).abs() < (p1 - b).dot(u).abs() { a } else { b }), (p2, if (p2 - a).dot(u).abs() < (p2 - b).dot(u).abs() { a } else { b })] {
+    for (p, q) in [
+        (p1, if (p1 - a).dot(u).abs() < (p1 - b).dot(u).abs() { a } else { b }),
+        (p2, if (p2 - a).dot(u).abs() < (p2 - b).dot(u).abs() { a } else { b }),
+    ] {
         let dir = (q - p).normalize_or_zero();
         if dir != DVec2::ZERO {
             d.line(layer, p + gap * dir, q + over * dir);
@@ -217,8 +220,13 @@ pub fn shop_drawing(spec: &Spec, fab: &Fabrication) -> Drawing {
 
     let mut d = Drawing::new(format!("lensmold {}: {} mold shop drawing", env!("CARGO_PKG_VERSION"), spec.name()));
     d.notes = vec![
-        "units mm; mold frame of mold.step (block bottom z = 0, pocket corner at the origin); all values as machined".to_string(),
-        format!("cavity scaled x{} for material.linear_shrinkage = {}", lv.cavity_scale, spec.material().linear_shrinkage),
+        "units mm; mold frame of mold.step (block bottom z = 0, pocket corner at the origin); all values as machined"
+            .to_string(),
+        format!(
+            "cavity scaled x{} for material.linear_shrinkage = {}",
+            lv.cavity_scale,
+            spec.material().linear_shrinkage
+        ),
     ];
     let top_view = d.layer(TOP_VIEW, 7, LineType::Continuous, 50);
     let ridges = d.layer(RIDGES, 8, LineType::Continuous, 18);
@@ -232,7 +240,9 @@ pub fn shop_drawing(spec: &Spec, fab: &Fabrication) -> Drawing {
     let notes = d.layer(NOTES, 7, LineType::Continuous, 25);
 
     // --- Top view -------------------------------------------------------------------------------
-    let rect = |x0: f64, y0: f64, x1: f64, y1: f64| [DVec2::new(x0, y0), DVec2::new(x1, y0), DVec2::new(x1, y1), DVec2::new(x0, y1)];
+    let rect = |x0: f64, y0: f64, x1: f64, y1: f64| {
+        [DVec2::new(x0, y0), DVec2::new(x1, y0), DVec2::new(x1, y1), DVec2::new(x0, y1)]
+    };
     d.polygon(top_view, &rect(-wall, -wall, px + wall, py + wall));
     d.add(top_view, Shape::Polyline { vertices: pocket_outline(spec), closed: true });
     let rel = mold_reliefs(spec);
@@ -276,7 +286,15 @@ pub fn shop_drawing(spec: &Spec, fab: &Fabrication) -> Drawing {
     }
     // Top-view dimensions: block and pocket along x above, along y to the right; pitch at a corner.
     let ytop = py + wall;
-    dim(&mut d, dims, DVec2::new(-wall, ytop), DVec2::new(px + wall, ytop), Axis::X, ytop + 18.0, &fmt_dim(px + 2.0 * wall));
+    dim(
+        &mut d,
+        dims,
+        DVec2::new(-wall, ytop),
+        DVec2::new(px + wall, ytop),
+        Axis::X,
+        ytop + 18.0,
+        &fmt_dim(px + 2.0 * wall),
+    );
     dim(&mut d, dims, DVec2::new(0.0, py), DVec2::new(px, py), Axis::X, ytop + 9.0, &fmt_dim(px));
     let xr = px + wall;
     dim(&mut d, dims, DVec2::new(xr, -wall), DVec2::new(xr, py + wall), Axis::Y, xr + 22.0, &fmt_dim(py + 2.0 * wall));
@@ -303,15 +321,53 @@ pub fn shop_drawing(spec: &Spec, fab: &Fabrication) -> Drawing {
     d.line(fill, lay.section(0.0, lv.fill_z), lay.section(px, lv.fill_z));
     d.text(fill, lay.section(px - 2.0, lv.fill_z + 1.0), TEXT, "FILL LINE (cast base plane)", Align::Right);
     let s0 = lay.section(0.0, 0.0).y;
-    dim(&mut d, dims, lay.section(-wall, 0.0), lay.section(px + wall, 0.0), Axis::X, s0 - 10.0, &fmt_dim(px + 2.0 * wall));
+    dim(
+        &mut d,
+        dims,
+        lay.section(-wall, 0.0),
+        lay.section(px + wall, 0.0),
+        Axis::X,
+        s0 - 10.0,
+        &fmt_dim(px + 2.0 * wall),
+    );
     dim(&mut d, dims, lay.section(0.0, z_edge), lay.section(px, z_edge), Axis::X, s0 - 18.0, &fmt_dim(px));
     let xl = -wall;
-    dim(&mut d, dims, lay.section(xl, 0.0), lay.section(xl, lv.dimple_bottom_z), Axis::Y, xl - 8.0, &format!("{} FLOOR", fmt_dim(lv.dimple_bottom_z)));
+    dim(
+        &mut d,
+        dims,
+        lay.section(xl, 0.0),
+        lay.section(xl, lv.dimple_bottom_z),
+        Axis::Y,
+        xl - 8.0,
+        &format!("{} FLOOR", fmt_dim(lv.dimple_bottom_z)),
+    );
     dim(&mut d, dims, lay.section(xl, 0.0), lay.section(xl, lv.top_z), Axis::Y, xl - 16.0, &fmt_dim(lv.top_z));
     let xr = px + wall;
-    dim(&mut d, dims, lay.section(px, lv.dimple_bottom_z), lay.section(px, lv.top_z), Axis::Y, xr + 8.0, &format!("{} DEPTH", fmt_dim(lv.top_z - lv.dimple_bottom_z)));
-    dim(&mut d, dims, lay.section(px, lv.fill_z), lay.section(px, lv.top_z), Axis::Y, xr + 16.0, &format!("{} POUR", fmt_dim(lv.top_z - lv.fill_z)));
-    d.text(notes, lay.section(-wall, lv.top_z + 6.0), 3.5, format!("SECTION A-A (row {} of {}, through the dimple centres)", lay.section_row + 1, a.rows), Align::Left);
+    dim(
+        &mut d,
+        dims,
+        lay.section(px, lv.dimple_bottom_z),
+        lay.section(px, lv.top_z),
+        Axis::Y,
+        xr + 8.0,
+        &format!("{} DEPTH", fmt_dim(lv.top_z - lv.dimple_bottom_z)),
+    );
+    dim(
+        &mut d,
+        dims,
+        lay.section(px, lv.fill_z),
+        lay.section(px, lv.top_z),
+        Axis::Y,
+        xr + 16.0,
+        &format!("{} POUR", fmt_dim(lv.top_z - lv.fill_z)),
+    );
+    d.text(
+        notes,
+        lay.section(-wall, lv.top_z + 6.0),
+        3.5,
+        format!("SECTION A-A (row {} of {}, through the dimple centres)", lay.section_row + 1, a.rows),
+        Align::Left,
+    );
     // Where detail B is taken: a circle around the first dimples at the wall.
     let b_centre = lay.section(f.x(f.cols.min(2)) * 0.5, z_edge);
     let b_radius = 0.8 * f.pitch * f64::from(f.cols.min(2)) + 2.0;
@@ -341,7 +397,11 @@ pub fn shop_drawing(spec: &Spec, fab: &Fabrication) -> Drawing {
     d.add(detail, Shape::Polyline { vertices: brk.iter().map(|&p| Vertex { p, bulge: 0.0 }).collect(), closed: false });
     for i in 0..ncells {
         let cx = f.x(i) + half;
-        d.line(centres, lay.detail(cx, lv.dimple_bottom_z - 0.15 * f.pitch), lay.detail(cx, f.centre_z + 0.1 * f.pitch));
+        d.line(
+            centres,
+            lay.detail(cx, lv.dimple_bottom_z - 0.15 * f.pitch),
+            lay.detail(cx, f.centre_z + 0.1 * f.pitch),
+        );
         d.line(centres, lay.detail(cx - 0.1 * f.pitch, f.centre_z), lay.detail(cx + 0.1 * f.pitch, f.centre_z));
     }
     let cz = f.centre_z;
@@ -360,7 +420,15 @@ pub fn shop_drawing(spec: &Spec, fab: &Fabrication) -> Drawing {
     d.text(dims, mid + DVec2::new(2.0, 0.0), TEXT, format!("SR{}", fmt_dim(f.radius)), Align::Left);
     // Depths of the ridges above the dimple bottom: at the cell edges (in this section) and corners.
     let xd = lay.detail(-0.3 * f.pitch, 0.0).x - 4.0;
-    dim(&mut d, dims, lay.detail(half, lv.dimple_bottom_z), lay.detail(0.0, z_edge), Axis::Y, xd, &fmt_dim(z_edge - lv.dimple_bottom_z));
+    dim(
+        &mut d,
+        dims,
+        lay.detail(half, lv.dimple_bottom_z),
+        lay.detail(0.0, z_edge),
+        Axis::Y,
+        xd,
+        &fmt_dim(z_edge - lv.dimple_bottom_z),
+    );
     // ISO 1101 profile of a surface on every dimple: zone 2·tol about the nominal sphere.
     let target = DVec2::new(f.x(0) + 0.3 * f.pitch, 0.0);
     let target = DVec2::new(target.x, f.centre_z - (f.radius * f.radius - (target.x - half).powi(2)).sqrt());
@@ -370,13 +438,28 @@ pub fn shop_drawing(spec: &Spec, fab: &Fabrication) -> Drawing {
     let t = lay.detail(target.x, target.y);
     d.line(tolerance, attach - DVec2::new(4.0, 0.0), t);
     arrow(&mut d, tolerance, t, (t - (attach - DVec2::new(4.0, 0.0))).normalize());
-    d.text(tolerance, frame_at + DVec2::new(0.0, 2.4 * TEXT + 1.5), TEXT, format!("{}x ALL DIMPLE SURFACES", a.rows * a.cols), Align::Left);
-    d.text(notes, lay.detail(-0.3 * f.pitch, f.centre_z) + DVec2::new(0.0, 16.0), 3.5, format!("DETAIL B (SECTION A-A AT THE POCKET WALL), SCALE {}:1", k), Align::Left);
+    d.text(
+        tolerance,
+        frame_at + DVec2::new(0.0, 2.4 * TEXT + 1.5),
+        TEXT,
+        format!("{}x ALL DIMPLE SURFACES", a.rows * a.cols),
+        Align::Left,
+    );
+    d.text(
+        notes,
+        lay.detail(-0.3 * f.pitch, f.centre_z) + DVec2::new(0.0, 16.0),
+        3.5,
+        format!("DETAIL B (SECTION A-A AT THE POCKET WALL), SCALE {}:1", k),
+        Align::Left,
+    );
 
     // --- Title block and notes -------------------------------------------------------------------
     let tb = DVec2::new(lay.detail(2.2 * f.pitch, 0.0).x + 25.0, lay.detail(0.0, f.centre_z).y + 16.0);
     let ball = &fab.ball_end_mill;
-    let (tool, rim) = match (ball.recommended_diameter_mm, ball.table.iter().find(|r| Some(r.diameter_mm) == ball.recommended_diameter_mm)) {
+    let (tool, rim) = match (
+        ball.recommended_diameter_mm,
+        ball.table.iter().find(|r| Some(r.diameter_mm) == ball.recommended_diameter_mm),
+    ) {
         (Some(dm), Some(row)) => (
             format!(
                 "4. Finish the dimples: Ø{} ball-end mill, stepover {} on the surface (raster {}), scallop <= {}",
@@ -385,20 +468,58 @@ pub fn shop_drawing(spec: &Spec, fab: &Fabrication) -> Drawing {
                 fmt_dim(row.raster_stepover_mm.unwrap_or_default()),
                 fmt_dim(ball.scallop_target_mm)
             ),
-            ball.rim_diameter_mm
-                .filter(|r| *r != dm)
-                .map(|r| format!("    and a rim pass along the pocket walls with a Ø{} ball (fabrication.md)", fmt_dim(r))),
+            ball.rim_diameter_mm.filter(|r| *r != dm).map(|r| {
+                format!("    and a rim pass along the pocket walls with a Ø{} ball (fabrication.md)", fmt_dim(r))
+            }),
         ),
         _ => ("4. No standard ball-end mill fits the dimples: see fabrication.md".to_string(), None),
     };
     let mut lines = vec![
         (3.5, format!("{} - ALUMINIUM MOLD, {} x {} LENS ARRAY", spec.name().to_uppercase(), a.cols, a.rows)),
         (TEXT, format!("lensmold {} - units mm - scale 1:1 (detail B {}:1)", env!("CARGO_PKG_VERSION"), k)),
-        (TEXT, format!("Block {} x {} x {}, aluminium (the paper's mold: 6061)", fmt_dim(px + 2.0 * wall), fmt_dim(py + 2.0 * wall), fmt_dim(lv.top_z))),
-        (TEXT, format!("Cavity scaled x{} for {} % linear cure shrinkage: values as machined", fmt_dim_fine(lv.cavity_scale), fmt_dim(100.0 * spec.material().linear_shrinkage))),
-        (TEXT, format!("1. Dimples: profile of a surface {tol_zone} (2 x ±{}, ISO 1101) about spheres SR{}", fmt_dim(m.tolerance), fmt_dim(f.radius))),
-        (TEXT, format!("2. Sphere centres {} above the dimple bottoms on a {} grid, first at ({}, {})", fmt_dim(f.radius), fmt_dim(f.pitch), fmt_dim(half), fmt_dim(half))),
-        (TEXT, format!("3. Ridges {} above the dimple bottoms at cell edges, {} at corners; sharp:", fmt_dim(z_edge - lv.dimple_bottom_z), fmt_dim(z_corner - lv.dimple_bottom_z))),
+        (
+            TEXT,
+            format!(
+                "Block {} x {} x {}, aluminium (the paper's mold: 6061)",
+                fmt_dim(px + 2.0 * wall),
+                fmt_dim(py + 2.0 * wall),
+                fmt_dim(lv.top_z)
+            ),
+        ),
+        (
+            TEXT,
+            format!(
+                "Cavity scaled x{} for {} % linear cure shrinkage: values as machined",
+                fmt_dim_fine(lv.cavity_scale),
+                fmt_dim(100.0 * spec.material().linear_shrinkage)
+            ),
+        ),
+        (
+            TEXT,
+            format!(
+                "1. Dimples: profile of a surface {tol_zone} (2 x ±{}, ISO 1101) about spheres SR{}",
+                fmt_dim(m.tolerance),
+                fmt_dim(f.radius)
+            ),
+        ),
+        (
+            TEXT,
+            format!(
+                "2. Sphere centres {} above the dimple bottoms on a {} grid, first at ({}, {})",
+                fmt_dim(f.radius),
+                fmt_dim(f.pitch),
+                fmt_dim(half),
+                fmt_dim(half)
+            ),
+        ),
+        (
+            TEXT,
+            format!(
+                "3. Ridges {} above the dimple bottoms at cell edges, {} at corners; sharp:",
+                fmt_dim(z_edge - lv.dimple_bottom_z),
+                fmt_dim(z_corner - lv.dimple_bottom_z)
+            ),
+        ),
         (TEXT, "    equal spheres meet in vertical planes, do not deburr the cavity".to_string()),
         (TEXT, tool),
     ];

@@ -85,14 +85,20 @@ pub fn plate_solid(spec: &Spec) -> Solid {
         let vt = s.add_vertex(DVec3::new(c.x + r, c.y, 0.0));
         let vb = s.add_vertex(DVec3::new(c.x + r, c.y, -t));
         // Both circles counter-clockwise about +z, so each edge is one full turn from its vertex.
-        let circle = |z: f64| Curve::Circle { centre: DVec3::new(c.x, c.y, z), axis: DVec3::Z, ref_dir: DVec3::X, radius: r };
+        let circle =
+            |z: f64| Curve::Circle { centre: DVec3::new(c.x, c.y, z), axis: DVec3::Z, ref_dir: DVec3::X, radius: r };
         let ct = s.add_edge(vt, vt, circle(0.0));
         let cb = s.add_edge(vb, vb, circle(-t));
         let seam = s.add_edge(vb, vt, Curve::Line { origin: DVec3::new(c.x + r, c.y, -t), dir: DVec3::Z });
         // Seen from outside (from the hole's axis) the wall's interior lies below the top circle
         // walked counter-clockwise about +z, and above the bottom circle walked clockwise.
         walls.push(Face {
-            surface: Surface::Cylinder { origin: DVec3::new(c.x, c.y, -t), axis: DVec3::Z, ref_dir: DVec3::X, radius: r },
+            surface: Surface::Cylinder {
+                origin: DVec3::new(c.x, c.y, -t),
+                axis: DVec3::Z,
+                ref_dir: DVec3::X,
+                radius: r,
+            },
             // Material is outside the cylinder: the solid's outward normal points at the axis.
             same_sense: false,
             loops: vec![vec![fwd(ct), rev(seam), rev(cb), fwd(seam)]],
@@ -144,7 +150,9 @@ pub fn plate_mesh_volume(spec: &Spec, m: u32) -> f64 {
 pub enum PlateMeshError {
     #[error("earcut returned {triangles} triangles for a cell with a {segments}-gon hole; expected {expected}")]
     Triangulation { segments: u32, triangles: usize, expected: usize },
-    #[error("no hole polygon up to {segments} segments keeps the walls within {max_deviation} mm (measured {measured} mm)")]
+    #[error(
+        "no hole polygon up to {segments} segments keeps the walls within {max_deviation} mm (measured {measured} mm)"
+    )]
     Unreachable { segments: u32, max_deviation: f64, measured: f64 },
 }
 
@@ -167,7 +175,11 @@ fn cell_template(w: f64, r: f64, m: u32) -> Result<Vec<[usize; 3]>, PlateMeshErr
             let [a, b, q] = [c[0] as usize, c[1] as usize, c[2] as usize];
             let (pa, pb, pq) = (DVec2::from(pts[a]), DVec2::from(pts[b]), DVec2::from(pts[q]));
             // earcut does not promise a winding: orient each triangle counter-clockwise.
-            if (pb - pa).perp_dot(pq - pa) >= 0.0 { [a, b, q] } else { [a, q, b] }
+            if (pb - pa).perp_dot(pq - pa) >= 0.0 {
+                [a, b, q]
+            } else {
+                [a, q, b]
+            }
         })
         .collect())
 }
@@ -251,7 +263,8 @@ fn plate_mesh_with(spec: &Spec, l: &SheetLayout, m: u32) -> Result<TriMesh, Plat
             let cell = j * nx + i;
             let corners = [corner(i, j, 0), corner(i + 1, j, 0), corner(i + 1, j + 1, 0), corner(i, j + 1, 0)];
             for level in 0..2 {
-                let idx = |v: usize| if v < 4 { corners[v] + (level * per_level) as u32 } else { hole(cell, v - 4, level) };
+                let idx =
+                    |v: usize| if v < 4 { corners[v] + (level * per_level) as u32 } else { hole(cell, v - 4, level) };
                 for &[p, q, s] in &template {
                     // Top faces up (+z), bottom faces down: the same triangles, reversed.
                     mesh.triangles.push(if level == 0 { [idx(p), idx(q), idx(s)] } else { [idx(p), idx(s), idx(q)] });
@@ -295,7 +308,8 @@ mod tests {
     use std::collections::HashMap;
 
     fn spec(extra: &str) -> Spec {
-        Spec::from_toml(&format!("[array]\nrows = 3\ncols = 4\npitch = 7\nlens_radius = 7.5\nthickness = 23\n{extra}")).unwrap()
+        Spec::from_toml(&format!("[array]\nrows = 3\ncols = 4\npitch = 7\nlens_radius = 7.5\nthickness = 23\n{extra}"))
+            .unwrap()
     }
 
     #[test]

@@ -39,7 +39,11 @@ impl Field {
         self.origin.y + j as f64 * self.pitch
     }
     fn sign(&self) -> f64 {
-        if self.up { 1.0 } else { -1.0 }
+        if self.up {
+            1.0
+        } else {
+            -1.0
+        }
     }
     /// Sphere centre of cell `(i, j)`.
     pub fn centre(&self, i: u32, j: u32) -> DVec3 {
@@ -88,8 +92,9 @@ fn plane(origin: DVec3, normal: DVec3) -> Surface {
 /// the dimples).
 fn add_field(solid: &mut Solid, f: &Field) -> FieldEdges {
     let zc = f.corner_z();
-    let corner: Vec<Vec<u32>> =
-        (0..=f.rows).map(|j| (0..=f.cols).map(|i| solid.add_vertex(DVec3::new(f.x(i), f.y(j), zc))).collect()).collect();
+    let corner: Vec<Vec<u32>> = (0..=f.rows)
+        .map(|j| (0..=f.cols).map(|i| solid.add_vertex(DVec3::new(f.x(i), f.y(j), zc))).collect())
+        .collect();
     let s = f.sign();
     let half = 0.5 * f.pitch;
     // Arcs run over the cap (top for lenses, bottom for dimples); see `Curve::Circle` for the sense.
@@ -351,7 +356,9 @@ pub fn mold_solid(spec: &Spec) -> Solid {
         })
         .collect();
     // Rim segments between the reliefs, outer top, outer verticals, bottom.
-    let rim: Vec<u32> = (0..4).map(|w| s.add_line(s.edges[corners[w].v_out as usize].end, s.edges[corners[(w + 1) % 4].v_in as usize].end)).collect();
+    let rim: Vec<u32> = (0..4)
+        .map(|w| s.add_line(s.edges[corners[w].v_out as usize].end, s.edges[corners[(w + 1) % 4].v_in as usize].end))
+        .collect();
     let t: Vec<u32> = (0..4).map(|i| s.add_line(o[i], o[(i + 1) % 4])).collect();
     let u: Vec<u32> = (0..4).map(|i| s.add_line(d[i], o[i])).collect();
     let b: Vec<u32> = (0..4).map(|i| s.add_line(d[i], d[(i + 1) % 4])).collect();
@@ -436,7 +443,8 @@ mod tests {
     use super::*;
 
     fn spec(extra: &str) -> Spec {
-        Spec::from_toml(&format!("[array]\nrows = 3\ncols = 4\npitch = 7\nlens_radius = 7.5\nthickness = 23\n{extra}")).unwrap()
+        Spec::from_toml(&format!("[array]\nrows = 3\ncols = 4\npitch = 7\nlens_radius = 7.5\nthickness = 23\n{extra}"))
+            .unwrap()
     }
 
     #[test]

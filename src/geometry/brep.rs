@@ -84,7 +84,9 @@ pub struct Solid {
 pub enum BrepError {
     #[error("edge {edge} is used {uses} times (forward {forward}, reversed {reversed}); a closed shell uses each edge once each way")]
     EdgeUses { edge: u32, uses: usize, forward: usize, reversed: usize },
-    #[error("face {face} loop {lp} is not connected: edge use {at} ends at vertex {end} but the next starts at {next}")]
+    #[error(
+        "face {face} loop {lp} is not connected: edge use {at} ends at vertex {end} but the next starts at {next}"
+    )]
     OpenLoop { face: usize, lp: usize, at: usize, end: u32, next: u32 },
     #[error("vertex {vertex} of edge {edge} is {distance} mm off its curve")]
     VertexOffCurve { edge: u32, vertex: u32, distance: f64 },
@@ -137,12 +139,20 @@ impl Solid {
 
     fn use_start(&self, u: EdgeUse) -> u32 {
         let e = &self.edges[u.edge as usize];
-        if u.forward { e.start } else { e.end }
+        if u.forward {
+            e.start
+        } else {
+            e.end
+        }
     }
 
     fn use_end(&self, u: EdgeUse) -> u32 {
         let e = &self.edges[u.edge as usize];
-        if u.forward { e.end } else { e.start }
+        if u.forward {
+            e.end
+        } else {
+            e.start
+        }
     }
 
     /// Topological and geometric self-check, `tol` in mm: loops connected, every edge used exactly
@@ -154,7 +164,11 @@ impl Solid {
         for (fi, face) in self.faces.iter().enumerate() {
             for (li, lp) in face.loops.iter().enumerate() {
                 for (k, &u) in lp.iter().enumerate() {
-                    if u.forward { fwd[u.edge as usize] += 1 } else { rev[u.edge as usize] += 1 }
+                    if u.forward {
+                        fwd[u.edge as usize] += 1
+                    } else {
+                        rev[u.edge as usize] += 1
+                    }
                     let next = lp[(k + 1) % lp.len()];
                     let (end, start) = (self.use_end(u), self.use_start(next));
                     if end != start {
@@ -170,7 +184,12 @@ impl Solid {
         }
         for (i, e) in self.edges.iter().enumerate() {
             if fwd[i] != 1 || rev[i] != 1 {
-                return Err(BrepError::EdgeUses { edge: i as u32, uses: fwd[i] + rev[i], forward: fwd[i], reversed: rev[i] });
+                return Err(BrepError::EdgeUses {
+                    edge: i as u32,
+                    uses: fwd[i] + rev[i],
+                    forward: fwd[i],
+                    reversed: rev[i],
+                });
             }
             for v in [e.start, e.end] {
                 let d = e.curve.distance(self.vertices[v as usize]);

@@ -16,7 +16,9 @@ pub struct LensCell {
 /// Why a [`LensCell`] cannot exist.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CellError {
-    #[error("pitch, lens radius and thickness must be finite and positive (got w = {pitch}, R = {radius}, T = {thickness})")]
+    #[error(
+        "pitch, lens radius and thickness must be finite and positive (got w = {pitch}, R = {radius}, T = {thickness})"
+    )]
     NonPositive { pitch: f64, radius: f64, thickness: f64 },
     #[error("lens radius {radius} mm is not larger than the cell half-diagonal {half_diagonal} mm")]
     RadiusTooSmall { radius: f64, half_diagonal: f64 },
@@ -93,7 +95,8 @@ impl LensCell {
             0.5 * (a * (c2 - a * a).sqrt() + c2 * (a / c).asin())
         };
         // ∬ over the square = 4 ∫₀ᵃ inner(x) dx.
-        let quarter: f64 = gauss_legendre(nodes).iter().map(|&(t, wt)| wt * inner(0.5 * a * (t + 1.0))).sum::<f64>() * 0.5 * a;
+        let quarter: f64 =
+            gauss_legendre(nodes).iter().map(|&(t, wt)| wt * inner(0.5 * a * (t + 1.0))).sum::<f64>() * 0.5 * a;
         self.pitch * self.pitch * (self.thickness - self.radius) + 4.0 * quarter
     }
 
@@ -194,7 +197,15 @@ mod tests {
             let mut prev_err = f64::INFINITY;
             for m in [8usize, 16, 32, 64, 128, 256] {
                 let h = 2.0 * a / m as f64;
-                let wt = |i: usize| if i == 0 || i == m { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+                let wt = |i: usize| {
+                    if i == 0 || i == m {
+                        1.0
+                    } else if i % 2 == 1 {
+                        4.0
+                    } else {
+                        2.0
+                    }
+                };
                 let mut s = 0.0;
                 for i in 0..=m {
                     for j in 0..=m {

@@ -287,10 +287,13 @@ fn planar_polygon(mesh: &mut TriMesh, loops: &[Vec<u32>], normal: DVec3) {
         at += lp.len() as u32;
         holes.push(at);
     }
-    let pts: Vec<[f64; 2]> = flat.iter().map(|&i| {
-        let p = mesh.positions[i as usize];
-        [p.dot(u), p.dot(v)]
-    }).collect();
+    let pts: Vec<[f64; 2]> = flat
+        .iter()
+        .map(|&i| {
+            let p = mesh.positions[i as usize];
+            [p.dot(u), p.dot(v)]
+        })
+        .collect();
     let mut out: Vec<u32> = Vec::new();
     earcut::Earcut::new().earcut(pts.iter().copied(), &holes, &mut out);
     for t in out.chunks_exact(3) {
@@ -420,7 +423,8 @@ mod tests {
     use std::collections::HashMap;
 
     fn spec(extra: &str) -> Spec {
-        Spec::from_toml(&format!("[array]\nrows = 3\ncols = 2\npitch = 7\nlens_radius = 7.5\nthickness = 23\n{extra}")).unwrap()
+        Spec::from_toml(&format!("[array]\nrows = 3\ncols = 2\npitch = 7\nlens_radius = 7.5\nthickness = 23\n{extra}"))
+            .unwrap()
     }
 
     /// Every undirected edge is shared by exactly two triangles, once in each direction.
@@ -479,7 +483,10 @@ mod tests {
             let rel = super::super::array::mold_reliefs(&sp);
             let relief_walls = 4.0 * std::f64::consts::TAU * rel.radius * (rel.top_z - rel.bottom_z);
             let vm = mold.mesh.volume();
-            assert!(vm > exact_mold && vm - exact_mold < dev * (caps_area * 1.1 + relief_walls), "mold volume {vm} vs {exact_mold}");
+            assert!(
+                vm > exact_mold && vm - exact_mold < dev * (caps_area * 1.1 + relief_walls),
+                "mold volume {vm} vs {exact_mold}"
+            );
         }
     }
 }

@@ -81,7 +81,7 @@ impl PlaneMap for RivlinFlexure {
         let k = self.kappa;
         let (sin, cos) = (k * p.x).sin_cos();
         let q = (1.0 + 2.0 * k * p.y).max(0.0).sqrt(); // κ·r(z) = 1 + κs
-        // ∂/∂x: radius κr times the unit tangent; ∂/∂z: dr/dz = 1/q along the radial direction.
+                                                       // ∂/∂x: radius κr times the unit tangent; ∂/∂z: dr/dz = 1/q along the radial direction.
         let inv_q = if q > 0.0 { 1.0 / q } else { f64::MAX };
         DMat2::from_cols(DVec2::new(q * cos, -q * sin), DVec2::new(sin * inv_q, cos * inv_q))
     }

@@ -120,10 +120,11 @@ impl ModelKind {
 impl std::str::FromStr for ModelKind {
     type Err = MechanicsError;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Self::ALL
-            .into_iter()
-            .find(|k| k.name() == s)
-            .ok_or_else(|| MechanicsError::InvalidOptions(format!("unknown deformation model `{s}` (expected analytic, fem-cell or fem-strip)")))
+        Self::ALL.into_iter().find(|k| k.name() == s).ok_or_else(|| {
+            MechanicsError::InvalidOptions(format!(
+                "unknown deformation model `{s}` (expected analytic, fem-cell or fem-strip)"
+            ))
+        })
     }
 }
 

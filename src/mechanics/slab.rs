@@ -51,8 +51,12 @@ impl SlabProfile {
         let t = (z / h).clamp(0.0, n as f64);
         let i = (t.floor() as usize).min(n - 1);
         let u = t - i as f64;
-        let (h00, h10, h01, h11) =
-            (2.0 * u.powi(3) - 3.0 * u * u + 1.0, u.powi(3) - 2.0 * u * u + u, -2.0 * u.powi(3) + 3.0 * u * u, u.powi(3) - u * u);
+        let (h00, h10, h01, h11) = (
+            2.0 * u.powi(3) - 3.0 * u * u + 1.0,
+            u.powi(3) - 2.0 * u * u + u,
+            -2.0 * u.powi(3) + 3.0 * u * u,
+            u.powi(3) - u * u,
+        );
         h00 * self.s[i] + h10 * h * self.ds[i] + h01 * self.s[i + 1] + h11 * h * self.ds[i + 1]
     }
 

@@ -64,11 +64,7 @@ impl Column {
     #[inline]
     pub fn origin(&self, b: u32, z0: f64) -> DVec3 {
         let (u, v) = jitter(self.key, self.a * self.m + b);
-        DVec3::new(
-            self.x0 + (self.a as f64 + u) * self.dx,
-            self.y0 + (b as f64 + v) * self.dy,
-            z0,
-        )
+        DVec3::new(self.x0 + (self.a as f64 + u) * self.dx, self.y0 + (b as f64 + v) * self.dy, z0)
     }
 }
 
@@ -285,13 +281,7 @@ impl LensSystem {
                     rh2_out: ((r_hole + g) * (r_hole + g)) as f32,
                     rh2_in: ((r_hole - g).max(0.0) * (r_hole - g).max(0.0)) as f32,
                 };
-                Some(FilterPlan {
-                    inv_den: 1.0 / den,
-                    inv_w: 1.0 / w,
-                    w,
-                    frames,
-                    c,
-                })
+                Some(FilterPlan { inv_den: 1.0 / den, inv_w: 1.0 / w, w, frames, c })
             }
             _ => None,
         };
@@ -332,13 +322,20 @@ impl LensSystem {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn column_avx2<S: Sink, const BENT: bool, const POINT: bool>(&self, plan: &ColumnPlan, fp: &FilterPlan, col: &Column, sink: &mut S) {
+    fn column_avx2<S: Sink, const BENT: bool, const POINT: bool>(
+        &self,
+        plan: &ColumnPlan,
+        fp: &FilterPlan,
+        col: &Column,
+        sink: &mut S,
+    ) {
         use x16::{D, V};
         let c = &fp.c;
         let ring = self.ring;
         let z0 = plan.z0;
         let (k1, k2) = (col.key as u32, (col.key >> 32) as u32);
-        let (x0, dx, y0, dy, av) = (D::splat(col.x0), D::splat(col.dx), D::splat(col.y0), D::splat(col.dy), D::splat(col.a as f64));
+        let (x0, dx, y0, dy, av) =
+            (D::splat(col.x0), D::splat(col.dx), D::splat(col.y0), D::splat(col.dy), D::splat(col.a as f64));
         let s = V::splat;
         let (one, zero, two) = (s(1.0), s(0.0), s(2.0));
         let (wc, ws, wd, yh) = (s(c.wc), s(c.ws), s(c.wd), s(c.yh));
@@ -371,7 +368,14 @@ impl LensSystem {
             let xa = xs.first();
             let arc = xa * fp.inv_den * atanc(self.kappa * xa * fp.inv_den);
             let k = round_i32(arc * fp.inv_w);
-            let mut lanes = LaneCells { entry_k: k, entry_j: [0; 16], end_k: [0; 16], end_j: [0; 16], entry_centre: 0, end_centre: 0 };
+            let mut lanes = LaneCells {
+                entry_k: k,
+                entry_j: [0; 16],
+                end_k: [0; 16],
+                end_j: [0; 16],
+                entry_centre: 0,
+                end_centre: 0,
+            };
             let (mut sheet, mut det, mut wall, mut missed) = (0u32, 0u32, 0u32, 0u32);
             if k.abs() <= ring {
                 let f = &fp.frames[(k + ring) as usize];
@@ -423,7 +427,8 @@ impl LensSystem {
                     let disc2 = bb.fms(bb, a2.mul(cc));
                     let qq = disc2.max(zero).sqrt().sub(bb);
                     let tb = cc.div(qq);
-                    let ok = down.lt(s(-1e-2)).and(bb.lt(s(-1e-2))).and(disc2.gt(s(1e-4))).and(two.mul(a2).mul(tb).lt(qq));
+                    let ok =
+                        down.lt(s(-1e-2)).and(bb.lt(s(-1e-2))).and(disc2.gt(s(1e-4))).and(two.mul(a2).mul(tb).lt(qq));
                     (tb, ok)
                 } else {
                     (zero.sub(qz).div(uz), uz.lt(s(-1e-2)))
@@ -437,7 +442,10 @@ impl LensSystem {
                     let xb = bx.mul(one.sub(e.mul(one.sub(e.mul(one.sub(e))))));
                     let u = kap.mul(xb);
                     let u2 = u.mul(u);
-                    (xb.mul(one.sub(u2.mul(s(1.0 / 3.0).sub(u2.mul(s(0.2).sub(u2.mul(s(1.0 / 7.0)))))))), u.abs().le(s(0.1)))
+                    (
+                        xb.mul(one.sub(u2.mul(s(1.0 / 3.0).sub(u2.mul(s(0.2).sub(u2.mul(s(1.0 / 7.0)))))))),
+                        u.abs().le(s(0.1)),
+                    )
                 } else {
                     (bx, one.ge(zero))
                 };
@@ -445,7 +453,13 @@ impl LensSystem {
                 let dj = by.mul(inv_wf).round();
                 let cell_ok = arc.sub(dk.mul(wf)).abs().le(yh).and(by.sub(dj.mul(wf)).abs().le(yh)).and(arc_ok);
                 let (kb, jb) = (dk.add(s(k as f32)), dj.add(jf));
-                let ok = in0.and(disc.gt(s(FILTER_DISC))).and(t.gt(s(1e-3))).and(kk.gt(s(1e-2))).and(base_ok).and(tb.gt(s(1e-2))).and(cell_ok);
+                let ok = in0
+                    .and(disc.gt(s(FILTER_DISC)))
+                    .and(t.gt(s(1e-3)))
+                    .and(kk.gt(s(1e-2)))
+                    .and(base_ok)
+                    .and(tb.gt(s(1e-2)))
+                    .and(cell_ok);
                 let beyond = kb.abs().gt(ring1_f).or(jb.abs().gt(ring1_f));
                 missed = ok.and(beyond).mask() & live;
                 let ok = ok.andnot(beyond);
@@ -460,7 +474,8 @@ impl LensSystem {
                 let r2 = hx0.fma(hx0, hy0.mul(hy0));
                 sheet = ok.and(r2.ge(rh2_out)).mask() & live;
                 let hole = ok.and(r2.le(rh2_in));
-                let mut probe = if S::PROBE { Some(Probe { base: [hx0.to_array(), hy0.to_array()], det: None }) } else { None };
+                let mut probe =
+                    if S::PROBE { Some(Probe { base: [hx0.to_array(), hy0.to_array()], det: None }) } else { None };
                 if hole.mask() & live != 0 {
                     // Into the fill medium at the base normal ∝ (κX, 0, 1 + κZ), then the detector
                     // κ(X² + Z² − s²) + 2(Z + s) = 0 (near root). The hole is convex and the ray starts
@@ -553,12 +568,7 @@ mod x16 {
     }
     macro_rules! d2 {
         ($f:ident, $a:expr, $b:expr) => {
-            D([
-                $f($a.0[0], $b.0[0]),
-                $f($a.0[1], $b.0[1]),
-                $f($a.0[2], $b.0[2]),
-                $f($a.0[3], $b.0[3]),
-            ])
+            D([$f($a.0[0], $b.0[0]), $f($a.0[1], $b.0[1]), $f($a.0[2], $b.0[2]), $f($a.0[3], $b.0[3])])
         };
     }
     macro_rules! d3 {
@@ -682,18 +692,12 @@ mod x16 {
         #[target_feature(enable = "avx2,fma")]
         #[inline]
         pub fn lt(self, o: V) -> V {
-            V([
-                _mm256_cmp_ps::<_CMP_LT_OQ>(self.0[0], o.0[0]),
-                _mm256_cmp_ps::<_CMP_LT_OQ>(self.0[1], o.0[1]),
-            ])
+            V([_mm256_cmp_ps::<_CMP_LT_OQ>(self.0[0], o.0[0]), _mm256_cmp_ps::<_CMP_LT_OQ>(self.0[1], o.0[1])])
         }
         #[target_feature(enable = "avx2,fma")]
         #[inline]
         pub fn le(self, o: V) -> V {
-            V([
-                _mm256_cmp_ps::<_CMP_LE_OQ>(self.0[0], o.0[0]),
-                _mm256_cmp_ps::<_CMP_LE_OQ>(self.0[1], o.0[1]),
-            ])
+            V([_mm256_cmp_ps::<_CMP_LE_OQ>(self.0[0], o.0[0]), _mm256_cmp_ps::<_CMP_LE_OQ>(self.0[1], o.0[1])])
         }
         #[target_feature(enable = "avx2,fma")]
         #[inline]
@@ -703,18 +707,12 @@ mod x16 {
         #[target_feature(enable = "avx2,fma")]
         #[inline]
         pub fn gt(self, o: V) -> V {
-            V([
-                _mm256_cmp_ps::<_CMP_GT_OQ>(self.0[0], o.0[0]),
-                _mm256_cmp_ps::<_CMP_GT_OQ>(self.0[1], o.0[1]),
-            ])
+            V([_mm256_cmp_ps::<_CMP_GT_OQ>(self.0[0], o.0[0]), _mm256_cmp_ps::<_CMP_GT_OQ>(self.0[1], o.0[1])])
         }
         #[target_feature(enable = "avx2,fma")]
         #[inline]
         pub fn ge(self, o: V) -> V {
-            V([
-                _mm256_cmp_ps::<_CMP_GE_OQ>(self.0[0], o.0[0]),
-                _mm256_cmp_ps::<_CMP_GE_OQ>(self.0[1], o.0[1]),
-            ])
+            V([_mm256_cmp_ps::<_CMP_GE_OQ>(self.0[0], o.0[0]), _mm256_cmp_ps::<_CMP_GE_OQ>(self.0[1], o.0[1])])
         }
         /// Bit `i` set iff lane `i` is set (a comparison result).
         #[target_feature(enable = "avx2,fma")]
@@ -760,7 +758,12 @@ mod x16 {
         #[target_feature(enable = "avx2,fma")]
         #[inline]
         pub fn sqrt(self) -> D {
-            D([_mm256_sqrt_pd(self.0[0]), _mm256_sqrt_pd(self.0[1]), _mm256_sqrt_pd(self.0[2]), _mm256_sqrt_pd(self.0[3])])
+            D([
+                _mm256_sqrt_pd(self.0[0]),
+                _mm256_sqrt_pd(self.0[1]),
+                _mm256_sqrt_pd(self.0[2]),
+                _mm256_sqrt_pd(self.0[3]),
+            ])
         }
         /// `self·b + c` (fused: this feeds only the f32 filter, never an f64 result).
         #[target_feature(enable = "avx2,fma")]
@@ -779,7 +782,12 @@ mod x16 {
         #[inline]
         pub fn round(self) -> D {
             const R: i32 = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
-            D([_mm256_round_pd::<R>(self.0[0]), _mm256_round_pd::<R>(self.0[1]), _mm256_round_pd::<R>(self.0[2]), _mm256_round_pd::<R>(self.0[3])])
+            D([
+                _mm256_round_pd::<R>(self.0[0]),
+                _mm256_round_pd::<R>(self.0[1]),
+                _mm256_round_pd::<R>(self.0[2]),
+                _mm256_round_pd::<R>(self.0[3]),
+            ])
         }
         #[target_feature(enable = "avx2,fma")]
         #[inline]
@@ -790,8 +798,7 @@ mod x16 {
         #[target_feature(enable = "avx2,fma")]
         #[inline]
         pub fn to_f32(self) -> V {
-            let j =
-                |l: __m256d, h: __m256d| _mm256_set_m128(_mm256_cvtpd_ps(h), _mm256_cvtpd_ps(l));
+            let j = |l: __m256d, h: __m256d| _mm256_set_m128(_mm256_cvtpd_ps(h), _mm256_cvtpd_ps(l));
             V([j(self.0[0], self.0[1]), j(self.0[2], self.0[3])])
         }
     }

@@ -177,7 +177,11 @@ pub struct GapStudy {
 }
 
 /// Run the study (a couple of minutes at the defaults; the tracer is the cost).
-pub fn study(cfg: &GapConfig, model: &dyn DeformationModel, mut progress: impl FnMut(&str)) -> Result<GapStudy, OpticsError> {
+pub fn study(
+    cfg: &GapConfig,
+    model: &dyn DeformationModel,
+    mut progress: impl FnMut(&str),
+) -> Result<GapStudy, OpticsError> {
     let t = cfg.cell.thickness();
     let w = cfg.cell.pitch();
     let energy = cfg.fov.energy;
@@ -191,8 +195,10 @@ pub fn study(cfg: &GapConfig, model: &dyn DeformationModel, mut progress: impl F
     all_kt.dedup();
     let lenses: Vec<Lens> = all_kt.iter().map(|&kt| lens_at(kt)).collect::<Result<_, _>>()?;
     let lens = |kt: f64| *lenses.iter().find(|l| l.kappa_t == kt).expect("every κT has its lens");
-    let stop = |l: Lens, ap: &Aperture, rays: Rays| StopModel::new(w, cfg.eta, ap, l.kappa_t / t, l.t_prime, l.r_prime, rays);
-    let model_fov = |m: &StopModel, scene: Scene, samples: usize| m.fov(scene, energy, samples, cfg.model_tol).map(|f| f.angle);
+    let stop =
+        |l: Lens, ap: &Aperture, rays: Rays| StopModel::new(w, cfg.eta, ap, l.kappa_t / t, l.t_prime, l.r_prime, rays);
+    let model_fov =
+        |m: &StopModel, scene: Scene, samples: usize| m.fov(scene, energy, samples, cfg.model_tol).map(|f| f.angle);
 
     // z*: the model FOV from o grows with z (from below FOV_des near the lens to the plane-wave value);
     // bisection in log z on the isoplanatic model.
@@ -225,7 +231,8 @@ pub fn study(cfg: &GapConfig, model: &dyn DeformationModel, mut progress: impl F
 
     progress("two-stop model along κT");
     let mut scenes = Vec::new();
-    let mut model_distances: Vec<Option<f64>> = std::iter::once(None).chain(cfg.model_distances.iter().map(|&z| Some(z))).collect();
+    let mut model_distances: Vec<Option<f64>> =
+        std::iter::once(None).chain(cfg.model_distances.iter().map(|&z| Some(z))).collect();
     if let Some(z) = z_design {
         if !model_distances.contains(&Some(z)) {
             model_distances.push(Some(z));
@@ -342,7 +349,8 @@ pub fn study(cfg: &GapConfig, model: &dyn DeformationModel, mut progress: impl F
             }
             let base = kts.iter().position(|&k| k == 0.0).map(|i| fov_inf[i]).unwrap_or(0.0);
             let rms = |f: &dyn Fn(usize) -> f64| {
-                let v: Vec<f64> = (0..kts.len()).filter(|&i| kts[i] > 0.0).map(|i| f(i) - closed::fov_des(w, kts[i] / t)).collect();
+                let v: Vec<f64> =
+                    (0..kts.len()).filter(|&i| kts[i] > 0.0).map(|i| f(i) - closed::fov_des(w, kts[i] / t)).collect();
                 (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt()
             };
             let rms_increment_inf = rms(&|i| fov_inf[i] - base);
@@ -352,7 +360,8 @@ pub fn study(cfg: &GapConfig, model: &dyn DeformationModel, mut progress: impl F
     }
 
     let mut best_traced = Vec::new();
-    let best = apertures.iter().filter(|_| cfg.trace_best).min_by(|a, b| a.rms_increment_inf.total_cmp(&b.rms_increment_inf));
+    let best =
+        apertures.iter().filter(|_| cfg.trace_best).min_by(|a, b| a.rms_increment_inf.total_cmp(&b.rms_increment_inf));
     if let Some(best) = best {
         let ap = Aperture::new(best.sheet, best.hole, cfg.aperture.fill_index())?;
         for kt in [0.0, *kts.last().unwrap_or(&0.085)] {
@@ -361,5 +370,15 @@ pub fn study(cfg: &GapConfig, model: &dyn DeformationModel, mut progress: impl F
         }
     }
 
-    Ok(GapStudy { model_name: model.name(), lenses, z_star, z_design, scenes, decomposition, traced, apertures, best_traced })
+    Ok(GapStudy {
+        model_name: model.name(),
+        lenses,
+        z_star,
+        z_design,
+        scenes,
+        decomposition,
+        traced,
+        apertures,
+        best_traced,
+    })
 }

@@ -30,7 +30,9 @@ pub use trace::{Aperture, Fate, FrontModel, LensSystem, Outcome, Ray};
 /// Why an optical computation cannot be done. Values are carried so the message names the culprit.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum OpticsError {
-    #[error("base curvature κT = {kappa_t} is outside the physical range κT > -0.5 (eq 7 has no real thickness there)")]
+    #[error(
+        "base curvature κT = {kappa_t} is outside the physical range κT > -0.5 (eq 7 has no real thickness there)"
+    )]
     CurvatureOutOfRange { kappa_t: f64 },
     #[error("{name} = {value} must be finite and {constraint}")]
     BadParameter { name: &'static str, value: f64, constraint: &'static str },

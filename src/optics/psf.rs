@@ -190,14 +190,19 @@ pub fn scan(sys: &LensSystem, scene: Scene, axis: ScanAxis, coords: &[f64], n: u
 
 /// [`scan`] with `(n/div)²` rays in each neighbour tile (`div = 1`: uniform density, used by the
 /// support search so faint cross-talk lobes through neighbours are not missed).
-pub fn scan_with(sys: &LensSystem, scene: Scene, axis: ScanAxis, coords: &[f64], n: usize, seed: u64, div: usize) -> Psf {
+pub fn scan_with(
+    sys: &LensSystem,
+    scene: Scene,
+    axis: ScanAxis,
+    coords: &[f64],
+    n: usize,
+    seed: u64,
+    div: usize,
+) -> Psf {
     let n = n.max(1);
     let div = div.max(1);
-    let per: Vec<(f64, f64, FateCounts)> = coords
-        .par_iter()
-        .enumerate()
-        .map(|(i, &u)| scan_one(sys, scene, axis, u, n, seed, i as u64, div))
-        .collect();
+    let per: Vec<(f64, f64, FateCounts)> =
+        coords.par_iter().enumerate().map(|(i, &u)| scan_one(sys, scene, axis, u, n, seed, i as u64, div)).collect();
     let mut fates = FateCounts::default();
     for p in &per {
         fates.merge(&p.2);
@@ -226,7 +231,16 @@ fn rays_per_coord_with(sys: &LensSystem, n: usize, div: usize) -> u64 {
 
 /// One scene coordinate: `(power, crosstalk power, fates)`. Allocation-free inner loop.
 #[allow(clippy::too_many_arguments)] // one PSF sample: every argument is one of its coordinates
-fn scan_one(sys: &LensSystem, scene: Scene, axis: ScanAxis, u: f64, n: usize, seed: u64, index: u64, div: usize) -> (f64, f64, FateCounts) {
+fn scan_one(
+    sys: &LensSystem,
+    scene: Scene,
+    axis: ScanAxis,
+    u: f64,
+    n: usize,
+    seed: u64,
+    index: u64,
+    div: usize,
+) -> (f64, f64, FateCounts) {
     let c = sys.cell();
     let w = c.pitch();
     let kappa = sys.kappa();
@@ -270,15 +284,7 @@ fn scan_one(sys: &LensSystem, scene: Scene, axis: ScanAxis, u: f64, n: usize, se
             let (x0, y0) = (-xh + ti as f64 * tw, -yh + tj as f64 * th);
             // Counter-based jitter: stratum (a, b) of this tile gets `jitter(key, a·m + b)`.
             let key = rng.next_u64();
-            let column = |a: usize| Column {
-                key,
-                a: a as u32,
-                m: m as u32,
-                x0,
-                dx,
-                y0,
-                dy,
-            };
+            let column = |a: usize| Column { key, a: a as u32, m: m as u32, x0, dx, y0, dy };
             let mut t = Tally::default();
             let plan = match source {
                 Some(src) => sys.column_plan(Light::Point(src), z_l),
@@ -297,7 +303,16 @@ fn scan_one(sys: &LensSystem, scene: Scene, axis: ScanAxis, u: f64, n: usize, se
                     Scene::Finite(z) => Some(z),
                     Scene::Infinite => None,
                 };
-                let mut f = Weighted { tally: t, sys, plan: &plan, col: column(0), z0: z_l, point, centre: 0.0, crosstalk: 0.0 };
+                let mut f = Weighted {
+                    tally: t,
+                    sys,
+                    plan: &plan,
+                    col: column(0),
+                    z0: z_l,
+                    point,
+                    centre: 0.0,
+                    crosstalk: 0.0,
+                };
                 for a in 0..m {
                     let col = column(a);
                     f.col = col;
@@ -502,7 +517,8 @@ pub fn fov_levels(sys: &LensSystem, opts: &FovOptions, levels: u32) -> Result<Ve
         .map(|l| {
             let (coords, n) = level_grid(&runs, coarse, opts, l);
             let psf = scan(sys, opts.scene, opts.axis, &coords, n, opts.seed.wrapping_add(l as u64));
-            let (a, b) = equal_tail(&psf.coords, &psf.power, opts.energy).ok_or(OpticsError::NoSignal { half_range_deg: 30.0 })?;
+            let (a, b) = equal_tail(&psf.coords, &psf.power, opts.energy)
+                .ok_or(OpticsError::NoSignal { half_range_deg: 30.0 })?;
             Ok(LevelPoint { level: l, rays: psf.rays(), width: b - a })
         })
         .collect()
@@ -529,12 +545,16 @@ pub fn fov_sim(sys: &LensSystem, opts: &FovOptions) -> Result<FovSim, OpticsErro
                 (Some(p), k) if k >= 2 => (p - history[k - 2].1).abs() / p,
                 _ => f64::INFINITY,
             };
-            return Err(OpticsError::AccuracyNotReached { target: opts.rel_tol, max_rays: opts.max_rays, estimate: est });
+            return Err(OpticsError::AccuracyNotReached {
+                target: opts.rel_tol,
+                max_rays: opts.max_rays,
+                estimate: est,
+            });
         }
         let psf = scan(sys, opts.scene, opts.axis, &coords, n, opts.seed.wrapping_add(l as u64));
         rays_total += psf.rays();
-        let (a, b) = equal_tail(&psf.coords, &psf.power, opts.energy)
-            .ok_or(OpticsError::NoSignal { half_range_deg: 30.0 })?;
+        let (a, b) =
+            equal_tail(&psf.coords, &psf.power, opts.energy).ok_or(OpticsError::NoSignal { half_range_deg: 30.0 })?;
         let width = b - a;
         history.push((psf.rays(), width));
         if let (Some(p), k) = (prev, history.len()) {
@@ -549,7 +569,18 @@ pub fn fov_sim(sys: &LensSystem, opts: &FovOptions) -> Result<FovSim, OpticsErro
                     Scene::Infinite => width,
                     Scene::Finite(z) => super::closed::eq1_fov(width, z, sys.kappa()),
                 };
-                return Ok(FovSim { width, angle, lo: a, hi: b, level: l, est_rel_error: est, rays_total, rays_per_axis: n, psf, history });
+                return Ok(FovSim {
+                    width,
+                    angle,
+                    lo: a,
+                    hi: b,
+                    level: l,
+                    est_rel_error: est,
+                    rays_total,
+                    rays_per_axis: n,
+                    psf,
+                    history,
+                });
             }
         }
         prev = Some(width);

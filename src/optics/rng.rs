@@ -56,9 +56,7 @@ mod tests {
     #[test]
     fn lowbias32_is_injective_on_a_range() {
         // Each step (xor-shift, odd multiply) is a bijection of u32, so no two inputs collide.
-        let mut seen: Vec<u32> = (0..1u32 << 20)
-            .map(|i| lowbias32(i.wrapping_mul(0x9E37_79B9)))
-            .collect();
+        let mut seen: Vec<u32> = (0..1u32 << 20).map(|i| lowbias32(i.wrapping_mul(0x9E37_79B9))).collect();
         seen.sort_unstable();
         seen.dedup();
         assert_eq!(seen.len(), 1 << 20);
@@ -82,10 +80,7 @@ mod tests {
         }
         let nf = n as f64;
         let (mx, my) = (sx / nf, sy / nf);
-        assert!(
-            (mx - 0.5).abs() < 5e-3 && (my - 0.5).abs() < 5e-3,
-            "{mx} {my}"
-        );
+        assert!((mx - 0.5).abs() < 5e-3 && (my - 0.5).abs() < 5e-3, "{mx} {my}");
         assert!((sxx / nf - mx * mx - 1.0 / 12.0).abs() < 1.5e-3);
         let corr = (sxy / nf - mx * my) * 12.0;
         assert!(corr.abs() < 0.016, "{corr}");

@@ -107,7 +107,15 @@ pub const FOV_SAMPLES: usize = 1601;
 impl StopModel {
     /// A cell of pitch `w` bent to curvature `κ` with apex height `T'` and front radius `R'` (the
     /// fitted sphere of a deformation model; for the flat lens `T' = T`, `R' = R`).
-    pub fn new(pitch: f64, eta: f64, aperture: &Aperture, kappa: f64, t_prime: f64, r_prime: f64, rays: Rays) -> Result<Self, OpticsError> {
+    pub fn new(
+        pitch: f64,
+        eta: f64,
+        aperture: &Aperture,
+        kappa: f64,
+        t_prime: f64,
+        r_prime: f64,
+        rays: Rays,
+    ) -> Result<Self, OpticsError> {
         super::positive("array.pitch", pitch)?;
         super::positive("deformed.t_prime", t_prime)?;
         super::positive("deformed.r_prime", r_prime)?;
@@ -119,7 +127,11 @@ impl StopModel {
         }
         let a = 0.5 * pitch;
         if r_prime <= a {
-            return Err(OpticsError::BadParameter { name: "deformed.r_prime", value: r_prime, constraint: "larger than pitch/2" });
+            return Err(OpticsError::BadParameter {
+                name: "deformed.r_prime",
+                value: r_prime,
+                constraint: "larger than pitch/2",
+            });
         }
         // The patch edges are the radial cell walls; a ray meets them at the front's edge height.
         let edge = t_prime - (r_prime - (r_prime * r_prime - a * a).sqrt());
@@ -139,7 +151,13 @@ impl StopModel {
     }
 
     /// The model of a lens a deformation model bent (its `κ`, `T'` and fitted `R'`).
-    pub fn deformed(pitch: f64, eta: f64, aperture: &Aperture, d: &DeformedCell, rays: Rays) -> Result<Self, OpticsError> {
+    pub fn deformed(
+        pitch: f64,
+        eta: f64,
+        aperture: &Aperture,
+        d: &DeformedCell,
+        rays: Rays,
+    ) -> Result<Self, OpticsError> {
         Self::new(pitch, eta, aperture, d.kappa, d.t_prime, d.r_prime, rays)
     }
 
@@ -290,11 +308,14 @@ impl StopModel {
     /// costs at most the ring measure between the two crossings.
     fn stop_edges(&self, src: Option<f64>, hmax: f64, shifts: &[f64; 2]) -> Vec<f64> {
         const N: usize = 256;
-        let height = |h: f64, j: usize| self.ring(h, src).map(|g| if j == 0 { g.base.abs() } else { g.det_along.abs() });
-        let samples: Vec<(f64, Option<Ring>)> = (0..=N).map(|i| {
-            let h = hmax * i as f64 / N as f64;
-            (h, self.ring(h, src))
-        }).collect();
+        let height =
+            |h: f64, j: usize| self.ring(h, src).map(|g| if j == 0 { g.base.abs() } else { g.det_along.abs() });
+        let samples: Vec<(f64, Option<Ring>)> = (0..=N)
+            .map(|i| {
+                let h = hmax * i as f64 / N as f64;
+                (h, self.ring(h, src))
+            })
+            .collect();
         let mut out = Vec::new();
         for (j, &b) in shifts.iter().enumerate() {
             for level in [b - self.hole_r, b + self.hole_r] {
@@ -391,7 +412,8 @@ impl StopModel {
         let n = samples.max(3);
         let coords: Vec<f64> = (0..n).map(|i| -half + 2.0 * half * i as f64 / (n - 1) as f64).collect();
         let p = self.psf(scene, &coords, tol);
-        let (lo, hi) = equal_tail(&coords, &p, energy).ok_or(OpticsError::NoSignal { half_range_deg: half.to_degrees() })?;
+        let (lo, hi) =
+            equal_tail(&coords, &p, energy).ok_or(OpticsError::NoSignal { half_range_deg: half.to_degrees() })?;
         Ok(ModelFov { width: hi - lo, angle: self.angle(scene, hi - lo), lo, hi })
     }
 }
@@ -528,7 +550,8 @@ const WGK: [f64; 8] = [
     0.209_482_141_084_727_8,
 ];
 /// Gauss weights of the 7-point rule on the odd Kronrod nodes `XGK[1], XGK[3], XGK[5], XGK[7]`.
-const WG: [f64; 4] = [0.129_484_966_168_869_7, 0.279_705_391_489_276_7, 0.381_830_050_505_118_9, 0.417_959_183_673_469_4];
+const WG: [f64; 4] =
+    [0.129_484_966_168_869_7, 0.279_705_391_489_276_7, 0.381_830_050_505_118_9, 0.417_959_183_673_469_4];
 
 /// Gauss–Kronrod 7/15 on `[a, b]`: (Kronrod estimate, |Kronrod − Gauss|).
 fn gk15(f: &impl Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
@@ -660,7 +683,13 @@ mod tests {
         // Spherical aberration shrinks like (w/R)²: the two ray models' FOV differ less and less.
         let mut last = f64::INFINITY;
         for w in [4.0, 2.0, 1.0] {
-            let fov = |rays| StopModel::new(w, ETA, &ap(2.0, 0.5), 0.0, 23.0, 6.0, rays).unwrap().fov(Scene::Infinite, 0.85, 801, 1e-9).unwrap().width;
+            let fov = |rays| {
+                StopModel::new(w, ETA, &ap(2.0, 0.5), 0.0, 23.0, 6.0, rays)
+                    .unwrap()
+                    .fov(Scene::Infinite, 0.85, 801, 1e-9)
+                    .unwrap()
+                    .width
+            };
             let d = (fov(Rays::Isoplanatic) / fov(Rays::Paraxial) - 1.0).abs();
             assert!(d < last / 2.5, "w {w}: {d} (previous {last})");
             last = d;
@@ -692,7 +721,10 @@ mod tests {
         let m = StopModel::new(7.0, ETA, &ap(2.0, 0.5), kappa, t1, 8.3, Rays::Paraxial).unwrap();
         let inf = m.fov(Scene::Infinite, 0.85, 2001, 1e-10).unwrap().angle;
         // The 1/z² term is visible too: the ratio approaches 2 with a deviation that halves.
-        let e: Vec<f64> = [2000.0, 4000.0, 8000.0, 16000.0].iter().map(|&z| m.fov(Scene::Finite(z), 0.85, 2001, 1e-10).unwrap().angle - inf).collect();
+        let e: Vec<f64> = [2000.0, 4000.0, 8000.0, 16000.0]
+            .iter()
+            .map(|&z| m.fov(Scene::Finite(z), 0.85, 2001, 1e-10).unwrap().angle - inf)
+            .collect();
         let dev: Vec<f64> = (0..3).map(|k| e[k] / e[k + 1] - 2.0).collect();
         assert!(dev.iter().all(|d| d.abs() < 0.2), "{e:?} {dev:?}");
         assert!((dev[0] / dev[1] - 2.0).abs() < 0.3 && (dev[1] / dev[2] - 2.0).abs() < 0.3, "{e:?} {dev:?}");

@@ -11,7 +11,8 @@ use super::trace::{Aperture, FrontModel, LensSystem};
 use super::{check_kappa_t, OpticsError};
 
 /// The default κT grid: flat to the paper's maximum 0.085, plus concave values.
-pub const DEFAULT_KAPPA_T: [f64; 12] = [-0.085, -0.06, -0.04, -0.02, 0.0, 0.0125, 0.025, 0.0375, 0.05, 0.0625, 0.075, 0.085];
+pub const DEFAULT_KAPPA_T: [f64; 12] =
+    [-0.085, -0.06, -0.04, -0.02, 0.0, 0.0125, 0.025, 0.0375, 0.05, 0.0625, 0.075, 0.085];
 
 /// What one sweep computes.
 #[derive(Debug, Clone)]
@@ -69,7 +70,12 @@ fn ring_for(sys: &LensSystem) -> u32 {
 }
 
 /// Build the traced system for one curvature.
-pub fn system_at(cfg: &SweepConfig, model: &dyn DeformationModel, kappa_t: f64, front: FrontModel) -> Result<LensSystem, OpticsError> {
+pub fn system_at(
+    cfg: &SweepConfig,
+    model: &dyn DeformationModel,
+    kappa_t: f64,
+    front: FrontModel,
+) -> Result<LensSystem, OpticsError> {
     check_kappa_t(kappa_t)?;
     let t = cfg.cell.thickness();
     let kappa = kappa_t / t;
@@ -92,7 +98,11 @@ pub fn system_at(cfg: &SweepConfig, model: &dyn DeformationModel, kappa_t: f64, 
 
 /// Run the sweep.
 /// `progress(i, point)` is called as each κT is done (for a progress display; no IO here).
-pub fn sweep(cfg: &SweepConfig, model: &dyn DeformationModel, progress: &mut dyn FnMut(usize, &CurvePoint)) -> Result<Sweep, OpticsError> {
+pub fn sweep(
+    cfg: &SweepConfig,
+    model: &dyn DeformationModel,
+    progress: &mut dyn FnMut(usize, &CurvePoint),
+) -> Result<Sweep, OpticsError> {
     let c = cfg.cell;
     let (t, eta, w) = (c.thickness(), cfg.eta, c.pitch());
     let a = 0.5 * w;
@@ -116,7 +126,8 @@ pub fn sweep(cfg: &SweepConfig, model: &dyn DeformationModel, progress: &mut dyn
         let half = sim.hi.abs().max(sim.lo.abs()) * 2.0;
         let m = sim.psf.coords.len().clamp(33, 401);
         let cross_coords: Vec<f64> = (0..m).map(|i| -half + 2.0 * half * i as f64 / (m - 1) as f64).collect();
-        let psf_cross = scan(&sys, cfg.fov.scene, ScanAxis::Cross, &cross_coords, sim.rays_per_axis, cfg.fov.seed ^ 0xC2055);
+        let psf_cross =
+            scan(&sys, cfg.fov.scene, ScanAxis::Cross, &cross_coords, sim.rays_per_axis, cfg.fov.seed ^ 0xC2055);
         curves.push(CurvePoint {
             kappa_t: kt,
             f_des_over_t: closed::f_des_over_t(eta, kt)?,

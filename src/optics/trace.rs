@@ -45,7 +45,11 @@ impl Aperture {
         positive("aperture.sheet_thickness", sheet_thickness)?;
         positive("aperture.hole_diameter", hole_diameter)?;
         if !(fill_index.is_finite() && fill_index >= 1.0) {
-            return Err(OpticsError::BadParameter { name: "aperture.fill_index", value: fill_index, constraint: ">= 1" });
+            return Err(OpticsError::BadParameter {
+                name: "aperture.fill_index",
+                value: fill_index,
+                constraint: ">= 1",
+            });
         }
         Ok(Self { sheet_thickness, hole_diameter, fill_index })
     }
@@ -738,7 +742,11 @@ impl LensSystem {
         let c = (q.x * q.x + q.y * q.y - self.r_hole2).min(0.0);
         let disc = (b * b - a * c).max(0.0).sqrt();
         let t_wall = if b >= 0.0 {
-            if b + disc > 0.0 { -c / (b + disc) } else { f64::INFINITY }
+            if b + disc > 0.0 {
+                -c / (b + disc)
+            } else {
+                f64::INFINITY
+            }
         } else {
             (-b + disc) / a
         };
@@ -755,7 +763,11 @@ impl LensSystem {
 #[inline]
 pub(super) fn round_i32(v: f64) -> i32 {
     let a = (v.abs().min(1e6) + 0.5) as i32;
-    if v < 0.0 { -a } else { a }
+    if v < 0.0 {
+        -a
+    } else {
+        a
+    }
 }
 
 /// Entering (`inside = false`) or leaving root of a ray with a sphere.

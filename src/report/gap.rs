@@ -125,7 +125,12 @@ fn deg(x: f64) -> f64 {
 
 fn widths(w: &Widths, finite: bool) -> WidthsRow {
     let u = |x: f64| if finite { x } else { deg(x) };
-    WidthsRow { pupil_detector: u(w.pupil_detector), stop_detector: u(w.stop_detector), pupil_base: u(w.pupil_base), stop_base: u(w.stop_base) }
+    WidthsRow {
+        pupil_detector: u(w.pupil_detector),
+        stop_detector: u(w.stop_detector),
+        pupil_base: u(w.pupil_base),
+        stop_base: u(w.stop_base),
+    }
 }
 
 fn traced(p: &TracedPoint) -> TracedRow {
@@ -150,7 +155,16 @@ fn distance_label(d: Option<f64>) -> String {
 
 impl GapReport {
     #[allow(clippy::too_many_arguments)] // the report's header: each argument is one of its fields
-    pub fn new(spec_name: &str, front: &str, rel_tol: f64, fov_energy: f64, model_samples: usize, model_tol: f64, kappa_t_grid: &[f64], s: &GapStudy) -> Self {
+    pub fn new(
+        spec_name: &str,
+        front: &str,
+        rel_tol: f64,
+        fov_energy: f64,
+        model_samples: usize,
+        model_tol: f64,
+        kappa_t_grid: &[f64],
+        s: &GapStudy,
+    ) -> Self {
         Self {
             spec_name: spec_name.to_string(),
             model: s.model_name.to_string(),
@@ -160,7 +174,11 @@ impl GapReport {
             model_samples,
             model_tol,
             kappa_t_grid: kappa_t_grid.to_vec(),
-            lenses: s.lenses.iter().map(|l| LensRow { kappa_t: l.kappa_t, t_prime_mm: l.t_prime, r_prime_mm: l.r_prime }).collect(),
+            lenses: s
+                .lenses
+                .iter()
+                .map(|l| LensRow { kappa_t: l.kappa_t, t_prime_mm: l.t_prime, r_prime_mm: l.r_prime })
+                .collect(),
             z_star: s.z_star.iter().map(|&(k, z)| ZStarRow { kappa_t: k, z_mm: z }).collect(),
             z_design_mm: s.z_design,
             scenes: s
@@ -216,14 +234,26 @@ impl GapReport {
     /// FOV from `o` against κT at several scene distances: the isoplanatic model (lines) and the traced
     /// `FOV_sim` (points), with `FOV_des`.
     pub fn scene_plot(&self) -> LinePlot {
-        let mut p = LinePlot::new(format!("FOV from o vs κT by scene distance ({})", self.spec_name), "κT", "FOV from o (deg)");
+        let mut p =
+            LinePlot::new(format!("FOV from o vs κT by scene distance ({})", self.spec_name), "κT", "FOV from o (deg)");
         let x = self.kappa_t_grid.clone();
-        p = p.with(Series::new("FOV_des = wκ", x.clone(), self.scenes[0].points.iter().map(|q| q.fov_des_deg).collect(), Style::Solid));
+        p = p.with(Series::new(
+            "FOV_des = wκ",
+            x.clone(),
+            self.scenes[0].points.iter().map(|q| q.fov_des_deg).collect(),
+            Style::Solid,
+        ));
         // The distances that were traced (the other model curves are in the JSON).
-        let mut order: Vec<&SceneRow> = self.scenes.iter().filter(|sc| self.traced.iter().any(|t| t.distance_mm == sc.distance_mm)).collect();
+        let mut order: Vec<&SceneRow> =
+            self.scenes.iter().filter(|sc| self.traced.iter().any(|t| t.distance_mm == sc.distance_mm)).collect();
         order.sort_by(|a, b| b.distance_mm.unwrap_or(f64::INFINITY).total_cmp(&a.distance_mm.unwrap_or(f64::INFINITY)));
         for sc in order {
-            p = p.with(Series::new(format!("model, {}", distance_label(sc.distance_mm)), x.clone(), sc.points.iter().map(|q| q.isoplanatic_deg).collect(), Style::Dashed));
+            p = p.with(Series::new(
+                format!("model, {}", distance_label(sc.distance_mm)),
+                x.clone(),
+                sc.points.iter().map(|q| q.isoplanatic_deg).collect(),
+                Style::Dashed,
+            ));
             let pts: Vec<&TracedRow> = self.traced.iter().filter(|t| t.distance_mm == sc.distance_mm).collect();
             if !pts.is_empty() {
                 let (mut tx, mut ty): (Vec<f64>, Vec<f64>) = pts.iter().map(|t| (t.kappa_t, t.fov_sim_deg)).unzip();
@@ -232,7 +262,12 @@ impl GapReport {
                     tx.insert(0, 0.0);
                     ty.insert(0, 0.0);
                 }
-                p = p.with(Series::new(format!("FOV_sim traced, {}", distance_label(sc.distance_mm)), tx, ty, Style::Points));
+                p = p.with(Series::new(
+                    format!("FOV_sim traced, {}", distance_label(sc.distance_mm)),
+                    tx,
+                    ty,
+                    Style::Points,
+                ));
             }
         }
         p
@@ -249,13 +284,28 @@ impl GapReport {
         let mut p = LinePlot::new("FOV at infinity: what explains FOV_sim", "κT", "FOV (deg)")
             .with(Series::new("FOV_des = wκ", x.clone(), col(|r| r.fov_des_deg), Style::Solid))
             .with(Series::new("FOV_max/2 (as built)", x.clone(), col(|r| 0.5 * r.fov_max_deg), Style::Dotted))
-            .with(Series::new("FOV_max/2 (eq 14 lens, Fig 6)", x.clone(), col(|r| 0.5 * r.fov_max_eq14_deg), Style::Dotted))
+            .with(Series::new(
+                "FOV_max/2 (eq 14 lens, Fig 6)",
+                x.clone(),
+                col(|r| 0.5 * r.fov_max_eq14_deg),
+                Style::Dotted,
+            ))
             .with(Series::new("slit model (detector stop)", x.clone(), col(|r| r.slit_deg), Style::Dashed))
             .with(Series::new("paraxial two-stop model", x.clone(), col(|r| r.paraxial_deg), Style::Dashed))
             .with(Series::new("isoplanatic two-stop model", x.clone(), col(|r| r.isoplanatic_deg), Style::Solid))
-            .with(Series::new("FOV_sim traced", inf.iter().map(|t| t.kappa_t).collect(), inf.iter().map(|t| t.fov_sim_deg).collect(), Style::Points));
+            .with(Series::new(
+                "FOV_sim traced",
+                inf.iter().map(|t| t.kappa_t).collect(),
+                inf.iter().map(|t| t.fov_sim_deg).collect(),
+                Style::Points,
+            ));
         if let Some(f0) = flat {
-            p = p.with(Series::new("FOV_sim − FOV_sim(0) traced", inf.iter().map(|t| t.kappa_t).collect(), inf.iter().map(|t| t.fov_sim_deg - f0).collect(), Style::Points));
+            p = p.with(Series::new(
+                "FOV_sim − FOV_sim(0) traced",
+                inf.iter().map(|t| t.kappa_t).collect(),
+                inf.iter().map(|t| t.fov_sim_deg - f0).collect(),
+                Style::Points,
+            ));
         }
         p
     }
@@ -263,14 +313,23 @@ impl GapReport {
     /// The aperture scan: RMS deviation of `FOV(κT) − FOV(0)` from `FOV_des` at infinity, against the
     /// hole diameter, one curve per sheet thickness (isoplanatic model).
     pub fn aperture_plot(&self) -> LinePlot {
-        let mut p = LinePlot::new("Aperture scan: how far FOV(κT) − FOV(0) is from FOV_des (z = ∞, model)", "hole diameter (mm)", "RMS deviation (deg)");
+        let mut p = LinePlot::new(
+            "Aperture scan: how far FOV(κT) − FOV(0) is from FOV_des (z = ∞, model)",
+            "hole diameter (mm)",
+            "RMS deviation (deg)",
+        );
         let mut sheets: Vec<f64> = self.apertures.iter().map(|a| a.sheet_mm).collect();
         sheets.sort_by(f64::total_cmp);
         sheets.dedup();
         for s in sheets {
             let rows: Vec<&ApertureRow> = self.apertures.iter().filter(|a| a.sheet_mm == s).collect();
             let label = if s < 0.05 { format!("sheet {s} mm (detector at base)") } else { format!("sheet {s} mm") };
-            p = p.with(Series::new(label, rows.iter().map(|a| a.hole_mm).collect(), rows.iter().map(|a| a.rms_increment_inf_deg).collect(), Style::LinePoints));
+            p = p.with(Series::new(
+                label,
+                rows.iter().map(|a| a.hole_mm).collect(),
+                rows.iter().map(|a| a.rms_increment_inf_deg).collect(),
+                Style::LinePoints,
+            ));
         }
         p
     }

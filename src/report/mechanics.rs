@@ -78,7 +78,13 @@ fn strip_outline(cell: &LensCell, lenses: usize, d: &DeformedCell) -> Vec<[f64; 
 
 impl MechanicsReport {
     /// Evaluate `model` (and the closed form and FEM unit cell beside it) at every κT.
-    pub fn new(cell: &LensCell, kind: ModelKind, cfg: &ModelConfig, model: &dyn DeformationModel, kappa_t: &[f64]) -> Result<Self, MechanicsError> {
+    pub fn new(
+        cell: &LensCell,
+        kind: ModelKind,
+        cfg: &ModelConfig,
+        model: &dyn DeformationModel,
+        kappa_t: &[f64],
+    ) -> Result<Self, MechanicsError> {
         let t = cell.thickness();
         let fem_cell = FemCell::new(cfg.material, FemOptions::for_accuracy(cfg.accuracy));
         // the analytic and unit-cell fields are periodic, so any model can draw the whole strip
@@ -118,10 +124,12 @@ impl MechanicsReport {
             "x (mm, centre-lens frame)",
             "z (mm)",
         );
-        let pick = |f: fn(f64, f64) -> bool| self.sections.iter().fold(None::<&(f64, Vec<[f64; 2]>)>, |b, s| match b {
-            Some(b) if !f(s.0, b.0) => Some(b),
-            _ => Some(s),
-        });
+        let pick = |f: fn(f64, f64) -> bool| {
+            self.sections.iter().fold(None::<&(f64, Vec<[f64; 2]>)>, |b, s| match b {
+                Some(b) if !f(s.0, b.0) => Some(b),
+                _ => Some(s),
+            })
+        };
         let mut chosen: Vec<&(f64, Vec<[f64; 2]>)> = Vec::new();
         for s in [pick(|a, b| a.abs() < b.abs()), pick(|a, b| a > b), pick(|a, b| a < b)].into_iter().flatten() {
             if !chosen.iter().any(|c| c.0 == s.0) {
@@ -137,7 +145,12 @@ impl MechanicsReport {
                 }
             }
             let style = if *kt == 0.0 { Style::Dashed } else { Style::Solid };
-            plot = plot.with(Series::new(format!("κT = {kt}"), pts.iter().map(|p| p[0]).collect(), pts.iter().map(|p| p[1]).collect(), style));
+            plot = plot.with(Series::new(
+                format!("κT = {kt}"),
+                pts.iter().map(|p| p[0]).collect(),
+                pts.iter().map(|p| p[1]).collect(),
+                style,
+            ));
         }
         // equal scales on both axes (the plot area is 452 × 364 px): pad the shorter extent
         if lo[0].is_finite() {
@@ -153,7 +166,8 @@ impl MechanicsReport {
 
     /// Front profile relative to the deformed apex, per κT: how the lens flattens or steepens.
     pub fn profiles_plot(&self) -> LinePlot {
-        let mut plot = LinePlot::new(format!("deformed front profile, centre lens ({})", self.model), "x (mm)", "z − z_apex (mm)");
+        let mut plot =
+            LinePlot::new(format!("deformed front profile, centre lens ({})", self.model), "x (mm)", "z − z_apex (mm)");
         for r in &self.rows {
             let style = if r.kappa_t == 0.0 { Style::Dashed } else { Style::Solid };
             plot = plot.with(Series::new(
@@ -174,7 +188,12 @@ impl MechanicsReport {
         let kt = col(|r| r.kappa_t);
         let mut plot = LinePlot::new("deformed front radius R'", "κT", "R' (mm)")
             .with(Series::new("appendix B (eq 13)", kt.clone(), col(|r| r.r_prime_appendix_b_mm), Style::LinePoints))
-            .with(Series::new("FEM unit cell (fem-cell)", kt.clone(), col(|r| r.r_prime_fem_cell_mm), Style::LinePoints));
+            .with(Series::new(
+                "FEM unit cell (fem-cell)",
+                kt.clone(),
+                col(|r| r.r_prime_fem_cell_mm),
+                Style::LinePoints,
+            ));
         if self.model == ModelKind::FemStrip.name() {
             plot = plot.with(Series::new("FEM strip, centre lens", kt, col(|r| r.r_prime_mm), Style::LinePoints));
         }

@@ -131,9 +131,17 @@ impl LinePlot {
         let (pw, ph) = (W - ML - MR, H - MT - MB);
         let sx = |x: f64| ML + (x - x0) / (x1 - x0) * pw;
         let sy = |y: f64| MT + ph - (y - y0) / (y1 - y0) * ph;
-        writeln!(out, r#"<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" viewBox="0 0 {W} {H}" font-family="sans-serif" font-size="12">"#)?;
+        writeln!(
+            out,
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" viewBox="0 0 {W} {H}" font-family="sans-serif" font-size="12">"#
+        )?;
         writeln!(out, r#"<rect width="{W}" height="{H}" fill="white"/>"#)?;
-        writeln!(out, r#"<text x="{:.1}" y="22" text-anchor="middle" font-size="15">{}</text>"#, ML + pw / 2.0, esc(&self.title))?;
+        writeln!(
+            out,
+            r#"<text x="{:.1}" y="22" text-anchor="middle" font-size="15">{}</text>"#,
+            ML + pw / 2.0,
+            esc(&self.title)
+        )?;
         writeln!(out, r##"<rect x="{ML}" y="{MT}" width="{pw}" height="{ph}" fill="none" stroke="#444"/>"##)?;
         for t in ticks(x0, x1) {
             let x = sx(t);
@@ -146,7 +154,13 @@ impl LinePlot {
             writeln!(out, r##"<line x1="{ML}" y1="{y:.2}" x2="{:.2}" y2="{y:.2}" stroke="#ddd"/>"##, ML + pw)?;
             writeln!(out, r#"<text x="{:.2}" y="{:.2}" text-anchor="end">{}</text>"#, ML - 6.0, y + 4.0, label)?;
         }
-        writeln!(out, r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text>"#, ML + pw / 2.0, H - 14.0, esc(&self.x_label))?;
+        writeln!(
+            out,
+            r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text>"#,
+            ML + pw / 2.0,
+            H - 14.0,
+            esc(&self.x_label)
+        )?;
         writeln!(
             out,
             r#"<text x="18" y="{:.1}" text-anchor="middle" transform="rotate(-90 18 {:.1})">{}</text>"#,
@@ -157,20 +171,22 @@ impl LinePlot {
         writeln!(out, r#"<clipPath id="plot"><rect x="{ML}" y="{MT}" width="{pw}" height="{ph}"/></clipPath>"#)?;
         for (i, s) in self.series.iter().enumerate() {
             let c = PALETTE[i % PALETTE.len()];
-            let pts: Vec<(f64, f64)> = s
-                .x
-                .iter()
-                .zip(&s.y)
-                .filter_map(|(&x, &y)| Some((x, self.ty(y)?)).filter(|p| p.0.is_finite()))
-                .map(|(x, y)| (sx(x), sy(y)))
-                .collect();
+            let pts: Vec<(f64, f64)> =
+                s.x.iter()
+                    .zip(&s.y)
+                    .filter_map(|(&x, &y)| Some((x, self.ty(y)?)).filter(|p| p.0.is_finite()))
+                    .map(|(x, y)| (sx(x), sy(y)))
+                    .collect();
             let dash = match s.style {
                 Style::Dashed => r#" stroke-dasharray="7 4""#,
                 Style::Dotted => r#" stroke-dasharray="2 3""#,
                 _ => "",
             };
             if s.style != Style::Points && pts.len() > 1 {
-                write!(out, r#"<polyline clip-path="url(#plot)" fill="none" stroke="{c}" stroke-width="1.8"{dash} points=""#)?;
+                write!(
+                    out,
+                    r#"<polyline clip-path="url(#plot)" fill="none" stroke="{c}" stroke-width="1.8"{dash} points=""#
+                )?;
                 for (k, (x, y)) in pts.iter().enumerate() {
                     write!(out, "{}{x:.2},{y:.2}", if k > 0 { " " } else { "" })?;
                 }
@@ -183,7 +199,11 @@ impl LinePlot {
             }
             let ly = MT + 14.0 + 18.0 * i as f64;
             let lx = ML + pw + 12.0;
-            writeln!(out, r#"<line x1="{lx:.1}" y1="{ly:.1}" x2="{:.1}" y2="{ly:.1}" stroke="{c}" stroke-width="2"{dash}/>"#, lx + 24.0)?;
+            writeln!(
+                out,
+                r#"<line x1="{lx:.1}" y1="{ly:.1}" x2="{:.1}" y2="{ly:.1}" stroke="{c}" stroke-width="2"{dash}/>"#,
+                lx + 24.0
+            )?;
             writeln!(out, r#"<text x="{:.1}" y="{:.1}">{}</text>"#, lx + 30.0, ly + 4.0, esc(&s.label))?;
         }
         writeln!(out, "</svg>")
@@ -212,7 +232,11 @@ fn fmt_tick(t: f64) -> String {
     let t = if t.abs() < 1e-12 { 0.0 } else { t };
     let s = format!("{t:.4}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" { "0".into() } else { s.into() }
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.into()
+    }
 }
 
 #[cfg(test)]

@@ -90,7 +90,14 @@ pub fn front_name(f: FrontModel) -> &'static str {
 }
 
 impl TraceReport {
-    pub fn new(spec_name: &str, front: FrontModel, scene_distance_mm: Option<f64>, fov_energy: f64, rel_tol: f64, s: &Sweep) -> Self {
+    pub fn new(
+        spec_name: &str,
+        front: FrontModel,
+        scene_distance_mm: Option<f64>,
+        fov_energy: f64,
+        rel_tol: f64,
+        s: &Sweep,
+    ) -> Self {
         let deg = f64::to_degrees;
         let curves = s
             .curves
@@ -162,13 +169,22 @@ impl TraceReport {
         rows.sort_by(|a, b| a.kappa_t.total_cmp(&b.kappa_t));
         let x: Vec<f64> = rows.iter().map(|c| c.kappa_t).collect();
         let col = |f: fn(&CurveRow) -> f64| rows.iter().map(|c| f(c)).collect::<Vec<f64>>();
-        let mut p = LinePlot::new(format!("Field of view vs curvature ({}, {} front)", self.spec_name, self.front), "κT", "FOV (deg)")
-            // Concave sheets (κ < 0) see their segments in reverse order; the width to cover is |wκ|.
-            .with(Series::new("|FOV_des| = w|κ|", x.clone(), col(|c| c.fov_des_deg.abs()), Style::Solid))
-            .with(Series::new("FOV_max (limiting rays)", x.clone(), col(|c| c.fov_max_deg), Style::Dotted))
-            .with(Series::new("FOV_sim (traced, 85 %)", x.clone(), col(|c| c.fov_sim_deg), Style::LinePoints))
-            .with(Series::new("FOV_fix (rigid, closed)", x.clone(), col(|c| c.fov_fix_deg), Style::Dashed))
-            .with(Series::new("FOV_fix (rigid, traced)", x.clone(), vec![self.flat.fov_sim_deg; x.len()], Style::Dashed));
+        let mut p = LinePlot::new(
+            format!("Field of view vs curvature ({}, {} front)", self.spec_name, self.front),
+            "κT",
+            "FOV (deg)",
+        )
+        // Concave sheets (κ < 0) see their segments in reverse order; the width to cover is |wκ|.
+        .with(Series::new("|FOV_des| = w|κ|", x.clone(), col(|c| c.fov_des_deg.abs()), Style::Solid))
+        .with(Series::new("FOV_max (limiting rays)", x.clone(), col(|c| c.fov_max_deg), Style::Dotted))
+        .with(Series::new("FOV_sim (traced, 85 %)", x.clone(), col(|c| c.fov_sim_deg), Style::LinePoints))
+        .with(Series::new("FOV_fix (rigid, closed)", x.clone(), col(|c| c.fov_fix_deg), Style::Dashed))
+        .with(Series::new(
+            "FOV_fix (rigid, traced)",
+            x.clone(),
+            vec![self.flat.fov_sim_deg; x.len()],
+            Style::Dashed,
+        ));
         if self.curves.iter().any(|c| c.fov_sim_other_deg.is_some()) {
             let other = if self.front == "exact" { "fitted sphere" } else { "exact front" };
             p = p.with(Series::new(
@@ -202,7 +218,11 @@ impl TraceReport {
     pub fn psf_cross_plot(&self) -> LinePlot {
         let mut p = self.psf_plot();
         p.title = "Object-side PSF across the bend (φ at ψ = 0, peak-normalized)".into();
-        p.x_label = if self.scene_distance_mm.is_some() { "scene offset across (mm)".into() } else { "scene angle φ across the bend (deg)".into() };
+        p.x_label = if self.scene_distance_mm.is_some() {
+            "scene offset across (mm)".into()
+        } else {
+            "scene angle φ across the bend (deg)".into()
+        };
         p.series.clear();
         for r in &self.psfs {
             let peak = r.cross_power.iter().cloned().fold(0.0, f64::max);

@@ -129,7 +129,10 @@ const SECTIONS: &[SectionKeys] = &[
     SectionKeys { name: "mold", keys: &["tolerance", "wall", "floor", "pour_margin", "corner_radius"] },
     SectionKeys { name: "mesh", keys: &["max_deviation"] },
     SectionKeys { name: "mechanics", keys: &["model", "accuracy", "strip_lenses"] },
-    SectionKeys { name: "optics", keys: &["kappa_t", "scene_distance", "fov_energy", "rel_tol", "front", "seed", "max_rays", "fresnel"] },
+    SectionKeys {
+        name: "optics",
+        keys: &["kappa_t", "scene_distance", "fov_energy", "rel_tol", "front", "seed", "max_rays", "fresnel"],
+    },
 ];
 
 fn positive(r: &mut Reader, section: &str, key: &str, v: f64, what: &str) {
@@ -153,7 +156,11 @@ impl Spec {
             || !name.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
             || name.starts_with('.')
         {
-            r.problem("name", Some(format!("{name:?}")), "must be 1-64 characters of A-Z a-z 0-9 - _ . (it names the output folder), not starting with a dot");
+            r.problem(
+                "name",
+                Some(format!("{name:?}")),
+                "must be 1-64 characters of A-Z a-z 0-9 - _ . (it names the output folder), not starting with a dot",
+            );
         }
 
         if !r.has_section("array") {
@@ -215,13 +222,37 @@ impl Spec {
             linear_shrinkage: r.f64_or(m, "linear_shrinkage", 0.0),
         };
         let n = material.refractive_index;
-        r.check(m, "refractive_index", n, n.is_finite() && n > 1.0 && n < 5.0, "must be a refractive index in (1, 5): a lens needs an index above air's 1.0 (silicones are 1.40-1.43)");
+        r.check(
+            m,
+            "refractive_index",
+            n,
+            n.is_finite() && n > 1.0 && n < 5.0,
+            "must be a refractive index in (1, 5): a lens needs an index above air's 1.0 (silicones are 1.40-1.43)",
+        );
         let nu = material.poisson_ratio;
-        r.check(m, "poisson_ratio", nu, nu.is_finite() && nu > -1.0 && nu < 0.5, "must lie in (-1, 0.5), the range of a stable isotropic solid (use 0.49-0.4999 for silicone)");
+        r.check(
+            m,
+            "poisson_ratio",
+            nu,
+            nu.is_finite() && nu > -1.0 && nu < 0.5,
+            "must lie in (-1, 0.5), the range of a stable isotropic solid (use 0.49-0.4999 for silicone)",
+        );
         let sh = material.shore_a;
-        r.check(m, "shore_a", sh, sh.is_finite() && (0.0..=100.0).contains(&sh), "must be a Shore A hardness in [0, 100]");
+        r.check(
+            m,
+            "shore_a",
+            sh,
+            sh.is_finite() && (0.0..=100.0).contains(&sh),
+            "must be a Shore A hardness in [0, 100]",
+        );
         let s = material.linear_shrinkage;
-        r.check(m, "linear_shrinkage", s, s.is_finite() && (0.0..0.1).contains(&s), "must be a fraction in [0, 0.1) (0.02 = 2 %); take it from the silicone's datasheet");
+        r.check(
+            m,
+            "linear_shrinkage",
+            s,
+            s.is_finite() && (0.0..0.1).contains(&s),
+            "must be a fraction in [0, 0.1) (0.02 = 2 %); take it from the silicone's datasheet",
+        );
 
         let p = "aperture";
         let aperture = ApertureSpec {
@@ -236,7 +267,13 @@ impl Spec {
             r.check(p, "hole_diameter", aperture.hole_diameter, aperture.hole_diameter < array.pitch, format!("must be smaller than array.pitch = {} mm or neighbouring holes merge; reduce aperture.hole_diameter", fmt_num(array.pitch)));
         }
         let fi = aperture.fill_index;
-        r.check(p, "fill_index", fi, fi.is_finite() && (1.0..5.0).contains(&fi), "must be a refractive index in [1, 5) (1.0 = air-filled holes)");
+        r.check(
+            p,
+            "fill_index",
+            fi,
+            fi.is_finite() && (1.0..5.0).contains(&fi),
+            "must be a refractive index in [1, 5) (1.0 = air-filled holes)",
+        );
         let k = aperture.kerf;
         r.check(p, "kerf", k, k.is_finite() && k >= 0.0, "must be a finite width >= 0 mm");
         if k.is_finite() && k > 0.0 && aperture.hole_diameter.is_finite() {
@@ -265,7 +302,8 @@ impl Spec {
             r.check(o, "corner_radius", cr, cr < 2.0 * array.pitch, format!("must be below 2 x array.pitch = {} mm so the relief stays within the corner lens's cell; use a smaller end mill", fmt_num(2.0 * array.pitch)));
         }
 
-        let default_dev = if mold.tolerance.is_finite() && mold.tolerance > 0.0 { mold.tolerance / 10.0 } else { 0.005 };
+        let default_dev =
+            if mold.tolerance.is_finite() && mold.tolerance > 0.0 { mold.tolerance / 10.0 } else { 0.005 };
         let mesh = MeshSpec { max_deviation: r.f64_or("mesh", "max_deviation", default_dev) };
         let dev = mesh.max_deviation;
         positive(&mut r, "mesh", "max_deviation", dev, "the largest triangle-to-surface distance");
@@ -279,13 +317,30 @@ impl Spec {
             strip_lenses: 0,
         };
         if !["analytic", "fem-cell", "fem-strip"].contains(&mechanics.model.as_str()) {
-            r.problem("mechanics.model", Some(format!("{:?}", mechanics.model)), "must be one of \"analytic\", \"fem-cell\", \"fem-strip\"");
+            r.problem(
+                "mechanics.model",
+                Some(format!("{:?}", mechanics.model)),
+                "must be one of \"analytic\", \"fem-cell\", \"fem-strip\"",
+            );
         }
         let acc = mechanics.accuracy;
-        r.check(c, "accuracy", acc, acc.is_finite() && (1e-6..=0.1).contains(&acc), "must be a relative error target on R' in [1e-6, 0.1] (1e-4 costs ~20 ms per curvature for a unit cell)");
+        r.check(
+            c,
+            "accuracy",
+            acc,
+            acc.is_finite() && (1e-6..=0.1).contains(&acc),
+            "must be a relative error target on R' in [1e-6, 0.1] (1e-4 costs ~20 ms per curvature for a unit cell)",
+        );
         let lenses = r.f64_or(c, "strip_lenses", array.cols as f64);
-        let lenses_ok = lenses.is_finite() && lenses == lenses.trunc() && lenses >= 1.0 && lenses <= MAX_STRIP_LENSES as f64;
-        r.check(c, "strip_lenses", lenses, lenses_ok, format!("must be a whole number of lenses in [1, {MAX_STRIP_LENSES}] (default array.cols)"));
+        let lenses_ok =
+            lenses.is_finite() && lenses == lenses.trunc() && lenses >= 1.0 && lenses <= MAX_STRIP_LENSES as f64;
+        r.check(
+            c,
+            "strip_lenses",
+            lenses,
+            lenses_ok,
+            format!("must be a whole number of lenses in [1, {MAX_STRIP_LENSES}] (default array.cols)"),
+        );
         let mechanics = MechanicsSpec { strip_lenses: if lenses_ok { lenses as u32 } else { 1 }, ..mechanics };
         let optics = optics::read(&mut r, array.thickness);
 
@@ -337,8 +392,7 @@ impl Spec {
     }
     /// The cured lens cell (the part's dimensions, after shrinkage).
     pub fn cell(&self) -> LensCell {
-        LensCell::new(self.array.pitch, self.array.lens_radius, self.array.thickness)
-            .expect("validated in from_toml")
+        LensCell::new(self.array.pitch, self.array.lens_radius, self.array.thickness).expect("validated in from_toml")
     }
     /// Linear factor applied to the cavity so the part shrinks to the spec's size: `1/(1 − s)`.
     pub fn cavity_scale(&self) -> f64 {

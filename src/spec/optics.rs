@@ -88,7 +88,8 @@ pub fn fov_energy_rule(v: f64) -> Result<(), String> {
     if v > 0.0 && v < 1.0 {
         Ok(())
     } else {
-        Err("must be in (0, 1): the fraction of the PSF energy inside FOV_sim; fix: use 0.85, the paper's choice".into())
+        Err("must be in (0, 1): the fraction of the PSF energy inside FOV_sim; fix: use 0.85, the paper's choice"
+            .into())
     }
 }
 
@@ -97,7 +98,8 @@ pub fn rel_tol_rule(v: f64) -> Result<(), String> {
     if v > 0.0 && v < 1.0 {
         Ok(())
     } else {
-        Err("must be in (0, 1): the target relative accuracy of FOV_sim; fix: use 1e-3 (3e-3 costs about a third)".into())
+        Err("must be in (0, 1): the target relative accuracy of FOV_sim; fix: use 1e-3 (3e-3 costs about a third)"
+            .into())
     }
 }
 
@@ -121,9 +123,17 @@ pub(super) fn read(r: &mut Reader, thickness: f64) -> OpticsSpec {
         }
     };
 
-    let kappa_t = r.f64_list_or(s, "kappa_t", &d.kappa_t, "normalized curvatures, e.g. [0, 0.05, 0.085]").unwrap_or_default();
-    if r.value(s, "kappa_t").is_some() && kappa_t.is_empty() && !r.problems.iter().any(|p| p.key.starts_with("optics.kappa_t")) {
-        r.problem("optics.kappa_t", Some("[]".into()), "must list at least one curvature; fix: e.g. [0, 0.085], or remove the key for the default grid");
+    let kappa_t =
+        r.f64_list_or(s, "kappa_t", &d.kappa_t, "normalized curvatures, e.g. [0, 0.05, 0.085]").unwrap_or_default();
+    if r.value(s, "kappa_t").is_some()
+        && kappa_t.is_empty()
+        && !r.problems.iter().any(|p| p.key.starts_with("optics.kappa_t"))
+    {
+        r.problem(
+            "optics.kappa_t",
+            Some("[]".into()),
+            "must list at least one curvature; fix: e.g. [0, 0.085], or remove the key for the default grid",
+        );
     }
     for (i, &kt) in kappa_t.iter().enumerate() {
         if let Err(m) = kappa_t_rule(kt) {
@@ -136,7 +146,11 @@ pub(super) fn read(r: &mut Reader, thickness: f64) -> OpticsSpec {
         Some(toml::Value::String(w)) if w == "infinity" => None,
         Some(v @ toml::Value::String(_)) => {
             let m = scene_distance_rule(f64::NAN, thickness).unwrap_err();
-            r.problem("optics.scene_distance", Some(Reader::fmt_value(v)), format!("{m} (the only word accepted is \"infinity\")"));
+            r.problem(
+                "optics.scene_distance",
+                Some(Reader::fmt_value(v)),
+                format!("{m} (the only word accepted is \"infinity\")"),
+            );
             None
         }
         Some(_) => {

@@ -70,7 +70,11 @@ impl<'a> Reader<'a> {
                             }
                         }
                     }
-                    other => found.push((k.clone(), Some(fmt_value(other)), "must be a table: write it as a [section]".into())),
+                    other => found.push((
+                        k.clone(),
+                        Some(fmt_value(other)),
+                        "must be a table: write it as a [section]".into(),
+                    )),
                 },
                 None => found.push((k.clone(), None, self.suggest(None, k))),
             }
@@ -149,7 +153,11 @@ impl<'a> Reader<'a> {
     /// A required number: records "missing" when absent.
     pub fn req_f64(&mut self, section: &str, key: &str, hint: &str) -> f64 {
         if self.raw(section, key).is_none() {
-            self.problem(&Self::dotted(section, key), None, format!("is required: add `{key} = ...` under [{section}] ({hint})"));
+            self.problem(
+                &Self::dotted(section, key),
+                None,
+                format!("is required: add `{key} = ...` under [{section}] ({hint})"),
+            );
             return f64::NAN;
         }
         self.opt_f64(section, key).unwrap_or(f64::NAN)
@@ -203,7 +211,11 @@ impl<'a> Reader<'a> {
                 Some(out)
             }
             Some(other) => {
-                self.problem(&dotted, Some(fmt_value(other)), format!("must be a list of numbers in brackets ({hint})"));
+                self.problem(
+                    &dotted,
+                    Some(fmt_value(other)),
+                    format!("must be a list of numbers in brackets ({hint})"),
+                );
                 None
             }
         }

@@ -111,7 +111,12 @@ fn check_dxf(dir: &Dir, case: &Case) {
     let o = 0.5 * case.kerf;
     let (w, h) = (case.cols as f64 * case.pitch, case.rows as f64 * case.pitch);
     let pts = sorted_xy(polys[0]["points"].as_array().unwrap().iter().map(|p| [f(&p[0]), f(&p[1])]));
-    assert_same_points(&pts, &sorted_xy([[-o, -o], [w + o, -o], [w + o, h + o], [-o, h + o]].into_iter()), 1e-12, "outline");
+    assert_same_points(
+        &pts,
+        &sorted_xy([[-o, -o], [w + o, -o], [w + o, h + o], [-o, h + o]].into_iter()),
+        1e-12,
+        "outline",
+    );
     // Fiducials on their own layer, lines only; the kerf is stated in the label when applied.
     let fid = &r["counts"]["FIDUCIALS"];
     assert!(fid["LINE"].as_u64().unwrap() >= 2 && fid.as_object().unwrap().len() == 1, "{fid}");
@@ -143,7 +148,12 @@ fn check_svg(dir: &Dir, case: &Case) {
     let outline = holes_outline(&r["groups"]["OUTLINE"]);
     let o = 0.5 * case.kerf;
     let (w, h) = (case.cols as f64 * case.pitch, case.rows as f64 * case.pitch);
-    assert_same_points(&sorted_xy(outline.into_iter()), &sorted_xy([[-o, -o], [w + o, -o], [w + o, h + o], [-o, h + o]].into_iter()), 1e-12, "SVG outline");
+    assert_same_points(
+        &sorted_xy(outline.into_iter()),
+        &sorted_xy([[-o, -o], [w + o, -o], [w + o, h + o], [-o, h + o]].into_iter()),
+        1e-12,
+        "SVG outline",
+    );
     // Everything drawn lies inside the viewBox.
     for p in grid(case) {
         assert!(p[0] > vb[0] && p[0] < vb[0] + vb[2] && -p[1] > vb[1] && -p[1] < vb[1] + vb[3]);
@@ -156,7 +166,11 @@ fn holes_outline(group: &Value) -> Vec<[f64; 2]> {
     assert_eq!(paths.len(), 1, "one outline path");
     let d = paths[0].as_str().unwrap();
     assert!(d.ends_with('Z'), "closed: {d}");
-    let nums: Vec<f64> = d.split(|c: char| c == 'M' || c == 'L' || c == 'Z' || c == ' ').filter(|s| !s.is_empty()).map(|s| s.parse().unwrap()).collect();
+    let nums: Vec<f64> = d
+        .split(|c: char| c == 'M' || c == 'L' || c == 'Z' || c == ' ')
+        .filter(|s| !s.is_empty())
+        .map(|s| s.parse().unwrap())
+        .collect();
     let mut pts: Vec<[f64; 2]> = nums.chunks(2).map(|c| [c[0], -c[1]]).collect();
     // The path returns to its start before closing.
     if pts.len() > 1 && pts.first() == pts.last() {
@@ -202,7 +216,10 @@ fn check_stl(dir: &Dir, case: &Case, manifest: &Value) {
     let sagitta = rad * (1.0 - (std::f64::consts::PI / m).cos());
     assert!(sagitta <= case.max_deviation, "{m} segments: sagitta {sagitta}");
     let measured = f(&sheet["measured_max_deviation_mm"]);
-    assert!(measured <= case.max_deviation && (measured - sagitta).abs() < 1e-5, "measured {measured} vs sagitta {sagitta}");
+    assert!(
+        measured <= case.max_deviation && (measured - sagitta).abs() < 1e-5,
+        "measured {measured} vs sagitta {sagitta}"
+    );
     let (w, h) = (case.cols as f64 * case.pitch, case.rows as f64 * case.pitch);
     let polygon = 0.5 * m * rad * rad * (std::f64::consts::TAU / m).sin();
     let expect = (w * h - n as f64 * polygon) * case.sheet;
@@ -229,7 +246,9 @@ fn check_drl(dir: &Dir, case: &Case) {
 fn check_all(case: Case) {
     let dir = build(&case);
     let manifest: Value = serde_json::from_slice(&dir.read("out/build.json")).unwrap();
-    for name in ["aperture-sheet.dxf", "aperture-sheet.svg", "aperture-sheet.step", "aperture-sheet.stl", "aperture-sheet.drl"] {
+    for name in
+        ["aperture-sheet.dxf", "aperture-sheet.svg", "aperture-sheet.step", "aperture-sheet.stl", "aperture-sheet.drl"]
+    {
         assert!(manifest["files"].as_array().unwrap().iter().any(|f| f["name"] == name), "{name} not in build.json");
     }
     let sheet = &manifest["aperture_sheet"];

@@ -95,7 +95,11 @@ fn build_writes_every_file_deterministically_and_lists_it() {
 fn source_date_epoch_sets_the_step_time_stamp() {
     let dir = Dir::new();
     dir.create("s.toml", SMALL);
-    dir.command().args(["build", "s.toml", "-o", "o", "-q"]).env("SOURCE_DATE_EPOCH", "1700000000").run().assert_success();
+    dir.command()
+        .args(["build", "s.toml", "-o", "o", "-q"])
+        .env("SOURCE_DATE_EPOCH", "1700000000")
+        .run()
+        .assert_success();
     let step = String::from_utf8(dir.read("o/lens-array.step")).unwrap();
     // 1700000000 s after the epoch is 2023-11-14 22:13:20 UTC.
     assert!(step.contains("'2023-11-14T22:13:20'"), "{}", &step[..400]);

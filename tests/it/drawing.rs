@@ -22,7 +22,20 @@ struct Case {
     corner_radius: f64,
 }
 
-const DEFAULT: Case = Case { toml: "", rows: 33, cols: 33, pitch: 7.0, radius: 7.5, thickness: 23.0, shrinkage: 0.0, tolerance: 0.05, wall: 15.0, floor: 10.0, pour: 3.0, corner_radius: 3.0 };
+const DEFAULT: Case = Case {
+    toml: "",
+    rows: 33,
+    cols: 33,
+    pitch: 7.0,
+    radius: 7.5,
+    thickness: 23.0,
+    shrinkage: 0.0,
+    tolerance: 0.05,
+    wall: 15.0,
+    floor: 10.0,
+    pour: 3.0,
+    corner_radius: 3.0,
+};
 
 const SHRINK: Case = Case {
     toml: "name = \"shrink\"\n[array]\nrows = 4\ncols = 6\npitch = 5\nlens_radius = 4\nthickness = 12\n[material]\nlinear_shrinkage = 0.025\n[mold]\ntolerance = 0.02\nwall = 8\nfloor = 6\npour_margin = 2\ncorner_radius = 1.5\n",
@@ -127,7 +140,12 @@ fn check_drawing_dxf(dir: &Dir, c: &Case) {
         .map(|p| {
             let xs: Vec<f64> = p["points"].as_array().unwrap().iter().map(|q| f(&q[0])).collect();
             let ys: Vec<f64> = p["points"].as_array().unwrap().iter().map(|q| f(&q[1])).collect();
-            [xs.iter().cloned().fold(f64::MAX, f64::min), ys.iter().cloned().fold(f64::MAX, f64::min), xs.iter().cloned().fold(f64::MIN, f64::max), ys.iter().cloned().fold(f64::MIN, f64::max)]
+            [
+                xs.iter().cloned().fold(f64::MAX, f64::min),
+                ys.iter().cloned().fold(f64::MAX, f64::min),
+                xs.iter().cloned().fold(f64::MIN, f64::max),
+                ys.iter().cloned().fold(f64::MIN, f64::max),
+            ]
         })
         .collect();
     let want = [[-c.wall, -c.wall, px + c.wall, py + c.wall], [0.0, 0.0, px, py]];
@@ -156,14 +174,23 @@ fn check_drawing_dxf(dir: &Dir, c: &Case) {
     let marks = r["counts"]["CENTRES"]["LINE"].as_u64().unwrap();
     assert_eq!(marks, 2 * (c.rows * c.cols) as u64 + 2 * c.cols.min(2) as u64);
     // Key dimensions and the ISO 1101 surface-profile frame (symbol U+2313, zone 2·tol).
-    let dims: Vec<String> = r["texts"]["DIMENSIONS"].as_array().unwrap().iter().map(|t| t.as_str().unwrap().to_string()).collect();
-    for want in [dim(px + 2.0 * c.wall), dim(px), dim(top), format!("SR{}", dim(sr)), format!("{} FLOOR", dim(c.floor)), format!("{} WALL", dim(c.wall))] {
+    let dims: Vec<String> =
+        r["texts"]["DIMENSIONS"].as_array().unwrap().iter().map(|t| t.as_str().unwrap().to_string()).collect();
+    for want in [
+        dim(px + 2.0 * c.wall),
+        dim(px),
+        dim(top),
+        format!("SR{}", dim(sr)),
+        format!("{} FLOOR", dim(c.floor)),
+        format!("{} WALL", dim(c.wall)),
+    ] {
         assert!(dims.contains(&want), "dimension {want:?} missing from {dims:?}");
     }
     if c.cols >= 2 {
         assert!(dims.contains(&dim(sw)), "pitch {} missing from {dims:?}", dim(sw));
     }
-    let tol: Vec<String> = r["texts"]["TOLERANCE"].as_array().unwrap().iter().map(|t| t.as_str().unwrap().to_string()).collect();
+    let tol: Vec<String> =
+        r["texts"]["TOLERANCE"].as_array().unwrap().iter().map(|t| t.as_str().unwrap().to_string()).collect();
     assert!(tol.contains(&"\u{2313}".to_string()) && tol.contains(&dim(2.0 * c.tolerance)), "{tol:?}");
     let notes = r["texts"]["NOTES"].to_string();
     assert!(notes.contains(&format!("profile of a surface {}", dim(2.0 * c.tolerance))), "{notes}");
@@ -198,7 +225,11 @@ fn numeric_scallop(step: f64, r: f64, big_r: f64) -> f64 {
     let (mut lo, mut hi) = (big_r - r, big_r);
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
-        if (glam::DVec2::new(0.0, -mid) - c1).length() < r { lo = mid } else { hi = mid }
+        if (glam::DVec2::new(0.0, -mid) - c1).length() < r {
+            lo = mid
+        } else {
+            hi = mid
+        }
     }
     big_r - lo
 }
@@ -231,7 +262,11 @@ fn check_machining(dir: &Dir, c: &Case, stdout: &str) {
         assert!((f(&row["raster_stepover_mm"]) - st * slope.cos()).abs() < 1e-12);
         // The approximation's stepover gives a true scallop close to the target (second-order error).
         let exact = numeric_scallop(st, rt, sr);
-        assert!((f(&row["exact_scallop_mm"]) - exact).abs() < 1e-9, "exact scallop {} vs numeric {exact}", row["exact_scallop_mm"]);
+        assert!(
+            (f(&row["exact_scallop_mm"]) - exact).abs() < 1e-9,
+            "exact scallop {} vs numeric {exact}",
+            row["exact_scallop_mm"]
+        );
         if st < sw {
             assert!((exact - h).abs() < 0.05 * h, "Ø{}: scallop {exact} vs target {h}", row["diameter_mm"]);
         }
@@ -256,7 +291,10 @@ fn check_machining(dir: &Dir, c: &Case, stdout: &str) {
         assert!(md.contains(&format!("**{code}**")), "{code} not in fabrication.md");
     }
     assert!(md.contains("| ball Ø |") && md.contains("h ≈ (s²/8)(1/r_tool − 1/R)"), "{md}");
-    assert!(md.contains(&format!("±{:.4}", corner_r * 0.005 / (1.0 - c.shrinkage))), "corner misregistration in the table");
+    assert!(
+        md.contains(&format!("±{:.4}", corner_r * 0.005 / (1.0 - c.shrinkage))),
+        "corner misregistration in the table"
+    );
 }
 
 fn codes(dir: &Dir) -> Vec<String> {

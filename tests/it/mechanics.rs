@@ -87,7 +87,10 @@ fn distorted_patch() -> (Vec<DVec2>, Vec<[usize; 9]>) {
         for ii in 0..5usize {
             let (a0, b0) = ((ii / 2).min(1), (jj / 2).min(1));
             let (u, w) = ((ii - 2 * a0) as f64 / 2.0, (jj - 2 * b0) as f64 / 2.0);
-            let p = v(a0, b0) * (1.0 - u) * (1.0 - w) + v(a0 + 1, b0) * u * (1.0 - w) + v(a0, b0 + 1) * (1.0 - u) * w + v(a0 + 1, b0 + 1) * u * w;
+            let p = v(a0, b0) * (1.0 - u) * (1.0 - w)
+                + v(a0 + 1, b0) * u * (1.0 - w)
+                + v(a0, b0 + 1) * (1.0 - u) * w
+                + v(a0 + 1, b0 + 1) * u * w;
             nodes.push(p);
         }
     }
@@ -119,7 +122,11 @@ fn patch_test_reproduces_a_homogeneous_finite_strain() {
         let m = silicone(0.49);
         let p = Problem::new(nodes.clone(), elements.clone(), &bc, m, form).unwrap();
         // start from a perturbed guess: interior nodes off the answer, boundary on it
-        let mut x: Vec<DVec2> = nodes.iter().enumerate().map(|(n, p)| a * *p + c + 0.05 * DVec2::new((n as f64).sin(), (n as f64).cos())).collect();
+        let mut x: Vec<DVec2> = nodes
+            .iter()
+            .enumerate()
+            .map(|(n, p)| a * *p + c + 0.05 * DVec2::new((n as f64).sin(), (n as f64).cos()))
+            .collect();
         let newton = NewtonOptions { tolerance: 1e-12, length: 1.0, max_iterations: 30, max_line_search: 30 };
         p.solve(&bc, &mut x, &newton).unwrap();
         for (x0, xi) in nodes.iter().zip(&x) {
@@ -160,8 +167,13 @@ fn global_residual_and_tangent_match_finite_differences() {
         let p = bp.problem();
         let bc = bp.boundary_conditions(k);
         let flex = lensmold::mechanics::RivlinFlexure { kappa: k };
-        let start: Vec<DVec2> =
-            bp.mesh().nodes.iter().enumerate().map(|(n, x)| flex.map(*x) + 0.01 * DVec2::new((n as f64).sin(), (1.7 * n as f64).cos())).collect();
+        let start: Vec<DVec2> = bp
+            .mesh()
+            .nodes
+            .iter()
+            .enumerate()
+            .map(|(n, x)| flex.map(*x) + 0.01 * DVec2::new((n as f64).sin(), (1.7 * n as f64).cos()))
+            .collect();
         let q0 = p.unknowns_of(&bc, &start);
         let mut x = start.clone();
         let energy = |q: &[f64], x: &mut Vec<DVec2>| {
@@ -253,7 +265,10 @@ fn strip_is_mirror_symmetric_and_tends_to_the_unit_cell_inside() {
         for i in 0..n / 2 {
             let (a, b) = (lens(i), lens(n - 1 - i));
             assert!((a.deformed.r_prime - b.deformed.r_prime).abs() < 1e-9, "lens {i}");
-            assert!((a.deformed.apex.x + b.deformed.apex.x).abs() < 1e-9 && (a.deformed.t_prime - b.deformed.t_prime).abs() < 1e-9);
+            assert!(
+                (a.deformed.apex.x + b.deformed.apex.x).abs() < 1e-9
+                    && (a.deformed.t_prime - b.deformed.t_prime).abs() < 1e-9
+            );
         }
         let centre = lens(n / 2);
         assert!(centre.deformed.apex.x.abs() < 1e-9);
@@ -369,7 +384,8 @@ fn inverting_predictor_is_recovered_by_step_halving() {
     assert!(p.energy(&x).is_none(), "the naive first trial should invert an element");
     let halved = strip.solve(k).unwrap();
     assert!(halved.stats.halvings > 0, "{:?}", halved.stats);
-    let smooth = BendingProblem::strip(&cell, 33, silicone(0.49), opts(Formulation::Q9P1, 2, 2)).unwrap().solve(k).unwrap();
+    let smooth =
+        BendingProblem::strip(&cell, 33, silicone(0.49), opts(Formulation::Q9P1, 2, 2)).unwrap().solve(k).unwrap();
     for (a, b) in halved.positions().iter().zip(smooth.positions()) {
         assert!((*a - *b).length() < 1e-8 * T);
     }
@@ -415,7 +431,9 @@ fn strong_concave_bending_ends_in_an_answer_or_an_error_never_nan() {
     }
     // at this mesh the concave cell loses stability near κT = −0.33 (measured: −0.33, −0.30, −0.27,
     // −0.26 for 4², 8², 12², 24² elements): past it the solve says so instead of returning a state
-    let e = FemCell::new(silicone(0.49), FemOptions { max_halvings: 6, ..opts(Formulation::Q9P1, 4, 4) }).deform(&cell, -0.45 / T).unwrap_err();
+    let e = FemCell::new(silicone(0.49), FemOptions { max_halvings: 6, ..opts(Formulation::Q9P1, 4, 4) })
+        .deform(&cell, -0.45 / T)
+        .unwrap_err();
     assert!(e.to_string().contains("lost stability") || e.to_string().contains("did not converge"), "{e}");
 }
 
@@ -429,7 +447,11 @@ fn models_are_built_by_name_and_agree_on_the_flat_state() {
         let model = build_model(parsed, &cfg).unwrap();
         assert_eq!(model.name(), kind.name());
         let flat = model.deform(&cell, 0.0).unwrap();
-        assert!((flat.t_prime - T).abs() < 1e-9 && (flat.r_prime / cell.radius() - 1.0).abs() < 1e-4, "{}: {flat:?}", kind.name());
+        assert!(
+            (flat.t_prime - T).abs() < 1e-9 && (flat.r_prime / cell.radius() - 1.0).abs() < 1e-4,
+            "{}: {flat:?}",
+            kind.name()
+        );
     }
     assert!("fem".parse::<ModelKind>().is_err());
     assert!(build_model(ModelKind::FemCell, &ModelConfig { accuracy: 0.0, ..cfg }).is_err());
@@ -470,13 +492,19 @@ mod spec_section {
 
     fn assert_problem(mechanics: &str, key: &str, needle: &str) {
         let ps = problems(mechanics);
-        assert!(ps.iter().any(|p| p.starts_with(key) && p.contains(needle)), "expected {key} / {needle:?}, got {ps:#?}");
+        assert!(
+            ps.iter().any(|p| p.starts_with(key) && p.contains(needle)),
+            "expected {key} / {needle:?}, got {ps:#?}"
+        );
     }
 
     #[test]
     fn defaults_are_the_fem_cell_at_1e_4_and_the_array_width() {
         let s = Spec::from_toml(ARRAY).unwrap();
-        assert_eq!((s.mechanics().model.as_str(), s.mechanics().accuracy, s.mechanics().strip_lenses), ("fem-cell", 1e-4, 5));
+        assert_eq!(
+            (s.mechanics().model.as_str(), s.mechanics().accuracy, s.mechanics().strip_lenses),
+            ("fem-cell", 1e-4, 5)
+        );
         let (kind, cfg) = ModelConfig::from_spec(&s).unwrap();
         assert_eq!(kind, ModelKind::FemCell);
         assert_eq!((cfg.accuracy, cfg.strip_lenses), (1e-4, 5));
@@ -572,11 +600,31 @@ mod trace_cli {
     fn trace_uses_the_spec_model_and_writes_the_mechanics_plots() {
         let dir = Dir::new();
         dir.create("m.toml", SPEC);
-        let args = ["trace", "m.toml", "-o", "t", "--kappa-t", "0.085", "--rel-tol", "0.1", "--front", "fitted-sphere", "--json"];
+        let args = [
+            "trace",
+            "m.toml",
+            "-o",
+            "t",
+            "--kappa-t",
+            "0.085",
+            "--rel-tol",
+            "0.1",
+            "--front",
+            "fitted-sphere",
+            "--json",
+        ];
         let out = dir.command().args(args).run().assert_success();
         let trace: serde_json::Value = serde_json::from_str(&out.stdout).unwrap();
         assert_eq!(trace["model"], "fem-strip");
-        for f in ["mechanics.json", "section.svg", "section.json", "profiles.svg", "profiles.json", "r_prime.svg", "r_prime.json"] {
+        for f in [
+            "mechanics.json",
+            "section.svg",
+            "section.json",
+            "profiles.svg",
+            "profiles.json",
+            "r_prime.svg",
+            "r_prime.json",
+        ] {
             assert!(dir.exists(&format!("t/{f}")), "{f} missing: {:?}", dir.files());
         }
         let mech: serde_json::Value = serde_json::from_slice(&dir.read("t/mechanics.json")).unwrap();

@@ -220,7 +220,9 @@ fn column_filter_agrees_with_double_precision_ray_by_ray() {
                     // The filter's positions against f64 where both describe the same point: the
                     // base point of sheet rays, the detector point of detected rays it settled.
                     if let (true, Some((base, det))) = (rec.2.contains(&b), rec.1.get(&b)) {
-                        let err = |p: [f32; 2]| ((p[0] as f64 - o.local.x).powi(2) + (p[1] as f64 - o.local.y).powi(2)).sqrt();
+                        let err = |p: [f32; 2]| {
+                            ((p[0] as f64 - o.local.x).powi(2) + (p[1] as f64 - o.local.y).powi(2)).sqrt()
+                        };
                         match (o.fate, det) {
                             (Fate::AbsorbedSheet, _) => max_err = max_err.max(err(*base)),
                             (Fate::Detected, Some(e)) => max_err = max_err.max(err(*e)),
@@ -349,7 +351,10 @@ fn kappa_t_beyond_the_fold_is_a_clear_error() {
     assert!(!e.to_string().ends_with('.'));
     assert!(LensSystem::deformed(proto(), ETA, air_holes(), &d, FrontModel::Exact, 1).is_ok());
     assert!(matches!(Aperture::new(2.0, 0.5, 0.5), Err(OpticsError::BadParameter { .. })));
-    assert!(matches!(LensSystem::flat(proto(), ETA, Aperture::new(2.0, 7.5, 1.0).unwrap(), 1), Err(OpticsError::HoleTooLarge { .. })));
+    assert!(matches!(
+        LensSystem::flat(proto(), ETA, Aperture::new(2.0, 7.5, 1.0).unwrap(), 1),
+        Err(OpticsError::HoleTooLarge { .. })
+    ));
 }
 
 #[test]
@@ -392,13 +397,36 @@ fn cli_trace_writes_json_and_plots() {
     let out = dir
         .command()
         // the closed forms below are the analytic model's (the spec's default model is fem-cell)
-        .args(["trace", "--model", "analytic", "--kappa-t", "0,0.085", "--front", "fitted-sphere", "--rel-tol", "3e-2", "--json", "-o", "tr"])
+        .args([
+            "trace",
+            "--model",
+            "analytic",
+            "--kappa-t",
+            "0,0.085",
+            "--front",
+            "fitted-sphere",
+            "--rel-tol",
+            "3e-2",
+            "--json",
+            "-o",
+            "tr",
+        ])
         .run()
         .assert_success();
     let v: serde_json::Value = serde_json::from_str(&out.stdout).expect("--json prints one JSON document");
     let curves = v["curves"].as_array().unwrap();
     assert_eq!(curves.len(), 2);
-    for key in ["kappa_t", "f_des_over_t", "f_act_over_t", "fov_des_deg", "fov_max_deg", "fov_fix_deg", "fov_sim_deg", "t_prime_over_t", "r_prime_mm"] {
+    for key in [
+        "kappa_t",
+        "f_des_over_t",
+        "f_act_over_t",
+        "fov_des_deg",
+        "fov_max_deg",
+        "fov_fix_deg",
+        "fov_sim_deg",
+        "t_prime_over_t",
+        "r_prime_mm",
+    ] {
         assert!(curves[1][key].is_f64(), "{key}");
     }
     // Closed forms checked by hand: FOV_des = 7·0.085/23 rad, T'/T = 2/(√1.17 + 1) (eq 7).
@@ -454,7 +482,12 @@ fn fresnel_losses_on_the_axis_and_their_effect_on_fov_sim() {
         let lossy = psf::fov_sim(&sys.clone().with_fresnel(true), &opts).unwrap();
         let rel = lossy.width / plain.width - 1.0;
         let energy = lossy.psf.energy() / plain.psf.energy();
-        eprintln!("κ {:.5}: FOV_sim {:.4}° → {:.4}° with Fresnel ({rel:+.2e}); PSF energy × {energy:.4}", sys.kappa(), plain.angle.to_degrees(), lossy.angle.to_degrees());
+        eprintln!(
+            "κ {:.5}: FOV_sim {:.4}° → {:.4}° with Fresnel ({rel:+.2e}); PSF energy × {energy:.4}",
+            sys.kappa(),
+            plain.angle.to_degrees(),
+            lossy.angle.to_degrees()
+        );
         assert!(rel.abs() < 1e-3, "{rel}");
         // Two refractions at 0–40° incidence pass 0.90–0.95 of the power.
         assert!(energy > 0.88 && energy < 0.95, "{energy}");

@@ -28,7 +28,10 @@ fn no_flags_means_the_built_in_defaults() {
     let r = resolve("", &[]).unwrap();
     let f = FovOptions::default();
     assert_eq!(r.kappa_t, DEFAULT_KAPPA_T.to_vec());
-    assert_eq!((r.scene_distance, r.fov_energy, r.rel_tol, r.seed, r.max_rays), (None, f.energy, f.rel_tol, f.seed, f.max_rays));
+    assert_eq!(
+        (r.scene_distance, r.fov_energy, r.rel_tol, r.seed, r.max_rays),
+        (None, f.energy, f.rel_tol, f.seed, f.max_rays)
+    );
     assert_eq!(r.front, FrontModel::Exact);
 }
 
@@ -46,10 +49,26 @@ fn spec_values_are_used_without_flags() {
 
 #[test]
 fn flags_override_the_spec() {
-    let spec = "kappa_t = [0]\nscene_distance = 200\nfov_energy = 0.9\nrel_tol = 3e-3\nfront = \"fitted-sphere\"\nseed = 7";
+    let spec =
+        "kappa_t = [0]\nscene_distance = 200\nfov_energy = 0.9\nrel_tol = 3e-3\nfront = \"fitted-sphere\"\nseed = 7";
     let r = resolve(
         spec,
-        &["--kappa-t", "-0.04,0.05", "--scene-distance", "infinity", "--fov-energy", "0.5", "--rel-tol", "0.01", "--front", "exact", "--seed", "9", "--max-rays", "5"],
+        &[
+            "--kappa-t",
+            "-0.04,0.05",
+            "--scene-distance",
+            "infinity",
+            "--fov-energy",
+            "0.5",
+            "--rel-tol",
+            "0.01",
+            "--front",
+            "exact",
+            "--seed",
+            "9",
+            "--max-rays",
+            "5",
+        ],
     )
     .unwrap();
     assert_eq!(r.kappa_t, vec![-0.04, 0.05]);

@@ -67,7 +67,13 @@ fn compare(c: &Case, scene: Scene) -> Compared {
         let (a, b) = equal_tail(&coords, p, 0.85).unwrap();
         b - a
     };
-    let r = Compared { l1: l1(&centre), l1_aberrated: l1(&aberr), width_traced: width(&centre), width_model: width(&model), width_aberrated: width(&aberr) };
+    let r = Compared {
+        l1: l1(&centre),
+        l1_aberrated: l1(&aberr),
+        width_traced: width(&centre),
+        width_model: width(&model),
+        width_aberrated: width(&aberr),
+    };
     eprintln!(
         "{} ({scene:?}): L1 |Δ|/∫P traced {:.2e} (isoplanatic {:.2e}); width traced {:.6} model {:.6} ({:+.2e}), isoplanatic {:+.2e}",
         c.name,
@@ -93,7 +99,11 @@ const L1_TOL: f64 = 3e-3;
 fn small_cell_psf_matches_the_paraxial_two_stop_model() {
     // Focused flat (the detector at the paraxial focus: the detector stop is a near-jump and the base
     // stop vignettes the edges), defocused flat (both stop disks move through the pupil), and bent.
-    for c in [flat_case("flat, focused", 0.7, 7.5), flat_case("flat, defocused", 0.7, 6.0), bent_case("κT 0.085", 0.7, 7.5, 0.085)] {
+    for c in [
+        flat_case("flat, focused", 0.7, 7.5),
+        flat_case("flat, defocused", 0.7, 6.0),
+        bent_case("κT 0.085", 0.7, 7.5, 0.085),
+    ] {
         let r = compare(&c, Scene::Infinite);
         assert!((r.width_traced / r.width_model - 1.0).abs() < WIDTH_TOL, "{}: width", c.name);
         assert!(r.l1 < L1_TOL, "{}: L1 {}", c.name, r.l1);
@@ -118,7 +128,9 @@ fn finite_scene_flat_lens_arc_width_and_eq1_angle() {
     // The whole FOV_sim path at a finite distance: eq 1 gives 0 from o, and the centre-lens part of
     // the PSF it chose (its own support and levels) has the model's arc width. (FOV_sim itself is wider
     // here: a 0.7 mm cell's neighbours send light into the centre hole.)
-    let sim = psf::fov_sim(&c.sys, &psf::FovOptions { rel_tol: 1e-2, scene: Scene::Finite(200.0), ..Default::default() }).unwrap();
+    let sim =
+        psf::fov_sim(&c.sys, &psf::FovOptions { rel_tol: 1e-2, scene: Scene::Finite(200.0), ..Default::default() })
+            .unwrap();
     assert_eq!(sim.angle, 0.0);
     assert!(sim.width > 0.0);
     let centre: Vec<f64> = sim.psf.power.iter().zip(&sim.psf.crosstalk).map(|(p, x)| p - x).collect();
@@ -143,7 +155,8 @@ fn finite_scene_converges_to_infinity_at_the_model_rate() {
     let (t_inf, m_inf) = (inf.width_traced, inf.width_model);
     for z in [500.0, 2000.0] {
         let r = compare(&c, Scene::Finite(z));
-        let (et, em) = (angle(r.width_traced, Scene::Finite(z)) - t_inf, angle(r.width_model, Scene::Finite(z)) - m_inf);
+        let (et, em) =
+            (angle(r.width_traced, Scene::Finite(z)) - t_inf, angle(r.width_model, Scene::Finite(z)) - m_inf);
         eprintln!("z {z}: e traced {et:.4e} rad, model {em:.4e} rad ({:+.2e} of FOV(∞))", em / m_inf);
         assert!(em < 0.0, "approach from below");
         assert!((et - em).abs() < 2.0 * WIDTH_TOL * m_inf, "z {z}: e traced {et} vs model {em}");
@@ -175,7 +188,13 @@ fn fov_gap_study_finds_where_fov_sim_meets_fov_des() {
     let des: f64 = 7.0 * 0.085 / 23.0;
     let at = |d: Option<f64>| s.traced.iter().find(|p| p.distance == d).unwrap();
     let (near, inf) = (at(Some(z)), at(None));
-    eprintln!("z* {z} mm: FOV_sim {:.4}° (model {:.4}°), at infinity {:.4}°, FOV_des {:.4}°", near.fov_sim.to_degrees(), near.isoplanatic.to_degrees(), inf.fov_sim.to_degrees(), des.to_degrees());
+    eprintln!(
+        "z* {z} mm: FOV_sim {:.4}° (model {:.4}°), at infinity {:.4}°, FOV_des {:.4}°",
+        near.fov_sim.to_degrees(),
+        near.isoplanatic.to_degrees(),
+        inf.fov_sim.to_degrees(),
+        des.to_degrees()
+    );
     assert!((near.fov_sim / des - 1.0).abs() < 0.05);
     assert!(inf.fov_sim > 2.0 * des);
     // The isoplanatic model follows the tracer within 5 % at both distances.

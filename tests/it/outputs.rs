@@ -23,7 +23,15 @@ fn cell_volume(c: &Case) -> f64 {
     let m = 512usize;
     let a = c.pitch / 2.0;
     let h = 2.0 * a / m as f64;
-    let wt = |i: usize| if i == 0 || i == m { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+    let wt = |i: usize| {
+        if i == 0 || i == m {
+            1.0
+        } else if i % 2 == 1 {
+            4.0
+        } else {
+            2.0
+        }
+    };
     let mut s = 0.0;
     for i in 0..=m {
         let x = -a + i as f64 * h;
@@ -49,7 +57,13 @@ fn reliefs_volume(r: f64, depth: f64) -> f64 {
         .map(|i| {
             let x = i as f64 * h;
             let y = (-q + (r * r - (x + q).powi(2)).max(0.0).sqrt()).max(0.0);
-            let w = if i == 0 || i == m { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+            let w = if i == 0 || i == m {
+                1.0
+            } else if i % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
             w * y
         })
         .sum::<f64>()
@@ -83,7 +97,12 @@ fn close(a: f64, b: f64, rel: f64) -> bool {
 fn assert_box(report: &serde_json::Value, lo: [f64; 3], hi: [f64; 3], tol: f64) {
     for k in 0..3 {
         let (l, h) = (report["bbox"]["min"][k].as_f64().unwrap(), report["bbox"]["max"][k].as_f64().unwrap());
-        assert!((l - lo[k]).abs() < tol && (h - hi[k]).abs() < tol, "bbox axis {k}: [{l}, {h}] vs [{}, {}]", lo[k], hi[k]);
+        assert!(
+            (l - lo[k]).abs() < tol && (h - hi[k]).abs() < tol,
+            "bbox axis {k}: [{l}, {h}] vs [{}, {}]",
+            lo[k],
+            hi[k]
+        );
     }
 }
 
@@ -99,20 +118,33 @@ fn check_case(c: &Case) {
     // Field corners of the cavity sit s·(corner sag) above the floor: the reliefs' flat bottoms.
     let half_diag2 = c.pitch * c.pitch / 2.0;
     let corner_z = FLOOR + s * (c.radius - (c.radius * c.radius - half_diag2).sqrt());
-    let mold_v = (px + 2.0 * WALL) * (py + 2.0 * WALL) * top - px * py * POUR - s * s * s * lens_v - reliefs_volume(c.corner_r, top - corner_z);
+    let mold_v = (px + 2.0 * WALL) * (py + 2.0 * WALL) * top
+        - px * py * POUR
+        - s * s * s * lens_v
+        - reliefs_volume(c.corner_r, top - corner_z);
 
     // STEP: one clean, valid solid; one sphere per lens at the (scaled) radius; exact volume and box.
     let lens = run_check_step(&out.join("lens-array.step"));
     assert_step_clean(&lens);
     assert_eq!(lens["face_types"]["sphere"], cells, "{}", c.name);
-    assert!(close(num(&lens, "volume"), lens_v, 1e-6), "{}: OCC lens volume {} vs {lens_v}", c.name, num(&lens, "volume"));
+    assert!(
+        close(num(&lens, "volume"), lens_v, 1e-6),
+        "{}: OCC lens volume {} vs {lens_v}",
+        c.name,
+        num(&lens, "volume")
+    );
     assert!(close(manifest["lens_array"]["volume_mm3"].as_f64().unwrap(), lens_v, 1e-9));
     assert_box(&lens, [0.0, 0.0, 0.0], [lx, ly, c.thickness], 1e-6);
     let mold = run_check_step(&out.join("mold.step"));
     assert_step_clean(&mold);
     assert_eq!(mold["face_types"]["sphere"], cells);
     assert_eq!(mold["face_types"]["cylinder"], 4, "one relief per pocket corner");
-    assert!(close(num(&mold, "volume"), mold_v, 1e-6), "{}: OCC mold volume {} vs {mold_v}", c.name, num(&mold, "volume"));
+    assert!(
+        close(num(&mold, "volume"), mold_v, 1e-6),
+        "{}: OCC mold volume {} vs {mold_v}",
+        c.name,
+        num(&mold, "volume")
+    );
     assert!(close(manifest["mold"]["volume_mm3"].as_f64().unwrap(), mold_v, 1e-9));
     assert_box(&mold, [-WALL, -WALL, 0.0], [px + WALL, py + WALL, top], 1e-6);
 
@@ -120,7 +152,9 @@ fn check_case(c: &Case) {
     // deviation times the cap area (bounded by the projected area times the steepest secant).
     let caps = cells as f64 * c.pitch * c.pitch * c.radius / (c.radius.powi(2) - c.pitch.powi(2) / 2.0).sqrt();
     let relief_walls = 4.0 * std::f64::consts::TAU * c.corner_r * (top - corner_z);
-    for (file, exact, area, key) in [("lens-array.stl", lens_v, caps, "lens_array"), ("mold.stl", mold_v, caps * s * s + relief_walls, "mold")] {
+    for (file, exact, area, key) in
+        [("lens-array.stl", lens_v, caps, "lens_array"), ("mold.stl", mold_v, caps * s * s + relief_walls, "mold")]
+    {
         let r = run_check_stl(&out.join(file));
         assert_eq!(r["is_watertight"], true, "{file}: {r:#}");
         assert_eq!(r["is_winding_consistent"], true, "{file}: {r:#}");
@@ -128,7 +162,11 @@ fn check_case(c: &Case) {
         let dev = manifest[key]["measured_max_deviation_mm"].as_f64().unwrap();
         assert!(dev <= c.max_dev, "{file}: measured deviation {dev} over the bound {}", c.max_dev);
         let bound = c.max_dev * area + 1e-6 * exact;
-        assert!((num(&r, "volume") - exact).abs() <= bound, "{file}: STL volume {} vs exact {exact} (bound {bound})", num(&r, "volume"));
+        assert!(
+            (num(&r, "volume") - exact).abs() <= bound,
+            "{file}: STL volume {} vs exact {exact} (bound {bound})",
+            num(&r, "volume")
+        );
         assert_eq!(r["n_triangles"], manifest[key]["triangles"]);
     }
 
@@ -143,7 +181,17 @@ fn default_spec_outputs_open_cleanly() {
     let dir = Dir::new();
     dir.command().args(["build", "-o", "out", "-q"]).run().assert_success();
     // Same numbers as the embedded spec (the paper's prototype).
-    let c = Case { name: "sims2016", rows: 33, cols: 33, pitch: 7.0, radius: 7.5, thickness: 23.0, shrinkage: 0.0, max_dev: 0.005, corner_r: CORNER_R };
+    let c = Case {
+        name: "sims2016",
+        rows: 33,
+        cols: 33,
+        pitch: 7.0,
+        radius: 7.5,
+        thickness: 23.0,
+        shrinkage: 0.0,
+        max_dev: 0.005,
+        corner_r: CORNER_R,
+    };
     let lens = run_check_step(&dir.path().join("out/lens-array.step"));
     assert_step_clean(&lens);
     assert_eq!(lens["face_types"]["sphere"], 1089);
@@ -166,16 +214,46 @@ fn default_spec_outputs_open_cleanly() {
 
 #[test]
 fn non_square_small_pitch_with_shrinkage() {
-    check_case(&Case { name: "strip", rows: 3, cols: 17, pitch: 1.5, radius: 1.2, thickness: 4.0, shrinkage: 0.025, max_dev: 0.002, corner_r: 0.5 });
+    check_case(&Case {
+        name: "strip",
+        rows: 3,
+        cols: 17,
+        pitch: 1.5,
+        radius: 1.2,
+        thickness: 4.0,
+        shrinkage: 0.025,
+        max_dev: 0.002,
+        corner_r: 0.5,
+    });
 }
 
 #[test]
 fn another_radius_and_thickness() {
-    check_case(&Case { name: "flat", rows: 5, cols: 4, pitch: 7.0, radius: 20.0, thickness: 10.0, shrinkage: 0.0, max_dev: 0.01, corner_r: 4.0 });
+    check_case(&Case {
+        name: "flat",
+        rows: 5,
+        cols: 4,
+        pitch: 7.0,
+        radius: 20.0,
+        thickness: 10.0,
+        shrinkage: 0.0,
+        max_dev: 0.01,
+        corner_r: 4.0,
+    });
 }
 
 #[test]
 fn single_steep_lens() {
     // One lens whose sphere barely covers its cell (R just above the half-diagonal 3.5355).
-    check_case(&Case { name: "one", rows: 1, cols: 1, pitch: 5.0, radius: 3.6, thickness: 6.0, shrinkage: 0.01, max_dev: 0.001, corner_r: CORNER_R });
+    check_case(&Case {
+        name: "one",
+        rows: 1,
+        cols: 1,
+        pitch: 5.0,
+        radius: 3.6,
+        thickness: 6.0,
+        shrinkage: 0.01,
+        max_dev: 0.001,
+        corner_r: CORNER_R,
+    });
 }

@@ -220,7 +220,11 @@ fn optics_scene_distance_above_the_lenses() {
 
 #[test]
 fn optics_scene_distance_word_is_infinity() {
-    assert_problem("optics:scene_distance = \"far\"", "optics.scene_distance = \"far\"", "only word accepted is \"infinity\"");
+    assert_problem(
+        "optics:scene_distance = \"far\"",
+        "optics.scene_distance = \"far\"",
+        "only word accepted is \"infinity\"",
+    );
 }
 
 #[test]

@@ -80,7 +80,12 @@ pub struct DegenerateElement;
 
 impl ElementGeometry {
     pub fn new(x: &[DVec2; NODES]) -> Result<Self, DegenerateElement> {
-        let mut geo = ElementGeometry { grad: [[DVec2::ZERO; NODES]; GP], dv: [0.0; GP], np: [[0.0; 3]; GP], minv: [[0.0; 3]; 3] };
+        let mut geo = ElementGeometry {
+            grad: [[DVec2::ZERO; NODES]; GP],
+            dv: [0.0; GP],
+            np: [[0.0; 3]; GP],
+            minv: [[0.0; 3]; 3],
+        };
         let centre = x[4];
         let lo = x.iter().fold(DVec2::splat(f64::INFINITY), |a, &b| a.min(b));
         let hi = x.iter().fold(DVec2::splat(f64::NEG_INFINITY), |a, &b| a.max(b));
@@ -248,10 +253,11 @@ pub fn residual_tangent(
         };
         let (p, a) = mat.stress_tangent(f, vol)?;
         let dv = geo.dv[q];
-        e += dv * match pi {
-            None => mat.energy(f)?,
-            Some(_) => mat.energy_iso(f)?,
-        };
+        e += dv
+            * match pi {
+                None => mat.energy(f)?,
+                Some(_) => mat.energy_iso(f)?,
+            };
         let dn = &geo.grad[q];
         // B_a maps node displacement (i) to F components (iJ): F_iJ += x_a,i ∇N_a,J
         // residual: r_ai = Σ_J P_iJ ∇N_a,J
@@ -303,7 +309,8 @@ pub fn residual_tangent(
         let mut mg = [[0.0; EDOF]; 3]; // K M⁻¹ G
         for rr in 0..3 {
             for c in 0..EDOF {
-                mg[rr][c] = mat.bulk() * (geo.minv[rr][0] * gmat[0][c] + geo.minv[rr][1] * gmat[1][c] + geo.minv[rr][2] * gmat[2][c]);
+                mg[rr][c] = mat.bulk()
+                    * (geo.minv[rr][0] * gmat[0][c] + geo.minv[rr][1] * gmat[1][c] + geo.minv[rr][2] * gmat[2][c]);
             }
         }
         for m in 0..EDOF {
@@ -334,7 +341,10 @@ mod tests {
     fn deformed(x: &[DVec2; NODES]) -> [DVec2; NODES] {
         let mut y = *x;
         for (k, p) in y.iter_mut().enumerate() {
-            *p = DVec2::new(p.x * 1.04 + 0.06 * p.y + 0.01 * (k as f64).sin(), p.y * 0.95 - 0.03 * p.x * p.x + 0.02 * (k as f64).cos());
+            *p = DVec2::new(
+                p.x * 1.04 + 0.06 * p.y + 0.01 * (k as f64).sin(),
+                p.y * 0.95 - 0.03 * p.x * p.x + 0.02 * (k as f64).cos(),
+            );
         }
         y
     }
@@ -348,7 +358,9 @@ mod tests {
             assert!(s.length() < 1e-13);
             // gradient of the field X itself is the identity
             let f = deformation_gradient(&geo, q, &x);
-            assert!((f[0] - 1.0).abs() < 1e-13 && f[1].abs() < 1e-13 && f[2].abs() < 1e-13 && (f[3] - 1.0).abs() < 1e-13);
+            assert!(
+                (f[0] - 1.0).abs() < 1e-13 && f[1].abs() < 1e-13 && f[2].abs() < 1e-13 && (f[3] - 1.0).abs() < 1e-13
+            );
         }
     }
 

@@ -30,8 +30,10 @@ impl Mesh {
     pub fn new(xb: Vec<f64>, sb: Vec<f64>, profile: impl Fn(f64) -> f64) -> Self {
         let ncol = 2 * (xb.len() - 1) + 1;
         let nrow = 2 * (sb.len() - 1) + 1;
-        let node_x: Vec<f64> = (0..ncol).map(|i| if i % 2 == 0 { xb[i / 2] } else { 0.5 * (xb[i / 2] + xb[i / 2 + 1]) }).collect();
-        let node_s: Vec<f64> = (0..nrow).map(|j| if j % 2 == 0 { sb[j / 2] } else { 0.5 * (sb[j / 2] + sb[j / 2 + 1]) }).collect();
+        let node_x: Vec<f64> =
+            (0..ncol).map(|i| if i % 2 == 0 { xb[i / 2] } else { 0.5 * (xb[i / 2] + xb[i / 2 + 1]) }).collect();
+        let node_s: Vec<f64> =
+            (0..nrow).map(|j| if j % 2 == 0 { sb[j / 2] } else { 0.5 * (sb[j / 2] + sb[j / 2 + 1]) }).collect();
         let h: Vec<f64> = node_x.iter().map(|&x| profile(x)).collect();
         let mut nodes = Vec::with_capacity(ncol * nrow);
         for &s in &node_s {

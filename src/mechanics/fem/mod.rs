@@ -195,7 +195,12 @@ impl BendingProblem {
     }
 
     /// `lenses` lenses side by side along the bending direction, lateral faces free.
-    pub fn strip(cell: &LensCell, lenses: usize, material: NeoHookean, options: FemOptions) -> Result<Self, MechanicsError> {
+    pub fn strip(
+        cell: &LensCell,
+        lenses: usize,
+        material: NeoHookean,
+        options: FemOptions,
+    ) -> Result<Self, MechanicsError> {
         options.check()?;
         if lenses == 0 {
             return Err(MechanicsError::InvalidOptions("a strip needs at least one lens".into()));
@@ -219,7 +224,12 @@ impl BendingProblem {
     }
 
     /// A flat slab `width × thickness` with radial sliding sides: the FEM image of the 1-D reference.
-    pub fn flat_slab(width: f64, thickness: f64, material: NeoHookean, options: FemOptions) -> Result<Self, MechanicsError> {
+    pub fn flat_slab(
+        width: f64,
+        thickness: f64,
+        material: NeoHookean,
+        options: FemOptions,
+    ) -> Result<Self, MechanicsError> {
         options.check()?;
         let xb = mesh::uniform(-0.5 * width, 0.5 * width, options.elements_x);
         let sb = mesh::uniform(0.0, 1.0, options.elements_z);
@@ -322,12 +332,17 @@ fn boundary(mesh: &Mesh) -> Vec<usize> {
 fn describe(why: StepFailure) -> String {
     match why {
         StepFailure::Inverted => "an element inverted (J <= 0)".into(),
-        StepFailure::Indefinite => "the tangent lost positive definiteness (unstable state, e.g. surface wrinkling)".into(),
+        StepFailure::Indefinite => {
+            "the tangent lost positive definiteness (unstable state, e.g. surface wrinkling)".into()
+        }
         StepFailure::LineSearch => "the energy line search found no decrease".into(),
         StepFailure::Unstable => {
-            "the equilibrium lost stability: its tangent is indefinite (the compressed front wrinkles or creases)".into()
+            "the equilibrium lost stability: its tangent is indefinite (the compressed front wrinkles or creases)"
+                .into()
         }
-        StepFailure::NotConverged { update } => format!("newton did not converge (last update {update:.3e} of the thickness)"),
+        StepFailure::NotConverged { update } => {
+            format!("newton did not converge (last update {update:.3e} of the thickness)")
+        }
     }
 }
 
@@ -472,7 +487,13 @@ impl BentState {
         Ok(LensResult {
             index: i,
             centre_x: c,
-            deformed: DeformedCell { kappa: self.kappa, t_prime: apex.y, r_prime: sphere.radius, apex, map: Arc::new(field) },
+            deformed: DeformedCell {
+                kappa: self.kappa,
+                t_prime: apex.y,
+                r_prime: sphere.radius,
+                apex,
+                map: Arc::new(field),
+            },
             sphere,
             fit,
             r_prime_chord,
@@ -486,7 +507,11 @@ impl BentState {
 struct SetupCache(std::sync::Mutex<Option<(LensCell, Arc<BendingProblem>)>>);
 
 impl SetupCache {
-    fn get(&self, cell: &LensCell, make: impl FnOnce() -> Result<BendingProblem, MechanicsError>) -> Result<Arc<BendingProblem>, MechanicsError> {
+    fn get(
+        &self,
+        cell: &LensCell,
+        make: impl FnOnce() -> Result<BendingProblem, MechanicsError>,
+    ) -> Result<Arc<BendingProblem>, MechanicsError> {
         // a poisoned lock only means another thread panicked mid-insert: the cache is then rebuilt
         let mut slot = self.0.lock().unwrap_or_else(|e| e.into_inner());
         if let Some((c, p)) = slot.as_ref() {

@@ -13,8 +13,8 @@ use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{MatMut, Side};
 use glam::DVec2;
 
-use super::element::{self, ElementGeometry, Formulation, EDOF, NODES};
 use super::super::material::NeoHookean;
+use super::element::{self, ElementGeometry, Formulation, EDOF, NODES};
 
 /// The boundary condition of one node.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -22,7 +22,10 @@ pub enum NodeBc {
     Free,
     Fixed(DVec2),
     /// Constrained to the line `base + s·dir` (`dir` a unit vector), free along it.
-    Slide { base: DVec2, dir: DVec2 },
+    Slide {
+        base: DVec2,
+        dir: DVec2,
+    },
 }
 
 impl NodeBc {
@@ -98,7 +101,11 @@ const NONE: usize = usize::MAX;
 
 impl std::fmt::Debug for Problem {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Problem").field("nodes", &self.nodes.len()).field("elements", &self.elements.len()).field("unknowns", &self.ndof).finish()
+        f.debug_struct("Problem")
+            .field("nodes", &self.nodes.len())
+            .field("elements", &self.elements.len())
+            .field("unknowns", &self.ndof)
+            .finish()
     }
 }
 
@@ -172,7 +179,8 @@ impl Problem {
         // rows are sorted and the diagonal is the largest row of its upper-triangle column
         let diag: Vec<usize> = (0..ndof).map(|c| col_ptr[c + 1] - 1).collect();
         let sym = SymbolicSparseColMat::new_checked(ndof, ndof, col_ptr.clone(), None, row_idx.clone());
-        let symbolic = SymbolicLlt::try_new(sym.as_ref(), Side::Upper).map_err(|e| SetupError::Symbolic(format!("{e:?}")))?;
+        let symbolic =
+            SymbolicLlt::try_new(sym.as_ref(), Side::Upper).map_err(|e| SetupError::Symbolic(format!("{e:?}")))?;
         Ok(Self { nodes, elements, geo, material, form, dof, ndof, col_ptr, row_idx, diag, slot, symbolic })
     }
 
@@ -254,7 +262,14 @@ impl Problem {
         let (mut re, mut ke) = ([0.0; EDOF], [0.0; EDOF * EDOF]);
         let mut energy = 0.0;
         for (e, conn) in self.elements.iter().enumerate() {
-            energy += element::residual_tangent(&self.material, self.form, &self.geo[e], &self.element_positions(e, x), &mut re, &mut ke)?;
+            energy += element::residual_tangent(
+                &self.material,
+                self.form,
+                &self.geo[e],
+                &self.element_positions(e, x),
+                &mut re,
+                &mut ke,
+            )?;
             let loc = local_dofs(&self.dof, conn);
             let basis: [DVec2; EDOF] = std::array::from_fn(|m| Self::basis(&bc[conn[m / 2]], m % 2));
             for m in 0..EDOF {
@@ -315,7 +330,8 @@ impl Problem {
         let mut trial = x.to_vec();
         let mut qt = q.clone();
         let mut stats = NewtonStats::default();
-        let sym = SymbolicSparseColMat::new_checked(self.ndof, self.ndof, self.col_ptr.clone(), None, self.row_idx.clone());
+        let sym =
+            SymbolicSparseColMat::new_checked(self.ndof, self.ndof, self.col_ptr.clone(), None, self.row_idx.clone());
         loop {
             if stats.iterations >= opt.max_iterations {
                 return Err(StepFailure::NotConverged { update: stats.last_update / opt.length });
