@@ -9,5 +9,6 @@ pub mod fabrication;
 pub mod geometry;
 pub mod mechanics;
 pub mod optics;
+pub mod pipeline;
 pub mod report;
 pub mod spec;

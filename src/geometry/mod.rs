@@ -4,5 +4,6 @@ pub mod aperture;
 pub mod array;
 pub mod brep;
 pub mod cell;
+pub mod design;
 pub mod mesh;
 pub mod tessellate;

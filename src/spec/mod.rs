@@ -4,6 +4,7 @@
 //! value, the constraint and the fix ([`SpecError::Invalid`]). A `Spec` that exists is buildable:
 //! downstream code never re-checks these invariants.
 
+mod design;
 pub mod optics;
 mod read;
 
