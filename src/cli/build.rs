@@ -98,7 +98,7 @@ struct Manifest<'a> {
     mold_levels: LevelsReport,
     aperture_sheet: SheetReport,
     /// Machining aids, shrinkage registration and design-for-manufacture warnings (fabrication.md).
-    fabrication: &'a crate::fabrication::machining::Fabrication,
+    fabrication: &'a crate::report::fabrication::Fabrication,
     tessellator: &'static str,
     /// Wall-clock per stage (ms): the only run-dependent content of any output.
     timings_ms: Vec<(String, f64)>,

@@ -12,12 +12,13 @@ use crate::export::step::{write_step, StepMeta};
 use crate::export::stl::write_stl;
 use crate::export::svg::write_svg;
 use crate::fabrication::drawing::Drawing;
-use crate::fabrication::machining::{self, Fabrication};
+use crate::fabrication::machining;
 use crate::fabrication::notes::{write_fabrication_md, PlateMeshFigures};
 use crate::fabrication::{sheet, shop};
 use crate::geometry::aperture::{self, sheet_layout};
 use crate::geometry::brep::Solid;
 use crate::geometry::tessellate::Tessellation;
+use crate::report::fabrication::Fabrication;
 use crate::spec::Spec;
 
 /// The aperture sheet in `build.json`.

@@ -1,7 +1,8 @@
 //! Fabrication content: what the laser, the drill and the machinist receive besides the solids.
 //! The aperture sheet's cut file and the mold's shop drawing as neutral 2-D [`drawing::Drawing`]s
 //! (the DXF and SVG writers render them), the machining aids and design-for-manufacture warnings
-//! ([`machining::Fabrication`], in `build.json`) and their Markdown rendering (`fabrication.md`).
+//! ([`machining::fabrication`], computing the `build.json` section
+//! [`crate::report::fabrication::Fabrication`]) and their Markdown rendering (`fabrication.md`).
 //! No IO: everything here is computed from the spec.
 pub mod drawing;
 pub mod machining;

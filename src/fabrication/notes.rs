@@ -4,11 +4,12 @@
 
 use std::io::{self, Write};
 
-use super::machining::{Fabrication, MAX_FILLET_BAND_FRACTION, SCALLOP_FRACTION};
+use super::machining::{MAX_FILLET_BAND_FRACTION, SCALLOP_FRACTION};
 use super::sheet::{drawn_hole_diameter, fiducial_arm, fiducial_points};
 use super::shop::fmt_dim;
 use crate::geometry::aperture::sheet_layout;
 use crate::geometry::array::mold_levels;
+use crate::report::fabrication::Fabrication;
 use crate::spec::Spec;
 
 /// Figures of the aperture plate's mesh, measured by the build.

@@ -11,8 +11,8 @@
 use glam::DVec2;
 
 use super::drawing::{bulge, Align, Drawing, LineType, Shape, Vertex};
-use super::machining::Fabrication;
 use crate::geometry::array::{mold_field, mold_levels, mold_reliefs};
+use crate::report::fabrication::Fabrication;
 use crate::spec::Spec;
 
 /// Layer names of the shop drawing.

@@ -1,0 +1,96 @@
+//! The `fabrication` section of `build.json`, which `fabrication.md` and the shop drawing render too:
+//! the ball-end mill table, the shrinkage registration and the design-for-manufacture warnings.
+//! Plain serialized data; [`crate::fabrication::machining`] computes it. Field names and order are
+//! the JSON's.
+
+use serde::Serialize;
+
+/// One row of the ball-end mill table.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BallRow {
+    pub diameter_mm: f64,
+    pub radius_mm: f64,
+    pub usable: bool,
+    /// Why the ball is not usable, when it is not.
+    pub limited_by: Option<String>,
+    /// Stepover along the surface for the scallop target (approximation); `None` if unusable.
+    pub stepover_mm: Option<f64>,
+    /// Horizontal stepover of a parallel-planes raster: the surface stepover times the cosine of the
+    /// steepest slope of the dimple (at the cell corner), so the scallop target holds everywhere.
+    pub raster_stepover_mm: Option<f64>,
+    /// Exact scallop height at `stepover_mm`.
+    pub exact_scallop_mm: Option<f64>,
+    /// Raster passes across one cell and the approximate finishing path over the whole pocket (m).
+    pub passes_per_cell: Option<u32>,
+    pub finishing_path_m: Option<f64>,
+    /// Width along the pocket walls that this ball cannot finish (see
+    /// [`wall_fillet_band`](crate::fabrication::machining::wall_fillet_band)).
+    pub wall_fillet_band_mm: Option<f64>,
+    /// Depth from the block top to the dimple bottoms over the tool diameter.
+    pub reach_to_diameter: f64,
+}
+
+/// Ball-end mill choice for finishing the dimples.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BallEndMill {
+    /// Dimple (cavity) sphere radius, `s·R`.
+    pub cavity_radius_mm: f64,
+    /// Concave corner radius of the pocket (the corner-relief end mill), when the spec has one.
+    pub pocket_corner_radius_mm: Option<f64>,
+    /// Largest usable ball radius: `min(s·R, pocket corner radius)` (the same tool is assumed to
+    /// finish the pocket walls and their corner reliefs).
+    pub max_radius_mm: f64,
+    pub scallop_fraction_of_tolerance: f64,
+    /// Scallop target: `SCALLOP_FRACTION × mold.tolerance`.
+    pub scallop_target_mm: f64,
+    /// Steepest dimple slope (at the cell corners), degrees.
+    pub max_slope_deg: f64,
+    /// Depth the tool must reach: block top to the dimple bottoms.
+    pub reach_depth_mm: f64,
+    /// Largest usable standard diameter (fewest passes over the inner dimples), `None` if none fits.
+    pub recommended_diameter_mm: Option<f64>,
+    /// Largest usable standard diameter whose wall fillet band stays within
+    /// `MAX_FILLET_BAND_FRACTION` of the pitch: the tool for a finishing pass along the pocket walls.
+    pub rim_diameter_mm: Option<f64>,
+    pub table: Vec<BallRow>,
+}
+
+/// Registration of the sheet's holes to the lens axes under a shrinkage error.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ShrinkageRegistration {
+    pub linear_shrinkage: f64,
+    /// Scale applied to the cavity, `1/(1 − shrinkage)`.
+    pub cavity_scale: f64,
+    /// The error band in the shrinkage assumption (absolute, ± fraction).
+    pub shrinkage_error: f64,
+    /// Distance from the array centre to the outermost lens axis along the longer side, and to
+    /// the corner lens axis.
+    pub centre_to_edge_lens_mm: f64,
+    pub centre_to_corner_lens_mm: f64,
+    /// Misregistration `ρ·δ/(1 − shrinkage)` at those lenses for δ = ±`shrinkage_error`, with the
+    /// sheet aligned at the array centre (best case; aligned at one corner the far corner sees twice
+    /// the corner figure).
+    pub edge_misregistration_mm: f64,
+    pub corner_misregistration_mm: f64,
+    pub hole_radius_mm: f64,
+    /// Largest shrinkage error that keeps the corner lenses within a hole radius of their holes.
+    pub max_shrinkage_error_for_hole_radius: f64,
+}
+
+/// A design-for-manufacture warning: not an error (the files are still written), but something the
+/// shop or the designer should look at.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DfmWarning {
+    pub code: &'static str,
+    pub message: String,
+}
+
+/// Everything `fabrication.md` and the `fabrication` section of `build.json` say.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Fabrication {
+    pub ball_end_mill: BallEndMill,
+    pub shrinkage: ShrinkageRegistration,
+    /// ISO 1101 / ASME Y14.5 surface-profile zone width for the dimples: `2 × mold.tolerance`.
+    pub profile_tolerance_zone_mm: f64,
+    pub warnings: Vec<DfmWarning>,
+}
