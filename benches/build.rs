@@ -34,15 +34,15 @@ fn bench_build(c: &mut Criterion) {
 }
 
 fn bench_tessellate(c: &mut Criterion) {
-    let spec = Spec::default_spec();
+    let array = Spec::default_spec().design().array;
     let mut g = c.benchmark_group("tessellate/lensmold");
     g.sample_size(10);
     println!("lensmold tessellator, 33x33 lens array:\n  bound_mm  measured_mm  divisions  triangles");
     for dev in [0.05, 0.02, 0.01, 0.005, 0.002, 0.001] {
-        let t = lens_array_mesh(&spec, dev).unwrap();
+        let t = lens_array_mesh(&array, dev).unwrap();
         println!("  {dev:<8}  {:<11.6}  {:<9}  {}", t.measured_deviation, t.divisions, t.mesh.triangles.len());
         g.bench_with_input(BenchmarkId::from_parameter(dev), &dev, |b, &dev| {
-            b.iter(|| lens_array_mesh(&spec, dev).unwrap())
+            b.iter(|| lens_array_mesh(&array, dev).unwrap())
         });
     }
     g.finish();
@@ -52,13 +52,14 @@ fn bench_tessellate(c: &mut Criterion) {
 /// real deviation of every triangle from its cell's sphere (planar faces have none).
 fn bench_truck(c: &mut Criterion) {
     use truck_meshalgo::prelude::*;
-    let spec = Spec::from_toml("[array]\nrows = 3\ncols = 3\npitch = 7\nlens_radius = 7.5\nthickness = 23\n").unwrap();
+    let spec = "[array]\nrows = 3\ncols = 3\npitch = 7\nlens_radius = 7.5\nthickness = 23\n";
+    let array = Spec::from_toml(spec).unwrap().design().array;
     let mut buf = Vec::new();
     let meta = lensmold::export::step::StepMeta { name: "b", description: "b", timestamp: "1970-01-01T00:00:00" };
-    lensmold::export::step::write_step(&lens_array_solid(&spec), &meta, &mut buf).unwrap();
+    lensmold::export::step::write_step(&lens_array_solid(&array), &meta, &mut buf).unwrap();
     let table = truck_stepio::r#in::Table::from_step(std::str::from_utf8(&buf).unwrap()).unwrap();
     let cshell = table.to_compressed_shell(table.shell.values().next().unwrap()).unwrap();
-    let field = lens_field(&spec);
+    let field = lens_field(&array);
     let mut chart = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut g = c.benchmark_group("tessellate/truck");
     g.sample_size(10);
@@ -91,12 +92,12 @@ fn bench_truck(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::from_parameter(tol), &tol, |b, &tol| b.iter(|| cshell.triangulation(tol)));
     }
     for dev in [0.02, 0.01, 0.005, 0.0025] {
-        let t = lens_array_mesh(&spec, dev).unwrap();
+        let t = lens_array_mesh(&array, dev).unwrap();
         println!("  lensmold  dev {dev:<6}  {:<11.6}  {}", t.measured_deviation, t.mesh.triangles.len());
         chart.2.push(t.measured_deviation);
-        chart.3.push(median_ms(|| drop(lens_array_mesh(&spec, dev).unwrap())));
+        chart.3.push(median_ms(|| drop(lens_array_mesh(&array, dev).unwrap())));
         g.bench_with_input(BenchmarkId::new("lensmold", dev), &dev, |b, &dev| {
-            b.iter(|| lens_array_mesh(&spec, dev).unwrap())
+            b.iter(|| lens_array_mesh(&array, dev).unwrap())
         });
     }
     g.finish();

@@ -164,16 +164,18 @@ pub fn run(args: &BuildArgs, quiet: bool) -> Result<(), CliError> {
 
 /// Build everything for `spec` into `dir`; returns the stdout summary.
 pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String> {
-    let (lens, mold) =
-        st.stage("building exact B-reps", || rayon::join(|| array::lens_array_solid(spec), || array::mold_solid(spec)));
+    let design = spec.design();
+    let (lens, mold) = st.stage("building exact B-reps", || {
+        rayon::join(|| array::lens_array_solid(&design.array), || array::mold_solid(&design))
+    });
     // The builders are exact by construction; a failed self-check is a bug, reported, not a panic.
-    let tol = 1e-9 * (1.0 + spec.array().pitch * spec.array().rows.max(spec.array().cols) as f64);
+    let tol = design.check_tolerance();
     lens.check(tol).context("lens array B-rep self-check (a lensmold bug: please report it)")?;
     mold.check(tol).context("mold B-rep self-check (a lensmold bug: please report it)")?;
 
     let dev = spec.mesh().max_deviation;
     let (lens_mesh, mold_mesh) = st.stage("tessellating", || {
-        rayon::join(|| tessellate::lens_array_mesh(spec, dev), || tessellate::mold_mesh(spec, dev))
+        rayon::join(|| tessellate::lens_array_mesh(&design.array, dev), || tessellate::mold_mesh(&design, dev))
     });
     let (lens_mesh, mold_mesh) =
         (lens_mesh.context("tessellating the lens array")?, mold_mesh.context("tessellating the mold")?);
@@ -228,8 +230,8 @@ pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String>
         blobs.push((n, bytes));
     }
 
-    let lens_report = part_report(&lens, array::lens_array_volume(spec), &lens_mesh);
-    let mold_report = part_report(&mold, array::mold_volume(spec), &mold_mesh);
+    let lens_report = part_report(&lens, array::lens_array_volume(&design.array), &lens_mesh);
+    let mold_report = part_report(&mold, array::mold_volume(&design), &mold_mesh);
     let summary = format!(
         "built {name} into {}\n  lens array: {} spherical faces, volume {:.3} mm³, {} triangles (max deviation {:.4} mm)\n  mold:       block {:.1} x {:.1} x {:.1} mm, cavity scale {:.5}, volume {:.1} mm³, {} triangles (max deviation {:.4} mm)",
         dir.display(),
@@ -237,10 +239,10 @@ pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String>
         lens_report.volume_mm3,
         lens_report.triangles,
         lens_report.measured_max_deviation_mm,
-        array::mold_levels(spec).block[0],
-        array::mold_levels(spec).block[1],
-        array::mold_levels(spec).block[2],
-        array::mold_levels(spec).cavity_scale,
+        array::mold_levels(&design).block[0],
+        array::mold_levels(&design).block[1],
+        array::mold_levels(&design).block[2],
+        array::mold_levels(&design).cavity_scale,
         mold_report.volume_mm3,
         mold_report.triangles,
         mold_report.measured_max_deviation_mm,
@@ -261,7 +263,7 @@ pub fn build(spec: &Spec, dir: &Path, st: &mut Stages) -> anyhow::Result<String>
         files,
         lens_array: lens_report,
         mold: mold_report,
-        mold_levels: LevelsReport::new(&array::mold_levels(spec), &array::mold_reliefs(spec)),
+        mold_levels: LevelsReport::new(&array::mold_levels(&design), &array::mold_reliefs(&design)),
         aperture_sheet: fab.sheet_report(spec),
         fabrication: &fab.report,
         tessellator: "structured meridian-angle grid per cell, exact per-triangle deviation",

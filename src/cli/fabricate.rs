@@ -53,11 +53,12 @@ pub struct Fabricated {
 }
 
 pub fn prepare(spec: &Spec) -> anyhow::Result<Fabricated> {
-    let plate = aperture::plate_solid(spec);
-    let tol = 1e-9 * (1.0 + spec.array().pitch * spec.array().rows.max(spec.array().cols) as f64);
+    let design = spec.design();
+    let plate = aperture::plate_solid(&design);
+    let tol = design.check_tolerance();
     plate.check(tol).context("aperture sheet B-rep self-check (a lensmold bug: please report it)")?;
     let plate_mesh =
-        aperture::plate_mesh(spec, spec.mesh().max_deviation).context("tessellating the aperture sheet")?;
+        aperture::plate_mesh(&design, spec.mesh().max_deviation).context("tessellating the aperture sheet")?;
     let report = machining::fabrication(spec);
     let sheet_drawing = sheet::aperture_sheet_drawing(spec);
     let shop_drawing = shop::shop_drawing(spec, &report);
@@ -75,7 +76,7 @@ impl Fabricated {
     pub fn encode(&self, spec: &Spec, timestamp: &str) -> Vec<(&'static str, Vec<u8>)> {
         use rayon::prelude::*;
         let description = format!("{} aperture sheet", spec.name());
-        let layout = sheet_layout(spec);
+        let layout = sheet_layout(&spec.design());
         let drill_comment = format!(
             "lensmold {}: {} aperture sheet, {} holes of finished diameter {} mm (mm, lens-array frame)",
             env!("CARGO_PKG_VERSION"),
@@ -126,9 +127,10 @@ impl Fabricated {
 
     pub fn sheet_report(&self, spec: &Spec) -> SheetReport {
         let (lo, hi) = self.plate_mesh.mesh.bounds().unwrap_or_default();
+        let design = spec.design();
         SheetReport {
-            volume_mm3: aperture::plate_volume(spec),
-            holes: sheet_layout(spec).centres.len(),
+            volume_mm3: aperture::plate_volume(&design),
+            holes: sheet_layout(&design).centres.len(),
             hole_diameter_mm: spec.aperture().hole_diameter,
             drawn_hole_diameter_mm: sheet::drawn_hole_diameter(spec),
             kerf_mm: spec.aperture().kerf,
@@ -149,7 +151,7 @@ impl Fabricated {
         let b = &self.report.ball_end_mill;
         let mut s = format!(
             "\n  aperture sheet: {} holes Ø{} mm (cut paths Ø{} mm), {} cylindrical faces, {} triangles (max deviation {:.4} mm)",
-            sheet_layout(spec).centres.len(),
+            sheet_layout(&spec.design()).centres.len(),
             spec.aperture().hole_diameter,
             shop::fmt_dim(sheet::drawn_hole_diameter(spec)),
             aperture::cylinder_faces(&self.plate),

@@ -7,7 +7,7 @@
 //! height ([`exact_scallop`]) is reported next to it so the approximation's error is visible.
 
 use crate::geometry::aperture::sheet_layout;
-use crate::geometry::array::mold_levels;
+use crate::geometry::array::{mold_field, mold_levels};
 use crate::report::fabrication::{BallEndMill, BallRow, DfmWarning, Fabrication, ShrinkageRegistration};
 use crate::spec::Spec;
 
@@ -72,11 +72,12 @@ pub fn pocket_corner_radius(spec: &Spec) -> Option<f64> {
 }
 
 pub fn ball_end_mill(spec: &Spec) -> BallEndMill {
-    let lv = mold_levels(spec);
-    let s = lv.cavity_scale;
-    let (a, m) = (spec.array(), spec.mold());
-    let big_r = s * a.lens_radius;
-    let pitch = s * a.pitch;
+    let design = spec.design();
+    let lv = mold_levels(&design);
+    // The dimples: the cavity's sphere radius and pitch, `s·R` and `s·w`.
+    let dimples = mold_field(&design);
+    let (big_r, pitch) = (dimples.radius, dimples.pitch);
+    let m = spec.mold();
     let corner = pocket_corner_radius(spec);
     let max_radius = corner.map_or(big_r, |c| c.min(big_r));
     let h = SCALLOP_FRACTION * m.tolerance;
@@ -139,7 +140,7 @@ pub fn shrinkage_registration(spec: &Spec) -> ShrinkageRegistration {
     let edge = half(a.cols.max(a.rows));
     let corner = half(a.cols).hypot(half(a.rows));
     let per = SHRINKAGE_ERROR / (1.0 - sh);
-    let hole_r = sheet_layout(spec).hole_radius;
+    let hole_r = sheet_layout(&spec.design()).hole_radius;
     ShrinkageRegistration {
         linear_shrinkage: sh,
         cavity_scale: spec.cavity_scale(),
@@ -203,7 +204,7 @@ fn warnings(spec: &Spec, ball: &BallEndMill, sh: &ShrinkageRegistration) -> Vec<
                     ));
                 }
             }
-            let pitch = spec.cavity_scale() * a.pitch;
+            let pitch = mold_field(&spec.design()).pitch;
             if let Some(band) = row.wall_fillet_band_mm.filter(|b| *b > MAX_FILLET_BAND_FRACTION * pitch) {
                 let reach = if band >= pitch {
                     "cannot touch the outer ring of dimples at all (the wall holds it off)".to_string()

@@ -30,8 +30,9 @@ pub fn write_fabrication_md(
     w: &mut impl Write,
 ) -> io::Result<()> {
     let (a, p, m) = (spec.array(), spec.aperture(), spec.mold());
-    let l = sheet_layout(spec);
-    let lv = &mold_levels(spec);
+    let design = spec.design();
+    let l = sheet_layout(&design);
+    let lv = &mold_levels(&design);
     let ball = &fab.ball_end_mill;
     let sh = &fab.shrinkage;
     let s = lv.cavity_scale;

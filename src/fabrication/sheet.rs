@@ -54,7 +54,7 @@ pub fn drawn_hole_diameter(spec: &Spec) -> f64 {
 }
 
 pub fn aperture_sheet_drawing(spec: &Spec) -> Drawing {
-    let l = sheet_layout(spec);
+    let l = sheet_layout(&spec.design());
     let (a, p) = (spec.array(), spec.aperture());
     let k = p.kerf;
     let mut d = Drawing::new(format!("lensmold {}: {} aperture sheet", env!("CARGO_PKG_VERSION"), spec.name()));
@@ -137,7 +137,7 @@ mod tests {
             let expect = if rows < 2 || cols < 2 { 0 } else { 4.min(((cols - 1).min(2) * (rows - 1).min(2)) as usize) };
             assert_eq!(f.len(), expect, "{rows}x{cols}");
             let d = aperture_sheet_drawing(&sp);
-            let l = sheet_layout(&sp);
+            let l = sheet_layout(&sp.design());
             for e in d.entities.iter().filter(|e| d.layers[e.layer].name == FIDUCIALS) {
                 let Shape::Line { a, b } = e.shape else { panic!("fiducials are lines") };
                 for c in &l.centres {

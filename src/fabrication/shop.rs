@@ -79,10 +79,11 @@ fn detail_scale(pitch: f64) -> f64 {
 }
 
 pub fn shop_layout(spec: &Spec) -> ShopLayout {
-    let lv = mold_levels(spec);
-    let f = mold_field(spec);
-    let wall = spec.mold().wall;
-    let row = spec.array().rows / 2;
+    let design = spec.design();
+    let lv = mold_levels(&design);
+    let f = mold_field(&design);
+    let wall = design.mold.wall;
+    let row = design.array.rows / 2;
     let section_origin_y = -wall - 40.0 - lv.top_z;
     let k = detail_scale(f.pitch);
     let anchor = DVec2::new(-0.3 * f.pitch, lv.dimple_bottom_z - 0.2 * f.pitch);
@@ -166,9 +167,10 @@ fn control_frame(d: &mut Drawing, layer: usize, at: DVec2, symbol: &str, value: 
 /// boundary of the cut block, counter-clockwise, with each dimple an exact arc of radius `s·R` (a
 /// bulged vertex). The section plane contains the sphere centres, so the arcs are great circles.
 pub fn section_profile(spec: &Spec) -> Vec<Vertex> {
-    let lv = mold_levels(spec);
-    let f = mold_field(spec);
-    let wall = spec.mold().wall;
+    let design = spec.design();
+    let lv = mold_levels(&design);
+    let f = mold_field(&design);
+    let wall = design.mold.wall;
     let [px, _] = lv.pocket;
     let top = lv.top_z;
     let half = 0.5 * f.pitch;
@@ -190,8 +192,9 @@ pub fn section_profile(spec: &Spec) -> Vec<Vertex> {
 /// its dog-bone relief — an arc of the corner radius the long way round, outside the pocket, from
 /// where it cuts the arriving wall to where it cuts the leaving one.
 pub fn pocket_outline(spec: &Spec) -> Vec<Vertex> {
-    let [px, py] = mold_levels(spec).pocket;
-    let rel = mold_reliefs(spec);
+    let design = spec.design();
+    let [px, py] = mold_levels(&design).pocket;
+    let rel = mold_reliefs(&design);
     let corners = [DVec2::ZERO, DVec2::new(px, 0.0), DVec2::new(px, py), DVec2::new(0.0, py)];
     let leaving = [DVec2::X, DVec2::Y, -DVec2::X, -DVec2::Y];
     let mut out = Vec::with_capacity(8);
@@ -207,8 +210,9 @@ pub fn pocket_outline(spec: &Spec) -> Vec<Vertex> {
 
 /// Build the shop drawing; `fab` supplies the tool notes.
 pub fn shop_drawing(spec: &Spec, fab: &Fabrication) -> Drawing {
-    let lv = mold_levels(spec);
-    let f = mold_field(spec);
+    let design = spec.design();
+    let lv = mold_levels(&design);
+    let f = mold_field(&design);
     let (a, m) = (spec.array(), spec.mold());
     let wall = m.wall;
     let [px, py] = lv.pocket;
@@ -245,7 +249,7 @@ pub fn shop_drawing(spec: &Spec, fab: &Fabrication) -> Drawing {
     };
     d.polygon(top_view, &rect(-wall, -wall, px + wall, py + wall));
     d.add(top_view, Shape::Polyline { vertices: pocket_outline(spec), closed: true });
-    let rel = mold_reliefs(spec);
+    let rel = mold_reliefs(&design);
     let c3 = DVec2::from_array(rel.centres[2]);
     // Leader from inside the wall band above the pocket, text ending left of it.
     let tip = c3 + rel.radius * DVec2::from_angle(0.75 * std::f64::consts::PI);
@@ -563,7 +567,7 @@ mod tests {
     #[test]
     fn section_arcs_are_great_circles_of_the_cavity() {
         let sp = Spec::from_toml("[array]\nrows = 3\ncols = 4\npitch = 7\nlens_radius = 7.5\nthickness = 23\n[material]\nlinear_shrinkage = 0.02\n").unwrap();
-        let f = mold_field(&sp);
+        let f = mold_field(&sp.design());
         let prof = section_profile(&sp);
         let arcs: Vec<_> = prof.iter().enumerate().filter(|(_, v)| v.bulge != 0.0).collect();
         assert_eq!(arcs.len(), 4);

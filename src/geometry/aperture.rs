@@ -4,15 +4,15 @@
 //!
 //! Frame: the lens-array frame. The sheet spans `[0, cols·w] × [0, rows·w]` and `z ∈ [−t, 0]`
 //! (glued under the base plane `z = 0`); hole axes at `((i+½)w, (j+½)w)`, the lens axes of the cured
-//! part. The cured (post-shrinkage) pitch is the spec's `w`: the mold is what carries the scale.
-//! Holes here have the spec's finished diameter; kerf compensation belongs to cut files only.
+//! part. The cured (post-shrinkage) pitch is the array's `w`: the mold is what carries the scale.
+//! Holes here have the finished diameter; kerf compensation belongs to cut files only.
 
 use glam::{DVec2, DVec3};
 
 use super::brep::{Curve, EdgeUse, Face, Solid, Surface};
+use super::design::Design;
 use super::mesh::TriMesh;
 use super::tessellate::Tessellation;
-use crate::spec::Spec;
 
 /// Layout of the sheet in the lens-array frame.
 #[derive(Debug, Clone, PartialEq)]
@@ -26,23 +26,23 @@ pub struct SheetLayout {
     pub centres: Vec<DVec2>,
 }
 
-pub fn sheet_layout(spec: &Spec) -> SheetLayout {
-    let (a, p) = (spec.array(), spec.aperture());
-    let w = a.pitch;
+pub fn sheet_layout(design: &Design) -> SheetLayout {
+    let (a, p) = (&design.array, &design.sheet);
+    let w = a.cell.pitch();
     let centres = (0..a.rows)
         .flat_map(|j| (0..a.cols).map(move |i| DVec2::new((i as f64 + 0.5) * w, (j as f64 + 0.5) * w)))
         .collect();
     SheetLayout {
         size: DVec2::new(a.cols as f64 * w, a.rows as f64 * w),
-        thickness: p.sheet_thickness,
+        thickness: p.thickness,
         hole_radius: 0.5 * p.hole_diameter,
         centres,
     }
 }
 
 /// Exact volume of the plate (mm³): the slab minus the cylinders, `(W·H − n·π·r²)·t`.
-pub fn plate_volume(spec: &Spec) -> f64 {
-    let l = sheet_layout(spec);
+pub fn plate_volume(design: &Design) -> f64 {
+    let l = sheet_layout(design);
     (l.size.x * l.size.y - l.centres.len() as f64 * std::f64::consts::PI * l.hole_radius.powi(2)) * l.thickness
 }
 
@@ -60,8 +60,8 @@ fn rev(edge: u32) -> EdgeUse {
 /// bottom circle and the seam again in the other direction — the seam-edge form OpenCASCADE itself
 /// uses for a closed cylinder, which also satisfies [`Solid::check`] (every edge once each way).
 /// The circles start and end at one vertex at angle 0 (`+x` from the axis).
-pub fn plate_solid(spec: &Spec) -> Solid {
-    let l = sheet_layout(spec);
+pub fn plate_solid(design: &Design) -> Solid {
+    let l = sheet_layout(design);
     let (w, h, t, r) = (l.size.x, l.size.y, l.thickness, l.hole_radius);
     let mut s = Solid::default();
     let rect = |s: &mut Solid, z: f64| -> [u32; 4] {
@@ -139,8 +139,8 @@ pub fn hole_segments(radius: f64, max_deviation: f64) -> u32 {
 
 /// The exact enclosed volume of the mesh [`plate_mesh`] builds with `m` segments per hole: the
 /// slab minus `n` regular `m`-gons of circumradius `r`, `(W·H − n·(m/2)·r²·sin(2π/m))·t`.
-pub fn plate_mesh_volume(spec: &Spec, m: u32) -> f64 {
-    let l = sheet_layout(spec);
+pub fn plate_mesh_volume(design: &Design, m: u32) -> f64 {
+    let l = sheet_layout(design);
     let polygon = 0.5 * m as f64 * l.hole_radius.powi(2) * (std::f64::consts::TAU / m as f64).sin();
     (l.size.x * l.size.y - l.centres.len() as f64 * polygon) * l.thickness
 }
@@ -218,11 +218,11 @@ fn wall_deviation(mesh: &TriMesh, walls: std::ops::Range<usize>, m: usize, l: &S
 /// Vertices: the `(cols+1)(rows+1)` grid corners and every hole's `m`-gon, once at `z = 0` and once
 /// at `z = −t`. Each cell's top and bottom are the earcut template; the side walls are strips over
 /// the grid points on the outline, so no T-junctions arise where cells meet.
-pub fn plate_mesh(spec: &Spec, max_deviation: f64) -> Result<Tessellation, PlateMeshError> {
-    let l = sheet_layout(spec);
+pub fn plate_mesh(design: &Design, max_deviation: f64) -> Result<Tessellation, PlateMeshError> {
+    let l = sheet_layout(design);
     let mut m = hole_segments(l.hole_radius, max_deviation);
     loop {
-        let mesh = plate_mesh_with(spec, &l, m)?;
+        let mesh = plate_mesh_with(design, &l, m)?;
         let walls_start = mesh.triangles.len() - 2 * m as usize * l.centres.len();
         let measured = wall_deviation(&mesh, walls_start..mesh.triangles.len(), m as usize, &l);
         if measured <= max_deviation {
@@ -236,8 +236,9 @@ pub fn plate_mesh(spec: &Spec, max_deviation: f64) -> Result<Tessellation, Plate
     }
 }
 
-fn plate_mesh_with(spec: &Spec, l: &SheetLayout, m: u32) -> Result<TriMesh, PlateMeshError> {
-    let (a, w, t, r) = (spec.array(), spec.array().pitch, l.thickness, l.hole_radius);
+fn plate_mesh_with(design: &Design, l: &SheetLayout, m: u32) -> Result<TriMesh, PlateMeshError> {
+    let (a, t, r) = (&design.array, l.thickness, l.hole_radius);
+    let w = a.cell.pitch();
     let (nx, ny) = (a.cols as usize, a.rows as usize);
     let template = cell_template(w, r, m)?;
     let mu = m as usize;
@@ -305,17 +306,18 @@ fn plate_mesh_with(spec: &Spec, l: &SheetLayout, m: u32) -> Result<TriMesh, Plat
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::spec::Spec;
     use std::collections::HashMap;
 
-    fn spec(extra: &str) -> Spec {
+    fn design(extra: &str) -> Design {
         Spec::from_toml(&format!("[array]\nrows = 3\ncols = 4\npitch = 7\nlens_radius = 7.5\nthickness = 23\n{extra}"))
             .unwrap()
+            .design()
     }
 
     #[test]
     fn plate_is_closed_with_genus_n() {
-        let sp = spec("");
-        let s = plate_solid(&sp);
+        let s = plate_solid(&design(""));
         s.check(1e-12).unwrap();
         assert_eq!(cylinder_faces(&s), 12);
         assert_eq!(s.faces.len(), 6 + 12);
@@ -338,9 +340,9 @@ mod tests {
 
     #[test]
     fn mesh_is_closed_with_polygon_volume_and_measured_sagitta() {
-        let sp = spec("[aperture]\nhole_diameter = 1.2\nsheet_thickness = 1.5\n");
+        let d = design("[aperture]\nhole_diameter = 1.2\nsheet_thickness = 1.5\n");
         for dev in [0.02, 0.005, 0.001] {
-            let t = plate_mesh(&sp, dev).unwrap();
+            let t = plate_mesh(&d, dev).unwrap();
             let mut count: HashMap<(u32, u32), i32> = HashMap::new();
             for tri in &t.mesh.triangles {
                 for k in 0..3 {
@@ -353,9 +355,9 @@ mod tests {
             }
             let m = t.divisions;
             let v = t.mesh.volume();
-            let expect = plate_mesh_volume(&sp, m);
+            let expect = plate_mesh_volume(&d, m);
             assert!((v - expect).abs() < 1e-9 * expect, "{v} vs {expect}");
-            assert!(v > plate_volume(&sp), "inscribed polygons leave more material than the cylinders");
+            assert!(v > plate_volume(&d), "inscribed polygons leave more material than the cylinders");
             let sag = 0.6 * (1.0 - (std::f64::consts::PI / m as f64).cos());
             assert!((t.measured_deviation - sag).abs() < 1e-5, "measured {} vs sagitta {sag}", t.measured_deviation);
             assert!(t.measured_deviation <= dev);

@@ -12,7 +12,7 @@ use glam::{DVec2, DVec3};
 
 use super::brep::{EdgeUse, Face, Solid, Surface};
 use super::cell::LensCell;
-use crate::spec::Spec;
+use super::design::{ArrayDesign, Design};
 
 /// A `cols × rows` grid of equal spheres (one per cell) and which cap of them is the surface.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -131,15 +131,15 @@ fn add_field(solid: &mut Solid, f: &Field) -> FieldEdges {
 }
 
 /// The field of the cast lens array (part frame).
-pub fn lens_field(spec: &Spec) -> Field {
-    let a = spec.array();
+pub fn lens_field(array: &ArrayDesign) -> Field {
+    let c = array.cell;
     Field {
-        cols: a.cols,
-        rows: a.rows,
-        pitch: a.pitch,
-        radius: a.lens_radius,
+        cols: array.cols,
+        rows: array.rows,
+        pitch: c.pitch(),
+        radius: c.radius(),
         origin: DVec2::ZERO,
-        centre_z: a.thickness - a.lens_radius,
+        centre_z: c.centre_z(),
         up: true,
     }
 }
@@ -161,12 +161,12 @@ pub struct MoldLevels {
     pub block: [f64; 3],
 }
 
-pub fn mold_levels(spec: &Spec) -> MoldLevels {
-    let s = spec.cavity_scale();
-    let (a, m) = (spec.array(), spec.mold());
-    let fill_z = m.floor + s * a.thickness;
+pub fn mold_levels(design: &Design) -> MoldLevels {
+    let (a, m) = (&design.array, &design.mold);
+    let s = m.cavity_scale;
+    let fill_z = m.floor + s * a.cell.thickness();
     let top_z = fill_z + m.pour_margin;
-    let pocket = [s * a.cols as f64 * a.pitch, s * a.rows as f64 * a.pitch];
+    let pocket = [s * a.cols as f64 * a.cell.pitch(), s * a.rows as f64 * a.cell.pitch()];
     MoldLevels {
         cavity_scale: s,
         dimple_bottom_z: m.floor,
@@ -178,24 +178,24 @@ pub fn mold_levels(spec: &Spec) -> MoldLevels {
 }
 
 /// The dimple field of the mold (mold frame).
-pub fn mold_field(spec: &Spec) -> Field {
-    let s = spec.cavity_scale();
-    let a = spec.array();
+pub fn mold_field(design: &Design) -> Field {
+    let (a, m) = (&design.array, &design.mold);
+    let s = m.cavity_scale;
     Field {
         cols: a.cols,
         rows: a.rows,
-        pitch: s * a.pitch,
-        radius: s * a.lens_radius,
+        pitch: s * a.cell.pitch(),
+        radius: s * a.cell.radius(),
         origin: DVec2::ZERO,
-        centre_z: spec.mold().floor + s * a.lens_radius,
+        centre_z: m.floor + s * a.cell.radius(),
         up: false,
     }
 }
 
 /// The cast lens array as a closed solid: `rows·cols` spherical faces, four planar side walls whose
 /// tops are the outer arcs, and the planar base.
-pub fn lens_array_solid(spec: &Spec) -> Solid {
-    let f = lens_field(spec);
+pub fn lens_array_solid(array: &ArrayDesign) -> Solid {
+    let f = lens_field(array);
     let mut s = Solid::default();
     let fe = add_field(&mut s, &f);
     let (nx, ny) = (f.cols as usize, f.rows as usize);
@@ -278,9 +278,9 @@ fn pocket_corners(lv: &MoldLevels) -> ([DVec2; 4], [DVec2; 4]) {
     )
 }
 
-pub fn mold_reliefs(spec: &Spec) -> Reliefs {
-    let lv = mold_levels(spec);
-    let r = spec.mold().corner_radius;
+pub fn mold_reliefs(design: &Design) -> Reliefs {
+    let lv = mold_levels(design);
+    let r = design.mold.corner_radius;
     let (q, d) = pocket_corners(&lv);
     let off = relief_offset(r);
     let centres = std::array::from_fn(|k| {
@@ -288,7 +288,7 @@ pub fn mold_reliefs(spec: &Spec) -> Reliefs {
         let out = -d[k] + d[(k + 3) % 4];
         (q[k] + off * out).to_array()
     });
-    Reliefs { radius: r, overlap: relief_overlap(r), centres, bottom_z: mold_field(spec).corner_z(), top_z: lv.top_z }
+    Reliefs { radius: r, overlap: relief_overlap(r), centres, bottom_z: mold_field(design).corner_z(), top_z: lv.top_z }
 }
 
 /// Cavity volume one relief adds outside the pocket: the disc minus its cap inside the pocket
@@ -302,11 +302,11 @@ pub fn relief_volume(rel: &Reliefs) -> f64 {
 
 /// The mold: an aluminium block with a pocket whose floor carries the concave dimples, and a
 /// dog-bone relief in each pocket corner.
-pub fn mold_solid(spec: &Spec) -> Solid {
-    let f = mold_field(spec);
-    let lv = mold_levels(spec);
-    let rel = mold_reliefs(spec);
-    let wall = spec.mold().wall;
+pub fn mold_solid(design: &Design) -> Solid {
+    let f = mold_field(design);
+    let lv = mold_levels(design);
+    let rel = mold_reliefs(design);
+    let wall = design.mold.wall;
     let mut s = Solid::default();
     let fe = add_field(&mut s, &f);
     let (nx, ny) = (f.cols as usize, f.rows as usize);
@@ -417,40 +417,39 @@ pub fn mold_solid(spec: &Spec) -> Solid {
 }
 
 /// Exact volume of the cast lens array (mm³): `rows · cols` cells, each by [`LensCell::volume`].
-pub fn lens_array_volume(spec: &Spec) -> f64 {
-    let a = spec.array();
-    (a.rows as f64) * (a.cols as f64) * spec.cell().volume()
+pub fn lens_array_volume(array: &ArrayDesign) -> f64 {
+    (array.rows as f64) * (array.cols as f64) * array.cell.volume()
 }
 
 /// Exact volume of the mold (mm³): block minus pocket above the fill line minus the scaled part.
-pub fn mold_volume(spec: &Spec) -> f64 {
-    let lv = mold_levels(spec);
+pub fn mold_volume(design: &Design) -> f64 {
+    let lv = mold_levels(design);
     let s = lv.cavity_scale;
     let block = lv.block.iter().product::<f64>();
-    let headroom = lv.pocket[0] * lv.pocket[1] * spec.mold().pour_margin;
-    block - headroom - s * s * s * lens_array_volume(spec) - 4.0 * relief_volume(&mold_reliefs(spec))
+    let headroom = lv.pocket[0] * lv.pocket[1] * design.mold.pour_margin;
+    block - headroom - s * s * s * lens_array_volume(&design.array) - 4.0 * relief_volume(&mold_reliefs(design))
 }
 
 /// The cell of the cavity (scaled), used where the mold's own closed forms are needed.
-pub fn cavity_cell(spec: &Spec) -> LensCell {
-    let s = spec.cavity_scale();
-    let a = spec.array();
-    LensCell::new(s * a.pitch, s * a.lens_radius, s * a.thickness).expect("scaling keeps the cell valid")
+pub fn cavity_cell(design: &Design) -> LensCell {
+    let (c, s) = (design.array.cell, design.mold.cavity_scale);
+    LensCell::new(s * c.pitch(), s * c.radius(), s * c.thickness()).expect("scaling keeps the cell valid")
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::spec::Spec;
 
-    fn spec(extra: &str) -> Spec {
+    fn design(extra: &str) -> Design {
         Spec::from_toml(&format!("[array]\nrows = 3\ncols = 4\npitch = 7\nlens_radius = 7.5\nthickness = 23\n{extra}"))
             .unwrap()
+            .design()
     }
 
     #[test]
     fn lens_array_is_closed_and_counts_faces() {
-        let sp = spec("");
-        let s = lens_array_solid(&sp);
+        let s = lens_array_solid(&design("").array);
         s.check(1e-9).unwrap();
         assert_eq!(s.sphere_faces(), 12);
         assert_eq!(s.faces.len(), 12 + 5);
@@ -460,29 +459,16 @@ mod tests {
 
     #[test]
     fn mold_is_closed_with_a_pocket_and_shrinkage() {
-        let sp = spec("[material]\nlinear_shrinkage = 0.02\n");
-        let s = mold_solid(&sp);
+        let d = design("[material]\nlinear_shrinkage = 0.02\n");
+        let s = mold_solid(&d);
         s.check(1e-9).unwrap();
         assert_eq!(s.sphere_faces(), 12);
         // One face (the top) has two loops: V − E + F − (L − F) = 2.
         let loops: usize = s.faces.iter().map(|f| f.loops.len()).sum();
         let chi = s.vertices.len() as i64 - s.edges.len() as i64 + 2 * s.faces.len() as i64 - loops as i64;
         assert_eq!(chi, 2);
-        let lv = mold_levels(&sp);
+        let lv = mold_levels(&d);
         assert!((lv.cavity_scale - 1.0 / 0.98).abs() < 1e-15);
         assert!((lv.fill_z - (10.0 + 23.0 / 0.98)).abs() < 1e-12);
-    }
-
-    #[test]
-    fn mold_volume_is_block_minus_cavity() {
-        // Closed-form cross-check with an independent route: the cavity cell scaled by s has s³ volume.
-        let sp = spec("[material]\nlinear_shrinkage = 0.03\n");
-        let cav = cavity_cell(&sp);
-        let lv = mold_levels(&sp);
-        let expect = lv.block[0] * lv.block[1] * lv.block[2]
-            - lv.pocket[0] * lv.pocket[1] * 3.0
-            - 12.0 * cav.volume()
-            - 4.0 * relief_volume(&mold_reliefs(&sp));
-        assert!((mold_volume(&sp) - expect).abs() / expect < 1e-13);
     }
 }

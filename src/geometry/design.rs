@@ -44,3 +44,16 @@ pub struct Design {
     pub mold: MoldDesign,
     pub sheet: SheetDesign,
 }
+
+impl Design {
+    /// Tolerance (mm) for [`super::brep::Solid::check`] on the solids built from this design: how far
+    /// a vertex may sit off the curves and surfaces it lies on. The builders place every vertex
+    /// exactly, so the residuals are rounding errors, which grow with the coordinates — up to about
+    /// the array's longer side, `pitch · max(rows, cols)`. `1e-9` of that (plus `1e-9` mm for tiny
+    /// parts) is millions of ulps above rounding and far below any builder bug, which puts a vertex
+    /// a visible fraction of a pitch off.
+    pub fn check_tolerance(&self) -> f64 {
+        let a = &self.array;
+        1e-9 * (1.0 + a.cell.pitch() * a.rows.max(a.cols) as f64)
+    }
+}

@@ -17,8 +17,8 @@ use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 
 use super::array::{lens_field, mold_field, mold_levels, mold_reliefs, Field};
+use super::design::{ArrayDesign, Design};
 use super::mesh::TriMesh;
-use crate::spec::Spec;
 
 /// A mesh with the accuracy it was built to and the accuracy it achieved.
 #[derive(Debug, Clone)]
@@ -238,8 +238,8 @@ fn field_deviation(f: &Field, mesh: &TriMesh, count: usize, n: u32) -> f64 {
 }
 
 /// The cast lens array as a welded, outward-wound mesh within `max_deviation` of the exact solid.
-pub fn lens_array_mesh(spec: &Spec, max_deviation: f64) -> Result<Tessellation, TessError> {
-    let f = lens_field(spec);
+pub fn lens_array_mesh(array: &ArrayDesign, max_deviation: f64) -> Result<Tessellation, TessError> {
+    let f = lens_field(array);
     let (n, diag) = choose_divisions(&f, max_deviation)?;
     let mut mesh = TriMesh::default();
     let g = field_mesh(&f, n, &diag, &mut mesh);
@@ -330,11 +330,11 @@ fn arc_segments(radius: f64, sweep: f64, max_deviation: f64) -> usize {
 }
 
 /// The mold as a welded, outward-wound mesh within `max_deviation` of the exact solid.
-pub fn mold_mesh(spec: &Spec, max_deviation: f64) -> Result<Tessellation, TessError> {
-    let f = mold_field(spec);
-    let lv = mold_levels(spec);
-    let rel = mold_reliefs(spec);
-    let wall = spec.mold().wall;
+pub fn mold_mesh(design: &Design, max_deviation: f64) -> Result<Tessellation, TessError> {
+    let f = mold_field(design);
+    let lv = mold_levels(design);
+    let rel = mold_reliefs(design);
+    let wall = design.mold.wall;
     let (n, diag) = choose_divisions(&f, max_deviation)?;
     let mut mesh = TriMesh::default();
     let g = field_mesh(&f, n, &diag, &mut mesh);
@@ -420,11 +420,13 @@ pub fn mold_mesh(spec: &Spec, max_deviation: f64) -> Result<Tessellation, TessEr
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::spec::Spec;
     use std::collections::HashMap;
 
-    fn spec(extra: &str) -> Spec {
+    fn design(extra: &str) -> Design {
         Spec::from_toml(&format!("[array]\nrows = 3\ncols = 2\npitch = 7\nlens_radius = 7.5\nthickness = 23\n{extra}"))
             .unwrap()
+            .design()
     }
 
     /// Every undirected edge is shared by exactly two triangles, once in each direction.
@@ -461,13 +463,13 @@ mod tests {
 
     #[test]
     fn meshes_are_closed_and_meet_the_bound_over_a_sweep() {
-        let sp = spec("[material]\nlinear_shrinkage = 0.02\n");
-        let exact_lens = super::super::array::lens_array_volume(&sp);
-        let exact_mold = super::super::array::mold_volume(&sp);
+        let d = design("[material]\nlinear_shrinkage = 0.02\n");
+        let exact_lens = super::super::array::lens_array_volume(&d.array);
+        let exact_mold = super::super::array::mold_volume(&d);
         let mut prev_n = 0;
         for dev in [0.05, 0.01, 0.002] {
-            let lens = lens_array_mesh(&sp, dev).unwrap();
-            let mold = mold_mesh(&sp, dev).unwrap();
+            let lens = lens_array_mesh(&d.array, dev).unwrap();
+            let mold = mold_mesh(&d, dev).unwrap();
             for t in [&lens, &mold] {
                 assert_closed_manifold(&t.mesh);
                 assert!(t.measured_deviation <= dev, "{} > {dev}", t.measured_deviation);
@@ -480,7 +482,7 @@ mod tests {
             let vl = lens.mesh.volume();
             assert!(vl < exact_lens && exact_lens - vl < dev * caps_area, "lens volume {vl} vs {exact_lens}");
             // The mold mesh encloses more aluminium: chords of the dimples and of the relief walls.
-            let rel = super::super::array::mold_reliefs(&sp);
+            let rel = mold_reliefs(&d);
             let relief_walls = 4.0 * std::f64::consts::TAU * rel.radius * (rel.top_z - rel.bottom_z);
             let vm = mold.mesh.volume();
             assert!(

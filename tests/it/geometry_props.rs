@@ -50,18 +50,19 @@ fn random_specs_give_closed_solids_and_bounded_meshes() {
     runner
         .run(&specs(), |toml| {
             let spec = Spec::from_toml(&toml).map_err(|e| TestCaseError::fail(format!("{e}\n{toml}")))?;
+            let design = spec.design();
             let tol = 1e-9 * (1.0 + 40.0 * spec.array().pitch);
-            lens_array_solid(&spec).check(tol).map_err(|e| TestCaseError::fail(format!("lens: {e}")))?;
-            mold_solid(&spec).check(tol).map_err(|e| TestCaseError::fail(format!("mold: {e}")))?;
+            lens_array_solid(&design.array).check(tol).map_err(|e| TestCaseError::fail(format!("lens: {e}")))?;
+            mold_solid(&design).check(tol).map_err(|e| TestCaseError::fail(format!("mold: {e}")))?;
             let dev = spec.mesh().max_deviation;
-            let lens = lens_array_mesh(&spec, dev).unwrap();
-            let mold = mold_mesh(&spec, dev).unwrap();
+            let lens = lens_array_mesh(&design.array, dev).unwrap();
+            let mold = mold_mesh(&design, dev).unwrap();
             for (name, t) in [("lens", &lens), ("mold", &mold)] {
                 closed_manifold(&t.mesh).map_err(|e| TestCaseError::fail(format!("{name}: {e}\n{toml}")))?;
                 prop_assert!(t.measured_deviation <= dev, "{name}: {} > {dev}", t.measured_deviation);
             }
-            prop_assert!(lens.mesh.volume() < lens_array_volume(&spec), "lens mesh must lie inside the caps");
-            prop_assert!(mold.mesh.volume() > mold_volume(&spec), "mold mesh must enclose more aluminium");
+            prop_assert!(lens.mesh.volume() < lens_array_volume(&design.array), "lens mesh must lie inside the caps");
+            prop_assert!(mold.mesh.volume() > mold_volume(&design), "mold mesh must enclose more aluminium");
             Ok(())
         })
         .unwrap();

@@ -80,7 +80,7 @@ fn khronos_validator_accepts_a_small_mold() {
         "name = \"glb\"\n[array]\nrows = 2\ncols = 3\npitch = 7\nlens_radius = 7.5\nthickness = 23\n",
     )
     .unwrap();
-    let t = lensmold::geometry::tessellate::mold_mesh(&spec, 0.02).unwrap();
+    let t = lensmold::geometry::tessellate::mold_mesh(&spec.design(), 0.02).unwrap();
     let r = validate(&t.mesh, &GlbOptions { name: "mold".into(), ..Default::default() });
     assert_eq!(r["info"]["totalTriangleCount"], t.mesh.triangles.len(), "{r:#}");
     // Crease splitting only ever adds vertices.

@@ -49,6 +49,7 @@ fn lens_array_and_mold_round_trip_through_truck() {
         "[array]\nrows = 3\ncols = 2\npitch = 5\nlens_radius = 4\nthickness = 9\n[material]\nlinear_shrinkage = 0.02\n",
     )
     .unwrap();
-    round_trip(&lens_array_solid(&spec), 6, 4.0);
-    round_trip(&mold_solid(&spec), 6, 4.0 / 0.98);
+    let design = spec.design();
+    round_trip(&lens_array_solid(&design.array), 6, 4.0);
+    round_trip(&mold_solid(&design), 6, 4.0 / 0.98);
 }
