@@ -11,7 +11,7 @@
 use glam::DVec2;
 
 use super::drawing::{bulge, Align, Drawing, LineType, Shape, Vertex};
-use crate::geometry::array::{mold_field, mold_levels, mold_reliefs};
+use crate::geometry::array::{mold_field, mold_levels, mold_reliefs, pocket_plan};
 use crate::report::fabrication::Fabrication;
 use crate::spec::Spec;
 
@@ -175,7 +175,7 @@ pub fn section_profile(spec: &Spec) -> Vec<Vertex> {
     let top = lv.top_z;
     let half = 0.5 * f.pitch;
     // Height of the arcs' ends: the cell edges, half a pitch from the sphere centres.
-    let z_edge = f.centre_z - (f.radius * f.radius - half * half).sqrt();
+    let z_edge = f.edge_z();
     let v = |x: f64, z: f64, bulge: f64| Vertex { p: DVec2::new(x, z), bulge };
     let mut out = vec![v(-wall, 0.0, 0.0), v(px + wall, 0.0, 0.0), v(px + wall, top, 0.0), v(px, top, 0.0)];
     // Right to left along the dimples: each arc runs clockwise about its centre, below it.
@@ -192,20 +192,14 @@ pub fn section_profile(spec: &Spec) -> Vec<Vertex> {
 /// its dog-bone relief — an arc of the corner radius the long way round, outside the pocket, from
 /// where it cuts the arriving wall to where it cuts the leaving one.
 pub fn pocket_outline(spec: &Spec) -> Vec<Vertex> {
-    let design = spec.design();
-    let [px, py] = mold_levels(&design).pocket;
-    let rel = mold_reliefs(&design);
-    let corners = [DVec2::ZERO, DVec2::new(px, 0.0), DVec2::new(px, py), DVec2::new(0.0, py)];
-    let leaving = [DVec2::X, DVec2::Y, -DVec2::X, -DVec2::Y];
-    let mut out = Vec::with_capacity(8);
-    for k in 0..4 {
-        let p_in = corners[k] - rel.overlap * leaving[(k + 3) % 4];
-        let p_out = corners[k] + rel.overlap * leaving[k];
-        let c = DVec2::from_array(rel.centres[k]);
-        out.push(Vertex { p: p_in, bulge: bulge(p_in, p_out, c, true) });
-        out.push(Vertex { p: p_out, bulge: 0.0 });
-    }
-    out
+    let plan = pocket_plan(&spec.design());
+    (0..4)
+        .flat_map(|k| {
+            let (p_in, p_out) = (plan.relief_in[k], plan.relief_out[k]);
+            let arc = bulge(p_in, p_out, plan.relief_centres[k], true);
+            [Vertex { p: p_in, bulge: arc }, Vertex { p: p_out, bulge: 0.0 }]
+        })
+        .collect()
 }
 
 /// Build the shop drawing; `fab` supplies the tool notes.
@@ -218,7 +212,7 @@ pub fn shop_drawing(spec: &Spec, fab: &Fabrication) -> Drawing {
     let [px, py] = lv.pocket;
     let lay = shop_layout(spec);
     let half = 0.5 * f.pitch;
-    let z_edge = f.centre_z - (f.radius * f.radius - half * half).sqrt();
+    let z_edge = f.edge_z();
     let z_corner = f.corner_z();
     let tol_zone = fmt_dim(fab.profile_tolerance_zone_mm);
 
@@ -247,10 +241,11 @@ pub fn shop_drawing(spec: &Spec, fab: &Fabrication) -> Drawing {
     let rect = |x0: f64, y0: f64, x1: f64, y1: f64| {
         [DVec2::new(x0, y0), DVec2::new(x1, y0), DVec2::new(x1, y1), DVec2::new(x0, y1)]
     };
-    d.polygon(top_view, &rect(-wall, -wall, px + wall, py + wall));
+    let plan = pocket_plan(&design);
+    d.polygon(top_view, &plan.block);
     d.add(top_view, Shape::Polyline { vertices: pocket_outline(spec), closed: true });
     let rel = mold_reliefs(&design);
-    let c3 = DVec2::from_array(rel.centres[2]);
+    let c3 = plan.relief_centres[2];
     // Leader from inside the wall band above the pocket, text ending left of it.
     let tip = c3 + rel.radius * DVec2::from_angle(0.75 * std::f64::consts::PI);
     let from = tip + DVec2::new(-5.0, 0.4 * wall);

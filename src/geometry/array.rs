@@ -60,6 +60,12 @@ impl Field {
         let h = 0.5 * self.pitch;
         self.centre_z + self.sign() * (self.radius * self.radius - 2.0 * h * h).sqrt()
     }
+    /// Height of the caps at the middle of every cell edge (half a pitch from the two centres): the
+    /// ends of the arcs a section through a row of centres cuts.
+    pub fn edge_z(&self) -> f64 {
+        let h = 0.5 * self.pitch;
+        self.centre_z + self.sign() * (self.radius * self.radius - h * h).sqrt()
+    }
     pub fn extent(&self) -> DVec2 {
         DVec2::new(self.cols as f64 * self.pitch, self.rows as f64 * self.pitch)
     }
@@ -269,26 +275,57 @@ pub struct Reliefs {
     pub top_z: f64,
 }
 
-/// Pocket corners counter-clockwise from the origin, and the direction of the wall leaving each.
-fn pocket_corners(lv: &MoldLevels) -> ([DVec2; 4], [DVec2; 4]) {
-    let [px, py] = lv.pocket;
-    (
-        [DVec2::ZERO, DVec2::new(px, 0.0), DVec2::new(px, py), DVec2::new(0.0, py)],
-        [DVec2::X, DVec2::Y, -DVec2::X, -DVec2::Y],
-    )
+/// The pocket in plan (mold frame, x–y) with its dog-bone reliefs and the block around it: the one
+/// description of the outline that the B-rep ([`mold_solid`]), the mesh
+/// ([`super::tessellate::mold_mesh`]) and the shop drawing all walk, so a change to the reliefs is one
+/// edit. Corners run counter-clockwise from the origin; wall `k` leaves corner `k` for corner `k + 1`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PocketPlan {
+    pub corners: [DVec2; 4],
+    /// Normal of wall `k` out of the aluminium, into the pocket.
+    pub wall_normals: [DVec3; 4],
+    /// Where relief `k` cuts the arriving wall (`k − 1`) and the leaving wall (`k`), each
+    /// [`relief_overlap`] from the corner.
+    pub relief_in: [DVec2; 4],
+    pub relief_out: [DVec2; 4],
+    /// Relief centres, [`relief_offset`] outward along both axes from their corners.
+    pub relief_centres: [DVec2; 4],
+    /// The block's outline, counter-clockwise from `(−wall, −wall)`.
+    pub block: [DVec2; 4],
+}
+
+pub fn pocket_plan(design: &Design) -> PocketPlan {
+    let [px, py] = mold_levels(design).pocket;
+    let (wall, r) = (design.mold.wall, design.mold.corner_radius);
+    let corners = [DVec2::ZERO, DVec2::new(px, 0.0), DVec2::new(px, py), DVec2::new(0.0, py)];
+    let leaving = [DVec2::X, DVec2::Y, -DVec2::X, -DVec2::Y];
+    let arriving = |k: usize| leaving[(k + 3) % 4];
+    let (overlap, offset) = (relief_overlap(r), relief_offset(r));
+    PocketPlan {
+        corners,
+        wall_normals: [DVec3::Y, -DVec3::X, -DVec3::Y, DVec3::X],
+        relief_in: std::array::from_fn(|k| corners[k] - overlap * arriving(k)),
+        relief_out: std::array::from_fn(|k| corners[k] + overlap * leaving[k]),
+        // Outward diagonal of corner k: minus the leaving and plus the arriving wall direction.
+        relief_centres: std::array::from_fn(|k| corners[k] + offset * (-leaving[k] + arriving(k))),
+        block: [
+            DVec2::new(-wall, -wall),
+            DVec2::new(px + wall, -wall),
+            DVec2::new(px + wall, py + wall),
+            DVec2::new(-wall, py + wall),
+        ],
+    }
 }
 
 pub fn mold_reliefs(design: &Design) -> Reliefs {
-    let lv = mold_levels(design);
     let r = design.mold.corner_radius;
-    let (q, d) = pocket_corners(&lv);
-    let off = relief_offset(r);
-    let centres = std::array::from_fn(|k| {
-        // Outward diagonal of corner k: minus the leaving and plus the arriving wall direction.
-        let out = -d[k] + d[(k + 3) % 4];
-        (q[k] + off * out).to_array()
-    });
-    Reliefs { radius: r, overlap: relief_overlap(r), centres, bottom_z: mold_field(design).corner_z(), top_z: lv.top_z }
+    Reliefs {
+        radius: r,
+        overlap: relief_overlap(r),
+        centres: pocket_plan(design).relief_centres.map(|c| c.to_array()),
+        bottom_z: mold_field(design).corner_z(),
+        top_z: mold_levels(design).top_z,
+    }
 }
 
 /// Cavity volume one relief adds outside the pocket: the disc minus its cap inside the pocket
@@ -306,25 +343,15 @@ pub fn mold_solid(design: &Design) -> Solid {
     let f = mold_field(design);
     let lv = mold_levels(design);
     let rel = mold_reliefs(design);
-    let wall = design.mold.wall;
+    let plan = pocket_plan(design);
     let mut s = Solid::default();
     let fe = add_field(&mut s, &f);
     let (nx, ny) = (f.cols as usize, f.rows as usize);
-    let [px, py] = lv.pocket;
     let zt = lv.top_z;
     let zb = rel.bottom_z;
-    let rect = |s: &mut Solid, x0: f64, y0: f64, x1: f64, y1: f64, z: f64| -> [u32; 4] {
-        [
-            s.add_vertex(DVec3::new(x0, y0, z)),
-            s.add_vertex(DVec3::new(x1, y0, z)),
-            s.add_vertex(DVec3::new(x1, y1, z)),
-            s.add_vertex(DVec3::new(x0, y1, z)),
-        ]
-    };
-    let o = rect(&mut s, -wall, -wall, px + wall, py + wall, zt);
-    let d = rect(&mut s, -wall, -wall, px + wall, py + wall, 0.0);
+    let o = plan.block.map(|p| s.add_vertex(p.extend(zt)));
+    let d = plan.block.map(|p| s.add_vertex(p.extend(0.0)));
     let low = [fe.corner[0][0], fe.corner[0][nx], fe.corner[ny][nx], fe.corner[ny][0]];
-    let (q, dir) = pocket_corners(&lv);
     // Per corner k: where the relief cuts the arriving wall (in) and the leaving wall (out), at the
     // relief bottom and at the rim; the floor segments from the field corner; the verticals; the arcs.
     struct Corner {
@@ -337,9 +364,7 @@ pub fn mold_solid(design: &Design) -> Solid {
     }
     let corners: Vec<Corner> = (0..4)
         .map(|k| {
-            let p_in = q[k] - rel.overlap * dir[(k + 3) % 4];
-            let p_out = q[k] + rel.overlap * dir[k];
-            let c = DVec2::from_array(rel.centres[k]);
+            let (p_in, p_out, c) = (plan.relief_in[k], plan.relief_out[k], plan.relief_centres[k]);
             let l_in = s.add_vertex(p_in.extend(zb));
             let l_out = s.add_vertex(p_out.extend(zb));
             let u_in = s.add_vertex(p_in.extend(zt));
@@ -363,25 +388,25 @@ pub fn mold_solid(design: &Design) -> Solid {
     let u: Vec<u32> = (0..4).map(|i| s.add_line(d[i], o[i])).collect();
     let b: Vec<u32> = (0..4).map(|i| s.add_line(d[i], d[(i + 1) % 4])).collect();
 
-    // Pocket walls (outward normals into the pocket): the arc chain from corner w+1 back to corner w,
-    // then up through the relief notch at corner w, along the rim, and down the notch at corner w+1.
+    // Pocket walls: the arc chain from corner w+1 back to corner w, then up through the relief notch
+    // at corner w, along the rim, and down the notch at corner w+1.
     let chains: [Vec<EdgeUse>; 4] = [
         (0..nx).rev().map(|i| rev(fe.h[0][i])).collect(),
         (0..ny).rev().map(|j| rev(fe.v[nx][j])).collect(),
         (0..nx).map(|i| fwd(fe.h[ny][i])).collect(),
         (0..ny).map(|j| fwd(fe.v[0][j])).collect(),
     ];
-    let normals = [DVec3::Y, -DVec3::X, -DVec3::Y, DVec3::X];
     for w in 0..4 {
         let (cw, cn) = (&corners[w], &corners[(w + 1) % 4]);
         let mut lp = chains[w].clone();
         lp.extend([fwd(cw.s_out), fwd(cw.v_out), fwd(rim[w]), rev(cn.v_in), rev(cn.s_in)]);
-        s.faces.push(Face { surface: plane(q[w].extend(zt), normals[w]), same_sense: true, loops: vec![lp] });
+        let surface = plane(plan.corners[w].extend(zt), plan.wall_normals[w]);
+        s.faces.push(Face { surface, same_sense: true, loops: vec![lp] });
     }
     for (k, c) in corners.iter().enumerate() {
-        let centre = DVec2::from_array(rel.centres[k]);
+        let centre = plan.relief_centres[k];
         // Relief wall: aluminium outside the cylinder, so the solid's normal points to the axis.
-        let ref_dir = (q[k] - centre).normalize().extend(0.0);
+        let ref_dir = (plan.corners[k] - centre).normalize().extend(0.0);
         s.faces.push(Face {
             surface: Surface::Cylinder { origin: centre.extend(zb), axis: DVec3::Z, ref_dir, radius: rel.radius },
             same_sense: false,
@@ -401,7 +426,7 @@ pub fn mold_solid(design: &Design) -> Solid {
         hole.push(rev(corners[w].arc_top));
     }
     let p0 = DVec3::new(0.0, 0.0, zt);
-    let (o0, o2) = (DVec3::new(-wall, -wall, 0.0), DVec3::new(px + wall, py + wall, 0.0));
+    let (o0, o2) = (plan.block[0].extend(0.0), plan.block[2].extend(0.0));
     let faces: Vec<(Vec<Vec<EdgeUse>>, Surface)> = vec![
         (vec![vec![fwd(t[0]), fwd(t[1]), fwd(t[2]), fwd(t[3])], hole], plane(p0, DVec3::Z)),
         (vec![vec![fwd(b[0]), fwd(u[1]), rev(t[0]), rev(u[0])]], plane(o0, -DVec3::Y)),

@@ -16,7 +16,7 @@
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 
-use super::array::{lens_field, mold_field, mold_levels, mold_reliefs, Field};
+use super::array::{lens_field, mold_field, mold_levels, mold_reliefs, pocket_plan, Field};
 use super::design::{ArrayDesign, Design};
 use super::mesh::TriMesh;
 
@@ -334,14 +334,12 @@ pub fn mold_mesh(design: &Design, max_deviation: f64) -> Result<Tessellation, Te
     let f = mold_field(design);
     let lv = mold_levels(design);
     let rel = mold_reliefs(design);
-    let wall = design.mold.wall;
+    let plan = pocket_plan(design);
     let (n, diag) = choose_divisions(&f, max_deviation)?;
     let mut mesh = TriMesh::default();
     let g = field_mesh(&f, n, &diag, &mut mesh);
     let n_field = mesh.triangles.len();
     let low = rings(&g);
-    let [px, py] = lv.pocket;
-    let corners = [DVec2::ZERO, DVec2::new(px, 0.0), DVec2::new(px, py), DVec2::new(0.0, py)];
     let field_corner = [g.index(0, 0), g.index(g.nx, 0), g.index(g.nx, g.ny), g.index(0, g.ny)];
     let push = |mesh: &mut TriMesh, p: DVec3| {
         mesh.positions.push(p);
@@ -352,10 +350,7 @@ pub fn mold_mesh(design: &Design, max_deviation: f64) -> Result<Tessellation, Te
     let mut arcs_top: Vec<Vec<u32>> = Vec::new();
     let mut cyl_tris = Vec::new();
     for k in 0..4 {
-        let c = DVec2::from_array(rel.centres[k]);
-        let dir_out = [DVec2::X, DVec2::Y, -DVec2::X, -DVec2::Y];
-        let p_in = corners[k] - rel.overlap * dir_out[(k + 3) % 4];
-        let p_out = corners[k] + rel.overlap * dir_out[k];
+        let (p_in, p_out, c) = (plan.relief_in[k], plan.relief_out[k], plan.relief_centres[k]);
         let a0 = (p_in - c).to_angle();
         let mut a1 = (p_out - c).to_angle();
         while a1 <= a0 {
@@ -384,24 +379,17 @@ pub fn mold_mesh(design: &Design, max_deviation: f64) -> Result<Tessellation, Te
         arcs_top.push(hi);
     }
     // Pocket walls: the arc chain, then the notch up to the rim and down again at the next corner.
-    let normals = [DVec3::Y, -DVec3::X, -DVec3::Y, DVec3::X];
     for w in 0..4 {
         let mut lp: Vec<u32> = if w < 2 { low[w].iter().rev().copied().collect() } else { low[w].clone() };
         let next = (w + 1) % 4;
         lp.extend([*arcs_low[w].last().unwrap(), *arcs_top[w].last().unwrap(), arcs_top[next][0], arcs_low[next][0]]);
-        planar_polygon(&mut mesh, &[lp], normals[w]);
+        planar_polygon(&mut mesh, &[lp], plan.wall_normals[w]);
     }
-    let o: Vec<u32> = [(-wall, -wall), (px + wall, -wall), (px + wall, py + wall), (-wall, py + wall)]
-        .iter()
-        .map(|&(x, y)| push(&mut mesh, DVec3::new(x, y, lv.top_z)))
-        .collect();
-    let d: Vec<u32> = [(-wall, -wall), (px + wall, -wall), (px + wall, py + wall), (-wall, py + wall)]
-        .iter()
-        .map(|&(x, y)| push(&mut mesh, DVec3::new(x, y, 0.0)))
-        .collect();
+    let o = plan.block.map(|p| push(&mut mesh, p.extend(lv.top_z)));
+    let d = plan.block.map(|p| push(&mut mesh, p.extend(0.0)));
     // Top: the outer rectangle with the rim (relief arcs included) as its hole.
     let hole: Vec<u32> = (0..4).rev().flat_map(|w| arcs_top[w].iter().rev().copied().collect::<Vec<_>>()).collect();
-    planar_polygon(&mut mesh, &[o.clone(), hole], DVec3::Z);
+    planar_polygon(&mut mesh, &[o.to_vec(), hole], DVec3::Z);
     for s in 0..4 {
         let (a, b) = (s, (s + 1) % 4);
         quad(&mut mesh, d[a], d[b], o[b], o[a]);
