@@ -11,7 +11,9 @@
 use glam::DVec2;
 
 use super::drawing::{bulge, Align, Drawing, LineType, Shape, Vertex};
-use crate::geometry::array::{mold_field, mold_levels, mold_reliefs, pocket_plan};
+use crate::geometry::array::{
+    mold_field, mold_levels, mold_reliefs, pocket_plan, Field, MoldLevels, PocketPlan, Reliefs,
+};
 use crate::report::fabrication::Fabrication;
 use crate::spec::Spec;
 
@@ -202,20 +204,57 @@ pub fn pocket_outline(spec: &Spec) -> Vec<Vertex> {
         .collect()
 }
 
-/// Build the shop drawing; `fab` supplies the tool notes.
+/// Layer indices of the shop drawing.
+struct Layers {
+    top_view: usize,
+    ridges: usize,
+    centres: usize,
+    section_line: usize,
+    section: usize,
+    detail: usize,
+    fill: usize,
+    dims: usize,
+    tolerance: usize,
+    notes: usize,
+}
+
+impl Layers {
+    fn declare(d: &mut Drawing) -> Self {
+        Self {
+            top_view: d.layer(TOP_VIEW, 7, LineType::Continuous, 50),
+            ridges: d.layer(RIDGES, 8, LineType::Continuous, 18),
+            centres: d.layer(CENTRES, 4, LineType::Center, 18),
+            section_line: d.layer(SECTION_LINE, 1, LineType::Center, 35),
+            section: d.layer(SECTION_A, 7, LineType::Continuous, 50),
+            detail: d.layer(DETAIL_B, 7, LineType::Continuous, 50),
+            fill: d.layer(FILL_LINE, 6, LineType::Phantom, 18),
+            dims: d.layer(DIMENSIONS, 3, LineType::Continuous, 18),
+            tolerance: d.layer(TOLERANCE, 1, LineType::Continuous, 25),
+            notes: d.layer(NOTES, 7, LineType::Continuous, 25),
+        }
+    }
+}
+
+/// What every view of the shop drawing reads: the mold as designed, where the views sit, the layers.
+struct Views<'a> {
+    spec: &'a Spec,
+    lv: MoldLevels,
+    /// The dimple field.
+    f: Field,
+    plan: PocketPlan,
+    rel: Reliefs,
+    lay: ShopLayout,
+    wall: f64,
+    /// Height of the ridges between dimples at mid-edge: the ends of the section's arcs.
+    z_edge: f64,
+    layers: Layers,
+}
+
+/// Build the shop drawing; `fab` supplies the tolerance zone and the tool notes.
 pub fn shop_drawing(spec: &Spec, fab: &Fabrication) -> Drawing {
     let design = spec.design();
     let lv = mold_levels(&design);
     let f = mold_field(&design);
-    let (a, m) = (spec.array(), spec.mold());
-    let wall = m.wall;
-    let [px, py] = lv.pocket;
-    let lay = shop_layout(spec);
-    let half = 0.5 * f.pitch;
-    let z_edge = f.edge_z();
-    let z_corner = f.corner_z();
-    let tol_zone = fmt_dim(fab.profile_tolerance_zone_mm);
-
     let mut d = Drawing::new(format!("lensmold {}: {} mold shop drawing", env!("CARGO_PKG_VERSION"), spec.name()));
     d.notes = vec![
         "units mm; mold frame of mold.step (block bottom z = 0, pocket corner at the origin); all values as machined"
@@ -226,31 +265,75 @@ pub fn shop_drawing(spec: &Spec, fab: &Fabrication) -> Drawing {
             spec.material().linear_shrinkage
         ),
     ];
-    let top_view = d.layer(TOP_VIEW, 7, LineType::Continuous, 50);
-    let ridges = d.layer(RIDGES, 8, LineType::Continuous, 18);
-    let centres = d.layer(CENTRES, 4, LineType::Center, 18);
-    let sec_line = d.layer(SECTION_LINE, 1, LineType::Center, 35);
-    let section = d.layer(SECTION_A, 7, LineType::Continuous, 50);
-    let detail = d.layer(DETAIL_B, 7, LineType::Continuous, 50);
-    let fill = d.layer(FILL_LINE, 6, LineType::Phantom, 18);
-    let dims = d.layer(DIMENSIONS, 3, LineType::Continuous, 18);
-    let tolerance = d.layer(TOLERANCE, 1, LineType::Continuous, 25);
-    let notes = d.layer(NOTES, 7, LineType::Continuous, 25);
-
-    // --- Top view -------------------------------------------------------------------------------
-    let rect = |x0: f64, y0: f64, x1: f64, y1: f64| {
-        [DVec2::new(x0, y0), DVec2::new(x1, y0), DVec2::new(x1, y1), DVec2::new(x0, y1)]
+    let v = Views {
+        spec,
+        lv,
+        f,
+        plan: pocket_plan(&design),
+        rel: mold_reliefs(&design),
+        lay: shop_layout(spec),
+        wall: design.mold.wall,
+        z_edge: f.edge_z(),
+        layers: Layers::declare(&mut d),
     };
-    let plan = pocket_plan(&design);
-    d.polygon(top_view, &plan.block);
-    d.add(top_view, Shape::Polyline { vertices: pocket_outline(spec), closed: true });
-    let rel = mold_reliefs(&design);
-    let c3 = plan.relief_centres[2];
-    // Leader from inside the wall band above the pocket, text ending left of it.
-    let tip = c3 + rel.radius * DVec2::from_angle(0.75 * std::f64::consts::PI);
-    let from = tip + DVec2::new(-5.0, 0.4 * wall);
+    top_view(&mut d, &v);
+    section_view(&mut d, &v);
+    detail_view(&mut d, &v, fab);
+    title_block(&mut d, &v, fab);
+    d
+}
+
+/// Top view: the block, the pocket with its reliefs, the ridges and dimple centres, the section plane
+/// A–A, the plan dimensions and the caption.
+fn top_view(d: &mut Drawing, v: &Views) {
+    let (f, l, wall) = (&v.f, &v.layers, v.wall);
+    let [px, py] = v.lv.pocket;
+    d.polygon(l.top_view, &v.plan.block);
+    d.add(l.top_view, Shape::Polyline { vertices: pocket_outline(v.spec), closed: true });
+    relief_leader(d, v);
+    for i in 1..f.cols {
+        d.line(l.ridges, DVec2::new(f.x(i), 0.0), DVec2::new(f.x(i), py));
+    }
+    for j in 1..f.rows {
+        d.line(l.ridges, DVec2::new(0.0, f.y(j)), DVec2::new(px, f.y(j)));
+    }
+    let mark = 0.15 * f.pitch;
+    for j in 0..f.rows {
+        for i in 0..f.cols {
+            let c = f.centre(i, j).truncate();
+            d.line(l.centres, c - DVec2::X * mark, c + DVec2::X * mark);
+            d.line(l.centres, c - DVec2::Y * mark, c + DVec2::Y * mark);
+        }
+    }
+    // Section plane A–A through the middle row, arrows toward +y (the direction of viewing).
+    let y = v.lay.section_y;
+    let (xa, xb) = (-wall - 5.0, px + wall + 5.0);
+    d.line(l.section_line, DVec2::new(xa, y), DVec2::new(xb, y));
+    for x in [xa + 2.0, xb - 2.0] {
+        let base = DVec2::new(x, y);
+        d.line(l.section_line, base, base + DVec2::new(0.0, 6.0));
+        arrow(d, l.section_line, base + DVec2::new(0.0, 6.0 + ARROW), DVec2::Y);
+        d.text(l.section_line, base + DVec2::new(0.0, 6.0 + ARROW + 1.5), 3.5, "A", Align::Centre);
+    }
+    top_dimensions(d, v);
+    let a = v.spec.array();
+    d.text(
+        l.notes,
+        DVec2::new(-wall, py + wall + 26.0),
+        3.5,
+        format!("TOP VIEW - {} x {} DIMPLES SR{} ON {} GRID", a.cols, a.rows, fmt_dim(f.radius), fmt_dim(f.pitch)),
+        Align::Left,
+    );
+}
+
+/// The corner reliefs' callout: a leader from inside the wall band above the pocket to the relief of
+/// corner 2, its text ending left of it.
+fn relief_leader(d: &mut Drawing, v: &Views) {
+    let (rel, dims) = (&v.rel, v.layers.dims);
+    let tip = v.plan.relief_centres[2] + rel.radius * DVec2::from_angle(0.75 * std::f64::consts::PI);
+    let from = tip + DVec2::new(-5.0, 0.4 * v.wall);
     d.line(dims, from, tip);
-    arrow(&mut d, dims, tip, (tip - from).normalize());
+    arrow(d, dims, tip, (tip - from).normalize());
     d.line(dims, from, from - DVec2::new(4.0, 0.0));
     d.text(
         dims,
@@ -259,122 +342,71 @@ pub fn shop_drawing(spec: &Spec, fab: &Fabrication) -> Drawing {
         format!("4x R{} CORNER RELIEF, DEPTH {}", fmt_dim(rel.radius), fmt_dim(rel.top_z - rel.bottom_z)),
         Align::Right,
     );
+}
 
-    for i in 1..f.cols {
-        d.line(ridges, DVec2::new(f.x(i), 0.0), DVec2::new(f.x(i), py));
-    }
-    for j in 1..f.rows {
-        d.line(ridges, DVec2::new(0.0, f.y(j)), DVec2::new(px, f.y(j)));
-    }
-    let mark = 0.15 * f.pitch;
-    for j in 0..f.rows {
-        for i in 0..f.cols {
-            let c = f.centre(i, j).truncate();
-            d.line(centres, c - DVec2::X * mark, c + DVec2::X * mark);
-            d.line(centres, c - DVec2::Y * mark, c + DVec2::Y * mark);
-        }
-    }
-    // Section plane A–A through the middle row, arrows toward +y (the direction of viewing).
-    let (xa, xb) = (-wall - 5.0, px + wall + 5.0);
-    d.line(sec_line, DVec2::new(xa, lay.section_y), DVec2::new(xb, lay.section_y));
-    for x in [xa + 2.0, xb - 2.0] {
-        let base = DVec2::new(x, lay.section_y);
-        d.line(sec_line, base, base + DVec2::new(0.0, 6.0));
-        arrow(&mut d, sec_line, base + DVec2::new(0.0, 6.0 + ARROW), DVec2::Y);
-        d.text(sec_line, base + DVec2::new(0.0, 6.0 + ARROW + 1.5), 3.5, "A", Align::Centre);
-    }
-    // Top-view dimensions: block and pocket along x above, along y to the right; pitch at a corner.
-    let ytop = py + wall;
-    dim(
-        &mut d,
-        dims,
-        DVec2::new(-wall, ytop),
-        DVec2::new(px + wall, ytop),
-        Axis::X,
-        ytop + 18.0,
-        &fmt_dim(px + 2.0 * wall),
-    );
-    dim(&mut d, dims, DVec2::new(0.0, py), DVec2::new(px, py), Axis::X, ytop + 9.0, &fmt_dim(px));
-    let xr = px + wall;
-    dim(&mut d, dims, DVec2::new(xr, -wall), DVec2::new(xr, py + wall), Axis::Y, xr + 22.0, &fmt_dim(py + 2.0 * wall));
-    dim(&mut d, dims, DVec2::new(px, 0.0), DVec2::new(px, py), Axis::Y, xr + 13.0, &fmt_dim(py));
-    if f.cols >= 2 {
-        let (c0, c1) = (f.centre(0, 0).truncate(), f.centre(1, 0).truncate());
-        dim(&mut d, dims, c0, c1, Axis::X, -0.5 * wall, &fmt_dim(f.pitch));
-    }
+/// Plan dimensions: block and pocket along x above, along y to the right; pitch, first centre and
+/// wall along the bottom.
+fn top_dimensions(d: &mut Drawing, v: &Views) {
+    let (f, dims, wall) = (&v.f, v.layers.dims, v.wall);
+    let [px, py] = v.lv.pocket;
+    let (ytop, xr) = (py + wall, px + wall);
+    let block_x = fmt_dim(px + 2.0 * wall);
+    dim(d, dims, DVec2::new(-wall, ytop), DVec2::new(px + wall, ytop), Axis::X, ytop + 18.0, &block_x);
+    dim(d, dims, DVec2::new(0.0, py), DVec2::new(px, py), Axis::X, ytop + 9.0, &fmt_dim(px));
+    dim(d, dims, DVec2::new(xr, -wall), DVec2::new(xr, py + wall), Axis::Y, xr + 22.0, &fmt_dim(py + 2.0 * wall));
+    dim(d, dims, DVec2::new(px, 0.0), DVec2::new(px, py), Axis::Y, xr + 13.0, &fmt_dim(py));
     let c00 = f.centre(0, 0).truncate();
-    dim(&mut d, dims, DVec2::new(0.0, 0.0), c00, Axis::X, -0.75 * wall, &fmt_dim(half));
-    dim(&mut d, dims, DVec2::new(-wall, 0.0), DVec2::ZERO, Axis::X, -wall - 6.0, &format!("{} WALL", fmt_dim(wall)));
-    d.text(
-        notes,
-        DVec2::new(-wall, ytop + 26.0),
-        3.5,
-        format!("TOP VIEW - {} x {} DIMPLES SR{} ON {} GRID", a.cols, a.rows, fmt_dim(f.radius), fmt_dim(f.pitch)),
-        Align::Left,
-    );
+    if f.cols >= 2 {
+        dim(d, dims, c00, f.centre(1, 0).truncate(), Axis::X, -0.5 * wall, &fmt_dim(f.pitch));
+    }
+    dim(d, dims, DVec2::new(0.0, 0.0), c00, Axis::X, -0.75 * wall, &fmt_dim(0.5 * f.pitch));
+    dim(d, dims, DVec2::new(-wall, 0.0), DVec2::ZERO, Axis::X, -wall - 6.0, &format!("{} WALL", fmt_dim(wall)));
+}
 
-    // --- Section A–A ----------------------------------------------------------------------------
-    let prof = section_profile(spec);
-    let mapped: Vec<Vertex> = prof.iter().map(|v| Vertex { p: lay.section(v.p.x, v.p.y), bulge: v.bulge }).collect();
-    d.add(section, Shape::Polyline { vertices: mapped, closed: true });
-    d.line(fill, lay.section(0.0, lv.fill_z), lay.section(px, lv.fill_z));
-    d.text(fill, lay.section(px - 2.0, lv.fill_z + 1.0), TEXT, "FILL LINE (cast base plane)", Align::Right);
+/// Section A–A: the cut profile with its exact arcs, the fill line, the heights, the caption and the
+/// circle marking where detail B is taken.
+fn section_view(d: &mut Drawing, v: &Views) {
+    let (lv, f, lay, l, wall, z_edge) = (&v.lv, &v.f, &v.lay, &v.layers, v.wall, v.z_edge);
+    let [px, _] = lv.pocket;
+    let prof = section_profile(v.spec);
+    let mapped: Vec<Vertex> = prof.iter().map(|p| Vertex { p: lay.section(p.p.x, p.p.y), bulge: p.bulge }).collect();
+    d.add(l.section, Shape::Polyline { vertices: mapped, closed: true });
+    d.line(l.fill, lay.section(0.0, lv.fill_z), lay.section(px, lv.fill_z));
+    d.text(l.fill, lay.section(px - 2.0, lv.fill_z + 1.0), TEXT, "FILL LINE (cast base plane)", Align::Right);
+    // Feature points (x, z) in the section, the measuring axis, the dimension line's position, the text.
     let s0 = lay.section(0.0, 0.0).y;
-    dim(
-        &mut d,
-        dims,
-        lay.section(-wall, 0.0),
-        lay.section(px + wall, 0.0),
-        Axis::X,
-        s0 - 10.0,
-        &fmt_dim(px + 2.0 * wall),
-    );
-    dim(&mut d, dims, lay.section(0.0, z_edge), lay.section(px, z_edge), Axis::X, s0 - 18.0, &fmt_dim(px));
-    let xl = -wall;
-    dim(
-        &mut d,
-        dims,
-        lay.section(xl, 0.0),
-        lay.section(xl, lv.dimple_bottom_z),
-        Axis::Y,
-        xl - 8.0,
-        &format!("{} FLOOR", fmt_dim(lv.dimple_bottom_z)),
-    );
-    dim(&mut d, dims, lay.section(xl, 0.0), lay.section(xl, lv.top_z), Axis::Y, xl - 16.0, &fmt_dim(lv.top_z));
-    let xr = px + wall;
-    dim(
-        &mut d,
-        dims,
-        lay.section(px, lv.dimple_bottom_z),
-        lay.section(px, lv.top_z),
-        Axis::Y,
-        xr + 8.0,
-        &format!("{} DEPTH", fmt_dim(lv.top_z - lv.dimple_bottom_z)),
-    );
-    dim(
-        &mut d,
-        dims,
-        lay.section(px, lv.fill_z),
-        lay.section(px, lv.top_z),
-        Axis::Y,
-        xr + 16.0,
-        &format!("{} POUR", fmt_dim(lv.top_z - lv.fill_z)),
-    );
+    let (xl, xr) = (-wall, px + wall);
+    let (bottom, fill, top) = (lv.dimple_bottom_z, lv.fill_z, lv.top_z);
+    let table = [
+        ((xl, 0.0), (xr, 0.0), Axis::X, s0 - 10.0, fmt_dim(px + 2.0 * wall)),
+        ((0.0, z_edge), (px, z_edge), Axis::X, s0 - 18.0, fmt_dim(px)),
+        ((xl, 0.0), (xl, bottom), Axis::Y, xl - 8.0, format!("{} FLOOR", fmt_dim(bottom))),
+        ((xl, 0.0), (xl, top), Axis::Y, xl - 16.0, fmt_dim(top)),
+        ((px, bottom), (px, top), Axis::Y, xr + 8.0, format!("{} DEPTH", fmt_dim(top - bottom))),
+        ((px, fill), (px, top), Axis::Y, xr + 16.0, format!("{} POUR", fmt_dim(top - fill))),
+    ];
+    for ((x1, z1), (x2, z2), axis, at, text) in table {
+        dim(d, l.dims, lay.section(x1, z1), lay.section(x2, z2), axis, at, &text);
+    }
     d.text(
-        notes,
+        l.notes,
         lay.section(-wall, lv.top_z + 6.0),
         3.5,
-        format!("SECTION A-A (row {} of {}, through the dimple centres)", lay.section_row + 1, a.rows),
+        format!("SECTION A-A (row {} of {}, through the dimple centres)", lay.section_row + 1, v.spec.array().rows),
         Align::Left,
     );
     // Where detail B is taken: a circle around the first dimples at the wall.
     let b_centre = lay.section(f.x(f.cols.min(2)) * 0.5, z_edge);
     let b_radius = 0.8 * f.pitch * f64::from(f.cols.min(2)) + 2.0;
-    d.circle(notes, b_centre, b_radius);
-    d.text(notes, b_centre + DVec2::new(0.75, 0.75) * b_radius, 3.5, "B", Align::Left);
+    d.circle(l.notes, b_centre, b_radius);
+    d.text(l.notes, b_centre + DVec2::new(0.75, 0.75) * b_radius, 3.5, "B", Align::Left);
+}
 
-    // --- Detail B: the first two dimples, enlarged ---------------------------------------------
-    let k = lay.detail_scale;
+/// Detail B: the first two dimples at the pocket wall, enlarged, with their centre lines, pitch,
+/// radius, ridge depth, the profile tolerance and the caption.
+fn detail_view(d: &mut Drawing, v: &Views, fab: &Fabrication) {
+    let (lv, f, lay, l, z_edge) = (&v.lv, &v.f, &v.lay, &v.layers, v.z_edge);
+    let half = 0.5 * f.pitch;
     let ncells = f.cols.min(2);
     let wall_top = z_edge + 0.6 * f.pitch;
     // The pocket wall's face (x = 0) down to the first arc, then the arcs.
@@ -386,57 +418,75 @@ pub fn shop_drawing(spec: &Spec, fab: &Fabrication) -> Drawing {
     }
     let end = f.x(ncells);
     det.push(Vertex { p: lay.detail(end, z_edge), bulge: 0.0 });
-    d.add(detail, Shape::Polyline { vertices: det, closed: false });
+    d.add(l.detail, Shape::Polyline { vertices: det, closed: false });
     // A break line across the wall where the detail stops (the wall goes on up and outward).
     let zz = 0.04 * f.pitch;
     let brk: Vec<DVec2> = [(-0.3, 0.0), (-0.2, zz), (-0.1, -zz), (0.0, 0.0)]
         .iter()
         .map(|&(x, dz)| lay.detail(x * f.pitch, wall_top + dz))
         .collect();
-    d.add(detail, Shape::Polyline { vertices: brk.iter().map(|&p| Vertex { p, bulge: 0.0 }).collect(), closed: false });
+    d.add(
+        l.detail,
+        Shape::Polyline { vertices: brk.iter().map(|&p| Vertex { p, bulge: 0.0 }).collect(), closed: false },
+    );
     for i in 0..ncells {
         let cx = f.x(i) + half;
         d.line(
-            centres,
+            l.centres,
             lay.detail(cx, lv.dimple_bottom_z - 0.15 * f.pitch),
             lay.detail(cx, f.centre_z + 0.1 * f.pitch),
         );
-        d.line(centres, lay.detail(cx - 0.1 * f.pitch, f.centre_z), lay.detail(cx + 0.1 * f.pitch, f.centre_z));
+        d.line(l.centres, lay.detail(cx - 0.1 * f.pitch, f.centre_z), lay.detail(cx + 0.1 * f.pitch, f.centre_z));
     }
     let cz = f.centre_z;
     if ncells >= 2 {
         let (c0, c1) = (lay.detail(half, cz), lay.detail(f.x(1) + half, cz));
-        dim(&mut d, dims, c0, c1, Axis::X, c0.y + 6.0, &fmt_dim(f.pitch));
+        dim(d, l.dims, c0, c1, Axis::X, c0.y + 6.0, &fmt_dim(f.pitch));
     }
     // Radius: from the second (or only) dimple's centre down-right to its arc.
     let ci = ncells - 1;
     let cc = DVec2::new(f.x(ci) + half, cz);
     let ang = -std::f64::consts::FRAC_PI_2 + 0.5 * (half / f.radius).asin();
     let on_arc = cc + f.radius * DVec2::from_angle(ang);
-    d.line(dims, lay.detail(cc.x, cc.y), lay.detail(on_arc.x, on_arc.y));
-    arrow(&mut d, dims, lay.detail(on_arc.x, on_arc.y), (on_arc - cc).normalize());
-    let mid = lay.detail(cc.x, cc.y) + 0.5 * k * (on_arc - cc);
-    d.text(dims, mid + DVec2::new(2.0, 0.0), TEXT, format!("SR{}", fmt_dim(f.radius)), Align::Left);
+    d.line(l.dims, lay.detail(cc.x, cc.y), lay.detail(on_arc.x, on_arc.y));
+    arrow(d, l.dims, lay.detail(on_arc.x, on_arc.y), (on_arc - cc).normalize());
+    let mid = lay.detail(cc.x, cc.y) + 0.5 * lay.detail_scale * (on_arc - cc);
+    d.text(l.dims, mid + DVec2::new(2.0, 0.0), TEXT, format!("SR{}", fmt_dim(f.radius)), Align::Left);
     // Depths of the ridges above the dimple bottom: at the cell edges (in this section) and corners.
     let xd = lay.detail(-0.3 * f.pitch, 0.0).x - 4.0;
     dim(
-        &mut d,
-        dims,
+        d,
+        l.dims,
         lay.detail(half, lv.dimple_bottom_z),
         lay.detail(0.0, z_edge),
         Axis::Y,
         xd,
         &fmt_dim(z_edge - lv.dimple_bottom_z),
     );
-    // ISO 1101 profile of a surface on every dimple: zone 2·tol about the nominal sphere.
+    profile_frame(d, v, fab);
+    d.text(
+        l.notes,
+        lay.detail(-0.3 * f.pitch, f.centre_z) + DVec2::new(0.0, 16.0),
+        3.5,
+        format!("DETAIL B (SECTION A-A AT THE POCKET WALL), SCALE {}:1", lay.detail_scale),
+        Align::Left,
+    );
+}
+
+/// ISO 1101 profile of a surface on every dimple (zone 2·tol about the nominal sphere): the feature
+/// control frame below detail B and its leader to the first dimple.
+fn profile_frame(d: &mut Drawing, v: &Views, fab: &Fabrication) {
+    let (f, lay, tolerance) = (&v.f, &v.lay, v.layers.tolerance);
+    let half = 0.5 * f.pitch;
     let target = DVec2::new(f.x(0) + 0.3 * f.pitch, 0.0);
     let target = DVec2::new(target.x, f.centre_z - (f.radius * f.radius - (target.x - half).powi(2)).sqrt());
-    let frame_at = lay.detail(f.x(0) + 0.15 * f.pitch, lv.dimple_bottom_z) + DVec2::new(0.0, -22.0);
-    let attach = control_frame(&mut d, tolerance, frame_at, "⌓", &tol_zone);
+    let frame_at = lay.detail(f.x(0) + 0.15 * f.pitch, v.lv.dimple_bottom_z) + DVec2::new(0.0, -22.0);
+    let attach = control_frame(d, tolerance, frame_at, "⌓", &fmt_dim(fab.profile_tolerance_zone_mm));
     d.line(tolerance, attach, attach - DVec2::new(4.0, 0.0));
     let t = lay.detail(target.x, target.y);
     d.line(tolerance, attach - DVec2::new(4.0, 0.0), t);
-    arrow(&mut d, tolerance, t, (t - (attach - DVec2::new(4.0, 0.0))).normalize());
+    arrow(d, tolerance, t, (t - (attach - DVec2::new(4.0, 0.0))).normalize());
+    let a = v.spec.array();
     d.text(
         tolerance,
         frame_at + DVec2::new(0.0, 2.4 * TEXT + 1.5),
@@ -444,38 +494,23 @@ pub fn shop_drawing(spec: &Spec, fab: &Fabrication) -> Drawing {
         format!("{}x ALL DIMPLE SURFACES", a.rows * a.cols),
         Align::Left,
     );
-    d.text(
-        notes,
-        lay.detail(-0.3 * f.pitch, f.centre_z) + DVec2::new(0.0, 16.0),
-        3.5,
-        format!("DETAIL B (SECTION A-A AT THE POCKET WALL), SCALE {}:1", k),
-        Align::Left,
-    );
+}
 
-    // --- Title block and notes -------------------------------------------------------------------
+/// Title block and notes, right of detail B: part, scale, block, shrinkage, the numbered machining
+/// notes and the finishing tools from `fab`.
+fn title_block(d: &mut Drawing, v: &Views, fab: &Fabrication) {
+    let (spec, lv, f, lay, wall) = (v.spec, &v.lv, &v.f, &v.lay, v.wall);
+    let (a, m) = (spec.array(), spec.mold());
+    let [px, py] = lv.pocket;
+    let half = 0.5 * f.pitch;
     let tb = DVec2::new(lay.detail(2.2 * f.pitch, 0.0).x + 25.0, lay.detail(0.0, f.centre_z).y + 16.0);
-    let ball = &fab.ball_end_mill;
-    let (tool, rim) = match (
-        ball.recommended_diameter_mm,
-        ball.table.iter().find(|r| Some(r.diameter_mm) == ball.recommended_diameter_mm),
-    ) {
-        (Some(dm), Some(row)) => (
-            format!(
-                "4. Finish the dimples: Ø{} ball-end mill, stepover {} on the surface (raster {}), scallop <= {}",
-                fmt_dim(dm),
-                fmt_dim(row.stepover_mm.unwrap_or_default()),
-                fmt_dim(row.raster_stepover_mm.unwrap_or_default()),
-                fmt_dim(ball.scallop_target_mm)
-            ),
-            ball.rim_diameter_mm.filter(|r| *r != dm).map(|r| {
-                format!("    and a rim pass along the pocket walls with a Ø{} ball (fabrication.md)", fmt_dim(r))
-            }),
-        ),
-        _ => ("4. No standard ball-end mill fits the dimples: see fabrication.md".to_string(), None),
-    };
+    let (tool, rim) = tool_notes(fab);
     let mut lines = vec![
         (3.5, format!("{} - ALUMINIUM MOLD, {} x {} LENS ARRAY", spec.name().to_uppercase(), a.cols, a.rows)),
-        (TEXT, format!("lensmold {} - units mm - scale 1:1 (detail B {}:1)", env!("CARGO_PKG_VERSION"), k)),
+        (
+            TEXT,
+            format!("lensmold {} - units mm - scale 1:1 (detail B {}:1)", env!("CARGO_PKG_VERSION"), lay.detail_scale),
+        ),
         (
             TEXT,
             format!(
@@ -496,7 +531,8 @@ pub fn shop_drawing(spec: &Spec, fab: &Fabrication) -> Drawing {
         (
             TEXT,
             format!(
-                "1. Dimples: profile of a surface {tol_zone} (2 x ±{}, ISO 1101) about spheres SR{}",
+                "1. Dimples: profile of a surface {} (2 x ±{}, ISO 1101) about spheres SR{}",
+                fmt_dim(fab.profile_tolerance_zone_mm),
                 fmt_dim(m.tolerance),
                 fmt_dim(f.radius)
             ),
@@ -515,8 +551,8 @@ pub fn shop_drawing(spec: &Spec, fab: &Fabrication) -> Drawing {
             TEXT,
             format!(
                 "3. Ridges {} above the dimple bottoms at cell edges, {} at corners; sharp:",
-                fmt_dim(z_edge - lv.dimple_bottom_z),
-                fmt_dim(z_corner - lv.dimple_bottom_z)
+                fmt_dim(v.z_edge - lv.dimple_bottom_z),
+                fmt_dim(f.corner_z() - lv.dimple_bottom_z)
             ),
         ),
         (TEXT, "    equal spheres meet in vertical planes, do not deburr the cavity".to_string()),
@@ -528,11 +564,35 @@ pub fn shop_drawing(spec: &Spec, fab: &Fabrication) -> Drawing {
     lines.push((TEXT, "5. Cavity finish as fine as practical: the lens surfaces are cast from it".to_string()));
     let width = lines.iter().map(|(h, t)| 0.7 * h * t.chars().count() as f64).fold(0.0, f64::max) + 6.0;
     let height = lines.len() as f64 * 6.0 + 4.0;
-    d.polygon(notes, &rect(tb.x, tb.y - height, tb.x + width, tb.y));
+    let (x0, y0, x1, y1) = (tb.x, tb.y - height, tb.x + width, tb.y);
+    d.polygon(v.layers.notes, &[DVec2::new(x0, y0), DVec2::new(x1, y0), DVec2::new(x1, y1), DVec2::new(x0, y1)]);
     for (n, (h, text)) in lines.into_iter().enumerate() {
-        d.text(notes, DVec2::new(tb.x + 3.0, tb.y - 6.0 * (n as f64 + 1.0)), h, text, Align::Left);
+        d.text(v.layers.notes, DVec2::new(tb.x + 3.0, tb.y - 6.0 * (n as f64 + 1.0)), h, text, Align::Left);
     }
-    d
+}
+
+/// Note 4 of the title block, the dimple finishing tool, and its continuation line for a separate
+/// rim-pass tool.
+fn tool_notes(fab: &Fabrication) -> (String, Option<String>) {
+    let ball = &fab.ball_end_mill;
+    match (
+        ball.recommended_diameter_mm,
+        ball.table.iter().find(|r| Some(r.diameter_mm) == ball.recommended_diameter_mm),
+    ) {
+        (Some(dm), Some(row)) => (
+            format!(
+                "4. Finish the dimples: Ø{} ball-end mill, stepover {} on the surface (raster {}), scallop <= {}",
+                fmt_dim(dm),
+                fmt_dim(row.stepover_mm.unwrap_or_default()),
+                fmt_dim(row.raster_stepover_mm.unwrap_or_default()),
+                fmt_dim(ball.scallop_target_mm)
+            ),
+            ball.rim_diameter_mm.filter(|r| *r != dm).map(|r| {
+                format!("    and a rim pass along the pocket walls with a Ø{} ball (fabrication.md)", fmt_dim(r))
+            }),
+        ),
+        _ => ("4. No standard ball-end mill fits the dimples: see fabrication.md".to_string(), None),
+    }
 }
 
 /// A scale factor for text: 5 decimals, trailing zeros trimmed.
