@@ -1,8 +1,9 @@
 //! Speed and accuracy of the build, parameterized by the mesh deviation bound.
 //!
 //! `cargo bench --bench build` measures
-//! - `build/default`: the whole `lensmold build` of the embedded 33x33 spec at `max_deviation`
-//!   0.005 mm (B-reps, both meshes, both STEP and STL, the glB, hashes, atomic writes to disk);
+//! - `build/default`: the whole build of the embedded 33x33 spec at `max_deviation` 0.005 mm, as
+//!   `lensmold::pipeline::build` runs it (B-reps, meshes, drawings, every file encoded and hashed); the
+//!   CLI's atomic writes to disk are not part of it;
 //! - `tessellate/lensmold/<dev>`: our structured tessellator on the full array over a sweep of bounds;
 //! - `tessellate/truck/<tol>`: truck-meshalgo on a 3x3 array read back from our STEP, for the
 //!   speed/accuracy comparison (its `tol` is not a deviation bound, so the measured one is printed).
@@ -11,26 +12,25 @@
 //! `target/criterion/charts/tessellation.svg` (with the JSON it is drawn from).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use lensmold::cli::build::build;
-use lensmold::cli::progress::Stages;
 use lensmold::geometry::array::{lens_array_solid, lens_field};
 use lensmold::geometry::tessellate::{lens_array_mesh, triangle_sphere_deviation};
+use lensmold::pipeline::build::{build, BuildOptions};
+use lensmold::pipeline::Silent;
 use lensmold::spec::Spec;
 
 fn bench_build(c: &mut Criterion) {
     let spec = Spec::default_spec();
-    let dir = tempfile::tempdir().unwrap();
+    let options = BuildOptions::default();
     let mut g = c.benchmark_group("build");
     g.sample_size(10);
-    g.bench_function("default", |b| b.iter(|| build(&spec, dir.path(), &mut Stages::new(true)).unwrap()));
+    g.bench_function("default", |b| b.iter(|| build(&spec, &options, &mut Silent).unwrap()));
     g.finish();
-    let mut st = Stages::new(true);
-    build(&spec, dir.path(), &mut st).unwrap();
+    let timings = build(&spec, &options, &mut Silent).unwrap().timings;
     println!("stage breakdown of one default build:");
-    for (name, d) in &st.timings {
+    for (name, d) in &timings.stages {
         println!("  {name:<24} {:8.1} ms", d.as_secs_f64() * 1e3);
     }
-    println!("  {:<24} {:8.1} ms", "total", st.total().as_secs_f64() * 1e3);
+    println!("  {:<24} {:8.1} ms", "total", timings.total().as_secs_f64() * 1e3);
 }
 
 fn bench_tessellate(c: &mut Criterion) {

@@ -1,7 +1,9 @@
 //! lensmold: lens-array spec (TOML) -> exact lens array and aluminum mold (B-rep) -> STEP, STL, glB,
-//! aperture sheet and tolerance reports.
+//! aperture sheet, shop drawings and optics predictions.
 //!
-//! Pipeline: `spec -> geometry -> export` and `spec -> geometry -> mechanics -> optics -> tolerance -> report`.
+//! Pipeline: `spec -> geometry -> export` (`lensmold build`) and `spec -> geometry -> mechanics -> optics
+//! -> report` (`lensmold trace`); `pipeline` runs each command as a library function that returns its
+//! files, and `cli` is the one module that reads and writes them.
 
 pub mod cli;
 pub mod export;

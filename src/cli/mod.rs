@@ -1,10 +1,10 @@
 //! Command-line interface: one module per subcommand. Only this module opens files.
 //!
-//! Exit codes: 0 success; 1 a check ran and failed; 2 an error (bad spec, bad arguments, IO).
+//! Exit codes, as `--help` ends ([`EXIT_CODES`]): 0 success; 2 an error (bad spec, bad arguments, IO);
+//! 1 is reserved for `lensmold check` (a check that ran and failed), which does not exist yet.
 
 pub mod atomic;
 pub mod build;
-pub mod fabricate;
 pub mod progress;
 pub mod spec;
 pub mod trace;
@@ -16,11 +16,13 @@ use clap::{Parser, Subcommand};
 
 use crate::spec::{Spec, SpecError};
 
-/// Mold-and-fabrication CAD generator for the deformable lens arrays of flexible sheet cameras.
-///
-/// Exit codes: 0 success, 1 a check ran and failed, 2 error (invalid spec, bad arguments, IO).
+/// The last paragraph of `lensmold --help`.
+pub const EXIT_CODES: &str = "Exit codes: 0 success, 2 error (invalid spec, bad arguments, IO); 1 is reserved for \
+`lensmold check` (a check that ran and failed), which does not exist yet.";
+
+/// The command line. `--help` opens with the crate description (`about`) and ends with [`EXIT_CODES`].
 #[derive(Debug, Parser)]
-#[command(name = "lensmold", version, about, long_about = None)]
+#[command(name = "lensmold", version, about, long_about = None, after_help = EXIT_CODES)]
 pub struct Cli {
     /// Hide progress output on stderr (it is also hidden when stderr is not a terminal).
     #[arg(long, short, global = true)]
@@ -56,9 +58,6 @@ pub enum CliError {
     /// Invalid input: exit code 2.
     #[error("{0:#}")]
     Usage(anyhow::Error),
-    /// A check ran and failed: exit code 1.
-    #[error("{0}")]
-    CheckFailed(String),
 }
 
 impl From<anyhow::Error> for CliError {
@@ -107,10 +106,6 @@ pub fn main() -> ExitCode {
         Err(CliError::Usage(e)) => {
             eprintln!("error: {e:#}");
             ExitCode::from(2)
-        }
-        Err(CliError::CheckFailed(msg)) => {
-            eprintln!("check failed: {msg}");
-            ExitCode::from(1)
         }
     }
 }

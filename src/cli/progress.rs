@@ -1,17 +1,18 @@
 //! Progress on stderr: a spinner per stage, shown only on a terminal and without `--quiet`.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-/// Stage-by-stage progress with timings; the timings are kept whether or not anything is drawn.
-pub struct Stages {
+use crate::pipeline::Progress;
+
+/// The CLI's [`Progress`]: a spinner showing the current stage (or its latest step) and the elapsed
+/// time. The times themselves are recorded by the pipeline's [`crate::pipeline::Timings`]; this only draws.
+pub struct Spinner {
     bar: ProgressBar,
-    started: Instant,
-    pub timings: Vec<(String, Duration)>,
 }
 
-impl Stages {
+impl Spinner {
     pub fn new(quiet: bool) -> Self {
         use std::io::IsTerminal;
         let bar = if quiet || !std::io::stderr().is_terminal() {
@@ -22,24 +23,22 @@ impl Stages {
             b.enable_steady_tick(Duration::from_millis(100));
             b
         };
-        Self { bar, started: Instant::now(), timings: Vec::new() }
-    }
-
-    /// Run one named stage, timing it.
-    pub fn stage<T>(&mut self, name: &str, f: impl FnOnce() -> T) -> T {
-        self.bar.set_message(name.to_string());
-        let t0 = Instant::now();
-        let out = f();
-        self.timings.push((name.to_string(), t0.elapsed()));
-        out
-    }
-
-    pub fn total(&self) -> Duration {
-        self.started.elapsed()
+        Self { bar }
     }
 
     pub fn finish(&self) {
         self.bar.finish_and_clear();
+    }
+}
+
+impl Progress for Spinner {
+    /// A spinner has no length: a stage's step count is not drawn, its steps' messages are.
+    fn stage(&mut self, name: &str, _steps: Option<u64>) {
+        self.bar.set_message(name.to_string());
+    }
+
+    fn step(&mut self, message: &str) {
+        self.bar.set_message(message.to_string());
     }
 }
 

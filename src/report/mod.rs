@@ -2,7 +2,8 @@
 //!
 //! [`plot`] is the shared SVG line-plot writer (every plot ships with its JSON source data);
 //! [`trace`] is the `lensmold trace` report, [`mechanics`] its deformation part, [`gap`] the
-//! `--study fov-gap` report.
+//! `--study fov-gap` report; [`build`] is `build.json`, the manifest of `lensmold build`.
+pub mod build;
 pub mod gap;
 pub mod mechanics;
 pub mod plot;
