@@ -113,8 +113,9 @@ pub fn build<'s>(spec: &'s Spec, options: &BuildOptions, progress: &mut dyn Prog
             plate.check(tol).map_err(|source| BuildError::SelfCheck { part: "aperture sheet", source })?;
             let plate_mesh = aperture::plate_mesh(spec, dev).map_err(BuildError::PlateMesh)?;
             let fabrication = machining::fabrication(spec);
+            let sheet_drawing = sheet::aperture_sheet_drawing(spec);
             let shop_drawing = shop::shop_drawing(spec, &fabrication);
-            Ok::<_, BuildError>((plate, plate_mesh, fabrication, sheet::aperture_sheet_drawing(spec), shop_drawing))
+            Ok::<_, BuildError>((plate, plate_mesh, fabrication, sheet_drawing, shop_drawing))
         })?;
     let parts = Parts { lens, mold, plate, lens_mesh, mold_mesh, plate_mesh, sheet_drawing, shop_drawing };
 
