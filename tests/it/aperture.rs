@@ -166,11 +166,7 @@ fn holes_outline(group: &Value) -> Vec<[f64; 2]> {
     assert_eq!(paths.len(), 1, "one outline path");
     let d = paths[0].as_str().unwrap();
     assert!(d.ends_with('Z'), "closed: {d}");
-    let nums: Vec<f64> = d
-        .split(|c: char| c == 'M' || c == 'L' || c == 'Z' || c == ' ')
-        .filter(|s| !s.is_empty())
-        .map(|s| s.parse().unwrap())
-        .collect();
+    let nums: Vec<f64> = d.split(['M', 'L', 'Z', ' ']).filter(|s| !s.is_empty()).map(|s| s.parse().unwrap()).collect();
     let mut pts: Vec<[f64; 2]> = nums.chunks(2).map(|c| [c[0], -c[1]]).collect();
     // The path returns to its start before closing.
     if pts.len() > 1 && pts.first() == pts.last() {

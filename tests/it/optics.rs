@@ -135,13 +135,14 @@ fn fast_path_agrees_with_general_tracer() {
     }
 }
 
+/// One reported ray: stratum, fate, entry cell, end cell.
+type RayRecord = (u32, Fate, (i32, i32), (i32, i32));
+/// The filter's f32 base and detector positions of one stratum.
+type ProbeRecord = ([f32; 2], Option<[f32; 2]>);
+
 /// Records every ray a column reports, and the filter's f32 positions.
 #[derive(Default)]
-struct Record(
-    Vec<(u32, Fate, (i32, i32), (i32, i32))>,
-    std::collections::HashMap<u32, ([f32; 2], Option<[f32; 2]>)>,
-    std::collections::HashSet<u32>,
-);
+struct Record(Vec<RayRecord>, std::collections::HashMap<u32, ProbeRecord>, std::collections::HashSet<u32>);
 
 impl Sink for Record {
     const PROBE: bool = true;
@@ -440,7 +441,7 @@ fn cli_trace_writes_json_and_plots() {
     for f in ["tr/trace.json", "tr/fov.svg", "tr/fov.json", "tr/psf.svg", "tr/psf.json"] {
         assert!(files.iter().any(|x| x == f), "{f} missing from {files:?}");
     }
-    assert_eq!(dir.read("tr/trace.json"), format!("{}", out.stdout.trim_end()).into_bytes());
+    assert_eq!(dir.read("tr/trace.json"), out.stdout.trim_end().as_bytes());
     // Bad curvature: exit code 2 with the value named.
     let bad = dir.command().args(["trace", "--kappa-t", "-0.6", "-o", "tr2"]).run().assert_code(2);
     assert!(bad.stderr.contains("-0.6") && bad.stderr.contains("κT"), "{}", bad.stderr);
