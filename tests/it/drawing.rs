@@ -3,42 +3,12 @@
 
 use serde_json::Value;
 
+use crate::cases::{build, build_embedded, Case, DEFAULT};
 use crate::cli_util::Dir;
 use crate::interop::run_python_check;
 
-/// The spec numbers a test needs, restated here (not read from the library).
-struct Case {
-    toml: &'static str,
-    rows: u32,
-    cols: u32,
-    pitch: f64,
-    radius: f64,
-    thickness: f64,
-    shrinkage: f64,
-    tolerance: f64,
-    wall: f64,
-    floor: f64,
-    pour: f64,
-    corner_radius: f64,
-}
-
-const DEFAULT: Case = Case {
-    toml: "",
-    rows: 33,
-    cols: 33,
-    pitch: 7.0,
-    radius: 7.5,
-    thickness: 23.0,
-    shrinkage: 0.0,
-    tolerance: 0.05,
-    wall: 15.0,
-    floor: 10.0,
-    pour: 3.0,
-    corner_radius: 3.0,
-};
-
 const SHRINK: Case = Case {
-    toml: "name = \"shrink\"\n[array]\nrows = 4\ncols = 6\npitch = 5\nlens_radius = 4\nthickness = 12\n[material]\nlinear_shrinkage = 0.025\n[mold]\ntolerance = 0.02\nwall = 8\nfloor = 6\npour_margin = 2\ncorner_radius = 1.5\n",
+    name: "shrink",
     rows: 4,
     cols: 6,
     pitch: 5.0,
@@ -50,35 +20,21 @@ const SHRINK: Case = Case {
     floor: 6.0,
     pour: 2.0,
     corner_radius: 1.5,
+    max_dev: 0.002,
+    ..DEFAULT
 };
 
 const SINGLE_ROW: Case = Case {
-    toml: "name = \"row\"\n[array]\nrows = 1\ncols = 3\npitch = 12\nlens_radius = 20\nthickness = 9\n[mold]\nwall = 4.8\n[aperture]\nhole_diameter = 0.1\n",
+    name: "row",
     rows: 1,
     cols: 3,
     pitch: 12.0,
     radius: 20.0,
     thickness: 9.0,
-    shrinkage: 0.0,
-    tolerance: 0.05,
     wall: 4.8,
-    floor: 10.0,
-    pour: 3.0,
-    corner_radius: 3.0,
+    hole_diameter: 0.1,
+    ..DEFAULT
 };
-
-fn build(case: &Case) -> (Dir, String) {
-    let dir = Dir::new();
-    let out = if case.toml.is_empty() {
-        dir.command().args(["build", "-o", "out", "-q"]).run()
-    } else {
-        dir.create("spec.toml", case.toml);
-        dir.command().args(["build", "spec.toml", "-o", "out", "-q"]).run()
-    };
-    // Warnings are not errors: the build succeeds and lists them on stdout.
-    let out = out.assert_success();
-    (dir, out.stdout)
-}
 
 fn f(v: &Value) -> f64 {
     v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
@@ -95,10 +51,9 @@ fn check_drawing_dxf(dir: &Dir, c: &Case) {
     assert_eq!(r["audit_errors"], serde_json::json!([]), "{r:#}");
     assert_eq!(r["audit_fixes"], serde_json::json!([]), "{}", r["audit_fixes"]);
     assert_eq!(r["insunits"], 4);
-    let s = 1.0 / (1.0 - c.shrinkage);
+    let s = c.scale();
     let (sr, sw) = (s * c.radius, s * c.pitch);
-    let (px, py) = (s * c.cols as f64 * c.pitch, s * c.rows as f64 * c.pitch);
-    let top = c.floor + s * c.thickness + c.pour;
+    let ([px, py], top) = (c.pocket(), c.top());
 
     // Section A–A: one closed profile with one exact arc per dimple of the row.
     let sec = r["polylines"]["SECTION_A"].as_array().unwrap();
@@ -155,15 +110,13 @@ fn check_drawing_dxf(dir: &Dir, c: &Case) {
         }
     }
     // The pocket's four corner reliefs: arcs of mold.corner_radius (default 3) centred on the outward
-    // diagonals, cutting both walls a quarter radius from the corner: (d + o)² + o² = r², d = r/4.
+    // diagonals, cutting both walls a quarter radius from the corner (`Case::relief_offset`).
     let rc = c.corner_radius;
-    let dq = 0.25 * rc;
-    let o = 0.5 * (-dq + (2.0 * rc * rc - dq * dq).sqrt());
     let relief_arcs = tv[1]["arcs"].as_array().unwrap();
     assert_eq!(relief_arcs.len(), 4, "{relief_arcs:?}");
     let mut centres: Vec<[f64; 2]> = relief_arcs.iter().map(|a| [f(&a[0]), f(&a[1])]).collect();
     centres.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    let mut want_c = vec![[-o, -o], [-o, py + o], [px + o, -o], [px + o, py + o]];
+    let mut want_c = c.relief_centres().to_vec();
     want_c.sort_by(|a, b| a.partial_cmp(b).unwrap());
     for (a, (g, w)) in relief_arcs.iter().zip(centres.iter().zip(&want_c)) {
         assert!((f(&a[2]) - rc).abs() < 1e-9, "relief radius {}", a[2]);
@@ -297,21 +250,19 @@ fn check_machining(dir: &Dir, c: &Case, stdout: &str) {
     );
 }
 
-fn codes(dir: &Dir) -> Vec<String> {
-    let m: Value = serde_json::from_slice(&dir.read("out/build.json")).unwrap();
+fn codes(m: &Value) -> Vec<String> {
     m["fabrication"]["warnings"].as_array().unwrap().iter().map(|w| w["code"].as_str().unwrap().to_string()).collect()
 }
 
 #[test]
 fn default_shop_drawing_and_machining_aids() {
-    let (dir, stdout) = build(&DEFAULT);
-    check_drawing_dxf(&dir, &DEFAULT);
-    check_drawing_svg(&dir, &DEFAULT);
-    check_machining(&dir, &DEFAULT, &stdout);
+    let b = build_embedded();
+    check_drawing_dxf(&b.dir, &DEFAULT);
+    check_drawing_svg(&b.dir, &DEFAULT);
+    check_machining(&b.dir, &DEFAULT, &b.stdout);
     // The paper's prototype: 16 pitches to the edge lens, 0.5 % of that is 0.56 mm > the 0.25 mm hole radius.
-    let m: Value = serde_json::from_slice(&dir.read("out/build.json")).unwrap();
-    assert!((f(&m["fabrication"]["shrinkage"]["edge_misregistration_mm"]) - 0.56).abs() < 1e-12);
-    let c = codes(&dir);
+    assert!((f(&b.manifest["fabrication"]["shrinkage"]["edge_misregistration_mm"]) - 0.56).abs() < 1e-12);
+    let c = codes(&b.manifest);
     // The Ø2 rim-pass ball reaches 26 mm: 13 diameters.
     for want in ["shrinkage-misregistration", "hole-aspect", "wall-fillet", "tool-reach"] {
         assert!(c.iter().any(|x| x == want), "{want} missing from {c:?}");
@@ -321,19 +272,19 @@ fn default_shop_drawing_and_machining_aids() {
 
 #[test]
 fn shrinkage_spec_drawing_is_scaled_as_machined() {
-    let (dir, stdout) = build(&SHRINK);
-    check_drawing_dxf(&dir, &SHRINK);
-    check_drawing_svg(&dir, &SHRINK);
-    check_machining(&dir, &SHRINK, &stdout);
+    let b = build(&SHRINK);
+    check_drawing_dxf(&b.dir, &SHRINK);
+    check_drawing_svg(&b.dir, &SHRINK);
+    check_machining(&b.dir, &SHRINK, &b.stdout);
 }
 
 #[test]
 fn single_row_thin_wall_tiny_holes_warn_but_build() {
-    let (dir, stdout) = build(&SINGLE_ROW);
-    check_drawing_dxf(&dir, &SINGLE_ROW);
-    check_drawing_svg(&dir, &SINGLE_ROW);
-    check_machining(&dir, &SINGLE_ROW, &stdout);
-    let c = codes(&dir);
+    let b = build(&SINGLE_ROW);
+    check_drawing_dxf(&b.dir, &SINGLE_ROW);
+    check_drawing_svg(&b.dir, &SINGLE_ROW);
+    check_machining(&b.dir, &SINGLE_ROW, &b.stdout);
+    let c = codes(&b.manifest);
     for want in ["thin-wall", "hole-below-kerf", "no-fiducials"] {
         assert!(c.iter().any(|x| x == want), "{want} missing from {c:?}");
     }
