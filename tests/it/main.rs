@@ -14,6 +14,7 @@ mod geometry_props;
 mod gltf;
 mod interop;
 mod mechanics;
+mod mesh_deviation;
 mod optics;
 mod optics_cli;
 mod optics_fov;
