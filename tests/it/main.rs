@@ -12,6 +12,7 @@ mod cli_util;
 mod drawing;
 mod geometry_props;
 mod gltf;
+mod golden;
 mod interop;
 mod mechanics;
 mod mesh_deviation;
