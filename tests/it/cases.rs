@@ -5,9 +5,6 @@
 //! `..DEFAULT`. Every build checks that `build.json`'s resolved spec has the case's numbers, so a
 //! restated number cannot drift from the spec it claims to restate.
 
-// Helpers for several topic modules; not each one is used by every topic.
-#![allow(dead_code)]
-
 use std::path::PathBuf;
 
 use serde_json::Value;

@@ -34,7 +34,7 @@ const BUCKETS: usize = 32;
 /// How far a stored corner may sit from a plane or cylinder it is on: f32 rounding of coordinates
 /// below 100 mm is at most 3.8e-6 mm.
 const ON: f64 = 2e-5;
-/// How far the sampled worst value may fall short of the true one (it approaches from below; the
+/// How far the sampled worst value may fall short of the reported one (it approaches from below; the
 /// deviation is smooth over a triangle, peaking at the point nearest the centre, and the grid's
 /// nearest sample is within an edge/24 of it).
 const SAMPLING_SHORTFALL: f64 = 0.01;
@@ -400,7 +400,7 @@ fn check(c: &Case) {
         let reported = b.manifest[key]["measured_max_deviation_mm"].as_f64().unwrap();
         eprintln!(
             "{} {}: {} triangles ({} planar); mesh to exact: sampled {:.6e}, with nearest points {:.6e} \
-             (field {:.6e}, reliefs {:.6e}); build.json {reported:.6e}; exact to mesh {back:.6e}; bound {}",
+             (field {:.6e}, reliefs {:.6e}); build.json {reported:.6e} ({:.1e} apart); exact to mesh {back:.6e}; bound {}",
             c.name,
             e.part,
             tris.len(),
@@ -409,6 +409,7 @@ fn check(c: &Case) {
             worst.exact,
             field.exact,
             relief.exact,
+            (worst.exact - reported).abs(),
             c.max_dev
         );
         // The files store f32: a corner may sit half an ulp of its largest coordinate off the surface.
@@ -416,7 +417,8 @@ fn check(c: &Case) {
         let slack = max_coord * f32::EPSILON as f64;
         assert!(worst.exact <= c.max_dev + slack, "{} {}: a triangle {} from the surface", c.name, e.part, worst.exact);
         assert!(back <= c.max_dev + slack, "{} {}: the exact surface {back} from the mesh", c.name, e.part);
-        // lensmold measures on the same f32 corners, so its figure is this one, not merely a bound.
+        // lensmold measures on the same f32 corners, so its figure is this one, not merely a bound; the
+        // tolerance covers only the order of the arithmetic.
         assert!(
             (worst.exact - reported).abs() <= 1e-9,
             "{} {}: worst {} vs build.json {reported}",
@@ -425,12 +427,11 @@ fn check(c: &Case) {
             worst.exact
         );
         assert!(
-            worst.sampled <= worst.exact && worst.sampled >= (1.0 - SAMPLING_SHORTFALL) * worst.exact,
-            "{} {}: sampled {} vs {}",
+            worst.sampled <= reported + 1e-9 && worst.sampled >= (1.0 - SAMPLING_SHORTFALL) * reported,
+            "{} {}: sampled {} vs build.json {reported}",
             c.name,
             e.part,
-            worst.sampled,
-            worst.exact
+            worst.sampled
         );
     }
 }
