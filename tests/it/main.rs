@@ -5,14 +5,17 @@
 //! Add a topic as `mod <topic>;` on its own line, kept sorted, so parallel branches merge cleanly.
 
 mod aperture;
+mod cases;
 mod checkers;
 mod cli;
 mod cli_util;
 mod drawing;
 mod geometry_props;
 mod gltf;
+mod golden;
 mod interop;
 mod mechanics;
+mod mesh_deviation;
 mod optics;
 mod optics_cli;
 mod optics_fov;
