@@ -15,10 +15,12 @@
 use glam::{DMat2, DVec2};
 use std::sync::Arc;
 
-use super::{check_curvature, DeformationModel, DeformedCell, MechanicsError, PlaneMap};
+use super::{check_kappa_t, DeformationModel, DeformedCell, MechanicsError, PlaneMap};
 use crate::geometry::cell::LensCell;
 
-/// `sin(u)/u`, exact to rounding for every `u` (the Taylor branch covers the `0/0` at the origin).
+/// `sin(u)/u`, exact to rounding for every `u` (the Taylor branch below 1e-4 covers the `0/0` at the
+/// origin). The crate's one copy: the flexure map, the FEM base arc and the tracer's bent frames use it.
+#[inline]
 pub fn sinc(u: f64) -> f64 {
     if u.abs() < 1e-4 {
         let u2 = u * u;
@@ -97,7 +99,7 @@ impl DeformationModel for Analytic {
     }
 
     fn deform(&self, cell: &LensCell, kappa: f64) -> Result<DeformedCell, MechanicsError> {
-        check_curvature(kappa, cell.thickness())?;
+        check_kappa_t(kappa * cell.thickness())?;
         let t_prime = t_prime(cell.thickness(), kappa);
         Ok(DeformedCell {
             kappa,

@@ -58,10 +58,8 @@ pub struct DeformedCell {
 /// Errors a deformation model reports instead of returning NaN.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MechanicsError {
-    #[error("base curvature κT = {kappa_t} is outside the physical range κT > -0.5 (the slab would fold onto the centre of curvature)")]
-    CurvatureOutOfRange { kappa_t: f64 },
-    #[error("base curvature κ = {kappa} is not a finite number")]
-    NonFiniteCurvature { kappa: f64 },
+    #[error(transparent)]
+    CurvatureOutOfRange(#[from] CurvatureOutOfRange),
     #[error("{0}")]
     Solver(String),
     #[error("invalid mechanics options: {0}")]
@@ -74,17 +72,26 @@ pub enum MechanicsError {
     Diverged { kappa_t: f64, reached_kappa_t: f64, halvings: usize, reason: String },
 }
 
-/// The curvature domain every model shares: finite, and `κT > −0.5` (beyond it the ideal slab's top
-/// fibre would reach the centre of curvature).
-pub fn check_curvature(kappa: f64, thickness: f64) -> Result<(), MechanicsError> {
-    if !kappa.is_finite() {
-        return Err(MechanicsError::NonFiniteCurvature { kappa });
+/// The domain of eq 7, which every bent-sheet computation shares (models, closed forms, tracer, the
+/// spec's `optics.kappa_t` and `lensmold trace --kappa-t`), as the text of every message about it.
+pub const KAPPA_T_RULE: &str =
+    "every normalized curvature κT must be finite and > -0.5 (eq 7 has no real thickness at κT <= -0.5)";
+
+/// A normalized base curvature outside [`KAPPA_T_RULE`].
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("κT = {kappa_t}: {rule}", rule = KAPPA_T_RULE)]
+pub struct CurvatureOutOfRange {
+    pub kappa_t: f64,
+}
+
+/// [`KAPPA_T_RULE`]: `κT` finite and `> −0.5`; beyond it the ideal slab's top fibre would reach the
+/// centre of curvature.
+pub fn check_kappa_t(kappa_t: f64) -> Result<(), CurvatureOutOfRange> {
+    if kappa_t.is_finite() && kappa_t > -0.5 {
+        Ok(())
+    } else {
+        Err(CurvatureOutOfRange { kappa_t })
     }
-    let kappa_t = kappa * thickness;
-    if kappa_t <= -0.5 {
-        return Err(MechanicsError::CurvatureOutOfRange { kappa_t });
-    }
-    Ok(())
 }
 
 /// A way of predicting the deformed lens from the undeformed cell and the base curvature.
@@ -94,37 +101,26 @@ pub trait DeformationModel: Send + Sync {
     fn deform(&self, cell: &LensCell, kappa: f64) -> Result<DeformedCell, MechanicsError>;
 }
 
-/// The models `lensmold` offers, by their stable names.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// The models `lensmold` offers, by their stable names. The doc comments are the `--model` help text;
+/// the names are clap's (kebab-case), the ones the spec's `mechanics.model` accepts and reports print.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum ModelKind {
     /// Ideal incompressible closed form (eq 7, eq 13) with Rivlin's flexure field.
     Analytic,
-    /// FEM unit cell (an interior lens of an infinite array).
+    /// FEM unit cell: an interior lens of the array.
     FemCell,
-    /// FEM strip of `lenses` lenses with free lateral faces; reports the centre lens.
+    /// FEM strip of `mechanics.strip_lenses` lenses with free ends; reports the centre lens.
     FemStrip,
 }
 
 impl ModelKind {
-    pub const ALL: [ModelKind; 3] = [ModelKind::Analytic, ModelKind::FemCell, ModelKind::FemStrip];
-
-    pub fn name(&self) -> &'static str {
+    /// The stable name (as `&'static str` for reports; equal to clap's value name, tested).
+    pub fn name(self) -> &'static str {
         match self {
             ModelKind::Analytic => "analytic",
             ModelKind::FemCell => "fem-cell",
             ModelKind::FemStrip => "fem-strip",
         }
-    }
-}
-
-impl std::str::FromStr for ModelKind {
-    type Err = MechanicsError;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Self::ALL.into_iter().find(|k| k.name() == s).ok_or_else(|| {
-            MechanicsError::InvalidOptions(format!(
-                "unknown deformation model `{s}` (expected analytic, fem-cell or fem-strip)"
-            ))
-        })
     }
 }
 
@@ -153,20 +149,6 @@ pub fn build_model(kind: ModelKind, cfg: &ModelConfig) -> Result<Box<dyn Deforma
             Box::new(FemStrip::new(cfg.material, options, cfg.strip_lenses))
         }
     })
-}
-
-impl ModelConfig {
-    /// The model a spec asks for (`[mechanics]`), with its `[material]`: μ from Shore A (Gent), `ν`.
-    pub fn from_spec(spec: &crate::spec::Spec) -> Result<(ModelKind, ModelConfig), MechanicsError> {
-        let m = spec.material();
-        let kind: ModelKind = spec.mechanics().model.parse()?;
-        let cfg = ModelConfig {
-            material: NeoHookean::from_shore_a(m.shore_a, m.poisson_ratio)?,
-            accuracy: spec.mechanics().accuracy,
-            strip_lenses: spec.mechanics().strip_lenses as usize,
-        };
-        Ok((kind, cfg))
-    }
 }
 
 /// A model that remembers what it computed (per cell and curvature), so the tracer's sweep and the

@@ -68,7 +68,7 @@ impl SlabProfile {
 
 /// Solve the slab of thickness `thickness` at curvature `kappa` with `steps` RK4 steps.
 pub fn solve_slab(m: &NeoHookean, thickness: f64, kappa: f64, steps: usize) -> Result<SlabProfile, MechanicsError> {
-    super::check_curvature(kappa, thickness)?;
+    super::check_kappa_t(kappa * thickness)?;
     let steps = steps.max(8);
     let h = thickness / steps as f64;
     let integrate = |lam0: f64, keep: bool| -> Option<(f64, SlabProfile)> {

@@ -9,7 +9,8 @@
 //! Notation: `η` the lens index, `x = κT` the normalized curvature, `s = √(1 + 2x)` (so `κT' = s − 1`
 //! by eq 7 and `T'/T = 2/(s + 1)`), `a = w/2` the half chord and `b` the sag at `a`.
 
-use super::{check_kappa_t, OpticsError};
+use super::OpticsError;
+use crate::mechanics::check_kappa_t;
 
 /// Eq 1: the angle a scene segment `s` at distance `z` from the base subtends from the centre of
 /// curvature, `sκ/(zκ + 1)` (rad). Zero for a flat sheet, as the paper says.

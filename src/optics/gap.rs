@@ -17,7 +17,8 @@
 //!    the prototype's `z*`, follow `FOV_des`; the best configuration at infinity is traced.
 
 use crate::geometry::cell::LensCell;
-use crate::mechanics::DeformationModel;
+use crate::mechanics::analytic::t_prime;
+use crate::mechanics::{check_kappa_t, DeformationModel};
 
 use super::closed;
 use super::psf::{fov_sim, FovOptions, Scene};
@@ -176,131 +177,193 @@ pub struct GapStudy {
     pub best_traced: Vec<TracedPoint>,
 }
 
-/// Run the study (a couple of minutes at the defaults; the tracer is the cost).
+/// Run the study (a couple of minutes at the defaults; the tracer is the cost). `progress` is told
+/// each stage as it starts (for a progress display; no IO here).
 pub fn study(
     cfg: &GapConfig,
     model: &dyn DeformationModel,
     mut progress: impl FnMut(&str),
 ) -> Result<GapStudy, OpticsError> {
-    let t = cfg.cell.thickness();
-    let w = cfg.cell.pitch();
-    let energy = cfg.fov.energy;
-    let lens_at = |kt: f64| -> Result<Lens, OpticsError> {
-        super::check_kappa_t(kt)?;
-        let d = model.deform(&cfg.cell, kt / t)?;
-        Ok(Lens { kappa_t: kt, t_prime: d.t_prime, r_prime: d.r_prime })
-    };
-    let mut all_kt: Vec<f64> = cfg.model_kappa_t.iter().chain(&cfg.traced_kappa_t).cloned().collect();
-    all_kt.sort_by(f64::total_cmp);
-    all_kt.dedup();
-    let lenses: Vec<Lens> = all_kt.iter().map(|&kt| lens_at(kt)).collect::<Result<_, _>>()?;
-    let lens = |kt: f64| *lenses.iter().find(|l| l.kappa_t == kt).expect("every κT has its lens");
-    let stop =
-        |l: Lens, ap: &Aperture, rays: Rays| StopModel::new(w, cfg.eta, ap, l.kappa_t / t, l.t_prime, l.r_prime, rays);
-    let model_fov =
-        |m: &StopModel, scene: Scene, samples: usize| m.fov(scene, energy, samples, cfg.model_tol).map(|f| f.angle);
-
-    // z*: the model FOV from o grows with z (from below FOV_des near the lens to the plane-wave value);
-    // bisection in log z on the isoplanatic model.
+    let s = Study::new(cfg, model)?;
     progress("distance z* where the model FOV equals FOV_des");
-    let z_lo = 2.0 * t * 1.0001;
-    let z_hi = 1e5;
-    let mut z_star = Vec::new();
-    for &kt in cfg.model_kappa_t.iter().filter(|&&k| k > 0.0) {
-        let iso = stop(lens(kt), &cfg.aperture, Rays::Isoplanatic)?;
-        let des = closed::fov_des(w, kt / t);
-        let g = |z: f64| -> Result<f64, OpticsError> { Ok(model_fov(&iso, Scene::Finite(z), 201)? - des) };
-        let (g_lo, g_hi) = (g(z_lo)?, g(z_hi)?);
-        let found = if (g_lo <= 0.0) == (g_hi <= 0.0) {
-            None
-        } else {
-            let (mut a, mut b) = (z_lo.ln(), z_hi.ln());
-            for _ in 0..24 {
-                let m = 0.5 * (a + b);
-                if (g(m.exp())? <= 0.0) == (g_lo <= 0.0) {
-                    a = m;
-                } else {
-                    b = m;
-                }
-            }
-            Some((0.5 * (a + b)).exp())
-        };
-        z_star.push((kt, found));
-    }
+    let z_star = s.z_star()?;
     let z_design = z_star.last().and_then(|p| p.1).map(|z| z.round());
-
     progress("two-stop model along κT");
-    let mut scenes = Vec::new();
-    let mut model_distances: Vec<Option<f64>> =
-        std::iter::once(None).chain(cfg.model_distances.iter().map(|&z| Some(z))).collect();
-    if let Some(z) = z_design {
-        if !model_distances.contains(&Some(z)) {
-            model_distances.push(Some(z));
-        }
-    }
-    for &distance in &model_distances {
-        let scene = distance.map_or(Scene::Infinite, Scene::Finite);
-        let mut points = Vec::new();
-        for &kt in &cfg.model_kappa_t {
-            let l = lens(kt);
-            let iso = stop(l, &cfg.aperture, Rays::Isoplanatic)?;
-            let par = stop(l, &cfg.aperture, Rays::Paraxial)?;
-            points.push(ModelPoint {
-                kappa_t: kt,
-                fov_des: closed::fov_des(w, kt / t),
-                isoplanatic: model_fov(&iso, scene, cfg.model_samples)?,
-                paraxial: model_fov(&par, scene, cfg.model_samples)?,
-                slit: par.slit_fov(scene, energy),
-                widths: par.widths(scene),
-            });
-        }
-        scenes.push(SceneCurve { distance, points });
-    }
-
+    let scenes = s.scene_curves(z_design)?;
     progress("closed forms and model at infinity");
-    let r14 = closed::eq14_radius(cfg.eta, t);
-    let (a, b14) = (0.5 * w, r14 - (r14 * r14 - 0.25 * w * w).sqrt());
-    let inf = &scenes[0];
-    let decomposition = inf
-        .points
-        .iter()
-        .map(|p| {
-            let l = lens(p.kappa_t);
-            let kappa = p.kappa_t / t;
-            let s = (1.0 + 2.0 * p.kappa_t).sqrt();
-            let t7 = 2.0 * t / (s + 1.0);
-            let f14 = closed::f_act_over_t_eq15(p.kappa_t, a, b14)? * t;
-            Ok(Decomposition {
-                kappa_t: p.kappa_t,
-                fov_des: p.fov_des,
-                fov_max: closed::fov_max(cfg.eta, w, kappa, l.t_prime, l.r_prime),
-                fov_max_eq14: closed::limiting_ray_fov(cfg.eta, a * (1.0 + kappa * t7), t7, f14),
-                isoplanatic: p.isoplanatic,
-                paraxial: p.paraxial,
-                slit: p.slit,
-                widths: p.widths,
-            })
-        })
-        .collect::<Result<Vec<_>, OpticsError>>()?;
+    let decomposition = s.decomposition(&scenes[0])?;
+    let traced = s.traced(z_design, &mut progress)?;
+    progress("aperture scan (model)");
+    let apertures = s.aperture_scan(z_design)?;
+    let best_traced = s.trace_best(&apertures, &mut progress)?;
+    Ok(GapStudy {
+        model_name: model.name(),
+        lenses: s.lenses,
+        z_star,
+        z_design,
+        scenes,
+        decomposition,
+        traced,
+        apertures,
+        best_traced,
+    })
+}
 
-    // Traced points: every κT at infinity, κT > 0 at z* and the other distances.
-    let sweep_cfg = |ap: Aperture| SweepConfig {
-        cell: cfg.cell,
-        eta: cfg.eta,
-        aperture: ap,
-        kappa_t: Vec::new(),
-        front: cfg.front,
-        fov: cfg.fov,
-        compare_fronts: false,
-        // The two-stop model is geometric: compare like with like.
-        fresnel: false,
-    };
-    let trace_point = |ap: Aperture, kt: f64, distance: Option<f64>| -> Result<TracedPoint, OpticsError> {
-        let sc = sweep_cfg(ap);
+/// What every stage of the study shares: the settings, the model and the bent lens at every κT of
+/// the study (the model grid and the traced values), computed once.
+struct Study<'a> {
+    cfg: &'a GapConfig,
+    model: &'a dyn DeformationModel,
+    lenses: Vec<Lens>,
+    /// Lens thickness `T` and pitch `w` (mm).
+    t: f64,
+    w: f64,
+}
+
+impl<'a> Study<'a> {
+    fn new(cfg: &'a GapConfig, model: &'a dyn DeformationModel) -> Result<Self, OpticsError> {
+        let t = cfg.cell.thickness();
+        let mut all_kt: Vec<f64> = cfg.model_kappa_t.iter().chain(&cfg.traced_kappa_t).cloned().collect();
+        all_kt.sort_by(f64::total_cmp);
+        all_kt.dedup();
+        let lenses = all_kt
+            .iter()
+            .map(|&kt| {
+                check_kappa_t(kt)?;
+                let d = model.deform(&cfg.cell, kt / t)?;
+                Ok(Lens { kappa_t: kt, t_prime: d.t_prime, r_prime: d.r_prime })
+            })
+            .collect::<Result<_, OpticsError>>()?;
+        Ok(Self { cfg, model, lenses, t, w: cfg.cell.pitch() })
+    }
+
+    fn lens(&self, kt: f64) -> Lens {
+        *self.lenses.iter().find(|l| l.kappa_t == kt).expect("every κT has its lens")
+    }
+
+    fn stop(&self, l: Lens, ap: &Aperture, rays: Rays) -> Result<StopModel, OpticsError> {
+        StopModel::new(self.w, self.cfg.eta, ap, l.kappa_t / self.t, l.t_prime, l.r_prime, rays)
+    }
+
+    /// The model's `FOV_sim` counterpart (angle from `o`, rad).
+    fn model_fov(&self, m: &StopModel, scene: Scene, samples: usize) -> Result<f64, OpticsError> {
+        m.fov(scene, self.cfg.fov.energy, samples, self.cfg.model_tol).map(|f| f.angle)
+    }
+
+    fn fov_des(&self, kt: f64) -> f64 {
+        closed::fov_des(self.w, kt / self.t)
+    }
+
+    /// Question 1, the scene-distance scan: `z*` per κT > 0 of the model grid. The model FOV from `o`
+    /// grows with z (from below FOV_des near the lens to the plane-wave value): bisection in log z on
+    /// the isoplanatic model.
+    fn z_star(&self) -> Result<Vec<(f64, Option<f64>)>, OpticsError> {
+        let cfg = self.cfg;
+        let z_lo = 2.0 * self.t * 1.0001;
+        let z_hi = 1e5;
+        let mut z_star = Vec::new();
+        for &kt in cfg.model_kappa_t.iter().filter(|&&k| k > 0.0) {
+            let iso = self.stop(self.lens(kt), &cfg.aperture, Rays::Isoplanatic)?;
+            let des = self.fov_des(kt);
+            let g = |z: f64| -> Result<f64, OpticsError> { Ok(self.model_fov(&iso, Scene::Finite(z), 201)? - des) };
+            let (g_lo, g_hi) = (g(z_lo)?, g(z_hi)?);
+            let found = if (g_lo <= 0.0) == (g_hi <= 0.0) {
+                None
+            } else {
+                let (mut a, mut b) = (z_lo.ln(), z_hi.ln());
+                for _ in 0..24 {
+                    let m = 0.5 * (a + b);
+                    if (g(m.exp())? <= 0.0) == (g_lo <= 0.0) {
+                        a = m;
+                    } else {
+                        b = m;
+                    }
+                }
+                Some((0.5 * (a + b)).exp())
+            };
+            z_star.push((kt, found));
+        }
+        Ok(z_star)
+    }
+
+    /// The two-stop model along the κT grid at infinity (first), every model distance and `z_design`.
+    fn scene_curves(&self, z_design: Option<f64>) -> Result<Vec<SceneCurve>, OpticsError> {
+        let cfg = self.cfg;
+        let mut distances: Vec<Option<f64>> =
+            std::iter::once(None).chain(cfg.model_distances.iter().map(|&z| Some(z))).collect();
+        if let Some(z) = z_design {
+            if !distances.contains(&Some(z)) {
+                distances.push(Some(z));
+            }
+        }
+        let mut scenes = Vec::new();
+        for &distance in &distances {
+            let scene = distance.map_or(Scene::Infinite, Scene::Finite);
+            let mut points = Vec::new();
+            for &kt in &cfg.model_kappa_t {
+                let l = self.lens(kt);
+                let iso = self.stop(l, &cfg.aperture, Rays::Isoplanatic)?;
+                let par = self.stop(l, &cfg.aperture, Rays::Paraxial)?;
+                points.push(ModelPoint {
+                    kappa_t: kt,
+                    fov_des: self.fov_des(kt),
+                    isoplanatic: self.model_fov(&iso, scene, cfg.model_samples)?,
+                    paraxial: self.model_fov(&par, scene, cfg.model_samples)?,
+                    slit: par.slit_fov(scene, cfg.fov.energy),
+                    widths: par.widths(scene),
+                });
+            }
+            scenes.push(SceneCurve { distance, points });
+        }
+        Ok(scenes)
+    }
+
+    /// Question 2, the decomposition at infinity (`inf`, the model curve there): the closed forms of
+    /// the lens as built and of the paper's eq 14 lens next to the model's widths.
+    fn decomposition(&self, inf: &SceneCurve) -> Result<Vec<Decomposition>, OpticsError> {
+        let (t, w, eta) = (self.t, self.w, self.cfg.eta);
+        let r14 = closed::eq14_radius(eta, t);
+        let (a, b14) = (0.5 * w, r14 - (r14 * r14 - 0.25 * w * w).sqrt());
+        inf.points
+            .iter()
+            .map(|p| {
+                let l = self.lens(p.kappa_t);
+                let kappa = p.kappa_t / t;
+                // The eq 14 lens bends as eq 7 says, whatever the model says of the lens as built.
+                let t7 = t_prime(t, kappa);
+                let f14 = closed::f_act_over_t_eq15(p.kappa_t, a, b14)? * t;
+                Ok(Decomposition {
+                    kappa_t: p.kappa_t,
+                    fov_des: p.fov_des,
+                    fov_max: closed::fov_max(eta, w, kappa, l.t_prime, l.r_prime),
+                    fov_max_eq14: closed::limiting_ray_fov(eta, a * (1.0 + kappa * t7), t7, f14),
+                    isoplanatic: p.isoplanatic,
+                    paraxial: p.paraxial,
+                    slit: p.slit,
+                    widths: p.widths,
+                })
+            })
+            .collect()
+    }
+
+    /// `FOV_sim` traced at one κT and scene through the aperture `ap`, with the model beside it.
+    fn trace_point(&self, ap: Aperture, kt: f64, distance: Option<f64>) -> Result<TracedPoint, OpticsError> {
+        let cfg = self.cfg;
+        let sweep = SweepConfig {
+            cell: cfg.cell,
+            eta: cfg.eta,
+            aperture: ap,
+            kappa_t: Vec::new(),
+            front: cfg.front,
+            fov: cfg.fov,
+            compare_fronts: false,
+            // The two-stop model is geometric: compare like with like.
+            fresnel: false,
+        };
         let scene = distance.map_or(Scene::Infinite, Scene::Finite);
-        let sys = system_at(&sc, model, kt, cfg.front)?;
+        let sys = system_at(&sweep, self.model, kt, cfg.front)?;
         let sim = fov_sim(&sys, &FovOptions { scene, ..cfg.fov })?;
-        let iso = stop(lens(kt), &ap, Rays::Isoplanatic)?;
+        let iso = self.stop(self.lens(kt), &ap, Rays::Isoplanatic)?;
         Ok(TracedPoint {
             kappa_t: kt,
             distance,
@@ -311,74 +374,92 @@ pub fn study(
             est_rel_error: sim.est_rel_error,
             rays: sim.rays_total,
             crosstalk_fraction: sim.psf.crosstalk_fraction(),
-            isoplanatic: model_fov(&iso, scene, cfg.model_samples)?,
-            fov_des: closed::fov_des(w, kt / t),
+            isoplanatic: self.model_fov(&iso, scene, cfg.model_samples)?,
+            fov_des: self.fov_des(kt),
         })
-    };
-    let mut distances: Vec<Option<f64>> = vec![None];
-    distances.extend(z_design.map(Some));
-    distances.extend(cfg.traced_distances.iter().map(|&z| Some(z)));
-    let mut traced = Vec::new();
-    for &distance in &distances {
-        for &kt in &cfg.traced_kappa_t {
-            if distance.is_some() && kt == 0.0 {
-                continue; // eq 1: exactly 0 from o for a flat sheet at any finite distance
-            }
-            progress(&format!("tracing κT {kt} at {}", distance.map_or("infinity".to_string(), |z| format!("{z} mm"))));
-            traced.push(trace_point(cfg.aperture, kt, distance)?);
-        }
     }
 
-    progress("aperture scan (model)");
-    let kts = &cfg.model_kappa_t;
-    let mut apertures = Vec::new();
-    for &hole in &cfg.holes {
-        for &sheet in &cfg.sheets {
-            if hole >= w {
-                continue;
-            }
-            let ap = Aperture::new(sheet, hole, cfg.aperture.fill_index())?;
-            let mut fov_inf = Vec::new();
-            let mut fov_zstar = Vec::new();
-            for &kt in kts {
-                let iso = stop(lens(kt), &ap, Rays::Isoplanatic)?;
-                fov_inf.push(model_fov(&iso, Scene::Infinite, 201)?);
-                if let Some(z) = z_design {
-                    fov_zstar.push(model_fov(&iso, Scene::Finite(z), 201)?);
+    /// The traced points of questions 1 and 2: every κT at infinity, κT > 0 at `z_design` and at the
+    /// other traced distances.
+    fn traced(&self, z_design: Option<f64>, progress: &mut impl FnMut(&str)) -> Result<Vec<TracedPoint>, OpticsError> {
+        let cfg = self.cfg;
+        let mut distances: Vec<Option<f64>> = vec![None];
+        distances.extend(z_design.map(Some));
+        distances.extend(cfg.traced_distances.iter().map(|&z| Some(z)));
+        let mut traced = Vec::new();
+        for &distance in &distances {
+            for &kt in &cfg.traced_kappa_t {
+                if distance.is_some() && kt == 0.0 {
+                    continue; // eq 1: exactly 0 from o for a flat sheet at any finite distance
                 }
+                progress(&format!(
+                    "tracing κT {kt} at {}",
+                    distance.map_or("infinity".to_string(), |z| format!("{z} mm"))
+                ));
+                traced.push(self.trace_point(cfg.aperture, kt, distance)?);
             }
-            let base = kts.iter().position(|&k| k == 0.0).map(|i| fov_inf[i]).unwrap_or(0.0);
-            let rms = |f: &dyn Fn(usize) -> f64| {
-                let v: Vec<f64> =
-                    (0..kts.len()).filter(|&i| kts[i] > 0.0).map(|i| f(i) - closed::fov_des(w, kts[i] / t)).collect();
-                (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt()
-            };
-            let rms_increment_inf = rms(&|i| fov_inf[i] - base);
-            let rms_zstar = if fov_zstar.is_empty() { f64::NAN } else { rms(&|i| fov_zstar[i]) };
-            apertures.push(ApertureScore { hole, sheet, fov_inf, fov_zstar, rms_increment_inf, rms_zstar });
         }
+        Ok(traced)
     }
 
-    let mut best_traced = Vec::new();
-    let best =
-        apertures.iter().filter(|_| cfg.trace_best).min_by(|a, b| a.rms_increment_inf.total_cmp(&b.rms_increment_inf));
-    if let Some(best) = best {
-        let ap = Aperture::new(best.sheet, best.hole, cfg.aperture.fill_index())?;
-        for kt in [0.0, *kts.last().unwrap_or(&0.085)] {
-            progress(&format!("tracing the best aperture (hole {} mm, sheet {} mm) at κT {kt}", best.hole, best.sheet));
-            best_traced.push(trace_point(ap, kt, None)?);
+    /// Question 3, the aperture scan: the isoplanatic model for every hole × sheet smaller than the
+    /// pitch, scored at infinity and at `z_design`.
+    fn aperture_scan(&self, z_design: Option<f64>) -> Result<Vec<ApertureScore>, OpticsError> {
+        let cfg = self.cfg;
+        let kts = &cfg.model_kappa_t;
+        let mut apertures = Vec::new();
+        for &hole in &cfg.holes {
+            for &sheet in &cfg.sheets {
+                if hole >= self.w {
+                    continue;
+                }
+                let ap = Aperture::new(sheet, hole, cfg.aperture.fill_index())?;
+                let mut fov_inf = Vec::new();
+                let mut fov_zstar = Vec::new();
+                for &kt in kts {
+                    let iso = self.stop(self.lens(kt), &ap, Rays::Isoplanatic)?;
+                    fov_inf.push(self.model_fov(&iso, Scene::Infinite, 201)?);
+                    if let Some(z) = z_design {
+                        fov_zstar.push(self.model_fov(&iso, Scene::Finite(z), 201)?);
+                    }
+                }
+                let base = kts.iter().position(|&k| k == 0.0).map(|i| fov_inf[i]).unwrap_or(0.0);
+                let rms = |f: &dyn Fn(usize) -> f64| {
+                    let v: Vec<f64> =
+                        (0..kts.len()).filter(|&i| kts[i] > 0.0).map(|i| f(i) - self.fov_des(kts[i])).collect();
+                    (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt()
+                };
+                let rms_increment_inf = rms(&|i| fov_inf[i] - base);
+                let rms_zstar = if fov_zstar.is_empty() { f64::NAN } else { rms(&|i| fov_zstar[i]) };
+                apertures.push(ApertureScore { hole, sheet, fov_inf, fov_zstar, rms_increment_inf, rms_zstar });
+            }
         }
+        Ok(apertures)
     }
 
-    Ok(GapStudy {
-        model_name: model.name(),
-        lenses,
-        z_star,
-        z_design,
-        scenes,
-        decomposition,
-        traced,
-        apertures,
-        best_traced,
-    })
+    /// The best aperture of the scan at infinity, traced flat and at the largest κT of the model grid
+    /// (nothing unless [`GapConfig::trace_best`]).
+    fn trace_best(
+        &self,
+        apertures: &[ApertureScore],
+        progress: &mut impl FnMut(&str),
+    ) -> Result<Vec<TracedPoint>, OpticsError> {
+        let cfg = self.cfg;
+        let mut best_traced = Vec::new();
+        let best = apertures
+            .iter()
+            .filter(|_| cfg.trace_best)
+            .min_by(|a, b| a.rms_increment_inf.total_cmp(&b.rms_increment_inf));
+        if let Some(best) = best {
+            let ap = Aperture::new(best.sheet, best.hole, cfg.aperture.fill_index())?;
+            for kt in [0.0, *cfg.model_kappa_t.last().unwrap_or(&0.085)] {
+                progress(&format!(
+                    "tracing the best aperture (hole {} mm, sheet {} mm) at κT {kt}",
+                    best.hole, best.sheet
+                ));
+                best_traced.push(self.trace_point(ap, kt, None)?);
+            }
+        }
+        Ok(best_traced)
+    }
 }

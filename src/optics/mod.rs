@@ -30,10 +30,8 @@ pub use trace::{Aperture, Fate, FrontModel, LensSystem, Outcome, Ray};
 /// Why an optical computation cannot be done. Values are carried so the message names the culprit.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum OpticsError {
-    #[error(
-        "base curvature κT = {kappa_t} is outside the physical range κT > -0.5 (eq 7 has no real thickness there)"
-    )]
-    CurvatureOutOfRange { kappa_t: f64 },
+    #[error(transparent)]
+    CurvatureOutOfRange(#[from] crate::mechanics::CurvatureOutOfRange),
     #[error("{name} = {value} must be finite and {constraint}")]
     BadParameter { name: &'static str, value: f64, constraint: &'static str },
     #[error("hole diameter {hole_diameter} mm must be smaller than the pitch {pitch} mm")]
@@ -46,31 +44,12 @@ pub enum OpticsError {
     Mechanics(#[from] crate::mechanics::MechanicsError),
 }
 
-/// `κT > −0.5` and finite: the domain of eq 7 and of every bent-sheet computation here.
-pub fn check_kappa_t(kappa_t: f64) -> Result<(), OpticsError> {
-    if !kappa_t.is_finite() || kappa_t <= -0.5 {
-        return Err(OpticsError::CurvatureOutOfRange { kappa_t });
-    }
-    Ok(())
-}
-
 /// `value` finite and `> 0`, else a [`OpticsError::BadParameter`].
 pub(crate) fn positive(name: &'static str, value: f64) -> Result<f64, OpticsError> {
     if value.is_finite() && value > 0.0 {
         Ok(value)
     } else {
         Err(OpticsError::BadParameter { name, value, constraint: "positive" })
-    }
-}
-
-/// `sin(u)/u` with the removable singularity filled (Taylor below 1e-4, where it is exact to rounding).
-#[inline]
-pub(crate) fn sinc(u: f64) -> f64 {
-    if u.abs() < 1e-4 {
-        let u2 = u * u;
-        1.0 - u2 / 6.0 * (1.0 - u2 / 20.0)
-    } else {
-        u.sin() / u
     }
 }
 

@@ -24,7 +24,8 @@ use rayon::prelude::*;
 use super::column::{Column, ColumnPlan, Light, Sink, Tally};
 use super::rng::SplitMix64;
 use super::trace::{Fate, LensSystem, Ray};
-use super::{sinc, OpticsError};
+use super::OpticsError;
+use crate::mechanics::analytic::sinc;
 
 /// Where the scene is.
 #[derive(Debug, Clone, Copy, PartialEq)]

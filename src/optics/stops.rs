@@ -42,7 +42,7 @@ use super::closed::eq1_fov;
 use super::psf::{equal_tail, point_source, Scene};
 use super::trace::Aperture;
 use super::OpticsError;
-use crate::mechanics::DeformedCell;
+use crate::mechanics::{CurvatureOutOfRange, DeformedCell};
 
 /// How the model computes where a pupil ray lands on the stops.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -123,7 +123,8 @@ impl StopModel {
             return Err(OpticsError::BadParameter { name: "material.refractive_index", value: eta, constraint: "> 1" });
         }
         if !kappa.is_finite() {
-            return Err(OpticsError::CurvatureOutOfRange { kappa_t: kappa });
+            // a non-finite κ is a non-finite κT whatever the thickness
+            return Err(CurvatureOutOfRange { kappa_t: kappa }.into());
         }
         let a = 0.5 * pitch;
         if r_prime <= a {

@@ -8,7 +8,8 @@ use super::closed;
 use super::focus::{flat_focus, FlatFocus};
 use super::psf::{fov_sim, ring_bound, scan, FovOptions, FovSim, Psf, ScanAxis};
 use super::trace::{Aperture, FrontModel, LensSystem};
-use super::{check_kappa_t, OpticsError};
+use super::OpticsError;
+use crate::mechanics::check_kappa_t;
 
 /// The default κT grid: flat to the paper's maximum 0.085, plus concave values.
 pub const DEFAULT_KAPPA_T: [f64; 12] =

@@ -20,9 +20,10 @@
 use glam::{DMat2, DVec2, DVec3};
 use std::sync::Arc;
 
-use super::{atanc, positive, sinc, OpticsError};
+use super::{atanc, positive, OpticsError};
 use crate::geometry::cell::LensCell;
-use crate::mechanics::{DeformedCell, PlaneMap};
+use crate::mechanics::analytic::sinc;
+use crate::mechanics::{check_kappa_t, DeformedCell, PlaneMap};
 
 /// A ray: origin and unit direction (mm).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -64,13 +65,27 @@ impl Aperture {
     }
 }
 
-/// Which front surface of a deformed cell the tracer uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Which front surface of a deformed cell the tracer uses: the exact one costs a Newton solve on the
+/// surface parameters (to 1e-13 mm) per ray, the fitted sphere one quadratic (~10x faster). The
+/// variants' doc comments are the `--front` help text; the names are clap's (kebab-case), the ones the
+/// spec's `optics.front` accepts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum FrontModel {
-    /// The model's fitted sphere `(R', apex)`: one quadratic per ray, the fast path.
-    FittedSphere,
-    /// The model's exact mapped surface, Newton on `(x, λ)` to 1e-13 mm.
+    /// The deformation model's exact mapped surface (Newton intersection).
+    #[default]
     Exact,
+    /// The model's fitted sphere (R', apex): faster, approximate.
+    FittedSphere,
+}
+
+impl FrontModel {
+    /// The stable name (as `&'static str` for reports; equal to clap's value name, tested).
+    pub fn name(self) -> &'static str {
+        match self {
+            FrontModel::Exact => "exact",
+            FrontModel::FittedSphere => "fitted-sphere",
+        }
+    }
 }
 
 /// How a ray ended. Exactly one per ray, so the counts add up to the rays launched.
@@ -268,7 +283,7 @@ impl LensSystem {
         ring: u32,
     ) -> Result<Self, OpticsError> {
         let kappa = deformed.kappa;
-        super::check_kappa_t(kappa * cell.thickness())?;
+        check_kappa_t(kappa * cell.thickness())?;
         let r = positive("deformed.r_prime", deformed.r_prime)?;
         let apex = deformed.apex;
         // The sphere's axis is the radial line through the apex: direction ∝ (κX, 1 + κZ).
@@ -282,6 +297,7 @@ impl LensSystem {
         Self::build(cell, eta, aperture, kappa, ring, front, model)
     }
 
+    /// `kappa` is in eq 7's domain: [`Self::flat`] passes 0, [`Self::deformed`] checks it.
     fn build(
         cell: LensCell,
         eta: f64,
@@ -296,9 +312,6 @@ impl LensSystem {
         }
         if aperture.hole_diameter >= cell.pitch() {
             return Err(OpticsError::HoleTooLarge { hole_diameter: aperture.hole_diameter, pitch: cell.pitch() });
-        }
-        if !kappa.is_finite() {
-            return Err(OpticsError::CurvatureOutOfRange { kappa_t: kappa });
         }
         let ring = ring.min(64) as i32;
         let w = cell.pitch();

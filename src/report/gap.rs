@@ -20,7 +20,7 @@
 use serde::Serialize;
 
 use super::plot::{LinePlot, Series, Style};
-use crate::optics::gap::{GapStudy, TracedPoint};
+use crate::optics::gap::{GapConfig, GapStudy, TracedPoint};
 use crate::optics::stops::Widths;
 
 #[derive(Debug, Clone, Serialize)]
@@ -154,26 +154,17 @@ fn distance_label(d: Option<f64>) -> String {
 }
 
 impl GapReport {
-    #[allow(clippy::too_many_arguments)] // the report's header: each argument is one of its fields
-    pub fn new(
-        spec_name: &str,
-        front: &str,
-        rel_tol: f64,
-        fov_energy: f64,
-        model_samples: usize,
-        model_tol: f64,
-        kappa_t_grid: &[f64],
-        s: &GapStudy,
-    ) -> Self {
+    /// The study `s` run with the settings `cfg` on the spec `spec_name`.
+    pub fn new(spec_name: &str, cfg: &GapConfig, s: &GapStudy) -> Self {
         Self {
             spec_name: spec_name.to_string(),
             model: s.model_name.to_string(),
-            front: front.to_string(),
-            rel_tol,
-            fov_energy,
-            model_samples,
-            model_tol,
-            kappa_t_grid: kappa_t_grid.to_vec(),
+            front: cfg.front.name().to_string(),
+            rel_tol: cfg.fov.rel_tol,
+            fov_energy: cfg.fov.energy,
+            model_samples: cfg.model_samples,
+            model_tol: cfg.model_tol,
+            kappa_t_grid: cfg.model_kappa_t.clone(),
             lenses: s
                 .lenses
                 .iter()
@@ -229,6 +220,95 @@ impl GapReport {
                 .collect(),
             best_traced: s.best_traced.iter().map(traced).collect(),
         }
+    }
+
+    /// The study's findings as the text `lensmold trace --study fov-gap` prints.
+    pub fn table(&self) -> String {
+        let z = |d: Option<f64>| d.map_or("∞".to_string(), |z| format!("{z:.0} mm"));
+        let mut s = format!(
+            "lensmold trace --study fov-gap: {} (model {}, {} front, FOV_sim at {:.0} % energy to {:.0e})\n",
+            self.spec_name,
+            self.model,
+            self.front,
+            100.0 * self.fov_energy,
+            self.rel_tol
+        );
+        s.push_str("1. scene distance — z* where the (isoplanatic) model FOV from o equals FOV_des:\n  ");
+        s.push_str(
+            &self
+                .z_star
+                .iter()
+                .map(|p| format!("κT {}: {}", p.kappa_t, p.z_mm.map_or("none".into(), |v| format!("{v:.0} mm"))))
+                .collect::<Vec<_>>()
+                .join(", "),
+        );
+        s.push_str(
+            "\n      κT         z   FOV_sim     model   FOV_des  (angles from o; flat at finite z is 0 by eq 1)\n",
+        );
+        for t in &self.traced {
+            s.push_str(&format!(
+                "  {:>6.4}  {:>8}  {:>7.3}°  {:>7.3}°  {:>7.3}°\n",
+                t.kappa_t,
+                z(t.distance_mm),
+                t.fov_sim_deg,
+                t.isoplanatic_deg,
+                t.fov_des_deg
+            ));
+        }
+        s.push_str("2. at infinity (deg): P_d, S_d = detector defocus and hole widths; FOV_max of the lens as built and of the eq-14 lens\n");
+        s.push_str("      κT  FOV_des  FOV_max/2  eq14/2     P_d     S_d    slit  paraxial  isoplan.\n");
+        for d in &self.decomposition {
+            s.push_str(&format!(
+                "  {:>6.4}  {:>7.3}  {:>9.3}  {:>6.3}  {:>6.3}  {:>6.3}  {:>6.3}  {:>8.3}  {:>8.3}\n",
+                d.kappa_t,
+                d.fov_des_deg,
+                0.5 * d.fov_max_deg,
+                0.5 * d.fov_max_eq14_deg,
+                d.widths.pupil_detector,
+                d.widths.stop_detector,
+                d.slit_deg,
+                d.paraxial_deg,
+                d.isoplanatic_deg
+            ));
+        }
+        let best = |f: fn(&ApertureRow) -> f64| {
+            self.apertures.iter().filter(|a| f(a).is_finite()).min_by(|a, b| f(a).total_cmp(&f(b)))
+        };
+        s.push_str("3. aperture scan (model; RMS over κT > 0 of the deviation from FOV_des):\n");
+        if let Some(b) = best(|a| a.rms_increment_inf_deg) {
+            s.push_str(&format!(
+                "  FOV(κT) − FOV(0) at infinity: best hole {} mm, sheet {} mm, RMS {:.3}°",
+                b.hole_mm, b.sheet_mm, b.rms_increment_inf_deg
+            ));
+        }
+        if let Some(p) = self.apertures.iter().find(|a| a.hole_mm == 0.5 && a.sheet_mm == 2.0) {
+            s.push_str(&format!(" (prototype 0.5 / 2 mm: {:.3}°)\n", p.rms_increment_inf_deg));
+        } else {
+            s.push('\n');
+        }
+        if let Some(b) = best(|a| a.rms_zstar_deg.unwrap_or(f64::NAN)) {
+            s.push_str(&format!(
+                "  FOV(κT) at z = {}: best hole {} mm, sheet {} mm, RMS {:.3}°\n",
+                z(self.z_design_mm),
+                b.hole_mm,
+                b.sheet_mm,
+                b.rms_zstar_deg.unwrap_or(f64::NAN)
+            ));
+        }
+        if self.best_traced.len() == 2 {
+            let (a, b) = (&self.best_traced[0], &self.best_traced[1]);
+            s.push_str(&format!(
+                "  traced, best at infinity: FOV_sim {:.3}° → {:.3}° (κT {} → {}), increase {:.3}° vs FOV_des {:.3}° (model {:.3}°)\n",
+                a.fov_sim_deg,
+                b.fov_sim_deg,
+                a.kappa_t,
+                b.kappa_t,
+                b.fov_sim_deg - a.fov_sim_deg,
+                b.fov_des_deg,
+                b.isoplanatic_deg - a.isoplanatic_deg
+            ));
+        }
+        s
     }
 
     /// FOV from `o` against κT at several scene distances: the isoplanatic model (lines) and the traced

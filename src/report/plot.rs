@@ -3,7 +3,8 @@
 //!
 //! Usage: build a [`LinePlot`] (title, axis labels, one [`Series`] per curve), then write it with
 //! [`LinePlot::write_svg`] and its source data with [`LinePlot::write_json`] — the repo rule is that
-//! every plot ships with the JSON it was drawn from, so it can be redrawn elsewhere. Both writers go
+//! every plot ships with the JSON it was drawn from, so it can be redrawn elsewhere; [`LinePlot::files`]
+//! encodes both as the pair of output files every report writes. Both writers go
 //! into any `impl Write`, never to a path, and are deterministic: fixed colours in series order, fixed
 //! float formatting (4 significant decimals in the SVG, shortest round-trip `f64` in the JSON), no
 //! timestamps. Axes span the data (plus 4 %), or what [`LinePlot::x_range`]/[`LinePlot::y_range`]
@@ -11,6 +12,8 @@
 
 use serde::Serialize;
 use std::io::{self, Write};
+
+use crate::pipeline::OutputFile;
 
 /// How a series is drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -76,6 +79,15 @@ impl LinePlot {
     pub fn with(mut self, s: Series) -> Self {
         self.series.push(s);
         self
+    }
+
+    /// The plot as `svg_name` and its source data as `json_name`, in that order.
+    pub fn files(&self, svg_name: &str, json_name: &str) -> [OutputFile; 2] {
+        let (mut svg, mut json) = (Vec::new(), Vec::new());
+        // Writing into a Vec cannot fail, and a plot's plain fields always serialize.
+        self.write_svg(&mut svg).expect("writing into a Vec");
+        self.write_json(&mut json).expect("writing into a Vec");
+        [OutputFile::new(svg_name, svg), OutputFile::new(json_name, json)]
     }
 
     /// The plot's source data as pretty JSON (the same struct the SVG is drawn from).

@@ -82,13 +82,6 @@ pub struct TraceReport {
     pub psfs: Vec<PsfRow>,
 }
 
-pub fn front_name(f: FrontModel) -> &'static str {
-    match f {
-        FrontModel::Exact => "exact",
-        FrontModel::FittedSphere => "fitted-sphere",
-    }
-}
-
 impl TraceReport {
     pub fn new(
         spec_name: &str,
@@ -141,7 +134,7 @@ impl TraceReport {
         Self {
             spec_name: spec_name.to_string(),
             model: s.model.to_string(),
-            front: front_name(front).to_string(),
+            front: front.name().to_string(),
             scene_distance_mm,
             fov_energy,
             rel_tol,
@@ -159,6 +152,44 @@ impl TraceReport {
             },
             psfs,
         }
+    }
+
+    /// The table `lensmold trace` prints: one row per κT, then the flat-lens focus figures.
+    pub fn table(&self) -> String {
+        let mut s = format!(
+            "lensmold trace: {} (model {}, {} front, FOV at {:.0} % energy, target {:.0e} relative)\n",
+            self.spec_name,
+            self.model,
+            self.front,
+            100.0 * self.fov_energy,
+            self.rel_tol
+        );
+        s.push_str(
+            "    κT  f_des/T  f_act/T  FOV_des  FOV_max  FOV_fix  FOV_sim    T'/T     R'/mm   rays      xtalk\n",
+        );
+        for c in &self.curves {
+            s.push_str(&format!(
+                "{:>6.4}  {:>7.4}  {:>7.4}  {:>6.3}°  {:>6.3}°  {:>6.3}°  {:>6.3}°  {:>7.5}  {:>7.4}  {:>9}  {:>8.1e}\n",
+                c.kappa_t,
+                c.f_des_over_t,
+                c.f_act_over_t,
+                c.fov_des_deg,
+                c.fov_max_deg,
+                c.fov_fix_deg,
+                c.fov_sim_deg,
+                c.t_prime_over_t,
+                c.r_prime_mm,
+                c.fov_sim_rays,
+                c.crosstalk_fraction
+            ));
+        }
+        let f = &self.flat;
+        s.push_str(&format!(
+            "flat lens (mm from apex): paraxial focus {:.4}, marginal (h = w/2) {:.4}, corner {:.4}, LSA {:.4}; \
+             detector at {:.4}; rigid-array FOV_sim {:.3}°\n",
+            f.paraxial_focus_mm, f.marginal_focus_mm, f.corner_focus_mm, f.lsa_mm, f.detector_mm, f.fov_sim_deg
+        ));
+        s
     }
 
     /// The paper's Figs 6 and 9 on our numbers: FOV_des, FOV_max, FOV_fix (closed form and traced
@@ -230,5 +261,83 @@ impl TraceReport {
             p = p.with(Series::new(format!("κT = {}", r.kappa_t), r.cross_angle_deg.clone(), y, Style::Solid));
         }
         p
+    }
+}
+
+/// `convergence.json` (`lensmold trace --convergence`): per κT, `FOV_sim` at fixed sampling levels
+/// against a reference two levels finer. Fields are in alphabetical order, the order the document has
+/// always had (it used to be written from a `serde_json::Value`, whose maps sort their keys).
+#[derive(Debug, Clone, Serialize)]
+pub struct ConvergenceReport {
+    pub curves: Vec<ConvergenceCurve>,
+    pub front: String,
+    /// Target relative accuracy of `FOV_sim`.
+    pub target: f64,
+    /// Level of the reference (not in the JSON: the table names it).
+    #[serde(skip)]
+    pub reference_level: u32,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ConvergenceCurve {
+    pub kappa_t: f64,
+    pub levels: Vec<ConvergenceLevel>,
+    /// Rays of the first level within the target; `null` if none is.
+    pub rays_for_target: Option<u64>,
+    pub reference_deg: f64,
+    pub reference_rays: u64,
+}
+
+/// One level: its `FOV_sim`, the rays of the level alone and its error against the reference.
+#[derive(Debug, Clone, Serialize)]
+pub struct ConvergenceLevel {
+    pub fov_sim_deg: f64,
+    pub level: u32,
+    pub rays: u64,
+    pub rel_error: f64,
+}
+
+impl ConvergenceReport {
+    /// The table `lensmold trace --convergence` prints.
+    pub fn table(&self) -> String {
+        let mut s = format!(
+            "FOV_sim convergence ({} front, target {:.0e}; reference = level {})\n",
+            self.front, self.target, self.reference_level
+        );
+        for c in &self.curves {
+            s.push_str(&format!(
+                "κT {}: reference {:.6}° from {} rays\n",
+                c.kappa_t, c.reference_deg, c.reference_rays
+            ));
+            for l in &c.levels {
+                s.push_str(&format!(
+                    "  level {}  rays {:>11}  FOV_sim {:.6}°  rel. error {:.2e}\n",
+                    l.level, l.rays, l.fov_sim_deg, l.rel_error
+                ));
+            }
+            s.push_str(&match c.rays_for_target {
+                Some(r) => format!("  first level within {:.0e}: {r} rays\n", self.target),
+                None => format!("  no level within {:.0e}\n", self.target),
+            });
+        }
+        s
+    }
+
+    /// Relative error against ray count per κT (log scale), with the target.
+    pub fn plot(&self) -> LinePlot {
+        let mut plot =
+            LinePlot::new("FOV_sim convergence with ray count", "rays (level alone)", "relative error vs reference");
+        plot.log_y = true;
+        for c in &self.curves {
+            plot = plot.with(Series::new(
+                format!("κT = {}", c.kappa_t),
+                c.levels.iter().map(|l| l.rays as f64).collect(),
+                c.levels.iter().map(|l| l.rel_error).collect(),
+                Style::LinePoints,
+            ));
+        }
+        let xs: Vec<f64> = plot.series.iter().flat_map(|s| s.x.clone()).collect();
+        let (lo, hi) = (xs.iter().cloned().fold(f64::INFINITY, f64::min), xs.iter().cloned().fold(0.0, f64::max));
+        plot.with(Series::new("target", vec![lo, hi], vec![self.target, self.target], Style::Dashed))
     }
 }

@@ -1,8 +1,14 @@
 //! The one place a validated [`Spec`] becomes the plain parameter types geometry, mechanics and optics
-//! take ([`Design`], ...). Downstream code never sees a `Spec`.
+//! take ([`Design`], the deformation model's [`ModelConfig`], the tracer's [`SweepConfig`]).
+//! Downstream code never sees a `Spec`.
 
-use super::Spec;
+use super::{OpticsSpec, Spec};
 use crate::geometry::design::{ArrayDesign, Design, MoldDesign, SheetDesign};
+use crate::mechanics::material::MaterialError;
+use crate::mechanics::{ModelConfig, ModelKind, NeoHookean};
+use crate::optics::psf::{FovOptions, Scene};
+use crate::optics::sweep::SweepConfig;
+use crate::optics::Aperture;
 
 impl Spec {
     /// The part, mold and aperture sheet as geometry takes them.
@@ -18,6 +24,45 @@ impl Spec {
                 corner_radius: m.corner_radius,
             },
             sheet: SheetDesign { thickness: p.sheet_thickness, hole_diameter: p.hole_diameter },
+        }
+    }
+}
+
+impl Spec {
+    /// The deformation model `[mechanics]` asks for, with its `[material]`: μ from Shore A (Gent), `ν`.
+    /// `Err` only for `material.shore_a = 100`, which the spec accepts (a build needs no modulus) but
+    /// where Gent's relation is infinite.
+    pub fn model(&self) -> Result<(ModelKind, ModelConfig), MaterialError> {
+        let (m, c) = (self.material(), self.mechanics());
+        let config = ModelConfig {
+            material: NeoHookean::from_shore_a(m.shore_a, m.poisson_ratio)?,
+            accuracy: c.accuracy,
+            strip_lenses: c.strip_lenses as usize,
+        };
+        Ok((c.model, config))
+    }
+
+    /// The κT sweep of `optics` — this spec's `[optics]`, or it with `lensmold trace`'s flags applied —
+    /// on this spec's lens, material and aperture sheet (no second front traced).
+    pub fn sweep_config(&self, optics: &OpticsSpec) -> SweepConfig {
+        let a = self.aperture();
+        SweepConfig {
+            cell: self.cell(),
+            eta: self.material().refractive_index,
+            aperture: Aperture::new(a.sheet_thickness, a.hole_diameter, a.fill_index)
+                .expect("[aperture] was validated in from_toml"),
+            kappa_t: optics.kappa_t.clone(),
+            front: optics.front,
+            fov: FovOptions {
+                energy: optics.fov_energy,
+                rel_tol: optics.rel_tol,
+                scene: optics.scene_distance.map_or(Scene::Infinite, Scene::Finite),
+                seed: optics.seed,
+                max_rays: optics.max_rays,
+                ..FovOptions::default()
+            },
+            compare_fronts: false,
+            fresnel: optics.fresnel,
         }
     }
 }

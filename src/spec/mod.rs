@@ -10,10 +10,11 @@ mod read;
 
 pub use optics::OpticsSpec;
 pub use read::Problem;
-use read::{fmt_num, Reader, SectionKeys};
+use read::{fmt_num, quoted_names, Reader, SectionKeys};
 use serde::Serialize;
 
 use crate::geometry::cell::LensCell;
+use crate::mechanics::ModelKind;
 
 /// The paper's prototype, embedded so `lensmold build` works with no arguments.
 pub const DEFAULT_SPEC_TOML: &str = include_str!("../../templates/sims2016.toml");
@@ -96,11 +97,17 @@ pub struct MeshSpec {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MechanicsSpec {
     /// Deformation model: `analytic`, `fem-cell` or `fem-strip`.
-    pub model: String,
+    #[serde(serialize_with = "model_name")]
+    pub model: ModelKind,
     /// Relative error target on R' for the FEM models; picks the mesh.
     pub accuracy: f64,
     /// Lenses across the `fem-strip` cross-section (along x, the bending direction).
     pub strip_lenses: u32,
+}
+
+/// `build.json` names the model as the CLI and reports do (the mechanics enum derives no serde).
+fn model_name<S: serde::Serializer>(kind: &ModelKind, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(kind.name())
 }
 
 /// Largest `mechanics.strip_lenses` (a 1000-lens strip is ~1.2 M unknowns at the default accuracy).
@@ -146,220 +153,20 @@ impl Spec {
         Self::from_toml(DEFAULT_SPEC_TOML).expect("the embedded default spec is valid (tested)")
     }
 
-    /// Parse and validate; every problem is reported at once.
+    /// Parse and validate; every problem is reported at once. Each section is read by its own function,
+    /// in document order; a rule that relates two sections is checked where the later one is read.
     pub fn from_toml(text: &str) -> Result<Self, SpecError> {
         let root: toml::Table = toml::from_str(text)?;
         let mut r = Reader::new(&root, SECTIONS);
-
-        let name = r.string_or("", "name", "lens-array");
-        if name.is_empty()
-            || name.len() > 64
-            || !name.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
-            || name.starts_with('.')
-        {
-            r.problem(
-                "name",
-                Some(format!("{name:?}")),
-                "must be 1-64 characters of A-Z a-z 0-9 - _ . (it names the output folder), not starting with a dot",
-            );
-        }
-
-        if !r.has_section("array") {
-            r.problem("array", None, "the [array] section is required: add rows, cols, pitch, lens_radius and thickness (see `lensmold spec`)");
-        }
-        let a = "array";
-        let array = ArraySpec {
-            rows: r.req_count(a, "rows", "lenses along y"),
-            cols: r.req_count(a, "cols", "lenses along x"),
-            pitch: r.req_f64(a, "pitch", "lens spacing w in mm"),
-            lens_radius: r.req_f64(a, "lens_radius", "front sphere radius R in mm"),
-            thickness: r.req_f64(a, "thickness", "apex-to-base thickness T in mm"),
-        };
-        positive(&mut r, a, "pitch", array.pitch, "the lens spacing");
-        positive(&mut r, a, "lens_radius", array.lens_radius, "the front sphere radius");
-        positive(&mut r, a, "thickness", array.thickness, "apex to base");
-        let cells = array.rows as u64 * array.cols as u64;
-        if cells > MAX_CELLS {
-            r.problem(
-                "array.rows",
-                Some(format!("{} (x cols {} = {cells} lenses)", array.rows, array.cols)),
-                format!("the array is too large to build in memory: at most {MAX_CELLS} lenses; reduce array.rows or array.cols"),
-            );
-        }
-        let geometric = [array.pitch, array.lens_radius, array.thickness].iter().all(|v| v.is_finite() && *v > 0.0);
-        if geometric {
-            let half_diag = array.pitch * std::f64::consts::FRAC_1_SQRT_2;
-            r.check(
-                a,
-                "lens_radius",
-                array.lens_radius,
-                array.lens_radius > half_diag,
-                format!(
-                    "is not larger than the cell half-diagonal {} mm (pitch/√2): the sphere must cover its square cell; increase array.lens_radius or decrease array.pitch",
-                    fmt_num(half_diag)
-                ),
-            );
-            if array.lens_radius > half_diag {
-                let sag = array.lens_radius - (array.lens_radius.powi(2) - half_diag * half_diag).sqrt();
-                r.check(
-                    a,
-                    "thickness",
-                    array.thickness,
-                    array.thickness > sag,
-                    format!(
-                        "is not larger than the corner sag {} mm: the cell corners would have no material; increase array.thickness",
-                        fmt_num(sag)
-                    ),
-                );
-            }
-        }
-
-        let m = "material";
-        let material = MaterialSpec {
-            name: r.string_or(m, "name", "Momentive Silopren LSR 7005"),
-            refractive_index: r.f64_or(m, "refractive_index", 1.41),
-            poisson_ratio: r.f64_or(m, "poisson_ratio", 0.49),
-            shore_a: r.f64_or(m, "shore_a", 5.0),
-            linear_shrinkage: r.f64_or(m, "linear_shrinkage", 0.0),
-        };
-        let n = material.refractive_index;
-        r.check(
-            m,
-            "refractive_index",
-            n,
-            n.is_finite() && n > 1.0 && n < 5.0,
-            "must be a refractive index in (1, 5): a lens needs an index above air's 1.0 (silicones are 1.40-1.43)",
-        );
-        let nu = material.poisson_ratio;
-        r.check(
-            m,
-            "poisson_ratio",
-            nu,
-            nu.is_finite() && nu > -1.0 && nu < 0.5,
-            "must lie in (-1, 0.5), the range of a stable isotropic solid (use 0.49-0.4999 for silicone)",
-        );
-        let sh = material.shore_a;
-        r.check(
-            m,
-            "shore_a",
-            sh,
-            sh.is_finite() && (0.0..=100.0).contains(&sh),
-            "must be a Shore A hardness in [0, 100]",
-        );
-        let s = material.linear_shrinkage;
-        r.check(
-            m,
-            "linear_shrinkage",
-            s,
-            s.is_finite() && (0.0..0.1).contains(&s),
-            "must be a fraction in [0, 0.1) (0.02 = 2 %); take it from the silicone's datasheet",
-        );
-
-        let p = "aperture";
-        let aperture = ApertureSpec {
-            sheet_thickness: r.f64_or(p, "sheet_thickness", 2.0),
-            hole_diameter: r.f64_or(p, "hole_diameter", 0.5),
-            fill_index: r.f64_or(p, "fill_index", 1.0),
-            kerf: r.f64_or(p, "kerf", 0.0),
-        };
-        positive(&mut r, p, "sheet_thickness", aperture.sheet_thickness, "the aperture sheet");
-        positive(&mut r, p, "hole_diameter", aperture.hole_diameter, "one hole per lens");
-        if aperture.hole_diameter.is_finite() && array.pitch.is_finite() {
-            r.check(p, "hole_diameter", aperture.hole_diameter, aperture.hole_diameter < array.pitch, format!("must be smaller than array.pitch = {} mm or neighbouring holes merge; reduce aperture.hole_diameter", fmt_num(array.pitch)));
-        }
-        let fi = aperture.fill_index;
-        r.check(
-            p,
-            "fill_index",
-            fi,
-            fi.is_finite() && (1.0..5.0).contains(&fi),
-            "must be a refractive index in [1, 5) (1.0 = air-filled holes)",
-        );
-        let k = aperture.kerf;
-        r.check(p, "kerf", k, k.is_finite() && k >= 0.0, "must be a finite width >= 0 mm");
-        if k.is_finite() && k > 0.0 && aperture.hole_diameter.is_finite() {
-            r.check(p, "kerf", k, k < aperture.hole_diameter, format!("must be smaller than aperture.hole_diameter = {} mm (the cut path would vanish); check the laser's kerf", fmt_num(aperture.hole_diameter)));
-        }
-
-        let o = "mold";
-        let mold = MoldSpec {
-            tolerance: r.f64_or(o, "tolerance", 0.05),
-            wall: r.f64_or(o, "wall", 15.0),
-            floor: r.f64_or(o, "floor", 10.0),
-            pour_margin: r.f64_or(o, "pour_margin", 3.0),
-            corner_radius: r.f64_or(o, "corner_radius", 3.0),
-        };
-        positive(&mut r, o, "tolerance", mold.tolerance, "the ± form deviation of the cavity");
-        positive(&mut r, o, "wall", mold.wall, "aluminium around the pocket");
-        positive(&mut r, o, "floor", mold.floor, "aluminium under the dimples");
-        positive(&mut r, o, "pour_margin", mold.pour_margin, "pocket depth above the fill line");
-        positive(&mut r, o, "corner_radius", mold.corner_radius, "the end mill cutting the pocket-corner reliefs");
-        let cr = mold.corner_radius;
-        if cr.is_finite() && cr > 0.0 && mold.wall.is_finite() && mold.wall > 0.0 {
-            let reach = crate::geometry::array::relief_reach(cr);
-            r.check(o, "corner_radius", cr, reach < mold.wall, format!("makes corner reliefs reaching {} mm into the wall, which is only mold.wall = {} mm; reduce mold.corner_radius or increase mold.wall", fmt_num(reach), fmt_num(mold.wall)));
-        }
-        if cr.is_finite() && cr > 0.0 && array.pitch.is_finite() && array.pitch > 0.0 {
-            r.check(o, "corner_radius", cr, cr < 2.0 * array.pitch, format!("must be below 2 x array.pitch = {} mm so the relief stays within the corner lens's cell; use a smaller end mill", fmt_num(2.0 * array.pitch)));
-        }
-
-        let default_dev =
-            if mold.tolerance.is_finite() && mold.tolerance > 0.0 { mold.tolerance / 10.0 } else { 0.005 };
-        let mesh = MeshSpec { max_deviation: r.f64_or("mesh", "max_deviation", default_dev) };
-        let dev = mesh.max_deviation;
-        positive(&mut r, "mesh", "max_deviation", dev, "the largest triangle-to-surface distance");
-        if dev.is_finite() && dev > 0.0 && mold.tolerance.is_finite() && mold.tolerance > 0.0 {
-            r.check("mesh", "max_deviation", dev, dev <= mold.tolerance, format!("must not exceed mold.tolerance = {} mm or the STL itself is out of tolerance; reduce mesh.max_deviation", fmt_num(mold.tolerance)));
-        }
-        let c = "mechanics";
-        let mechanics = MechanicsSpec {
-            model: r.string_or(c, "model", "fem-cell"),
-            accuracy: r.f64_or(c, "accuracy", 1e-4),
-            strip_lenses: 0,
-        };
-        if !["analytic", "fem-cell", "fem-strip"].contains(&mechanics.model.as_str()) {
-            r.problem(
-                "mechanics.model",
-                Some(format!("{:?}", mechanics.model)),
-                "must be one of \"analytic\", \"fem-cell\", \"fem-strip\"",
-            );
-        }
-        let acc = mechanics.accuracy;
-        r.check(
-            c,
-            "accuracy",
-            acc,
-            acc.is_finite() && (1e-6..=0.1).contains(&acc),
-            "must be a relative error target on R' in [1e-6, 0.1] (1e-4 costs ~20 ms per curvature for a unit cell)",
-        );
-        let lenses = r.f64_or(c, "strip_lenses", array.cols as f64);
-        let lenses_ok =
-            lenses.is_finite() && lenses == lenses.trunc() && lenses >= 1.0 && lenses <= MAX_STRIP_LENSES as f64;
-        r.check(
-            c,
-            "strip_lenses",
-            lenses,
-            lenses_ok,
-            format!("must be a whole number of lenses in [1, {MAX_STRIP_LENSES}] (default array.cols)"),
-        );
-        let mechanics = MechanicsSpec { strip_lenses: if lenses_ok { lenses as u32 } else { 1 }, ..mechanics };
+        let name = read_name(&mut r);
+        let array = read_array(&mut r);
+        let material = read_material(&mut r);
+        let aperture = read_aperture(&mut r, &array);
+        let mold = read_mold(&mut r, &array);
+        let mesh = read_mesh(&mut r, &mold);
+        let mechanics = read_mechanics(&mut r, &array);
         let optics = optics::read(&mut r, array.thickness);
-
-        if r.problems.is_empty() {
-            let cell = LensCell::new(array.pitch, array.lens_radius, array.thickness)
-                .expect("cell invariants were checked above");
-            let tris = 2 * cells * cell.triangles_per_cell(dev);
-            if tris > MAX_TRIANGLES {
-                r.problem(
-                    "mesh.max_deviation",
-                    Some(fmt_num(dev)),
-                    format!(
-                        "needs about {tris} triangles, more than the {MAX_TRIANGLES} one build holds in memory; increase mesh.max_deviation or build fewer lenses"
-                    ),
-                );
-            }
-        }
-
+        check_size(&mut r, &array, mesh.max_deviation);
         if r.problems.is_empty() {
             Ok(Self { name, array, material, aperture, mold, mesh, mechanics, optics })
         } else {
@@ -398,6 +205,243 @@ impl Spec {
     /// Linear factor applied to the cavity so the part shrinks to the spec's size: `1/(1 − s)`.
     pub fn cavity_scale(&self) -> f64 {
         1.0 / (1.0 - self.material.linear_shrinkage)
+    }
+}
+
+/// The top-level `name`: it names the output folder.
+fn read_name(r: &mut Reader) -> String {
+    let name = r.string_or("", "name", "lens-array");
+    if name.is_empty()
+        || name.len() > 64
+        || !name.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
+        || name.starts_with('.')
+    {
+        r.problem(
+            "name",
+            Some(format!("{name:?}")),
+            "must be 1-64 characters of A-Z a-z 0-9 - _ . (it names the output folder), not starting with a dot",
+        );
+    }
+    name
+}
+
+/// `[array]` (required), with the rules that make the cell buildable.
+fn read_array(r: &mut Reader) -> ArraySpec {
+    if !r.has_section("array") {
+        r.problem(
+            "array",
+            None,
+            "the [array] section is required: add rows, cols, pitch, lens_radius and thickness (see `lensmold spec`)",
+        );
+    }
+    let a = "array";
+    let array = ArraySpec {
+        rows: r.req_count(a, "rows", "lenses along y"),
+        cols: r.req_count(a, "cols", "lenses along x"),
+        pitch: r.req_f64(a, "pitch", "lens spacing w in mm"),
+        lens_radius: r.req_f64(a, "lens_radius", "front sphere radius R in mm"),
+        thickness: r.req_f64(a, "thickness", "apex-to-base thickness T in mm"),
+    };
+    positive(r, a, "pitch", array.pitch, "the lens spacing");
+    positive(r, a, "lens_radius", array.lens_radius, "the front sphere radius");
+    positive(r, a, "thickness", array.thickness, "apex to base");
+    let cells = array.rows as u64 * array.cols as u64;
+    if cells > MAX_CELLS {
+        r.problem(
+            "array.rows",
+            Some(format!("{} (x cols {} = {cells} lenses)", array.rows, array.cols)),
+            format!("the array is too large to build in memory: at most {MAX_CELLS} lenses; reduce array.rows or array.cols"),
+        );
+    }
+    let geometric = [array.pitch, array.lens_radius, array.thickness].iter().all(|v| v.is_finite() && *v > 0.0);
+    if geometric {
+        let half_diag = array.pitch * std::f64::consts::FRAC_1_SQRT_2;
+        r.check(
+            a,
+            "lens_radius",
+            array.lens_radius,
+            array.lens_radius > half_diag,
+            format!(
+                "is not larger than the cell half-diagonal {} mm (pitch/√2): the sphere must cover its square cell; increase array.lens_radius or decrease array.pitch",
+                fmt_num(half_diag)
+            ),
+        );
+        if array.lens_radius > half_diag {
+            let sag = array.lens_radius - (array.lens_radius.powi(2) - half_diag * half_diag).sqrt();
+            r.check(
+                a,
+                "thickness",
+                array.thickness,
+                array.thickness > sag,
+                format!(
+                    "is not larger than the corner sag {} mm: the cell corners would have no material; increase array.thickness",
+                    fmt_num(sag)
+                ),
+            );
+        }
+    }
+    array
+}
+
+/// `[material]`.
+fn read_material(r: &mut Reader) -> MaterialSpec {
+    let m = "material";
+    let material = MaterialSpec {
+        name: r.string_or(m, "name", "Momentive Silopren LSR 7005"),
+        refractive_index: r.f64_or(m, "refractive_index", 1.41),
+        poisson_ratio: r.f64_or(m, "poisson_ratio", 0.49),
+        shore_a: r.f64_or(m, "shore_a", 5.0),
+        linear_shrinkage: r.f64_or(m, "linear_shrinkage", 0.0),
+    };
+    let n = material.refractive_index;
+    r.check(
+        m,
+        "refractive_index",
+        n,
+        n.is_finite() && n > 1.0 && n < 5.0,
+        "must be a refractive index in (1, 5): a lens needs an index above air's 1.0 (silicones are 1.40-1.43)",
+    );
+    let nu = material.poisson_ratio;
+    r.check(
+        m,
+        "poisson_ratio",
+        nu,
+        nu.is_finite() && nu > -1.0 && nu < 0.5,
+        "must lie in (-1, 0.5), the range of a stable isotropic solid (use 0.49-0.4999 for silicone)",
+    );
+    let sh = material.shore_a;
+    r.check(m, "shore_a", sh, sh.is_finite() && (0.0..=100.0).contains(&sh), "must be a Shore A hardness in [0, 100]");
+    let s = material.linear_shrinkage;
+    r.check(
+        m,
+        "linear_shrinkage",
+        s,
+        s.is_finite() && (0.0..0.1).contains(&s),
+        "must be a fraction in [0, 0.1) (0.02 = 2 %); take it from the silicone's datasheet",
+    );
+    material
+}
+
+/// `[aperture]`; the holes must fit the pitch of `array`.
+fn read_aperture(r: &mut Reader, array: &ArraySpec) -> ApertureSpec {
+    let p = "aperture";
+    let aperture = ApertureSpec {
+        sheet_thickness: r.f64_or(p, "sheet_thickness", 2.0),
+        hole_diameter: r.f64_or(p, "hole_diameter", 0.5),
+        fill_index: r.f64_or(p, "fill_index", 1.0),
+        kerf: r.f64_or(p, "kerf", 0.0),
+    };
+    positive(r, p, "sheet_thickness", aperture.sheet_thickness, "the aperture sheet");
+    positive(r, p, "hole_diameter", aperture.hole_diameter, "one hole per lens");
+    if aperture.hole_diameter.is_finite() && array.pitch.is_finite() {
+        r.check(
+            p,
+            "hole_diameter",
+            aperture.hole_diameter,
+            aperture.hole_diameter < array.pitch,
+            format!(
+                "must be smaller than array.pitch = {} mm or neighbouring holes merge; reduce aperture.hole_diameter",
+                fmt_num(array.pitch)
+            ),
+        );
+    }
+    let fi = aperture.fill_index;
+    r.check(
+        p,
+        "fill_index",
+        fi,
+        fi.is_finite() && (1.0..5.0).contains(&fi),
+        "must be a refractive index in [1, 5) (1.0 = air-filled holes)",
+    );
+    let k = aperture.kerf;
+    r.check(p, "kerf", k, k.is_finite() && k >= 0.0, "must be a finite width >= 0 mm");
+    if k.is_finite() && k > 0.0 && aperture.hole_diameter.is_finite() {
+        r.check(p, "kerf", k, k < aperture.hole_diameter, format!("must be smaller than aperture.hole_diameter = {} mm (the cut path would vanish); check the laser's kerf", fmt_num(aperture.hole_diameter)));
+    }
+    aperture
+}
+
+/// `[mold]`; the corner reliefs must fit the wall and the corner cell of `array`.
+fn read_mold(r: &mut Reader, array: &ArraySpec) -> MoldSpec {
+    let o = "mold";
+    let mold = MoldSpec {
+        tolerance: r.f64_or(o, "tolerance", 0.05),
+        wall: r.f64_or(o, "wall", 15.0),
+        floor: r.f64_or(o, "floor", 10.0),
+        pour_margin: r.f64_or(o, "pour_margin", 3.0),
+        corner_radius: r.f64_or(o, "corner_radius", 3.0),
+    };
+    positive(r, o, "tolerance", mold.tolerance, "the ± form deviation of the cavity");
+    positive(r, o, "wall", mold.wall, "aluminium around the pocket");
+    positive(r, o, "floor", mold.floor, "aluminium under the dimples");
+    positive(r, o, "pour_margin", mold.pour_margin, "pocket depth above the fill line");
+    positive(r, o, "corner_radius", mold.corner_radius, "the end mill cutting the pocket-corner reliefs");
+    let cr = mold.corner_radius;
+    if cr.is_finite() && cr > 0.0 && mold.wall.is_finite() && mold.wall > 0.0 {
+        let reach = crate::geometry::array::relief_reach(cr);
+        r.check(o, "corner_radius", cr, reach < mold.wall, format!("makes corner reliefs reaching {} mm into the wall, which is only mold.wall = {} mm; reduce mold.corner_radius or increase mold.wall", fmt_num(reach), fmt_num(mold.wall)));
+    }
+    if cr.is_finite() && cr > 0.0 && array.pitch.is_finite() && array.pitch > 0.0 {
+        r.check(o, "corner_radius", cr, cr < 2.0 * array.pitch, format!("must be below 2 x array.pitch = {} mm so the relief stays within the corner lens's cell; use a smaller end mill", fmt_num(2.0 * array.pitch)));
+    }
+    mold
+}
+
+/// `[mesh]`; the default deviation and its bound come from the mold tolerance.
+fn read_mesh(r: &mut Reader, mold: &MoldSpec) -> MeshSpec {
+    let default_dev = if mold.tolerance.is_finite() && mold.tolerance > 0.0 { mold.tolerance / 10.0 } else { 0.005 };
+    let mesh = MeshSpec { max_deviation: r.f64_or("mesh", "max_deviation", default_dev) };
+    let dev = mesh.max_deviation;
+    positive(r, "mesh", "max_deviation", dev, "the largest triangle-to-surface distance");
+    if dev.is_finite() && dev > 0.0 && mold.tolerance.is_finite() && mold.tolerance > 0.0 {
+        r.check("mesh", "max_deviation", dev, dev <= mold.tolerance, format!("must not exceed mold.tolerance = {} mm or the STL itself is out of tolerance; reduce mesh.max_deviation", fmt_num(mold.tolerance)));
+    }
+    mesh
+}
+
+/// `[mechanics]`; the strip defaults to the columns of `array`.
+fn read_mechanics(r: &mut Reader, array: &ArraySpec) -> MechanicsSpec {
+    let c = "mechanics";
+    let model =
+        r.keyword_or(c, "model", ModelKind::FemCell, &format!("must be one of {}", quoted_names::<ModelKind>()));
+    let accuracy = r.f64_or(c, "accuracy", 1e-4);
+    r.check(
+        c,
+        "accuracy",
+        accuracy,
+        accuracy.is_finite() && (1e-6..=0.1).contains(&accuracy),
+        "must be a relative error target on R' in [1e-6, 0.1] (1e-4 costs ~20 ms per curvature for a unit cell)",
+    );
+    let lenses = r.f64_or(c, "strip_lenses", array.cols as f64);
+    let lenses_ok =
+        lenses.is_finite() && lenses == lenses.trunc() && lenses >= 1.0 && lenses <= MAX_STRIP_LENSES as f64;
+    r.check(
+        c,
+        "strip_lenses",
+        lenses,
+        lenses_ok,
+        format!("must be a whole number of lenses in [1, {MAX_STRIP_LENSES}] (default array.cols)"),
+    );
+    MechanicsSpec { model, accuracy, strip_lenses: if lenses_ok { lenses as u32 } else { 1 } }
+}
+
+/// The whole build must fit in memory (`dev` is `mesh.max_deviation`); checked last and only on an
+/// otherwise valid spec, because it needs the cell.
+fn check_size(r: &mut Reader, array: &ArraySpec, dev: f64) {
+    if !r.problems.is_empty() {
+        return;
+    }
+    let cell =
+        LensCell::new(array.pitch, array.lens_radius, array.thickness).expect("cell invariants were checked above");
+    let tris = 2 * array.rows as u64 * array.cols as u64 * cell.triangles_per_cell(dev);
+    if tris > MAX_TRIANGLES {
+        r.problem(
+            "mesh.max_deviation",
+            Some(fmt_num(dev)),
+            format!(
+                "needs about {tris} triangles, more than the {MAX_TRIANGLES} one build holds in memory; increase mesh.max_deviation or build fewer lenses"
+            ),
+        );
     }
 }
 

@@ -1,14 +1,16 @@
 //! `[optics]`: how `lensmold trace` samples the optics. Each key has a `lensmold trace` flag that
 //! overrides it; the rules live here once and are used for both (a flag's message names the flag).
 //!
-//! The defaults are the optics module's own ([`DEFAULT_KAPPA_T`], [`FovOptions::default`]), so the
-//! spec, the CLI and the library agree by construction.
+//! The defaults are the optics module's own ([`DEFAULT_KAPPA_T`], [`FovOptions::default`],
+//! [`FrontModel::default`]), so the spec, the CLI and the library agree by construction.
 
 use serde::Serialize;
 
 use super::read::{fmt_num, Reader};
+use crate::mechanics::{check_kappa_t, KAPPA_T_RULE};
 use crate::optics::psf::FovOptions;
 use crate::optics::sweep::DEFAULT_KAPPA_T;
+use crate::optics::FrontModel;
 
 /// `[optics]` as validated.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -22,7 +24,8 @@ pub struct OpticsSpec {
     /// Target relative accuracy of `FOV_sim`, in (0, 1).
     pub rel_tol: f64,
     /// Front surface of the deformed lens: `exact` or `fitted-sphere`.
-    pub front: String,
+    #[serde(serialize_with = "front_name")]
+    pub front: FrontModel,
     /// Seed of the jittered ray sampling (results are deterministic for a seed).
     pub seed: u64,
     /// Ray budget of one `FOV_sim` (support search and all levels); exceeding it is an error.
@@ -30,11 +33,6 @@ pub struct OpticsSpec {
     /// Weight detected rays by their Fresnel transmittance (unpolarized); off: unit transmission.
     pub fresnel: bool,
 }
-
-/// The default front model's name.
-pub const DEFAULT_FRONT: &str = "exact";
-/// Accepted `optics.front` values.
-pub const FRONTS: [&str; 2] = ["exact", "fitted-sphere"];
 
 impl Default for OpticsSpec {
     fn default() -> Self {
@@ -44,7 +42,7 @@ impl Default for OpticsSpec {
             scene_distance: None,
             fov_energy: f.energy,
             rel_tol: f.rel_tol,
-            front: DEFAULT_FRONT.to_string(),
+            front: FrontModel::default(),
             seed: f.seed,
             max_rays: f.max_rays,
             fresnel: false,
@@ -52,15 +50,15 @@ impl Default for OpticsSpec {
     }
 }
 
-/// Rule for one κT: finite and `> -0.5`. `Err` is the message (constraint and fix).
+/// `build.json` names the front as the CLI and reports do (the optics enum derives no serde).
+fn front_name<S: serde::Serializer>(front: &FrontModel, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(front.name())
+}
+
+/// Rule for one κT: eq 7's domain, the mechanics' own rule ([`check_kappa_t`]). `Err` is its message
+/// with the fix.
 pub fn kappa_t_rule(kt: f64) -> Result<(), String> {
-    if kt.is_finite() && kt > -0.5 {
-        Ok(())
-    } else {
-        Err("every normalized curvature κT must be finite and > -0.5 (eq 7 has no real thickness at κT <= -0.5); \
-             fix: use values such as [0, 0.05, 0.085]"
-            .into())
-    }
+    check_kappa_t(kt).map_err(|_| format!("{KAPPA_T_RULE}; fix: use values such as [0, 0.05, 0.085]"))
 }
 
 /// Smallest finite scene distance (mm from the base): twice the lens thickness, because the apex of
@@ -100,15 +98,6 @@ pub fn rel_tol_rule(v: f64) -> Result<(), String> {
     } else {
         Err("must be in (0, 1): the target relative accuracy of FOV_sim; fix: use 1e-3 (3e-3 costs about a third)"
             .into())
-    }
-}
-
-/// Rule for the front model's name.
-pub fn front_rule(name: &str) -> Result<(), String> {
-    if FRONTS.contains(&name) {
-        Ok(())
-    } else {
-        Err("must be \"exact\" (the deformation model's mapped surface) or \"fitted-sphere\" (its fitted sphere, ~10x faster)".into())
     }
 }
 
@@ -164,10 +153,12 @@ pub(super) fn read(r: &mut Reader, thickness: f64) -> OpticsSpec {
     check(r, "fov_energy", fov_energy, fov_energy_rule(fov_energy));
     let rel_tol = r.f64_or(s, "rel_tol", d.rel_tol);
     check(r, "rel_tol", rel_tol, rel_tol_rule(rel_tol));
-    let front = r.string_or(s, "front", &d.front);
-    if let Err(m) = front_rule(&front) {
-        r.problem("optics.front", Some(format!("{front:?}")), m);
-    }
+    let front_message = format!(
+        "must be {:?} (the deformation model's mapped surface) or {:?} (its fitted sphere, ~10x faster)",
+        FrontModel::Exact.name(),
+        FrontModel::FittedSphere.name()
+    );
+    let front = r.keyword_or(s, "front", d.front, &front_message);
     let seed = r.u64_or(s, "seed", d.seed, 0, "any seed; results are deterministic for a seed").unwrap_or(d.seed);
     let max_rays = r
         .u64_or(s, "max_rays", d.max_rays, 1, "the ray budget of one FOV_sim, support search and all levels")

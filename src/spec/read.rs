@@ -4,6 +4,7 @@
 //! Hand-written rather than `#[serde(deny_unknown_fields)]`: serde stops at the first error and
 //! cannot say "did you mean" across sections.
 
+use clap::ValueEnum;
 use toml::{Table, Value};
 
 /// One thing wrong with a spec: the dotted key, the offending value (if any) and what to do.
@@ -265,6 +266,23 @@ impl<'a> Reader<'a> {
         }
     }
 
+    /// A keyword naming a variant of `E` — one of its clap value names, the words its CLI flag takes —
+    /// or `default` if absent. A string naming no variant records `message`; another type, "must be a
+    /// string".
+    pub fn keyword_or<E: ValueEnum>(&mut self, section: &str, key: &str, default: E, message: &str) -> E {
+        match self.raw(section, key) {
+            None => default,
+            Some(Value::String(s)) => E::from_str(s, false).unwrap_or_else(|_| {
+                self.problem(&Self::dotted(section, key), Some(format!("{s:?}")), message);
+                default
+            }),
+            Some(other) => {
+                self.problem(&Self::dotted(section, key), Some(fmt_value(other)), "must be a string (in quotes)");
+                default
+            }
+        }
+    }
+
     /// Record a problem unless `ok(value)`; NaN values (already reported as missing/mistyped) pass.
     pub fn check(&mut self, section: &str, key: &str, value: f64, ok: bool, message: impl Into<String>) {
         if value.is_nan() && self.problems.iter().any(|p| p.key == Self::dotted(section, key)) {
@@ -274,6 +292,13 @@ impl<'a> Reader<'a> {
             self.problem(&Self::dotted(section, key), Some(fmt_num(value)), message);
         }
     }
+}
+
+/// The words `E` accepts (its clap value names), quoted and comma-separated: `"a", "b"`.
+pub fn quoted_names<E: ValueEnum>() -> String {
+    let names: Vec<String> =
+        E::value_variants().iter().filter_map(E::to_possible_value).map(|v| format!("{:?}", v.get_name())).collect();
+    names.join(", ")
 }
 
 /// Shortest round-trip decimal for messages (`7.5`, not `7.500000`).

@@ -439,11 +439,14 @@ fn strong_concave_bending_ends_in_an_answer_or_an_error_never_nan() {
 
 #[test]
 fn models_are_built_by_name_and_agree_on_the_flat_state() {
+    use clap::ValueEnum;
     use lensmold::mechanics::{build_model, ModelConfig, ModelKind};
     let cfg = ModelConfig { material: silicone(0.49), accuracy: 1e-3, strip_lenses: 3 };
     let cell = paper_cell();
-    for kind in ModelKind::ALL {
-        let parsed: ModelKind = kind.name().parse().unwrap();
+    for &kind in ModelKind::value_variants() {
+        // the stable name is the word `--model` and `mechanics.model` take
+        assert_eq!(kind.to_possible_value().unwrap().get_name(), kind.name());
+        let parsed = ModelKind::from_str(kind.name(), false).unwrap();
         let model = build_model(parsed, &cfg).unwrap();
         assert_eq!(model.name(), kind.name());
         let flat = model.deform(&cell, 0.0).unwrap();
@@ -453,7 +456,7 @@ fn models_are_built_by_name_and_agree_on_the_flat_state() {
             kind.name()
         );
     }
-    assert!("fem".parse::<ModelKind>().is_err());
+    assert!(ModelKind::from_str("fem", false).is_err());
     assert!(build_model(ModelKind::FemCell, &ModelConfig { accuracy: 0.0, ..cfg }).is_err());
 }
 
@@ -477,7 +480,7 @@ fn outline_and_profile_are_the_deformed_boundary() {
 
 mod spec_section {
     //! `[mechanics]` of the spec: defaults, and one test per validation rule.
-    use lensmold::mechanics::{ModelConfig, ModelKind};
+    use lensmold::mechanics::ModelKind;
     use lensmold::spec::{Spec, SpecError};
 
     const ARRAY: &str = "[array]\nrows = 3\ncols = 5\npitch = 7\nlens_radius = 7.5\nthickness = 23\n";
@@ -502,10 +505,10 @@ mod spec_section {
     fn defaults_are_the_fem_cell_at_1e_4_and_the_array_width() {
         let s = Spec::from_toml(ARRAY).unwrap();
         assert_eq!(
-            (s.mechanics().model.as_str(), s.mechanics().accuracy, s.mechanics().strip_lenses),
-            ("fem-cell", 1e-4, 5)
+            (s.mechanics().model, s.mechanics().accuracy, s.mechanics().strip_lenses),
+            (ModelKind::FemCell, 1e-4, 5)
         );
-        let (kind, cfg) = ModelConfig::from_spec(&s).unwrap();
+        let (kind, cfg) = s.model().unwrap();
         assert_eq!(kind, ModelKind::FemCell);
         assert_eq!((cfg.accuracy, cfg.strip_lenses), (1e-4, 5));
         assert_eq!(Spec::default_spec().mechanics().strip_lenses, 33);
@@ -515,7 +518,7 @@ mod spec_section {
     fn model_must_be_known() {
         assert_problem("model = \"abaqus\"", "mechanics.model", "one of \"analytic\", \"fem-cell\", \"fem-strip\"");
         let s = Spec::from_toml(&format!("{ARRAY}[mechanics]\nmodel = \"fem-strip\"\nstrip_lenses = 3\n")).unwrap();
-        assert_eq!(ModelConfig::from_spec(&s).unwrap().0, ModelKind::FemStrip);
+        assert_eq!(s.model().unwrap().0, ModelKind::FemStrip);
     }
 
     #[test]

@@ -1,31 +1,43 @@
 //! `[optics]` and the `lensmold trace` flags that override it: the spec's values are used when no
 //! flag is given, a flag wins over the spec, a flag that breaks a spec rule is an error naming the
-//! flag, and the built-in defaults are the spec's (one source: `OpticsSpec::default`).
+//! flag, and the built-in defaults are the spec's (one source: `OpticsSpec::default`). Then the trace
+//! pipeline itself, through the library.
+//!
+//! The flag tests parse real command lines with `lensmold::cli::Cli`: what they test is the CLI (clap
+//! parsing plus `TraceArgs::resolve`, the flag-over-spec rule), so they go through it. Everything else
+//! uses the library: `Spec`, `Spec::sweep_config`, `lensmold::pipeline::trace`.
 
 use clap::Parser;
 
-use lensmold::cli::trace::Resolved;
 use lensmold::cli::{Cli, Command};
+use lensmold::mechanics::ModelKind;
 use lensmold::optics::psf::FovOptions;
 use lensmold::optics::sweep::DEFAULT_KAPPA_T;
 use lensmold::optics::FrontModel;
-use lensmold::spec::Spec;
+use lensmold::pipeline::trace;
+use lensmold::spec::{OpticsSpec, Spec};
 
 const ARRAY: &str = "[array]\nrows = 3\ncols = 3\npitch = 7\nlens_radius = 7.5\nthickness = 23\n";
 
-fn resolve(optics: &str, args: &[&str]) -> anyhow::Result<Resolved> {
-    let spec = Spec::from_toml(&format!("{ARRAY}[optics]\n{optics}\n")).unwrap();
+fn spec(optics: &str) -> Spec {
+    Spec::from_toml(&format!("{ARRAY}[optics]\n{optics}\n")).unwrap()
+}
+
+/// The optics settings in force for `optics` in the spec and `args` on the command line.
+fn resolve(optics: &str, args: &[&str]) -> anyhow::Result<OpticsSpec> {
     let mut argv = vec!["lensmold", "trace"];
     argv.extend_from_slice(args);
     match Cli::try_parse_from(argv).expect("arguments parse").command {
-        Command::Trace(t) => t.resolve(&spec),
+        Command::Trace(t) => t.resolve(&spec(optics)),
         other => panic!("{other:?}"),
     }
 }
 
 #[test]
-fn no_flags_means_the_built_in_defaults() {
-    let r = resolve("", &[]).unwrap();
+fn no_flags_means_the_spec_and_its_defaults_are_the_built_in_ones() {
+    let s = spec("");
+    assert_eq!(&resolve("", &[]).unwrap(), s.optics());
+    let r = s.optics();
     let f = FovOptions::default();
     assert_eq!(r.kappa_t, DEFAULT_KAPPA_T.to_vec());
     assert_eq!(
@@ -37,11 +49,10 @@ fn no_flags_means_the_built_in_defaults() {
 
 #[test]
 fn spec_values_are_used_without_flags() {
-    let r = resolve(
-        "kappa_t = [0, 0.085]\nscene_distance = 200\nfov_energy = 0.9\nrel_tol = 3e-3\nfront = \"fitted-sphere\"\nseed = 7\nmax_rays = 1000",
-        &[],
-    )
-    .unwrap();
+    let optics = "kappa_t = [0, 0.085]\nscene_distance = 200\nfov_energy = 0.9\nrel_tol = 3e-3\nfront = \"fitted-sphere\"\nseed = 7\nmax_rays = 1000";
+    let s = spec(optics);
+    assert_eq!(&resolve(optics, &[]).unwrap(), s.optics());
+    let r = s.optics();
     assert_eq!(r.kappa_t, vec![0.0, 0.085]);
     assert_eq!((r.scene_distance, r.fov_energy, r.rel_tol, r.seed, r.max_rays), (Some(200.0), 0.9, 3e-3, 7, 1000));
     assert_eq!(r.front, FrontModel::FittedSphere);
@@ -110,4 +121,80 @@ fn trace_reads_optics_from_the_spec_and_flags_win() {
     assert!(bad.stderr.contains("optics.fov_energy = 1.2: must be in (0, 1)"), "{}", bad.stderr);
     let flag = dir.command().args(["trace", "s.toml", "--fov-energy", "1.5", "-o", "c"]).run().assert_code(2);
     assert!(flag.stderr.contains("--fov-energy 1.5: must be in (0, 1)"), "{}", flag.stderr);
+}
+
+#[test]
+fn front_names_are_the_flag_words() {
+    use clap::ValueEnum;
+    for &front in FrontModel::value_variants() {
+        assert_eq!(front.to_possible_value().unwrap().get_name(), front.name());
+        let s = spec(&format!("front = \"{}\"", front.name()));
+        assert_eq!(s.optics().front, front);
+        assert_eq!(resolve("", &["--front", front.name()]).unwrap().front, front);
+    }
+}
+
+/// What a run reported, in order.
+#[derive(Default)]
+struct Recorder {
+    stages: Vec<(String, Option<u64>)>,
+    steps: Vec<String>,
+}
+
+impl lensmold::pipeline::Progress for Recorder {
+    fn stage(&mut self, name: &str, steps: Option<u64>) {
+        self.stages.push((name.to_string(), steps));
+    }
+    fn step(&mut self, message: &str) {
+        self.steps.push(message.to_string());
+    }
+}
+
+#[test]
+fn the_trace_pipeline_returns_what_the_cli_writes() {
+    use crate::cli_util::Dir;
+    let optics = "kappa_t = [0, 0.085]\nrel_tol = 3e-2\nfront = \"fitted-sphere\"\n";
+    let s = spec(optics);
+    let (_, config) = s.model().unwrap();
+    let mut progress = Recorder::default();
+    let run = trace::sweep(s.name(), &s.sweep_config(s.optics()), ModelKind::Analytic, &config, &mut progress).unwrap();
+    let names: Vec<&str> = run.files.iter().map(|f| f.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "trace.json",
+            "fov.svg",
+            "fov.json",
+            "psf.svg",
+            "psf.json",
+            "psf-cross.svg",
+            "psf-cross.json",
+            "mechanics.json",
+            "section.svg",
+            "section.json",
+            "profiles.svg",
+            "profiles.json",
+            "r_prime.svg",
+            "r_prime.json"
+        ]
+    );
+    assert_eq!(run.json(), serde_json::to_vec_pretty(&run.report).unwrap());
+    assert_eq!(run.report.curves.len(), 2);
+    assert_eq!((run.report.model.as_str(), run.mechanics.rows.len()), ("analytic", 2));
+    assert!(run.text.starts_with("lensmold trace: lens-array (model analytic, fitted-sphere front"), "{}", run.text);
+    assert_eq!(progress.stages, [("tracing κT = 0 to 3e-2 relative".to_string(), Some(2))]);
+    assert_eq!(progress.steps.len(), 2);
+    assert!(progress.steps[0].starts_with("κT = 0: FOV_sim ") && progress.steps[0].ends_with("; tracing κT = 0.085"));
+
+    // The CLI only writes and prints: the same bytes on disk, the table, then what it wrote.
+    let dir = Dir::new();
+    dir.create("s.toml", format!("{ARRAY}[optics]\n{optics}"));
+    let out = dir.command().args(["trace", "s.toml", "--model", "analytic", "-q", "-o", "t"]).run().assert_success();
+    for f in &run.files {
+        assert!(dir.read(&format!("t/{}", f.name)) == f.bytes, "{} differs", f.name);
+    }
+    assert_eq!(dir.files().len(), 1 + run.files.len());
+    let wrote = "wrote t/{trace.json, fov.svg, psf.svg, psf-cross.svg, mechanics.json, section.svg, profiles.svg, \
+                 r_prime.svg} (+ .json data of each plot)\n";
+    assert_eq!(out.stdout, run.text + wrote);
 }

@@ -201,13 +201,21 @@ fn fov_gap_study_finds_where_fov_sim_meets_fov_des() {
     for p in [near, inf] {
         assert!((p.isoplanatic / p.fov_sim - 1.0).abs() < 0.05, "{p:?}");
     }
-    let r = GapReport::new("t", "fitted-sphere", 3e-2, 0.85, cfg.model_samples, cfg.model_tol, &cfg.model_kappa_t, &s);
+    let r = GapReport::new("t", &cfg, &s);
     for plot in [r.scene_plot(), r.model_plot(), r.aperture_plot()] {
-        let mut svg = Vec::new();
-        plot.write_svg(&mut svg).unwrap();
-        assert!(String::from_utf8(svg).unwrap().starts_with("<svg"));
+        let [svg, json] = plot.files("p.svg", "p.json");
+        assert!(String::from_utf8(svg.bytes).unwrap().starts_with("<svg"));
+        let data: serde_json::Value = serde_json::from_slice(&json.bytes).unwrap();
+        assert_eq!(data["series"].as_array().unwrap().len(), plot.series.len());
     }
     let v: serde_json::Value = serde_json::from_slice(&serde_json::to_vec(&r).unwrap()).unwrap();
+    assert_eq!(
+        (v["front"].as_str(), v["rel_tol"].as_f64(), v["fov_energy"].as_f64()),
+        (Some("fitted-sphere"), Some(3e-2), Some(0.85))
+    );
+    let table = r.table();
+    assert!(table.starts_with("lensmold trace --study fov-gap: t (model analytic, fitted-sphere front"), "{table}");
+    assert!(table.contains("1. scene distance") && table.contains("3. aperture scan"), "{table}");
     assert_eq!(v["z_design_mm"], z);
     assert_eq!(v["apertures"].as_array().unwrap().len(), 1);
 }

@@ -30,7 +30,7 @@ pub use solve::{NewtonOptions, NewtonStats, NodeBc, Problem, SetupError, StepFai
 
 use super::analytic::{sinc, RivlinFlexure};
 use super::material::NeoHookean;
-use super::{check_curvature, DeformationModel, DeformedCell, MechanicsError, PlaneMap};
+use super::{check_kappa_t, DeformationModel, DeformedCell, MechanicsError, PlaneMap};
 use crate::geometry::cell::LensCell;
 
 /// How the first trial configuration of a load step is built.
@@ -255,7 +255,7 @@ impl BendingProblem {
 
     /// Solve for base curvature `kappa` (1/mm) by load stepping from the flat state.
     pub fn solve(&self, kappa: f64) -> Result<BentState, MechanicsError> {
-        check_curvature(kappa, self.thickness)?;
+        check_kappa_t(kappa * self.thickness)?;
         let opt = &self.options;
         let newton = NewtonOptions {
             tolerance: opt.tolerance,
@@ -540,7 +540,7 @@ impl FemCell {
 
     /// The full solved state (every node, solver statistics) rather than just the lens.
     pub fn solve(&self, cell: &LensCell, kappa: f64) -> Result<BentState, MechanicsError> {
-        check_curvature(kappa, cell.thickness())?;
+        check_kappa_t(kappa * cell.thickness())?;
         self.cache.get(cell, || BendingProblem::unit_cell(cell, self.material, self.options))?.solve(kappa)
     }
 }
@@ -575,7 +575,7 @@ impl FemStrip {
     }
 
     pub fn solve(&self, cell: &LensCell, kappa: f64) -> Result<BentState, MechanicsError> {
-        check_curvature(kappa, cell.thickness())?;
+        check_kappa_t(kappa * cell.thickness())?;
         self.cache.get(cell, || BendingProblem::strip(cell, self.lenses, self.material, self.options))?.solve(kappa)
     }
 }
