@@ -3,12 +3,12 @@
 //!
 //! Usage: build a [`LinePlot`] (title, axis labels, one [`Series`] per curve), then write it with
 //! [`LinePlot::write_svg`] and its source data with [`LinePlot::write_json`] — the repo rule is that
-//! every plot ships with the JSON it was drawn from, so it can be redrawn elsewhere; [`LinePlot::files`]
-//! encodes both as the pair of output files every report writes. Both writers go
-//! into any `impl Write`, never to a path, and are deterministic: fixed colours in series order, fixed
-//! float formatting (4 significant decimals in the SVG, shortest round-trip `f64` in the JSON), no
-//! timestamps. Axes span the data (plus 4 %), or what [`LinePlot::x_range`]/[`LinePlot::y_range`]
-//! fix, with "nice" 1-2-5 ticks; set `log_y` for convergence plots (non-positive values are skipped).
+//! every plot ships with the JSON it was drawn from, so it can be redrawn elsewhere
+//! ([`LinePlot::files`] encodes the pair as output files). Both writers go into any `impl Write`,
+//! never to a path, and are deterministic: fixed colours in series order, fixed float formatting
+//! (4 significant decimals in the SVG, shortest round-trip `f64` in the JSON), no timestamps. Axes
+//! span the data (plus 4 %), or what [`LinePlot::x_range`]/[`LinePlot::y_range`] fix, with "nice"
+//! 1-2-5 ticks; set `log_y` for convergence plots (non-positive values are skipped).
 
 use serde::Serialize;
 use std::io::{self, Write};

@@ -1,4 +1,5 @@
-//! The `lensmold trace` report: the JSON document (stable, documented field names) and its plots.
+//! The `lensmold trace` report: the JSON document (stable, documented field names), its plots and its
+//! table; and the `--convergence` report ([`ConvergenceReport`], `convergence.json`).
 //!
 //! JSON fields (angles in degrees, lengths in mm, distances from the lens apex):
 //! - `model`: deformation model name; `front`: `exact` or `fitted-sphere`; `scene_distance_mm`
