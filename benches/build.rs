@@ -7,6 +7,7 @@
 //! - `tessellate/lensmold/<dev>`: our structured tessellator on the full array over a sweep of bounds;
 //! - `tessellate/truck/<tol>`: truck-meshalgo on a 3x3 array read back from our STEP, for the
 //!   speed/accuracy comparison (its `tol` is not a deviation bound, so the measured one is printed).
+//!
 //! Before timing, it prints the accuracy side of the chart: requested bound, measured deviation,
 //! triangles; and it draws cost against measured deviation for both tessellators into
 //! `target/criterion/charts/tessellation.svg` (with the JSON it is drawn from).

@@ -206,9 +206,9 @@ fn bounds(values: &[[f32; 3]]) -> (json::Value, json::Value) {
 }
 
 fn document(s: &Shaded, opts: &GlbOptions, bin_len: u64) -> json::Root {
-    let mut root = json::Root::default();
-    root.asset =
+    let asset =
         json::Asset { generator: Some(format!("lensmold {}", env!("CARGO_PKG_VERSION"))), ..json::Asset::default() };
+    let mut root = json::Root { asset, ..json::Root::default() };
     let buffer = root.push(json::Buffer {
         byte_length: USize64(bin_len),
         name: None,
@@ -437,7 +437,7 @@ mod tests {
         assert!(errors.is_empty(), "{errors:?}");
         assert_eq!(p.root.nodes[0].name.as_deref(), Some("mold"));
         assert_eq!(p.root.scene.map(|s| s.value()), Some(0));
-        assert!(p.total % 4 == 0);
+        assert!(p.total.is_multiple_of(4));
     }
 
     #[test]

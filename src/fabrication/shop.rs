@@ -4,8 +4,8 @@
 //!
 //! All values are as machined (the cavity already scaled for shrinkage) and in the mold frame of
 //! `mold.step`: block bottom at `z = 0`, pocket corner at the origin. The top view is drawn at its
-//! own x, y; the section and the detail are placed below it (section x = mold x, y = section origin
-//! + z). Dimensions are drawn as lines, arrow heads and text (not associative DIMENSION entities, which
+//! own x, y; the section and the detail are placed below it (section x = mold x, y = section
+//! origin plus z). Dimensions are drawn as lines, arrow heads and text (not associative DIMENSION entities, which
 //! need per-dimension anonymous blocks that every reader renders differently).
 
 use glam::DVec2;

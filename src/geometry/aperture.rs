@@ -115,7 +115,7 @@ pub fn plate_solid(design: &Design) -> Solid {
     s.faces.push(Face { surface: plane(DVec3::ZERO, DVec3::Z), same_sense: true, loops: top_loops });
     s.faces.push(Face { surface: plane(o0, -DVec3::Z), same_sense: true, loops: bot_loops });
     for (k, normal) in [(0usize, -DVec3::Y), (1, DVec3::X), (2, DVec3::Y), (3, -DVec3::X)] {
-        let origin = if k < 1 || k > 2 { o0 } else { o2 };
+        let origin = if (1..=2).contains(&k) { o2 } else { o0 };
         let lp = vec![fwd(bot[k]), fwd(up[(k + 1) % 4]), rev(top[k]), rev(up[k])];
         s.faces.push(Face { surface: plane(origin, normal), same_sense: true, loops: vec![lp] });
     }
@@ -332,7 +332,7 @@ mod tests {
         for (r, dev) in [(0.25, 0.005), (0.25, 0.0005), (1.0, 0.01), (3.0, 0.002)] {
             let m = hole_segments(r, dev);
             let sag = |m: u32| r * (1.0 - (std::f64::consts::PI / m as f64).cos());
-            assert!(m % 4 == 0 && m >= 8);
+            assert!(m.is_multiple_of(4) && m >= 8);
             assert!(sag(m) <= dev, "r {r} dev {dev}: m {m} sagitta {}", sag(m));
             assert!(m == 8 || sag(m - 4) > dev, "r {r} dev {dev}: {} would do", m - 4);
         }

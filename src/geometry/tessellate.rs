@@ -349,7 +349,7 @@ pub fn mold_mesh(design: &Design, max_deviation: f64) -> Result<Tessellation, Te
     let mut arcs_low: Vec<Vec<u32>> = Vec::new();
     let mut arcs_top: Vec<Vec<u32>> = Vec::new();
     let mut cyl_tris = Vec::new();
-    for k in 0..4 {
+    for (k, &corner) in field_corner.iter().enumerate() {
         let (p_in, p_out, c) = (plan.relief_in[k], plan.relief_out[k], plan.relief_centres[k]);
         let a0 = (p_in - c).to_angle();
         let mut a1 = (p_out - c).to_angle();
@@ -373,7 +373,7 @@ pub fn mold_mesh(design: &Design, max_deviation: f64) -> Result<Tessellation, Te
         cyl_tris.push((start..mesh.triangles.len(), c));
         // Relief floor: the arc and the field corner, counter-clockwise from above.
         let mut disc = lo.clone();
-        disc.push(field_corner[k]);
+        disc.push(corner);
         planar_polygon(&mut mesh, &[disc], DVec3::Z);
         arcs_low.push(lo);
         arcs_top.push(hi);

@@ -371,7 +371,7 @@ impl Sink for Weighted<'_> {
 /// The equal-tail interval `[lo, hi]` holding `energy` of the PSF, from the trapezoid cumulative.
 pub fn equal_tail(coords: &[f64], power: &[f64], energy: f64) -> Option<(f64, f64)> {
     let total = trapezoid(coords, power);
-    if !(total > 0.0) {
+    if total.is_nan() || total <= 0.0 {
         return None;
     }
     let tail = 0.5 * (1.0 - energy) * total;
@@ -460,12 +460,15 @@ pub struct FovSim {
     pub history: Vec<(u64, f64)>,
 }
 
+/// The support search's answer: the intervals (ascending), the coarse step and the rays spent.
+pub type Support = (Vec<(f64, f64)>, f64, u64);
+
 /// Support of the PSF: a coarse scan (241 coordinates over ±30° at infinity, the same angle at a
 /// finite distance, 96² rays in every tile) finds the lit runs of coordinates; each run is widened by two coarse
 /// steps and overlapping runs merged. A lobe whose throughput stays below one coarse ray's weight at
 /// every coarse coordinate can be missed (its energy is below ~1e-4 of a cell's). Returns the
 /// intervals (ascending), the coarse step and the rays spent.
-pub fn support(sys: &LensSystem, opts: &FovOptions) -> Result<(Vec<(f64, f64)>, f64, u64), OpticsError> {
+pub fn support(sys: &LensSystem, opts: &FovOptions) -> Result<Support, OpticsError> {
     let half = match opts.scene {
         Scene::Infinite => 30f64.to_radians(),
         Scene::Finite(z) => (z + sys.cell().thickness()) * 30f64.to_radians().tan(),
@@ -475,7 +478,7 @@ pub fn support(sys: &LensSystem, opts: &FovOptions) -> Result<(Vec<(f64, f64)>, 
     // rays per coordinate (at 64², one side's lobe was missed now and then, biasing FOV_sim ~0.4 %).
     let n = 96;
     let coords: Vec<f64> = (0..m).map(|i| -half + 2.0 * half * i as f64 / (m - 1) as f64).collect();
-    let psf = scan_with(sys, opts.scene, opts.axis, &coords, n, opts.seed ^ 0xC0A2_5E, 1);
+    let psf = scan_with(sys, opts.scene, opts.axis, &coords, n, opts.seed ^ 0x00C0_A25E, 1);
     let step = coords[1] - coords[0];
     let mut runs: Vec<(f64, f64)> = Vec::new();
     for i in (0..m).filter(|&i| psf.power[i] > 0.0) {

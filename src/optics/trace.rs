@@ -193,6 +193,9 @@ fn concentric_hit(kappa: f64, h: f64, p: DVec3, d: DVec3, eps: f64) -> Option<f6
     first_root(a, b, c, eps)
 }
 
+/// A front-surface hit: the ray parameter λ, the cell `(i, j)` hit, the global outward normal.
+type FrontHit = (f64, (i32, i32), DVec3);
+
 /// Rigid placement of cell `k` along the bend: local (cell) coordinates → tracer coordinates,
 /// `P = R(θ)p + t` with `θ = κkw`, `R(θ)` taking `+z` to `(sin θ, cos θ)` and `t` the image of the
 /// cell's base centre `o + (1/κ)(sin θ, cos θ)`, written through `sinc` so it is exact at `κ = 0`.
@@ -213,20 +216,20 @@ impl Frame {
         Self { c, s, tx: arc * sinc(theta), tz: -arc * half.sin() * sinc(half) }
     }
     #[inline]
-    fn to_local_p(&self, p: DVec3) -> DVec3 {
+    fn to_local_p(self, p: DVec3) -> DVec3 {
         let (dx, dz) = (p.x - self.tx, p.z - self.tz);
         DVec3::new(dx * self.c - dz * self.s, p.y, dx * self.s + dz * self.c)
     }
     #[inline]
-    pub(super) fn to_local_d(&self, d: DVec3) -> DVec3 {
+    pub(super) fn to_local_d(self, d: DVec3) -> DVec3 {
         DVec3::new(d.x * self.c - d.z * self.s, d.y, d.x * self.s + d.z * self.c)
     }
     #[inline]
-    fn to_global_p(&self, p: DVec3) -> DVec3 {
+    fn to_global_p(self, p: DVec3) -> DVec3 {
         DVec3::new(p.x * self.c + p.z * self.s + self.tx, p.y, -p.x * self.s + p.z * self.c + self.tz)
     }
     #[inline]
-    fn to_global_d(&self, d: DVec3) -> DVec3 {
+    fn to_global_d(self, d: DVec3) -> DVec3 {
         DVec3::new(d.x * self.c + d.z * self.s, d.y, -d.x * self.s + d.z * self.c)
     }
 }
@@ -454,7 +457,7 @@ impl LensSystem {
 
     /// First hit of the global ray with the front patches of the ring. `inside`: the ray travels in
     /// the silicone (leaving through the front). Returns `(λ, cell, global normal facing outward)`.
-    fn front_hit(&self, p: DVec3, d: DVec3, inside: bool) -> Result<Option<(f64, (i32, i32), DVec3)>, ()> {
+    fn front_hit(&self, p: DVec3, d: DVec3, inside: bool) -> Result<Option<FrontHit>, ()> {
         if d.z.abs() < 1e-300 {
             return Ok(None);
         }
@@ -485,7 +488,7 @@ impl LensSystem {
                 let mut pl = f.to_local_p(p);
                 pl.y -= j as f64 * w;
                 if let Some((t, n)) = self.front_hit_local(pl, dl, inside)? {
-                    let better = best.map_or(true, |(bt, (bk, bj), _)| {
+                    let better = best.is_none_or(|(bt, (bk, bj), _)| {
                         t < bt - 1e-12 || (t <= bt + 1e-12 && k.abs() + j.abs() < bk.abs() + bj.abs())
                     });
                     if better {

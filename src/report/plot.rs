@@ -229,7 +229,7 @@ fn esc(s: &str) -> String {
 /// 1-2-5 ticks covering `[a, b]`, about 6 of them.
 fn ticks(a: f64, b: f64) -> Vec<f64> {
     let span = b - a;
-    if !(span > 0.0) || !span.is_finite() {
+    if !span.is_finite() || span <= 0.0 {
         return vec![a];
     }
     let raw = span / 6.0;

@@ -100,12 +100,12 @@ impl<'a> Reader<'a> {
                     score += 0.05;
                 }
                 let full = if sec.name.is_empty() { (*cand).to_string() } else { format!("{}.{}", sec.name, cand) };
-                if best.as_ref().map_or(true, |(b, _)| score > *b) {
+                if best.as_ref().is_none_or(|(b, _)| score > *b) {
                     best = Some((score, full));
                 }
             }
             let score = strsim::jaro_winkler(key, sec.name);
-            if section.is_none() && !sec.name.is_empty() && best.as_ref().map_or(true, |(b, _)| score > *b) {
+            if section.is_none() && !sec.name.is_empty() && best.as_ref().is_none_or(|(b, _)| score > *b) {
                 best = Some((score, format!("[{}]", sec.name)));
             }
         }
