@@ -11,7 +11,6 @@
 use glam::{DVec2, DVec3};
 
 use super::brep::{EdgeUse, Face, Solid, Surface};
-use super::cell::LensCell;
 use super::design::{ArrayDesign, Design};
 
 /// A `cols × rows` grid of equal spheres (one per cell) and which cap of them is the surface.
@@ -441,7 +440,7 @@ pub fn mold_solid(design: &Design) -> Solid {
     s
 }
 
-/// Exact volume of the cast lens array (mm³): `rows · cols` cells, each by [`LensCell::volume`].
+/// Exact volume of the cast lens array (mm³): `rows · cols` cells, each by [`super::cell::LensCell::volume`].
 pub fn lens_array_volume(array: &ArrayDesign) -> f64 {
     (array.rows as f64) * (array.cols as f64) * array.cell.volume()
 }
@@ -453,12 +452,6 @@ pub fn mold_volume(design: &Design) -> f64 {
     let block = lv.block.iter().product::<f64>();
     let headroom = lv.pocket[0] * lv.pocket[1] * design.mold.pour_margin;
     block - headroom - s * s * s * lens_array_volume(&design.array) - 4.0 * relief_volume(&mold_reliefs(design))
-}
-
-/// The cell of the cavity (scaled), used where the mold's own closed forms are needed.
-pub fn cavity_cell(design: &Design) -> LensCell {
-    let (c, s) = (design.array.cell, design.mold.cavity_scale);
-    LensCell::new(s * c.pitch(), s * c.radius(), s * c.thickness()).expect("scaling keeps the cell valid")
 }
 
 #[cfg(test)]
