@@ -1,12 +1,14 @@
 //! `lensmold build [SPEC] [-o DIR]`: the main job. Runs [`crate::pipeline::build`] (spec → exact B-reps →
 //! STEP, STL, glB, the aperture sheet's files, the shop drawing, `fabrication.md`) and writes its files
-//! and `build.json` atomically into one folder ([`super::atomic`]).
+//! and `build.json` as one set into one folder, checked before the work ([`super::folder`]) and locked
+//! while written ([`super::atomic`]).
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
-use super::atomic::Staged;
+use super::atomic::{AtomicError, Staged};
+use super::folder::OutputDir;
 use super::progress::Spinner;
 use super::{CliError, SpecInput};
 use crate::pipeline::build::BuildOptions;
@@ -25,30 +27,32 @@ pub struct BuildArgs {
 
 pub fn run(args: &BuildArgs, quiet: bool) -> Result<(), CliError> {
     let spec = args.input.load()?;
-    let dir = args.out.clone().unwrap_or_else(|| Path::new("output").join(spec.name()));
+    // Before the work: a folder that cannot take the outputs fails now, not after the geometry.
+    let dir = OutputDir::prepare(&args.out.clone().unwrap_or_else(|| Path::new("output").join(spec.name())))
+        .map_err(anyhow::Error::from)?;
     let mut spinner = Spinner::new(quiet);
     let result = build_into(&spec, &dir, &mut spinner);
     spinner.finish();
     let summary = result?;
-    println!("built {} into {}\n{summary}", spec.name(), dir.display());
+    println!("built {} into {}\n{summary}", spec.name(), dir.path().display());
     Ok(())
 }
 
 /// Build `spec` into `dir`; returns the summary lines.
-fn build_into(spec: &Spec, dir: &Path, progress: &mut dyn Progress) -> anyhow::Result<String> {
+fn build_into(spec: &Spec, dir: &OutputDir, progress: &mut dyn Progress) -> anyhow::Result<String> {
     let options = BuildOptions { timestamp_secs: source_date_epoch() };
     let mut build = pipeline::build::build(spec, &options, progress)?;
-    // Stage (write + sync) every file, then the manifest with the staging time, then rename them all.
-    let mut staged = build.timings.stage(progress, "writing files", || -> anyhow::Result<Staged> {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating output folder {}", dir.display()))?;
-        let mut staged = Staged::default();
+    // Under the folder's lock (a wait for another run is not "writing"): stage (write + sync) every
+    // file, then the manifest with the staging time, then rename them all.
+    let mut staged = Staged::begin(dir, progress)?;
+    build.timings.stage(progress, "writing files", || -> Result<(), AtomicError> {
         for f in &build.files {
-            staged.stage(&dir.join(&f.name), |w| w.write_all(&f.bytes))?;
+            staged.stage(&f.name, |w| w.write_all(&f.bytes))?;
         }
-        Ok(staged)
+        Ok(())
     })?;
     let json = to_json(&build.manifest, &build.timings).context("serialising build.json")?;
-    staged.stage(&dir.join("build.json"), |w| w.write_all(&json))?;
+    staged.stage("build.json", |w| w.write_all(&json))?;
     staged.commit()?;
     Ok(build.manifest.summary())
 }

@@ -5,6 +5,7 @@
 
 pub mod atomic;
 pub mod build;
+pub mod folder;
 pub mod progress;
 pub mod spec;
 pub mod trace;

@@ -16,6 +16,7 @@ use std::time::Instant;
 use anyhow::Context;
 use indicatif::ProgressBar;
 
+use super::folder::OutputDir;
 use super::{CliError, SpecInput};
 use crate::mechanics::ModelKind;
 use crate::optics::gap::{GapConfig, STUDY_FRONT, STUDY_KAPPA_T, STUDY_REL_TOL};
@@ -156,8 +157,11 @@ impl TraceArgs {
 
 pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
     let spec = args.input.load()?;
-    let dir = args.out.clone().unwrap_or_else(|| Path::new("output").join(spec.name()).join("trace"));
     let optics = args.resolve(&spec)?;
+    // Before the work: a folder that cannot take the outputs fails now, not after the tracing.
+    let dir =
+        OutputDir::prepare(&args.out.clone().unwrap_or_else(|| Path::new("output").join(spec.name()).join("trace")))
+            .map_err(anyhow::Error::from)?;
     let (spec_model, config) = spec.model().context("mechanics model")?;
     let kind = args.model.unwrap_or(spec_model);
     let cfg = SweepConfig { compare_fronts: args.compare_fronts, ..spec.sweep_config(&optics) };
@@ -167,7 +171,7 @@ pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
         let result = trace::convergence(&cfg, kind, &config, &mut progress);
         progress.finish();
         let run = result.map_err(anyhow::Error::from)?;
-        write(&dir, &run.files)?;
+        write(&dir, &run.files, &mut progress)?;
         print(run.text.as_bytes());
     } else if let Some(StudyArg::FovGap) = args.study {
         // The study's own defaults where no flag is given (see --study), not the spec's [optics].
@@ -179,11 +183,11 @@ pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
         let result = trace::fov_gap(spec.name(), &gap, kind, &config, &mut progress);
         progress.finish();
         let run = result.map_err(anyhow::Error::from)?;
-        write(&dir, &run.files)?;
+        write(&dir, &run.files, &mut progress)?;
         if !quiet {
             eprintln!("study done in {:.1} s", t0.elapsed().as_secs_f64());
         }
-        print((run.text + &wrote(&dir, &run.files)).as_bytes());
+        print((run.text + &wrote(dir.path(), &run.files)).as_bytes());
     } else {
         let result = trace::sweep(spec.name(), &cfg, kind, &config, &mut progress);
         progress.finish();
@@ -192,22 +196,19 @@ pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
             let rays: u64 = run.report.curves.iter().map(|c| c.fov_sim_rays).sum();
             eprintln!("traced {rays} rays in {:.1} s ({} front)", t0.elapsed().as_secs_f64(), run.report.front);
         }
-        write(&dir, &run.files)?;
+        write(&dir, &run.files, &mut progress)?;
         if args.json {
             print(&[run.json(), b"\n"].concat());
         } else {
-            print((run.text + &wrote(&dir, &run.files)).as_bytes());
+            print((run.text + &wrote(dir.path(), &run.files)).as_bytes());
         }
     }
     Ok(())
 }
 
-/// Create `dir` and write `files` into it atomically.
-fn write(dir: &Path, files: &[OutputFile]) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating output folder {}", dir.display()))?;
-    let files: Vec<(&str, &[u8])> = files.iter().map(|f| (f.name.as_str(), f.bytes.as_slice())).collect();
-    super::atomic::write_files(dir, &files).with_context(|| format!("writing {}", dir.display()))?;
-    Ok(())
+/// Write `files` into `dir` as one set ([`super::atomic`]); its errors name the file.
+fn write(dir: &OutputDir, files: &[OutputFile], progress: &mut dyn Progress) -> anyhow::Result<()> {
+    Ok(super::atomic::write_files(dir, files, progress)?)
 }
 
 /// Print on stdout; a closed pipe (`lensmold trace | head`) is not an error worth a message.

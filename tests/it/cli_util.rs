@@ -43,14 +43,15 @@ impl Dir {
         self.path().join(name).exists()
     }
 
-    /// Every file below the dir, relative and sorted (to assert "wrote exactly these").
+    /// Every file below the dir, relative and sorted (to assert "wrote exactly these"), less the output
+    /// folders' lock files (`.lensmold.lock`, not an output: `tests/it/folders.rs` tests it).
     pub fn files(&self) -> Vec<String> {
         fn walk(base: &Path, dir: &Path, out: &mut Vec<String>) {
             for entry in std::fs::read_dir(dir).expect("read dir") {
                 let path = entry.expect("dir entry").path();
                 if path.is_dir() {
                     walk(base, &path, out);
-                } else {
+                } else if path.file_name() != Some(std::ffi::OsStr::new(".lensmold.lock")) {
                     out.push(path.strip_prefix(base).unwrap().to_string_lossy().replace('\\', "/"));
                 }
             }
@@ -99,6 +100,13 @@ impl Lensmold {
     pub fn stdin(mut self, bytes: impl Into<Vec<u8>>) -> Self {
         self.stdin = Some(bytes.into());
         self
+    }
+
+    /// Starts it without waiting, stdout and stderr piped (`wait_with_output` reads them).
+    pub fn spawn(mut self) -> std::process::Child {
+        assert!(self.stdin.is_none(), "spawn does not feed stdin");
+        self.cmd.stdout(Stdio::piped()).stderr(Stdio::piped());
+        self.cmd.spawn().unwrap_or_else(|e| panic!("spawn {:?}: {e}", self.cmd))
     }
 
     /// Runs to completion and captures exit code, stdout and stderr.
