@@ -289,19 +289,25 @@ fn discard(live: &mut Vec<PathBuf>, tmp: NamedTempFile) {
 
 /// From the first temporary on, SIGINT, SIGTERM and SIGHUP delete every live temporary, then kill the
 /// process by the same signal (its default action). A thread does it, woken by signal-hook's self-pipe,
-/// so the clean-up may lock and call into std. Before this runs, and wherever it cannot be set up, the
-/// signals keep their default action and the next run's sweep removes what they leave.
+/// so the clean-up may lock and call into std. A signal the process was started with ignored stays
+/// ignored (`nohup` ignores SIGHUP, a script's background job SIGINT). Before this runs, and wherever it
+/// cannot be set up, the signals keep their default action and the next run's sweep removes what they
+/// leave.
 fn clean_up_on_signals() {
     #[cfg(unix)]
     {
         static INSTALLED: std::sync::Once = std::sync::Once::new();
         INSTALLED.call_once(|| {
             use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+            let caught: Vec<libc::c_int> = [SIGINT, SIGTERM, SIGHUP].into_iter().filter(|&s| !ignored(s)).collect();
+            if caught.is_empty() {
+                return;
+            }
             let (ready, registered) = std::sync::mpsc::channel();
             // The handlers are registered inside the thread: were it not spawned, none would catch a
             // signal that nothing then acts on.
             let spawned = std::thread::Builder::new().name("lensmold-signals".into()).spawn(move || {
-                let signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]);
+                let signals = signal_hook::iterator::Signals::new(caught);
                 let _ = ready.send(());
                 let Ok(mut signals) = signals else { return };
                 if let Some(signal) = signals.forever().next() {
@@ -318,6 +324,16 @@ fn clean_up_on_signals() {
                 let _ = registered.recv();
             }
         });
+    }
+}
+
+/// Whether `signal`'s disposition is "ignore".
+#[cfg(unix)]
+fn ignored(signal: libc::c_int) -> bool {
+    // SAFETY: a query (no new action is given); `old` is a plain C struct that sigaction(2) fills.
+    unsafe {
+        let mut old: libc::sigaction = std::mem::zeroed();
+        libc::sigaction(signal, std::ptr::null(), &mut old) == 0 && old.sa_sigaction == libc::SIG_IGN
     }
 }
 

@@ -2,6 +2,7 @@
 //! write, and folders that cannot take the outputs. The real executable, in temp dirs.
 
 use std::path::Path;
+#[cfg(unix)]
 use std::process::ExitStatus;
 
 use sha2::Digest;
@@ -72,13 +73,15 @@ fn concurrent_builds_into_one_folder_leave_one_complete_set() {
 /// starts a build of another spec into it and sends `signal` once its first temporary appears. Returns
 /// the interrupted run's status, the previous `build.json` and the debris listing right after.
 #[cfg(unix)]
-fn interrupt_a_write(dir: &Dir, signal: i32) -> (ExitStatus, Vec<u8>, Vec<String>) {
+fn interrupt_a_write(dir: &Dir, signal: i32, started_ignoring_it: bool) -> (ExitStatus, Vec<u8>, Vec<String>) {
     dir.command().args(["build", "-o", "o", "-q"]).run().assert_success();
     let previous = dir.read("o/build.json");
     let spec = dir.command().arg("spec").run().assert_success().stdout;
     assert!(spec.contains("thickness = 23.0"), "the default spec changed: adapt this test");
     dir.create("other.toml", spec.replace("thickness = 23.0", "thickness = 22.0"));
-    let mut child = dir.command().args(["build", "other.toml", "-o", "o", "-q"]).spawn();
+    let args = ["build", "other.toml", "-o", "o", "-q"];
+    let mut child =
+        if started_ignoring_it { spawn_ignoring(dir, signal, &args) } else { dir.command().args(args).spawn() };
     // Poll for a temporary of an output (not the folder check's probe); no clock involved.
     loop {
         if debris(&dir.path().join("o")).iter().any(|n| !n.starts_with(".lensmold-probe.")) {
@@ -93,6 +96,23 @@ fn interrupt_a_write(dir: &Dir, signal: i32) -> (ExitStatus, Vec<u8>, Vec<String
     (status, previous, debris(&dir.path().join("o")))
 }
 
+/// `lensmold ARGS` started with `signal` ignored, as `nohup` starts a command with SIGHUP.
+#[cfg(unix)]
+fn spawn_ignoring(dir: &Dir, signal: i32, args: &[&str]) -> std::process::Child {
+    use std::os::unix::process::CommandExt;
+    use std::process::Stdio;
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_lensmold"));
+    cmd.current_dir(dir.path()).args(args).stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::null());
+    // SAFETY: signal(2) is async-signal-safe, as a hook between fork and exec must be.
+    unsafe {
+        cmd.pre_exec(move || {
+            libc::signal(signal, libc::SIG_IGN);
+            Ok(())
+        })
+    };
+    cmd.spawn().unwrap()
+}
+
 /// SIGINT and SIGTERM during the write: the run removes its temporaries and dies by the signal (a
 /// shell shows 130 / 143); the previous set is intact.
 #[cfg(unix)]
@@ -101,12 +121,25 @@ fn sigint_and_sigterm_during_the_write_leave_the_previous_set_and_no_debris() {
     use std::os::unix::process::ExitStatusExt;
     for signal in [libc::SIGINT, libc::SIGTERM] {
         let dir = Dir::new();
-        let (status, previous, debris) = interrupt_a_write(&dir, signal);
+        let (status, previous, debris) = interrupt_a_write(&dir, signal, false);
         assert_eq!(status.signal(), Some(signal), "{status:?}");
         assert_eq!(debris, Vec::<String>::new(), "signal {signal} left temporaries");
         assert_one_set(&dir.path().join("o"));
         assert_eq!(dir.read("o/build.json"), previous, "signal {signal}: the previous set was replaced");
     }
+}
+
+/// A signal the run was started with ignored (SIGHUP under `nohup`) stays ignored: the run completes.
+#[cfg(unix)]
+#[test]
+fn a_sighup_ignored_by_nohup_stays_ignored() {
+    let dir = Dir::new();
+    let (status, previous, debris) = interrupt_a_write(&dir, libc::SIGHUP, true);
+    assert!(status.success(), "{status:?}");
+    assert_eq!(debris, Vec::<String>::new());
+    let manifest = assert_one_set(&dir.path().join("o"));
+    assert_eq!(manifest["spec"]["array"]["thickness"].as_f64(), Some(22.0), "the run's set is not in place");
+    assert_ne!(dir.read("o/build.json"), previous);
 }
 
 /// SIGKILL during the write: nothing can run, so temporaries stay beside the intact previous set; the
@@ -115,7 +148,7 @@ fn sigint_and_sigterm_during_the_write_leave_the_previous_set_and_no_debris() {
 #[test]
 fn sigkill_debris_is_removed_by_the_next_run() {
     let dir = Dir::new();
-    let (status, previous, debris_left) = interrupt_a_write(&dir, libc::SIGKILL);
+    let (status, previous, debris_left) = interrupt_a_write(&dir, libc::SIGKILL, false);
     assert!(!status.success());
     assert!(!debris_left.is_empty(), "SIGKILL left no temporary: the sweep below proves nothing");
     assert_one_set(&dir.path().join("o"));
