@@ -10,18 +10,19 @@
 //!   run's complete set, the one its `build.json` describes. It is taken after the work, not before, so
 //!   runs into different folders, or the work of two runs into one, are never serialized. A second run
 //!   *waits* for the lock instead of failing: the wait is the other run's write (seconds), while failing
-//!   would throw away work already done (minutes for a trace), and the user who re-runs a build wants the
-//!   latest one's outputs. The wait is announced as a progress stage. The lock file stays: deleting it
-//!   would let a third run lock a new file while the second still holds the old one.
+//!   would throw away work already done (minutes for a trace); the folder ends with the set of the run
+//!   that wrote last. The wait is announced as a progress stage. The lock file stays: deleting it would
+//!   let a third run lock a new file while the second still holds the old one.
 //! - SIGINT, SIGTERM and SIGHUP remove this process's temporaries and then kill it by the same signal
 //!   (so a shell reports 130/143 and a script's loop stops, as for any interrupted command). A signal
 //!   during the renames waits for them to finish: the folder then holds the whole new set. SIGKILL leaves
 //!   the temporaries; the next [`Staged::begin`] into that folder removes every file of their pattern it
 //!   finds, under the lock, where no other run's can be live.
-//! - On a filesystem whose locks fail (ENOLCK: an NFS mount without a lock manager; EOPNOTSUPP) a warning
-//!   says so and the set is written unlocked and without that clean-up: atomic file by file and as a set
-//!   against failures, but not kept apart from a concurrent run. (Linux implements flock(2) itself on
-//!   every local filesystem, tmpfs and FUSE included, so those lock.)
+//! - Where locking fails as unsupported (ENOLCK: NFS, which turns flock into a byte-range lock, when no
+//!   lock manager answers; EOPNOTSUPP; a platform without locks) a warning says so and the set is written
+//!   unlocked and without that clean-up: still all or nothing against failures, but not kept apart from
+//!   a concurrent run. Any other locking error fails the run. On Linux, local filesystems lock in the
+//!   kernel (checked on ext4 and tmpfs); an NFS mount with `nolock` locks per machine only.
 
 use std::fs::{self, File, TryLockError};
 use std::io::{self, Write};
