@@ -3,9 +3,10 @@
 //! Coordinates are the drawing's own with y negated (`x_svg = x`, `y_svg = −y`; the viewBox starts
 //! at the drawing's top-left), written explicitly rather than through a flipping transform, so every
 //! importer — laser software included — reads the same numbers the DXF holds. One `<g>` per layer
-//! (`id` = layer name) carrying its stroke; circles stay `<circle>`, arcs and bulged polylines become
-//! exact SVG elliptical-arc commands. Deterministic: the DXF writer's number formatter, no metadata
-//! beyond the drawing's notes.
+//! (`id` = layer name) carrying its stroke; an annotation layer's group (text for people, never a
+//! tool path) is marked so by a comment, an `inkscape:label` and `data-purpose="annotation"`.
+//! Circles stay `<circle>`, arcs and bulged polylines become exact SVG elliptical-arc commands.
+//! Deterministic: the DXF writer's number formatter, no metadata beyond the drawing's notes.
 
 use std::fmt::Write as _;
 use std::io::{self, Write};
@@ -13,7 +14,7 @@ use std::io::{self, Write};
 use glam::DVec2;
 
 use super::dxf::num;
-use crate::fabrication::drawing::{Align, Drawing, LineType, Shape, Vertex};
+use crate::fabrication::drawing::{Align, Drawing, LineType, Shape, Vertex, CAP_HEIGHT_EM};
 
 /// sRGB for the AutoCAD Color Index values drawings use (others fall back to black).
 fn aci_rgb(aci: u8) -> &'static str {
@@ -53,6 +54,9 @@ fn arc_to(a: DVec2, b: DVec2, bulge: f64) -> String {
 /// Blank border around the drawing's extents (mm).
 const MARGIN_MM: f64 = 3.0;
 
+/// Inkscape's namespace, declared on the groups that use it (only annotation layers do).
+const INKSCAPE_NS: &str = "http://www.inkscape.org/namespaces/inkscape";
+
 /// Hairline cut paths: 0.025 mm (0.001 in), what laser drivers expect for "vector cut" strokes.
 const HAIRLINE_MM: f64 = 0.025;
 
@@ -86,10 +90,24 @@ pub fn write_svg(drawing: &Drawing, w: &mut impl Write) -> io::Result<()> {
             let d: Vec<String> = pattern.iter().map(|v| num(v.abs())).collect();
             format!(" stroke-dasharray=\"{}\"", d.join(" "))
         };
+        let name = escape(&layer.name);
+        // Laser software imports every element, so an annotation group says it is none of its
+        // business three ways: a comment for whoever opens the file, Inkscape's label (its Objects
+        // panel shows it) and a `data-` attribute for scripts.
+        let marks = if layer.annotation {
+            let _ = writeln!(
+                s,
+                "<!-- {name}: annotation only, not a cut: no tool path; leave this group out of the job -->"
+            );
+            format!(
+                " xmlns:inkscape=\"{INKSCAPE_NS}\" inkscape:label=\"{name} (annotation, not cut)\" data-purpose=\"annotation\""
+            )
+        } else {
+            String::new()
+        };
         let _ = writeln!(
             s,
-            "<g id=\"{}\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"{}\" stroke-linecap=\"round\" stroke-linejoin=\"round\"{dash}>",
-            escape(&layer.name),
+            "<g id=\"{name}\"{marks} fill=\"none\" stroke=\"{colour}\" stroke-width=\"{}\" stroke-linecap=\"round\" stroke-linejoin=\"round\"{dash}>",
             num(width)
         );
         for e in drawing.entities.iter().filter(|e| e.layer == li) {
@@ -134,7 +152,7 @@ pub fn write_svg(drawing: &Drawing, w: &mut impl Write) -> io::Result<()> {
                         Align::Centre => "middle",
                         Align::Right => "end",
                     };
-                    // DXF text height is the cap height; a sans-serif em is about 1/0.7 of it.
+                    // DXF text height is the cap height; a sans-serif em is 1/CAP_HEIGHT_EM of it.
                     let rotate = if *angle != 0.0 {
                         format!(" transform=\"rotate({} {} {})\"", num(-angle.to_degrees()), num(at.x), num(-at.y))
                     } else {
@@ -145,7 +163,7 @@ pub fn write_svg(drawing: &Drawing, w: &mut impl Write) -> io::Result<()> {
                         "<text x=\"{}\" y=\"{}\" font-size=\"{}\" font-family=\"sans-serif\" text-anchor=\"{anchor}\" fill=\"{colour}\" stroke=\"none\"{rotate}>{}</text>",
                         num(at.x),
                         num(-at.y),
-                        num(height / 0.7),
+                        num(height / CAP_HEIGHT_EM),
                         escape(text)
                     );
                 }

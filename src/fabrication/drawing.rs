@@ -40,6 +40,9 @@ pub struct Layer {
     pub linetype: LineType,
     /// Line weight in 1/100 mm, one of DXF's standard values (0 = hairline for cut files).
     pub lineweight: u16,
+    /// Notes for people that no tool follows (the aperture sheet's LABEL). Laser software imports every
+    /// element of an SVG, so the SVG writer marks such a layer's group as not for cutting.
+    pub annotation: bool,
 }
 
 /// Horizontal placement of a text relative to its anchor point (which is on the baseline).
@@ -115,8 +118,15 @@ impl Drawing {
 
     /// Add a layer and return its index.
     pub fn layer(&mut self, name: &str, color: u8, linetype: LineType, lineweight: u16) -> usize {
-        self.layers.push(Layer { name: name.to_string(), color, linetype, lineweight });
+        self.layers.push(Layer { name: name.to_string(), color, linetype, lineweight, annotation: false });
         self.layers.len() - 1
+    }
+
+    /// Add an annotation layer (continuous lines; see [`Layer::annotation`]) and return its index.
+    pub fn annotation_layer(&mut self, name: &str, color: u8, lineweight: u16) -> usize {
+        let index = self.layer(name, color, LineType::Continuous, lineweight);
+        self.layers[index].annotation = true;
+        index
     }
 
     pub fn add(&mut self, layer: usize, shape: Shape) {
@@ -141,8 +151,7 @@ impl Drawing {
         self.add(layer, Shape::Polyline { vertices, closed: true });
     }
 
-    /// Axis-aligned bounds of everything drawn (text estimated at 0.7 × height per character),
-    /// `None` when empty.
+    /// Axis-aligned bounds of everything drawn (text by [`text_width`]), `None` when empty.
     pub fn bounds(&self) -> Option<(DVec2, DVec2)> {
         let mut lo = DVec2::splat(f64::INFINITY);
         let mut hi = DVec2::splat(f64::NEG_INFINITY);
@@ -174,7 +183,7 @@ impl Drawing {
                 }
                 Shape::Triangle(ps) => ps.iter().for_each(|p| add(*p)),
                 Shape::Text { at, height, text, align, angle } => {
-                    let width = 0.7 * height * text.chars().count() as f64;
+                    let width = text_width(text, *height);
                     let dir = DVec2::from_angle(*angle);
                     let start = match align {
                         Align::Left => *at,
@@ -190,6 +199,23 @@ impl Drawing {
         }
         lo.x.is_finite().then_some((lo, hi))
     }
+}
+
+/// Cap height of the sans-serif faces text is rendered in, as a fraction of their em (DejaVu Sans
+/// 0.73, Arial 0.72): the SVG writer sets `font-size` to `height / CAP_HEIGHT_EM`.
+pub const CAP_HEIGHT_EM: f64 = 0.7;
+
+/// Advance per character that text extents assume, in ems. Conservative rather than typical: in DejaVu
+/// Sans (what `sans-serif` resolves to on most Linux systems, wider than Arial or Liberation Sans) the
+/// drawings' sentences average 0.51–0.54 em a character and their widest words ("POUR", "mm") 0.63,
+/// but M and W are 0.86–0.99 em, so a short run of wide capitals can outrun it (the shop drawing's
+/// single-letter view names, by under 0.2 mm).
+const ADVANCE_EM: f64 = 0.65;
+
+/// Estimated width (mm) of single-line `text` at cap height `height`: `ADVANCE_EM` per character,
+/// 0.93 × `height`. Drawing extents (and so the SVG view box) and the sheet label's fit use it.
+pub fn text_width(text: &str, height: f64) -> f64 {
+    ADVANCE_EM / CAP_HEIGHT_EM * height * text.chars().count() as f64
 }
 
 /// Bulge of the arc from `a` to `b` about `centre`, counter-clockwise when `ccw`: tan(θ/4) of the

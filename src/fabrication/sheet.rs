@@ -2,9 +2,10 @@
 //! the lens-array frame: origin at the sheet's corner, hole `(i, j)` at `((i+½)w, (j+½)w)`.
 //!
 //! Layers: `HOLES` (one true circle per hole), `OUTLINE` (one closed polyline), `FIDUCIALS`
-//! (engrave-only crosses) and `LABEL` (text, not for cutting). Kerf compensation: the laser removes
-//! `kerf/2` on each side of its path, so hole paths are drawn at diameter `d − kerf` and the outline
-//! `kerf/2` outside the sheet; the cut part then has the spec's dimensions.
+//! (engrave-only crosses) and `LABEL` (text, not for cutting: an annotation layer, sized to the sheet
+//! by the rule at `LABEL_HEIGHT`). Kerf compensation: the laser removes `kerf/2` on each side of its
+//! path, so hole paths are drawn at diameter `d − kerf` and the outline `kerf/2` outside the sheet;
+//! the cut part then has the spec's dimensions.
 //!
 //! Fiducials: a cross on each of the four interior cell corners nearest the sheet's corners, at
 //! grid points `(i·w, j·w)`. On the cast part those points are where four lens faces meet (a visible
@@ -15,7 +16,7 @@
 
 use glam::DVec2;
 
-use super::drawing::{Align, Drawing, LineType};
+use super::drawing::{text_width, Align, Drawing, LineType};
 use super::shop::fmt_dim;
 use crate::geometry::aperture::sheet_layout;
 use crate::spec::Spec;
@@ -25,6 +26,21 @@ pub const HOLES: &str = "HOLES";
 pub const OUTLINE: &str = "OUTLINE";
 pub const FIDUCIALS: &str = "FIDUCIALS";
 pub const LABEL: &str = "LABEL";
+
+/// The label's lettering: cap height 2.5 mm while its longest line fits the sheet's width, smaller in
+/// 0.1 mm steps until it does, down to `LABEL_MIN_HEIGHT`; below that, that height with the lines
+/// wrapped to the sheet's width (`wrap`), in a column never narrower than `LABEL_MIN_CHARS`, so on
+/// sheets narrower than that (1 or 2 cells of 7 mm) the label is wider than the sheet. Widths are
+/// [`text_width`]'s conservative estimate, so the label also stays inside the drawing's extents and
+/// the SVG view box.
+const LABEL_HEIGHT: f64 = 2.5;
+/// ISO 3098-1's smallest lettering height, legible on a 1:1 print.
+const LABEL_MIN_HEIGHT: f64 = 1.8;
+/// The narrowest label column, in characters: the fixed text's longest word ("compensation"), 20 mm
+/// at the minimum height; narrower, the label would be mostly broken words.
+const LABEL_MIN_CHARS: usize = 12;
+/// Baseline to baseline, in cap heights.
+const LABEL_LINE_SPACING: f64 = 1.8;
 
 /// Grid points carrying fiducial crosses (empty when the array has no interior cell corner).
 pub fn fiducial_points(spec: &Spec) -> Vec<DVec2> {
@@ -79,7 +95,7 @@ pub fn aperture_sheet_drawing(spec: &Spec) -> Drawing {
     let holes = d.layer(HOLES, 1, LineType::Continuous, 0);
     let outline = d.layer(OUTLINE, 6, LineType::Continuous, 0);
     let fid = d.layer(FIDUCIALS, 5, LineType::Continuous, 0);
-    let label = d.layer(LABEL, 8, LineType::Continuous, 18);
+    let label = d.annotation_layer(LABEL, 8, 18);
 
     let r_cut = 0.5 * drawn_hole_diameter(spec);
     for c in &l.centres {
@@ -100,8 +116,7 @@ pub fn aperture_sheet_drawing(spec: &Spec) -> Drawing {
         d.line(fid, f - DVec2::X * arm, f + DVec2::X * arm);
         d.line(fid, f - DVec2::Y * arm, f + DVec2::Y * arm);
     }
-    // Label below the sheet, outside the cut.
-    let h = 2.5;
+    // Label below the sheet, outside the cut, sized to the sheet's width.
     let lines = [
         format!(
             "{} aperture sheet - {} x {} holes Ø{} on {} mm pitch - sheet {} mm",
@@ -115,16 +130,85 @@ pub fn aperture_sheet_drawing(spec: &Spec) -> Drawing {
         kerf_note,
         "cut HOLES then OUTLINE; FIDUCIALS engrave only (crosses on lens-cell corners); units mm".to_string(),
     ];
+    let (h, lines) = fit_label(&lines, l.size.x);
     for (n, text) in lines.into_iter().enumerate() {
-        d.text(label, DVec2::new(0.0, -o - (n as f64 + 1.0) * 1.8 * h), h, text, Align::Left);
+        d.text(label, DVec2::new(0.0, -o - (n as f64 + 1.0) * LABEL_LINE_SPACING * h), h, text, Align::Left);
     }
     d
+}
+
+/// The label's cap height (mm) and lines for a sheet `width` mm wide, by the rule at `LABEL_HEIGHT`.
+fn fit_label(lines: &[String], width: f64) -> (f64, Vec<String>) {
+    let widest = lines.iter().map(|l| text_width(l, 1.0)).fold(0.0, f64::max);
+    // The largest height in 0.1 mm steps at which the widest line fits.
+    let h = (LABEL_HEIGHT.min(width / widest) * 10.0).floor() / 10.0;
+    if h >= LABEL_MIN_HEIGHT {
+        return (h, lines.to_vec());
+    }
+    let h = LABEL_MIN_HEIGHT;
+    let column = width.max(text_width(&"x".repeat(LABEL_MIN_CHARS), h));
+    (h, lines.iter().flat_map(|l| wrap(l, h, column)).collect())
+}
+
+/// `line` in lines no wider than `width` at cap height `h`: broken at spaces, and inside a word only
+/// where the word alone is wider, after its last `.`, `-`, `/` or `=` that fits, else at the edge.
+fn wrap(line: &str, h: f64, width: f64) -> Vec<String> {
+    let fits = |s: &[char]| text_width(&s.iter().collect::<String>(), h) <= width;
+    let (mut lines, mut current) = (Vec::new(), Vec::<char>::new());
+    for word in line.split(' ') {
+        let mut joined = current.clone();
+        if !joined.is_empty() {
+            joined.push(' ');
+        }
+        joined.extend(word.chars());
+        if fits(&joined) {
+            current = joined;
+            continue;
+        }
+        if !current.is_empty() {
+            lines.push(current.drain(..).collect());
+        }
+        current = word.chars().collect();
+        while !fits(&current) {
+            // The longest prefix that fits (at least one character), cut after its last break mark.
+            let n = (1..current.len()).rev().find(|&k| fits(&current[..k])).unwrap_or(1);
+            let cut = current[..n].iter().rposition(|c| ".-/=".contains(*c)).map_or(n, |i| i + 1);
+            lines.push(current.drain(..cut).collect());
+        }
+    }
+    lines.push(current.into_iter().collect());
+    lines
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::fabrication::drawing::Shape;
+
+    #[test]
+    fn label_shrinks_to_the_sheet_then_wraps_at_the_minimum_height() {
+        let lines = vec!["a".repeat(40), "bb cc".to_string()];
+        let w40 = text_width(&lines[0], 1.0);
+        // Wide enough: the nominal height, lines as given.
+        assert_eq!(fit_label(&lines, 3.0 * w40), (LABEL_HEIGHT, lines.clone()));
+        // Narrower: the largest 0.1 mm step that fits, still one line each.
+        let (h, got) = fit_label(&lines, 2.05 * w40);
+        assert_eq!((h, &got), (2.0, &lines));
+        // Too narrow for the minimum height: wrapped at spaces, every line inside the width.
+        let words = vec!["x".repeat(13) + " y yy " + &"z".repeat(6)];
+        let width = text_width(&"x".repeat(15), LABEL_MIN_HEIGHT);
+        let (h, got) = fit_label(&words, width);
+        assert_eq!(h, LABEL_MIN_HEIGHT);
+        assert_eq!(got, ["x".repeat(13) + " y", "yy ".to_string() + &"z".repeat(6)]);
+        assert!(got.iter().all(|l| text_width(l, h) <= width));
+        // A word wider than the column breaks after its last break mark that fits, else at the edge.
+        let long = vec!["(aperture.kerf = 0.05) abcdefghijklmnopq".to_string()];
+        let (_, got) = fit_label(&long, text_width(&"x".repeat(LABEL_MIN_CHARS), LABEL_MIN_HEIGHT));
+        assert_eq!(got, ["(aperture.", "kerf = 0.05)", "abcdefghijkl", "mnopq"]);
+        // The column never gets narrower than LABEL_MIN_CHARS characters, however small the sheet.
+        let (_, tiny) = fit_label(&long, 1.0);
+        assert_eq!(tiny, got);
+    }
 
     #[test]
     fn fiducials_sit_on_interior_corners_clear_of_every_hole() {

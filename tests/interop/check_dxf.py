@@ -6,8 +6,10 @@ Reports what a CAD/CAM reader sees: the DXF version, $INSUNITS and $MEASUREMENT,
 (errors and fixes, each as text), the layers (colour, linetype), model-space entity counts per layer and
 type, every CIRCLE and ARC per layer (centre, radius, angles in degrees), every LWPOLYLINE per layer
 (closed flag, vertices with bulges, and each bulged segment converted to its arc by ezdxf's own
-`bulge_to_arc`), and every TEXT per layer as plain text (ezdxf decodes %%c and \\U+XXXX). The caller
-asserts; this script only measures. On any exception it prints {"error": "..."} and exits 1.
+`bulge_to_arc`), and every TEXT per layer as plain text (ezdxf decodes %%c and \\U+XXXX) and as a box
+measured by ezdxf's `text_size` in the font ezdxf resolves for the text's style (`text_font` names
+it): [x0, x1, height] for unrotated left-aligned TEXT, x0 the insertion point. The caller asserts; this
+script only measures. On any exception it prints {"error": "..."} and exits 1.
 """
 
 import collections
@@ -26,7 +28,9 @@ def main():
 
     import ezdxf
     from ezdxf import decode_dxf_unicode
+    from ezdxf.fonts import fonts
     from ezdxf.math import bulge_to_arc
+    from ezdxf.tools.text_size import text_size
 
     doc = ezdxf.readfile(path)
     auditor = doc.audit()
@@ -37,6 +41,7 @@ def main():
     arcs = collections.defaultdict(list)
     polylines = collections.defaultdict(list)
     texts = collections.defaultdict(list)
+    text_boxes = collections.defaultdict(list)
     for e in msp:
         layer = e.dxf.layer
         kind = e.dxftype()
@@ -60,6 +65,9 @@ def main():
         elif kind in ("TEXT", "MTEXT"):
             # plain_text() resolves %%c/%%p/%%d; \U+XXXX is decoded as AutoCAD displays it.
             texts[layer].append(decode_dxf_unicode(e.plain_text()))
+            if kind == "TEXT" and e.dxf.get("rotation", 0.0) == 0.0 and e.dxf.get("halign", 0) == 0:
+                x = e.dxf.insert.x
+                text_boxes[layer].append([x, x + text_size(e).width, e.dxf.height])
 
     layers = {
         l.dxf.name: {"color": l.dxf.color, "linetype": l.dxf.linetype}
@@ -79,6 +87,8 @@ def main():
         "arcs": dict(arcs),
         "polylines": dict(polylines),
         "texts": dict(texts),
+        "text_boxes": dict(text_boxes),
+        "text_font": fonts.find_font_face(doc.styles.get("Standard").dxf.font).filename,
     }
     print(json.dumps(report))
 

@@ -120,7 +120,9 @@ fn check_dxf(dir: &Dir, case: &Case) {
     // Fiducials on their own layer, lines only; the kerf is stated in the label when applied.
     let fid = &r["counts"]["FIDUCIALS"];
     assert!(fid["LINE"].as_u64().unwrap() >= 2 && fid.as_object().unwrap().len() == 1, "{fid}");
-    let label = r["texts"]["LABEL"].to_string();
+    // The label's lines, joined: narrow sheets wrap it (at spaces, long words after a `.`).
+    let label: Vec<&str> = r["texts"]["LABEL"].as_array().unwrap().iter().map(|t| t.as_str().unwrap()).collect();
+    let label = label.join(" ");
     if case.kerf > 0.0 {
         // Stated to 3 decimals, trailing zeros trimmed (0.8 − 0.1 → "0.7").
         let drawn = format!("{:.3}", case.hole - case.kerf);

@@ -211,3 +211,76 @@ fn glb_checker_reports_a_wrong_length_and_a_bad_asset() {
     assert!(codes.contains(&"GLB_LENGTH_MISMATCH"), "{r:#}");
     assert!(num(&r, "numErrors") >= 2.0, "{r:#}");
 }
+
+/// The box `[x0, x1, y_top, y_bottom, font_size]` of the `k`-th text of group `g` in a `check_svg.py` report.
+fn svg_box(r: &serde_json::Value, g: &str, k: usize) -> Vec<f64> {
+    let b = &r["groups"][g]["text_boxes"][k];
+    b.as_array().unwrap_or_else(|| panic!("no box {g}[{k}]: {r:#}")).iter().map(|v| v.as_f64().unwrap()).collect()
+}
+
+#[test]
+fn svg_checker_measures_text_by_anchor_and_size_and_reports_group_marks() {
+    let dir = Dir::new();
+    let svg = r#"<?xml version="1.0" encoding="UTF-8"?>
+<svg xmlns="http://www.w3.org/2000/svg" version="1.1" width="100mm" height="50mm" viewBox="0 0 100 50">
+<!-- A: a note -->
+<g id="A" xmlns:inkscape="http://www.inkscape.org/namespaces/inkscape" inkscape:label="A (note)" data-purpose="annotation" stroke="none">
+<text x="10" y="20" font-size="10" text-anchor="start">MM</text>
+<text x="50" y="20" font-size="10" text-anchor="middle">M</text>
+<text x="90" y="20" font-size="5" text-anchor="end">MMMM</text>
+<text x="10" y="40" font-size="10" transform="rotate(90 10 40)">rotated</text>
+</g>
+<g id="B"><text x="0" y="40" font-size="10">ii</text></g>
+</svg>
+"#;
+    let r = try_run_python_check("check_svg.py", &[dir.create("t.svg", svg)]).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(r["groups"]["A"]["comment"], " A: a note ");
+    assert_eq!(r["groups"]["A"]["attributes"]["inkscape:label"], "A (note)");
+    assert_eq!(r["groups"]["A"]["attributes"]["data-purpose"], "annotation");
+    assert!(r["groups"]["B"]["comment"].is_null() && r["groups"]["B"]["attributes"] == json!({}), "{r:#}");
+    assert_eq!(r["groups"]["A"]["counts"], json!({"text": 4}), "the comment is not an element of the group");
+    assert_eq!(r["groups"]["A"]["text_boxes"].as_array().unwrap().len(), 3, "rotated text is not measured");
+    let (mm, m, mmmm, ii) = (svg_box(&r, "A", 0), svg_box(&r, "A", 1), svg_box(&r, "A", 2), svg_box(&r, "B", 0));
+    let w = |b: &[f64]| b[1] - b[0];
+    // An M of any sans-serif is 0.75–1 em wide; widths add and scale with the font size.
+    assert!(w(&m) > 7.5 && w(&m) < 10.0, "{m:?}");
+    assert_close("MM = 2 M", w(&mm), 2.0 * w(&m), 1e-12);
+    assert_close("MMMM at half size = MM", w(&mmmm), w(&mm), 1e-12);
+    assert!(w(&ii) < 0.5 * w(&mm), "i is narrower than M: {ii:?}");
+    // Anchors: start at x, middle centred on x, end at x.
+    assert_close("start", mm[0], 10.0, 1e-12);
+    assert_close("middle", 0.5 * (m[0] + m[1]), 50.0, 1e-12);
+    assert_close("end", mmmm[1], 90.0, 1e-12);
+    // Ascent above the baseline, descent below, in proportion to the size; the size is reported.
+    assert!(mm[2] < 20.0 - 7.0 && mm[3] > 20.0 + 1.0 && mm[4] == 10.0, "{mm:?}");
+    assert_close("half-size ascent", 20.0 - mmmm[2], 0.5 * (20.0 - mm[2]), 1e-12);
+}
+
+#[test]
+fn dxf_checker_measures_text_with_ezdxf() {
+    // A minimal DXF (an ENTITIES section only: ezdxf supplies the Standard style): "MM" at height 2
+    // and "M" at height 4 from x = 5, and one centred text that is not measured.
+    let text = |x: f64, h: f64, s: &str, extra: &str| {
+        format!("0\nTEXT\n8\nL\n10\n{x}\n20\n0.0\n30\n0.0\n40\n{h}\n1\n{s}\n{extra}")
+    };
+    let dxf = format!(
+        "0\nSECTION\n2\nENTITIES\n{}{}{}0\nENDSEC\n0\nEOF\n",
+        text(5.0, 2.0, "MM", ""),
+        text(5.0, 4.0, "M", ""),
+        text(50.0, 2.0, "centred", "72\n1\n11\n50.0\n21\n0.0\n31\n0.0\n")
+    );
+    let dir = Dir::new();
+    let r = try_run_python_check("check_dxf.py", &[dir.create("t.dxf", dxf)]).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(r["texts"]["L"].as_array().unwrap().len(), 3, "{r:#}");
+    let b = r["text_boxes"]["L"].as_array().unwrap();
+    assert_eq!(b.len(), 2, "only unrotated left-aligned text is measured: {r:#}");
+    let (mm, m): (Vec<f64>, Vec<f64>) = (
+        b[0].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect(),
+        b[1].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect(),
+    );
+    assert_eq!((mm[0], mm[2], m[0], m[2]), (5.0, 2.0, 5.0, 4.0), "{r:#}");
+    // Twice the height, half the characters: the same width; an M is about its cap height wide.
+    assert_close("M at 4 = MM at 2", m[1] - m[0], mm[1] - mm[0], 1e-9);
+    assert!(m[1] - m[0] > 0.6 * 4.0 && m[1] - m[0] < 1.4 * 4.0, "{m:?}");
+    assert!(r["text_font"].as_str().is_some_and(|f| !f.is_empty()), "{r:#}");
+}

@@ -10,6 +10,7 @@ mod checkers;
 mod cli;
 mod cli_util;
 mod drawing;
+mod drawing_text;
 mod geometry_props;
 mod gltf;
 mod golden;
