@@ -59,7 +59,8 @@ pub struct TraceArgs {
     /// [default: optics.kappa_t of the spec; built in: -0.085,-0.06,-0.04,-0.02,0,0.0125,…,0.085]
     #[arg(long = "kappa-t", value_delimiter = ',', allow_hyphen_values = true)]
     pub kappa_t: Option<Vec<f64>>,
-    /// Print the JSON report on stdout instead of the table (the files are written either way).
+    /// Print the JSON report (trace.json) on stdout instead of the table; the files are written either
+    /// way. The sweep only: --convergence and --study print their tables.
     #[arg(long)]
     pub json: bool,
     /// Output folder [default: output/<spec name>/trace]
@@ -68,7 +69,7 @@ pub struct TraceArgs {
     /// Front surface of the deformed lens [default: optics.front of the spec; built in: exact]
     #[arg(long, value_enum)]
     pub front: Option<FrontModel>,
-    /// Also trace FOV_sim with the other front surface (shows the fitted sphere's error).
+    /// Also trace FOV_sim with the other front surface (shows the fitted sphere's error); the sweep only.
     #[arg(long)]
     pub compare_fronts: bool,
     /// Target relative accuracy of FOV_sim; the ray count is chosen to meet it and reported
@@ -91,8 +92,11 @@ pub struct TraceArgs {
     /// Weight detected rays by their Fresnel transmittance, true or false [default: optics.fresnel of the spec]
     #[arg(long)]
     pub fresnel: Option<bool>,
-    /// Instead of the sweep: the convergence study of FOV_sim with ray count at each --kappa-t
-    /// (fixed levels against a reference two levels finer); writes convergence.svg/json.
+    /// Instead of the sweep: the convergence study of FOV_sim with ray count at each --kappa-t (six
+    /// fixed levels against a reference two levels finer, ~1 G rays per κT whatever --rel-tol, which
+    /// only marks the first level within it); writes convergence.json, convergence.svg and its data
+    /// convergence-plot.json. About 5 minutes per κT with the exact front (the built-in default);
+    /// --front fitted-sphere traces the same rays over 10x faster.
     #[arg(long)]
     pub convergence: bool,
     /// Deformation model [default: the spec's mechanics.model, fem-cell]
@@ -102,7 +106,7 @@ pub struct TraceArgs {
     /// two-stop model at infinity and an aperture scan; writes fov-gap.json and
     /// fov-gap-{scene,model,aperture}.svg (+ .json). It traces --kappa-t (default 0,0.05,0.085) with
     /// --rel-tol (default 3e-3) and --front (default fitted-sphere) — its own defaults, not the spec's
-    /// [optics] ones, to run in about two minutes; --scene-distance is ignored (it scans distances).
+    /// [optics] ones, to run in about 25 s; --scene-distance is ignored (it scans distances).
     #[arg(long, value_enum)]
     pub study: Option<StudyArg>,
 }

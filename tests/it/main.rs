@@ -14,6 +14,7 @@ mod drawing_text;
 mod geometry_props;
 mod gltf;
 mod golden;
+mod help_text;
 mod interop;
 mod mechanics;
 mod mesh_deviation;
