@@ -14,11 +14,11 @@ use tempfile::NamedTempFile;
 /// A failed atomic write, naming the file it was for.
 #[derive(Debug, thiserror::Error)]
 pub enum AtomicError {
-    #[error("creating a temporary file in {dir}: {source}")]
+    #[error("creating a temporary file in {dir}")]
     Create { dir: PathBuf, source: io::Error },
-    #[error("writing {path}: {source}")]
+    #[error("writing {path}")]
     Write { path: PathBuf, source: io::Error },
-    #[error("renaming the temporary file onto {path}: {source}")]
+    #[error("renaming the temporary file onto {path}")]
     Rename { path: PathBuf, source: io::Error },
 }
 
@@ -141,7 +141,7 @@ mod tests {
         })
         .unwrap_err();
         assert!(matches!(&err, AtomicError::Write { path: p, .. } if p == &path), "{err}");
-        assert!(err.to_string().contains("encoder failed"), "{err}");
+        assert_eq!(std::error::Error::source(&err).map(|s| s.to_string()).as_deref(), Some("encoder failed"));
         assert_eq!(std::fs::read_to_string(&path).unwrap(), "old");
         assert_eq!(listing(tmp.path()), ["a.txt"], "temporary left behind");
     }

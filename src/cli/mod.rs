@@ -14,7 +14,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use crate::spec::{Spec, SpecError};
+use crate::spec::Spec;
 
 /// The last paragraph of `lensmold --help`.
 pub const EXIT_CODES: &str = "Exit codes: 0 success, 2 error (invalid spec, bad arguments, IO); 1 is reserved for \
@@ -82,7 +82,7 @@ impl SpecInput {
                 (p.display().to_string(), s)
             }
         };
-        Spec::from_toml(&text).map_err(|e: SpecError| anyhow::anyhow!(e)).with_context(|| format!("in {label}"))
+        Spec::from_toml(&text).with_context(|| format!("in {label}"))
     }
 }
 

@@ -21,7 +21,7 @@ use crate::geometry::mesh::TriMesh;
 /// Why a mesh could not be written as GLB.
 #[derive(Debug, thiserror::Error)]
 pub enum GlbError {
-    #[error("writing glb: {0}")]
+    #[error("writing glb")]
     Io(#[from] io::Error),
     #[error("mesh has no triangles; a glTF accessor cannot be empty")]
     Empty,

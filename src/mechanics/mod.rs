@@ -66,7 +66,7 @@ pub enum MechanicsError {
     InvalidOptions(String),
     #[error(transparent)]
     Material(#[from] material::MaterialError),
-    #[error("fem setup failed: {0}")]
+    #[error("fem setup failed")]
     Setup(#[from] fem::SetupError),
     #[error("fem solve did not reach κT = {kappa_t}: stopped at κT = {reached_kappa_t} after {halvings} step halvings ({reason})")]
     Diverged { kappa_t: f64, reached_kappa_t: f64, halvings: usize, reason: String },

@@ -40,7 +40,7 @@ pub enum OpticsError {
     AccuracyNotReached { target: f64, max_rays: u64, estimate: f64 },
     #[error("no light reaches the detector of the centre lens over scene angles ±{half_range_deg}°")]
     NoSignal { half_range_deg: f64 },
-    #[error("deformation model: {0}")]
+    #[error("deformation model")]
     Mechanics(#[from] crate::mechanics::MechanicsError),
 }
 

@@ -27,7 +27,7 @@ pub const MAX_TRIANGLES: u64 = 40_000_000;
 /// Why a spec was rejected.
 #[derive(Debug, thiserror::Error)]
 pub enum SpecError {
-    #[error("spec is not valid TOML: {0}")]
+    #[error("spec is not valid TOML")]
     Toml(#[from] toml::de::Error),
     #[error("{}", list(.0))]
     Invalid(Vec<Problem>),
