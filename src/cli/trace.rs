@@ -13,17 +13,16 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::Context;
-use indicatif::ProgressBar;
-
+use super::progress::Spinner;
 use super::{CliError, SpecInput};
 use crate::mechanics::ModelKind;
-use crate::optics::gap::{GapConfig, STUDY_FRONT, STUDY_KAPPA_T, STUDY_REL_TOL};
+use crate::optics::gap::{traced_points, GapConfig, STUDY_FRONT, STUDY_KAPPA_T, STUDY_REL_TOL};
 use crate::optics::psf::{FovOptions, Scene};
 use crate::optics::sweep::SweepConfig;
 use crate::optics::FrontModel;
-use crate::pipeline::{trace, OutputFile, Progress};
+use crate::pipeline::{trace, OutputFile};
 use crate::spec::{OpticsSpec, Spec};
+use anyhow::Context;
 
 /// A study run instead of the sweep.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -161,9 +160,11 @@ pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
     let (spec_model, config) = spec.model().context("mechanics model")?;
     let kind = args.model.unwrap_or(spec_model);
     let cfg = SweepConfig { compare_fronts: args.compare_fronts, ..spec.sweep_config(&optics) };
-    let mut progress = Bar::new(quiet);
+    let mut progress = Spinner::new(quiet);
     let t0 = Instant::now();
     if args.convergence {
+        let what = format!("lensmold trace --convergence: {} κT values, {} front", cfg.kappa_t.len(), cfg.front.name());
+        progress.note(&estimate_line(&what, trace::convergence_estimate(&cfg, kind, &config)));
         let result = trace::convergence(&cfg, kind, &config, &mut progress);
         progress.finish();
         let run = result.map_err(anyhow::Error::from)?;
@@ -176,6 +177,13 @@ pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
             traced_kappa_t: args.kappa_t.clone().unwrap_or_else(|| STUDY_KAPPA_T.to_vec()),
             ..GapConfig::new(cfg.cell, cfg.eta, cfg.aperture, args.front.unwrap_or(STUDY_FRONT), fov)
         };
+        let what = format!(
+            "lensmold trace --study fov-gap: {} traced points to {:e} relative, {} front",
+            traced_points(&gap),
+            gap.fov.rel_tol,
+            gap.front.name()
+        );
+        progress.note(&estimate_line(&what, trace::fov_gap_estimate(&gap, kind, &config)));
         let result = trace::fov_gap(spec.name(), &gap, kind, &config, &mut progress);
         progress.finish();
         let run = result.map_err(anyhow::Error::from)?;
@@ -185,6 +193,13 @@ pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
         }
         print((run.text + &wrote(&dir, &run.files)).as_bytes());
     } else {
+        let what = format!(
+            "lensmold trace: {} κT values to {:e} relative, {} front",
+            cfg.kappa_t.len(),
+            cfg.fov.rel_tol,
+            cfg.front.name()
+        );
+        progress.note(&estimate_line(&what, trace::sweep_estimate(&cfg, kind, &config)));
         let result = trace::sweep(spec.name(), &cfg, kind, &config, &mut progress);
         progress.finish();
         let run = result.map_err(anyhow::Error::from)?;
@@ -225,47 +240,23 @@ fn wrote(dir: &Path, files: &[OutputFile]) -> String {
     format!("wrote {}/{{{}}} (+ .json data of each plot)\n", dir.display(), names.join(", "))
 }
 
-/// `lensmold trace`'s progress on stderr. A stage with a step count (the sweep, the convergence
-/// study) draws the counted bar of [`super::progress::steps`], only on a terminal and without
-/// `--quiet`; a stage without one (the fov-gap study's) is a line with the time since the run
-/// started, unless `--quiet`.
-struct Bar {
-    quiet: bool,
-    started: Instant,
-    bar: Option<ProgressBar>,
+/// The up-front line of a run: `what` it traces, how long that typically takes and, when the ray
+/// budget allows much more, how long it could take.
+fn estimate_line(what: &str, e: trace::Estimate) -> String {
+    let mut line = format!("{what}: typically {} on 2 cores", duration(e.typical_s));
+    if let Some(most) = e.at_most_s.filter(|&m| m > 2.0 * e.typical_s) {
+        line += &format!(", up to {} if FOV_sim converges slowly (within --max-rays)", duration(most));
+    }
+    line
 }
 
-impl Bar {
-    fn new(quiet: bool) -> Self {
-        Self { quiet, started: Instant::now(), bar: None }
-    }
-
-    /// Clear the bar (before printing anything else).
-    fn finish(&mut self) {
-        if let Some(bar) = self.bar.take() {
-            bar.finish_and_clear();
-        }
-    }
-}
-
-impl Progress for Bar {
-    fn stage(&mut self, name: &str, steps: Option<u64>) {
-        self.finish();
-        match steps {
-            Some(len) => {
-                let bar = super::progress::steps(self.quiet, len);
-                bar.set_message(name.to_string());
-                self.bar = Some(bar);
-            }
-            None if !self.quiet => eprintln!("[{:>5.1} s] {name}", self.started.elapsed().as_secs_f64()),
-            None => {}
-        }
-    }
-
-    fn step(&mut self, message: &str) {
-        if let Some(bar) = &self.bar {
-            bar.inc(1);
-            bar.set_message(message.to_string());
-        }
+/// A rough duration: whole seconds below 90 s, minutes below 90 min, hours with one decimal above.
+fn duration(seconds: f64) -> String {
+    if seconds < 90.0 {
+        format!("{:.0} s", seconds.max(1.0))
+    } else if seconds < 5400.0 {
+        format!("{:.0} min", seconds / 60.0)
+    } else {
+        format!("{:.1} h", seconds / 3600.0)
     }
 }

@@ -209,6 +209,21 @@ pub fn study(
     })
 }
 
+/// The most points [`study`] traces for `cfg`, what its time goes into: every κT at infinity, the
+/// bent ones at `z*` and at each traced distance, the best aperture flat and bent (fewer when the
+/// model finds no `z*` or no aperture of the scan fits the pitch).
+pub fn traced_points(cfg: &GapConfig) -> u64 {
+    let bent = cfg.traced_kappa_t.iter().filter(|&&kt| kt != 0.0).count();
+    let best = if cfg.trace_best { 2 } else { 0 };
+    (cfg.traced_kappa_t.len() + bent * (1 + cfg.traced_distances.len()) + best) as u64
+}
+
+/// The most messages [`study`] sends `progress` for `cfg`, the step count of a progress display: the
+/// z* scan, the two-stop model, the closed forms, the aperture scan and each traced point.
+pub fn study_steps(cfg: &GapConfig) -> u64 {
+    4 + traced_points(cfg)
+}
+
 /// What every stage of the study shares: the settings, the model and the bent lens at every κT of
 /// the study (the model grid and the traced values), computed once.
 struct Study<'a> {

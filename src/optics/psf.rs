@@ -514,8 +514,14 @@ pub struct LevelPoint {
 }
 
 /// `FOV_sim` at levels `0..=levels` with the sampling of [`fov_sim`] (same support, steps and ray
-/// counts), for measuring its error against a converged reference.
-pub fn fov_levels(sys: &LensSystem, opts: &FovOptions, levels: u32) -> Result<Vec<LevelPoint>, OpticsError> {
+/// counts), for measuring its error against a converged reference. `on_level` hears of each level
+/// as it is done (the finest cost most: each level traces ~2.8x the rays of the one before).
+pub fn fov_levels(
+    sys: &LensSystem,
+    opts: &FovOptions,
+    levels: u32,
+    mut on_level: impl FnMut(&LevelPoint),
+) -> Result<Vec<LevelPoint>, OpticsError> {
     let (runs, coarse, _) = support(sys, opts)?;
     (0..=levels)
         .map(|l| {
@@ -523,7 +529,9 @@ pub fn fov_levels(sys: &LensSystem, opts: &FovOptions, levels: u32) -> Result<Ve
             let psf = scan(sys, opts.scene, opts.axis, &coords, n, opts.seed.wrapping_add(l as u64));
             let (a, b) = equal_tail(&psf.coords, &psf.power, opts.energy)
                 .ok_or(OpticsError::NoSignal { half_range_deg: 30.0 })?;
-            Ok(LevelPoint { level: l, rays: psf.rays(), width: b - a })
+            let point = LevelPoint { level: l, rays: psf.rays(), width: b - a };
+            on_level(&point);
+            Ok(point)
         })
         .collect()
 }

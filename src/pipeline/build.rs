@@ -121,12 +121,10 @@ pub fn build<'s>(spec: &'s Spec, options: &BuildOptions, progress: &mut dyn Prog
         })?;
     let parts = Parts { lens, mold, plate, lens_mesh, mold_mesh, plate_mesh, sheet_drawing, shop_drawing };
 
-    let encoded = timings.stage(progress, "encoding and hashing files", || {
-        jobs(spec, options, &parts, &fabrication)
-            .par_iter()
-            .map(|(name, job)| (*name, job().map(|bytes| (sha256_hex(&bytes), bytes))))
-            .collect::<Vec<_>>()
-    });
+    let encoded = {
+        let jobs = jobs(spec, options, &parts, &fabrication);
+        timings.steps(progress, "encoding and hashing files", jobs.len() as u64, |progress| encode_all(&jobs, progress))
+    };
     let mut entries = Vec::with_capacity(encoded.len());
     let mut files = Vec::with_capacity(encoded.len());
     for (file, result) in encoded {
@@ -151,6 +149,32 @@ pub fn build<'s>(spec: &'s Spec, options: &BuildOptions, progress: &mut dyn Prog
 
 /// Encodes one file into memory.
 type Job<'a> = Box<dyn Fn() -> Result<Vec<u8>, EncodeError> + Sync + 'a>;
+
+/// A file's encoding and its hash, or why its writer refused.
+type Encoded = Result<(String, Vec<u8>), EncodeError>;
+
+/// Runs every job in parallel, in a scoped worker thread, while this thread tells `progress` of each
+/// file as it is done (a [`Progress`] need not be `Sync`, so it never leaves the caller's thread).
+fn encode_all(jobs: &[(&'static str, Job<'_>)], progress: &mut dyn Progress) -> Vec<(&'static str, Encoded)> {
+    let (done, finished) = std::sync::mpsc::channel();
+    std::thread::scope(|s| {
+        let worker = s.spawn(move || {
+            jobs.par_iter()
+                .map(|(name, job)| {
+                    let encoded = job().map(|bytes| (sha256_hex(&bytes), bytes));
+                    // The receiver below outlives this thread: a send cannot fail.
+                    let _ = done.send(*name);
+                    (*name, encoded)
+                })
+                .collect::<Vec<_>>()
+        });
+        // Ends when the worker drops `done`: every job finished (or one panicked).
+        for name in finished {
+            progress.step(&format!("{name} done"));
+        }
+        worker.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+    })
+}
 
 /// Every output file but `build.json`, in the order `build.json` lists them, as jobs to run in parallel.
 fn jobs<'a>(
@@ -300,6 +324,27 @@ mod tests {
         assert_eq!(step_timestamp(951_868_800), "2000-03-01T00:00:00");
         // 2100 is not a leap year.
         assert_eq!(step_timestamp(4_107_542_400), "2100-03-01T00:00:00");
+    }
+
+    /// The encoding stage is counted: one step per file, each named once, whatever order the
+    /// parallel jobs finish in; the stages before it have no count.
+    #[test]
+    fn encoding_reports_one_step_per_file() {
+        let spec = Spec::from_toml(
+            "name = \"t\"\n[array]\nrows = 2\ncols = 2\npitch = 7\nlens_radius = 7.5\nthickness = 23\n",
+        )
+        .unwrap();
+        let mut progress = crate::pipeline::Recorded::default();
+        let b = build(&spec, &BuildOptions::default(), &mut progress).unwrap();
+        let (last, uncounted) = progress.stages.split_last().unwrap();
+        assert!(uncounted.iter().all(|(_, steps, done)| steps.is_none() && done.is_empty()), "{uncounted:?}");
+        let (name, steps, done) = last;
+        assert_eq!((name.as_str(), *steps), ("encoding and hashing files", Some(b.files.len() as u64)));
+        let mut done = done.clone();
+        done.sort();
+        let mut want: Vec<String> = b.files.iter().map(|f| format!("{} done", f.name)).collect();
+        want.sort();
+        assert_eq!(done, want);
     }
 
     #[test]

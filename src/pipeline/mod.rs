@@ -40,6 +40,24 @@ impl Progress for Silent {
     fn step(&mut self, _message: &str) {}
 }
 
+/// A [`Progress`] that records what it is told: each stage with its step count and its steps'
+/// messages (the tests of the pipelines' progress).
+#[cfg(test)]
+#[derive(Debug, Default)]
+pub(crate) struct Recorded {
+    pub stages: Vec<(String, Option<u64>, Vec<String>)>,
+}
+
+#[cfg(test)]
+impl Progress for Recorded {
+    fn stage(&mut self, name: &str, steps: Option<u64>) {
+        self.stages.push((name.to_string(), steps, Vec::new()));
+    }
+    fn step(&mut self, message: &str) {
+        self.stages.last_mut().expect("a step belongs to a stage").2.push(message.to_string());
+    }
+}
+
 /// Wall-clock time per named stage, in the order run. Reports carry it as their one run-dependent
 /// content (`build.json`'s `timings_ms`).
 #[derive(Debug, Clone)]
@@ -57,9 +75,30 @@ impl Default for Timings {
 impl Timings {
     /// Run `f` as the stage `name`: announce it to `progress`, time it, record the time.
     pub fn stage<T>(&mut self, progress: &mut dyn Progress, name: &str, f: impl FnOnce() -> T) -> T {
-        progress.stage(name, None);
+        self.counted(progress, name, None, |_| f())
+    }
+
+    /// [`Timings::stage`] for work in `steps` steps, which `f` reports to the `progress` it is given.
+    pub fn steps<T>(
+        &mut self,
+        progress: &mut dyn Progress,
+        name: &str,
+        steps: u64,
+        f: impl FnOnce(&mut dyn Progress) -> T,
+    ) -> T {
+        self.counted(progress, name, Some(steps), f)
+    }
+
+    fn counted<T>(
+        &mut self,
+        progress: &mut dyn Progress,
+        name: &str,
+        steps: Option<u64>,
+        f: impl FnOnce(&mut dyn Progress) -> T,
+    ) -> T {
+        progress.stage(name, steps);
         let t0 = Instant::now();
-        let out = f();
+        let out = f(progress);
         self.stages.push((name.to_string(), t0.elapsed()));
         out
     }

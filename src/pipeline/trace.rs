@@ -4,16 +4,14 @@
 //! first from a spec) and the deformation model (`Spec::model`) — and returns the report, the text
 //! `lensmold trace` prints and the encoded files, in the order they are written.
 
-use std::time::Instant;
-
 use serde::Serialize;
 
 use super::{OutputFile, Progress};
 use crate::mechanics::{build_model, MechanicsError, Memoized, ModelConfig, ModelKind};
-use crate::optics::gap::{study, GapConfig};
+use crate::optics::gap::{study, study_steps, traced_points, GapConfig};
 use crate::optics::psf::{fov_levels, Scene};
 use crate::optics::sweep::{self, system_at, SweepConfig};
-use crate::optics::OpticsError;
+use crate::optics::{FrontModel, OpticsError};
 use crate::report::gap::GapReport;
 use crate::report::mechanics::MechanicsReport;
 use crate::report::trace::{ConvergenceCurve, ConvergenceLevel, ConvergenceReport, TraceReport};
@@ -91,7 +89,7 @@ pub fn sweep(
 ) -> Result<Trace, TraceError> {
     let model = model(kind, config)?;
     let kts = &cfg.kappa_t;
-    progress.stage(&format!("tracing κT = {} to {:.0e} relative", kts[0], cfg.fov.rel_tol), Some(kts.len() as u64));
+    progress.stage(&format!("tracing FOV_sim to {:.0e} relative, κT", cfg.fov.rel_tol), Some(kts.len() as u64));
     let result = sweep::sweep(cfg, &model, &mut |i, p| {
         let next = kts.get(i + 1).map_or(String::new(), |k| format!("; tracing κT = {k}"));
         progress.step(&format!(
@@ -120,7 +118,8 @@ pub fn sweep(
 }
 
 /// `FOV_sim` against ray count at each κT of `cfg`: the relative error of each level against a
-/// reference two levels finer, and the first level within the target. Progress: one step per κT.
+/// reference two levels finer, and the first level within the target. Progress: one step per level
+/// of each κT.
 pub fn convergence(
     cfg: &SweepConfig,
     kind: ModelKind,
@@ -128,13 +127,16 @@ pub fn convergence(
     progress: &mut dyn Progress,
 ) -> Result<Convergence, TraceError> {
     let model = model(kind, config)?;
-    progress.stage("FOV_sim convergence", Some(cfg.kappa_t.len() as u64));
+    let finest = CONV_LEVELS + 2;
+    let steps = cfg.kappa_t.len() as u64 * (u64::from(finest) + 1);
+    progress.stage(&format!("FOV_sim convergence, levels 0 to {finest} at each κT"), Some(steps));
     let mut curves = Vec::with_capacity(cfg.kappa_t.len());
     for &kt in &cfg.kappa_t {
         let sys = system_at(cfg, &model, kt, cfg.front).map_err(TraceError::LensSystem)?;
-        let t0 = Instant::now();
-        let pts = fov_levels(&sys, &cfg.fov, CONV_LEVELS + 2).map_err(TraceError::Tracing)?;
-        progress.step(&format!("κT {kt}: {} levels in {:.1} s", pts.len(), t0.elapsed().as_secs_f64()));
+        let pts = fov_levels(&sys, &cfg.fov, finest, |p| {
+            progress.step(&format!("κT {kt}: level {} of {finest} done ({} rays)", p.level, p.rays))
+        })
+        .map_err(TraceError::Tracing)?;
         let reference = pts.last().expect("fov_levels returns levels 0..=levels");
         let levels: Vec<ConvergenceLevel> = pts[..pts.len() - 2]
             .iter()
@@ -157,7 +159,7 @@ pub fn convergence(
         curves,
         front: cfg.front.name().to_string(),
         target: cfg.fov.rel_tol,
-        reference_level: CONV_LEVELS + 2,
+        reference_level: finest,
     };
     let mut files = vec![json("convergence.json", &report)];
     files.extend(report.plot().files("convergence.svg", "convergence-plot.json"));
@@ -165,7 +167,7 @@ pub fn convergence(
 }
 
 /// The `FOV_sim` vs `FOV_des` study of `cfg` on the spec `name` ([`crate::optics::gap`]). Progress:
-/// one stage per step of the study.
+/// one step per stage of the study (each traced point is one), counted as it starts.
 pub fn fov_gap(
     name: &str,
     cfg: &GapConfig,
@@ -174,11 +176,95 @@ pub fn fov_gap(
     progress: &mut dyn Progress,
 ) -> Result<FovGap, TraceError> {
     let model = model(kind, config)?;
-    let result = study(cfg, &model, |stage| progress.stage(stage, None)).map_err(TraceError::Study)?;
+    progress.stage("fov-gap study", Some(study_steps(cfg)));
+    let result = study(cfg, &model, |stage| progress.step(stage)).map_err(TraceError::Study)?;
     let report = GapReport::new(name, cfg, &result);
     let mut files = vec![json("fov-gap.json", &report)];
     files.extend(report.scene_plot().files("fov-gap-scene.svg", "fov-gap-scene.json"));
     files.extend(report.model_plot().files("fov-gap-model.svg", "fov-gap-model.json"));
     files.extend(report.aperture_plot().files("fov-gap-aperture.svg", "fov-gap-aperture.json"));
     Ok(FovGap { text: report.table(), report, files })
+}
+
+/// How long a trace run typically takes, said before it starts (`lensmold trace` prints it unless
+/// `--quiet`). A cost model measured on the paper's prototype on this project's 2-core machine, not a
+/// measurement of the lens at hand: rays per `FOV_sim` at the target accuracy, rays per second of the
+/// front model, the deformation model's time per κT.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    /// Typical wall-clock seconds on 2 cores.
+    pub typical_s: f64,
+    /// Seconds if every `FOV_sim` used its whole ray budget (`max_rays`) before reaching the target;
+    /// `None` for the convergence study, whose levels are fixed.
+    pub at_most_s: Option<f64>,
+}
+
+/// Rays one adaptive `FOV_sim` of the prototype typically traces at the target `rel_tol`: measured
+/// ~25 M at 1e-2 and above (the fewest it traces: the support scan and three levels), 42 M on average
+/// at 3e-3 and ~100 M at 1e-3 (33 M to 312 M at eleven of the twelve default κT; at κT = −0.085 it ran
+/// past the 2e9 budget), with the fitted sphere and the analytic model. Each level traces ~2.8x the
+/// rays of the one before and roughly halves the error, hence a power law between the measured points.
+fn rays_per_fov_sim(rel_tol: f64) -> f64 {
+    25e6 * (1e-2 / rel_tol).max(1.0).powf(0.6)
+}
+
+/// Rays per second on 2 cores, whole runs (support scans and cross scans included): ~75 M through
+/// the fitted sphere's SIMD filter, ~2.5 M through the exact mapped front (Newton on the model's field).
+fn rays_per_second(front: FrontModel) -> f64 {
+    match front {
+        FrontModel::FittedSphere => 75e6,
+        FrontModel::Exact => 2.5e6,
+    }
+}
+
+/// Seconds the deformation model takes per κT: `fem-cell` ~20 ms at the default accuracy, `fem-strip`
+/// ~1.1 s for 33 lenses (`cargo bench --bench mechanics`), growing with the lenses in the strip.
+fn model_seconds(kind: ModelKind, config: &ModelConfig) -> f64 {
+    match kind {
+        ModelKind::Analytic => 0.0,
+        ModelKind::FemCell => 0.02,
+        ModelKind::FemStrip => 1.1 * config.strip_lenses as f64 / 33.0,
+    }
+}
+
+/// The cost of [`sweep`]: one `FOV_sim` per κT (two with `compare_fronts`, bar the flat lens), one
+/// more for the flat lens when κT = 0 is not in the list.
+pub fn sweep_estimate(cfg: &SweepConfig, kind: ModelKind, config: &ModelConfig) -> Estimate {
+    let other = match cfg.front {
+        FrontModel::Exact => FrontModel::FittedSphere,
+        FrontModel::FittedSphere => FrontModel::Exact,
+    };
+    let n = cfg.kappa_t.len() as f64;
+    let bent = cfg.kappa_t.iter().filter(|&&kt| kt != 0.0).count() as f64;
+    let flat_extra = if cfg.kappa_t.contains(&0.0) { 0.0 } else { 1.0 };
+    // Seconds per ray of everything traced: the main front at every κT (and the flat lens), the other
+    // front at the bent ones when comparing.
+    let per_ray = (n + flat_extra) / rays_per_second(cfg.front)
+        + if cfg.compare_fronts { bent / rays_per_second(other) } else { 0.0 };
+    let model = (n + flat_extra) * model_seconds(kind, config);
+    Estimate {
+        typical_s: rays_per_fov_sim(cfg.fov.rel_tol) * per_ray + model,
+        at_most_s: Some(cfg.fov.max_rays as f64 * per_ray + model),
+    }
+}
+
+/// The cost of [`convergence`]: levels 0 to 7 at every κT, ~1e9 rays each for the prototype
+/// (measured: 0.47 M at level 0, 616 M at level 7), whatever the target.
+pub fn convergence_estimate(cfg: &SweepConfig, kind: ModelKind, config: &ModelConfig) -> Estimate {
+    let n = cfg.kappa_t.len() as f64;
+    Estimate { typical_s: n * (1e9 / rays_per_second(cfg.front) + model_seconds(kind, config)), at_most_s: None }
+}
+
+/// The cost of [`fov_gap`]: ~17 s of model curves and aperture scan at the default grids (the
+/// measured 23 s of the default study less its 394 M traced rays), then every traced point
+/// ([`traced_points`]).
+pub fn fov_gap_estimate(cfg: &GapConfig, kind: ModelKind, config: &ModelConfig) -> Estimate {
+    let points = traced_points(cfg) as f64;
+    let lenses = (cfg.model_kappa_t.len() + cfg.traced_kappa_t.len()) as f64;
+    let fixed = 17.0 + lenses * model_seconds(kind, config);
+    let per_ray = points / rays_per_second(cfg.front);
+    Estimate {
+        typical_s: fixed + rays_per_fov_sim(cfg.fov.rel_tol) * per_ray,
+        at_most_s: Some(fixed + cfg.fov.max_rays as f64 * per_ray),
+    }
 }

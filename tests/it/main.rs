@@ -9,6 +9,7 @@ mod cases;
 mod checkers;
 mod cli;
 mod cli_util;
+mod cli_ux;
 mod drawing;
 mod geometry_props;
 mod gltf;

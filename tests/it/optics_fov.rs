@@ -182,8 +182,10 @@ fn fov_gap_study_finds_where_fov_sim_meets_fov_des() {
     cfg.holes = vec![0.5];
     cfg.sheets = vec![2.0];
     cfg.trace_best = false;
-    let s = study(&cfg, &Analytic, |_| {}).unwrap();
+    let mut messages = 0;
+    let s = study(&cfg, &Analytic, |_| messages += 1).unwrap();
     let z = s.z_design.expect("z* exists for the prototype");
+    assert_eq!(messages, lensmold::optics::gap::study_steps(&cfg), "the progress count is the study's");
     assert!(z > 50.0 && z < 500.0, "{z}");
     let des: f64 = 7.0 * 0.085 / 23.0;
     let at = |d: Option<f64>| s.traced.iter().find(|p| p.distance == d).unwrap();
