@@ -1,7 +1,7 @@
 //! Progress on stderr: the pipeline's stages drawn by indicatif, only on a terminal and without
 //! `--quiet` (hidden otherwise, so it costs nothing and never mixes into a log).
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
@@ -9,25 +9,24 @@ use crate::pipeline::Progress;
 
 /// The CLI's [`Progress`], one line redrawn in place: the time since the run started, the stage and
 /// its latest step's message; a stage with a step count (files to encode, κT values, ray levels)
-/// also shows how many of them are done, `[12:34] tracing … 3/12 κT = 0.02: …`. The times themselves
-/// are recorded by the pipeline's [`crate::pipeline::Timings`]; this only draws.
+/// also shows how many of them are done, `[00:01:23] tracing … 3/12 κT = 0.02: …`. The times
+/// themselves are recorded by the pipeline's [`crate::pipeline::Timings`]; this only draws.
 pub struct Spinner {
+    /// The current stage's line: each stage gets a fresh bar, set up before it first draws.
     bar: ProgressBar,
+    /// Draw on stderr (a terminal, not `--quiet`).
+    visible: bool,
     quiet: bool,
+    started: Instant,
 }
 
 impl Spinner {
     pub fn new(quiet: bool) -> Self {
         use std::io::IsTerminal;
-        let bar = if quiet || !std::io::stderr().is_terminal() {
-            ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden())
-        } else {
-            let b = ProgressBar::new_spinner();
-            b.set_style(style(false));
-            b.enable_steady_tick(Duration::from_millis(100));
-            b
-        };
-        Self { bar, quiet }
+        let visible = !quiet && std::io::stderr().is_terminal();
+        let mut s = Self { bar: ProgressBar::hidden(), visible, quiet, started: Instant::now() };
+        s.stage("", None);
+        s
     }
 
     /// A line on stderr above the progress line, unless `--quiet` (shown whether or not stderr is a
@@ -44,31 +43,40 @@ impl Spinner {
     }
 }
 
-/// The line's template: with `counted`, the steps done out of the stage's count.
-fn style(counted: bool) -> ProgressStyle {
-    let template = if counted {
-        "{spinner} [{elapsed_precise}] {prefix} {pos}/{len} {wide_msg}"
-    } else {
-        "{spinner} [{elapsed_precise}] {prefix} {wide_msg}"
-    };
-    ProgressStyle::with_template(template).expect("static template")
+/// Characters of a step's message shown: with the time, a stage name of up to 26 characters and its
+/// count, the line fits an 80-column terminal (a longer line would wrap and break the redraw).
+const MESSAGE_CHARS: usize = 48;
+
+/// `message` cut to [`MESSAGE_CHARS`] characters, an ellipsis marking the cut.
+fn shorten(message: &str) -> String {
+    match message.char_indices().nth(MESSAGE_CHARS - 1) {
+        Some((end, _)) if message.chars().count() > MESSAGE_CHARS => format!("{}…", &message[..end]),
+        _ => message.to_string(),
+    }
 }
 
 impl Progress for Spinner {
     fn stage(&mut self, name: &str, steps: Option<u64>) {
-        self.bar.set_style(style(steps.is_some()));
-        match steps {
-            Some(len) => self.bar.set_length(len),
-            None => self.bar.unset_length(),
+        self.bar.finish_and_clear();
+        // `{msg}`, not `{wide_msg}`: indicatif 0.17 cuts a too-wide message at a byte count, which
+        // leaves it whole when that falls inside `κ` or `°`; `step` shortens messages instead.
+        let template = match steps {
+            Some(_) => "{spinner} [{elapsed_precise}] {prefix} {pos}/{len} {msg}",
+            None => "{spinner} [{elapsed_precise}] {prefix} {msg}",
+        };
+        let target = if self.visible { ProgressDrawTarget::stderr() } else { ProgressDrawTarget::hidden() };
+        self.bar = ProgressBar::with_draw_target(steps, target)
+            .with_style(ProgressStyle::with_template(template).expect("static template"))
+            .with_prefix(name.to_string())
+            .with_elapsed(self.started.elapsed());
+        if self.visible {
+            self.bar.enable_steady_tick(Duration::from_millis(100));
         }
-        self.bar.set_position(0);
-        self.bar.set_prefix(name.to_string());
-        self.bar.set_message("");
     }
 
     fn step(&mut self, message: &str) {
         self.bar.inc(1);
-        self.bar.set_message(message.to_string());
+        self.bar.set_message(shorten(message));
     }
 }
 
@@ -89,5 +97,19 @@ mod tests {
         s.stage("writing files", None);
         assert_eq!((s.bar.position(), s.bar.length()), (0, None));
         assert_eq!(s.bar.message(), "");
+    }
+
+    #[test]
+    fn long_messages_are_cut_at_a_character_not_a_byte() {
+        let long = "tracing the best aperture (hole 0.5 mm, sheet 3 mm) at κT 0.085";
+        let cut = shorten(long);
+        assert_eq!(cut.chars().count(), MESSAGE_CHARS);
+        assert!(cut.ends_with('…') && long.starts_with(cut.trim_end_matches('…')), "{cut}");
+        // Cut where a two-byte character sits.
+        let greek = "κ".repeat(60);
+        assert_eq!(shorten(&greek), format!("{}…", "κ".repeat(MESSAGE_CHARS - 1)));
+        let short = "κT 0.085: FOV_sim 3.785°, 24999060 rays";
+        assert_eq!(shorten(short), short);
+        assert_eq!(shorten(&"x".repeat(MESSAGE_CHARS)), "x".repeat(MESSAGE_CHARS));
     }
 }

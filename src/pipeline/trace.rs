@@ -89,15 +89,9 @@ pub fn sweep(
 ) -> Result<Trace, TraceError> {
     let model = model(kind, config)?;
     let kts = &cfg.kappa_t;
-    progress.stage(&format!("tracing FOV_sim to {:.0e} relative, κT", cfg.fov.rel_tol), Some(kts.len() as u64));
-    let result = sweep::sweep(cfg, &model, &mut |i, p| {
-        let next = kts.get(i + 1).map_or(String::new(), |k| format!("; tracing κT = {k}"));
-        progress.step(&format!(
-            "κT = {}: FOV_sim {:.3}° ({} rays){next}",
-            p.kappa_t,
-            p.sim.angle.to_degrees(),
-            p.sim.rays_total
-        ));
+    progress.stage("tracing κT", Some(kts.len() as u64));
+    let result = sweep::sweep(cfg, &model, &mut |_, p| {
+        progress.step(&format!("κT {}: FOV_sim {:.3}°, {} rays", p.kappa_t, p.sim.angle.to_degrees(), p.sim.rays_total))
     })
     .map_err(TraceError::Tracing)?;
     let mechanics = MechanicsReport::new(&cfg.cell, kind, config, &model, kts).map_err(TraceError::MechanicsReport)?;
@@ -129,12 +123,12 @@ pub fn convergence(
     let model = model(kind, config)?;
     let finest = CONV_LEVELS + 2;
     let steps = cfg.kappa_t.len() as u64 * (u64::from(finest) + 1);
-    progress.stage(&format!("FOV_sim convergence, levels 0 to {finest} at each κT"), Some(steps));
+    progress.stage("convergence", Some(steps));
     let mut curves = Vec::with_capacity(cfg.kappa_t.len());
     for &kt in &cfg.kappa_t {
         let sys = system_at(cfg, &model, kt, cfg.front).map_err(TraceError::LensSystem)?;
         let pts = fov_levels(&sys, &cfg.fov, finest, |p| {
-            progress.step(&format!("κT {kt}: level {} of {finest} done ({} rays)", p.level, p.rays))
+            progress.step(&format!("κT {kt}: level {} of {finest}, {} rays", p.level, p.rays))
         })
         .map_err(TraceError::Tracing)?;
         let reference = pts.last().expect("fov_levels returns levels 0..=levels");
@@ -176,7 +170,7 @@ pub fn fov_gap(
     progress: &mut dyn Progress,
 ) -> Result<FovGap, TraceError> {
     let model = model(kind, config)?;
-    progress.stage("fov-gap study", Some(study_steps(cfg)));
+    progress.stage("fov-gap", Some(study_steps(cfg)));
     let result = study(cfg, &model, |stage| progress.step(stage)).map_err(TraceError::Study)?;
     let report = GapReport::new(name, cfg, &result);
     let mut files = vec![json("fov-gap.json", &report)];
@@ -266,5 +260,67 @@ pub fn fov_gap_estimate(cfg: &GapConfig, kind: ModelKind, config: &ModelConfig) 
     Estimate {
         typical_s: fixed + rays_per_fov_sim(cfg.fov.rel_tol) * per_ray,
         at_most_s: Some(fixed + cfg.fov.max_rays as f64 * per_ray),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optics::psf::FovOptions;
+    use crate::spec::Spec;
+
+    /// The default spec's sweep, its model and the study built from it as `lensmold trace` builds them.
+    fn prototype() -> (SweepConfig, ModelKind, ModelConfig) {
+        let spec = Spec::default_spec();
+        let (kind, config) = spec.model().unwrap();
+        (spec.sweep_config(spec.optics()), kind, config)
+    }
+
+    #[test]
+    fn the_default_sweep_is_minutes_and_its_cost_follows_front_target_and_comparison() {
+        let (cfg, kind, config) = prototype();
+        let e = sweep_estimate(&cfg, kind, &config);
+        // 12 κT, exact front, 1e-3: the line a user sees before waiting.
+        assert!((240.0..1200.0).contains(&e.typical_s), "{e:?}");
+        assert!(e.at_most_s.unwrap() > 10.0 * e.typical_s, "{e:?}");
+        let fitted = sweep_estimate(&SweepConfig { front: FrontModel::FittedSphere, ..cfg.clone() }, kind, &config);
+        assert!(fitted.typical_s < e.typical_s / 10.0 && fitted.typical_s > 1.0, "{fitted:?}");
+        let loose = SweepConfig { fov: FovOptions { rel_tol: 1e-2, ..cfg.fov }, ..cfg.clone() };
+        assert!(sweep_estimate(&loose, kind, &config).typical_s < e.typical_s / 3.0);
+        let compared = SweepConfig { compare_fronts: true, ..cfg.clone() };
+        assert!(sweep_estimate(&compared, kind, &config).typical_s > e.typical_s);
+        // Without κT = 0 the flat lens is traced once more.
+        let bent = SweepConfig { kappa_t: vec![0.085], ..cfg.clone() };
+        let with_flat = SweepConfig { kappa_t: vec![0.0, 0.085], ..cfg };
+        let (a, b) = (sweep_estimate(&bent, kind, &config), sweep_estimate(&with_flat, kind, &config));
+        assert!((a.typical_s - b.typical_s).abs() < 1e-9 * a.typical_s, "{a:?} {b:?}");
+    }
+
+    #[test]
+    fn convergence_is_fixed_work_and_the_fov_gap_study_about_half_a_minute() {
+        let (cfg, kind, config) = prototype();
+        let two = SweepConfig { kappa_t: vec![0.0, 0.085], ..cfg.clone() };
+        let c = convergence_estimate(&two, kind, &config);
+        assert!(c.at_most_s.is_none() && c.typical_s > 600.0, "the README's example takes many minutes: {c:?}");
+        let tight = SweepConfig { fov: FovOptions { rel_tol: 1e-4, ..two.fov }, ..two.clone() };
+        assert_eq!(convergence_estimate(&tight, kind, &config), c, "the levels do not depend on the target");
+        let fov = FovOptions { rel_tol: crate::optics::gap::STUDY_REL_TOL, ..cfg.fov };
+        let gap = GapConfig::new(cfg.cell, cfg.eta, cfg.aperture, crate::optics::gap::STUDY_FRONT, fov);
+        let g = fov_gap_estimate(&gap, kind, &config);
+        assert!((15.0..60.0).contains(&g.typical_s), "{g:?}");
+    }
+
+    /// The convergence study's progress counts ray levels: `fov_levels` reports each level as it is
+    /// done, the same points it returns.
+    #[test]
+    fn fov_levels_reports_every_level_in_order() {
+        let (cfg, _, _) = prototype();
+        let cfg = SweepConfig { front: FrontModel::FittedSphere, ..cfg };
+        let model = Memoized::new(Box::new(crate::mechanics::Analytic));
+        let sys = system_at(&cfg, &model, 0.085, cfg.front).unwrap();
+        let mut seen = Vec::new();
+        let pts = fov_levels(&sys, &FovOptions { rel_tol: 1e-2, ..cfg.fov }, 2, |p| seen.push(*p)).unwrap();
+        assert_eq!(seen, pts);
+        assert_eq!(seen.iter().map(|p| p.level).collect::<Vec<_>>(), [0, 1, 2]);
     }
 }
