@@ -13,6 +13,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use anyhow::Context;
+
 use super::progress::Spinner;
 use super::{CliError, SpecInput};
 use crate::mechanics::ModelKind;
@@ -22,7 +24,6 @@ use crate::optics::sweep::SweepConfig;
 use crate::optics::FrontModel;
 use crate::pipeline::{trace, OutputFile};
 use crate::spec::{OpticsSpec, Spec};
-use anyhow::Context;
 
 /// A study run instead of the sweep.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -163,7 +164,11 @@ pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
     let mut progress = Spinner::new(quiet);
     let t0 = Instant::now();
     if args.convergence {
-        let what = format!("lensmold trace --convergence: {} κT values, {} front", cfg.kappa_t.len(), cfg.front.name());
+        let what = format!(
+            "lensmold trace --convergence: {}, {} front",
+            count(cfg.kappa_t.len(), "κT value"),
+            cfg.front.name()
+        );
         progress.note(&estimate_line(&what, trace::convergence_estimate(&cfg, kind, &config)));
         let result = trace::convergence(&cfg, kind, &config, &mut progress);
         progress.finish();
@@ -178,8 +183,8 @@ pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
             ..GapConfig::new(cfg.cell, cfg.eta, cfg.aperture, args.front.unwrap_or(STUDY_FRONT), fov)
         };
         let what = format!(
-            "lensmold trace --study fov-gap: {} traced points to {:e} relative, {} front",
-            traced_points(&gap),
+            "lensmold trace --study fov-gap: {} to {:e} relative, {} front",
+            count(traced_points(&gap) as usize, "traced point"),
             gap.fov.rel_tol,
             gap.front.name()
         );
@@ -194,8 +199,8 @@ pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
         print((run.text + &wrote(&dir, &run.files)).as_bytes());
     } else {
         let what = format!(
-            "lensmold trace: {} κT values to {:e} relative, {} front",
-            cfg.kappa_t.len(),
+            "lensmold trace: {} to {:e} relative, {} front",
+            count(cfg.kappa_t.len(), "κT value"),
             cfg.fov.rel_tol,
             cfg.front.name()
         );
@@ -259,4 +264,9 @@ fn duration(seconds: f64) -> String {
     } else {
         format!("{:.1} h", seconds / 3600.0)
     }
+}
+
+/// `n` and `noun`, plural unless `n` is 1.
+fn count(n: usize, noun: &str) -> String {
+    format!("{n} {noun}{}", if n == 1 { "" } else { "s" })
 }

@@ -2,7 +2,8 @@
 //! convergence study ([`convergence`]) and the `FOV_sim` vs `FOV_des` study ([`fov_gap`]). Each takes
 //! plain settings — the lens as a [`SweepConfig`] or [`GapConfig`] (`Spec::sweep_config` builds the
 //! first from a spec) and the deformation model (`Spec::model`) — and returns the report, the text
-//! `lensmold trace` prints and the encoded files, in the order they are written.
+//! `lensmold trace` prints and the encoded files, in the order they are written; its `*_estimate`
+//! says, before it starts, how long it typically takes ([`Estimate`]).
 
 use serde::Serialize;
 

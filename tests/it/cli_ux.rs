@@ -3,8 +3,8 @@
 //!
 //! The README's commands: every line of the `sh` blocks of its "Usage" section and of its
 //! `lensmold trace` section (subsections included) runs through `sh`, in order, in one fresh folder,
-//! with the built `lensmold` first on `PATH` — what a reader has after `cargo install --path .
-//! --locked` — and must exit 0; a later line may read what an earlier one wrote (`mine.toml`). The few
+//! with the built `lensmold` first on `PATH` — what a reader has after the README's set-up — and
+//! must exit 0; a later line may read what an earlier one wrote (`mine.toml`). The few
 //! lines that take minutes are listed in [`TOO_SLOW`] with the reason, and a listed line the README no
 //! longer has fails the test, so the list cannot go stale.
 

@@ -182,9 +182,14 @@ fn the_trace_pipeline_returns_what_the_cli_writes() {
     assert_eq!(run.report.curves.len(), 2);
     assert_eq!((run.report.model.as_str(), run.mechanics.rows.len()), ("analytic", 2));
     assert!(run.text.starts_with("lensmold trace: lens-array (model analytic, fitted-sphere front"), "{}", run.text);
-    assert_eq!(progress.stages, [("tracing κT = 0 to 3e-2 relative".to_string(), Some(2))]);
+    assert_eq!(progress.stages, [("tracing κT".to_string(), Some(2))]);
     assert_eq!(progress.steps.len(), 2);
-    assert!(progress.steps[0].starts_with("κT = 0: FOV_sim ") && progress.steps[0].ends_with("; tracing κT = 0.085"));
+    assert!(
+        progress.steps[0].starts_with("κT 0: FOV_sim ") && progress.steps[0].ends_with(" rays"),
+        "{:?}",
+        progress.steps
+    );
+    assert!(progress.steps[1].starts_with("κT 0.085: FOV_sim "), "{:?}", progress.steps);
 
     // The CLI only writes and prints: the same bytes on disk, the table, then what it wrote.
     let dir = Dir::new();
