@@ -109,7 +109,7 @@ fn stated_time(text: &str, marker: &str) -> String {
 #[test]
 fn fov_gap_run_time_is_the_same_figure_in_the_help_and_the_readme() {
     let readme = std::fs::read_to_string(manifest_dir().join("README.md")).unwrap();
-    let in_readme = stated_time(&readme, "lensmold trace --study fov-gap [SPEC]");
+    let in_readme = stated_time(&readme, "### Why `FOV_sim` is not `FOV_des` at infinity");
     let in_help = stated_time(&flag_help("--study"), "to run in");
     assert_eq!(in_readme, in_help, "README says about {in_readme}, --help about {in_help}");
 }
