@@ -153,24 +153,40 @@ type Job<'a> = Box<dyn Fn() -> Result<Vec<u8>, EncodeError> + Sync + 'a>;
 /// A file's encoding and its hash, or why its writer refused.
 type Encoded = Result<(String, Vec<u8>), EncodeError>;
 
-/// Runs every job in parallel, in a scoped worker thread, while this thread tells `progress` of each
-/// file as it is done (a [`Progress`] need not be `Sync`, so it never leaves the caller's thread).
+/// Runs every job in parallel while this thread tells `progress` of each file as it is done: the jobs
+/// run from a scoped thread and report over a channel, because a [`Progress`] need not be `Sync`.
+/// Called from inside a rayon pool (builds run in parallel, e.g. one per Monte Carlo sample) this
+/// thread must not block on the channel — every worker waiting so would leave none to run the jobs —
+/// so the jobs run here and the files are reported when all are done.
 fn encode_all(jobs: &[(&'static str, Job<'_>)], progress: &mut dyn Progress) -> Vec<(&'static str, Encoded)> {
+    let encode = |done: &(dyn Fn(&'static str) + Sync)| {
+        jobs.par_iter()
+            .map(|(name, job)| {
+                let encoded = job().map(|bytes| (sha256_hex(&bytes), bytes));
+                done(name);
+                (*name, encoded)
+            })
+            .collect::<Vec<_>>()
+    };
+    let step = |progress: &mut dyn Progress, name: &str| progress.step(&format!("{name} done"));
+    if rayon::current_thread_index().is_some() {
+        let encoded = encode(&|_| {});
+        for (name, _) in &encoded {
+            step(progress, name);
+        }
+        return encoded;
+    }
     let (done, finished) = std::sync::mpsc::channel();
     std::thread::scope(|s| {
+        // The receiver below outlives the worker: a send cannot fail.
         let worker = s.spawn(move || {
-            jobs.par_iter()
-                .map(|(name, job)| {
-                    let encoded = job().map(|bytes| (sha256_hex(&bytes), bytes));
-                    // The receiver below outlives this thread: a send cannot fail.
-                    let _ = done.send(*name);
-                    (*name, encoded)
-                })
-                .collect::<Vec<_>>()
+            encode(&move |name| {
+                let _ = done.send(name);
+            })
         });
         // Ends when the worker drops `done`: every job finished (or one panicked).
         for name in finished {
-            progress.step(&format!("{name} done"));
+            step(progress, name);
         }
         worker.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic))
     })
@@ -345,6 +361,16 @@ mod tests {
         let mut want: Vec<String> = b.files.iter().map(|f| format!("{} done", f.name)).collect();
         want.sort();
         assert_eq!(done, want);
+
+        // From inside a rayon pool (parallel builds) the files are encoded in place: the same bytes,
+        // every file still reported.
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let mut in_pool = crate::pipeline::Recorded::default();
+        let c = pool.install(|| build(&spec, &BuildOptions::default(), &mut in_pool)).unwrap();
+        assert_eq!(c.files, b.files);
+        let (_, steps, mut done) = in_pool.stages.pop().unwrap();
+        done.sort();
+        assert_eq!((steps, done), (Some(want.len() as u64), want));
     }
 
     #[test]
