@@ -1,0 +1,192 @@
+//! The `lensmold check` report: `check.json` (stable, documented field names), from which `check.md`
+//! and the self-contained `check.html` are rendered ([`super::check_doc`]).
+//!
+//! JSON fields (angles in degrees, lengths in mm; a *margin* is dimensionless, in units of `FOV_des`:
+//! `≥ 0` passes, see [`crate::tolerance::criterion`]):
+//! - `spec_name`; `verdict`: `"pass"` (both verdicts pass), `"fail"` (one fails), `"inconclusive"` (none
+//!   fails and the Monte Carlo could not decide within its sample cap); `seed` (of every random draw).
+//! - `criterion`: `scene_distance_mm` (`null` = infinity), `kappa_t[]` (the design curvature range as
+//!   evaluated), `gap` and `overlap` (the tolerances on `FOV_sim/FOV_des`: pass when
+//!   `1 − gap ≤ ratio ≤ 1 + overlap` for every adjacent lens pair), `min_yield`, `fov_energy`, `lenses[]`
+//!   (`"centre"`, `"edge"`), `front` (tracer front model), `rel_tol` (of the traced `FOV_sim`).
+//! - `design`: the nominal design. `pass`; `kappa_t[]`; `fov_des_deg[]` (wκ); `fov_fix_deg` (the flat
+//!   lens's traced `FOV_sim`, what a rigid array keeps, as an angle from `o`); `lenses[]`, one per lens
+//!   evaluated: `lens`, `fov_sim_deg[]` (traced, per κT, angle from `o`), `ratio_low[]`/`ratio_high[]`
+//!   (the pair's gap-side and overlap-side ratios, per κT), `margin[]` (per κT), `worst_margin`,
+//!   `limiting_kappa_t`, `pass`; `limiting_lens`; `scene_scan[]`: {`distance_mm`, `margin_centre`,
+//!   `margin_edge` (`null` when not evaluated), `pass`} from the two-stop model calibrated on the trace;
+//!   `adapts_mm[]`: the distance intervals [from, to] where the scan passes.
+//! - `tolerance`: `pass`, `status` (`"pass"`, `"fail"`, `"inconclusive"`), `samples`, `passed`, `yield`,
+//!   `yield_ci95` [lo, hi] (Wilson score interval), `min_yield`, `margins[]` (worst margin of every
+//!   sample, in draw order), `worst_case` {`margin_predicted`, `margin_traced`, `deviations[]`
+//!   {`parameter`, `value`}}, `compensated` (the same samples after the assembly compensators:
+//!   `samples`, `passed`, `yield`, `yield_ci95`, `compensators[]` (what was adjusted)), `band[]` per lens
+//!   {`lens`, `kappa_t[]`, `fov_lo_deg[]`, `fov_hi_deg[]`: the 2.5–97.5 % range of the samples'
+//!   `FOV_sim`}.
+//! - `sensitivity[]`, one per deviation, sorted by damage: `parameter`, `unit`, `bound` (the ± bound, or
+//!   the range half-width), `delta_margin_low`, `delta_margin_high` (change of the worst margin at the
+//!   low and high end of the bound, one at a time), `distribution`.
+//! - `top_deviations[]`: the three most damaging parameter names.
+//! - `mesh_trace`: the exported `lens-array.stl` traced through its facets against the exact front:
+//!   {`kappa_t`, `fov_sim_exact_deg`, `fov_sim_mesh_deg`, `bound_deg`}, or `null` when not run.
+//! - `shortcuts[]`: every cheap rung the check used instead of the full path, with its error measured
+//!   against the full path on samples: {`name`, `replaces`, `error`, `unit`, `measured_on`, `redone`
+//!   (samples re-done on the full path because they were within that error of the pass line)}.
+//! - `psf`: the centre lens's PSF at the limiting κT, nominal vs the worst sample: {`kappa_t`,
+//!   `angle_deg[]`, `nominal[]`, `worst[]`}.
+//! - `timings_ms`: wall-clock per stage (the only run-dependent content).
+
+use serde::Serialize;
+
+#[derive(Debug, Clone, Serialize)]
+pub struct CheckReport {
+    pub spec_name: String,
+    pub verdict: String,
+    pub seed: u64,
+    pub criterion: CriterionRow,
+    pub design: DesignRow,
+    pub tolerance: ToleranceRow,
+    pub sensitivity: Vec<SensitivityRow>,
+    pub top_deviations: Vec<String>,
+    pub mesh_trace: Option<MeshTraceRow>,
+    pub shortcuts: Vec<ShortcutRow>,
+    pub psf: PsfCompareRow,
+    pub timings_ms: Vec<(String, u64)>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct CriterionRow {
+    pub scene_distance_mm: Option<f64>,
+    pub kappa_t: Vec<f64>,
+    pub gap: f64,
+    pub overlap: f64,
+    pub min_yield: f64,
+    pub fov_energy: f64,
+    pub lenses: Vec<String>,
+    pub front: String,
+    pub rel_tol: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct DesignRow {
+    pub pass: bool,
+    pub kappa_t: Vec<f64>,
+    pub fov_des_deg: Vec<f64>,
+    pub fov_fix_deg: f64,
+    pub lenses: Vec<LensRow>,
+    pub limiting_lens: String,
+    pub scene_scan: Vec<SceneRow>,
+    pub adapts_mm: Vec<[f64; 2]>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct LensRow {
+    pub lens: String,
+    pub fov_sim_deg: Vec<f64>,
+    pub ratio_low: Vec<f64>,
+    pub ratio_high: Vec<f64>,
+    pub margin: Vec<f64>,
+    pub worst_margin: f64,
+    pub limiting_kappa_t: f64,
+    pub pass: bool,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct SceneRow {
+    pub distance_mm: Option<f64>,
+    pub margin_centre: Option<f64>,
+    pub margin_edge: Option<f64>,
+    pub pass: bool,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ToleranceRow {
+    pub pass: bool,
+    pub status: String,
+    pub samples: usize,
+    pub passed: usize,
+    #[serde(rename = "yield")]
+    pub yield_: f64,
+    pub yield_ci95: [f64; 2],
+    pub min_yield: f64,
+    pub margins: Vec<f64>,
+    pub worst_case: WorstCaseRow,
+    pub compensated: CompensatedRow,
+    pub band: Vec<BandRow>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct WorstCaseRow {
+    pub margin_predicted: f64,
+    pub margin_traced: f64,
+    pub deviations: Vec<DeviationValue>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct DeviationValue {
+    pub parameter: String,
+    pub value: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct CompensatedRow {
+    pub samples: usize,
+    pub passed: usize,
+    #[serde(rename = "yield")]
+    pub yield_: f64,
+    pub yield_ci95: [f64; 2],
+    pub compensators: Vec<String>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct BandRow {
+    pub lens: String,
+    pub kappa_t: Vec<f64>,
+    pub fov_lo_deg: Vec<f64>,
+    pub fov_hi_deg: Vec<f64>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct SensitivityRow {
+    pub parameter: String,
+    pub unit: String,
+    pub bound: f64,
+    pub delta_margin_low: f64,
+    pub delta_margin_high: f64,
+    pub distribution: String,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct MeshTraceRow {
+    pub kappa_t: f64,
+    pub fov_sim_exact_deg: f64,
+    pub fov_sim_mesh_deg: f64,
+    pub bound_deg: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ShortcutRow {
+    pub name: String,
+    pub replaces: String,
+    pub error: f64,
+    pub unit: String,
+    pub measured_on: usize,
+    pub redone: usize,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct PsfCompareRow {
+    pub kappa_t: f64,
+    pub angle_deg: Vec<f64>,
+    pub nominal: Vec<f64>,
+    pub worst: Vec<f64>,
+}
+
+impl CheckReport {
+    /// `check.json`: pretty JSON with a trailing newline.
+    pub fn to_json(&self) -> Vec<u8> {
+        let mut v = serde_json::to_vec_pretty(self).expect("a report of plain fields always serializes");
+        v.push(b'\n');
+        v
+    }
+}
