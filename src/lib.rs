@@ -14,3 +14,4 @@ pub mod optics;
 pub mod pipeline;
 pub mod report;
 pub mod spec;
+pub mod tolerance;

@@ -1,10 +1,11 @@
 //! Command-line interface: one module per subcommand. Only this module opens files.
 //!
-//! Exit codes, as `--help` ends ([`EXIT_CODES`]): 0 success; 2 an error (bad spec, bad arguments, IO);
-//! 1 is reserved for `lensmold check` (a check that ran and failed), which does not exist yet.
+//! Exit codes, as `--help` ends ([`EXIT_CODES`]): 0 success; 1 `lensmold check` ran and a verdict failed
+//! or was inconclusive; 2 an error (bad spec, bad arguments, IO).
 
 pub mod atomic;
 pub mod build;
+pub mod check;
 pub mod folder;
 pub mod progress;
 pub mod spec;
@@ -18,8 +19,8 @@ use clap::{Parser, Subcommand};
 use crate::spec::Spec;
 
 /// The last paragraph of `lensmold --help`.
-pub const EXIT_CODES: &str = "Exit codes: 0 success, 2 error (invalid spec, bad arguments, IO); 1 is reserved for \
-`lensmold check` (a check that ran and failed), which does not exist yet.";
+pub const EXIT_CODES: &str = "Exit codes: 0 success, 1 `lensmold check` ran and a verdict failed or was inconclusive, \
+2 error (invalid spec, bad arguments, IO).";
 
 /// The command line. `--help` opens with the crate description (`about`) and ends with [`EXIT_CODES`].
 #[derive(Debug, Parser)]
@@ -43,6 +44,12 @@ pub enum Command {
     /// The optics settings come from the spec's [optics] section; each flag below overrides the key of
     /// the same name (a flag is checked by the same rule as the key).
     Trace(trace::TraceArgs),
+    /// Check the design and its tolerances: does the nominal array adapt to bending, and does a mold
+    /// made anywhere inside its tolerance, cast and glued up with real-world errors, still adapt?
+    ///
+    /// The criterion and the Monte Carlo come from the spec's [check] section, the deviations from
+    /// [tolerance]. Exit code 0 when both verdicts pass, 1 when one fails or is inconclusive.
+    Check(check::CheckArgs),
 }
 
 /// The spec argument shared by subcommands: a TOML file, `-` for stdin, or nothing for the
@@ -59,6 +66,9 @@ pub enum CliError {
     /// Invalid input: exit code 2.
     #[error("{0:#}")]
     Usage(anyhow::Error),
+    /// A check ran and a verdict failed or was inconclusive (its report is written): exit code 1.
+    #[error("{0}")]
+    CheckFailed(String),
 }
 
 impl From<anyhow::Error> for CliError {
@@ -101,12 +111,17 @@ pub fn main() -> ExitCode {
         Command::Build(args) => build::run(&args, cli.quiet),
         Command::Spec(args) => spec::run(&args),
         Command::Trace(args) => trace::run(&args, cli.quiet),
+        Command::Check(args) => check::run(&args, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(CliError::Usage(e)) => {
             eprintln!("error: {e:#}");
             ExitCode::from(2)
+        }
+        Err(CliError::CheckFailed(verdict)) => {
+            eprintln!("check: {verdict}");
+            ExitCode::from(1)
         }
     }
 }

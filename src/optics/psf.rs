@@ -536,6 +536,24 @@ pub fn fov_levels(
         .collect()
 }
 
+/// The equal-tail interval `(lo, hi)` and the PSF at one fixed refinement level `level` of [`fov_sim`]'s
+/// sampling, on a given support (no support search, no adaptivity). Two systems scanned with the same
+/// support, level and seed see the same jittered rays (common random numbers), so the difference of
+/// their intervals is far less noisy than either; the tolerance check builds its response surfaces so.
+pub fn fov_at_level(
+    sys: &LensSystem,
+    opts: &FovOptions,
+    support: &Support,
+    level: u32,
+) -> Result<(f64, f64, Psf), OpticsError> {
+    let (runs, coarse, _) = support;
+    let (coords, n) = level_grid(runs, *coarse, opts, level);
+    let psf = scan(sys, opts.scene, opts.axis, &coords, n, opts.seed.wrapping_add(level as u64));
+    let (a, b) =
+        equal_tail(&psf.coords, &psf.power, opts.energy).ok_or(OpticsError::NoSignal { half_range_deg: 30.0 })?;
+    Ok((a, b, psf))
+}
+
 /// Coordinates and rays per axis of refinement level `l`.
 fn level_grid(runs: &[(f64, f64)], coarse: f64, opts: &FovOptions, l: u32) -> (Vec<f64>, usize) {
     let n = (opts.rays0 as f64 * 2f64.powf(0.25 * l as f64)).round() as usize;

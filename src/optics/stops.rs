@@ -67,6 +67,8 @@ pub struct StopModel {
     hole_r: f64,
     half_along: f64,
     half_across: f64,
+    /// Offset of the hole's axis from the lens axis along the bend (mm, [`StopModel::with_hole_offset`]).
+    offset: f64,
 }
 
 /// Where one ring of the pupil lands: heights at the base stop and at the detector (along / across
@@ -148,6 +150,7 @@ impl StopModel {
             hole_r: 0.5 * aperture.hole_diameter(),
             half_along: a * (1.0 + kappa * edge),
             half_across: a,
+            offset: 0.0,
         })
     }
 
@@ -160,6 +163,14 @@ impl StopModel {
         rays: Rays,
     ) -> Result<Self, OpticsError> {
         Self::new(pitch, eta, aperture, d.kappa, d.t_prime, d.r_prime, rays)
+    }
+
+    /// The same lens over a hole whose axis is `offset` mm from the lens axis along the bend (a
+    /// misregistered aperture sheet): both stops move with the hole, so each landing condition
+    /// `|x_j − offset| ≤ r` shifts the PSF by about `offset/B_d` in source slope.
+    pub fn with_hole_offset(mut self, offset: f64) -> Self {
+        self.offset = offset;
+        self
     }
 
     pub fn rays(&self) -> Rays {
@@ -280,9 +291,9 @@ impl StopModel {
                 set.intersect(&CSet::two((-1.0, -cy), (cy, 1.0)));
             }
             // Stops: (X_x c + b)² + X_y² (1 − c²) ≤ r².
-            set.intersect(&stop_set(ring.base, ring.base, bb * u0, r));
+            set.intersect(&stop_set(ring.base, ring.base, bb * u0 - self.offset, r));
             if !set.is_empty() {
-                set.intersect(&stop_set(ring.det_along, ring.det_across, bd * u0, r));
+                set.intersect(&stop_set(ring.det_along, ring.det_across, bd * u0 - self.offset, r));
             }
             2.0 * set.theta_measure() * ring.weight
         };
@@ -291,7 +302,7 @@ impl StopModel {
             Some(z) => 2.0 * std::f64::consts::PI * (1.0 - (z - self.t_prime) / (z - self.t_prime).hypot(hmax)),
         };
         let mut breaks = vec![0.0, ax.min(ay), ax.max(ay), hmax];
-        breaks.extend(self.stop_edges(src, hmax, &[(bb * u0).abs(), (bd * u0).abs()]));
+        breaks.extend(self.stop_edges(src, hmax, &[(bb * u0 - self.offset).abs(), (bd * u0 - self.offset).abs()]));
         breaks.sort_by(f64::total_cmp);
         breaks.dedup();
         let mut sum = 0.0;
@@ -367,7 +378,7 @@ impl StopModel {
             }
         }
         let (bb, bd) = self.b_coefficients();
-        let u = ((self.hole_r + xb) / bb).min((self.hole_r + xd) / bd) * 1.02;
+        let u = ((self.hole_r + xb + self.offset.abs()) / bb).min((self.hole_r + xd + self.offset.abs()) / bd) * 1.02;
         match scene {
             Scene::Infinite => u.atan(),
             Scene::Finite(z) => u * (z - self.t_prime),

@@ -66,7 +66,7 @@ pub struct Sweep {
 
 /// Ring of neighbours to model: the acceptance bound, at least 1 (so cross-talk is always measured),
 /// at most 3 when the hole admits every angle.
-fn ring_for(sys: &LensSystem) -> u32 {
+pub fn ring_for(sys: &LensSystem) -> u32 {
     ring_bound(sys).unwrap_or(3).clamp(1, 3)
 }
 

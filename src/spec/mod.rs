@@ -4,10 +4,12 @@
 //! value, the constraint and the fix ([`SpecError::Invalid`]). A `Spec` that exists is buildable:
 //! downstream code never re-checks these invariants.
 
+pub mod check;
 mod design;
 pub mod optics;
 mod read;
 
+pub use check::{CheckSpec, LensSite, ToleranceSpec};
 pub use optics::OpticsSpec;
 pub use read::Problem;
 use read::{fmt_num, quoted_names, Reader, SectionKeys};
@@ -124,6 +126,8 @@ pub struct Spec {
     mesh: MeshSpec,
     mechanics: MechanicsSpec,
     optics: OpticsSpec,
+    tolerance: ToleranceSpec,
+    check: CheckSpec,
 }
 
 const SECTIONS: &[SectionKeys] = &[
@@ -140,6 +144,27 @@ const SECTIONS: &[SectionKeys] = &[
     SectionKeys {
         name: "optics",
         keys: &["kappa_t", "scene_distance", "fov_energy", "rel_tol", "front", "seed", "max_rays", "fresnel"],
+    },
+    SectionKeys {
+        name: "tolerance",
+        keys: &[
+            "form_correlation",
+            "scallop",
+            "position",
+            "shrinkage",
+            "refractive_index",
+            "poisson_ratio",
+            "hole_diameter",
+            "sheet_thickness",
+            "registration",
+            "registration_rotation",
+            "measured_shrinkage",
+            "fiducial_registration",
+        ],
+    },
+    SectionKeys {
+        name: "check",
+        keys: &["kappa_t", "scene_distance", "gap", "overlap", "min_yield", "lenses", "seed", "samples", "max_samples"],
     },
 ];
 
@@ -166,9 +191,11 @@ impl Spec {
         let mesh = read_mesh(&mut r, &mold);
         let mechanics = read_mechanics(&mut r, &array);
         let optics = optics::read(&mut r, array.thickness);
+        let tolerance = check::read_tolerance(&mut r, material.poisson_ratio, array.pitch);
+        let check = check::read_check(&mut r, array.thickness, optics.scene_distance);
         check_size(&mut r, &array, mesh.max_deviation);
         if r.problems.is_empty() {
-            Ok(Self { name, array, material, aperture, mold, mesh, mechanics, optics })
+            Ok(Self { name, array, material, aperture, mold, mesh, mechanics, optics, tolerance, check })
         } else {
             Err(SpecError::Invalid(r.problems))
         }
@@ -197,6 +224,12 @@ impl Spec {
     }
     pub fn optics(&self) -> &OpticsSpec {
         &self.optics
+    }
+    pub fn tolerance(&self) -> &ToleranceSpec {
+        &self.tolerance
+    }
+    pub fn check(&self) -> &CheckSpec {
+        &self.check
     }
     /// The cured lens cell (the part's dimensions, after shrinkage).
     pub fn cell(&self) -> LensCell {

@@ -130,24 +130,7 @@ pub(super) fn read(r: &mut Reader, thickness: f64) -> OpticsSpec {
         }
     }
 
-    let scene_distance = match r.value(s, "scene_distance") {
-        None => None,
-        Some(toml::Value::String(w)) if w == "infinity" => None,
-        Some(v @ toml::Value::String(_)) => {
-            let m = scene_distance_rule(f64::NAN, thickness).unwrap_err();
-            r.problem(
-                "optics.scene_distance",
-                Some(Reader::fmt_value(v)),
-                format!("{m} (the only word accepted is \"infinity\")"),
-            );
-            None
-        }
-        Some(_) => {
-            let z = r.f64_or(s, "scene_distance", f64::NAN);
-            check(r, "scene_distance", z, scene_distance_rule(z, thickness));
-            Some(z)
-        }
-    };
+    let scene_distance = read_scene_distance(r, s, thickness);
 
     let fov_energy = r.f64_or(s, "fov_energy", d.fov_energy);
     check(r, "fov_energy", fov_energy, fov_energy_rule(fov_energy));
@@ -165,4 +148,26 @@ pub(super) fn read(r: &mut Reader, thickness: f64) -> OpticsSpec {
         .unwrap_or(d.max_rays);
     let fresnel = r.bool_or(s, "fresnel", d.fresnel);
     OpticsSpec { kappa_t, scene_distance, fov_energy, rel_tol, front, seed, max_rays, fresnel }
+}
+
+/// A `scene_distance` key of `section`: a number of mm by [`scene_distance_rule`], or `"infinity"`
+/// (`None`); shared by `[optics]` and `[check]`.
+pub(super) fn read_scene_distance(r: &mut Reader, section: &str, thickness: f64) -> Option<f64> {
+    let key = format!("{section}.scene_distance");
+    match r.value(section, "scene_distance") {
+        None => None,
+        Some(toml::Value::String(w)) if w == "infinity" => None,
+        Some(v @ toml::Value::String(_)) => {
+            let m = scene_distance_rule(f64::NAN, thickness).unwrap_err();
+            r.problem(&key, Some(Reader::fmt_value(v)), format!("{m} (the only word accepted is \"infinity\")"));
+            None
+        }
+        Some(_) => {
+            let z = r.f64_or(section, "scene_distance", f64::NAN);
+            if let Err(m) = scene_distance_rule(z, thickness) {
+                r.check(section, "scene_distance", z, false, m);
+            }
+            Some(z)
+        }
+    }
 }

@@ -1,0 +1,345 @@
+//! `lensmold check` as a library: a spec's `[tolerance]` and `[check]` become the evaluation context and
+//! plan of [`crate::tolerance::check`]; its result becomes `check.json` ([`CheckReport`]), `check.md`,
+//! `check.html` and the plots. No IO.
+
+use super::{OutputFile, Progress, Timings};
+use crate::fabrication::machining::ball_end_mill;
+use crate::mechanics::FemOptions;
+use crate::optics::psf::{FovOptions, Scene};
+use crate::report::check::*;
+use crate::spec::{LensSite, Spec};
+use crate::tolerance::check::{run, Check, CheckError, Plan, Site};
+use crate::tolerance::criterion::Criterion;
+use crate::tolerance::deviation::{Bounds, FormShape, LensPlace};
+use crate::tolerance::evaluate::{Context, LensKind};
+
+/// Relative accuracy of the check's traced `FOV_sim`: a margin is a ratio of two footprint edges to
+/// `FOV_des`, so this moves a margin by about 0.003 — a thirtieth of the default gap tolerance, which is
+/// the resolution the verdict needs; the nominal and every traced sample share the seed, so their
+/// differences are far less noisy than that.
+pub const CHECK_REL_TOL: f64 = 3e-3;
+
+/// Scene distances of the scan (mm from the base; `None` = infinity); those within 2T are skipped.
+pub const SCAN_DISTANCES: [Option<f64>; 11] = [
+    Some(60.0),
+    Some(80.0),
+    Some(100.0),
+    Some(120.0),
+    Some(150.0),
+    Some(200.0),
+    Some(300.0),
+    Some(500.0),
+    Some(1000.0),
+    Some(3000.0),
+    None,
+];
+
+/// A finished check: its report (as `check.json` holds it), the files, the timings.
+#[derive(Debug)]
+pub struct CheckRun {
+    pub report: CheckReport,
+    pub files: Vec<OutputFile>,
+    pub check: Check,
+}
+
+/// Why a check could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckRunError {
+    #[error("material.shore_a = 100 has no finite modulus (Gent's relation); the check needs the deformation")]
+    Material,
+    #[error("check.lenses = [\"edge\"] needs at least 2 lenses along the bend (array.cols = {0})")]
+    EdgeNeedsTwo(u32),
+    #[error("check.lenses = [\"edge\"] needs mechanics.strip_lenses >= 2 (it is {0})")]
+    StripTooShort(u32),
+    #[error("the check failed")]
+    Check(#[from] CheckError),
+}
+
+/// The evaluation context and plan of `spec`.
+pub fn setup(spec: &Spec) -> Result<(Context, Plan), CheckRunError> {
+    let (_, mc) = spec.model().map_err(|_| CheckRunError::Material)?;
+    let (a, o, t, c) = (spec.array(), spec.optics(), spec.tolerance(), spec.check());
+    let sweep = spec.sweep_config(o);
+    let cell = sweep.cell;
+    let w = cell.pitch();
+    let scene = c.scene_distance.map_or(Scene::Infinite, Scene::Finite);
+    let fov = FovOptions {
+        energy: o.fov_energy,
+        rel_tol: CHECK_REL_TOL,
+        seed: o.seed,
+        max_rays: o.max_rays,
+        ..FovOptions::default()
+    };
+    // The scallop of the finishing pass `fabrication` recommends (cavity scale ≈ 1: its height on the
+    // lens is the cavity's divided by the scale, a 1e-3 correction at most).
+    let (scallop, stepover) = if t.scallop {
+        let mill = ball_end_mill(spec);
+        mill.recommended_diameter_mm
+            .and_then(|d| mill.table.iter().find(|r| r.diameter_mm == d))
+            .and_then(|r| {
+                Some((r.exact_scallop_mm? / spec.cavity_scale(), r.raster_stepover_mm? / spec.cavity_scale()))
+            })
+            .unwrap_or((0.0, 0.0))
+    } else {
+        (0.0, 0.0)
+    };
+    let shape = FormShape::new(w, cell.radius(), t.form_correlation);
+    let ctx = Context::new(
+        cell,
+        sweep.eta,
+        sweep.aperture,
+        spec.material().shore_a,
+        spec.material().poisson_ratio,
+        FemOptions::for_accuracy(mc.accuracy),
+        mc.strip_lenses,
+        scene,
+        fov,
+        shape,
+        -scallop / 3.0,
+    );
+    let half_cols = 0.5 * (a.cols as f64 - 1.0) * w;
+    let mut sites = Vec::new();
+    for site in &c.lenses {
+        sites.push(match site {
+            LensSite::Centre => Site {
+                name: "centre",
+                kinds: [LensKind::Interior, LensKind::Interior],
+                places: [LensPlace { along: 0.0, across: 0.0 }, LensPlace { along: w, across: 0.0 }],
+            },
+            LensSite::Edge => {
+                if a.cols < 2 {
+                    return Err(CheckRunError::EdgeNeedsTwo(a.cols));
+                }
+                if mc.strip_lenses < 2 {
+                    return Err(CheckRunError::StripTooShort(mc.strip_lenses as u32));
+                }
+                Site {
+                    name: "edge",
+                    kinds: [LensKind::EdgeOuter, LensKind::EdgeInner],
+                    places: [
+                        LensPlace { along: -half_cols, across: 0.0 },
+                        LensPlace { along: -half_cols + w, across: 0.0 },
+                    ],
+                }
+            }
+        });
+    }
+    // The fiducials sit one pitch in from the array's corners (fabrication::sheet).
+    let half_span = (0.5 * a.cols as f64 - 1.0).max(0.5) * w;
+    let bounds = Bounds {
+        zone: (spec.mold().tolerance - scallop).max(0.0),
+        scallop,
+        stepover,
+        position: t.position,
+        shrinkage: t.shrinkage,
+        refractive_index: t.refractive_index,
+        poisson: t.poisson_ratio,
+        hole_diameter: t.hole_diameter,
+        sheet_thickness: t.sheet_thickness,
+        registration: t.registration,
+        rotation: t.registration_rotation.to_radians(),
+        form_correlation: t.form_correlation,
+        measured_shrinkage: t.measured_shrinkage,
+        fiducial_registration: t.fiducial_registration,
+        half_span,
+    };
+    let min_scene = 2.0 * cell.thickness();
+    let plan = Plan {
+        sites,
+        kappa_t: c.kappa_t.clone(),
+        criterion: Criterion { gap: c.gap, overlap: c.overlap },
+        bounds,
+        nominal_shrinkage: spec.material().linear_shrinkage,
+        min_yield: c.min_yield,
+        seed: c.seed,
+        batch: c.samples as usize,
+        max_samples: c.max_samples as usize,
+        scan: SCAN_DISTANCES.iter().copied().filter(|z| z.is_none_or(|z| z > min_scene)).collect(),
+    };
+    Ok((ctx, plan))
+}
+
+/// Run the check of `spec`.
+pub fn check(spec: &Spec, progress: &mut dyn Progress) -> Result<CheckRun, CheckRunError> {
+    let mut timings = Timings::default();
+    let (ctx, plan) = setup(spec)?;
+    let check = run(&ctx, &plan, progress)?;
+    timings.stages.extend(check.stage_times.iter().cloned());
+    let report = report(spec, &ctx, &plan, &check, &timings);
+    let files = vec![OutputFile::new("check.json", report.to_json())];
+    Ok(CheckRun { report, files, check })
+}
+
+fn deg(v: &[f64]) -> Vec<f64> {
+    v.iter().map(|x| x.to_degrees()).collect()
+}
+
+/// The tolerance verdict's status.
+pub fn status(y: &crate::tolerance::check::Yield, min_yield: f64) -> &'static str {
+    if y.ci95[0] >= min_yield {
+        "pass"
+    } else if y.ci95[1] < min_yield {
+        "fail"
+    } else {
+        "inconclusive"
+    }
+}
+
+fn report(spec: &Spec, ctx: &Context, plan: &Plan, c: &Check, timings: &Timings) -> CheckReport {
+    let design_pass = c.design_pass();
+    let tol_status = status(&c.raw, plan.min_yield);
+    let verdict = if !design_pass || tol_status == "fail" {
+        "fail"
+    } else if tol_status == "inconclusive" {
+        "inconclusive"
+    } else {
+        "pass"
+    };
+    let limiting = c.lenses.iter().min_by(|a, b| a.worst_margin.total_cmp(&b.worst_margin));
+    let scan = c
+        .scan
+        .iter()
+        .map(|p| {
+            let of = |name: &str| plan.sites.iter().position(|s| s.name == name).map(|i| p.margins[i]);
+            SceneRow {
+                distance_mm: p.distance,
+                margin_centre: of("centre"),
+                margin_edge: of("edge"),
+                pass: p.margins.iter().all(|&m| m >= 0.0),
+            }
+        })
+        .collect::<Vec<_>>();
+    let mut adapts: Vec<[f64; 2]> = Vec::new();
+    let mut open: Option<f64> = None;
+    for (i, row) in scan.iter().enumerate() {
+        let z = row.distance_mm.unwrap_or(f64::INFINITY);
+        match (row.pass, open) {
+            (true, None) => open = Some(z),
+            (false, Some(a)) => {
+                adapts.push([a, scan[i - 1].distance_mm.unwrap_or(f64::INFINITY)]);
+                open = None;
+            }
+            _ => {}
+        }
+    }
+    if let (Some(a), Some(last)) = (open, scan.last()) {
+        adapts.push([a, last.distance_mm.unwrap_or(f64::MAX)]);
+    }
+    let sensitivity: Vec<SensitivityRow> = c
+        .sensitivity
+        .iter()
+        .map(|s| SensitivityRow {
+            parameter: s.parameter.name().into(),
+            unit: s.parameter.unit().into(),
+            bound: s.bound,
+            delta_margin_low: s.low,
+            delta_margin_high: s.high,
+            distribution: s.parameter.distribution().into(),
+        })
+        .collect();
+    let cpass = c.compensated.passed;
+    CheckReport {
+        spec_name: spec.name().into(),
+        verdict: verdict.into(),
+        seed: plan.seed,
+        criterion: CriterionRow {
+            scene_distance_mm: match ctx.scene {
+                Scene::Infinite => None,
+                Scene::Finite(z) => Some(z),
+            },
+            kappa_t: plan.kappa_t.clone(),
+            gap: plan.criterion.gap,
+            overlap: plan.criterion.overlap,
+            min_yield: plan.min_yield,
+            fov_energy: ctx.fov.energy,
+            lenses: plan.sites.iter().map(|s| s.name.to_string()).collect(),
+            front: "fitted-sphere".into(),
+            rel_tol: ctx.fov.rel_tol,
+        },
+        design: DesignRow {
+            pass: design_pass,
+            kappa_t: c.kappa_t.clone(),
+            fov_des_deg: deg(&c.fov_des),
+            fov_fix_deg: c.fov_fix.last().copied().unwrap_or(0.0).to_degrees(),
+            lenses: c
+                .lenses
+                .iter()
+                .map(|l| LensRow {
+                    lens: l.site.into(),
+                    fov_sim_deg: deg(&l.fov_sim),
+                    ratio_low: l.ratio.clone(),
+                    ratio_high: l.ratio.clone(),
+                    margin: l.margin.clone(),
+                    worst_margin: l.worst_margin,
+                    limiting_kappa_t: l.limiting_kappa_t,
+                    pass: l.worst_margin >= 0.0,
+                })
+                .collect(),
+            limiting_lens: limiting.map_or("", |l| l.site).into(),
+            scene_scan: scan,
+            adapts_mm: adapts,
+        },
+        tolerance: ToleranceRow {
+            pass: tol_status == "pass",
+            status: tol_status.into(),
+            samples: c.raw.samples,
+            passed: c.raw.passed,
+            yield_: c.raw.value(),
+            yield_ci95: c.raw.ci95,
+            min_yield: plan.min_yield,
+            margins: c.margins.clone(),
+            worst_case: WorstCaseRow {
+                margin_predicted: c.worst_predicted,
+                margin_traced: c.worst_traced,
+                deviations: c
+                    .worst_case
+                    .iter()
+                    .map(|(p, v)| DeviationValue { parameter: p.name().into(), value: *v })
+                    .collect(),
+            },
+            compensated: CompensatedRow {
+                samples: c.compensated.samples,
+                passed: cpass,
+                yield_: c.compensated.value(),
+                yield_ci95: c.compensated.ci95,
+                compensators: vec![
+                    "aperture sheet cut to the shrinkage measured on the cast (tolerance.measured_shrinkage)".into(),
+                    "sheet registered on the fiducials (tolerance.fiducial_registration)".into(),
+                ],
+            },
+            band: plan
+                .sites
+                .iter()
+                .zip(&c.band)
+                .map(|(s, (lo, hi))| BandRow {
+                    lens: s.name.into(),
+                    kappa_t: c.kappa_t.clone(),
+                    fov_lo_deg: deg(lo),
+                    fov_hi_deg: deg(hi),
+                })
+                .collect(),
+        },
+        top_deviations: sensitivity.iter().take(3).map(|s| s.parameter.clone()).collect(),
+        sensitivity,
+        mesh_trace: None,
+        shortcuts: c
+            .shortcuts
+            .iter()
+            .map(|s| ShortcutRow {
+                name: s.name.into(),
+                replaces: s.replaces.into(),
+                error: s.error,
+                unit: s.unit.into(),
+                measured_on: s.measured_on,
+                redone: s.redone,
+            })
+            .collect(),
+        psf: PsfCompareRow {
+            kappa_t: c.psf.0,
+            angle_deg: deg(&c.psf.1),
+            nominal: c.psf.2.clone(),
+            worst: c.psf.3.clone(),
+        },
+        timings_ms: timings.stages.iter().map(|(n, d)| (n.clone(), d.as_millis() as u64)).collect(),
+    }
+}

@@ -1,0 +1,746 @@
+//! `lensmold check` as a computation: the design verdict, the scene-distance scan, the one-at-a-time
+//! sensitivities, the worst-case corner, the Monte Carlo yield before and after the compensators, and
+//! the measured error of every shortcut. Plain data in, plain data out ([`Check`]); no IO.
+//!
+//! Stages (the cost model: one traced `FOV_sim` ≈ 1 s, one model evaluation ≈ 10 ms, one response
+//! surface evaluation ≈ 1 µs):
+//! 1. *Nominal*: each evaluated lens traced at every check κT (the design verdict), and by the model;
+//!    the traced − model difference of each footprint edge calibrates the model.
+//! 2. *Scene scan*: the calibrated model's margins at scene distances from 3T to infinity.
+//! 3. *Response surfaces*: per lens of each pair and κT, the model at ±1 on every axis of
+//!    [`evaluate::AXES`] (`Ranges` spans each deviation's whole range at that lens).
+//! 4. *Sensitivities* (the tornado): each [`Parameter`] at its low and high end, the others nominal, on
+//!    the surfaces. *Worst case*: every parameter at the end that hurts most, traced.
+//! 5. *Monte Carlo*: seeded samples on the surfaces in batches until the yield's 95 % interval is
+//!    decisive or the cap is reached; surface → model error and model → trace error measured on
+//!    samples; samples within an error of the pass line re-done on the finer rung.
+
+use rayon::prelude::*;
+
+use super::criterion::{wilson95, Criterion};
+use super::deviation::{Bounds, FormShape, LensDeviation, LensPlace, Parameter, Sample, PARAMETERS};
+use super::evaluate::{Context, EvalError, Interval, LensKind, Quadratic, Ranges, Surface, AXES};
+use crate::optics::psf::{FovSim, Psf, Scene};
+use crate::pipeline::Progress;
+
+/// One evaluated pair of adjacent lenses: A, and B one pitch further along the bend.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Site {
+    pub name: &'static str,
+    pub kinds: [LensKind; 2],
+    pub places: [LensPlace; 2],
+}
+
+/// The check's inputs besides the evaluation context.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    pub sites: Vec<Site>,
+    pub kappa_t: Vec<f64>,
+    pub criterion: Criterion,
+    pub bounds: Bounds,
+    pub nominal_shrinkage: f64,
+    pub min_yield: f64,
+    pub seed: u64,
+    pub batch: usize,
+    pub max_samples: usize,
+    /// Scene distances of the scan (mm; `None` = infinity).
+    pub scan: Vec<Option<f64>>,
+}
+
+/// The nominal footprint of one lens of one site at every κT.
+#[derive(Debug, Clone)]
+pub struct LensResult {
+    pub site: &'static str,
+    pub fov_sim: Vec<f64>,
+    pub ratio: Vec<f64>,
+    pub margin: Vec<f64>,
+    pub worst_margin: f64,
+    pub limiting_kappa_t: f64,
+}
+
+#[derive(Debug, Clone)]
+pub struct ScenePoint {
+    pub distance: Option<f64>,
+    /// Worst margin per site (plan order).
+    pub margins: Vec<f64>,
+}
+
+#[derive(Debug, Clone)]
+pub struct Sensitivity {
+    pub parameter: Parameter,
+    pub bound: f64,
+    pub low: f64,
+    pub high: f64,
+}
+
+#[derive(Debug, Clone)]
+pub struct Yield {
+    pub samples: usize,
+    pub passed: usize,
+    pub ci95: [f64; 2],
+}
+
+impl Yield {
+    pub fn value(&self) -> f64 {
+        if self.samples == 0 {
+            0.0
+        } else {
+            self.passed as f64 / self.samples as f64
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct Shortcut {
+    pub name: &'static str,
+    pub replaces: &'static str,
+    pub error: f64,
+    pub unit: &'static str,
+    pub measured_on: usize,
+    pub redone: usize,
+}
+
+/// Everything the report needs.
+#[derive(Debug, Clone)]
+pub struct Check {
+    pub kappa_t: Vec<f64>,
+    pub fov_des: Vec<f64>,
+    /// The flat lens's footprint width as an angle from `o`, per κT (what a rigid array keeps).
+    pub fov_fix: Vec<f64>,
+    pub lenses: Vec<LensResult>,
+    pub scan: Vec<ScenePoint>,
+    pub sensitivity: Vec<Sensitivity>,
+    pub worst_case: Vec<(Parameter, f64)>,
+    pub worst_predicted: f64,
+    pub worst_traced: f64,
+    pub margins: Vec<f64>,
+    pub raw: Yield,
+    pub compensated: Yield,
+    /// Per site: per κT, 2.5 % and 97.5 % quantiles of lens A's footprint width.
+    pub band: Vec<(Vec<f64>, Vec<f64>)>,
+    pub shortcuts: Vec<Shortcut>,
+    pub psf: (f64, Vec<f64>, Vec<f64>, Vec<f64>),
+    /// Wall-clock time of each stage, in order.
+    pub stage_times: Vec<(String, std::time::Duration)>,
+}
+
+impl Check {
+    pub fn design_pass(&self) -> bool {
+        self.lenses.iter().all(|l| l.worst_margin >= 0.0)
+    }
+}
+
+/// Errors of a check.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckError {
+    #[error("evaluating a lens failed")]
+    Eval(#[from] EvalError),
+}
+
+/// Per site, lens, κT: the model's and the trace's nominal footprint.
+struct Nominal {
+    /// Per site: the largest hole offset its lenses see (the level rung's support is widened by it).
+    max_offset: Vec<f64>,
+    model: Vec<[Vec<Interval>; 2]>,
+    level: Vec<[Vec<Interval>; 2]>,
+    traced: Vec<[Vec<(Interval, FovSim)>; 2]>,
+}
+
+fn pitch_angle(ctx: &Context, kappa_t: f64, scale: f64) -> f64 {
+    ctx.cell.pitch() * scale * kappa_t / ctx.cell.thickness()
+}
+
+/// Per-site worst margin and the κT index where it occurs, from footprints `[lens][κT]`.
+fn site_margin(ctx: &Context, plan: &Plan, a: &[Interval], b: &[Interval], scale: f64) -> (f64, usize) {
+    let mut worst = (f64::INFINITY, 0);
+    for (k, &kt) in plan.kappa_t.iter().enumerate() {
+        let m = plan.criterion.margin(Criterion::ratio(a[k], b[k], pitch_angle(ctx, kt, scale)));
+        if m < worst.0 {
+            worst = (m, k);
+        }
+    }
+    worst
+}
+
+/// A sample's lens deviations `[site][lens]`.
+fn deviations(plan: &Plan, s: &Sample, compensated: bool) -> Vec<[LensDeviation; 2]> {
+    (0..plan.sites.len())
+        .map(|i| [0, 1].map(|j| s.lens(i, j, plan.sites[i].places[j], plan.nominal_shrinkage, compensated)))
+        .collect()
+}
+
+/// Calibrated response surfaces `[site][lens][κT]`.
+struct Surfaces {
+    ranges: Vec<[Ranges; 2]>,
+    surf: Vec<[Vec<Surface>; 2]>,
+}
+
+impl Surfaces {
+    fn intervals(&self, site: usize, lens: usize, d: &LensDeviation) -> Vec<Interval> {
+        let u = self.ranges[site][lens].coords(d);
+        self.surf[site][lens].iter().map(|s| s.at(&u)).collect()
+    }
+
+    /// Worst margin over sites and κT, and the (site, κT) where it occurs.
+    fn margin(&self, ctx: &Context, plan: &Plan, devs: &[[LensDeviation; 2]]) -> (f64, usize, usize) {
+        let mut worst = (f64::INFINITY, 0, 0);
+        for (i, d) in devs.iter().enumerate() {
+            let (a, b) = (self.intervals(i, 0, &d[0]), self.intervals(i, 1, &d[1]));
+            let (m, k) = site_margin(ctx, plan, &a, &b, d[0].scale);
+            if m < worst.0 {
+                worst = (m, i, k);
+            }
+        }
+        worst
+    }
+}
+
+/// The worst margin of a sample on the common-random-numbers trace (every site and κT), calibrated to
+/// the adaptive trace at the nominal.
+fn level_margin(
+    ctx: &Context,
+    plan: &Plan,
+    nom: &Nominal,
+    devs: &[[LensDeviation; 2]],
+) -> Result<(f64, usize, usize), EvalError> {
+    let mut worst = (f64::INFINITY, 0, 0);
+    for (i, site) in plan.sites.iter().enumerate() {
+        let fp: Vec<Vec<Interval>> = (0..2)
+            .map(|j| {
+                plan.kappa_t
+                    .par_iter()
+                    .enumerate()
+                    .map(|(k, &kt)| {
+                        let m = ctx.traced_level(site.kinds[j], &devs[i][j], kt, nom.max_offset[i])?;
+                        let (t, m0) = (nom.traced[i][j][k].0, nom.level[i][j][k]);
+                        Ok(Interval { lo: m.lo + t.lo - m0.lo, hi: m.hi + t.hi - m0.hi })
+                    })
+                    .collect::<Result<Vec<_>, EvalError>>()
+            })
+            .collect::<Result<_, _>>()?;
+        let (m, k) = site_margin(ctx, plan, &fp[0], &fp[1], devs[i][0].scale);
+        if m < worst.0 {
+            worst = (m, i, k);
+        }
+    }
+    Ok(worst)
+}
+
+/// The traced margin of a sample at one site and κT.
+fn traced_margin(
+    ctx: &Context,
+    plan: &Plan,
+    devs: &[[LensDeviation; 2]],
+    site: usize,
+    k: usize,
+) -> Result<(f64, FovSim), EvalError> {
+    let kt = plan.kappa_t[k];
+    let s = &plan.sites[site];
+    let a = ctx.traced(s.kinds[0], &devs[site][0], kt)?;
+    let b = ctx.traced(s.kinds[1], &devs[site][1], kt)?;
+    let m = plan.criterion.margin(Criterion::ratio(a.0, b.0, pitch_angle(ctx, kt, devs[site][0].scale)));
+    Ok((m, a.1))
+}
+
+/// Apply one parameter at normalized end `e` (−1 or +1) to a nominal sample.
+fn one_at_a_time(plan: &Plan, p: Parameter, e: f64, nominal: &Sample) -> Sample {
+    let b = &plan.bounds;
+    let mut s = nominal.clone();
+    let zone = b.zone;
+    for pair in s.lenses.iter_mut() {
+        for (j, l) in pair.iter_mut().enumerate() {
+            match p {
+                Parameter::FormDepth => l.form.depth = e * zone,
+                Parameter::FormRadius => l.form.radius = e * zone,
+                // Opposite dimple offsets on the two lenses: the largest change of their spacing.
+                Parameter::Position => l.position[0] = if j == 0 { e } else { -e } * b.position,
+                Parameter::HoleDiameter => l.d_hole = e * b.hole_diameter,
+                _ => {}
+            }
+        }
+    }
+    match p {
+        Parameter::Shrinkage => s.d_shrinkage = e * b.shrinkage,
+        Parameter::RefractiveIndex => s.d_eta = e * b.refractive_index,
+        Parameter::PoissonRatio => s.poisson = if e < 0.0 { b.poisson[0] } else { b.poisson[1] },
+        Parameter::SheetThickness => s.d_sheet = e * b.sheet_thickness,
+        Parameter::Registration => s.registration = [e * b.registration, 0.0],
+        Parameter::RegistrationRotation => s.rotation = e * b.rotation,
+        _ => {}
+    }
+    s
+}
+
+fn nominal_sample(plan: &Plan, poisson: f64) -> Sample {
+    use super::deviation::{Form, LensDraw};
+    let zero =
+        LensDraw { form: Form { depth: 0.0, radius: 0.0, residual: 0.0, seed: 0 }, position: [0.0; 2], d_hole: 0.0 };
+    Sample {
+        index: u64::MAX,
+        d_shrinkage: 0.0,
+        d_eta: 0.0,
+        poisson,
+        d_sheet: 0.0,
+        registration: [0.0; 2],
+        rotation: 0.0,
+        measured_shrinkage_error: 0.0,
+        fiducial: [0.0; 2],
+        fiducial_rotation: 0.0,
+        lenses: vec![[zero; 2]; plan.sites.len()],
+    }
+}
+
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let x = q * (sorted.len() - 1) as f64;
+    let (i, f) = (x.floor() as usize, x - x.floor());
+    let j = (i + 1).min(sorted.len() - 1);
+    sorted[i] * (1.0 - f) + sorted[j] * f
+}
+
+/// Run the check.
+pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Check, CheckError> {
+    let mut clock = Clock::new();
+    let nk = plan.kappa_t.len();
+    let nominal_dev = LensDeviation::nominal(ctx.poisson);
+
+    // 1. Nominal: traced and model footprints of every lens.
+    clock.lap("nominal design (traced)");
+    progress.stage("nominal design (traced)", Some((plan.sites.len() * 2 * nk) as u64));
+    let mut nom = Nominal { max_offset: Vec::new(), model: Vec::new(), level: Vec::new(), traced: Vec::new() };
+    for site in &plan.sites {
+        let max_offset = site.places.iter().map(|&p| lens_ranges(ctx, plan, p).half[2]).fold(0.0, f64::max);
+        nom.max_offset.push(max_offset);
+        let mut traced: [Vec<(Interval, FovSim)>; 2] = [Vec::new(), Vec::new()];
+        let mut model: [Vec<Interval>; 2] = [Vec::new(), Vec::new()];
+        let mut level: [Vec<Interval>; 2] = [Vec::new(), Vec::new()];
+        for j in 0..2 {
+            for &kt in &plan.kappa_t {
+                traced[j].push(ctx.traced(site.kinds[j], &nominal_dev, kt)?);
+                model[j].push(ctx.model(site.kinds[j], &nominal_dev, kt)?);
+                level[j].push(ctx.traced_level(site.kinds[j], &nominal_dev, kt, max_offset)?);
+                progress.step(&format!("{} lens {} at κT {kt}", site.name, j + 1));
+            }
+        }
+        nom.traced.push(traced);
+        nom.model.push(model);
+        nom.level.push(level);
+    }
+    let fov_des: Vec<f64> = plan.kappa_t.iter().map(|&kt| pitch_angle(ctx, kt, 1.0)).collect();
+    let lenses: Vec<LensResult> = plan
+        .sites
+        .iter()
+        .enumerate()
+        .map(|(i, site)| {
+            let (a, b): (Vec<Interval>, Vec<Interval>) =
+                (nom.traced[i][0].iter().map(|t| t.0).collect(), nom.traced[i][1].iter().map(|t| t.0).collect());
+            let ratio: Vec<f64> = (0..nk).map(|k| Criterion::ratio(a[k], b[k], fov_des[k])).collect();
+            let margin: Vec<f64> = ratio.iter().map(|&r| plan.criterion.margin(r)).collect();
+            let (k, worst) =
+                margin.iter().enumerate().fold((0, f64::INFINITY), |acc, (k, &m)| if m < acc.1 { (k, m) } else { acc });
+            LensResult {
+                site: site.name,
+                fov_sim: a.iter().map(|x| x.hi - x.lo).collect(),
+                ratio,
+                margin,
+                worst_margin: worst,
+                limiting_kappa_t: plan.kappa_t[k],
+            }
+        })
+        .collect();
+    let flat = ctx.flat_footprint()?;
+    let fov_fix: Vec<f64> = plan.kappa_t.iter().map(|&kt| ctx.angle_at(flat.width, kt)).collect();
+
+    // 2. Scene scan on the calibrated model: ratio scaled by traced/model at the design distance.
+    clock.lap("scene-distance scan (model)");
+    progress.stage("scene-distance scan (model)", Some(plan.scan.len() as u64));
+    let mut scan = Vec::new();
+    for &z in &plan.scan {
+        let scene = z.map_or(Scene::Infinite, Scene::Finite);
+        let mut margins = Vec::new();
+        for (i, site) in plan.sites.iter().enumerate() {
+            let fps: Vec<[Interval; 2]> = plan
+                .kappa_t
+                .par_iter()
+                .map(|&kt| -> Result<[Interval; 2], EvalError> {
+                    Ok([
+                        ctx.model_at(site.kinds[0], &nominal_dev, kt, scene)?,
+                        ctx.model_at(site.kinds[1], &nominal_dev, kt, scene)?,
+                    ])
+                })
+                .collect::<Result<_, _>>()?;
+            let mut worst = f64::INFINITY;
+            for k in 0..nk {
+                let here = Criterion::ratio(fps[k][0], fps[k][1], fov_des[k]);
+                let design_model = Criterion::ratio(nom.model[i][0][k], nom.model[i][1][k], fov_des[k]);
+                let r = here * lenses[i].ratio[k] / design_model;
+                worst = worst.min(plan.criterion.margin(r));
+            }
+            margins.push(worst);
+        }
+        scan.push(ScenePoint { distance: z, margins });
+        progress.step(&z.map_or("infinity".to_string(), |z| format!("{z} mm")));
+    }
+
+    // 3. Response surfaces on the model, calibrated to the trace at u = 0.
+    // Both lenses of a pair get the wider of their two ranges, so a pair of like lenses shares one surface.
+    let ranges: Vec<[Ranges; 2]> = plan
+        .sites
+        .iter()
+        .map(|site| {
+            let [a, b] = site.places.map(|p| lens_ranges(ctx, plan, p));
+            let wide = if a.half[2] >= b.half[2] { a } else { b };
+            [wide, wide]
+        })
+        .collect();
+    let shared = |i: usize| plan.sites[i].kinds[0] == plan.sites[i].kinds[1];
+    let jobs: Vec<(usize, usize, usize, usize, usize)> = (0..plan.sites.len())
+        .flat_map(|i| {
+            (0..2).flat_map(move |j| {
+                (0..nk).flat_map(move |k| (0..AXES).flat_map(move |a| [(i, j, k, a, 0), (i, j, k, a, 1)]))
+            })
+        })
+        .filter(|&(i, j, _, a, _)| ranges[i][j].half[a] > 0.0 && !(j == 1 && shared(i)))
+        .collect();
+    clock.lap("response surfaces (traced, common random numbers)");
+    progress.stage("response surfaces (traced, common random numbers)", Some(jobs.len() as u64));
+    let values: Vec<Interval> = jobs
+        .par_iter()
+        .map(|&(i, j, k, a, n)| {
+            let mut u = [0.0; AXES];
+            u[a] = ranges[i][j].nodes[a][n];
+            ctx.traced_level(
+                plan.sites[i].kinds[j],
+                &ranges[i][j].deviation(&u, &nominal_dev),
+                plan.kappa_t[k],
+                nom.max_offset[i],
+            )
+        })
+        .collect::<Result<_, _>>()?;
+    progress.step("done");
+    let mut surf: Vec<[Vec<Surface>; 2]> = Vec::new();
+    for i in 0..plan.sites.len() {
+        let mut pair: [Vec<Surface>; 2] = [Vec::new(), Vec::new()];
+        for (j, slot) in pair.iter_mut().enumerate() {
+            let j = if shared(i) { 0 } else { j };
+            for k in 0..nk {
+                let m0 = nom.level[i][j][k];
+                let t = nom.traced[i][j][k].0;
+                // Level values shifted by the adaptive − level difference at the nominal.
+                let (mut lo, mut hi) = ([[t.lo; 2]; AXES], [[t.hi; 2]; AXES]);
+                for (job, v) in jobs.iter().zip(&values) {
+                    if (job.0, job.1, job.2) == (i, j, k) {
+                        lo[job.3][job.4] = v.lo + t.lo - m0.lo;
+                        hi[job.3][job.4] = v.hi + t.hi - m0.hi;
+                    }
+                }
+                let nodes = &ranges[i][j].nodes;
+                slot.push(Surface {
+                    lo: Quadratic::from_nodes(t.lo, nodes, &lo),
+                    hi: Quadratic::from_nodes(t.hi, nodes, &hi),
+                });
+            }
+        }
+        surf.push(pair);
+    }
+    let surfaces = Surfaces { ranges, surf };
+
+    // 4. Sensitivities and the worst case.
+    let nominal = nominal_sample(plan, ctx.poisson);
+    let m_nom = surfaces.margin(ctx, plan, &deviations(plan, &nominal, false)).0;
+    let mut sensitivity: Vec<Sensitivity> = PARAMETERS
+        .iter()
+        .filter(|&&p| p != Parameter::FormResidual && plan.bounds.bound(p) > 0.0)
+        .map(|&p| {
+            let at = |e: f64| {
+                surfaces.margin(ctx, plan, &deviations(plan, &one_at_a_time(plan, p, e, &nominal), false)).0 - m_nom
+            };
+            Sensitivity { parameter: p, bound: plan.bounds.bound(p), low: at(-1.0), high: at(1.0) }
+        })
+        .collect();
+    sensitivity.sort_by(|a, b| a.low.min(a.high).total_cmp(&b.low.min(b.high)));
+    let mut worst_sample = nominal.clone();
+    let mut worst_case = Vec::new();
+    for s in &sensitivity {
+        let e = if s.low < s.high { -1.0 } else { 1.0 };
+        worst_case.push((s.parameter, e * s.bound));
+        let one = one_at_a_time(plan, s.parameter, e, &nominal);
+        merge(&mut worst_sample, &one, s.parameter);
+    }
+    let worst_devs = deviations(plan, &worst_sample, false);
+    let (worst_predicted, wi, wk) = surfaces.margin(ctx, plan, &worst_devs);
+    clock.lap("worst case (traced)");
+    progress.stage("worst case (traced)", Some(1));
+    let (worst_traced, worst_sim) = traced_margin(ctx, plan, &worst_devs, wi, wk)?;
+    progress.step(&format!("margin {worst_traced:.3}"));
+
+    // 5. Monte Carlo on the surfaces, batch by batch.
+    let mut samples: Vec<Sample> = Vec::new();
+    let mut margins: Vec<f64> = Vec::new();
+    let mut comp: Vec<f64> = Vec::new();
+    clock.lap("monte carlo (response surfaces)");
+    progress.stage("monte carlo (response surfaces)", Some(plan.max_samples as u64));
+    let shape = &ctx.shape;
+    while samples.len() < plan.max_samples {
+        let start = samples.len() as u64;
+        let n = plan.batch.min(plan.max_samples - samples.len()) as u64;
+        let batch: Vec<(Sample, f64, f64)> = (start..start + n)
+            .into_par_iter()
+            .map(|idx| {
+                let s = Sample::draw(plan.seed, idx, plan.sites.len(), &plan.bounds, shape);
+                let m = surfaces.margin(ctx, plan, &deviations(plan, &s, false)).0;
+                let c = surfaces.margin(ctx, plan, &deviations(plan, &s, true)).0;
+                (s, m, c)
+            })
+            .collect();
+        for (s, m, c) in batch {
+            samples.push(s);
+            margins.push(m);
+            comp.push(c);
+        }
+        let passed = margins.iter().filter(|&&m| m >= 0.0).count();
+        let so_far = Yield { samples: margins.len(), passed, ci95: wilson95(passed, margins.len()) };
+        progress.step(&format!("{} samples, yield {:.3}", so_far.samples, so_far.value()));
+        if so_far.ci95[0] >= plan.min_yield || so_far.ci95[1] < plan.min_yield {
+            break;
+        }
+    }
+
+    // Surface → common-random-numbers trace: measured on the lowest and the first samples; the
+    // samples within that error of the pass line are re-done on the trace.
+    clock.lap("verifying the shortcuts");
+    progress.stage("verifying the shortcuts", None);
+    let mut order: Vec<usize> = (0..margins.len()).collect();
+    order.sort_by(|&a, &b| margins[a].total_cmp(&margins[b]));
+    let mut probe: Vec<usize> = order.iter().take(PROBES / 2).copied().collect();
+    let first: Vec<usize> = (0..margins.len()).filter(|i| !probe.contains(i)).take(PROBES / 2).collect();
+    probe.extend(first);
+    let level_of = |i: usize| level_margin(ctx, plan, &nom, &deviations(plan, &samples[i], false));
+    let mut checked: Vec<(usize, (f64, usize, usize))> = Vec::new();
+    for &i in &probe {
+        checked.push((i, level_of(i)?));
+    }
+    let surface_error = checked.iter().map(|&(i, m)| (m.0 - margins[i]).abs()).fold(0.0, f64::max);
+    let mut redone = 0;
+    for &i in &order {
+        if redone >= REDO_LEVEL_CAP || margins[i] > surface_error {
+            break;
+        }
+        if margins[i].abs() <= surface_error && !probe.contains(&i) {
+            checked.push((i, level_of(i)?));
+            redone += 1;
+        }
+    }
+    for &(i, m) in &checked {
+        margins[i] = m.0;
+    }
+    progress.step(&format!("surface error {surface_error:.4}, {redone} re-done on the trace"));
+
+    // Common-random-numbers trace → adaptive FOV_sim: two probed samples at their limiting site and κT.
+    let mut trace_error: f64 = 0.0;
+    let mut tprobe = Vec::new();
+    for &(i, (m_level, si, k)) in checked.iter().take(2) {
+        let devs = deviations(plan, &samples[i], false);
+        let (m_traced, _) = traced_margin(ctx, plan, &devs, si, k)?;
+        trace_error = trace_error.max((m_level - m_traced).abs());
+        margins[i] = m_traced;
+        tprobe.push(i);
+    }
+    let mut traced_redone = 0;
+    for &(i, (m_level, si, k)) in checked.iter().skip(2) {
+        if traced_redone >= REDO_TRACE_CAP {
+            break;
+        }
+        if m_level.abs() <= trace_error {
+            let devs = deviations(plan, &samples[i], false);
+            margins[i] = traced_margin(ctx, plan, &devs, si, k)?.0;
+            traced_redone += 1;
+        }
+    }
+    progress.step(&format!("level error {trace_error:.4}, {traced_redone} re-traced"));
+    let passed = margins.iter().filter(|&&m| m >= 0.0).count();
+    let raw = Yield { samples: margins.len(), passed, ci95: wilson95(passed, margins.len()) };
+    let cpassed = comp.iter().filter(|&&m| m >= 0.0).count();
+    let compensated = Yield { samples: comp.len(), passed: cpassed, ci95: wilson95(cpassed, comp.len()) };
+
+    // The band of lens A's footprint width per site and κT over the samples (surfaces).
+    let band = (0..plan.sites.len())
+        .map(|i| {
+            let mut lo = Vec::new();
+            let mut hi = Vec::new();
+            for k in 0..nk {
+                let mut w: Vec<f64> = samples
+                    .iter()
+                    .map(|s| {
+                        let d = s.lens(i, 0, plan.sites[i].places[0], plan.nominal_shrinkage, false);
+                        let f = surfaces.intervals(i, 0, &d)[k];
+                        f.hi - f.lo
+                    })
+                    .collect();
+                w.sort_by(f64::total_cmp);
+                lo.push(quantile(&w, 0.025));
+                hi.push(quantile(&w, 0.975));
+            }
+            (lo, hi)
+        })
+        .collect();
+
+    // The PSF of the worst case against the nominal at the same site and κT (lens A).
+    let nominal_psf: &Psf = &nom.traced[wi][0][wk].1.psf;
+    let worst_psf = &worst_sim.psf;
+    let angle = |c: f64| ctx.angle_at(c, plan.kappa_t[wk]);
+    let psf = (
+        plan.kappa_t[wk],
+        nominal_psf.coords.iter().map(|&c| angle(c)).collect(),
+        nominal_psf.power.clone(),
+        nominal_psf.coords.iter().map(|&c| interp(&worst_psf.coords, &worst_psf.power, c)).collect(),
+    );
+
+    let shortcuts = vec![
+        Shortcut {
+            name: "response surface (diagonal quadratic)",
+            replaces: "tracing every sample (common random numbers, level 2)",
+            error: surface_error,
+            unit: "margin (FOV_des)",
+            measured_on: probe.len(),
+            redone,
+        },
+        Shortcut {
+            name: "common-random-numbers trace (level 2), calibrated",
+            replaces: "adaptive FOV_sim to rel_tol of every sample",
+            error: trace_error,
+            unit: "margin (FOV_des)",
+            measured_on: tprobe.len(),
+            redone: traced_redone,
+        },
+    ];
+    Ok(Check {
+        kappa_t: plan.kappa_t.clone(),
+        fov_des,
+        fov_fix,
+        lenses,
+        scan,
+        sensitivity,
+        worst_case,
+        worst_predicted,
+        worst_traced,
+        margins,
+        raw,
+        compensated,
+        band,
+        shortcuts,
+        psf,
+        stage_times: clock.finish(),
+    })
+}
+
+/// Stage laps: each `lap` closes the stage before it.
+struct Clock {
+    t0: std::time::Instant,
+    name: Option<String>,
+    laps: Vec<(String, std::time::Duration)>,
+}
+
+impl Clock {
+    fn new() -> Self {
+        Self { t0: std::time::Instant::now(), name: None, laps: Vec::new() }
+    }
+    fn lap(&mut self, name: &str) {
+        let now = std::time::Instant::now();
+        if let Some(n) = self.name.take() {
+            self.laps.push((n, now - self.t0));
+        }
+        self.t0 = now;
+        self.name = Some(name.to_string());
+    }
+    fn finish(mut self) -> Vec<(String, std::time::Duration)> {
+        self.lap("");
+        self.laps
+    }
+}
+
+/// Samples re-done on the model, and on the trace, at most.
+const REDO_LEVEL_CAP: usize = 12;
+const REDO_TRACE_CAP: usize = 4;
+/// Samples the surface is checked on (half the lowest, half the first drawn).
+const PROBES: usize = 8;
+
+/// Copy parameter `p`'s value from `from` into `into`.
+fn merge(into: &mut Sample, from: &Sample, p: Parameter) {
+    match p {
+        Parameter::Shrinkage => into.d_shrinkage = from.d_shrinkage,
+        Parameter::RefractiveIndex => into.d_eta = from.d_eta,
+        Parameter::PoissonRatio => into.poisson = from.poisson,
+        Parameter::SheetThickness => into.d_sheet = from.d_sheet,
+        Parameter::Registration => into.registration = from.registration,
+        Parameter::RegistrationRotation => into.rotation = from.rotation,
+        _ => {
+            for (a, b) in into.lenses.iter_mut().zip(&from.lenses) {
+                for (x, y) in a.iter_mut().zip(b) {
+                    match p {
+                        Parameter::FormDepth => x.form.depth = y.form.depth,
+                        Parameter::FormRadius => x.form.radius = y.form.radius,
+                        Parameter::Position => x.position = y.position,
+                        Parameter::HoleDiameter => x.d_hole = y.d_hole,
+                        _ => {}
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Linear interpolation of `(x, y)` at `t` (0 outside).
+fn interp(x: &[f64], y: &[f64], t: f64) -> f64 {
+    if x.is_empty() || t < x[0] || t > x[x.len() - 1] {
+        return 0.0;
+    }
+    let i = x.partition_point(|&v| v <= t).clamp(1, x.len() - 1);
+    let (x0, x1) = (x[i - 1], x[i]);
+    let f = if x1 > x0 { (t - x0) / (x1 - x0) } else { 0.0 };
+    y[i - 1] * (1.0 - f) + y[i] * f
+}
+
+/// The axes' half-ranges for a lens at `place`: every deviation's whole range there.
+fn lens_ranges(ctx: &Context, plan: &Plan, place: LensPlace) -> Ranges {
+    let b = &plan.bounds;
+    let s = plan.nominal_shrinkage;
+    // The largest hole − lens offset along the bend at this place (uncompensated).
+    let offset =
+        place.along.abs() * b.shrinkage / (1.0 - s) + b.registration + place.across.abs() * b.rotation + b.position;
+    let nu = ctx.poisson;
+    let (below, above) = (nu - b.poisson[0], b.poisson[1] - nu);
+    let nu_half = below.max(above);
+    let mut nodes = [[-1.0, 1.0]; AXES];
+    if nu_half > 0.0 {
+        // Two distinct points inside the range on the side(s) it extends to.
+        nodes[5] = if below <= 0.0 {
+            [0.5, 1.0]
+        } else if above <= 0.0 {
+            [-1.0, -0.5]
+        } else {
+            [-below / nu_half, above / nu_half]
+        };
+    }
+    Ranges {
+        half: [
+            b.zone,
+            b.zone,
+            offset,
+            b.hole_diameter,
+            b.refractive_index,
+            nu_half,
+            b.sheet_thickness,
+            b.shrinkage / (1.0 - s),
+        ],
+        nodes,
+        poisson_nominal: nu,
+    }
+}
+
+/// The form shape of a context (for tests and the pipeline).
+pub fn shape(ctx: &Context) -> &FormShape {
+    &ctx.shape
+}

@@ -1,0 +1,422 @@
+//! One deviated lens → its footprint on the scene: the interval `[lo, hi]` of angles from the centre
+//! of curvature `o` that holds `fov_energy` of its object-side PSF along the bend. Three rungs, cheapest
+//! first; each is checked against the next on samples by [`super::check`]:
+//! - [`Surface`]: a diagonal quadratic response in the normalized deviations, fitted to the two-stop
+//!   model by one-at-a-time ± bound evaluations (microseconds per sample);
+//! - [`Context::model`]: the isoplanatic two-stop model (`optics::stops`) of the deviated lens,
+//!   offset by the traced nominal (`calibrate`): milliseconds;
+//! - [`Context::traced`]: the exact tracer with the fitted-sphere front of the deformed, deviated
+//!   cell (the hole offset as a lens shift along the bend), at the check's `rel_tol` with the nominal's
+//!   seed (common random numbers): about a second.
+//!
+//! The deformation of a deviated cell is solved again (FEM unit cell: ~20 ms) for the centre lens; the
+//! edge lenses take the nominal full-length strip plus the change a 9-lens strip predicts for the
+//! deviation (a 33-lens strip costs ~1 s per solve).
+
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
+use glam::DVec2;
+
+use super::deviation::{FormShape, LensDeviation};
+use crate::geometry::cell::LensCell;
+use crate::mechanics::{DeformationModel, DeformedCell, FemCell, FemOptions, FemStrip, MechanicsError, NeoHookean};
+use crate::optics::closed::eq1_fov;
+use crate::optics::psf::{fov_at_level, fov_sim, support, FovOptions, FovSim, Scene, Support};
+use crate::optics::stops::{Rays, StopModel};
+use crate::optics::sweep::ring_for;
+use crate::optics::{Aperture, FrontModel, LensSystem, OpticsError};
+
+/// Which lens of the array, for its mechanics.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum LensKind {
+    /// An interior lens: the FEM unit cell.
+    Interior,
+    /// The outermost lens along the bend (lens 0 of the strip).
+    EdgeOuter,
+    /// Its inner neighbour (lens 1 of the strip).
+    EdgeInner,
+}
+
+/// Lenses of the short strip whose change is added to the full strip's edge lenses.
+const SHORT_STRIP: usize = 9;
+
+/// Errors of an evaluation.
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    #[error("deformation model failed")]
+    Mechanics(#[from] MechanicsError),
+    #[error("optics failed")]
+    Optics(#[from] OpticsError),
+    #[error("the deviated lens is not a valid cell (pitch {pitch} mm, radius {radius} mm, thickness {thickness} mm)")]
+    Cell { pitch: f64, radius: f64, thickness: f64 },
+    #[error("material is invalid at Poisson ratio {0}")]
+    Material(f64),
+}
+
+/// A footprint: angles from `o` (rad).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Interval {
+    pub lo: f64,
+    pub hi: f64,
+}
+
+/// The nominal design and the check's evaluation settings.
+#[derive(Debug)]
+pub struct Context {
+    pub cell: LensCell,
+    pub eta: f64,
+    pub aperture: Aperture,
+    pub shore_a: f64,
+    pub poisson: f64,
+    pub fem: FemOptions,
+    pub strip_lenses: usize,
+    pub scene: Scene,
+    pub fov: FovOptions,
+    pub shape: FormShape,
+    /// Mean depth of the scallop grooves (`−h/3`), added to every lens's depth.
+    pub scallop_mean: f64,
+    cache: Mutex<HashMap<(LensKind, [u64; 4], u64), DeformedCell>>,
+    supports: Mutex<HashMap<(LensKind, u64), Arc<Support>>>,
+}
+
+impl Context {
+    #[allow(clippy::too_many_arguments)] // the nominal design's plain parts, built once by the check
+    pub fn new(
+        cell: LensCell,
+        eta: f64,
+        aperture: Aperture,
+        shore_a: f64,
+        poisson: f64,
+        fem: FemOptions,
+        strip_lenses: usize,
+        scene: Scene,
+        fov: FovOptions,
+        shape: FormShape,
+        scallop_mean: f64,
+    ) -> Self {
+        Self {
+            cell,
+            eta,
+            aperture,
+            shore_a,
+            poisson,
+            fem,
+            strip_lenses,
+            scene,
+            fov: FovOptions { scene, ..fov },
+            shape,
+            scallop_mean,
+            cache: Mutex::new(HashMap::new()),
+            supports: Mutex::new(HashMap::new()),
+        }
+    }
+
+    /// The cast cell of a deviated lens: scaled, its sphere changed by the depth and radius modes
+    /// (and the scallop's mean depth).
+    pub fn deviated_cell(&self, d: &LensDeviation) -> Result<LensCell, EvalError> {
+        let c = self.cell;
+        let dr = self.shape.radius_change(d.form.radius);
+        let (pitch, radius, thickness) = (
+            c.pitch() * d.scale,
+            (c.radius() + dr) * d.scale,
+            (c.thickness() + d.form.depth + self.scallop_mean) * d.scale,
+        );
+        LensCell::new(pitch, radius, thickness).map_err(|_| EvalError::Cell { pitch, radius, thickness })
+    }
+
+    fn material(&self, poisson: f64) -> Result<NeoHookean, EvalError> {
+        NeoHookean::from_shore_a(self.shore_a, poisson).map_err(|_| EvalError::Material(poisson))
+    }
+
+    fn solve(
+        &self,
+        kind: LensKind,
+        cell: &LensCell,
+        poisson: f64,
+        kappa: f64,
+        lenses: usize,
+    ) -> Result<DeformedCell, EvalError> {
+        let key = (
+            kind,
+            [cell.pitch().to_bits(), cell.radius().to_bits(), cell.thickness().to_bits(), lenses as u64],
+            poisson.to_bits() ^ kappa.to_bits().rotate_left(17),
+        );
+        if let Some(d) = self.cache.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
+            return Ok(d.clone());
+        }
+        let material = self.material(poisson)?;
+        let d = match kind {
+            LensKind::Interior => FemCell::new(material, self.fem).deform(cell, kappa)?,
+            LensKind::EdgeOuter | LensKind::EdgeInner => {
+                let i = if kind == LensKind::EdgeOuter { 0 } else { 1 };
+                FemStrip::new(material, self.fem, lenses).solve(cell, kappa)?.lens(cell, i)?.deformed
+            }
+        };
+        self.cache.lock().unwrap_or_else(|e| e.into_inner()).insert(key, d.clone());
+        Ok(d)
+    }
+
+    /// The deformed lens of a deviated cell at curvature `kappa`.
+    pub fn deformed(
+        &self,
+        kind: LensKind,
+        cell: &LensCell,
+        poisson: f64,
+        kappa: f64,
+    ) -> Result<DeformedCell, EvalError> {
+        let full = self.strip_lenses.max(2);
+        if kind == LensKind::Interior {
+            return self.solve(kind, cell, poisson, kappa, 1);
+        }
+        let nominal = self.solve(kind, &self.cell, self.poisson, kappa, full)?;
+        if *cell == self.cell && poisson == self.poisson {
+            return Ok(nominal);
+        }
+        let short = SHORT_STRIP.min(full);
+        let a = self.solve(kind, &self.cell, self.poisson, kappa, short)?;
+        let b = self.solve(kind, cell, poisson, kappa, short)?;
+        let (dt, dr) = (b.t_prime - a.t_prime, b.r_prime - a.r_prime);
+        let axis = DVec2::new(kappa * nominal.apex.x, 1.0 + kappa * nominal.apex.y).normalize();
+        Ok(DeformedCell {
+            kappa,
+            t_prime: nominal.t_prime + dt,
+            r_prime: nominal.r_prime + dr,
+            apex: nominal.apex + dt * axis,
+            map: Arc::clone(&nominal.map),
+        })
+    }
+
+    fn aperture_of(&self, d: &LensDeviation) -> Result<Aperture, EvalError> {
+        let a = self.aperture;
+        Ok(Aperture::new(a.sheet_thickness() + d.d_sheet, a.hole_diameter() + d.d_hole, a.fill_index())?)
+    }
+
+    fn angle(&self, coord: f64, kappa: f64) -> f64 {
+        match self.scene {
+            Scene::Infinite => coord,
+            Scene::Finite(z) => eq1_fov(coord, z, kappa),
+        }
+    }
+
+    /// The two-stop model's footprint of a deviated lens (uncalibrated) at the check's scene.
+    pub fn model(&self, kind: LensKind, d: &LensDeviation, kappa_t: f64) -> Result<Interval, EvalError> {
+        self.model_at(kind, d, kappa_t, self.scene)
+    }
+
+    /// The same at another scene (the scene-distance scan).
+    pub fn model_at(
+        &self,
+        kind: LensKind,
+        d: &LensDeviation,
+        kappa_t: f64,
+        scene: Scene,
+    ) -> Result<Interval, EvalError> {
+        let cell = self.deviated_cell(d)?;
+        let kappa = kappa_t / self.cell.thickness();
+        let def = self.deformed(kind, &cell, d.poisson, kappa)?;
+        // The fitted sphere's centre off the hole's axis (an edge lens of the strip leans outward) is a
+        // hole offset for the model, as it is for the tracer, which builds the same sphere.
+        let axis = DVec2::new(kappa * def.apex.x, 1.0 + kappa * def.apex.y).normalize();
+        let lean = (def.apex - def.r_prime * axis).x;
+        let m = StopModel::deformed(cell.pitch(), self.eta + d.d_eta, &self.aperture_of(d)?, &def, Rays::Isoplanatic)?
+            .with_hole_offset(d.offset_along - lean);
+        let f = m.fov(scene, self.fov.energy, MODEL_SAMPLES, MODEL_TOL)?;
+        let angle = |c: f64| match scene {
+            Scene::Infinite => c,
+            Scene::Finite(z) => eq1_fov(c, z, kappa),
+        };
+        Ok(Interval { lo: angle(f.lo), hi: angle(f.hi) })
+    }
+
+    /// The traced system of a deviated lens (fitted-sphere front, the hole offset as a lens shift).
+    pub fn system(&self, kind: LensKind, d: &LensDeviation, kappa_t: f64) -> Result<LensSystem, EvalError> {
+        let cell = self.deviated_cell(d)?;
+        let kappa = kappa_t / self.cell.thickness();
+        let mut def = self.deformed(kind, &cell, d.poisson, kappa)?;
+        // Moving the lens by −e along the bend is moving the hole by +e (every patch of the ring moves
+        // with it; the cell walls stay, an error confined to an e-wide band at the walls).
+        def.apex.x -= d.offset_along;
+        let eta = self.eta + d.d_eta;
+        let aperture = self.aperture_of(d)?;
+        let probe = LensSystem::deformed(cell, eta, aperture, &def, FrontModel::FittedSphere, 1)?;
+        Ok(LensSystem::deformed(cell, eta, aperture, &def, FrontModel::FittedSphere, ring_for(&probe))?)
+    }
+
+    /// The traced footprint of a deviated lens: `FOV_sim` to the check's `rel_tol`.
+    pub fn traced(&self, kind: LensKind, d: &LensDeviation, kappa_t: f64) -> Result<(Interval, FovSim), EvalError> {
+        let sys = self.system(kind, d, kappa_t)?;
+        let sim = fov_sim(&sys, &self.fov)?;
+        let k = kappa_t / self.cell.thickness();
+        Ok((Interval { lo: self.angle(sim.lo, k), hi: self.angle(sim.hi, k) }, sim))
+    }
+
+    /// The traced footprint at the fixed level [`CRN_LEVEL`] on the nominal lens's support with the
+    /// nominal's seed: the common-random-numbers rung whose differences build the response surfaces.
+    ///
+    /// `max_offset` (mm) is the largest hole offset this lens will be evaluated at: the nominal's support
+    /// is widened by the view shift it causes (offset over the detector's reduced depth, with a 50 %
+    /// margin), so every deviated PSF lies inside it.
+    pub fn traced_level(
+        &self,
+        kind: LensKind,
+        d: &LensDeviation,
+        kappa_t: f64,
+        max_offset: f64,
+    ) -> Result<Interval, EvalError> {
+        let key = (kind, kappa_t.to_bits() ^ max_offset.to_bits().rotate_left(29));
+        let support = {
+            let cached = self.supports.lock().unwrap_or_else(|e| e.into_inner()).get(&key).cloned();
+            match cached {
+                Some(s) => s,
+                None => {
+                    let nominal = self.system(kind, &LensDeviation::nominal(self.poisson), kappa_t)?;
+                    let (runs, coarse, rays) = support(&nominal, &self.fov)?;
+                    let a = self.aperture;
+                    let depth = self.cell.thickness() / self.eta + a.sheet_thickness() / a.fill_index();
+                    let turn = 1.5 * max_offset / depth;
+                    let widen = match self.scene {
+                        Scene::Infinite => turn,
+                        Scene::Finite(z) => turn * (z + self.cell.thickness()),
+                    };
+                    let mut wide: Vec<(f64, f64)> = Vec::new();
+                    for (lo, hi) in runs {
+                        let (lo, hi) = (lo - widen, hi + widen);
+                        match wide.last_mut() {
+                            Some(last) if lo <= last.1 => last.1 = last.1.max(hi),
+                            _ => wide.push((lo, hi)),
+                        }
+                    }
+                    let s = Arc::new((wide, coarse, rays));
+                    self.supports.lock().unwrap_or_else(|e| e.into_inner()).insert(key, s.clone());
+                    s
+                }
+            }
+        };
+        let sys = self.system(kind, d, kappa_t)?;
+        let (lo, hi, _) = fov_at_level(&sys, &self.fov, &support, CRN_LEVEL)?;
+        let k = kappa_t / self.cell.thickness();
+        Ok(Interval { lo: self.angle(lo, k), hi: self.angle(hi, k) })
+    }
+
+    /// The traced `FOV_sim` of the flat nominal lens as an angle from `o` at the smallest check κT
+    /// (what a rigid array keeps: its footprint does not change, so at a finite distance its angle is
+    /// eq 1 of the flat footprint at each κ).
+    pub fn flat_footprint(&self) -> Result<FovSim, EvalError> {
+        let probe = LensSystem::flat(self.cell, self.eta, self.aperture, 1)?;
+        let sys = LensSystem::flat(self.cell, self.eta, self.aperture, ring_for(&probe))?;
+        Ok(fov_sim(&sys, &self.fov)?)
+    }
+
+    /// Scene coordinate → angle from `o` at `kappa_t` (public for the rigid-array curve).
+    pub fn angle_at(&self, coord: f64, kappa_t: f64) -> f64 {
+        self.angle(coord, kappa_t / self.cell.thickness())
+    }
+}
+
+/// Refinement level of the common-random-numbers rung: coordinate step an eighth of the support
+/// search's, 90² rays per tile (~5 M rays per footprint); its difference from the adaptive `FOV_sim`
+/// is calibrated out at the nominal and measured on samples by the check.
+pub const CRN_LEVEL: u32 = 2;
+
+/// PSF samples and pupil-integral tolerance of the model rung: the model's own discretization error at
+/// these settings is below 1e-4 of the width (against 1601 samples at 1e-6, the gap study's check).
+const MODEL_SAMPLES: usize = 401;
+const MODEL_TOL: f64 = 1e-5;
+
+/// Normalized coordinates of a lens's deviations, in the order of [`AXES`]: each in `[−1, 1]` over its
+/// bound (the response surface's variables).
+pub const AXES: usize = 8;
+
+/// Axis names (reports, errors).
+pub const AXIS_NAMES: [&str; AXES] = ["depth", "radius", "offset", "hole", "index", "poisson", "sheet", "scale"];
+
+/// The half-ranges of the axes for one lens (0 = the axis is off), centred on the nominal, and the two
+/// normalized points besides 0 where the model is evaluated for each axis (±1, except for a Poisson
+/// range the nominal sits at an end of, which cannot be crossed: ν < 0.5).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ranges {
+    pub half: [f64; AXES],
+    pub nodes: [[f64; 2]; AXES],
+    pub poisson_nominal: f64,
+}
+
+impl Ranges {
+    /// The deviation at normalized coordinates `u` (the inverse of [`Ranges::coords`]).
+    pub fn deviation(&self, u: &[f64; AXES], base: &LensDeviation) -> LensDeviation {
+        let h = &self.half;
+        let mut d = *base;
+        d.form.depth = u[0] * h[0];
+        d.form.radius = u[1] * h[1];
+        d.offset_along = u[2] * h[2];
+        d.d_hole = u[3] * h[3];
+        d.d_eta = u[4] * h[4];
+        d.poisson = self.poisson_nominal + u[5] * h[5];
+        d.d_sheet = u[6] * h[6];
+        d.scale = 1.0 + u[7] * h[7];
+        d
+    }
+
+    pub fn coords(&self, d: &LensDeviation) -> [f64; AXES] {
+        let h = &self.half;
+        let q = |v: f64, half: f64| if half > 0.0 { v / half } else { 0.0 };
+        [
+            q(d.form.depth, h[0]),
+            q(d.form.radius, h[1]),
+            q(d.offset_along, h[2]),
+            q(d.d_hole, h[3]),
+            q(d.d_eta, h[4]),
+            q(d.poisson - self.poisson_nominal, h[5]),
+            q(d.d_sheet, h[6]),
+            q(d.scale - 1.0, h[7]),
+        ]
+    }
+}
+
+/// A diagonal quadratic response `v(u) = v₀ + Σ aᵢuᵢ + bᵢuᵢ²` of one footprint edge, from the model at
+/// `u = 0` and `uᵢ = ±1`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Quadratic {
+    pub v0: f64,
+    pub a: [f64; AXES],
+    pub b: [f64; AXES],
+}
+
+impl Quadratic {
+    /// Through `v0` at 0 and `values[i][n]` at `nodes[i][n]` on each axis (distinct, nonzero nodes).
+    pub fn from_nodes(v0: f64, nodes: &[[f64; 2]; AXES], values: &[[f64; 2]; AXES]) -> Self {
+        let mut a = [0.0; AXES];
+        let mut b = [0.0; AXES];
+        for i in 0..AXES {
+            let ([u1, u2], [v1, v2]) = (nodes[i], values[i]);
+            let (d1, d2) = (v1 - v0, v2 - v0);
+            // d = a u + b u²  at both nodes.
+            let det = u1 * u2 * u2 - u2 * u1 * u1;
+            if det != 0.0 {
+                a[i] = (d1 * u2 * u2 - d2 * u1 * u1) / det;
+                b[i] = (u1 * d2 - u2 * d1) / det;
+            }
+        }
+        Self { v0, a, b }
+    }
+    pub fn at(&self, u: &[f64; AXES]) -> f64 {
+        let mut v = self.v0;
+        for i in 0..AXES {
+            v += self.a[i] * u[i] + self.b[i] * u[i] * u[i];
+        }
+        v
+    }
+}
+
+/// The response surface of one lens kind at one κT: both footprint edges.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Surface {
+    pub lo: Quadratic,
+    pub hi: Quadratic,
+}
+
+impl Surface {
+    pub fn at(&self, u: &[f64; AXES]) -> Interval {
+        Interval { lo: self.lo.at(u), hi: self.hi.at(u) }
+    }
+}
