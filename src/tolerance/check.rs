@@ -195,35 +195,31 @@ impl Surfaces {
     }
 }
 
-/// The worst margin of a sample on the common-random-numbers trace (every site and κT), calibrated to
-/// the adaptive trace at the nominal.
+/// A sample's worst margin at `site` on the common-random-numbers trace (every κT), calibrated to the
+/// adaptive trace at the nominal; with the κT index where it occurs.
 fn level_margin(
     ctx: &Context,
     plan: &Plan,
     nom: &Nominal,
     devs: &[[LensDeviation; 2]],
+    i: usize,
 ) -> Result<(f64, usize, usize), EvalError> {
-    let mut worst = (f64::INFINITY, 0, 0);
-    for (i, site) in plan.sites.iter().enumerate() {
-        let fp: Vec<Vec<Interval>> = (0..2)
-            .map(|j| {
-                plan.kappa_t
-                    .par_iter()
-                    .enumerate()
-                    .map(|(k, &kt)| {
-                        let m = ctx.traced_level(site.kinds[j], &devs[i][j], kt, nom.max_offset[i])?;
-                        let (t, m0) = (nom.traced[i][j][k].0, nom.level[i][j][k]);
-                        Ok(Interval { lo: m.lo + t.lo - m0.lo, hi: m.hi + t.hi - m0.hi })
-                    })
-                    .collect::<Result<Vec<_>, EvalError>>()
-            })
-            .collect::<Result<_, _>>()?;
-        let (m, k) = site_margin(ctx, plan, &fp[0], &fp[1], devs[i][0].scale);
-        if m < worst.0 {
-            worst = (m, i, k);
-        }
-    }
-    Ok(worst)
+    let site = &plan.sites[i];
+    let fp: Vec<Vec<Interval>> = (0..2)
+        .map(|j| {
+            plan.kappa_t
+                .par_iter()
+                .enumerate()
+                .map(|(k, &kt)| {
+                    let m = ctx.traced_level(site.kinds[j], &devs[i][j], kt, nom.max_offset[i])?;
+                    let (t, m0) = (nom.traced[i][j][k].0, nom.level[i][j][k]);
+                    Ok(Interval { lo: m.lo + t.lo - m0.lo, hi: m.hi + t.hi - m0.hi })
+                })
+                .collect::<Result<Vec<_>, EvalError>>()
+        })
+        .collect::<Result<_, _>>()?;
+    let (m, k) = site_margin(ctx, plan, &fp[0], &fp[1], devs[i][0].scale);
+    Ok((m, i, k))
 }
 
 /// The traced margin of a sample at one site and κT.
@@ -517,7 +513,13 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
     let mut probe: Vec<usize> = order.iter().take(PROBES / 2).copied().collect();
     let first: Vec<usize> = (0..margins.len()).filter(|i| !probe.contains(i)).take(PROBES / 2).collect();
     probe.extend(first);
-    let level_of = |i: usize| level_margin(ctx, plan, &nom, &deviations(plan, &samples[i], false));
+    // On the trace, at the site the surface finds limiting (the other site's margin is further from
+    // the line by construction; the surface error is measured where it matters).
+    let level_of = |i: usize| {
+        let devs = deviations(plan, &samples[i], false);
+        let site = surfaces.margin(ctx, plan, &devs).1;
+        level_margin(ctx, plan, &nom, &devs, site)
+    };
     let mut checked: Vec<(usize, (f64, usize, usize))> = Vec::new();
     for &i in &probe {
         checked.push((i, level_of(i)?));
@@ -665,7 +667,7 @@ impl Clock {
 const REDO_LEVEL_CAP: usize = 12;
 const REDO_TRACE_CAP: usize = 4;
 /// Samples the surface is checked on (half the lowest, half the first drawn).
-const PROBES: usize = 8;
+const PROBES: usize = 6;
 
 /// Copy parameter `p`'s value from `from` into `into`.
 fn merge(into: &mut Sample, from: &Sample, p: Parameter) {

@@ -314,10 +314,10 @@ impl Context {
     }
 }
 
-/// Refinement level of the common-random-numbers rung: coordinate step an eighth of the support
-/// search's, 90² rays per tile (~5 M rays per footprint); its difference from the adaptive `FOV_sim`
-/// is calibrated out at the nominal and measured on samples by the check.
-pub const CRN_LEVEL: u32 = 2;
+/// Refinement level of the common-random-numbers rung: coordinate step a quarter of the support
+/// search's, 76² rays per tile (a few M rays per footprint); its difference from the adaptive
+/// `FOV_sim` is calibrated out at the nominal and measured on samples by the check.
+pub const CRN_LEVEL: u32 = 1;
 
 /// PSF samples and pupil-integral tolerance of the model rung: the model's own discretization error at
 /// these settings is below 1e-4 of the width (against 1601 samples at 1e-6, the gap study's check).

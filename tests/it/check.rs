@@ -1,0 +1,108 @@
+//! `lensmold check`: it can fail, each way the issue names (a loose mold tolerance fails the tolerance
+//! verdict, a 3 mm hole the design by overlap, a 0.2 mm hole the design by gaps); it is deterministic
+//! for a seed; bad `[tolerance]`/`[check]` keys are one clear error each with exit code 2 and nothing on
+//! disk. Small, centre-lens checks keep this topic to about a minute.
+
+use crate::cli_util::Dir;
+use lensmold::pipeline::check::check;
+use lensmold::pipeline::Silent;
+use lensmold::spec::Spec;
+
+/// The paper's lens in a small array, checked at the centre lens over [0.05, 0.085] at 120 mm, with
+/// `extra` TOML appended (later keys of a section override nothing: the sections are new).
+fn spec_text(mold_tolerance: f64, hole: f64, tolerance_section: &str) -> String {
+    format!(
+        "name = \"chk\"\n[array]\nrows = 3\ncols = 3\npitch = 7\nlens_radius = 7.5\nthickness = 23\n\
+         [aperture]\nhole_diameter = {hole}\n[mold]\ntolerance = {mold_tolerance}\n[mesh]\nmax_deviation = 0.005\n\
+         [check]\nlenses = [\"centre\"]\nkappa_t = [0.05, 0.085]\nscene_distance = 120\nsamples = 40\nmax_samples = 80\n\
+         [tolerance]\n{tolerance_section}\n"
+    )
+}
+
+fn run_cli(text: &str) -> (crate::cli_util::Outcome, serde_json::Value, Dir) {
+    let dir = Dir::new();
+    dir.create("s.toml", text);
+    let out = dir.command().args(["check", "s.toml", "-o", "out", "--quiet"]).run();
+    let json: serde_json::Value = serde_json::from_slice(&dir.read("out/check.json")).expect("check.json is JSON");
+    (out, json, dir)
+}
+
+fn margins(j: &serde_json::Value) -> Vec<f64> {
+    j["design"]["lenses"][0]["ratio_low"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect()
+}
+
+#[test]
+fn a_one_millimetre_mold_tolerance_fails_the_tolerance_verdict() {
+    let (out, j, _dir) = run_cli(&spec_text(1.0, 0.5, ""));
+    assert_eq!(out.code, Some(1), "exit 1 for a failed check: {}", out.stderr);
+    assert_eq!(j["design"]["pass"], true, "the nominal design passes here: {}", j["design"]);
+    assert_eq!(j["tolerance"]["status"], "fail", "{}", j["tolerance"]["yield_ci95"]);
+    assert_eq!(j["verdict"], "fail");
+    // A ±1 mm form zone moves the radius by millimetres: the form error leads the tornado.
+    assert!(j["top_deviations"][0].as_str().unwrap().starts_with("form."), "{}", j["top_deviations"]);
+    assert!(out.stdout.contains("tolerance: fail"), "{}", out.stdout);
+}
+
+#[test]
+fn a_three_millimetre_hole_fails_the_design_by_overlap() {
+    let off = "position = 0\nshrinkage = 0\nrefractive_index = 0\nhole_diameter = 0\nsheet_thickness = 0\nregistration = 0\nregistration_rotation = 0";
+    let (out, j, _dir) = run_cli(&spec_text(0.05, 3.0, off));
+    assert_eq!(out.code, Some(1));
+    assert_eq!(j["design"]["pass"], false);
+    let overlap = j["criterion"]["overlap"].as_f64().unwrap();
+    // Overlap: FOV_sim/FOV_des above 1 + overlap somewhere in the range.
+    assert!(margins(&j).iter().any(|&r| r > 1.0 + overlap), "{:?}", margins(&j));
+}
+
+#[test]
+fn a_point_two_millimetre_hole_fails_the_design_by_gaps() {
+    let off = "position = 0\nshrinkage = 0\nrefractive_index = 0\nhole_diameter = 0\nsheet_thickness = 0\nregistration = 0\nregistration_rotation = 0";
+    let (out, j, _dir) = run_cli(&spec_text(0.05, 0.2, off));
+    assert_eq!(out.code, Some(1));
+    assert_eq!(j["design"]["pass"], false);
+    let gap = j["criterion"]["gap"].as_f64().unwrap();
+    assert!(margins(&j).iter().any(|&r| r < 1.0 - gap), "{:?}", margins(&j));
+}
+
+#[test]
+fn the_same_seed_gives_the_same_report_apart_from_timings() {
+    let spec = Spec::from_toml(&spec_text(0.05, 0.5, "")).unwrap();
+    let strip = |mut v: serde_json::Value| {
+        v.as_object_mut().unwrap().remove("timings_ms");
+        v
+    };
+    let a = check(&spec, &mut Silent).unwrap();
+    let b = check(&spec, &mut Silent).unwrap();
+    let (ja, jb) = (strip(serde_json::to_value(&a.report).unwrap()), strip(serde_json::to_value(&b.report).unwrap()));
+    assert_eq!(ja, jb);
+    // The prototype's centre lens at 120 mm over [0.05, 0.085] keeps its adaptation at the default
+    // tolerances (margins ~0.1 against sensitivities of a few hundredths).
+    assert_eq!(a.report.design.pass, true);
+    assert!(a.report.tolerance.samples >= 40);
+}
+
+#[test]
+fn bad_check_and_tolerance_keys_are_one_error_each_naming_the_key() {
+    let cases = [
+        ("[check]\nkappa_t = [0]\n", "check.kappa_t[0]"),
+        ("[check]\nlenses = [\"middle\"]\n", "check.lenses[0]"),
+        ("[check]\ngap = 1.5\n", "check.gap"),
+        ("[check]\nscene_distance = 10\n", "check.scene_distance"),
+        ("[check]\nsamples = 100\nmax_samples = 50\n", "check.max_samples"),
+        ("[tolerance]\npoisson_ratio = [0.3, 0.4]\n", "tolerance.poisson_ratio"),
+        ("[tolerance]\nshrinkage = -0.01\n", "tolerance.shrinkage"),
+        ("[tolerance]\nform_correlation = 0\n", "tolerance.form_correlation"),
+    ];
+    for (section, key) in cases {
+        let dir = Dir::new();
+        let text = format!(
+            "name = \"bad\"\n[array]\nrows = 2\ncols = 2\npitch = 7\nlens_radius = 7.5\nthickness = 23\n{section}"
+        );
+        dir.create("s.toml", text);
+        let out = dir.command().args(["check", "s.toml", "-o", "out"]).run();
+        assert_eq!(out.code, Some(2), "{section}: {}", out.stderr);
+        assert!(out.stderr.contains(key), "{section}: the error names {key}: {}", out.stderr);
+        assert_eq!(out.stderr.matches("error:").count(), 1, "{}", out.stderr);
+        assert_eq!(dir.files(), vec!["s.toml".to_string()], "nothing written for {section}");
+    }
+}
