@@ -4,9 +4,10 @@
 //! [`trace`] is the `lensmold trace` report, [`mechanics`] its deformation part, [`gap`] the
 //! `--study fov-gap` report, [`fabrication`] the machining section of `lensmold build`'s `build.json`;
 //! [`build`] is `build.json`, the manifest of `lensmold build`; [`check`] is `check.json` of
-//! `lensmold check`.
+//! `lensmold check`, [`check_doc`] its `check.md`, `check.html` and plots.
 pub mod build;
 pub mod check;
+pub mod check_doc;
 pub mod fabrication;
 pub mod gap;
 pub mod mechanics;

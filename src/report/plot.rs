@@ -9,6 +9,11 @@
 //! (4 significant decimals in the SVG, shortest round-trip `f64` in the JSON), no timestamps. Axes
 //! span the data (plus 4 %), or what [`LinePlot::x_range`]/[`LinePlot::y_range`] fix, with "nice"
 //! 1-2-5 ticks; set `log_y` for convergence plots (non-positive values are skipped).
+//!
+//! Besides lines: a [`Style::Fill`] series is a filled band ([`Series::band`], e.g. a Monte Carlo
+//! range); [`BarChart`] draws horizontal bars from zero (a tornado chart), [`Histogram`] bins values
+//! with marked lines (a pass line). Each has the same `files` pair; [`inline_svg`] fits any of them
+//! into an HTML page beside others.
 
 use serde::Serialize;
 use std::io::{self, Write};
@@ -26,6 +31,8 @@ pub enum Style {
     Points,
     /// Line with markers.
     LinePoints,
+    /// A closed polygon filled at [`FILL_OPACITY`] (a band: see [`Series::band`]).
+    Fill,
 }
 
 /// One curve: `x` and `y` of equal length.
@@ -35,11 +42,29 @@ pub struct Series {
     pub x: Vec<f64>,
     pub y: Vec<f64>,
     pub style: Style,
+    /// `#rrggbb`; `None` takes the palette colour of the series' index.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub colour: Option<String>,
 }
 
 impl Series {
     pub fn new(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>, style: Style) -> Self {
-        Self { label: label.into(), x, y, style }
+        Self { label: label.into(), x, y, style, colour: None }
+    }
+
+    /// The area between `lo` and `hi` over `x`, as one [`Style::Fill`] polygon: `x` forward along `lo`,
+    /// then back along `hi` (so the JSON holds the outline, which redraws as it is).
+    pub fn band(label: impl Into<String>, x: &[f64], lo: &[f64], hi: &[f64]) -> Self {
+        let n = x.len().min(lo.len()).min(hi.len());
+        let xs = x[..n].iter().chain(x[..n].iter().rev()).copied().collect();
+        let ys = lo[..n].iter().chain(hi[..n].iter().rev()).copied().collect();
+        Self::new(label, xs, ys, Style::Fill)
+    }
+
+    /// The same series drawn in `colour` (`#rrggbb`) instead of its palette colour.
+    pub fn coloured(mut self, colour: &str) -> Self {
+        self.colour = Some(colour.to_string());
+        self
     }
 }
 
@@ -182,13 +207,18 @@ impl LinePlot {
         )?;
         writeln!(out, r#"<clipPath id="plot"><rect x="{ML}" y="{MT}" width="{pw}" height="{ph}"/></clipPath>"#)?;
         for (i, s) in self.series.iter().enumerate() {
-            let c = PALETTE[i % PALETTE.len()];
+            let c = s.colour.as_deref().unwrap_or(PALETTE[i % PALETTE.len()]);
             let pts: Vec<(f64, f64)> =
                 s.x.iter()
                     .zip(&s.y)
                     .filter_map(|(&x, &y)| Some((x, self.ty(y)?)).filter(|p| p.0.is_finite()))
                     .map(|(x, y)| (sx(x), sy(y)))
                     .collect();
+            let (ly, lx) = (MT + 14.0 + 18.0 * i as f64, ML + pw + 12.0);
+            if s.style == Style::Fill {
+                write_fill(out, &pts, c, (lx, ly), &s.label)?;
+                continue;
+            }
             let dash = match s.style {
                 Style::Dashed => r#" stroke-dasharray="7 4""#,
                 Style::Dotted => r#" stroke-dasharray="2 3""#,
@@ -251,6 +281,287 @@ fn fmt_tick(t: f64) -> String {
     }
 }
 
+/// Opacity of a [`Style::Fill`] series, so that overlapping bands and the grid stay visible.
+pub const FILL_OPACITY: f64 = 0.25;
+
+/// A filled polygon in plot coordinates, and its legend swatch at `(lx, ly)`.
+fn write_fill(out: &mut impl Write, pts: &[(f64, f64)], c: &str, (lx, ly): (f64, f64), label: &str) -> io::Result<()> {
+    if pts.len() > 2 {
+        write!(
+            out,
+            r#"<polygon clip-path="url(#plot)" fill="{c}" fill-opacity="{FILL_OPACITY}" stroke="none" points=""#
+        )?;
+        for (k, (x, y)) in pts.iter().enumerate() {
+            write!(out, "{}{x:.2},{y:.2}", if k > 0 { " " } else { "" })?;
+        }
+        writeln!(out, r#""/>"#)?;
+    }
+    writeln!(
+        out,
+        r#"<rect x="{lx:.1}" y="{:.1}" width="24" height="12" fill="{c}" fill-opacity="{FILL_OPACITY}"/>"#,
+        ly - 6.0
+    )?;
+    writeln!(out, r#"<text x="{:.1}" y="{:.1}">{}</text>"#, lx + 30.0, ly + 4.0, esc(label))
+}
+
+/// An SVG of this module fit to sit inline in an HTML page beside others: without the `xmlns`
+/// attribute (an HTML parser puts `<svg>` in the SVG namespace itself, and the page then names no URL
+/// at all) and with its clip path renamed to `{id}-clip` (ids are global to a page; a second plot's
+/// `url(#plot)` would otherwise clip to the first plot's frame).
+pub fn inline_svg(svg: &str, id: &str) -> String {
+    svg.replacen(r#" xmlns="http://www.w3.org/2000/svg""#, "", 1)
+        .replace(r#"<clipPath id="plot">"#, &format!(r#"<clipPath id="{id}-clip">"#))
+        .replace("url(#plot)", &format!("url(#{id}-clip)"))
+}
+
+/// The SVG bytes as `svg_name` and the JSON of `data` as `json_name`.
+fn svg_and_json(svg_name: &str, svg: Vec<u8>, json_name: &str, data: &impl Serialize) -> [OutputFile; 2] {
+    // A plot's plain fields always serialize.
+    let mut json = serde_json::to_vec_pretty(data).expect("plot data serializes");
+    json.push(b'\n');
+    [OutputFile::new(svg_name, svg), OutputFile::new(json_name, json)]
+}
+
+/// Width in px of `text` at 12 px sans-serif, a little generous (DejaVu Sans averages ~0.6 em), so
+/// category labels get the margin they need.
+fn text_width(text: &str) -> f64 {
+    7.2 * text.chars().count() as f64
+}
+
+/// The SVG head every chart shares: document, white background, title.
+fn write_head(out: &mut impl Write, (w, h): (f64, f64), title: &str, title_x: f64) -> io::Result<()> {
+    writeln!(
+        out,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12">"#
+    )?;
+    writeln!(out, r#"<rect width="{w}" height="{h}" fill="white"/>"#)?;
+    writeln!(out, r#"<text x="{title_x:.1}" y="22" text-anchor="middle" font-size="15">{}</text>"#, esc(title))
+}
+
+/// Vertical grid lines and labels of the x ticks over `[x0, x1]`, for a frame from `top` to `bottom`.
+fn write_x_ticks(
+    out: &mut impl Write,
+    (x0, x1): (f64, f64),
+    sx: impl Fn(f64) -> f64,
+    (top, bottom): (f64, f64),
+) -> io::Result<()> {
+    for t in ticks(x0, x1) {
+        let x = sx(t);
+        writeln!(out, r##"<line x1="{x:.2}" y1="{bottom:.2}" x2="{x:.2}" y2="{top:.2}" stroke="#ddd"/>"##)?;
+        writeln!(out, r#"<text x="{x:.2}" y="{:.2}" text-anchor="middle">{}</text>"#, bottom + 16.0, fmt_tick(t))?;
+    }
+    Ok(())
+}
+
+/// `[min, max]` of the finite values and `extra`, widened by 4 % (or by 1 when it is a point).
+fn padded_span(values: impl Iterator<Item = f64>, extra: &[f64]) -> (f64, f64) {
+    let (mut a, mut b) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.chain(extra.iter().copied()).filter(|v| v.is_finite()) {
+        a = a.min(v);
+        b = b.max(v);
+    }
+    if !a.is_finite() {
+        return (0.0, 1.0);
+    }
+    let d = if b > a { 0.04 * (b - a) } else { a.abs().max(1.0) * 0.05 };
+    (a - d, b + d)
+}
+
+/// One series of a [`BarChart`]: a value per category, in a fixed colour.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BarSeries {
+    pub label: String,
+    pub values: Vec<f64>,
+    /// `#rrggbb`.
+    pub colour: String,
+}
+
+/// A horizontal bar chart: one row per category (top to bottom in order), in each row one bar per
+/// series drawn from zero, side by side so that neither hides the other; a zero line. Two series over
+/// parameters sorted by damage make a tornado chart. Non-finite values draw no bar.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BarChart {
+    pub title: String,
+    pub x_label: String,
+    pub categories: Vec<String>,
+    pub series: Vec<BarSeries>,
+}
+
+const ROW: f64 = 30.0;
+
+impl BarChart {
+    /// The chart as `svg_name` and its source data (this struct) as `json_name`.
+    pub fn files(&self, svg_name: &str, json_name: &str) -> [OutputFile; 2] {
+        let mut svg = Vec::new();
+        self.write_svg(&mut svg).expect("writing into a Vec");
+        svg_and_json(svg_name, svg, json_name, self)
+    }
+
+    pub fn write_svg(&self, out: &mut impl Write) -> io::Result<()> {
+        let ml = self.categories.iter().map(|c| text_width(c) + 14.0).fold(ML, f64::max);
+        let pw = W - ml - MR;
+        let ph = ROW * self.categories.len().max(1) as f64;
+        let h = MT + ph + MB;
+        let (x0, x1) = padded_span(self.series.iter().flat_map(|s| s.values.iter().copied()), &[0.0]);
+        let sx = |x: f64| ml + (x - x0) / (x1 - x0) * pw;
+        write_head(out, (W, h), &self.title, ml + pw / 2.0)?;
+        writeln!(out, r##"<rect x="{ml:.1}" y="{MT}" width="{pw:.1}" height="{ph}" fill="none" stroke="#444"/>"##)?;
+        write_x_ticks(out, (x0, x1), sx, (MT, MT + ph))?;
+        writeln!(
+            out,
+            r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text>"#,
+            ml + pw / 2.0,
+            h - 14.0,
+            esc(&self.x_label)
+        )?;
+        let n = self.series.len().max(1) as f64;
+        let bar = (ROW - 8.0) / n;
+        for (row, cat) in self.categories.iter().enumerate() {
+            let top = MT + ROW * row as f64;
+            writeln!(
+                out,
+                r#"<text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"#,
+                ml - 6.0,
+                top + ROW / 2.0 + 4.0,
+                esc(cat)
+            )?;
+            for (k, s) in self.series.iter().enumerate() {
+                let Some(&v) = s.values.get(row).filter(|v| v.is_finite()) else { continue };
+                let (a, b) = (sx(0.0).min(sx(v)), sx(0.0).max(sx(v)));
+                writeln!(
+                    out,
+                    r#"<rect x="{a:.2}" y="{:.2}" width="{:.2}" height="{bar:.2}" fill="{}"/>"#,
+                    top + 4.0 + bar * k as f64,
+                    b - a,
+                    s.colour
+                )?;
+            }
+        }
+        let z = sx(0.0);
+        writeln!(
+            out,
+            r##"<line x1="{z:.2}" y1="{MT}" x2="{z:.2}" y2="{:.2}" stroke="#000" stroke-width="1.2"/>"##,
+            MT + ph
+        )?;
+        for (k, s) in self.series.iter().enumerate() {
+            let (lx, ly) = (ml + pw + 12.0, MT + 14.0 + 18.0 * k as f64);
+            writeln!(out, r#"<rect x="{lx:.1}" y="{:.1}" width="24" height="12" fill="{}"/>"#, ly - 6.0, s.colour)?;
+            writeln!(out, r#"<text x="{:.1}" y="{:.1}">{}</text>"#, lx + 30.0, ly + 4.0, esc(&s.label))?;
+        }
+        writeln!(out, "</svg>")
+    }
+}
+
+/// A vertical line across a [`Histogram`] at `x` (a pass line, a threshold), labelled.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Mark {
+    pub label: String,
+    pub x: f64,
+}
+
+/// A histogram of `values` in `bins` equal bins spanning the finite values and every mark, bars in
+/// one fixed colour, marks as dashed vertical lines. Its JSON holds the values and the bin edges and
+/// counts it was drawn with.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Histogram {
+    pub title: String,
+    pub x_label: String,
+    pub values: Vec<f64>,
+    pub bins: usize,
+    /// `#rrggbb` of the bars.
+    pub colour: String,
+    pub marks: Vec<Mark>,
+}
+
+#[derive(Serialize)]
+struct HistogramData<'a> {
+    #[serde(flatten)]
+    plot: &'a Histogram,
+    edges: Vec<f64>,
+    counts: Vec<usize>,
+}
+
+impl Histogram {
+    /// Bin edges (`bins + 1`, increasing) and the count in each bin; the last bin holds its right edge.
+    pub fn binned(&self) -> (Vec<f64>, Vec<usize>) {
+        let bins = self.bins.max(1);
+        let marks: Vec<f64> = self.marks.iter().map(|m| m.x).collect();
+        let (lo, hi) = padded_span(self.values.iter().copied(), &marks);
+        let width = (hi - lo) / bins as f64;
+        let edges = (0..=bins).map(|i| lo + width * i as f64).collect();
+        let mut counts = vec![0; bins];
+        for v in self.values.iter().filter(|v| v.is_finite()) {
+            counts[(((v - lo) / width) as usize).min(bins - 1)] += 1;
+        }
+        (edges, counts)
+    }
+
+    /// The histogram as `svg_name` and its source data (values, bins, edges, counts) as `json_name`.
+    pub fn files(&self, svg_name: &str, json_name: &str) -> [OutputFile; 2] {
+        let mut svg = Vec::new();
+        self.write_svg(&mut svg).expect("writing into a Vec");
+        let (edges, counts) = self.binned();
+        svg_and_json(svg_name, svg, json_name, &HistogramData { plot: self, edges, counts })
+    }
+
+    pub fn write_svg(&self, out: &mut impl Write) -> io::Result<()> {
+        let (edges, counts) = self.binned();
+        let (x0, x1) = (edges[0], edges[edges.len() - 1]);
+        let y1 = counts.iter().copied().max().unwrap_or(0).max(1) as f64 * 1.08;
+        let (pw, ph) = (W - ML - MR, H - MT - MB);
+        let sx = |x: f64| ML + (x - x0) / (x1 - x0) * pw;
+        let sy = |y: f64| MT + ph - y / y1 * ph;
+        write_head(out, (W, H), &self.title, ML + pw / 2.0)?;
+        writeln!(out, r##"<rect x="{ML}" y="{MT}" width="{pw}" height="{ph}" fill="none" stroke="#444"/>"##)?;
+        write_x_ticks(out, (x0, x1), sx, (MT, MT + ph))?;
+        // Counts are whole numbers: only whole ticks.
+        for t in ticks(0.0, y1).into_iter().filter(|t| t.fract() == 0.0) {
+            let y = sy(t);
+            writeln!(out, r##"<line x1="{ML}" y1="{y:.2}" x2="{:.2}" y2="{y:.2}" stroke="#ddd"/>"##, ML + pw)?;
+            writeln!(out, r#"<text x="{:.2}" y="{:.2}" text-anchor="end">{}</text>"#, ML - 6.0, y + 4.0, fmt_tick(t))?;
+        }
+        writeln!(
+            out,
+            r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text>"#,
+            ML + pw / 2.0,
+            H - 14.0,
+            esc(&self.x_label)
+        )?;
+        let mid = MT + ph / 2.0;
+        writeln!(
+            out,
+            r#"<text x="18" y="{mid:.1}" text-anchor="middle" transform="rotate(-90 18 {mid:.1})">samples</text>"#
+        )?;
+        for (i, &c) in counts.iter().enumerate().filter(|(_, &c)| c > 0) {
+            let (a, b) = (sx(edges[i]), sx(edges[i + 1]));
+            writeln!(
+                out,
+                r##"<rect x="{a:.2}" y="{:.2}" width="{:.2}" height="{:.2}" fill="{}" stroke="#fff" stroke-width="0.5"/>"##,
+                sy(c as f64),
+                b - a,
+                sy(0.0) - sy(c as f64),
+                self.colour
+            )?;
+        }
+        for (k, m) in self.marks.iter().enumerate() {
+            let x = sx(m.x);
+            writeln!(
+                out,
+                r##"<line x1="{x:.2}" y1="{MT}" x2="{x:.2}" y2="{:.2}" stroke="#000" stroke-width="1.5" stroke-dasharray="6 3"/>"##,
+                MT + ph
+            )?;
+            let (lx, ly) = (ML + pw + 12.0, MT + 14.0 + 18.0 * k as f64);
+            writeln!(
+                out,
+                r##"<line x1="{lx:.1}" y1="{ly:.1}" x2="{:.1}" y2="{ly:.1}" stroke="#000" stroke-width="1.5" stroke-dasharray="6 3"/>"##,
+                lx + 24.0
+            )?;
+            writeln!(out, r#"<text x="{:.1}" y="{:.1}">{}</text>"#, lx + 30.0, ly + 4.0, esc(&m.label))?;
+        }
+        writeln!(out, "</svg>")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -281,5 +592,86 @@ mod tests {
         assert_eq!(ticks(0.0, 1.0), vec![0.0, 0.2, 0.4, 0.6000000000000001, 0.8, 1.0]);
         assert_eq!(fmt_tick(0.6000000000000001), "0.6");
         assert_eq!(ticks(-3.0, 3.0), vec![-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0]);
+    }
+
+    #[test]
+    fn a_band_is_one_filled_outline_under_its_legend_swatch() {
+        let b = Series::band("b", &[0.0, 1.0, 2.0], &[1.0, 2.0, 3.0], &[2.0, 4.0, 6.0]).coloured("#123456");
+        assert_eq!(b.x, vec![0.0, 1.0, 2.0, 2.0, 1.0, 0.0]);
+        assert_eq!(b.y, vec![1.0, 2.0, 3.0, 6.0, 4.0, 2.0]);
+        let mut svg = Vec::new();
+        LinePlot::new("t", "x", "y").with(b).write_svg(&mut svg).unwrap();
+        let s = String::from_utf8(svg).unwrap();
+        assert_eq!(s.matches("<polygon").count(), 1);
+        assert_eq!(s.matches("<polyline").count(), 0);
+        assert_eq!(s.matches(r##"fill="#123456" fill-opacity="0.25""##).count(), 2, "polygon and swatch");
+    }
+
+    #[test]
+    fn bars_start_at_zero_on_their_side() {
+        let c = BarChart {
+            title: "t".into(),
+            x_label: "x".into(),
+            categories: vec!["a".into(), "b".into()],
+            series: vec![
+                BarSeries { label: "lo".into(), values: vec![-2.0, 1.0], colour: "#111111".into() },
+                BarSeries { label: "hi".into(), values: vec![3.0, f64::NAN], colour: "#222222".into() },
+            ],
+        };
+        let mut svg = Vec::new();
+        c.write_svg(&mut svg).unwrap();
+        let s = String::from_utf8(svg).unwrap();
+        let bars: Vec<(f64, f64)> = s
+            .lines()
+            // Bars are (ROW - 8) / 2 = 11 px high; the legend swatches 12.
+            .filter(|l| l.starts_with("<rect x=") && l.contains(r#"height="11.00""#))
+            .map(|l| {
+                let attr = |k: &str| -> f64 {
+                    let at = l.find(&format!(" {k}=\"")).unwrap() + k.len() + 3;
+                    l[at..at + l[at..].find('"').unwrap()].parse().unwrap()
+                };
+                (attr("x"), attr("width"))
+            })
+            .collect();
+        assert_eq!(bars.len(), 3, "one bar per finite value: {s}");
+        // Span [-2, 3] padded by 4 %: zero sits at 2.2/5.4 of the plot width; -2 ends at its left edge.
+        let ml = (7.2 + 14.0f64).max(ML);
+        let pw = W - ml - MR;
+        let zero = ml + 2.2 / 5.4 * pw;
+        assert!((bars[0].0 + bars[0].1 - zero).abs() < 0.02 && (bars[0].1 - 2.0 / 5.4 * pw).abs() < 0.02, "{bars:?}");
+        assert!((bars[1].0 - zero).abs() < 0.02 && (bars[1].1 - 3.0 / 5.4 * pw).abs() < 0.02, "{bars:?}");
+    }
+
+    #[test]
+    fn histogram_counts_by_hand() {
+        let h = Histogram {
+            title: "t".into(),
+            x_label: "x".into(),
+            values: vec![0.0, 0.5, 3.0, 3.5, 4.0, f64::NAN],
+            bins: 2,
+            colour: "#333333".into(),
+            marks: vec![Mark { label: "m".into(), x: 1.0 }],
+        };
+        let (edges, counts) = h.binned();
+        assert_eq!(counts, vec![2, 3]);
+        assert!((edges[0] + 0.16).abs() < 1e-12 && (edges[2] - 4.16).abs() < 1e-12, "{edges:?}");
+        let [svg, json] = h.files("h.svg", "h.json");
+        let s = String::from_utf8(svg.bytes).unwrap();
+        assert_eq!(s.matches(r##"fill="#333333""##).count(), 2);
+        let v: serde_json::Value = serde_json::from_slice(&json.bytes).unwrap();
+        assert_eq!(v["counts"], serde_json::json!([2, 3]));
+        assert_eq!(v["marks"][0]["x"], 1.0);
+    }
+
+    #[test]
+    fn inline_svg_names_no_url_and_owns_its_clip() {
+        let mut svg = Vec::new();
+        LinePlot::new("t", "x", "y")
+            .with(Series::new("a", vec![0.0, 1.0], vec![0.0, 1.0], Style::Solid))
+            .write_svg(&mut svg)
+            .unwrap();
+        let s = inline_svg(&String::from_utf8(svg).unwrap(), "p1");
+        assert!(!s.contains("http") && !s.contains("#plot)") && !s.contains(r#"id="plot""#), "{s}");
+        assert!(s.contains(r#"<clipPath id="p1-clip">"#) && s.contains("url(#p1-clip)"));
     }
 }
