@@ -398,13 +398,14 @@ impl BarChart {
     }
 
     pub fn write_svg(&self, out: &mut impl Write) -> io::Result<()> {
+        // Long category labels widen the chart rather than narrow the bars.
         let ml = self.categories.iter().map(|c| text_width(c) + 14.0).fold(ML, f64::max);
-        let pw = W - ml - MR;
+        let pw = W - ML - MR;
         let ph = ROW * self.categories.len().max(1) as f64;
-        let h = MT + ph + MB;
+        let (w, h) = (ml + pw + MR, MT + ph + MB);
         let (x0, x1) = padded_span(self.series.iter().flat_map(|s| s.values.iter().copied()), &[0.0]);
         let sx = |x: f64| ml + (x - x0) / (x1 - x0) * pw;
-        write_head(out, (W, h), &self.title, ml + pw / 2.0)?;
+        write_head(out, (w, h), &self.title, ml + pw / 2.0)?;
         writeln!(out, r##"<rect x="{ml:.1}" y="{MT}" width="{pw:.1}" height="{ph}" fill="none" stroke="#444"/>"##)?;
         write_x_ticks(out, (x0, x1), sx, (MT, MT + ph))?;
         writeln!(
@@ -635,8 +636,7 @@ mod tests {
             .collect();
         assert_eq!(bars.len(), 3, "one bar per finite value: {s}");
         // Span [-2, 3] padded by 4 %: zero sits at 2.2/5.4 of the plot width; -2 ends at its left edge.
-        let ml = (7.2 + 14.0f64).max(ML);
-        let pw = W - ml - MR;
+        let (ml, pw) = ((7.2 + 14.0f64).max(ML), W - ML - MR);
         let zero = ml + 2.2 / 5.4 * pw;
         assert!((bars[0].0 + bars[0].1 - zero).abs() < 0.02 && (bars[0].1 - 2.0 / 5.4 * pw).abs() < 0.02, "{bars:?}");
         assert!((bars[1].0 - zero).abs() < 0.02 && (bars[1].1 - 3.0 / 5.4 * pw).abs() < 0.02, "{bars:?}");

@@ -6,6 +6,7 @@
 
 mod aperture;
 mod cases;
+mod check_doc;
 mod checkers;
 mod cli;
 mod cli_util;
