@@ -348,8 +348,10 @@ fn criterion_section(md: &mut String, r: &CheckReport) {
     let _ = writeln!(
         md,
         "The adaptation holds at a curvature κT when every adjacent lens pair satisfies \
-         `1 − gap ≤ FOV_sim/FOV_des ≤ 1 + overlap`, here {} ≤ ratio ≤ {} (gap = {}, overlap = {}). \
-         Below the lower limit adjacent lenses leave gaps between the scene segments they image \
+         `1 − gap ≤ FOV_sim/FOV_des ≤ 1 + overlap`, here {} ≤ ratio ≤ {} (gap = {}, overlap = {}). The \
+         ratio is how far the boundary between the two lenses' footprints is covered, in units of \
+         FOV_des: FOV_sim/FOV_des for two identical centred lenses, and in general it also carries each \
+         lens's pointing and the cast pitch. Below the lower limit adjacent lenses leave gaps between the scene segments they image \
          (aliasing); above the upper limit they overlap more than allowed (blur). FOV_des = wκ is the \
          field each lens must cover on the bent array; FOV_sim is the traced equal-tail interval that \
          holds {} of the PSF's energy ({} front model, relative accuracy {}).\n",
@@ -992,6 +994,26 @@ mod tests {
         let mut later = r.clone();
         later.timings_ms = vec![("trace".into(), 99999)];
         assert_eq!(html(&r), html(&later), "timings must not reach the document");
+    }
+
+    #[test]
+    fn an_empty_or_degenerate_report_still_renders() {
+        let mut r = report();
+        r.design.kappa_t.clear();
+        r.design.lenses.clear();
+        r.design.scene_scan.clear();
+        r.sensitivity.clear();
+        r.top_deviations.clear();
+        r.shortcuts.clear();
+        r.tolerance.band.clear();
+        r.tolerance.margins = vec![f64::NAN, 0.01];
+        r.tolerance.yield_ci95 = [f64::NAN, f64::INFINITY];
+        r.psf = PsfCompareRow { kappa_t: f64::NAN, angle_deg: vec![], nominal: vec![], worst: vec![] };
+        let md = markdown(&r);
+        assert!(md.contains("No deviation was evaluated.") && md.contains("Every sample went the full path"));
+        assert!(md.contains("no lens evaluated"), "{md}");
+        assert_eq!(html(&r).matches("<svg").count(), PLOTS.len());
+        assert_eq!(plots(&r).len(), 2 * PLOTS.len());
     }
 
     #[test]
