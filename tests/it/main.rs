@@ -7,6 +7,7 @@
 mod aperture;
 mod cases;
 mod check;
+mod check_doc;
 mod checkers;
 mod cli;
 mod cli_util;
