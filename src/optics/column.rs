@@ -30,6 +30,7 @@ use glam::DVec3;
 
 use super::atanc;
 use super::rng::jitter;
+use super::surrogate::{FILTER_NEWTON, SURROGATE_DEGREE};
 use super::trace::{round_i32, Fate, Frame, Front, LensSystem, Ray};
 
 /// Margin (mm) of every positional decision of the `f32` filter (and its square analogue for the
@@ -191,6 +192,9 @@ struct FilterPlan {
     w: f64,
     frames: Vec<FramePlan>,
     c: FilterConsts,
+    /// The surrogate front's height correction: monomial coefficients (`f32`, as
+    /// `Surrogate::coeffs`) and `1/scale`; `None` for a sphere front.
+    poly: Option<(Vec<f32>, f32)>,
 }
 
 /// The filter's scalar constants (broadcast once per column).
@@ -247,8 +251,13 @@ impl LensSystem {
             Light::Parallel(d) => (d, d.z < 0.0),
             Light::Point(src) => (DVec3::NEG_Z, src.z > z0 && src.is_finite()),
         };
-        let filter = match &self.front {
-            Front::Sphere { centre, radius } if downward && z0 >= self.z_top && den > 0.0 && cpu_has_avx2_fma() => {
+        let sphere = match &self.front {
+            Front::Sphere { centre, radius } => Some((*centre, *radius, None)),
+            Front::Surrogate(s) => Some((s.centre, s.radius, Some(s))),
+            Front::Mapped { .. } => None,
+        };
+        let filter = match sphere {
+            Some((centre, radius, surrogate)) if downward && z0 >= self.z_top && den > 0.0 && cpu_has_avx2_fma() => {
                 let w = self.cell().pitch();
                 let r_hole = self.r_hole2.sqrt();
                 let g = guard;
@@ -281,7 +290,8 @@ impl LensSystem {
                     rh2_out: ((r_hole + g) * (r_hole + g)) as f32,
                     rh2_in: ((r_hole - g).max(0.0) * (r_hole - g).max(0.0)) as f32,
                 };
-                Some(FilterPlan { inv_den: 1.0 / den, inv_w: 1.0 / w, w, frames, c })
+                let poly = surrogate.map(|s| (s.coeffs.iter().map(|&c| c as f32).collect(), (1.0 / s.scale) as f32));
+                Some(FilterPlan { inv_den: 1.0 / den, inv_w: 1.0 / w, w, frames, c, poly })
             }
             _ => None,
         };
@@ -298,11 +308,27 @@ impl LensSystem {
                 // SAFETY: `filter` is set only when the running CPU reports AVX2 and FMA. The flat
                 // lens gets its own build with the κ terms dropped (plane base and detector).
                 unsafe {
-                    match (self.kappa == 0.0, plan.light) {
-                        (true, Light::Parallel(_)) => self.column_avx2::<S, false, false>(plan, fp, col, sink),
-                        (true, Light::Point(_)) => self.column_avx2::<S, false, true>(plan, fp, col, sink),
-                        (false, Light::Parallel(_)) => self.column_avx2::<S, true, false>(plan, fp, col, sink),
-                        (false, Light::Point(_)) => self.column_avx2::<S, true, true>(plan, fp, col, sink),
+                    match (self.kappa == 0.0, plan.light, fp.poly.is_some()) {
+                        (true, Light::Parallel(_), false) => {
+                            self.column_avx2::<S, false, false, false>(plan, fp, col, sink)
+                        }
+                        (true, Light::Point(_), false) => {
+                            self.column_avx2::<S, false, true, false>(plan, fp, col, sink)
+                        }
+                        (false, Light::Parallel(_), false) => {
+                            self.column_avx2::<S, true, false, false>(plan, fp, col, sink)
+                        }
+                        (false, Light::Point(_), false) => {
+                            self.column_avx2::<S, true, true, false>(plan, fp, col, sink)
+                        }
+                        (true, Light::Parallel(_), true) => {
+                            self.column_avx2::<S, false, false, true>(plan, fp, col, sink)
+                        }
+                        (true, Light::Point(_), true) => self.column_avx2::<S, false, true, true>(plan, fp, col, sink),
+                        (false, Light::Parallel(_), true) => {
+                            self.column_avx2::<S, true, false, true>(plan, fp, col, sink)
+                        }
+                        (false, Light::Point(_), true) => self.column_avx2::<S, true, true, true>(plan, fp, col, sink),
                     }
                 };
                 return;
@@ -322,7 +348,7 @@ impl LensSystem {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn column_avx2<S: Sink, const BENT: bool, const POINT: bool>(
+    fn column_avx2<S: Sink, const BENT: bool, const POINT: bool, const SURR: bool>(
         &self,
         plan: &ColumnPlan,
         fp: &FilterPlan,
@@ -353,6 +379,34 @@ impl LensSystem {
             let cos = one.sub(p2.mul(s(0.5).sub(p2.mul(s(1.0 / 24.0).sub(p2.mul(s(1.0 / 720.0)))))));
             let sinc = one.sub(p2.mul(s(1.0 / 6.0).sub(p2.mul(s(1.0 / 120.0).sub(p2.mul(s(1.0 / 5040.0)))))));
             px.mul(cos).sub(pz.mul(phi.mul(sinc))).sub(dk.mul(wf).mul(sinc))
+        };
+        // The surrogate's height correction ρ(X, Y) and its gradient (nested Horner, as
+        // `Surrogate::correction`), coefficients broadcast once per column.
+        const DP: usize = SURROGATE_DEGREE + 1;
+        let (coef, inv_scale) = match &fp.poly {
+            Some((c, k)) => {
+                let mut a = [zero; DP * DP];
+                for (v, &x) in a.iter_mut().zip(c) {
+                    *v = s(x);
+                }
+                (a, s(*k))
+            }
+            None => ([zero; DP * DP], zero),
+        };
+        let poly = |x: V, y: V| {
+            let (u, v) = (x.mul(inv_scale), y.mul(inv_scale));
+            let (mut r, mut ru, mut rv) = (zero, zero, zero);
+            for i in (0..DP).rev() {
+                let (mut row, mut drow) = (zero, zero);
+                for j in (0..DP - i).rev() {
+                    drow = drow.fma(v, row);
+                    row = row.fma(v, coef[i * DP + j]);
+                }
+                ru = ru.fma(u, r);
+                r = r.fma(u, row);
+                rv = rv.fma(u, drow);
+            }
+            (r, ru.mul(inv_scale), rv.mul(inv_scale))
         };
         let mut b = 0u32;
         while b < col.m {
@@ -402,10 +456,38 @@ impl LensSystem {
                 let bq = ox.fma(ddx, oy.fma(ddy, oz.mul(ddz)));
                 let cq = ox.fma(ox, oy.fma(oy, oz.fms(oz, s(c.r2))));
                 let disc = bq.fms(bq, cq);
-                let t = zero.sub(bq).sub(disc.max(zero).sqrt());
-                let (sx, sy, sz) = (t.fma(ddx, ox), t.fma(ddy, oy), t.fma(ddz, oz));
+                let mut t = zero.sub(bq).sub(disc.max(zero).sqrt());
+                let (mut sx, mut sy, mut sz) = (t.fma(ddx, ox), t.fma(ddy, oy), t.fma(ddz, oz));
                 let ir = s(c.inv_r);
-                let (nx, ny, nz) = (sx.mul(ir), sy.mul(ir), sz.mul(ir));
+                let (mut nx, mut ny, mut nz) = (sx.mul(ir), sy.mul(ir), sz.mul(ir));
+                // Surrogate: Newton on g(λ) = z − ζ(X, Y) − ρ(X, Y) (relative to the sphere centre,
+                // ζ = √(r² − X² − Y²)) from the sphere's root; converged when the last step is tiny
+                // and the hit stays well on the cap; the normal ∝ (−Z_x, −Z_y, 1) at the last point.
+                let mut surr_ok = one.ge(zero);
+                if SURR {
+                    let r2v = s(c.r2);
+                    let mut step = zero;
+                    let (mut zx, mut zy) = (zero, zero);
+                    for it in 0..=FILTER_NEWTON {
+                        let q = sy.fnma(sy, sx.fnma(sx, r2v));
+                        surr_ok = surr_ok.and(q.gt(s(0.25)));
+                        let zeta = q.max(s(0.25)).sqrt();
+                        let (rho, rx, ry) = poly(sx.add(cx), sy);
+                        zx = rx.sub(sx.div(zeta));
+                        zy = ry.sub(sy.div(zeta));
+                        if it == FILTER_NEWTON {
+                            break;
+                        }
+                        let g = sz.sub(zeta).sub(rho);
+                        let gp = ddz.sub(zx.mul(ddx)).sub(zy.mul(ddy));
+                        step = g.div(gp);
+                        t = t.sub(step);
+                        (sx, sy, sz) = (t.fma(ddx, ox), t.fma(ddy, oy), t.fma(ddz, oz));
+                    }
+                    surr_ok = surr_ok.and(step.abs().lt(s(1e-4)));
+                    let inv = one.div(zx.fma(zx, zy.fma(zy, one)).sqrt());
+                    (nx, ny, nz) = (zero.sub(zx).mul(inv), zero.sub(zy).mul(inv), inv);
+                }
                 let (qx, qy, qz) = (sx.add(cx), sy, sz.add(cz));
                 // The launch point and the hit lie in this cell's prism (convex), so the ray met no
                 // other patch before this one: the front inside the prism is this patch alone.
@@ -454,6 +536,7 @@ impl LensSystem {
                 let cell_ok = arc.sub(dk.mul(wf)).abs().le(yh).and(by.sub(dj.mul(wf)).abs().le(yh)).and(arc_ok);
                 let (kb, jb) = (dk.add(s(k as f32)), dj.add(jf));
                 let ok = in0
+                    .and(surr_ok)
                     .and(disc.gt(s(FILTER_DISC)))
                     .and(t.gt(s(1e-3)))
                     .and(kk.gt(s(1e-2)))

@@ -22,6 +22,7 @@ pub mod gap;
 pub mod psf;
 pub mod rng;
 pub mod stops;
+pub mod surrogate;
 pub mod sweep;
 pub mod trace;
 

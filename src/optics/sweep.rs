@@ -118,7 +118,7 @@ pub fn sweep(
         let sim_other = if cfg.compare_fronts && kappa != 0.0 {
             let other = match cfg.front {
                 FrontModel::Exact => FrontModel::FittedSphere,
-                FrontModel::FittedSphere => FrontModel::Exact,
+                FrontModel::FittedSphere | FrontModel::Surrogate => FrontModel::Exact,
             };
             Some(fov_sim(&system_at(cfg, model, kt, other)?, &cfg.fov)?)
         } else {

@@ -20,6 +20,7 @@
 use glam::{DMat2, DVec2, DVec3};
 use std::sync::Arc;
 
+use super::surrogate::Surrogate;
 use super::{atanc, positive, OpticsError};
 use crate::geometry::cell::LensCell;
 use crate::mechanics::analytic::sinc;
@@ -76,6 +77,9 @@ pub enum FrontModel {
     Exact,
     /// The model's fitted sphere (R', apex): faster, approximate.
     FittedSphere,
+    /// The fitted sphere plus a polynomial height correction fitted to the exact front, traced in
+    /// the SIMD filter: ~10x faster than exact, close to it (its error is measured per run).
+    Surrogate,
 }
 
 impl FrontModel {
@@ -84,6 +88,7 @@ impl FrontModel {
         match self {
             FrontModel::Exact => "exact",
             FrontModel::FittedSphere => "fitted-sphere",
+            FrontModel::Surrogate => "surrogate",
         }
     }
 }
@@ -237,8 +242,17 @@ impl Frame {
 /// The front surface as the tracer holds it (local frame of a cell).
 #[derive(Debug, Clone)]
 pub(super) enum Front {
-    Sphere { centre: DVec3, radius: f64 },
-    Mapped { map: Arc<dyn PlaneMap>, centre: DVec3, radius: f64 },
+    Sphere {
+        centre: DVec3,
+        radius: f64,
+    },
+    Mapped {
+        map: Arc<dyn PlaneMap>,
+        centre: DVec3,
+        radius: f64,
+    },
+    /// The fitted sphere with a height correction ([`super::surrogate`]).
+    Surrogate(Arc<Surrogate>),
 }
 
 /// Newton settings for exact surfaces: converged when the step is below `NEWTON_TOL` mm.
@@ -295,9 +309,50 @@ impl LensSystem {
         let centre = DVec3::new(c2.x, 0.0, c2.y);
         let front = match model {
             FrontModel::FittedSphere => Front::Sphere { centre, radius: r },
-            FrontModel::Exact => Front::Mapped { map: deformed.map.clone(), centre, radius: r },
+            FrontModel::Exact | FrontModel::Surrogate => Front::Mapped { map: deformed.map.clone(), centre, radius: r },
         };
-        Self::build(cell, eta, aperture, kappa, ring, front, model)
+        let sys = Self::build(cell, eta, aperture, kappa, ring, front, FrontModel::Exact)?;
+        if model == FrontModel::Surrogate {
+            return sys.surrogate_of();
+        }
+        Ok(sys)
+    }
+
+    /// This system with its front replaced by the [`Surrogate`] fitted to it (sampled through
+    /// [`LensSystem::front_point`], so any front the system holds is fitted as it is).
+    fn surrogate_of(&self) -> Result<Self, OpticsError> {
+        let (centre, radius) = match &self.front {
+            Front::Sphere { centre, radius } | Front::Mapped { centre, radius, .. } => (*centre, *radius),
+            Front::Surrogate(s) => (s.centre, s.radius),
+        };
+        let s = Surrogate::fit(&|x, y| self.front_point_local(x, y), self.cell.pitch(), centre, radius).ok_or(
+            OpticsError::BadParameter {
+                name: "array.lens_radius",
+                value: radius,
+                constraint: "such that the fitted sphere covers the deformed cell (no surrogate front)",
+            },
+        )?;
+        let front = Front::Surrogate(Arc::new(s));
+        let mut sys = Self::build(
+            self.cell,
+            self.eta,
+            self.aperture,
+            self.kappa,
+            self.ring as u32,
+            front,
+            FrontModel::Surrogate,
+        )?;
+        sys.fresnel = self.fresnel;
+        Ok(sys)
+    }
+
+    /// The surrogate front's fit and its measured geometric error (`None` unless the front model is
+    /// [`FrontModel::Surrogate`]).
+    pub fn surrogate(&self) -> Option<&Surrogate> {
+        match &self.front {
+            Front::Surrogate(s) => Some(s),
+            _ => None,
+        }
     }
 
     /// `kappa` is in eq 7's domain: [`Self::flat`] passes 0, [`Self::deformed`] checks it.
@@ -366,6 +421,12 @@ impl LensSystem {
         self.z_bot = lo - margin;
     }
 
+    /// A point of the local front surface above material position `(x, y)` of the cell (the one
+    /// evaluation of the front: bounds, plots and the surrogate's fit all sample it).
+    pub fn front_point(&self, x: f64, y: f64) -> DVec3 {
+        self.front_point_local(x, y)
+    }
+
     /// A point of the local front surface above material position `(x, y)` (for bounds and plots).
     fn front_point_local(&self, x: f64, y: f64) -> DVec3 {
         match &self.front {
@@ -378,6 +439,12 @@ impl LensSystem {
             Front::Mapped { map, .. } => {
                 let q = map.map(DVec2::new(x, self.cell.front_z(x, y)));
                 DVec3::new(q.x, y, q.y)
+            }
+            Front::Surrogate(s) => {
+                // Over the fitted sphere's point (the same lateral stretch as the sphere branch).
+                let (dx, dy) = (x * (1.0 + self.kappa * s.centre.z.max(0.0)), y);
+                let z = s.height_and_normal(dx, dy).map_or(s.centre.z, |(z, _)| z);
+                DVec3::new(dx, dy, z)
             }
         }
     }
@@ -513,6 +580,10 @@ impl LensSystem {
                 Ok(Some((t, (q - *centre) / *radius)))
             }
             Front::Mapped { map, centre, radius } => self.mapped_hit(map.as_ref(), *centre, *radius, p, d, inside),
+            Front::Surrogate(s) => {
+                let Some((t, n)) = s.hit(p, d, inside) else { return Ok(None) };
+                Ok(self.in_cell_local(p + t * d).then_some((t, n)))
+            }
         }
     }
 

@@ -208,6 +208,7 @@ fn rays_per_fov_sim(rel_tol: f64) -> f64 {
 fn rays_per_second(front: FrontModel) -> f64 {
     match front {
         FrontModel::FittedSphere => 75e6,
+        FrontModel::Surrogate => 30e6,
         FrontModel::Exact => 2.5e6,
     }
 }
@@ -227,7 +228,7 @@ fn model_seconds(kind: ModelKind, config: &ModelConfig) -> f64 {
 pub fn sweep_estimate(cfg: &SweepConfig, kind: ModelKind, config: &ModelConfig) -> Estimate {
     let other = match cfg.front {
         FrontModel::Exact => FrontModel::FittedSphere,
-        FrontModel::FittedSphere => FrontModel::Exact,
+        FrontModel::FittedSphere | FrontModel::Surrogate => FrontModel::Exact,
     };
     let n = cfg.kappa_t.len() as f64;
     let bent = cfg.kappa_t.iter().filter(|&&kt| kt != 0.0).count() as f64;

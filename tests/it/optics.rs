@@ -179,6 +179,9 @@ fn column_filter_agrees_with_double_precision_ray_by_ray() {
         bent(-0.085, FrontModel::FittedSphere),
         bent(-0.3, FrontModel::FittedSphere),
         LensSystem::flat(proto(), ETA, big_holes, 1).unwrap(),
+        // The surrogate front (sphere + height correction, Newton in the filter) against its f64 path.
+        bent(0.085, FrontModel::Surrogate),
+        bent(-0.085, FrontModel::Surrogate),
     ];
     let mut rng = lensmold::optics::rng::SplitMix64::new(11, 0);
     let (mut settled_checked, mut near_edge, mut crossed) = (0u64, 0u64, 0u64);
