@@ -49,6 +49,20 @@ impl std::str::FromStr for SceneDistanceArg {
     }
 }
 
+/// An accuracy budget on the command line: degrees of `FOV_sim`, or `none`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BudgetArg(pub Option<f64>);
+
+impl std::str::FromStr for BudgetArg {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        if s == "none" {
+            return Ok(Self(None));
+        }
+        s.parse::<f64>().map(|b| Self(Some(b))).map_err(|_| format!("{s:?} is neither degrees of FOV_sim nor \"none\""))
+    }
+}
+
 /// `lensmold trace`: every optics flag overrides the spec's `[optics]` key of the same name (see
 /// `lensmold spec`); without the flag the spec's value is used, and the spec's defaults are the
 /// built-in ones.
@@ -67,7 +81,13 @@ pub struct TraceArgs {
     /// Output folder [default: output/<spec name>/trace]
     #[arg(long, short)]
     pub out: Option<PathBuf>,
-    /// Front surface of the deformed lens [default: optics.front of the spec; built in: exact]
+    /// Accuracy budget of FOV_sim in degrees, or `none`: the cheapest front and ray sampling whose
+    /// measured errors fit are chosen per κT and reported (`methods` in trace.json)
+    /// [default: optics.fov_budget of the spec; built in: 0.05; none if --front or --rel-tol is given]
+    #[arg(long)]
+    pub fov_budget: Option<BudgetArg>,
+    /// Front surface of the deformed lens, instead of the budget's choice
+    /// [default: optics.front of the spec; built in: exact]
     #[arg(long, value_enum)]
     pub front: Option<FrontModel>,
     /// Also trace FOV_sim with the other front surface (shows the fitted sphere's error); the sweep only.
@@ -142,6 +162,15 @@ impl TraceArgs {
         flag("fov-energy", fov_energy.to_string(), rules::fov_energy_rule(fov_energy))?;
         let rel_tol = self.rel_tol.unwrap_or(o.rel_tol);
         flag("rel-tol", rel_tol.to_string(), rules::rel_tol_rule(rel_tol))?;
+        let fov_budget = match self.fov_budget {
+            Some(BudgetArg(Some(b))) => {
+                flag("fov-budget", b.to_string(), rules::fov_budget_rule(b))?;
+                Some(b)
+            }
+            Some(BudgetArg(None)) => None,
+            None if self.front.is_some() || self.rel_tol.is_some() => None,
+            None => o.fov_budget,
+        };
         let max_rays = self.max_rays.unwrap_or(o.max_rays);
         if max_rays == 0 {
             anyhow::bail!("--max-rays 0: must be a whole number >= 1 (the ray budget of one FOV_sim)");
@@ -155,6 +184,7 @@ impl TraceArgs {
             seed: self.seed.unwrap_or(o.seed),
             max_rays,
             fresnel: self.fresnel.unwrap_or(o.fresnel),
+            fov_budget,
         })
     }
 }
@@ -206,12 +236,18 @@ pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
         }
         print((run.text + &wrote(dir.path(), &run.files)).as_bytes());
     } else {
-        let what = format!(
-            "lensmold trace: {} to {:e} relative, {} front",
-            count(cfg.kappa_t.len(), "κT value"),
-            cfg.fov.rel_tol,
-            cfg.front.name()
-        );
+        let what = match cfg.budget_deg {
+            Some(b) => format!(
+                "lensmold trace: {} within {b}° of FOV_sim (front and sampling chosen per κT)",
+                count(cfg.kappa_t.len(), "κT value")
+            ),
+            None => format!(
+                "lensmold trace: {} to {:e} relative, {} front",
+                count(cfg.kappa_t.len(), "κT value"),
+                cfg.fov.rel_tol,
+                cfg.front.name()
+            ),
+        };
         progress.note(&estimate_line(&what, trace::sweep_estimate(&cfg, kind, &config)));
         let result = trace::sweep(spec.name(), &cfg, kind, &config, &mut progress);
         progress.finish();

@@ -374,6 +374,7 @@ impl<'a> Study<'a> {
             compare_fronts: false,
             // The two-stop model is geometric: compare like with like.
             fresnel: false,
+            budget_deg: None,
         };
         let scene = distance.map_or(Scene::Infinite, Scene::Finite);
         let sys = system_at(&sweep, self.model, kt, cfg.front)?;

@@ -19,6 +19,7 @@ pub mod closed;
 pub mod column;
 pub mod focus;
 pub mod gap;
+pub mod ladder;
 pub mod psf;
 pub mod rng;
 pub mod stops;

@@ -536,6 +536,23 @@ pub fn fov_levels(
         .collect()
 }
 
+/// `FOV_sim` width at refinement level `l` on a given support (as [`support`] returns it): the rung
+/// chooser compares fronts on the same coordinates and the same jittered rays (common random numbers),
+/// so their difference is not swamped by sampling noise. Returns `(width, rays)`.
+pub fn width_at_level(
+    sys: &LensSystem,
+    opts: &FovOptions,
+    runs: &[(f64, f64)],
+    coarse: f64,
+    l: u32,
+) -> Result<(f64, u64), OpticsError> {
+    let (coords, n) = level_grid(runs, coarse, opts, l);
+    let psf = scan(sys, opts.scene, opts.axis, &coords, n, opts.seed.wrapping_add(l as u64));
+    let (a, b) =
+        equal_tail(&psf.coords, &psf.power, opts.energy).ok_or(OpticsError::NoSignal { half_range_deg: 30.0 })?;
+    Ok((b - a, psf.rays()))
+}
+
 /// Coordinates and rays per axis of refinement level `l`.
 fn level_grid(runs: &[(f64, f64)], coarse: f64, opts: &FovOptions, l: u32) -> (Vec<f64>, usize) {
     let n = (opts.rays0 as f64 * 2f64.powf(0.25 * l as f64)).round() as usize;

@@ -6,6 +6,7 @@ use crate::mechanics::DeformationModel;
 
 use super::closed;
 use super::focus::{flat_focus, FlatFocus};
+use super::ladder::{trace_within, MethodChoice};
 use super::psf::{fov_sim, ring_bound, scan, FovOptions, FovSim, Psf, ScanAxis};
 use super::trace::{Aperture, FrontModel, LensSystem};
 use super::OpticsError;
@@ -28,6 +29,9 @@ pub struct SweepConfig {
     pub compare_fronts: bool,
     /// Weight detected rays by their Fresnel transmittance ([`LensSystem::with_fresnel`]).
     pub fresnel: bool,
+    /// Accuracy budget (degrees of `FOV_sim`): if set, the front and the sampling are chosen per κT
+    /// ([`super::ladder::trace_within`]) and `front` / `fov.rel_tol` are not used for the main trace.
+    pub budget_deg: Option<f64>,
 }
 
 /// One κT row.
@@ -50,6 +54,11 @@ pub struct CurvePoint {
     pub sim_other: Option<FovSim>,
     /// The PSF across the bend (`φ` at `ψ = 0`), sampled like the chosen level along it.
     pub psf_cross: Psf,
+    /// The front traced (the chosen one under a budget).
+    pub front: FrontModel,
+    /// Under a budget: the stated error (degrees of `FOV_sim`) and the choices behind it.
+    pub stated_error_deg: Option<f64>,
+    pub methods: Vec<MethodChoice>,
 }
 
 /// The whole sweep.
@@ -113,10 +122,19 @@ pub fn sweep(
         check_kappa_t(kt)?;
         let kappa = kt / t;
         let d = model.deform(&c, kappa)?;
-        let sys = system_at(cfg, model, kt, cfg.front)?;
-        let sim = fov_sim(&sys, &cfg.fov)?;
+        let (sys, sim, front, stated_error_deg, methods) = match cfg.budget_deg {
+            Some(b) => {
+                let c = trace_within(cfg, model, kt, b)?;
+                (c.sys, c.sim, c.front, Some(c.error_deg), c.methods)
+            }
+            None => {
+                let sys = system_at(cfg, model, kt, cfg.front)?;
+                let sim = fov_sim(&sys, &cfg.fov)?;
+                (sys, sim, cfg.front, None, Vec::new())
+            }
+        };
         let sim_other = if cfg.compare_fronts && kappa != 0.0 {
-            let other = match cfg.front {
+            let other = match front {
                 FrontModel::Exact => FrontModel::FittedSphere,
                 FrontModel::FittedSphere | FrontModel::Surrogate => FrontModel::Exact,
             };
@@ -143,6 +161,9 @@ pub fn sweep(
             sim,
             sim_other,
             psf_cross,
+            front,
+            stated_error_deg,
+            methods,
         });
         progress(curves.len() - 1, curves.last().expect("just pushed"));
     }

@@ -100,7 +100,8 @@ pub fn sweep(
         Scene::Infinite => None,
         Scene::Finite(z) => Some(z),
     };
-    let report = TraceReport::new(name, cfg.front, scene_distance, cfg.fov.energy, cfg.fov.rel_tol, &result);
+    let report =
+        TraceReport::new(name, cfg.front, scene_distance, cfg.fov.energy, cfg.fov.rel_tol, cfg.budget_deg, &result);
     let mut files = vec![json("trace.json", &report)];
     files.extend(report.fov_plot().files("fov.svg", "fov.json"));
     files.extend(report.psf_plot().files("psf.svg", "psf.json"));
@@ -233,6 +234,18 @@ pub fn sweep_estimate(cfg: &SweepConfig, kind: ModelKind, config: &ModelConfig) 
     let n = cfg.kappa_t.len() as f64;
     let bent = cfg.kappa_t.iter().filter(|&&kt| kt != 0.0).count() as f64;
     let flat_extra = if cfg.kappa_t.contains(&0.0) { 0.0 } else { 1.0 };
+    if let Some(b) = cfg.budget_deg {
+        // Under a budget: per bent κT the error measurement (the support and levels 0-1 of the three
+        // fronts, ~2 M rays of them exact) and the chosen front's FOV_sim, typically the surrogate, at
+        // the rel_tol the budget leaves on a ~3.4° FOV_sim (the prototype's at κT = 0.085).
+        let rel_tol = (0.5 * b / 3.4).clamp(1e-4, 0.05);
+        let per_bent = 2e6 / rays_per_second(FrontModel::Exact)
+            + (20e6 + rays_per_fov_sim(rel_tol)) / rays_per_second(FrontModel::Surrogate);
+        let flat = (n - bent + flat_extra) * rays_per_fov_sim(rel_tol) / rays_per_second(FrontModel::FittedSphere);
+        let model = (n + flat_extra) * model_seconds(kind, config);
+        let typical = bent * per_bent + flat + model;
+        return Estimate { typical_s: typical, at_most_s: Some(typical + cfg.fov.max_rays as f64 * bent / 30e6) };
+    }
     // Seconds per ray of everything traced: the main front at every κT (and the flat lens), the other
     // front at the bent ones when comparing.
     let per_ray = (n + flat_extra) / rays_per_second(cfg.front)

@@ -41,6 +41,21 @@ pub struct CurveRow {
     pub fov_sim_est_rel_error: f64,
     pub crosstalk_fraction: f64,
     pub ring: u32,
+    /// The front traced at this κT (chosen under a budget).
+    pub front: String,
+    /// Under a budget: the stated error of `fov_sim_deg` against the finest rung, and the choices.
+    pub stated_error_deg: Option<f64>,
+    pub methods: Vec<MethodRow>,
+}
+
+/// One choice of the rung chooser (`optics::ladder`): stage (`front`, `sampling`), rung, its stated
+/// error (degrees of `FOV_sim`) and why it was taken.
+#[derive(Debug, Clone, Serialize)]
+pub struct MethodRow {
+    pub stage: String,
+    pub rung: String,
+    pub error_deg: f64,
+    pub why: String,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -74,6 +89,9 @@ pub struct TraceReport {
     pub spec_name: String,
     pub model: String,
     pub front: String,
+    /// The accuracy budget (degrees of `FOV_sim`) the rungs were chosen for; `null`: `front` and
+    /// `rel_tol` as given.
+    pub fov_budget_deg: Option<f64>,
     pub scene_distance_mm: Option<f64>,
     pub fov_energy: f64,
     pub rel_tol: f64,
@@ -90,6 +108,7 @@ impl TraceReport {
         scene_distance_mm: Option<f64>,
         fov_energy: f64,
         rel_tol: f64,
+        fov_budget_deg: Option<f64>,
         s: &Sweep,
     ) -> Self {
         let deg = f64::to_degrees;
@@ -113,6 +132,18 @@ impl TraceReport {
                 fov_sim_est_rel_error: p.sim.est_rel_error,
                 crosstalk_fraction: p.sim.psf.crosstalk_fraction(),
                 ring: p.ring,
+                front: p.front.name().to_string(),
+                stated_error_deg: p.stated_error_deg,
+                methods: p
+                    .methods
+                    .iter()
+                    .map(|m| MethodRow {
+                        stage: m.stage.to_string(),
+                        rung: m.rung.clone(),
+                        error_deg: m.error_deg,
+                        why: m.why.clone(),
+                    })
+                    .collect(),
             })
             .collect();
         let f = &s.flat;
@@ -135,7 +166,8 @@ impl TraceReport {
         Self {
             spec_name: spec_name.to_string(),
             model: s.model.to_string(),
-            front: front.name().to_string(),
+            front: if fov_budget_deg.is_some() { "chosen per κT".to_string() } else { front.name().to_string() },
+            fov_budget_deg,
             scene_distance_mm,
             fov_energy,
             rel_tol,
@@ -157,13 +189,16 @@ impl TraceReport {
 
     /// The table `lensmold trace` prints: one row per κT, then the flat-lens focus figures.
     pub fn table(&self) -> String {
+        let accuracy = match self.fov_budget_deg {
+            Some(b) => format!("budget {b}° of FOV_sim"),
+            None => format!("target {:.0e} relative", self.rel_tol),
+        };
         let mut s = format!(
-            "lensmold trace: {} (model {}, {} front, FOV at {:.0} % energy, target {:.0e} relative)\n",
+            "lensmold trace: {} (model {}, {} front, FOV at {:.0} % energy, {accuracy})\n",
             self.spec_name,
             self.model,
             self.front,
             100.0 * self.fov_energy,
-            self.rel_tol
         );
         s.push_str(
             "    κT  f_des/T  f_act/T  FOV_des  FOV_max  FOV_fix  FOV_sim    T'/T     R'/mm   rays      xtalk\n",
@@ -183,6 +218,21 @@ impl TraceReport {
                 c.fov_sim_rays,
                 c.crosstalk_fraction
             ));
+        }
+        if let Some(b) = self.fov_budget_deg {
+            s.push_str(&format!(
+                "methods chosen within {b}° (stated error against exact front and converged sampling):\n"
+            ));
+            for c in &self.curves {
+                let m: Vec<String> =
+                    c.methods.iter().map(|m| format!("{} {} ({:.4}°)", m.stage, m.rung, m.error_deg)).collect();
+                s.push_str(&format!(
+                    "{:>6.4}  {:.4}°  {}\n",
+                    c.kappa_t,
+                    c.stated_error_deg.unwrap_or(f64::NAN),
+                    m.join(", ")
+                ));
+            }
         }
         let f = &self.flat;
         s.push_str(&format!(

@@ -63,6 +63,7 @@ impl Spec {
             },
             compare_fronts: false,
             fresnel: optics.fresnel,
+            budget_deg: optics.fov_budget,
         }
     }
 }

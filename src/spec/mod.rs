@@ -139,7 +139,17 @@ const SECTIONS: &[SectionKeys] = &[
     SectionKeys { name: "mechanics", keys: &["model", "accuracy", "strip_lenses"] },
     SectionKeys {
         name: "optics",
-        keys: &["kappa_t", "scene_distance", "fov_energy", "rel_tol", "front", "seed", "max_rays", "fresnel"],
+        keys: &[
+            "kappa_t",
+            "scene_distance",
+            "fov_energy",
+            "rel_tol",
+            "front",
+            "seed",
+            "max_rays",
+            "fresnel",
+            "fov_budget",
+        ],
     },
 ];
 

@@ -8,6 +8,7 @@ use serde::Serialize;
 
 use super::read::{fmt_num, Reader};
 use crate::mechanics::{check_kappa_t, KAPPA_T_RULE};
+use crate::optics::ladder::DEFAULT_FOV_BUDGET_DEG;
 use crate::optics::psf::FovOptions;
 use crate::optics::sweep::DEFAULT_KAPPA_T;
 use crate::optics::FrontModel;
@@ -32,6 +33,10 @@ pub struct OpticsSpec {
     pub max_rays: u64,
     /// Weight detected rays by their Fresnel transmittance (unpolarized); off: unit transmission.
     pub fresnel: bool,
+    /// Accuracy budget of `FOV_sim` (degrees): the front and the ray sampling are chosen per κT to fit
+    /// it (`optics::ladder`). `None` (`"none"`, or `front`/`rel_tol` set without it): use `front` and
+    /// `rel_tol` as given.
+    pub fov_budget: Option<f64>,
 }
 
 impl Default for OpticsSpec {
@@ -46,6 +51,7 @@ impl Default for OpticsSpec {
             seed: f.seed,
             max_rays: f.max_rays,
             fresnel: false,
+            fov_budget: Some(DEFAULT_FOV_BUDGET_DEG),
         }
     }
 }
@@ -98,6 +104,18 @@ pub fn rel_tol_rule(v: f64) -> Result<(), String> {
     } else {
         Err("must be in (0, 1): the target relative accuracy of FOV_sim; fix: use 1e-3 (3e-3 costs about a third)"
             .into())
+    }
+}
+
+/// Rule for the accuracy budget of `FOV_sim` (degrees).
+pub fn fov_budget_rule(v: f64) -> Result<(), String> {
+    if v.is_finite() && v > 0.0 && v < 10.0 {
+        Ok(())
+    } else {
+        Err(format!(
+            "must be an accuracy in degrees of FOV_sim in (0, 10), or \"none\" to use optics.front and optics.rel_tol as \
+             given; fix: use {DEFAULT_FOV_BUDGET_DEG} (7 % of FOV_des at κT 0.085), 0.3 for a quick look"
+        ))
     }
 }
 
@@ -164,5 +182,23 @@ pub(super) fn read(r: &mut Reader, thickness: f64) -> OpticsSpec {
         .u64_or(s, "max_rays", d.max_rays, 1, "the ray budget of one FOV_sim, support search and all levels")
         .unwrap_or(d.max_rays);
     let fresnel = r.bool_or(s, "fresnel", d.fresnel);
-    OpticsSpec { kappa_t, scene_distance, fov_energy, rel_tol, front, seed, max_rays, fresnel }
+    // An explicit front or rel_tol is a request for that method: it turns the chooser off unless a
+    // budget is given too (then the budget wins and they are ignored for the main trace).
+    let explicit = r.value(s, "front").is_some() || r.value(s, "rel_tol").is_some();
+    let fov_budget = match r.value(s, "fov_budget") {
+        None if explicit => None,
+        None => d.fov_budget,
+        Some(toml::Value::String(w)) if w == "none" => None,
+        Some(v @ toml::Value::String(_)) => {
+            let m = fov_budget_rule(f64::NAN).unwrap_err();
+            r.problem("optics.fov_budget", Some(Reader::fmt_value(v)), m);
+            None
+        }
+        Some(_) => {
+            let b = r.f64_or(s, "fov_budget", f64::NAN);
+            check(r, "fov_budget", b, fov_budget_rule(b));
+            Some(b)
+        }
+    };
+    OpticsSpec { kappa_t, scene_distance, fov_energy, rel_tol, front, seed, max_rays, fresnel, fov_budget }
 }

@@ -174,9 +174,16 @@ fn trace_says_up_front_how_long_it_takes_unless_quiet() {
     assert!(first.contains(" s on 2 cores"), "seconds, not minutes: {first}");
     let quiet = dir.command().args(quick).args(["--model", "analytic", "-o", "t", "-q"]).run().assert_success();
     assert!(quiet.stderr.is_empty(), "--quiet: {}", quiet.stderr);
-    // The default spec's sweep (every κT, exact front, 1e-3) takes minutes, and says so before it
-    // starts: a one-ray budget makes the first FOV_sim fail at once, after the line.
+    // The default spec's sweep (every κT within the 0.1° budget) takes under a minute, and says so
+    // before it starts: a one-ray budget makes the first FOV_sim fail, after the line; with the exact
+    // front at 1e-3 asked for explicitly it takes minutes.
     let out = dir.command().args(["trace", "--max-rays", "1", "-o", "d"]).run().assert_code(2);
+    let first = out.stderr.lines().next().unwrap_or_default();
+    assert!(first.starts_with("lensmold trace: 12 κT values within 0.1° of FOV_sim"), "{first}");
+    assert!(first.contains(" s on 2 cores"), "{first}");
+    assert!(out.stderr.contains("exceeds the budget of 1 rays"), "{}", out.stderr);
+    let exact = ["trace", "--max-rays", "1", "--front", "exact", "--rel-tol", "1e-3", "-o", "d"];
+    let out = dir.command().args(exact).run().assert_code(2);
     let first = out.stderr.lines().next().unwrap_or_default();
     assert!(first.starts_with("lensmold trace: 12 κT values to 1e-3 relative, exact front: typically "), "{first}");
     assert!(first.contains(" min on 2 cores"), "{first}");

@@ -18,6 +18,7 @@ mod gltf;
 mod golden;
 mod help_text;
 mod interop;
+mod ladder;
 mod mechanics;
 mod mesh_deviation;
 mod optics;
