@@ -19,9 +19,11 @@ pub mod closed;
 pub mod column;
 pub mod focus;
 pub mod gap;
+pub mod ladder;
 pub mod psf;
 pub mod rng;
 pub mod stops;
+pub mod surrogate;
 pub mod sweep;
 pub mod trace;
 

@@ -554,6 +554,20 @@ pub fn fov_at_level(
     Ok((a, b, psf))
 }
 
+/// `FOV_sim` width at refinement level `l` on a given support (as [`support`] returns it): the rung
+/// chooser compares fronts on the same coordinates and the same jittered rays (common random numbers),
+/// so their difference is not swamped by sampling noise. Returns `(width, rays)`.
+pub fn width_at_level(
+    sys: &LensSystem,
+    opts: &FovOptions,
+    runs: &[(f64, f64)],
+    coarse: f64,
+    l: u32,
+) -> Result<(f64, u64), OpticsError> {
+    let (a, b, psf) = fov_at_level(sys, opts, &(runs.to_vec(), coarse, 0), l)?;
+    Ok((b - a, psf.rays()))
+}
+
 /// Coordinates and rays per axis of refinement level `l`.
 fn level_grid(runs: &[(f64, f64)], coarse: f64, opts: &FovOptions, l: u32) -> (Vec<f64>, usize) {
     let n = (opts.rays0 as f64 * 2f64.powf(0.25 * l as f64)).round() as usize;

@@ -7,6 +7,7 @@ use crate::fabrication::machining::ball_end_mill;
 use crate::mechanics::FemOptions;
 use crate::optics::psf::{FovOptions, Scene};
 use crate::report::check::*;
+use crate::report::check_doc;
 use crate::spec::{LensSite, Spec};
 use crate::tolerance::check::{run, Check, CheckError, Plan, Site};
 use crate::tolerance::criterion::Criterion;
@@ -166,7 +167,12 @@ pub fn check(spec: &Spec, progress: &mut dyn Progress) -> Result<CheckRun, Check
     let check = run(&ctx, &plan, progress)?;
     timings.stages.extend(check.stage_times.iter().cloned());
     let report = report(spec, &ctx, &plan, &check, &timings);
-    let files = vec![OutputFile::new("check.json", report.to_json())];
+    let mut files = vec![
+        OutputFile::new("check.json", report.to_json()),
+        OutputFile::new("check.md", check_doc::markdown(&report).into_bytes()),
+        OutputFile::new("check.html", check_doc::html(&report).into_bytes()),
+    ];
+    files.extend(check_doc::plots(&report));
     Ok(CheckRun { report, files, check })
 }
 
