@@ -310,8 +310,18 @@ fn tolerance_section(md: &mut String, r: &CheckReport) {
 fn scene_section(md: &mut String, r: &CheckReport) {
     let d = &r.design;
     md.push_str("## Scene distance: where the nominal design adapts\n\n");
-    let spans: Vec<String> =
-        d.adapts_mm.iter().map(|[a, b]| format!("{} to {}", distance(Some(*a)), distance(Some(*b)))).collect();
+    let spans: Vec<String> = d
+        .adapts_mm
+        .iter()
+        .map(|&[a, b]| {
+            // A scan passing at one distance only gives an interval of one point.
+            if a == b {
+                distance(Some(a))
+            } else {
+                format!("{} to {}", distance(Some(a)), distance(Some(b)))
+            }
+        })
+        .collect();
     let where_ = if spans.is_empty() {
         "at no scene distance in the scanned range".to_string()
     } else {
@@ -365,11 +375,12 @@ fn criterion_section(md: &mut String, r: &CheckReport) {
     );
     let _ = writeln!(
         md,
-        "It is evaluated at κT = {} for the {} lens(es), at a scene distance of {}. A margin is the \
+        "It is evaluated at κT = {} for the {} {}, at a scene distance of {}. A margin is the \
          ratio's distance to the nearer limit, in units of FOV_des; the worst margin is the least over \
          κT and lenses, and a design or a sample passes when it is ≥ 0.\n",
         c.kappa_t.iter().map(|&k| g(k)).collect::<Vec<_>>().join(", "),
         c.lenses.join(" and "),
+        if c.lenses.len() == 1 { "lens" } else { "lenses" },
         distance(c.scene_distance_mm)
     );
     let _ = writeln!(
@@ -681,7 +692,8 @@ fn g(v: f64) -> String {
     if s == "-0" {
         "0".into()
     } else {
-        s.to_string()
+        // The typographic minus, as in the signed margins.
+        s.replace('-', "−")
     }
 }
 
@@ -889,7 +901,7 @@ mod tests {
             "| two-stop model | exact-front trace | 0.004 margin | 24 samples | 3 |",
             "FOV_sim 19.7810° against 19.7700° for the exact front, a difference of 0.011°, within the bound ±0.02°",
             "`1 − gap ≤ FOV_sim/FOV_des ≤ 1 + overlap`, here 0.95 ≤ ratio ≤ 1.3",
-            "at a scene distance of 500 mm",
+            "for the centre and edge lenses, at a scene distance of 500 mm",
             "seed 7",
             "](check-fov.svg)",
             "](check-tornado.svg)",
@@ -913,6 +925,10 @@ mod tests {
         r.mesh_trace = None;
         r.design.adapts_mm.clear();
         let md = markdown(&r);
+        let mut one = r.clone();
+        one.design.adapts_mm = vec![[200.0, 200.0], [400.0, 600.0]];
+        let one = markdown(&one);
+        assert!(one.contains("the nominal design adapts at scene distances 200 mm, 400 mm to 600 mm."), "{one}");
         for want in [
             "**Verdict: INCONCLUSIVE.** The nominal design does not adapt; and the Monte Carlo could not decide",
             "The nominal design does NOT adapt over κT 0.1–0.5",
@@ -1024,6 +1040,7 @@ mod tests {
         assert_eq!(g(0.00123), "0.00123");
         assert_eq!(g(f64::INFINITY), "∞");
         assert_eq!(g(-0.0), "0");
+        assert_eq!(g(-0.04), "−0.04");
         assert_eq!(pct(-0.031), "−3.10 %");
         assert_eq!(pct0(0.9366), "93.7 %");
         assert_eq!(distance(None), "infinity");
