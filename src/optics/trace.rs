@@ -281,6 +281,17 @@ pub struct LensSystem {
     pub(super) r_hole2: f64,
     /// Weight detected rays by their Fresnel transmittance ([`LensSystem::with_fresnel`]).
     fresnel: bool,
+    /// A height perturbation of the material front (a cast dimple's form error), or `None`.
+    field: Option<Arc<dyn FrontField>>,
+}
+
+/// A smooth height perturbation of the undeformed front, `z = front_z(x, y) + δ(x, y)` in the cell's
+/// material coordinates (mm; positive = more silicone), with its gradient: a cast lens's form error,
+/// carried through the deformation map like the front itself ([`LensSystem::with_front_field`]).
+pub trait FrontField: Send + Sync + std::fmt::Debug {
+    fn height(&self, x: f64, y: f64) -> f64;
+    /// `(∂δ/∂x, ∂δ/∂y)`.
+    fn gradient(&self, x: f64, y: f64) -> (f64, f64);
 }
 
 impl LensSystem {
@@ -320,7 +331,7 @@ impl LensSystem {
 
     /// This system with its front replaced by the [`Surrogate`] fitted to it (sampled through
     /// [`LensSystem::front_point`], so any front the system holds is fitted as it is).
-    fn surrogate_of(&self) -> Result<Self, OpticsError> {
+    pub fn surrogate_of(&self) -> Result<Self, OpticsError> {
         let (centre, radius) = match &self.front {
             Front::Sphere { centre, radius } | Front::Mapped { centre, radius, .. } => (*centre, *radius),
             Front::Surrogate(s) => (s.centre, s.radius),
@@ -344,6 +355,28 @@ impl LensSystem {
         )?;
         sys.fresnel = self.fresnel;
         Ok(sys)
+    }
+
+    /// The same lens with its cast front perturbed by `field` (the exact front, Newton on the map of the
+    /// perturbed material surface; [`LensSystem::surrogate_of`] then fits the SIMD front to it). Only an
+    /// exact front carries a field: for a fitted sphere it is an error.
+    pub fn with_front_field(mut self, field: Arc<dyn FrontField>) -> Result<Self, OpticsError> {
+        if !matches!(self.front, Front::Mapped { .. }) {
+            return Err(OpticsError::BadParameter {
+                name: "optics.front",
+                value: f64::NAN,
+                constraint: "exact, for a front with a form error",
+            });
+        }
+        self.field = Some(field);
+        self.bound_front();
+        Ok(self)
+    }
+
+    /// The material front's height at `(x, y)`: the sphere's plus the field's.
+    #[inline]
+    fn material_front(&self, x: f64, y: f64) -> f64 {
+        self.cell.front_z(x, y) + self.field.as_ref().map_or(0.0, |f| f.height(x, y))
     }
 
     /// The surrogate front's fit and its measured geometric error (`None` unless the front model is
@@ -392,6 +425,7 @@ impl LensSystem {
             wedge_d: 0.5 * w * sinc(beta),
             r_hole2: 0.25 * aperture.hole_diameter * aperture.hole_diameter,
             fresnel: false,
+            field: None,
         };
         sys.bound_front();
         Ok(sys)
@@ -437,7 +471,7 @@ impl LensSystem {
                 DVec3::new(dx, dy, z)
             }
             Front::Mapped { map, .. } => {
-                let q = map.map(DVec2::new(x, self.cell.front_z(x, y)));
+                let q = map.map(DVec2::new(x, self.material_front(x, y)));
                 DVec3::new(q.x, y, q.y)
             }
             Front::Surrogate(s) => {
@@ -613,8 +647,9 @@ impl LensSystem {
                 return Ok(None);
             }
             let root = (r * r - rho2).sqrt();
-            let h = self.cell.front_z(x, y);
-            let (hx, hy) = (-x / root, -y / root);
+            let h = self.material_front(x, y);
+            let (dx, dy) = self.field.as_ref().map_or((0.0, 0.0), |f| f.gradient(x, y));
+            let (hx, hy) = (-x / root + dx, -y / root + dy);
             let (m, f) = map.map_with_gradient(DVec2::new(x, h));
             let g = m - DVec2::new(p.x + t * d.x, p.z + t * d.z);
             let jx = f * DVec2::new(1.0, hx);
@@ -633,10 +668,11 @@ impl LensSystem {
                     return Ok(None);
                 }
                 let root = (r * r - x * x - y * y).sqrt();
-                let h = self.cell.front_z(x, y);
+                let h = self.material_front(x, y);
                 let f = map.gradient(DVec2::new(x, h));
-                let su = f * DVec2::new(1.0, -x / root);
-                let sy2 = f * DVec2::new(0.0, -y / root);
+                let (dx, dy) = self.field.as_ref().map_or((0.0, 0.0), |f| f.gradient(x, y));
+                let su = f * DVec2::new(1.0, -x / root + dx);
+                let sy2 = f * DVec2::new(0.0, -y / root + dy);
                 let su3 = DVec3::new(su.x, 0.0, su.y);
                 let sy3 = DVec3::new(sy2.x, 1.0, sy2.y);
                 let mut n = su3.cross(sy3).normalize();

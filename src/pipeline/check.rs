@@ -54,6 +54,8 @@ pub enum CheckRunError {
     StripTooShort(u32),
     #[error("the check failed")]
     Check(#[from] CheckError),
+    #[error("tessellating the lens array for the STL trace failed: {0}")]
+    Mesh(String),
 }
 
 /// The evaluation context and plan of `spec`.
@@ -166,7 +168,13 @@ pub fn check(spec: &Spec, progress: &mut dyn Progress) -> Result<CheckRun, Check
     let (ctx, plan) = setup(spec)?;
     let check = run(&ctx, &plan, progress)?;
     timings.stages.extend(check.stage_times.iter().cloned());
-    let report = report(spec, &ctx, &plan, &check, &timings);
+    let t0 = std::time::Instant::now();
+    progress.stage("the exported STL traced against the exact front", Some(1));
+    let mesh = mesh_trace(spec, &ctx, &plan)?;
+    progress.step(&format!("FOV_sim {:.4}° vs {:.4}°", mesh.fov_sim_mesh_deg, mesh.fov_sim_exact_deg));
+    timings.stages.push(("mesh trace".into(), t0.elapsed()));
+    let mut report = report(spec, &ctx, &plan, &check, &timings);
+    report.mesh_trace = Some(mesh);
     let mut files = vec![
         OutputFile::new("check.json", report.to_json()),
         OutputFile::new("check.md", check_doc::markdown(&report).into_bytes()),
@@ -174,6 +182,43 @@ pub fn check(spec: &Spec, progress: &mut dyn Progress) -> Result<CheckRun, Check
     ];
     files.extend(check_doc::plots(&report));
     Ok(CheckRun { report, files, check })
+}
+
+/// The exported `lens-array.stl` (as `lensmold build` writes it, for a 3x3 array of the spec's cell:
+/// every cell is tessellated alike) read back and its centre cell's facets traced at the largest check
+/// κT, against the exact front on the same rays.
+pub fn mesh_trace(spec: &Spec, ctx: &Context, plan: &Plan) -> Result<MeshTraceRow, CheckRunError> {
+    use crate::geometry::design::ArrayDesign;
+    use crate::geometry::tessellate::lens_array_mesh;
+    use crate::tolerance::mesh_trace::{facet_direction_bound, field, FacetField};
+    let cell = ctx.cell;
+    let array = ArrayDesign { rows: 3, cols: 3, cell };
+    let tess = lens_array_mesh(&array, spec.mesh().max_deviation).map_err(|e| CheckRunError::Mesh(e.to_string()))?;
+    let mut bytes = Vec::new();
+    crate::export::stl::write_stl(&tess.mesh, &mut bytes).map_err(|e| CheckRunError::Mesh(e.to_string()))?;
+    let back = stl_io::read_stl(&mut std::io::Cursor::new(&bytes)).map_err(|e| CheckRunError::Mesh(e.to_string()))?;
+    let tris: Vec<[glam::DVec3; 3]> = back
+        .faces
+        .iter()
+        .map(|f| f.vertices.map(|i| glam::DVec3::from(back.vertices[i].0.map(|c| c as f64))))
+        .collect();
+    let w = cell.pitch();
+    let facets = FacetField::new(&tris, cell, 1.5 * w, 1.5 * w);
+    let kt = plan.kappa_t.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let (exact, mesh) = ctx
+        .field_effect(LensKind::Interior, kt, field(facets), 0.0, false)
+        .map_err(|e| CheckRunError::Check(CheckError::Eval(e)))?;
+    let psi = facet_direction_bound(spec.mesh().max_deviation, cell.radius(), ctx.eta);
+    let edge = match ctx.scene {
+        Scene::Infinite => psi,
+        Scene::Finite(z) => ctx.angle_at(psi * (z + cell.thickness()), kt),
+    };
+    Ok(MeshTraceRow {
+        kappa_t: kt,
+        fov_sim_exact_deg: (exact.hi - exact.lo).to_degrees(),
+        fov_sim_mesh_deg: (mesh.hi - mesh.lo).to_degrees(),
+        bound_deg: (2.0 * edge).to_degrees(),
+    })
 }
 
 fn deg(v: &[f64]) -> Vec<f64> {

@@ -39,7 +39,7 @@ pub mod colour {
 pub const PLOTS: [(&str, &str); 4] = [
     ("check-fov", "FOV_sim against κT: nominal per lens, the Monte Carlo 95 % band, FOV_des and its pass corridor, the rigid array's FOV_fix"),
     ("check-margins", "Worst margin of every Monte Carlo sample, with the pass line at 0"),
-    ("check-psf", "PSF of the centre lens at the limiting κT: nominal and the worst sample"),
+    ("check-psf", "PSF of the limiting pair's first lens at the limiting κT: nominal and the worst sample"),
     ("check-tornado", "Sensitivity: change of the worst margin at the low and high end of each deviation's bound"),
 ];
 
@@ -302,8 +302,11 @@ fn tolerance_section(md: &mut String, r: &CheckReport) {
         signed(100.0 * (comp.yield_ - t.yield_), 1)
     );
     figure(md, 1);
-    let _ =
-        writeln!(md, "The PSF of the centre lens at κT = {}, nominal and for the worst sample:\n", g(r.psf.kappa_t));
+    let _ = writeln!(
+        md,
+        "The PSF of the limiting pair's first lens at κT = {}, nominal and for the worst sample:\n",
+        g(r.psf.kappa_t)
+    );
     figure(md, 2);
 }
 

@@ -313,6 +313,16 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
         let mut model: [Vec<Interval>; 2] = [Vec::new(), Vec::new()];
         let mut level: [Vec<Interval>; 2] = [Vec::new(), Vec::new()];
         for j in 0..2 {
+            // Two lenses of one kind have one nominal (the centre pair): traced once.
+            if j == 1 && site.kinds[1] == site.kinds[0] {
+                traced[1] = traced[0].clone();
+                model[1] = model[0].clone();
+                level[1] = level[0].clone();
+                for _ in &plan.kappa_t {
+                    progress.step(&format!("{} lens 2 = lens 1", site.name));
+                }
+                continue;
+            }
             for &kt in &plan.kappa_t {
                 traced[j].push(ctx.traced(site.kinds[j], &nominal_dev, kt)?);
                 model[j].push(ctx.model(site.kinds[j], &nominal_dev, kt)?);
@@ -456,10 +466,55 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
             Sensitivity { parameter: p, bound: plan.bounds.bound(p), low: at(-1.0), high: at(1.0) }
         })
         .collect();
+    // The residual form error is not on the surfaces (its shape is random per dimple): its effect on
+    // the margin is traced (surrogate front, common random numbers) for RESIDUAL_SHAPES shapes at ± the
+    // full zone on both lenses of each site at the nominal's limiting κT. Shape 0 is its tornado row;
+    // the largest effect is the error the surfaces carry by leaving it out.
+    clock.lap("residual form error (traced)");
+    progress.stage("residual form error (traced)", Some((plan.sites.len() * RESIDUAL_SHAPES * 2) as u64));
+    let zone = plan.bounds.zone;
+    let mut residual_error: f64 = 0.0;
+    let mut residual_row = (0.0f64, 0.0f64);
+    let mut residual_runs = 0;
+    if zone > 0.0 {
+        let worst_site = (0..plan.sites.len())
+            .min_by(|&a, &b| lenses[a].worst_margin.total_cmp(&lenses[b].worst_margin))
+            .unwrap_or(0);
+        for (i, site) in plan.sites.iter().enumerate() {
+            let k = plan.kappa_t.iter().position(|&kt| kt == lenses[i].limiting_kappa_t).unwrap_or(0);
+            let kt = plan.kappa_t[k];
+            let r0 = lenses[i].ratio[k];
+            for shape_i in 0..RESIDUAL_SHAPES {
+                let res = ctx.shape.residual(plan.seed ^ (0xE5_1D0 + shape_i as u64));
+                for (e, amp) in [(-1.0, -zone), (1.0, zone)] {
+                    let (_, dhi) = ctx.residual_effect(site.kinds[0], kt, &res, amp, nom.max_offset[i])?;
+                    let (dlo, _) = ctx.residual_effect(site.kinds[1], kt, &res, amp, nom.max_offset[i])?;
+                    let dm = plan.criterion.margin(r0 + (dhi - dlo) / fov_des[k]) - plan.criterion.margin(r0);
+                    residual_error = residual_error.max(dm.abs());
+                    residual_runs += 1;
+                    if shape_i == 0 && i == worst_site {
+                        if e < 0.0 {
+                            residual_row.0 = dm;
+                        } else {
+                            residual_row.1 = dm;
+                        }
+                    }
+                    progress.step(&format!("{} shape {shape_i}: Δmargin {dm:+.4}", site.name));
+                }
+            }
+        }
+        sensitivity.push(Sensitivity {
+            parameter: Parameter::FormResidual,
+            bound: zone,
+            low: residual_row.0,
+            high: residual_row.1,
+        });
+    }
     sensitivity.sort_by(|a, b| a.low.min(a.high).total_cmp(&b.low.min(b.high)));
     let mut worst_sample = nominal.clone();
     let mut worst_case = Vec::new();
-    for s in &sensitivity {
+    // The residual form error has no end to set (its shape is random): the corner leaves it nominal.
+    for s in sensitivity.iter().filter(|s| s.parameter != Parameter::FormResidual) {
         let e = if s.low < s.high { -1.0 } else { 1.0 };
         worst_case.push((s.parameter, e * s.bound));
         let one = one_at_a_time(plan, s.parameter, e, &nominal);
@@ -603,14 +658,22 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
     let shortcuts = vec![
         Shortcut {
             name: "response surface (diagonal quadratic)",
-            replaces: "tracing every sample (common random numbers, level 2)",
+            replaces: "tracing every sample (common random numbers, level 1)",
             error: surface_error,
             unit: "margin (FOV_des)",
             measured_on: probe.len(),
             redone,
         },
         Shortcut {
-            name: "common-random-numbers trace (level 2), calibrated",
+            name: "residual form error left off the surfaces",
+            replaces: "tracing each dimple's residual form error (surrogate front)",
+            error: residual_error,
+            unit: "margin (FOV_des)",
+            measured_on: residual_runs,
+            redone: 0,
+        },
+        Shortcut {
+            name: "common-random-numbers trace (level 1), calibrated",
             replaces: "adaptive FOV_sim to rel_tol of every sample",
             error: trace_error,
             unit: "margin (FOV_des)",
@@ -668,6 +731,8 @@ const REDO_LEVEL_CAP: usize = 12;
 const REDO_TRACE_CAP: usize = 4;
 /// Samples the surface is checked on (half the lowest, half the first drawn).
 const PROBES: usize = 6;
+/// Residual form-error shapes traced.
+const RESIDUAL_SHAPES: usize = 2;
 
 /// Copy parameter `p`'s value from `from` into `into`.
 fn merge(into: &mut Sample, from: &Sample, p: Parameter) {
@@ -694,13 +759,18 @@ fn merge(into: &mut Sample, from: &Sample, p: Parameter) {
     }
 }
 
-/// Linear interpolation of `(x, y)` at `t` (0 outside).
+/// Linear interpolation of `(x, y)` at `t`: 0 outside the samples and across a gap between two support
+/// runs (a step over 4x the smallest), where the PSF was not sampled because it is dark.
 fn interp(x: &[f64], y: &[f64], t: f64) -> f64 {
-    if x.is_empty() || t < x[0] || t > x[x.len() - 1] {
+    if x.len() < 2 || t < x[0] || t > x[x.len() - 1] {
         return 0.0;
     }
+    let step = x.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0).fold(f64::INFINITY, f64::min);
     let i = x.partition_point(|&v| v <= t).clamp(1, x.len() - 1);
     let (x0, x1) = (x[i - 1], x[i]);
+    if x1 - x0 > 4.0 * step {
+        return 0.0;
+    }
     let f = if x1 > x0 { (t - x0) / (x1 - x0) } else { 0.0 };
     y[i - 1] * (1.0 - f) + y[i] * f
 }

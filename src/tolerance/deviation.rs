@@ -22,6 +22,7 @@
 //! scale of the cast (`(1 − s_sample)/(1 − s_nominal)`), index, Poisson ratio, hole and sheet.
 
 use crate::optics::rng::SplitMix64;
+use crate::optics::trace::FrontField;
 
 /// Everything that can deviate, in the order of the sensitivity table before sorting.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -416,6 +417,23 @@ impl Residual {
             gy += ky * s;
         }
         (self.norm * gx, self.norm * gy)
+    }
+}
+
+/// A dimple's residual form error as the tracer's [`FrontField`]: `amplitude · H(x, y)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResidualField {
+    pub residual: Residual,
+    pub amplitude: f64,
+}
+
+impl FrontField for ResidualField {
+    fn height(&self, x: f64, y: f64) -> f64 {
+        self.amplitude * self.residual.value(x, y)
+    }
+    fn gradient(&self, x: f64, y: f64) -> (f64, f64) {
+        let (gx, gy) = self.residual.gradient(x, y);
+        (self.amplitude * gx, self.amplitude * gy)
     }
 }
 

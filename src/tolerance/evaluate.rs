@@ -18,13 +18,14 @@ use std::sync::{Arc, Mutex};
 
 use glam::DVec2;
 
-use super::deviation::{FormShape, LensDeviation};
+use super::deviation::{FormShape, LensDeviation, Residual, ResidualField};
 use crate::geometry::cell::LensCell;
 use crate::mechanics::{DeformationModel, DeformedCell, FemCell, FemOptions, FemStrip, MechanicsError, NeoHookean};
 use crate::optics::closed::eq1_fov;
 use crate::optics::psf::{fov_at_level, fov_sim, support, FovOptions, FovSim, Scene, Support};
 use crate::optics::stops::{Rays, StopModel};
 use crate::optics::sweep::ring_for;
+use crate::optics::trace::FrontField;
 use crate::optics::{Aperture, FrontModel, LensSystem, OpticsError};
 
 /// Which lens of the array, for its mechanics.
@@ -243,6 +244,47 @@ impl Context {
         Ok(LensSystem::deformed(cell, eta, aperture, &def, FrontModel::FittedSphere, ring_for(&probe))?)
     }
 
+    /// A nominal lens's footprint without and with a front `field` (a residual form error, the STL's
+    /// facets) on the common-random-numbers level: the exact front (Newton) with and without it, or —
+    /// `surrogate`, for a smooth field — each fitted by the surrogate front, so the surrogate's own
+    /// error cancels. Returns the two footprints (rad from `o`).
+    pub fn field_effect(
+        &self,
+        kind: LensKind,
+        kappa_t: f64,
+        field: Arc<dyn FrontField>,
+        max_offset: f64,
+        surrogate: bool,
+    ) -> Result<(Interval, Interval), EvalError> {
+        let nominal = LensDeviation::nominal(self.poisson);
+        let support = self.support_of(kind, kappa_t, max_offset)?;
+        let kappa = kappa_t / self.cell.thickness();
+        let def = self.deformed(kind, &self.deviated_cell(&nominal)?, self.poisson, kappa)?;
+        let probe = LensSystem::deformed(self.cell, self.eta, self.aperture, &def, FrontModel::Exact, 1)?;
+        let exact =
+            LensSystem::deformed(self.cell, self.eta, self.aperture, &def, FrontModel::Exact, ring_for(&probe))?;
+        let with = exact.clone().with_front_field(field)?;
+        let (s0, s1) = if surrogate { (exact.surrogate_of()?, with.surrogate_of()?) } else { (exact, with) };
+        let (a0, b0, _) = fov_at_level(&s0, &self.fov, &support, CRN_LEVEL)?;
+        let (a1, b1, _) = fov_at_level(&s1, &self.fov, &support, CRN_LEVEL)?;
+        let g = |v: f64| self.angle(v, kappa);
+        Ok((Interval { lo: g(a0), hi: g(b0) }, Interval { lo: g(a1), hi: g(b1) }))
+    }
+
+    /// The change `(Δlo, Δhi)` a residual form error `amplitude · H` makes (surrogate front).
+    pub fn residual_effect(
+        &self,
+        kind: LensKind,
+        kappa_t: f64,
+        residual: &Residual,
+        amplitude: f64,
+        max_offset: f64,
+    ) -> Result<(f64, f64), EvalError> {
+        let field = Arc::new(ResidualField { residual: residual.clone(), amplitude });
+        let (a, b) = self.field_effect(kind, kappa_t, field, max_offset, true)?;
+        Ok((b.lo - a.lo, b.hi - a.hi))
+    }
+
     /// The traced footprint of a deviated lens: `FOV_sim` to the check's `rel_tol`.
     pub fn traced(&self, kind: LensKind, d: &LensDeviation, kappa_t: f64) -> Result<(Interval, FovSim), EvalError> {
         let sys = self.system(kind, d, kappa_t)?;
@@ -264,39 +306,42 @@ impl Context {
         kappa_t: f64,
         max_offset: f64,
     ) -> Result<Interval, EvalError> {
-        let key = (kind, kappa_t.to_bits() ^ max_offset.to_bits().rotate_left(29));
-        let support = {
-            let cached = self.supports.lock().unwrap_or_else(|e| e.into_inner()).get(&key).cloned();
-            match cached {
-                Some(s) => s,
-                None => {
-                    let nominal = self.system(kind, &LensDeviation::nominal(self.poisson), kappa_t)?;
-                    let (runs, coarse, rays) = support(&nominal, &self.fov)?;
-                    let a = self.aperture;
-                    let depth = self.cell.thickness() / self.eta + a.sheet_thickness() / a.fill_index();
-                    let turn = 1.5 * max_offset / depth;
-                    let widen = match self.scene {
-                        Scene::Infinite => turn,
-                        Scene::Finite(z) => turn * (z + self.cell.thickness()),
-                    };
-                    let mut wide: Vec<(f64, f64)> = Vec::new();
-                    for (lo, hi) in runs {
-                        let (lo, hi) = (lo - widen, hi + widen);
-                        match wide.last_mut() {
-                            Some(last) if lo <= last.1 => last.1 = last.1.max(hi),
-                            _ => wide.push((lo, hi)),
-                        }
-                    }
-                    let s = Arc::new((wide, coarse, rays));
-                    self.supports.lock().unwrap_or_else(|e| e.into_inner()).insert(key, s.clone());
-                    s
-                }
-            }
-        };
+        let support = self.support_of(kind, kappa_t, max_offset)?;
         let sys = self.system(kind, d, kappa_t)?;
         let (lo, hi, _) = fov_at_level(&sys, &self.fov, &support, CRN_LEVEL)?;
         let k = kappa_t / self.cell.thickness();
         Ok(Interval { lo: self.angle(lo, k), hi: self.angle(hi, k) })
+    }
+
+    /// The nominal lens's PSF support at `kappa_t`, widened for hole offsets up to `max_offset` (cached).
+    fn support_of(&self, kind: LensKind, kappa_t: f64, max_offset: f64) -> Result<Arc<Support>, EvalError> {
+        let key = (kind, kappa_t.to_bits() ^ max_offset.to_bits().rotate_left(29));
+        let cached = self.supports.lock().unwrap_or_else(|e| e.into_inner()).get(&key).cloned();
+        match cached {
+            Some(s) => Ok(s),
+            None => {
+                let nominal = self.system(kind, &LensDeviation::nominal(self.poisson), kappa_t)?;
+                let (runs, coarse, rays) = support(&nominal, &self.fov)?;
+                let a = self.aperture;
+                let depth = self.cell.thickness() / self.eta + a.sheet_thickness() / a.fill_index();
+                let turn = 1.5 * max_offset / depth;
+                let widen = match self.scene {
+                    Scene::Infinite => turn,
+                    Scene::Finite(z) => turn * (z + self.cell.thickness()),
+                };
+                let mut wide: Vec<(f64, f64)> = Vec::new();
+                for (lo, hi) in runs {
+                    let (lo, hi) = (lo - widen, hi + widen);
+                    match wide.last_mut() {
+                        Some(last) if lo <= last.1 => last.1 = last.1.max(hi),
+                        _ => wide.push((lo, hi)),
+                    }
+                }
+                let s = Arc::new((wide, coarse, rays));
+                self.supports.lock().unwrap_or_else(|e| e.into_inner()).insert(key, s.clone());
+                Ok(s)
+            }
+        }
     }
 
     /// The traced `FOV_sim` of the flat nominal lens as an angle from `o` at the smallest check κT

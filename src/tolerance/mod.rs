@@ -10,3 +10,4 @@ pub mod check;
 pub mod criterion;
 pub mod deviation;
 pub mod evaluate;
+pub mod mesh_trace;
