@@ -106,3 +106,42 @@ fn bad_check_and_tolerance_keys_are_one_error_each_naming_the_key() {
         assert_eq!(dir.files(), vec!["s.toml".to_string()], "nothing written for {section}");
     }
 }
+
+/// The exported `lens-array.stl`, read back from `lensmold build`'s files, traces like the exact lens:
+/// its centre cell's facets against the exact front on the same rays, flat and bent, within the bound
+/// the mesh deviation implies; a ten times coarser STL moves FOV_sim more.
+#[test]
+fn the_exported_stl_traces_like_the_exact_lens_within_its_bound() {
+    use lensmold::pipeline::build::{build, BuildOptions};
+    use lensmold::pipeline::check::setup;
+    use lensmold::tolerance::evaluate::LensKind;
+    use lensmold::tolerance::mesh_trace::{facet_direction_bound, field, FacetField};
+    let mut diffs = Vec::new();
+    for dev in [0.005, 0.05] {
+        let text = format!(
+            "name = \"stl\"\n[array]\nrows = 3\ncols = 3\npitch = 7\nlens_radius = 7.5\nthickness = 23\n\
+             [mold]\ntolerance = 0.05\n[mesh]\nmax_deviation = {dev}\n[check]\nscene_distance = \"infinity\"\n"
+        );
+        let spec = Spec::from_toml(&text).unwrap();
+        let b = build(&spec, &BuildOptions { timestamp_secs: 0 }, &mut Silent).unwrap();
+        let stl = &b.files.iter().find(|f| f.name == "lens-array.stl").expect("the build writes lens-array.stl").bytes;
+        let back = stl_io::read_stl(&mut std::io::Cursor::new(stl)).unwrap();
+        let tris: Vec<[glam::DVec3; 3]> = back
+            .faces
+            .iter()
+            .map(|f| f.vertices.map(|i| glam::DVec3::from(back.vertices[i].0.map(|c| c as f64))))
+            .collect();
+        let (ctx, _) = setup(&spec).unwrap();
+        let bound = 2.0 * facet_direction_bound(dev, 7.5, 1.41);
+        for kt in [0.0, 0.085] {
+            let facets = FacetField::new(&tris, ctx.cell, 10.5, 10.5);
+            assert!(facets.facets() > 50, "the centre cell's front facets are found: {}", facets.facets());
+            let (exact, mesh) = ctx.field_effect(LensKind::Interior, kt, field(facets), 0.0, false).unwrap();
+            let d = ((mesh.hi - mesh.lo) - (exact.hi - exact.lo)).abs();
+            println!("max_deviation {dev}, κT {kt}: FOV_sim exact {:.4}°, STL {:.4}°, bound {:.4}°", (exact.hi - exact.lo).to_degrees(), (mesh.hi - mesh.lo).to_degrees(), bound.to_degrees());
+            assert!(d <= bound, "κT {kt}, deviation {dev}: |Δ FOV_sim| {d} exceeds the bound {bound}");
+            diffs.push(d);
+        }
+    }
+    assert!(diffs[2] + diffs[3] > diffs[0] + diffs[1], "a coarser STL moves FOV_sim more: {diffs:?}");
+}
