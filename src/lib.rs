@@ -9,6 +9,7 @@ pub mod cli;
 pub mod export;
 pub mod fabrication;
 pub mod geometry;
+pub mod imaging;
 pub mod mechanics;
 pub mod optics;
 pub mod pipeline;

@@ -7,6 +7,7 @@ pub mod atomic;
 pub mod build;
 pub mod folder;
 pub mod progress;
+pub mod render;
 pub mod spec;
 pub mod trace;
 
@@ -43,6 +44,10 @@ pub enum Command {
     /// The optics settings come from the spec's [optics] section; each flag below overrides the key of
     /// the same name (a flag is checked by the same rule as the key).
     Trace(trace::TraceArgs),
+    /// Render what the adaptive and a rigid array capture of a scene as the sheet bends (the paper's
+    /// Fig 11): per κT both captures as PNG, the sheet render.png and render.json with each one's
+    /// aliasing figure and the contrast kept at each scene frequency.
+    Render(render::RenderArgs),
 }
 
 /// The spec argument shared by subcommands: a TOML file, `-` for stdin, or nothing for the
@@ -101,6 +106,7 @@ pub fn main() -> ExitCode {
         Command::Build(args) => build::run(&args, cli.quiet),
         Command::Spec(args) => spec::run(&args),
         Command::Trace(args) => trace::run(&args, cli.quiet),
+        Command::Render(args) => render::run(&args, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

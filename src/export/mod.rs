@@ -2,6 +2,7 @@
 pub mod dxf;
 pub mod excellon;
 pub mod gltf;
+pub mod png;
 pub mod step;
 pub mod stl;
 pub mod svg;

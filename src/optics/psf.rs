@@ -143,6 +143,24 @@ fn trapezoid(x: &[f64], y: &[f64]) -> f64 {
         .sum()
 }
 
+/// Trapezoid weights of the samples `x` (ascending) with the gap rule of [`trapezoid`]: `Σ wₖ yₖ`
+/// is the PSF's `∫P` for any `y`, so a scene weighted by the PSF uses the same quadrature.
+pub fn trapezoid_weights(x: &[f64]) -> Vec<f64> {
+    let mut w = vec![0.0; x.len()];
+    if x.len() < 2 {
+        return w;
+    }
+    let gap = gap_limit(x);
+    for (i, s) in x.windows(2).enumerate() {
+        let h = s[1] - s[0];
+        if h <= gap {
+            w[i] += 0.5 * h;
+            w[i + 1] += 0.5 * h;
+        }
+    }
+    w
+}
+
 /// Direction (unit, travelling) of the plane wave from scene angles `ψ` (along) and `φ` (across).
 pub fn plane_wave_dir(psi: f64, phi: f64) -> DVec3 {
     let (sp, cp) = psi.sin_cos();

@@ -6,6 +6,7 @@
 //! to a [`Progress`] the caller supplies (the CLI's draws on stderr, [`Silent`] draws nothing).
 
 pub mod build;
+pub mod render;
 pub mod trace;
 
 use std::time::{Duration, Instant};

@@ -3,10 +3,12 @@
 //! [`plot`] is the shared SVG line-plot writer (every plot ships with its JSON source data);
 //! [`trace`] is the `lensmold trace` report, [`mechanics`] its deformation part, [`gap`] the
 //! `--study fov-gap` report, [`fabrication`] the machining section of `lensmold build`'s `build.json`;
-//! [`build`] is `build.json`, the manifest of `lensmold build`.
+//! [`build`] is `build.json`, the manifest of `lensmold build`; [`render`] is `lensmold render`'s
+//! `render.json`.
 pub mod build;
 pub mod fabrication;
 pub mod gap;
 pub mod mechanics;
 pub mod plot;
+pub mod render;
 pub mod trace;

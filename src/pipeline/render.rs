@@ -1,0 +1,234 @@
+//! `lensmold render` as a library: what the adaptive and the rigid arrays capture of a scene at each κT
+//! ([`crate::imaging`]), reconstructed, as PNGs, the Fig-11 sheet `render.png` and `render.json` with
+//! each capture's aliasing figure and contrast. No IO: returns the report, its table and the files.
+
+use serde::Serialize;
+
+use super::{OutputFile, Progress};
+use crate::export::png::{write_png, Channels};
+use crate::imaging::raster::{reconstruct, scene_panel, sheet, Raster, SheetRow};
+use crate::imaging::scene::{Decoded, SceneImage, SceneTexture, Sinusoids};
+use crate::imaging::{apparent_frequency, samplings, study, Captured, ImagingConfig, ImagingError, LineSpread};
+use crate::mechanics::{build_model, MechanicsError, Memoized, ModelConfig, ModelKind};
+use crate::optics::psf::Scene;
+use crate::report::render::{ArrayRow, ContrastRow, CurvatureRow, RenderReport, SceneRow};
+
+/// Why a render failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error("mechanics model")]
+    Model(#[source] MechanicsError),
+    #[error("imaging")]
+    Imaging(#[source] ImagingError),
+}
+
+/// The scene a render looks at.
+#[derive(Debug, Clone)]
+pub enum SceneChoice {
+    /// The paper's two sinusoids; a frequency left `None` gets its default ([`default_frequencies`]),
+    /// in cycles per degree at infinity, per mm of scene arc at a finite distance.
+    TwoSinusoids { low: Option<f64>, high: Option<f64> },
+    /// A user image (its file name, for the report, and its pixels).
+    Image { file: String, image: Decoded },
+}
+
+/// Everything a render takes.
+#[derive(Debug, Clone)]
+pub struct RenderConfig {
+    pub imaging: ImagingConfig,
+    pub scene: SceneChoice,
+    /// Width and height of every reconstruction and of `scene.png`.
+    pub size: (usize, usize),
+}
+
+/// A finished render.
+#[derive(Debug, Clone)]
+pub struct Render {
+    pub report: RenderReport,
+    pub text: String,
+    /// `render.json`, `render.png`, `scene.png`, then per κT the adaptive and rigid reconstructions and
+    /// lens images.
+    pub files: Vec<OutputFile>,
+}
+
+/// Degrees per unit of `u` at infinity (the tracer works in radians), 1 at a finite distance (mm).
+fn unit_scale(scene: Scene) -> (f64, &'static str) {
+    match scene {
+        Scene::Infinite => (180.0 / std::f64::consts::PI, "deg"),
+        Scene::Finite(_) => (1.0, "mm"),
+    }
+}
+
+/// The built-in frequencies, in the tracer's units (cycles per rad at infinity, per mm at `z`), that
+/// make the paper's point for the sampling at hand: with `N` the Nyquist frequency at the widest step
+/// (the highest |κT|), the high one at `1.3 N` — above it, so the rigid array aliases it to `0.7 N` —
+/// unless that is not below the flat array's Nyquist (finite distance, small `zκ`), then halfway (in
+/// ratio) between the two; the low one at `N/4`, well below, reproduced by both.
+pub fn default_frequencies(widest_nyquist: f64, flat_nyquist: f64) -> (f64, f64) {
+    let high =
+        if 1.3 * widest_nyquist < flat_nyquist { 1.3 * widest_nyquist } else { (widest_nyquist * flat_nyquist).sqrt() };
+    (0.25 * widest_nyquist, high)
+}
+
+/// Pretty JSON of a report.
+fn json(name: &str, report: &impl Serialize) -> OutputFile {
+    OutputFile::new(name, serde_json::to_vec_pretty(report).expect("a report serializes"))
+}
+
+/// A raster as an sRGB PNG file.
+fn png_file(name: String, r: &Raster) -> OutputFile {
+    let ch = if r.channels == 1 { Channels::Grey } else { Channels::Rgb };
+    let mut bytes = Vec::new();
+    write_png(&mut bytes, r.width as u32, r.height as u32, ch, &r.srgb8()).expect("a raster has its own size");
+    OutputFile::new(name, bytes)
+}
+
+/// Render `cfg` on the spec `name` with the deformation model `kind`. Progress: one step per traced
+/// lens (the flat one and each κT's), then the images.
+pub fn render(
+    name: &str,
+    cfg: &RenderConfig,
+    kind: ModelKind,
+    config: &ModelConfig,
+    progress: &mut dyn Progress,
+) -> Result<Render, RenderError> {
+    let model = Memoized::new(build_model(kind, config).map_err(RenderError::Model)?);
+    let sweep = &cfg.imaging.sweep;
+    let scene_at = sweep.fov.scene;
+    let (scale, unit) = unit_scale(scene_at);
+    let samps = samplings(&cfg.imaging).map_err(RenderError::Imaging)?;
+    let widest = samps.iter().map(|s| s.1).fold(samps[0].1, |a, b| if b.du.abs() > a.du.abs() { b } else { a });
+    let field = widest.field();
+    let (w, rows) = (sweep.cell.pitch(), cfg.imaging.rows as f64);
+    let (width, height) = cfg.size;
+    // Across the bend: the rows' extent at a finite distance; at infinity (every row looks the same
+    // way) the image keeps its aspect over the field.
+    let across_half = |aspect: f64| match scene_at {
+        Scene::Finite(_) => 0.5 * rows * w,
+        Scene::Infinite => 0.5 * (field.1 - field.0) * aspect,
+    };
+    let (texture, frequencies, scene_row) = match &cfg.scene {
+        SceneChoice::TwoSinusoids { low, high } => {
+            let flat_nyquist = match scene_at {
+                Scene::Infinite => f64::INFINITY,
+                Scene::Finite(_) => 0.5 / w,
+            };
+            let (dl, dh) = default_frequencies(widest.nyquist(), flat_nyquist);
+            let (lo, hi) = (low.map_or(dl, |f| f * scale), high.map_or(dh, |f| f * scale));
+            let row = SceneRow {
+                kind: "two-sinusoids".into(),
+                file: None,
+                width,
+                height,
+                channels: 1,
+                field: [field.0 * scale, field.1 * scale],
+                png: "scene.png".into(),
+            };
+            (SceneTexture::Sinusoids(Sinusoids::two(lo, hi)), Some([lo / scale, hi / scale]), row)
+        }
+        SceneChoice::Image { file, image } => {
+            let half = across_half(image.height as f64 / image.width as f64);
+            let row = SceneRow {
+                kind: "image".into(),
+                file: Some(file.clone()),
+                width: image.width,
+                height: image.height,
+                channels: image.channels,
+                field: [field.0 * scale, field.1 * scale],
+                png: "scene.png".into(),
+            };
+            (SceneTexture::Image(SceneImage::new(image.clone(), field, (half, -half))), None, row)
+        }
+    };
+    let panel_half = across_half(height as f64 / width as f64);
+    let traced = 1 + sweep.kappa_t.iter().filter(|&&k| k != 0.0).count();
+    progress.stage("tracing PSFs", Some(traced as u64));
+    let result =
+        study(&cfg.imaging, &model, &texture, &mut |_, _, m| progress.step(m)).map_err(RenderError::Imaging)?;
+    progress.stage("rendering images", Some(result.curvatures.len() as u64));
+    let scene_png = scene_panel(&texture, field, (panel_half, -panel_half), width, height);
+    let mut images = Vec::new();
+    let mut curvatures = Vec::new();
+    let mut sheet_rows = Vec::new();
+    for c in &result.curvatures {
+        let tag = format!("kt{}", c.kappa_t);
+        let contrast = |psf: &LineSpread| match frequencies {
+            Some(fs) => fs
+                .iter()
+                .map(|&f| ContrastRow {
+                    frequency: f,
+                    kept: psf.mtf(f * scale),
+                    appears_at: apparent_frequency(f * scale, c.sampling.du).map(|a| a / scale),
+                })
+                .collect(),
+            None => Vec::new(),
+        };
+        let mut array = |which: &str, cap: &Captured, psf: &LineSpread, rays: u64| {
+            let png = format!("{which}-{tag}.png");
+            let lenses_png = format!("{which}-{tag}-lenses.png");
+            let recon = reconstruct(&cap.capture, &c.sampling, field, width, height);
+            images.push(png_file(png.clone(), &recon));
+            images.push(png_file(lenses_png.clone(), &Raster::of_capture(&cap.capture)));
+            (ArrayRow { aliasing: cap.aliasing, contrast: contrast(psf), png, lenses_png, rays }, recon)
+        };
+        let centre = c.sampling.cols / 2;
+        let (adaptive, ra) =
+            array("adaptive", &c.adaptive, &c.adaptive_psfs.along[c.adaptive_psfs.psf_of_column[centre]], c.rays);
+        let (rigid, rr) =
+            array("rigid", &c.rigid, &c.rigid_psfs.along[c.rigid_psfs.psf_of_column[centre]], result.flat_rays);
+        let nyquist = c.sampling.nyquist();
+        let (a, b) = c.sampling.field();
+        sheet_rows.push((format!("κT {}", c.kappa_t), ra, rr, adaptive.aliasing, rigid.aliasing));
+        curvatures.push(CurvatureRow {
+            kappa_t: c.kappa_t,
+            step: c.sampling.du * scale,
+            nyquist: nyquist.is_finite().then_some(nyquist / scale),
+            fov: (b - a) * scale,
+            adaptive,
+            rigid,
+        });
+        progress.step(&format!(
+            "κT {}: aliasing {:.4} adaptive, {:.4} rigid",
+            c.kappa_t,
+            curvatures.last().unwrap().adaptive.aliasing,
+            curvatures.last().unwrap().rigid.aliasing
+        ));
+    }
+    let caption = match frequencies {
+        Some([lo, hi]) => format!("two sinusoids {lo:.3} and {hi:.3} cycles/{unit}"),
+        None => format!("image over {:.2} to {:.2} {unit}", field.0 * scale, field.1 * scale),
+    };
+    let rows: Vec<SheetRow> = sheet_rows
+        .iter()
+        .map(|(label, ra, rr, aa, ar)| SheetRow {
+            label: label.clone(),
+            adaptive: (ra, format!("aliasing {aa:.3}")),
+            rigid: (rr, format!("aliasing {ar:.3}")),
+        })
+        .collect();
+    let sheet_png = sheet(&scene_png, &caption, &rows);
+    let report = RenderReport {
+        spec_name: name.to_string(),
+        model: kind.name().to_string(),
+        front: sweep.front.name().to_string(),
+        rel_tol: sweep.fov.rel_tol,
+        scene_distance_mm: match scene_at {
+            Scene::Infinite => None,
+            Scene::Finite(z) => Some(z),
+        },
+        unit: unit.to_string(),
+        scene: scene_row,
+        frequencies,
+        size: [width, height],
+        lenses: [cfg.imaging.cols, cfg.imaging.rows],
+        curvatures,
+        render_png: "render.png".into(),
+    };
+    let mut files = vec![
+        json("render.json", &report),
+        png_file("render.png".into(), &sheet_png),
+        png_file("scene.png".into(), &scene_png),
+    ];
+    files.extend(images);
+    Ok(Render { text: report.table(), report, files })
+}
