@@ -47,11 +47,11 @@ pub struct RenderArgs {
     pub kappa_t: Option<Vec<f64>>,
     /// Low frequency of the two sinusoids, cycles per degree (per mm of scene at a finite distance)
     /// [default: a quarter of the Nyquist frequency at the highest κT]
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub low_frequency: Option<f64>,
     /// High frequency of the two sinusoids, same unit [default: 1.3x the Nyquist frequency at the highest
     /// κT, where the rigid array aliases it; below the flat array's]
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub high_frequency: Option<f64>,
     /// Size of every reconstruction, WIDTHxHEIGHT pixels (8 to 4096 each) [default: 264x264, the paper's]
     #[arg(long, default_value = "264x264")]

@@ -25,5 +25,6 @@ mod optics_cli;
 mod optics_fov;
 mod optics_optiland;
 mod outputs;
+mod render;
 mod spec;
 mod step_truck;

@@ -1,0 +1,166 @@
+//! `lensmold render`: the adaptive against the rigid array on the default spec through the library
+//! (the paper's Fig 11 claim as a number), the flags' errors through the real executable (exit 2, the
+//! flag named, nothing on disk), and the PNGs read back by Pillow, with a Pillow-made user scene.
+
+use lensmold::imaging::scene::{SceneTexture, Sinusoids};
+use lensmold::imaging::{capture, study, ImagingConfig};
+use lensmold::mechanics::{build_model, Memoized};
+use lensmold::optics::psf::Scene;
+use lensmold::optics::FrontModel;
+use lensmold::pipeline::render::default_frequencies;
+use lensmold::spec::Spec;
+use serde_json::Value;
+
+use crate::cli_util::Dir;
+use crate::interop::run_python_check;
+
+/// The default spec's imaging at `kappa_t`, as `lensmold render` sets it up by default.
+fn prototype(kappa_t: &[f64], scene: Scene) -> (ImagingConfig, Memoized) {
+    let spec = Spec::default_spec();
+    let mut optics = spec.optics().clone();
+    optics.kappa_t = kappa_t.to_vec();
+    optics.rel_tol = lensmold::cli::render::DEFAULT_REL_TOL;
+    optics.front = FrontModel::FittedSphere;
+    optics.scene_distance = match scene {
+        Scene::Infinite => None,
+        Scene::Finite(z) => Some(z),
+    };
+    let (kind, config) = spec.model().unwrap();
+    let cfg = ImagingConfig { sweep: spec.sweep_config(&optics), cols: 33, rows: 33 };
+    (cfg, Memoized::new(build_model(kind, &config).unwrap()))
+}
+
+#[test]
+fn at_0_085_the_rigid_array_aliases_far_more_than_the_adaptive_and_flat_they_are_equal() {
+    // The default spec (scene at infinity), then a scene 1 m away, where the flat sheet samples the
+    // scene at a non-zero step too (at infinity it sees one direction and both figures are 0).
+    for (scene, min_ratio) in [(Scene::Infinite, 50.0), (Scene::Finite(1000.0), 20.0)] {
+        let (cfg, model) = prototype(&[0.0, 0.085], scene);
+        let (w, kappa) = (7.0, 0.085 / 23.0);
+        let (widest, flat_nyquist) = match scene {
+            Scene::Infinite => (0.5 / (w * kappa), f64::INFINITY),
+            Scene::Finite(z) => (0.5 / (w * (1.0 + z * kappa)), 0.5 / w),
+        };
+        let (lo, hi) = default_frequencies(widest, flat_nyquist);
+        assert!(
+            hi > widest && hi < flat_nyquist,
+            "the high frequency is above the bent array's Nyquist, below the flat one's"
+        );
+        let s = study(&cfg, &model, &SceneTexture::Sinusoids(Sinusoids::two(lo, hi)), &mut |_, _, _| {}).unwrap();
+        let (flat, bent) = (&s.curvatures[0], &s.curvatures[1]);
+        assert_eq!(flat.adaptive, flat.rigid, "flat, the adaptive array is the rigid one");
+        let ratio = bent.rigid.aliasing / bent.adaptive.aliasing;
+        eprintln!(
+            "{scene:?} κT 0.085: aliasing rigid {} adaptive {} ratio {ratio}",
+            bent.rigid.aliasing, bent.adaptive.aliasing
+        );
+        assert!(ratio > min_ratio && bent.rigid.aliasing > 0.1, "{scene:?}: ratio {ratio}");
+        // The rigid figure against the lens's transfer function: the alias carries |H(f_hi)|² of the
+        // energy, the reproduced low frequency |H(f_lo)|² (equal scene amplitudes; over 33 samples the
+        // two sums of squares agree to within a few per cent).
+        let h = |f: f64| bent.rigid_psfs.along[0].mtf(f).powi(2);
+        let expected = h(hi) / (h(hi) + h(lo));
+        assert!((bent.rigid.aliasing - expected).abs() < 0.05 * expected, "{} vs {expected}", bent.rigid.aliasing);
+        // A constant scene gives a constant image through the traced PSFs (each normalised to unit energy).
+        let grey = SceneTexture::Sinusoids(Sinusoids { mean: 0.37, components: vec![] });
+        for psfs in [&bent.adaptive_psfs, &bent.rigid_psfs] {
+            let c = capture(&grey, &bent.sampling, psfs);
+            assert!(c.values.iter().all(|v| (v - 0.37).abs() < 1e-12), "{:?}", &c.values[..4]);
+        }
+    }
+}
+
+#[test]
+fn bad_flags_are_errors_naming_the_flag_and_write_nothing() {
+    let dir = Dir::new();
+    dir.create("not.png", "hello");
+    let cases: &[(&[&str], &str)] = &[
+        (&["--size", "10"], "--size"),
+        (&["--size", "4x300"], "--size"),
+        (&["--kappa-t", "-0.6"], "--kappa-t"),
+        (&["--kappa-t", "0"], "--kappa-t"),
+        (&["--low-frequency", "-1"], "--low-frequency"),
+        (&["--rel-tol", "2"], "--rel-tol"),
+        (&["--scene-distance", "10"], "--scene-distance"),
+        (&["--scene", "missing.png"], "--scene missing.png"),
+        (&["--scene", "not.png"], "--scene not.png"),
+        (&["--scene", "not.png", "--high-frequency", "1"], "--high-frequency"),
+    ];
+    for (args, flag) in cases {
+        let out = dir.command().arg("render").args(*args).args(["-o", "out"]).run().assert_code(2);
+        assert!(out.stderr.contains(flag), "{args:?}: {}", out.stderr);
+        assert_eq!(dir.files(), ["not.png"], "{args:?} left files behind");
+    }
+}
+
+/// Pillow's report of `files` in `dir/out`.
+fn pillow(dir: &Dir, files: &[&str]) -> Value {
+    let paths: Vec<_> = files.iter().map(|f| dir.path().join("out").join(f)).collect();
+    run_python_check("check_png.py", &paths)["files"].clone()
+}
+
+/// Pillow's entry for `out/name`.
+fn entry(dir: &Dir, r: &Value, name: &str) -> Value {
+    r[dir.path().join("out").join(name).to_str().unwrap()].clone()
+}
+
+fn srgb8(v: f64) -> i64 {
+    let e = if v <= 0.0031308 { 12.92 * v } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 };
+    (e * 255.0).round() as i64
+}
+
+#[test]
+fn the_pngs_read_back_in_pillow_with_their_sizes_modes_and_values() {
+    let dir = Dir::new();
+    let spec = "name = \"small\"\n[array]\nrows = 5\ncols = 9\npitch = 7\nlens_radius = 7.5\nthickness = 23\n";
+    dir.create("small.toml", spec);
+    dir.command()
+        .args(["render", "small.toml", "--kappa-t", "0.085", "--size", "64x48", "-o", "out", "--quiet"])
+        .run()
+        .assert_success();
+    let report: Value = serde_json::from_slice(&dir.read("out/render.json")).unwrap();
+    let r = pillow(&dir, &["render.png", "scene.png", "adaptive-kt0.085.png", "rigid-kt0.085-lenses.png"]);
+    let file = |n: &str| entry(&dir, &r, n);
+    assert_eq!(file("scene.png")["size"], serde_json::json!([64, 48]));
+    assert_eq!(file("adaptive-kt0.085.png")["size"], serde_json::json!([64, 48]));
+    assert_eq!(file("rigid-kt0.085-lenses.png")["size"], serde_json::json!([9, 5]));
+    for n in ["render.png", "scene.png", "adaptive-kt0.085.png", "rigid-kt0.085-lenses.png"] {
+        assert_eq!(file(n)["mode"], "L", "{n}");
+        assert_eq!(file(n)["srgb"], true, "{n}");
+    }
+    // scene.png against the two sinusoids evaluated here from render.json's field and frequencies.
+    let f = |k: usize| report["frequencies"][k].as_f64().unwrap();
+    let (a, b) = (report["scene"]["field"][0].as_f64().unwrap(), report["scene"]["field"][1].as_f64().unwrap());
+    let scene = file("scene.png");
+    let row = scene["row"].as_array().unwrap();
+    for (x, v) in row.iter().enumerate() {
+        let u = a + (x as f64 + 0.5) / 64.0 * (b - a);
+        let tau = std::f64::consts::TAU;
+        let s = 0.5 + 0.25 * (tau * f(0) * u).cos() + 0.25 * (tau * f(1) * u).cos();
+        assert!((v.as_i64().unwrap() - srgb8(s)).abs() <= 1, "scene.png x {x}: {v} vs {}", srgb8(s));
+    }
+    // A lens image has one value per lens, varying along the bend only (a sinusoid scene).
+    let lenses = file("rigid-kt0.085-lenses.png");
+    assert!(lenses["distinct"].as_u64().unwrap() > 1 && lenses["distinct"].as_u64().unwrap() <= 9);
+
+    // A user scene Pillow writes, one colour: every lens sees that colour (constant scene, constant
+    // image) and the sRGB round trip gives its 8-bit values back.
+    run_python_check(
+        "check_png.py",
+        &["--make", dir.path().join("grey.png").to_str().unwrap(), "40", "30", "200,90,30"],
+    );
+    dir.command()
+        .args(["render", "small.toml", "--scene", "grey.png", "--kappa-t", "0.04,0.085", "--size", "32x32"])
+        .args(["-o", "out", "--quiet"])
+        .run()
+        .assert_success();
+    let r = pillow(&dir, &["adaptive-kt0.04-lenses.png", "rigid-kt0.085-lenses.png", "render.png"]);
+    let file = |n: &str| entry(&dir, &r, n);
+    for n in ["adaptive-kt0.04-lenses.png", "rigid-kt0.085-lenses.png"] {
+        let p = file(n);
+        assert_eq!((p["mode"].as_str(), p["size"].clone()), (Some("RGB"), serde_json::json!([9, 5])), "{n}");
+        assert_eq!(p["distinct"], 1, "{n}");
+        assert_eq!(p["row"][0], serde_json::json!([200, 90, 30]), "{n}");
+    }
+    assert_eq!(file("render.png")["mode"], "RGB");
+}
