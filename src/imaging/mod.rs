@@ -27,8 +27,8 @@ pub mod font;
 pub mod raster;
 pub mod scene;
 
-use crate::mechanics::DeformationModel;
-use crate::optics::psf::{trapezoid_weights, Psf, Scene};
+use crate::mechanics::{build_model, FemOptions, FemStrip, MechanicsError, Memoized, ModelConfig, ModelKind};
+use crate::optics::psf::{fov_sim, trapezoid_weights, Psf, Scene};
 use crate::optics::sweep::{self, SweepConfig};
 use crate::optics::OpticsError;
 use scene::{luminance, SceneTexture};
@@ -38,6 +38,8 @@ use scene::{luminance, SceneTexture};
 pub enum ImagingError {
     #[error("tracing the PSFs")]
     Optics(#[source] OpticsError),
+    #[error("deformation model")]
+    Mechanics(#[source] MechanicsError),
     #[error("the PSF at κT = {kappa_t} has no energy along the {axis}")]
     NoLight { kappa_t: f64, axis: &'static str },
     #[error("a scene at infinity seen by a flat sheet is one direction: give at least one κT other than 0")]
@@ -76,6 +78,14 @@ impl LineSpread {
     /// A perfect pinhole (the ideal sampler of the tests).
     pub fn delta() -> Self {
         Self { coords: vec![0.0], weights: vec![1.0] }
+    }
+
+    /// The same spread seen from the other side (`u → −u`): the mirror-image lens's.
+    pub fn mirrored(&self) -> Self {
+        Self {
+            coords: self.coords.iter().rev().map(|u| -u).collect(),
+            weights: self.weights.iter().rev().copied().collect(),
+        }
     }
 
     /// The modulation kept at frequency `f` (cycles per unit of `u`): `|Σ wₖ e^{2πi f uₖ}|`.
@@ -276,32 +286,48 @@ pub fn samplings(cfg: &ImagingConfig) -> Result<Vec<(f64, Sampling)>, ImagingErr
     Ok(s)
 }
 
-/// Trace the flat lens and each κT's lens (the adaptive array's PSF; the flat one is the rigid
-/// array's at every κT), capture `scene` with both arrays. `progress(done, total, message)` hears of
-/// each traced lens.
+/// Trace the flat lens and each κT's lens with the model `kind` (the adaptive array's PSF; the flat one
+/// is the rigid array's at every κT), capture `scene` with both arrays. With `fem-strip` the two edge
+/// columns get the strip's edge lens's own PSF (traced for the first lens, mirrored for the last);
+/// every other column the centre lens's. `progress(done, total, message)` hears of each traced lens.
 pub fn study(
     cfg: &ImagingConfig,
-    model: &dyn DeformationModel,
+    kind: ModelKind,
+    config: &ModelConfig,
     scene: &SceneTexture,
     progress: &mut dyn FnMut(usize, usize, &str),
 ) -> Result<Study, ImagingError> {
+    let model = Memoized::new(build_model(kind, config).map_err(ImagingError::Mechanics)?);
     let samplings = samplings(cfg)?;
     let mut traced: Vec<f64> = vec![0.0];
     traced.extend(cfg.sweep.kappa_t.iter().copied().filter(|&k| k != 0.0));
-    let total = traced.len();
+    let edges = kind == ModelKind::FemStrip && cfg.cols > 1;
+    let total = traced.len() * if edges { 2 } else { 1 } - usize::from(edges);
     let tcfg = SweepConfig { kappa_t: traced, ..cfg.sweep.clone() };
-    let swept = sweep::sweep(&tcfg, model, &mut |i, p| {
-        progress(i + 1, total, &format!("κT {}: PSF of {} rays", p.kappa_t, p.sim.rays_total))
+    let swept = sweep::sweep(&tcfg, &model, &mut |i, p| {
+        progress(i + 1, total, &format!("κT {}: centre lens PSF of {} rays", p.kappa_t, p.sim.rays_total))
     })
     .map_err(ImagingError::Optics)?;
     let flat = &swept.curves[0];
     let (flat_along, flat_across) = spreads(flat)?;
     let rigid_psfs = ArrayPsfs::uniform(cfg.cols, flat_along, flat_across);
+    let strip = FemStrip::new(config.material, FemOptions::for_accuracy(config.accuracy), config.strip_lenses);
+    let mut done = swept.curves.len();
     let mut curvatures = Vec::with_capacity(samplings.len());
     for (kt, sampling) in samplings {
         let p = swept.curves.iter().find(|p| p.kappa_t == kt).expect("every κT was traced");
         let (along, across) = spreads(p)?;
-        let adaptive_psfs = ArrayPsfs::uniform(cfg.cols, along, across);
+        let mut rays = if kt == 0.0 { 0 } else { p.sim.rays_total + p.psf_cross.rays() };
+        let mut adaptive_psfs = ArrayPsfs::uniform(cfg.cols, along, across);
+        if edges && kt != 0.0 {
+            let (edge, edge_rays) = edge_psf(&cfg.sweep, &strip, kt)?;
+            rays += edge_rays;
+            done += 1;
+            progress(done, total, &format!("κT {kt}: edge lens PSF of {edge_rays} rays"));
+            adaptive_psfs.along.extend([edge.clone(), edge.mirrored()]);
+            adaptive_psfs.psf_of_column[0] = 1;
+            adaptive_psfs.psf_of_column[cfg.cols - 1] = 2;
+        }
         curvatures.push(CurvatureImages {
             kappa_t: kt,
             sampling,
@@ -309,10 +335,21 @@ pub fn study(
             rigid: capture_with_aliasing(scene, &sampling, &rigid_psfs),
             adaptive_psfs,
             rigid_psfs: rigid_psfs.clone(),
-            rays: if kt == 0.0 { 0 } else { p.sim.rays_total + p.psf_cross.rays() },
+            rays,
         });
     }
     Ok(Study { curvatures, flat_rays: flat.sim.rays_total + flat.psf_cross.rays() })
+}
+
+/// The along-bend PSF of the strip's first lens at `kappa_t` (its own deformed cell, traced with its
+/// neighbours taken alike) and the rays it cost.
+fn edge_psf(cfg: &SweepConfig, strip: &FemStrip, kappa_t: f64) -> Result<(LineSpread, u64), ImagingError> {
+    let kappa = kappa_t / cfg.cell.thickness();
+    let lens = strip.solve(&cfg.cell, kappa).and_then(|s| s.lens(&cfg.cell, 0)).map_err(ImagingError::Mechanics)?;
+    let sys = sweep::system_of(cfg, &lens.deformed, cfg.front).map_err(ImagingError::Optics)?;
+    let sim = fov_sim(&sys, &cfg.fov).map_err(ImagingError::Optics)?;
+    let spread = LineSpread::from_psf(&sim.psf).ok_or(ImagingError::NoLight { kappa_t, axis: "bend" })?;
+    Ok((spread, sim.rays_total))
 }
 
 #[cfg(test)]

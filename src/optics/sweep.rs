@@ -2,7 +2,7 @@
 //! `FOV_sim`, and the flat lens's focus figures. Plain data; [`crate::report::trace`] renders it.
 
 use crate::geometry::cell::LensCell;
-use crate::mechanics::DeformationModel;
+use crate::mechanics::{DeformationModel, DeformedCell};
 
 use super::closed;
 use super::focus::{flat_focus, FlatFocus};
@@ -78,23 +78,33 @@ pub fn system_at(
     front: FrontModel,
 ) -> Result<LensSystem, OpticsError> {
     check_kappa_t(kappa_t)?;
-    let t = cfg.cell.thickness();
-    let kappa = kappa_t / t;
-    let probe = if kappa == 0.0 {
-        LensSystem::flat(cfg.cell, cfg.eta, cfg.aperture, 1)?
-    } else {
-        LensSystem::deformed(cfg.cell, cfg.eta, cfg.aperture, &model.deform(&cfg.cell, kappa)?, front, 1)?
-    };
-    let ring = ring_for(&probe);
-    if ring == 1 {
-        return Ok(probe.with_fresnel(cfg.fresnel));
+    let kappa = kappa_t / cfg.cell.thickness();
+    if kappa != 0.0 {
+        return system_of(cfg, &model.deform(&cfg.cell, kappa)?, front);
     }
-    let sys = if kappa == 0.0 {
-        LensSystem::flat(cfg.cell, cfg.eta, cfg.aperture, ring)?
-    } else {
-        LensSystem::deformed(cfg.cell, cfg.eta, cfg.aperture, &model.deform(&cfg.cell, kappa)?, front, ring)?
-    };
+    let probe = LensSystem::flat(cfg.cell, cfg.eta, cfg.aperture, 1)?;
+    let ring = ring_for(&probe);
+    let sys = if ring == 1 { probe } else { LensSystem::flat(cfg.cell, cfg.eta, cfg.aperture, ring)? };
     Ok(sys.with_fresnel(cfg.fresnel))
+}
+
+/// The traced system of one deformed lens (any lens of a strip, in its own frame), with the ring of
+/// neighbours its hole's acceptance needs.
+pub fn system_of(cfg: &SweepConfig, deformed: &DeformedCell, front: FrontModel) -> Result<LensSystem, OpticsError> {
+    let probe = LensSystem::deformed(cfg.cell, cfg.eta, cfg.aperture, deformed, front, 1)?;
+    let ring = ring_for(&probe);
+    let sys =
+        if ring == 1 { probe } else { LensSystem::deformed(cfg.cell, cfg.eta, cfg.aperture, deformed, front, ring)? };
+    Ok(sys.with_fresnel(cfg.fresnel))
+}
+
+/// The PSF across the bend (`φ` at `ψ = 0`) to go with `sim`, the one along it: over twice the
+/// along-bend FOV interval, sampled like `sim`'s level.
+pub fn cross_psf(cfg: &SweepConfig, sys: &LensSystem, sim: &FovSim) -> Psf {
+    let half = sim.hi.abs().max(sim.lo.abs()) * 2.0;
+    let m = sim.psf.coords.len().clamp(33, 401);
+    let coords: Vec<f64> = (0..m).map(|i| -half + 2.0 * half * i as f64 / (m - 1) as f64).collect();
+    scan(sys, cfg.fov.scene, ScanAxis::Cross, &coords, sim.rays_per_axis, cfg.fov.seed ^ 0xC2055)
 }
 
 /// Run the sweep.
@@ -124,11 +134,7 @@ pub fn sweep(
         } else {
             None
         };
-        let half = sim.hi.abs().max(sim.lo.abs()) * 2.0;
-        let m = sim.psf.coords.len().clamp(33, 401);
-        let cross_coords: Vec<f64> = (0..m).map(|i| -half + 2.0 * half * i as f64 / (m - 1) as f64).collect();
-        let psf_cross =
-            scan(&sys, cfg.fov.scene, ScanAxis::Cross, &cross_coords, sim.rays_per_axis, cfg.fov.seed ^ 0xC2055);
+        let psf_cross = cross_psf(cfg, &sys, &sim);
         curves.push(CurvePoint {
             kappa_t: kt,
             f_des_over_t: closed::f_des_over_t(eta, kt)?,

@@ -9,15 +9,13 @@ use crate::export::png::{write_png, Channels};
 use crate::imaging::raster::{reconstruct, scene_panel, sheet, Raster, SheetRow};
 use crate::imaging::scene::{Decoded, SceneImage, SceneTexture, Sinusoids};
 use crate::imaging::{apparent_frequency, samplings, study, Captured, ImagingConfig, ImagingError, LineSpread};
-use crate::mechanics::{build_model, MechanicsError, Memoized, ModelConfig, ModelKind};
+use crate::mechanics::{ModelConfig, ModelKind};
 use crate::optics::psf::Scene;
 use crate::report::render::{ArrayRow, ContrastRow, CurvatureRow, RenderReport, SceneRow};
 
 /// Why a render failed.
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
-    #[error("mechanics model")]
-    Model(#[source] MechanicsError),
     #[error("imaging")]
     Imaging(#[source] ImagingError),
 }
@@ -92,7 +90,6 @@ pub fn render(
     config: &ModelConfig,
     progress: &mut dyn Progress,
 ) -> Result<Render, RenderError> {
-    let model = Memoized::new(build_model(kind, config).map_err(RenderError::Model)?);
     let sweep = &cfg.imaging.sweep;
     let scene_at = sweep.fov.scene;
     let (scale, unit) = unit_scale(scene_at);
@@ -141,10 +138,11 @@ pub fn render(
         }
     };
     let panel_half = across_half(height as f64 / width as f64);
-    let traced = 1 + sweep.kappa_t.iter().filter(|&&k| k != 0.0).count();
+    let bent = sweep.kappa_t.iter().filter(|&&k| k != 0.0).count();
+    let traced = 1 + bent + if kind == ModelKind::FemStrip { bent } else { 0 };
     progress.stage("tracing PSFs", Some(traced as u64));
     let result =
-        study(&cfg.imaging, &model, &texture, &mut |_, _, m| progress.step(m)).map_err(RenderError::Imaging)?;
+        study(&cfg.imaging, kind, config, &texture, &mut |_, _, m| progress.step(m)).map_err(RenderError::Imaging)?;
     progress.stage("rendering images", Some(result.curvatures.len() as u64));
     let scene_png = scene_panel(&texture, field, (panel_half, -panel_half), width, height);
     let mut images = Vec::new();

@@ -4,7 +4,7 @@
 
 use lensmold::imaging::scene::{SceneTexture, Sinusoids};
 use lensmold::imaging::{capture, study, ImagingConfig};
-use lensmold::mechanics::{build_model, Memoized};
+use lensmold::mechanics::{ModelConfig, ModelKind};
 use lensmold::optics::psf::Scene;
 use lensmold::optics::FrontModel;
 use lensmold::pipeline::render::default_frequencies;
@@ -15,7 +15,7 @@ use crate::cli_util::Dir;
 use crate::interop::run_python_check;
 
 /// The default spec's imaging at `kappa_t`, as `lensmold render` sets it up by default.
-fn prototype(kappa_t: &[f64], scene: Scene) -> (ImagingConfig, Memoized) {
+fn prototype(kappa_t: &[f64], scene: Scene) -> (ImagingConfig, ModelKind, ModelConfig) {
     let spec = Spec::default_spec();
     let mut optics = spec.optics().clone();
     optics.kappa_t = kappa_t.to_vec();
@@ -27,7 +27,7 @@ fn prototype(kappa_t: &[f64], scene: Scene) -> (ImagingConfig, Memoized) {
     };
     let (kind, config) = spec.model().unwrap();
     let cfg = ImagingConfig { sweep: spec.sweep_config(&optics), cols: 33, rows: 33 };
-    (cfg, Memoized::new(build_model(kind, &config).unwrap()))
+    (cfg, kind, config)
 }
 
 #[test]
@@ -35,7 +35,7 @@ fn at_0_085_the_rigid_array_aliases_far_more_than_the_adaptive_and_flat_they_are
     // The default spec (scene at infinity), then a scene 1 m away, where the flat sheet samples the
     // scene at a non-zero step too (at infinity it sees one direction and both figures are 0).
     for (scene, min_ratio) in [(Scene::Infinite, 50.0), (Scene::Finite(1000.0), 20.0)] {
-        let (cfg, model) = prototype(&[0.0, 0.085], scene);
+        let (cfg, kind, config) = prototype(&[0.0, 0.085], scene);
         let (w, kappa) = (7.0, 0.085 / 23.0);
         let (widest, flat_nyquist) = match scene {
             Scene::Infinite => (0.5 / (w * kappa), f64::INFINITY),
@@ -46,7 +46,8 @@ fn at_0_085_the_rigid_array_aliases_far_more_than_the_adaptive_and_flat_they_are
             hi > widest && hi < flat_nyquist,
             "the high frequency is above the bent array's Nyquist, below the flat one's"
         );
-        let s = study(&cfg, &model, &SceneTexture::Sinusoids(Sinusoids::two(lo, hi)), &mut |_, _, _| {}).unwrap();
+        let s =
+            study(&cfg, kind, &config, &SceneTexture::Sinusoids(Sinusoids::two(lo, hi)), &mut |_, _, _| {}).unwrap();
         let (flat, bent) = (&s.curvatures[0], &s.curvatures[1]);
         assert_eq!(flat.adaptive, flat.rigid, "flat, the adaptive array is the rigid one");
         let ratio = bent.rigid.aliasing / bent.adaptive.aliasing;
