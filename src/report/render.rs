@@ -109,7 +109,10 @@ impl RenderReport {
             "    κT   step/{u:<3} Nyquist   aliasing adaptive  rigid   ratio   contrast kept adaptive | rigid\n"
         ));
         for c in &self.curvatures {
-            let kept = |a: &ArrayRow| a.contrast.iter().map(|k| format!("{:.3}", k.kept)).collect::<Vec<_>>().join(" ");
+            let kept = |a: &ArrayRow| match a.contrast.as_slice() {
+                [] => "-".to_string(),
+                c => c.iter().map(|k| format!("{:.3}", k.kept)).collect::<Vec<_>>().join(" "),
+            };
             s.push_str(&format!(
                 "{:>6.4}  {:>8.4}  {:>7}  {:>17.4}  {:>6.4}  {:>6}  {} | {}\n",
                 c.kappa_t,
