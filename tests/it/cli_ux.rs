@@ -2,7 +2,7 @@
 //! an error says its cause once, and `lensmold trace` says up front how long it will take.
 //!
 //! The README's commands: every line of the `sh` blocks of its "Usage" section and of its
-//! `lensmold trace` section (subsections included) runs through `sh`, in order, in one fresh folder,
+//! `lensmold trace` and `lensmold render` sections (subsections included) runs through `sh`, in order, in one fresh folder,
 //! with the built `lensmold` first on `PATH` — what a reader has after the README's set-up — and
 //! must exit 0; a later line may read what an earlier one wrote (`mine.toml`). The few
 //! lines that take minutes are listed in [`TOO_SLOW`] with the reason, and a listed line the README no
@@ -14,12 +14,13 @@ use std::process::Command;
 use crate::cli_util::{Dir, Outcome};
 
 /// The sections whose `sh` blocks are run, each up to the next `## ` heading.
-const SECTIONS: [&str; 2] = ["## Usage", "## Optics: `lensmold trace`"];
+const SECTIONS: [&str; 3] = ["## Usage", "## Optics: `lensmold trace`", "## What the sheet sees: `lensmold render`"];
 
 /// Lines not run, by their command (the text before the `#` comment), with the reason.
-const TOO_SLOW: [(&str, &str); 2] = [
+const TOO_SLOW: [(&str, &str); 3] = [
     ("lensmold trace mine.toml --json > trace.json", "every default κT with the exact front, to 1e-3: many minutes"),
     ("lensmold trace --convergence --kappa-t 0,0.085", "levels 0 to 7 at two κT with the exact front: many minutes"),
+    ("lensmold render mine.toml --front exact", "five lenses traced with the exact front: minutes"),
 ];
 
 /// The `sh` lines of [`SECTIONS`], in README order; panics if a section is missing or has none, so
