@@ -26,10 +26,12 @@ use crate::spec::optics as rules;
 
 /// The built-in κT rows: increasing curvature up to the paper's maximum.
 pub const DEFAULT_KAPPA_T: [f64; 4] = [0.02, 0.04, 0.06, 0.085];
-/// The built-in PSF accuracy: `FOV_sim` to 1 % with the fitted-sphere front, about 1 s a lens; the
-/// aliasing figures it gives are within 1e-3 of those from PSFs at 1e-3 (README, measured).
+/// The built-in PSF accuracy: `FOV_sim` to 1 % with the fitted-sphere front, about 2 s a lens; at 1e-3
+/// no figure moves by more than 0.002, and the front model is the larger error (README, measured).
 pub const DEFAULT_REL_TOL: f64 = 1e-2;
 pub const DEFAULT_FRONT: FrontModel = FrontModel::FittedSphere;
+/// The largest user scene, in pixels.
+pub const MAX_SCENE_PIXELS: usize = 4096 * 4096;
 
 /// `lensmold render`: the optics settings are the spec's `[optics]` (scene distance, seed, ray budget,
 /// Fresnel) but for the PSF accuracy, whose defaults are render's own (a picture needs less than a
@@ -53,7 +55,7 @@ pub struct RenderArgs {
     /// κT, where the rigid array aliases it; below the flat array's]
     #[arg(long, allow_hyphen_values = true)]
     pub high_frequency: Option<f64>,
-    /// Size of every reconstruction, WIDTHxHEIGHT pixels (8 to 4096 each) [default: 264x264, the paper's]
+    /// Size of every reconstruction, WIDTHxHEIGHT pixels (8 to 4096 each; 264x264 is the paper's)
     #[arg(long, default_value = "264x264")]
     pub size: String,
     /// Output folder [default: output/<spec name>/render]
@@ -129,6 +131,16 @@ fn run_checked(args: &RenderArgs, quiet: bool) -> anyhow::Result<()> {
             format!("--scene {}: reading the scene (give two-sinusoids or a PNG file)", path.display())
         })?;
         let image = decode_png(&bytes).map_err(|m| anyhow::anyhow!("--scene {}: {m}", path.display()))?;
+        // 16 M pixels (4096²) in f64 linear light is ~400 MB per RGB copy, and the band split makes two.
+        if image.width * image.height > MAX_SCENE_PIXELS {
+            bail!(
+                "--scene {}: {}x{} pixels is more than {MAX_SCENE_PIXELS} (4096x4096); scale it down (the 33 lenses \
+                 see far less detail)",
+                path.display(),
+                image.width,
+                image.height
+            );
+        }
         SceneChoice::Image { file: path.file_name().map_or(args.scene.clone(), |n| n.to_string_lossy().into()), image }
     };
     let mut optics = spec.optics().clone();

@@ -119,6 +119,17 @@ fn the_pngs_read_back_in_pillow_with_their_sizes_modes_and_values() {
         .args(["render", "small.toml", "--kappa-t", "0.085", "--size", "64x48", "-o", "out", "--quiet"])
         .run()
         .assert_success();
+    // Same spec, same bytes: a second run into another folder writes identical files.
+    dir.command()
+        .args(["render", "small.toml", "--kappa-t", "0.085", "--size", "64x48", "-o", "again", "--quiet"])
+        .run()
+        .assert_success();
+    let names: Vec<String> =
+        dir.files().into_iter().filter_map(|f| f.strip_prefix("out/").map(str::to_string)).collect();
+    assert_eq!(names.len(), 7, "{names:?}");
+    for n in &names {
+        assert!(dir.read(&format!("out/{n}")) == dir.read(&format!("again/{n}")), "{n} differs between runs");
+    }
     let report: Value = serde_json::from_slice(&dir.read("out/render.json")).unwrap();
     let r = pillow(&dir, &["render.png", "scene.png", "adaptive-kt0.085.png", "rigid-kt0.085-lenses.png"]);
     let file = |n: &str| entry(&dir, &r, n);
