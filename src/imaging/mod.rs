@@ -286,6 +286,27 @@ pub fn samplings(cfg: &ImagingConfig) -> Result<Vec<(f64, Sampling)>, ImagingErr
     Ok(s)
 }
 
+/// The sampling with the widest step (the highest |κT|): it sets the field every image is drawn over.
+pub fn widest(samplings: &[(f64, Sampling)]) -> Sampling {
+    samplings.iter().map(|s| s.1).fold(samplings[0].1, |a, b| if b.du.abs() > a.du.abs() { b } else { a })
+}
+
+/// The built-in two-sinusoid frequencies `(low, high)` for `cfg`, in the tracer's units (cycles per rad
+/// at infinity, per mm at a finite distance), that make the paper's point for the sampling at hand:
+/// with `N` the Nyquist frequency at the widest step (the highest |κT|), the high one at `1.3 N` —
+/// above it, so the rigid array aliases it to `0.7 N` — unless that is not below the flat array's
+/// Nyquist (finite distance, small `zκ`), then halfway (in ratio) between the two; the low one at
+/// `N/4`, well below, reproduced by both. The check's scene: `Sinusoids::two(low, high)`.
+pub fn default_frequencies(cfg: &ImagingConfig) -> Result<(f64, f64), ImagingError> {
+    let n = widest(&samplings(cfg)?).nyquist();
+    let flat = match cfg.sweep.fov.scene {
+        Scene::Infinite => f64::INFINITY,
+        Scene::Finite(_) => 0.5 / cfg.sweep.cell.pitch(),
+    };
+    let high = if 1.3 * n < flat { 1.3 * n } else { (n * flat).sqrt() };
+    Ok((0.25 * n, high))
+}
+
 /// Trace the flat lens and each κT's lens with the model `kind` (the adaptive array's PSF; the flat one
 /// is the rigid array's at every κT), capture `scene` with both arrays. With `fem-strip` the two edge
 /// columns get the strip's edge lens's own PSF (traced for the first lens, mirrored for the last);

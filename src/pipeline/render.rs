@@ -8,7 +8,10 @@ use super::{OutputFile, Progress};
 use crate::export::png::{write_png, Channels};
 use crate::imaging::raster::{reconstruct, scene_panel, sheet, Raster, SheetRow};
 use crate::imaging::scene::{Decoded, SceneImage, SceneTexture, Sinusoids};
-use crate::imaging::{apparent_frequency, samplings, study, Captured, ImagingConfig, ImagingError, LineSpread};
+use crate::imaging::{
+    apparent_frequency, default_frequencies, samplings, study, widest, Captured, ImagingConfig, ImagingError,
+    LineSpread,
+};
 use crate::mechanics::{ModelConfig, ModelKind};
 use crate::optics::psf::Scene;
 use crate::report::render::{ArrayRow, ContrastRow, CurvatureRow, RenderReport, SceneRow};
@@ -23,7 +26,7 @@ pub enum RenderError {
 /// The scene a render looks at.
 #[derive(Debug, Clone)]
 pub enum SceneChoice {
-    /// The paper's two sinusoids; a frequency left `None` gets its default ([`default_frequencies`]),
+    /// The paper's two sinusoids; a frequency left `None` gets its default ([`crate::imaging::default_frequencies`]),
     /// in cycles per degree at infinity, per mm of scene arc at a finite distance.
     TwoSinusoids { low: Option<f64>, high: Option<f64> },
     /// A user image (its file name, for the report, and its pixels).
@@ -57,17 +60,6 @@ fn unit_scale(scene: Scene) -> (f64, &'static str) {
     }
 }
 
-/// The built-in frequencies, in the tracer's units (cycles per rad at infinity, per mm at `z`), that
-/// make the paper's point for the sampling at hand: with `N` the Nyquist frequency at the widest step
-/// (the highest |κT|), the high one at `1.3 N` — above it, so the rigid array aliases it to `0.7 N` —
-/// unless that is not below the flat array's Nyquist (finite distance, small `zκ`), then halfway (in
-/// ratio) between the two; the low one at `N/4`, well below, reproduced by both.
-pub fn default_frequencies(widest_nyquist: f64, flat_nyquist: f64) -> (f64, f64) {
-    let high =
-        if 1.3 * widest_nyquist < flat_nyquist { 1.3 * widest_nyquist } else { (widest_nyquist * flat_nyquist).sqrt() };
-    (0.25 * widest_nyquist, high)
-}
-
 /// Pretty JSON of a report.
 fn json(name: &str, report: &impl Serialize) -> OutputFile {
     OutputFile::new(name, serde_json::to_vec_pretty(report).expect("a report serializes"))
@@ -94,7 +86,7 @@ pub fn render(
     let scene_at = sweep.fov.scene;
     let (scale, unit) = unit_scale(scene_at);
     let samps = samplings(&cfg.imaging).map_err(RenderError::Imaging)?;
-    let widest = samps.iter().map(|s| s.1).fold(samps[0].1, |a, b| if b.du.abs() > a.du.abs() { b } else { a });
+    let widest = widest(&samps);
     let field = widest.field();
     let (w, rows) = (sweep.cell.pitch(), cfg.imaging.rows as f64);
     let (width, height) = cfg.size;
@@ -106,11 +98,7 @@ pub fn render(
     };
     let (texture, frequencies, scene_row) = match &cfg.scene {
         SceneChoice::TwoSinusoids { low, high } => {
-            let flat_nyquist = match scene_at {
-                Scene::Infinite => f64::INFINITY,
-                Scene::Finite(_) => 0.5 / w,
-            };
-            let (dl, dh) = default_frequencies(widest.nyquist(), flat_nyquist);
+            let (dl, dh) = default_frequencies(&cfg.imaging).map_err(RenderError::Imaging)?;
             let (lo, hi) = (low.map_or(dl, |f| f * scale), high.map_or(dh, |f| f * scale));
             let row = SceneRow {
                 kind: "two-sinusoids".into(),

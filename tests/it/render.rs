@@ -3,11 +3,10 @@
 //! flag named, nothing on disk), and the PNGs read back by Pillow, with a Pillow-made user scene.
 
 use lensmold::imaging::scene::{SceneTexture, Sinusoids};
-use lensmold::imaging::{capture, study, ImagingConfig};
+use lensmold::imaging::{capture, default_frequencies, study, ImagingConfig};
 use lensmold::mechanics::{ModelConfig, ModelKind};
 use lensmold::optics::psf::Scene;
 use lensmold::optics::FrontModel;
-use lensmold::pipeline::render::default_frequencies;
 use lensmold::spec::Spec;
 use serde_json::Value;
 
@@ -41,7 +40,7 @@ fn at_0_085_the_rigid_array_aliases_far_more_than_the_adaptive_and_flat_they_are
             Scene::Infinite => (0.5 / (w * kappa), f64::INFINITY),
             Scene::Finite(z) => (0.5 / (w * (1.0 + z * kappa)), 0.5 / w),
         };
-        let (lo, hi) = default_frequencies(widest, flat_nyquist);
+        let (lo, hi) = default_frequencies(&cfg).unwrap();
         assert!(
             hi > widest && hi < flat_nyquist,
             "the high frequency is above the bent array's Nyquist, below the flat one's"
