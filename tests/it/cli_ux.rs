@@ -98,8 +98,9 @@ fn the_readme_usage_commands_run_as_written() {
 #[test]
 fn sections_are_read_up_to_the_next_heading_and_comments_are_not_commands() {
     let readme = "# t\n## Usage\n\n```sh\nlensmold spec > a.toml   # the spec\n```\n```toml\nx = 1\n```\n\
-        ## Other\n```sh\nrm -rf /\n```\n## Optics: `lensmold trace`\n### sub\n```sh\nlensmold trace\n```\n";
-    assert_eq!(commands(readme), ["lensmold spec > a.toml   # the spec", "lensmold trace"]);
+        ## Other\n```sh\nrm -rf /\n```\n## Optics: `lensmold trace`\n### sub\n```sh\nlensmold trace\n```\n\
+        ## What the sheet sees: `lensmold render`\n```sh\nlensmold render\n```\n";
+    assert_eq!(commands(readme), ["lensmold spec > a.toml   # the spec", "lensmold trace", "lensmold render"]);
     assert_eq!(command_part("lensmold spec > a.toml   # the spec"), "lensmold spec > a.toml");
 }
 
