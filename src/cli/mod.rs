@@ -8,6 +8,7 @@ pub mod build;
 pub mod check;
 pub mod folder;
 pub mod progress;
+pub mod render;
 pub mod spec;
 pub mod trace;
 
@@ -50,6 +51,10 @@ pub enum Command {
     /// The criterion and the Monte Carlo come from the spec's [check] section, the deviations from
     /// [tolerance]. Exit code 0 when both verdicts pass, 1 when one fails or is inconclusive.
     Check(check::CheckArgs),
+    /// Render what the adaptive and a rigid array capture of a scene as the sheet bends (the paper's
+    /// Fig 11): per κT both captures as PNG, the sheet render.png and render.json with each one's
+    /// aliasing figure and the contrast kept at each scene frequency.
+    Render(render::RenderArgs),
 }
 
 /// The spec argument shared by subcommands: a TOML file, `-` for stdin, or nothing for the
@@ -112,6 +117,7 @@ pub fn main() -> ExitCode {
         Command::Spec(args) => spec::run(&args),
         Command::Trace(args) => trace::run(&args, cli.quiet),
         Command::Check(args) => check::run(&args, cli.quiet),
+        Command::Render(args) => render::run(&args, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

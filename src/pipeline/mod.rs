@@ -7,6 +7,7 @@
 
 pub mod build;
 pub mod check;
+pub mod render;
 pub mod trace;
 
 use std::time::{Duration, Instant};

@@ -4,7 +4,8 @@
 //! [`trace`] is the `lensmold trace` report, [`mechanics`] its deformation part, [`gap`] the
 //! `--study fov-gap` report, [`fabrication`] the machining section of `lensmold build`'s `build.json`;
 //! [`build`] is `build.json`, the manifest of `lensmold build`; [`check`] is `check.json` of
-//! `lensmold check`, [`check_doc`] its `check.md`, `check.html` and plots.
+//! `lensmold check`, [`check_doc`] its `check.md`, `check.html` and plots; [`render`] is
+//! `lensmold render`'s `render.json`.
 pub mod build;
 pub mod check;
 pub mod check_doc;
@@ -12,4 +13,5 @@ pub mod fabrication;
 pub mod gap;
 pub mod mechanics;
 pub mod plot;
+pub mod render;
 pub mod trace;

@@ -256,7 +256,7 @@ pub(super) fn read_check(r: &mut Reader, thickness: f64, optics_scene: Option<f6
         if r.value(s, "scene_distance").is_some() { read_scene_distance(r, s, thickness) } else { d.scene_distance };
     let frac = |r: &mut Reader, key: &str, default: f64, why: &str| -> f64 {
         let v = r.f64_or(s, key, default);
-        r.check(s, key, v, v.is_finite() && v >= 0.0 && v < 1.0, format!("must be a fraction in [0, 1) ({why})"));
+        r.check(s, key, v, (0.0..1.0).contains(&v), format!("must be a fraction in [0, 1) ({why})"));
         v
     };
     let gap = frac(r, "gap", d.gap, "0.1: FOV_sim may fall 10 % short of FOV_des");
@@ -265,7 +265,7 @@ pub(super) fn read_check(r: &mut Reader, thickness: f64, optics_scene: Option<f6
         s,
         "overlap",
         overlap,
-        overlap.is_finite() && overlap >= 0.0 && overlap <= 10.0,
+        (0.0..=10.0).contains(&overlap),
         "must be a fraction in [0, 10] (0.25: FOV_sim may exceed FOV_des by 25 %)",
     );
     let min_yield = r.f64_or(s, "min_yield", d.min_yield);

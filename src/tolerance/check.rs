@@ -427,6 +427,7 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
         .collect::<Result<_, _>>()?;
     progress.step("done");
     let mut surf: Vec<[Vec<Surface>; 2]> = Vec::new();
+    #[allow(clippy::needless_range_loop)] // i indexes the sites, the nominal and the ranges alike
     for i in 0..plan.sites.len() {
         let mut pair: [Vec<Surface>; 2] = [Vec::new(), Vec::new()];
         for (j, slot) in pair.iter_mut().enumerate() {

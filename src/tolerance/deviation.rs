@@ -545,3 +545,55 @@ mod tests {
         assert!(c.offset_along.abs() <= bound + 1e-12, "{}", c.offset_along);
     }
 }
+
+#[cfg(test)]
+mod bounds_tests {
+    use super::*;
+
+    #[test]
+    fn every_drawn_deviation_stays_inside_its_bound_and_reaches_near_it() {
+        let b = Bounds {
+            zone: 0.04,
+            scallop: 0.01,
+            stepover: 0.3,
+            position: 0.01,
+            shrinkage: 0.005,
+            refractive_index: 0.005,
+            poisson: [0.48, 0.49],
+            hole_diameter: 0.02,
+            sheet_thickness: 0.05,
+            registration: 0.1,
+            rotation: 0.05f64.to_radians(),
+            form_correlation: 2.0,
+            measured_shrinkage: 0.0005,
+            fiducial_registration: 0.02,
+            half_span: 105.0,
+        };
+        let shape = FormShape::new(7.0, 7.5, 2.0);
+        let samples: Vec<Sample> = (0..400).map(|i| Sample::draw(11, i, 2, &b, &shape)).collect();
+        let check = |name: &str, v: &dyn Fn(&Sample) -> f64, lo: f64, hi: f64| {
+            let vals: Vec<f64> = samples.iter().map(v).collect();
+            let (min, max) = vals.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, &x| (a.0.min(x), a.1.max(x)));
+            assert!(min >= lo && max <= hi, "{name}: [{min}, {max}] outside [{lo}, {hi}]");
+            // Uniform draws fill their range: 400 samples come within 3 % of each end.
+            let span = hi - lo;
+            assert!(
+                min < lo + 0.03 * span && max > hi - 0.03 * span,
+                "{name}: [{min}, {max}] does not fill [{lo}, {hi}]"
+            );
+        };
+        check("shrinkage", &|s| s.d_shrinkage, -b.shrinkage, b.shrinkage);
+        check("index", &|s| s.d_eta, -b.refractive_index, b.refractive_index);
+        check("poisson", &|s| s.poisson, b.poisson[0], b.poisson[1]);
+        check("sheet", &|s| s.d_sheet, -b.sheet_thickness, b.sheet_thickness);
+        check("registration x", &|s| s.registration[0], -b.registration, b.registration);
+        check("registration y", &|s| s.registration[1], -b.registration, b.registration);
+        check("rotation", &|s| s.rotation, -b.rotation, b.rotation);
+        check("position", &|s| s.lenses[1][0].position[0], -b.position, b.position);
+        check("hole", &|s| s.lenses[0][1].d_hole, -b.hole_diameter, b.hole_diameter);
+        let fr = b.fiducial_registration / b.half_span;
+        check("fiducial rotation", &|s| s.fiducial_rotation, -fr, fr);
+        // Same seed and index: the same casting.
+        assert_eq!(Sample::draw(11, 7, 2, &b, &shape), samples[7]);
+    }
+}

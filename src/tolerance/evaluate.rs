@@ -62,6 +62,9 @@ pub struct Interval {
     pub hi: f64,
 }
 
+/// A deformed cell's cache key: the lens kind, the cell's and the strip length's bits, ν and κ mixed.
+type CellKey = (LensKind, [u64; 4], u64);
+
 /// The nominal design and the check's evaluation settings.
 #[derive(Debug)]
 pub struct Context {
@@ -77,7 +80,7 @@ pub struct Context {
     pub shape: FormShape,
     /// Mean depth of the scallop grooves (`−h/3`), added to every lens's depth.
     pub scallop_mean: f64,
-    cache: Mutex<HashMap<(LensKind, [u64; 4], u64), DeformedCell>>,
+    cache: Mutex<HashMap<CellKey, DeformedCell>>,
     supports: Mutex<HashMap<(LensKind, u64), Arc<Support>>>,
 }
 
@@ -445,11 +448,7 @@ impl Quadratic {
         Self { v0, a, b }
     }
     pub fn at(&self, u: &[f64; AXES]) -> f64 {
-        let mut v = self.v0;
-        for i in 0..AXES {
-            v += self.a[i] * u[i] + self.b[i] * u[i] * u[i];
-        }
-        v
+        self.a.iter().zip(&self.b).zip(u).fold(self.v0, |v, ((a, b), u)| v + a * u + b * u * u)
     }
 }
 

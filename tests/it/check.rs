@@ -77,7 +77,7 @@ fn the_same_seed_gives_the_same_report_apart_from_timings() {
     assert_eq!(ja, jb);
     // The prototype's centre lens at 120 mm over [0.05, 0.085] keeps its adaptation at the default
     // tolerances (margins ~0.1 against sensitivities of a few hundredths).
-    assert_eq!(a.report.design.pass, true);
+    assert!(a.report.design.pass);
     assert!(a.report.tolerance.samples >= 40);
 }
 
@@ -138,7 +138,12 @@ fn the_exported_stl_traces_like_the_exact_lens_within_its_bound() {
             assert!(facets.facets() > 50, "the centre cell's front facets are found: {}", facets.facets());
             let (exact, mesh) = ctx.field_effect(LensKind::Interior, kt, field(facets), 0.0, false).unwrap();
             let d = ((mesh.hi - mesh.lo) - (exact.hi - exact.lo)).abs();
-            println!("max_deviation {dev}, κT {kt}: FOV_sim exact {:.4}°, STL {:.4}°, bound {:.4}°", (exact.hi - exact.lo).to_degrees(), (mesh.hi - mesh.lo).to_degrees(), bound.to_degrees());
+            println!(
+                "max_deviation {dev}, κT {kt}: FOV_sim exact {:.4}°, STL {:.4}°, bound {:.4}°",
+                (exact.hi - exact.lo).to_degrees(),
+                (mesh.hi - mesh.lo).to_degrees(),
+                bound.to_degrees()
+            );
             assert!(d <= bound, "κT {kt}, deviation {dev}: |Δ FOV_sim| {d} exceeds the bound {bound}");
             diffs.push(d);
         }

@@ -28,5 +28,6 @@ mod optics_cli;
 mod optics_fov;
 mod optics_optiland;
 mod outputs;
+mod render;
 mod spec;
 mod step_truck;
