@@ -97,7 +97,10 @@ pub fn ball_end_mill(spec: &Spec) -> BallEndMill {
             let usable = limited_by.is_none();
             // A ball equal to the dimple leaves no scallop: one pass per cell would do; cap at the pitch.
             let stepover = usable.then(|| stepover_for(h, r, big_r).unwrap_or(pitch).min(pitch));
-            let raster = stepover.map(|st| st * slope.cos());
+            // Raster lines space the ball centres, which run on the offset sphere of radius R − r: contact
+            // points a surface distance s apart (angle s/R about the sphere centre) have centres
+            // (R − r)·s/R apart, and at the steepest slope that is s·(R − r)/R·cos(slope) horizontally.
+            let raster = stepover.map(|st| st * (big_r - r) / big_r * slope.cos());
             let passes = raster.map(|dx| (pitch / dx).ceil() as u32);
             BallRow {
                 diameter_mm: d,

@@ -3,7 +3,9 @@
 //! (the DXF and SVG writers render them), the machining aids and design-for-manufacture warnings
 //! ([`machining::fabrication`], computing the `build.json` section
 //! [`crate::report::fabrication::Fabrication`]) and their Markdown rendering (`fabrication.md`).
+//! The mold's G-code toolpaths and their cutting simulation are [`cam`] (`setup.md`).
 //! No IO: everything here is computed from the spec.
+pub mod cam;
 pub mod drawing;
 pub mod machining;
 pub mod notes;

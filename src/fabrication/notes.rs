@@ -103,7 +103,7 @@ pub fn write_fabrication_md(
     }
     writeln!(
         w,
-        "- Stepover from the concave-surface cusp relation h ≈ (s²/8)(1/r_tool − 1/R) for a scallop target h = {SCALLOP_FRACTION} x tolerance = {:.4}; a parallel-planes raster needs the horizontal stepover s·cos({:.2}°) so the target holds at the steepest point (the cell corners). The exact scallop at that stepover is listed to show the relation's error.",
+        "- Stepover from the concave-surface cusp relation h ≈ (s²/8)(1/r_tool − 1/R) for a scallop target h = {SCALLOP_FRACTION} x tolerance = {:.4}; a parallel-planes raster spaces the ball centres, which run on the offset sphere R − r, so it needs the horizontal stepover s·(R − r)/R·cos({:.2}°) for the target to hold at the steepest point (the cell corners). The exact scallop at that stepover is listed to show the relation's error.",
         ball.scallop_target_mm, ball.max_slope_deg
     )?;
     writeln!(w, "- Wall band: how far from a pocket wall the ball first touches the outer dimples, a + R(r − a)/(R − r) with a = half the pitch; the outer ring of lenses gets a rounded edge that wide.\n")?;

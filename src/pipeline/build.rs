@@ -15,10 +15,13 @@ use sha2::{Digest, Sha256};
 use super::{OutputFile, Progress, Timings};
 use crate::export::dxf::write_dxf;
 use crate::export::excellon::write_excellon;
+use crate::export::gcode::{write_gcode, Header};
 use crate::export::gltf::{write_glb, GlbError, GlbOptions};
+use crate::export::png::{write_png, Channels};
 use crate::export::step::{write_step, StepMeta};
 use crate::export::stl::write_stl;
 use crate::export::svg::write_svg;
+use crate::fabrication::cam::{self, setup::write_setup_md, Machined};
 use crate::fabrication::drawing::Drawing;
 use crate::fabrication::machining;
 use crate::fabrication::notes::{write_fabrication_md, PlateMeshFigures};
@@ -29,6 +32,7 @@ use crate::geometry::brep::{BrepError, Solid};
 use crate::geometry::tessellate::{self, TessError, Tessellation};
 use crate::report::build::{FileEntry, LevelsReport, Manifest, PartReport, SheetReport};
 use crate::report::fabrication::Fabrication;
+use crate::report::machining::MachiningReport;
 use crate::spec::Spec;
 
 /// How a build runs, besides its spec.
@@ -53,6 +57,9 @@ pub struct Parts {
     pub sheet_drawing: Drawing,
     /// The mold's shop drawing (DXF and SVG).
     pub shop_drawing: Drawing,
+    /// The G-code programs and their cutting simulation; `None` when no ball-end mill fits the dimples
+    /// (fabrication.md's `no-ball-fits` warning says so).
+    pub machined: Option<Machined>,
 }
 
 /// A finished build of one spec.
@@ -119,10 +126,29 @@ pub fn build<'s>(spec: &'s Spec, options: &BuildOptions, progress: &mut dyn Prog
             let shop_drawing = shop::shop_drawing(spec, &fabrication);
             Ok::<_, BuildError>((plate, plate_mesh, fabrication, sheet_drawing, shop_drawing))
         })?;
-    let parts = Parts { lens, mold, plate, lens_mesh, mold_mesh, plate_mesh, sheet_drawing, shop_drawing };
+    let machined = timings.stage(progress, "toolpaths and cutting simulation", || cam::machine(spec).ok());
+    // The programs are encoded here, not in the parallel pass below: setup.md and build.json give
+    // their line counts.
+    let programs: Vec<(&'static str, Vec<u8>)> = machined.as_ref().map_or_else(Vec::new, |m| {
+        let title = format!("lensmold {}: {} mold", env!("CARGO_PKG_VERSION"), spec.name());
+        let header = Header { title: &title, safe_z: m.cavity.top_z + m.config.safe_clearance };
+        m.programs
+            .par_iter()
+            .map(|p| {
+                let mut buf = Vec::new();
+                write_gcode(p, &header, &mut buf).expect("writing into memory cannot fail");
+                (p.file, buf)
+            })
+            .collect()
+    });
+    let machining = machined.as_ref().map(|m| {
+        let lines: Vec<usize> = programs.iter().map(|(_, b)| b.iter().filter(|&&c| c == b'\n').count()).collect();
+        m.report(spec, &lines)
+    });
+    let parts = Parts { lens, mold, plate, lens_mesh, mold_mesh, plate_mesh, sheet_drawing, shop_drawing, machined };
 
     let encoded = {
-        let jobs = jobs(spec, options, &parts, &fabrication);
+        let jobs = jobs(spec, options, &parts, &fabrication, &programs, machining.as_ref());
         timings.steps(progress, "encoding and hashing files", jobs.len() as u64, |progress| encode_all(&jobs, progress))
     };
     let mut entries = Vec::with_capacity(encoded.len());
@@ -142,6 +168,7 @@ pub fn build<'s>(spec: &'s Spec, options: &BuildOptions, progress: &mut dyn Prog
         mold_levels: levels_report(&array::mold_levels(&design), &array::mold_reliefs(&design)),
         aperture_sheet: sheet_report(spec, &parts.plate, &parts.plate_mesh),
         fabrication,
+        machining,
         tessellator: "structured meridian-angle grid per cell, exact per-triangle deviation",
     };
     Ok(Build { parts, manifest, files, timings })
@@ -198,6 +225,8 @@ fn jobs<'a>(
     options: &BuildOptions,
     parts: &'a Parts,
     fabrication: &'a Fabrication,
+    programs: &'a [(&'static str, Vec<u8>)],
+    machining: Option<&'a MachiningReport>,
 ) -> Vec<(&'static str, Job<'a>)> {
     let timestamp = step_timestamp(options.timestamp_secs);
     let name = spec.name();
@@ -221,7 +250,7 @@ fn jobs<'a>(
         measured_deviation_mm: parts.plate_mesh.measured_deviation,
     };
     let glb = GlbOptions { name: format!("{name} mold"), ..GlbOptions::default() };
-    vec![
+    let mut jobs: Vec<(&'static str, Job<'a>)> = vec![
         ("lens-array.step", step(&parts.lens, "lens-array", format!("{name} lens array"))),
         ("mold.step", step(&parts.mold, "mold", format!("{name} mold"))),
         ("lens-array.stl", Box::new(move || encode(|w| write_stl(&parts.lens_mesh.mesh, w)))),
@@ -243,7 +272,23 @@ fn jobs<'a>(
         ("mold-drawing.dxf", Box::new(move || encode(|w| write_dxf(&parts.shop_drawing, w)))),
         ("mold-drawing.svg", Box::new(move || encode(|w| write_svg(&parts.shop_drawing, w)))),
         ("fabrication.md", Box::new(move || encode(|w| write_fabrication_md(spec, fabrication, figures, w)))),
-    ]
+    ];
+    if let (Some(m), Some(report)) = (&parts.machined, machining) {
+        for (file, bytes) in programs {
+            jobs.push((file, Box::new(move || Ok(bytes.clone()))));
+        }
+        jobs.push(("setup.md", Box::new(move || encode(|w| write_setup_md(spec, &m.config, &m.programs, report, w)))));
+        jobs.push((
+            cam::RESIDUAL_IMAGE,
+            Box::new(move || {
+                encode(|w| {
+                    let (width, height, rgb) = m.residual_image(spec.mold().tolerance, 1200);
+                    write_png(w, width, height, Channels::Rgb, &rgb)
+                })
+            }),
+        ));
+    }
+    jobs
 }
 
 fn encode<E: Into<EncodeError>>(f: impl FnOnce(&mut Vec<u8>) -> Result<(), E>) -> Result<Vec<u8>, EncodeError> {

@@ -9,6 +9,7 @@ use serde::Serialize;
 use crate::fabrication::shop::fmt_dim;
 use crate::pipeline::Timings;
 use crate::report::fabrication::Fabrication;
+use crate::report::machining::MachiningReport;
 use crate::spec::Spec;
 
 /// One written file, as listed in `build.json`.
@@ -88,6 +89,8 @@ pub struct Manifest<'a> {
     pub aperture_sheet: SheetReport,
     /// Machining aids, shrinkage registration and design-for-manufacture warnings (fabrication.md).
     pub fabrication: Fabrication,
+    /// The G-code programs and the cutting simulation (`null` when no ball-end mill fits the dimples).
+    pub machining: Option<MachiningReport>,
     pub tessellator: &'static str,
 }
 
@@ -126,6 +129,18 @@ impl Manifest<'_> {
                 s.push_str(&format!(", Ø{r} mm for the rim pass"));
             }
             s.push_str(" (see fabrication.md)");
+        }
+        if let Some(m) = &self.machining {
+            let s_ = &m.simulation;
+            let hours: f64 = m.programs.iter().map(|p| p.cycle_time_s).sum::<f64>() / 3600.0;
+            s.push_str(&format!(
+                "\n  toolpaths: {} programs, {:.1} m of path, est. {:.1} h; simulated max residual {:.4} mm (dimple field), max gouge {:.4} mm (see setup.md)",
+                m.programs.len(),
+                m.programs.iter().map(|p| p.path_length_mm).sum::<f64>() / 1000.0,
+                hours,
+                s_.max_residual_mm,
+                s_.max_gouge_mm
+            ));
         }
         for w in &self.fabrication.warnings {
             s.push_str(&format!("\n  DFM warning [{}]: {}", w.code, w.message));

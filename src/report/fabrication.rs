@@ -15,8 +15,9 @@ pub struct BallRow {
     pub limited_by: Option<String>,
     /// Stepover along the surface for the scallop target (approximation); `None` if unusable.
     pub stepover_mm: Option<f64>,
-    /// Horizontal stepover of a parallel-planes raster: the surface stepover times the cosine of the
-    /// steepest slope of the dimple (at the cell corner), so the scallop target holds everywhere.
+    /// Horizontal stepover of a parallel-planes raster: the surface stepover scaled to the ball
+    /// centres' offset sphere, `(R − r)/R`, times the cosine of the steepest slope of the dimple (at
+    /// the cell corner), so the scallop target holds everywhere (the cutting simulation checks it).
     pub raster_stepover_mm: Option<f64>,
     /// Exact scallop height at `stepover_mm`.
     pub exact_scallop_mm: Option<f64>,

@@ -110,6 +110,40 @@ fn model_name<S: serde::Serializer>(kind: &ModelKind, s: S) -> Result<S::Ok, S::
     s.serialize_str(kind.name())
 }
 
+/// `[machining]`: the toolpaths' tools and cutting data (defaults for 6061-T6 with carbide tools on a
+/// 12 000 rpm spindle). The ball mills and the relief end mill are the ones `fabrication.md` picks.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MachiningSpec {
+    /// Spindle speed of every tool (rpm).
+    pub spindle_speed: f64,
+    /// Flat end mill that roughs the pocket (mm).
+    pub rough_diameter: f64,
+    /// Flutes of the flat end mills (rough, walls and reliefs).
+    pub rough_flutes: u32,
+    /// Flutes of the ball-end mills.
+    pub ball_flutes: u32,
+    /// Chip load of the rough end mill (mm per tooth); feed = rpm × flutes × chip load.
+    pub rough_chip_load: f64,
+    /// Chip load of the finishing tools: balls and the wall/relief end mill (mm per tooth).
+    pub finish_chip_load: f64,
+    /// Depth of each roughing and wall level (mm).
+    pub rough_stepdown: f64,
+    /// Roughing stepover as a fraction of the rough diameter.
+    pub rough_stepover: f64,
+    /// Material the roughing leaves above the finished surface and on the walls (mm).
+    pub stock_allowance: f64,
+    /// Helix and ramp angle of the entries (degrees).
+    pub ramp_angle: f64,
+    /// Rapid plane above the block top (mm).
+    pub safe_clearance: f64,
+    /// Largest distance of a programmed polyline from the exact ball-centre path (mm).
+    pub chord_tolerance: f64,
+    /// Path acceleration of the cycle-time model (mm/s²).
+    pub acceleration: f64,
+    /// G0 speed of the cycle-time model (mm/min).
+    pub rapid_feed: f64,
+}
+
 /// Largest `mechanics.strip_lenses` (a 1000-lens strip is ~1.2 M unknowns at the default accuracy).
 pub const MAX_STRIP_LENSES: u32 = 1000;
 
@@ -124,6 +158,7 @@ pub struct Spec {
     mesh: MeshSpec,
     mechanics: MechanicsSpec,
     optics: OpticsSpec,
+    machining: MachiningSpec,
 }
 
 const SECTIONS: &[SectionKeys] = &[
@@ -140,6 +175,25 @@ const SECTIONS: &[SectionKeys] = &[
     SectionKeys {
         name: "optics",
         keys: &["kappa_t", "scene_distance", "fov_energy", "rel_tol", "front", "seed", "max_rays", "fresnel"],
+    },
+    SectionKeys {
+        name: "machining",
+        keys: &[
+            "spindle_speed",
+            "rough_diameter",
+            "rough_flutes",
+            "ball_flutes",
+            "rough_chip_load",
+            "finish_chip_load",
+            "rough_stepdown",
+            "rough_stepover",
+            "stock_allowance",
+            "ramp_angle",
+            "safe_clearance",
+            "chord_tolerance",
+            "acceleration",
+            "rapid_feed",
+        ],
     },
 ];
 
@@ -166,9 +220,12 @@ impl Spec {
         let mesh = read_mesh(&mut r, &mold);
         let mechanics = read_mechanics(&mut r, &array);
         let optics = optics::read(&mut r, array.thickness);
+        // The pocket's smaller side, s·min(rows, cols)·pitch (not finite when [array] was invalid).
+        let pocket_min = array.pitch * array.rows.min(array.cols) as f64 / (1.0 - material.linear_shrinkage);
+        let machining = read_machining(&mut r, &mold, pocket_min);
         check_size(&mut r, &array, mesh.max_deviation);
         if r.problems.is_empty() {
-            Ok(Self { name, array, material, aperture, mold, mesh, mechanics, optics })
+            Ok(Self { name, array, material, aperture, mold, mesh, mechanics, optics, machining })
         } else {
             Err(SpecError::Invalid(r.problems))
         }
@@ -197,6 +254,9 @@ impl Spec {
     }
     pub fn optics(&self) -> &OpticsSpec {
         &self.optics
+    }
+    pub fn machining(&self) -> &MachiningSpec {
+        &self.machining
     }
     /// The cured lens cell (the part's dimensions, after shrinkage).
     pub fn cell(&self) -> LensCell {
@@ -423,6 +483,68 @@ fn read_mechanics(r: &mut Reader, array: &ArraySpec) -> MechanicsSpec {
         format!("must be a whole number of lenses in [1, {MAX_STRIP_LENSES}] (default array.cols)"),
     );
     MechanicsSpec { model, accuracy, strip_lenses: if lenses_ok { lenses as u32 } else { 1 } }
+}
+
+/// `[machining]`; the stock allowance must stay below the form tolerance's reach of the roughing and the
+/// chord tolerance well inside the scallop budget.
+fn read_machining(r: &mut Reader, mold: &MoldSpec, pocket_min: f64) -> MachiningSpec {
+    let c = "machining";
+    let flutes = |r: &mut Reader, key: &str, default: u64| {
+        r.u64_or(c, key, default, 1, "cutting edges of the tool").map_or(1, |n| n.min(16) as u32)
+    };
+    let m = MachiningSpec {
+        spindle_speed: r.f64_or(c, "spindle_speed", 12_000.0),
+        rough_diameter: r.f64_or(c, "rough_diameter", 10.0),
+        rough_flutes: flutes(r, "rough_flutes", 3),
+        ball_flutes: flutes(r, "ball_flutes", 2),
+        rough_chip_load: r.f64_or(c, "rough_chip_load", 0.05),
+        finish_chip_load: r.f64_or(c, "finish_chip_load", 0.03),
+        rough_stepdown: r.f64_or(c, "rough_stepdown", 2.0),
+        rough_stepover: r.f64_or(c, "rough_stepover", 0.4),
+        stock_allowance: r.f64_or(c, "stock_allowance", 0.3),
+        ramp_angle: r.f64_or(c, "ramp_angle", 3.0),
+        safe_clearance: r.f64_or(c, "safe_clearance", 5.0),
+        chord_tolerance: r.f64_or(c, "chord_tolerance", 0.001),
+        acceleration: r.f64_or(c, "acceleration", 1000.0),
+        rapid_feed: r.f64_or(c, "rapid_feed", 10_000.0),
+    };
+    let range = |r: &mut Reader, key: &str, v: f64, lo: f64, hi: f64, what: &str| {
+        r.check(
+            c,
+            key,
+            v,
+            v.is_finite() && v >= lo && v <= hi,
+            format!("must be in [{}, {}] ({what})", fmt_num(lo), fmt_num(hi)),
+        );
+    };
+    range(r, "spindle_speed", m.spindle_speed, 100.0, 100_000.0, "rpm of every tool");
+    range(r, "rough_diameter", m.rough_diameter, 0.5, 50.0, "mm, the flat end mill that roughs the pocket");
+    range(r, "rough_chip_load", m.rough_chip_load, 0.001, 1.0, "mm per tooth");
+    range(r, "finish_chip_load", m.finish_chip_load, 0.001, 1.0, "mm per tooth");
+    range(r, "rough_stepdown", m.rough_stepdown, 0.05, 20.0, "mm per roughing level");
+    range(
+        r,
+        "rough_stepover",
+        m.rough_stepover,
+        0.05,
+        0.9,
+        "fraction of the rough diameter; above 0.9 the passes leave ridges",
+    );
+    range(r, "stock_allowance", m.stock_allowance, 0.0, 5.0, "mm left for the finishing tools");
+    range(r, "ramp_angle", m.ramp_angle, 0.5, 30.0, "degrees of the helical and ramped entries");
+    range(r, "safe_clearance", m.safe_clearance, 0.5, 200.0, "mm above the block top for rapids");
+    range(r, "acceleration", m.acceleration, 10.0, 100_000.0, "mm/s² of the cycle-time model");
+    range(r, "rapid_feed", m.rapid_feed, 100.0, 200_000.0, "mm/min of the cycle-time model");
+    let need = m.rough_diameter + 2.0 * m.stock_allowance;
+    if pocket_min.is_finite() && pocket_min > 0.0 && need.is_finite() {
+        r.check(c, "rough_diameter", m.rough_diameter, need < pocket_min, format!("plus twice machining.stock_allowance ({} mm) must be below the pocket's smaller side {} mm; use a smaller rough end mill", fmt_num(need), fmt_num(pocket_min)));
+    }
+    let budget = crate::fabrication::machining::SCALLOP_FRACTION * mold.tolerance;
+    let ct = m.chord_tolerance;
+    if budget.is_finite() && budget > 0.0 {
+        r.check(c, "chord_tolerance", ct, ct.is_finite() && ct >= 1e-4 && ct <= 0.25 * budget, format!("must be in [0.0001, {}] mm: a quarter of the scallop budget {} x mold.tolerance, so the polylines stay well inside it (below 0.0001 mm the segments get shorter than a machine can follow)", fmt_num(0.25 * budget), crate::fabrication::machining::SCALLOP_FRACTION));
+    }
+    m
 }
 
 /// The whole build must fit in memory (`dev` is `mesh.max_deviation`); checked last and only on an

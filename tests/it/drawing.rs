@@ -212,7 +212,9 @@ fn check_machining(dir: &Dir, c: &Case, stdout: &str) {
         let st = f(&row["stepover_mm"]);
         let expect = (8.0 * h / (1.0 / rt - 1.0 / sr)).sqrt().min(sw);
         assert!((st - expect).abs() < 1e-12 * expect, "stepover {st} vs {expect}");
-        assert!((f(&row["raster_stepover_mm"]) - st * slope.cos()).abs() < 1e-12);
+        // The raster spaces ball centres (on the offset sphere R − r), not contact points: the
+        // contact spacing st shrinks by (R − r)/R on the centres, then projects at the steepest slope.
+        assert!((f(&row["raster_stepover_mm"]) - st * (sr - rt) / sr * slope.cos()).abs() < 1e-12);
         // The approximation's stepover gives a true scallop close to the target (second-order error).
         let exact = numeric_scallop(st, rt, sr);
         assert!(

@@ -1,0 +1,664 @@
+//! The cutting simulation: every move of every program cut into a height field (one dexel per node,
+//! pointing down) of the stock over the pocket, then compared with the exact cavity floor.
+//!
+//! Each node keeps the lowest point any tool reaches on its vertical line, computed exactly per move
+//! (closed forms below: a ball or a flat end mill swept along a segment, a ball along an arc in a
+//! vertical plane, a flat end mill along a helix), so the node values carry no error of their own;
+//! what the field cannot see is the surface between nodes, bounded by [`field_error`] (the sagitta of
+//! the smallest ball between nodes plus what a node row can miss of a scallop cusp); the node spacing
+//! is chosen so that bound is half the scallop budget ([`spacing_for`]).
+//!
+//! [`HeightField`] is the simulated machined cavity itself — the deterministic part of the as-molded
+//! deviation a tolerance check adds to its random parts: [`HeightField::machined_z`] at any `(x, y)`
+//! of the pocket, [`HeightField::residual`] against the exact floor.
+
+use glam::{DVec2, DVec3};
+use rayon::prelude::*;
+
+use super::cavity::Cavity;
+use super::{arc_sweep, plane_coords, Along, CamConfig, Motion, Plane, Program, ToolKind};
+
+/// One cutting primitive: a tool swept along one move (tool-tip coordinates).
+#[derive(Debug, Clone, Copy)]
+struct Sweep {
+    kind: ToolKind,
+    radius: f64,
+    from: DVec3,
+    motion: Motion,
+    /// Lowest tip height anywhere on the move: no node is cut below it.
+    lowest: f64,
+}
+
+impl Sweep {
+    /// [`Sweep::cut`] at `u` along and `v` across a raster line running along `along`.
+    fn cut_at(&self, along: Along, u: f64, v: f64) -> f64 {
+        if along == Along::X {
+            self.cut(u, v)
+        } else {
+            self.cut(v, u)
+        }
+    }
+
+    /// Lowest tool point on the vertical line through `(x, y)`, or `+∞` if the tool never covers it.
+    fn cut(&self, x: f64, y: f64) -> f64 {
+        let r = self.radius;
+        match (self.kind, self.motion) {
+            (ToolKind::Ball, Motion::Arc { to, centre, plane, ccw, .. }) => {
+                ball_arc(self.from + DVec3::Z * r, to + DVec3::Z * r, centre + DVec3::Z * r, plane, ccw, r, x, y)
+            }
+            (ToolKind::Ball, m) => ball_segment(self.from + DVec3::Z * r, m.end() + DVec3::Z * r, r, x, y),
+            (ToolKind::Flat, Motion::Arc { to, centre, ccw, .. }) => flat_helix(self.from, to, centre, ccw, r, x, y),
+            (ToolKind::Flat, m) => flat_segment(self.from, m.end(), r, x, y),
+        }
+    }
+}
+
+/// Ball centre from `a` to `b`: `min_t z(t) − √(r² − |q(t)|²)`, `q` the horizontal offset to the node.
+/// The function is convex in `t`, so the minimum is the stationary point (a quadratic's root) or an
+/// end of the interval where the ball covers the node.
+fn ball_segment(a: DVec3, b: DVec3, r: f64, x: f64, y: f64) -> f64 {
+    let q0 = DVec2::new(a.x - x, a.y - y);
+    let dq = DVec2::new(b.x - a.x, b.y - a.y);
+    let dz = b.z - a.z;
+    // |q(t)|² = A t² + B t + C.
+    let (qa, qb, qc) = (dq.dot(dq), 2.0 * q0.dot(dq), q0.dot(q0) - r * r);
+    // Interval where |q(t)| ≤ r.
+    let (t0, t1) = if qa < 1e-18 {
+        if qc > 0.0 {
+            return f64::INFINITY;
+        }
+        (0.0, 1.0)
+    } else {
+        let disc = qb * qb - 4.0 * qa * qc;
+        if disc < 0.0 {
+            return f64::INFINITY;
+        }
+        let s = disc.sqrt();
+        (((-qb - s) / (2.0 * qa)).max(0.0), ((-qb + s) / (2.0 * qa)).min(1.0))
+    };
+    if t0 > t1 {
+        return f64::INFINITY;
+    }
+    let f = |t: f64| {
+        let g = -(qa * t * t + qb * t + qc);
+        a.z + dz * t - g.max(0.0).sqrt()
+    };
+    let mut best = f(t0).min(f(t1));
+    if qa > 1e-18 {
+        // f'(t) = dz + m/√g = 0 with m = A t + B/2 and g = (m₀² − m²)/A, m₀² = B²/4 − A·C (≥ 0 where
+        // the interval exists): m² = dz²·m₀²/(A + dz²), the sign of m opposite to dz's.
+        let (h, k) = (qa, 0.5 * qb);
+        let m0 = (k * k - h * qc).max(0.0);
+        let m = -dz.signum() * (dz * dz * m0 / (h + dz * dz)).sqrt();
+        let t = (m - k) / h;
+        if t > t0 && t < t1 {
+            best = best.min(f(t));
+        }
+    }
+    best
+}
+
+/// Ball centre on an arc in a vertical plane (XZ or YZ): in that plane the ball is a disc of radius
+/// `r' = √(r² − d²)` (`d` the node's distance from the plane); the swept disc's boundary lies on the
+/// end discs and the circles of radius `ρ ± r'` about the arc's centre, so the lowest point over the
+/// node is the lowest of those that belong to the swept part.
+#[allow(clippy::too_many_arguments)] // the arc's parts and the node, as the hot loop has them
+fn ball_arc(a: DVec3, b: DVec3, c: DVec3, plane: Plane, ccw: bool, r: f64, x: f64, y: f64) -> f64 {
+    // In-plane horizontal coordinate u, and the node's offset across the plane.
+    let (u, across, cu) = match plane {
+        Plane::Xz => (x, y - c.y, c.x),
+        Plane::Yz => (y, x - c.x, c.y),
+        Plane::Xy => unreachable!("ball moves in horizontal arcs are not programmed"),
+    };
+    let rp2 = r * r - across * across;
+    if rp2 < 0.0 {
+        return f64::INFINITY;
+    }
+    let rp = rp2.sqrt();
+    let horiz = |p: DVec3| if plane == Plane::Xz { p.x } else { p.y };
+    let mut best = f64::INFINITY;
+    for e in [a, b] {
+        let du = u - horiz(e);
+        if du.abs() <= rp {
+            best = best.min(e.z - (rp2 - du * du).sqrt());
+        }
+    }
+    let rho = (a - c).length();
+    // Is the direction (du, dz) from the centre within the arc? Raster arcs sweep less than half a
+    // turn, so that is two cross products with the ends' directions, signed by the sense.
+    let (ea, eb) = ((horiz(a) - cu, a.z - c.z), (horiz(b) - cu, b.z - c.z));
+    // In plane coordinates (a, b) = (z, x) for XZ and (y, z) for YZ; the sense about the normal.
+    let cross = |p: (f64, f64), q: (f64, f64)| {
+        if plane == Plane::Xz {
+            p.1 * q.0 - p.0 * q.1
+        } else {
+            p.0 * q.1 - p.1 * q.0
+        }
+    };
+    let sense = if ccw { 1.0 } else { -1.0 };
+    let within = |du: f64, dz: f64| sense * cross(ea, (du, dz)) >= 0.0 && sense * cross((du, dz), eb) >= 0.0;
+    for (radius, sign) in [(rho + rp, 1.0), ((rho - rp).abs(), if rho >= rp { 1.0 } else { -1.0 })] {
+        let du = u - cu;
+        if du.abs() > radius || radius == 0.0 {
+            continue;
+        }
+        let h = (radius * radius - du * du).sqrt();
+        for dz in [-h, h] {
+            // The centre-path point this boundary point belongs to is along ±(du, dz).
+            if within(sign * du, sign * dz) {
+                best = best.min(c.z + dz);
+            }
+        }
+    }
+    best
+}
+
+/// Flat end mill from `a` to `b`: the tip is a disc of radius `r`; its lowest point over the node is
+/// the tip height at the ends of the interval where the disc covers the node (z is linear in t).
+fn flat_segment(a: DVec3, b: DVec3, r: f64, x: f64, y: f64) -> f64 {
+    let q0 = DVec2::new(a.x - x, a.y - y);
+    let dq = DVec2::new(b.x - a.x, b.y - a.y);
+    let (qa, qb, qc) = (dq.dot(dq), 2.0 * q0.dot(dq), q0.dot(q0) - r * r);
+    let (t0, t1) = if qa < 1e-18 {
+        if qc > 0.0 {
+            return f64::INFINITY;
+        }
+        (0.0, 1.0)
+    } else {
+        let disc = qb * qb - 4.0 * qa * qc;
+        if disc < 0.0 {
+            return f64::INFINITY;
+        }
+        let s = disc.sqrt();
+        (((-qb - s) / (2.0 * qa)).max(0.0), ((-qb + s) / (2.0 * qa)).min(1.0))
+    };
+    if t0 > t1 {
+        return f64::INFINITY;
+    }
+    (a.z + (b.z - a.z) * t0).min(a.z + (b.z - a.z) * t1)
+}
+
+/// Flat end mill along a horizontal arc or helix (XY plane): the disc covers the node at the angles
+/// within `acos(κ)` of the node's direction; z is linear in the swept angle, so the lowest covered
+/// point is at an end of that set within the sweep.
+fn flat_helix(a: DVec3, b: DVec3, c: DVec3, ccw: bool, r: f64, x: f64, y: f64) -> f64 {
+    let (ax, ay) = (a.x - c.x, a.y - c.y);
+    let rho = ax.hypot(ay);
+    let (nx, ny) = (x - c.x, y - c.y);
+    let d = nx.hypot(ny);
+    let sweep = arc_sweep(Plane::Xy, a, b, c, ccw);
+    let z_at = |s: f64| a.z + (b.z - a.z) * s / sweep;
+    if d + rho <= r {
+        return a.z.min(b.z);
+    }
+    if d > rho + r || d == 0.0 {
+        return f64::INFINITY;
+    }
+    let kappa = ((d * d + rho * rho - r * r) / (2.0 * d * rho)).clamp(-1.0, 1.0);
+    let half = kappa.acos();
+    // Angle of the node relative to the start, measured in the arc's sense.
+    let sense = if ccw { 1.0 } else { -1.0 };
+    let phi = (sense * (ny.atan2(nx) - ay.atan2(ax))).rem_euclid(std::f64::consts::TAU);
+    let mut best = f64::INFINITY;
+    for k in -1..=1 {
+        let centre = phi + k as f64 * std::f64::consts::TAU;
+        let (lo, hi) = ((centre - half).max(0.0), (centre + half).min(sweep));
+        if lo <= hi {
+            best = best.min(z_at(lo)).min(z_at(hi));
+        }
+    }
+    best
+}
+
+/// The simulated stock over the pocket: node `(i, j)` at `((i + ½)Δ, (j + ½)Δ)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeightField {
+    pub spacing: f64,
+    pub nx: usize,
+    pub ny: usize,
+    /// Lowest tool point per node (row-major, `j·nx + i`); the stock top where nothing cut.
+    pub z: Vec<f64>,
+}
+
+impl HeightField {
+    pub fn node(&self, i: usize, j: usize) -> DVec2 {
+        DVec2::new((i as f64 + 0.5) * self.spacing, (j as f64 + 0.5) * self.spacing)
+    }
+
+    /// The machined floor height at `(x, y)` in the pocket (mold frame): bilinear between the nodes.
+    pub fn machined_z(&self, x: f64, y: f64) -> f64 {
+        let fx = (x / self.spacing - 0.5).clamp(0.0, (self.nx - 1) as f64);
+        let fy = (y / self.spacing - 0.5).clamp(0.0, (self.ny - 1) as f64);
+        let (i, j) = ((fx as usize).min(self.nx.saturating_sub(2)), (fy as usize).min(self.ny.saturating_sub(2)));
+        let (u, v) = (fx - i as f64, fy - j as f64);
+        let z = |i: usize, j: usize| self.z[j * self.nx + i];
+        (1.0 - v) * ((1.0 - u) * z(i, j) + u * z(i + 1, j)) + v * ((1.0 - u) * z(i, j + 1) + u * z(i + 1, j + 1))
+    }
+
+    /// Machined minus nominal floor at `(x, y)` (> 0: material left, < 0: gouge).
+    pub fn residual(&self, cavity: &Cavity, x: f64, y: f64) -> f64 {
+        self.machined_z(x, y) - cavity.floor_z(x, y)
+    }
+}
+
+/// Stated error (mm) of a residual read off a height field of node spacing `delta`: a point of the
+/// surface is at most `Δ/√2` from a node, over which a tool surface of radius `r_min` sags by at most
+/// `Δ²/(4·r_min)`; and the scallop cusps (residual slope `σ`) run along the raster lines, at most `Δ/2`
+/// across from a node row, which can hide `σ·Δ/2` of a cusp's height.
+pub fn field_error(delta: f64, r_min: f64, sigma: f64) -> f64 {
+    delta * delta / (4.0 * r_min) + sigma * delta / 2.0
+}
+
+/// The node spacing whose [`field_error`] is half the scallop budget `h`.
+pub fn spacing_for(scallop: f64, r_min: f64, sigma: f64) -> f64 {
+    // Δ²/(4 r) + σΔ/2 = h/2.
+    let (a, b, c) = (1.0 / (4.0 * r_min), 0.5 * sigma, -0.5 * scallop);
+    (-b + (b * b - 4.0 * a * c).sqrt()) / (2.0 * a)
+}
+
+/// Largest slope of the residual across the finishing scallops: the two ball surfaces meeting at a
+/// cusp are tilted by half the contact spacing over `r` against the nominal, `≈ stepover/(2r)`.
+pub fn scallop_slope(cfg: &CamConfig) -> f64 {
+    cfg.finish_stepover / (2.0 * cfg.finish.radius())
+}
+
+/// The simulation's figures and its height field.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Simulation {
+    pub field: HeightField,
+    /// Stated error of a residual read off the field (mm), see the module docs.
+    pub error: f64,
+    /// Deepest cut below the nominal floor anywhere in the pocket (mm, ≥ 0).
+    pub max_gouge: f64,
+    pub max_gouge_at: DVec2,
+    /// Residual over the dimple field the finishing ball reaches (at least its wall band from walls).
+    pub max_residual: f64,
+    pub max_residual_at: DVec2,
+    pub rms_residual: f64,
+    /// Residual over everything the optics sees (at least the rim ball's wall band from the walls).
+    pub max_residual_optical: f64,
+    pub max_residual_optical_at: DVec2,
+    /// Band from the walls excluded from the field figures and from the optical figures (mm).
+    pub field_band: f64,
+    pub optical_band: f64,
+    /// Largest horizontal reach of any tool below the block top beyond the pocket and its reliefs (mm,
+    /// ≥ 0: 0 means no move cuts a wall).
+    pub max_wall_gouge: f64,
+    /// Cut primitives simulated.
+    pub moves: usize,
+}
+
+/// A raster line indexed for the node queries: its sweeps in order along the line, each with its
+/// extent along the line and its lowest ball-centre height.
+struct Line {
+    offset: f64,
+    sweeps: Vec<Sweep>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    centre_low: Vec<f64>,
+}
+
+/// The lines of one raster program, sorted by offset.
+struct Raster {
+    along: Along,
+    radius: f64,
+    lines: Vec<Line>,
+}
+
+impl Raster {
+    /// Lowers `z[k]`, the nodes at `u = (k + ½)·spacing` along the raster's lines and `v` across them,
+    /// to the lowest point any of the raster's balls reaches over them. Lines are taken nearest first;
+    /// per node, a line is skipped when the lowest ball centre in its window minus `r'` cannot go below
+    /// the node's value, and a move when `lowest centre − √(r'² − gap²)` cannot. The windows slide
+    /// with the node, so the work per node and line is a few comparisons.
+    fn cut_row(&self, v: f64, spacing: f64, z: &mut [f64]) {
+        let r = self.radius;
+        let lo_line = self.lines.partition_point(|l| l.offset < v - r);
+        let hi_line = self.lines.partition_point(|l| l.offset <= v + r);
+        let mut near: Vec<&Line> = self.lines[lo_line..hi_line].iter().collect();
+        near.sort_by(|a, b| (a.offset - v).abs().total_cmp(&(b.offset - v).abs()));
+        let mut window: std::collections::VecDeque<usize> = std::collections::VecDeque::new();
+        for line in near {
+            let dv = line.offset - v;
+            let rp2 = r * r - dv * dv;
+            if rp2 <= 0.0 {
+                continue;
+            }
+            let rp = rp2.sqrt();
+            let n = line.sweeps.len();
+            let (mut i0, mut i1, mut ic) = (0usize, 0usize, 0usize);
+            window.clear();
+            let first = (((line.lo[0] - rp) / spacing - 0.5).ceil().max(0.0) as usize).min(z.len());
+            let last = (((line.hi[n - 1] + rp) / spacing - 0.5).floor().max(-1.0) as isize + 1)
+                .min(z.len() as isize)
+                .max(0) as usize;
+            for (k, zk) in z.iter_mut().enumerate().take(last).skip(first) {
+                let u = (k as f64 + 0.5) * spacing;
+                // Window of moves within r' along the line, with its running minimum (a monotone deque).
+                while i1 < n && line.lo[i1] <= u + rp {
+                    while window.back().is_some_and(|&b| line.centre_low[b] >= line.centre_low[i1]) {
+                        window.pop_back();
+                    }
+                    window.push_back(i1);
+                    i1 += 1;
+                }
+                while i0 < i1 && line.hi[i0] < u - rp {
+                    i0 += 1;
+                }
+                while window.front().is_some_and(|&f| f < i0) {
+                    window.pop_front();
+                }
+                let Some(&min_at) = window.front() else { continue };
+                if line.centre_low[min_at] - rp >= *zk {
+                    continue;
+                }
+                // The move over the node first: it usually sets the value the others must beat.
+                while ic < n && line.hi[ic] < u {
+                    ic += 1;
+                }
+                let c = ic.clamp(i0, i1 - 1);
+                let mut best = zk.min(line.sweeps[c].cut_at(self.along, u, v));
+                for m in i0..i1 {
+                    if m != c && line.centre_low[m] - rp < best {
+                        let gap = (line.lo[m] - u).max(u - line.hi[m]).max(0.0);
+                        if line.centre_low[m] - (rp2 - gap * gap).max(0.0).sqrt() < best {
+                            best = best.min(line.sweeps[m].cut_at(self.along, u, v));
+                        }
+                    }
+                }
+                *zk = best;
+            }
+        }
+    }
+}
+
+/// Simulates `programs` on the stock (block top `cavity.top_z`) over the pocket at node spacing
+/// `spacing` and compares the result with the exact floor.
+pub fn simulate(cavity: &Cavity, cfg: &CamConfig, programs: &[Program], spacing: f64) -> Simulation {
+    let sweep = |p: &Program, from: DVec3, m: &Motion| {
+        let lowest = match *m {
+            Motion::Arc { centre, plane: Plane::Xz | Plane::Yz, .. } => centre.z - (from - centre).length(),
+            _ => from.z.min(m.end().z),
+        };
+        Sweep { kind: p.tool.kind, radius: p.tool.radius(), from, motion: *m, lowest }
+    };
+    // The raster lines by program; every other move goes to the buckets.
+    let mut rasters = Vec::new();
+    let mut others = Vec::new();
+    for p in programs {
+        let moves: Vec<(DVec3, &Motion)> = p.walk().collect();
+        let mut in_line = vec![false; moves.len()];
+        // Lines of a program run along one axis or (the rim) two: one raster per axis.
+        let mut by_axis: [Vec<Line>; 2] = [Vec::new(), Vec::new()];
+        for st in &p.strokes {
+            let along = |q: DVec3| if st.along == Along::X { q.x } else { q.y };
+            let mut items: Vec<Sweep> = st.motions.clone().map(|k| sweep(p, moves[k].0, moves[k].1)).collect();
+            let start = |s: &Sweep| along(s.from).min(along(s.motion.end()));
+            items.sort_by(|a, b| start(a).total_cmp(&start(b)));
+            let mut line =
+                Line { offset: st.offset, sweeps: Vec::new(), lo: Vec::new(), hi: Vec::new(), centre_low: Vec::new() };
+            for s in items {
+                let (a, b) = (along(s.from), along(s.motion.end()));
+                line.lo.push(a.min(b));
+                line.hi.push(a.max(b));
+                line.centre_low.push(s.lowest + s.radius);
+                line.sweeps.push(s);
+            }
+            in_line[st.motions.clone()].iter_mut().for_each(|f| *f = true);
+            by_axis[(st.along == Along::Y) as usize].push(line);
+        }
+        for (along, mut lines) in [Along::X, Along::Y].into_iter().zip(by_axis) {
+            if !lines.is_empty() {
+                lines.sort_by(|a, b| a.offset.total_cmp(&b.offset));
+                rasters.push(Raster { along, radius: p.tool.radius(), lines });
+            }
+        }
+        others.extend(moves.iter().zip(&in_line).filter(|(_, &f)| !f).map(|((from, m), _)| sweep(p, *from, m)));
+    }
+    let others: Vec<Sweep> = others.into_iter().filter(|s| s.lowest < cavity.top_z).collect();
+    let (nx, ny) = ((cavity.pocket.x / spacing).round() as usize, (cavity.pocket.y / spacing).round() as usize);
+    let spacing = cavity.pocket.x / nx as f64;
+    // Buckets of the node grid, each listing the sweeps whose footprint box meets it, lowest first.
+    let bucket = 2.0f64;
+    let (bx, by) = ((cavity.pocket.x / bucket).ceil() as usize, (cavity.pocket.y / bucket).ceil() as usize);
+    let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); bx * by];
+    for (k, s) in others.iter().enumerate() {
+        let (lo, hi) = footprint(s);
+        let i0 = ((lo.x / bucket).floor().max(0.0) as usize).min(bx);
+        let i1 = ((hi.x / bucket).floor().max(-1.0) as isize).min(bx as isize - 1);
+        let j0 = ((lo.y / bucket).floor().max(0.0) as usize).min(by);
+        let j1 = ((hi.y / bucket).floor().max(-1.0) as isize).min(by as isize - 1);
+        for j in j0 as isize..=j1 {
+            for i in i0 as isize..=i1 {
+                buckets[j as usize * bx + i as usize].push(k as u32);
+            }
+        }
+    }
+    buckets
+        .par_iter_mut()
+        .for_each(|b| b.sort_by(|&p, &q| others[p as usize].lowest.total_cmp(&others[q as usize].lowest)));
+    // Rasters along x cut the node rows, rasters along y the node columns (into a transposed buffer),
+    // then every other move per node, lowest first, until none can go below the node's value.
+    let mut z = vec![cavity.top_z; nx * ny];
+    z.par_chunks_mut(nx).enumerate().for_each(|(j, row)| {
+        let y = (j as f64 + 0.5) * spacing;
+        for r in rasters.iter().filter(|r| r.along == Along::X) {
+            r.cut_row(y, spacing, row);
+        }
+    });
+    for r in rasters.iter().filter(|r| r.along == Along::Y) {
+        let (lo, hi) = (r.lines[0].offset - r.radius, r.lines[r.lines.len() - 1].offset + r.radius);
+        let i_lo = ((lo / spacing - 0.5).floor().max(0.0) as usize).min(nx);
+        let i_hi = ((hi / spacing - 0.5).ceil().max(0.0) as usize + 1).min(nx);
+        let columns: Vec<(usize, Vec<f64>)> = (i_lo..i_hi)
+            .into_par_iter()
+            .map(|i| {
+                let mut col: Vec<f64> = (0..ny).map(|j| z[j * nx + i]).collect();
+                r.cut_row((i as f64 + 0.5) * spacing, spacing, &mut col);
+                (i, col)
+            })
+            .collect();
+        for (i, col) in columns {
+            for (j, v) in col.into_iter().enumerate() {
+                z[j * nx + i] = v;
+            }
+        }
+    }
+    z.par_chunks_mut(nx).enumerate().for_each(|(j, row)| {
+        let y = (j as f64 + 0.5) * spacing;
+        for (i, best) in row.iter_mut().enumerate() {
+            let x = (i as f64 + 0.5) * spacing;
+            let b = &buckets[((y / bucket) as usize).min(by - 1) * bx + ((x / bucket) as usize).min(bx - 1)];
+            for &k in b {
+                let s = &others[k as usize];
+                if s.lowest >= *best {
+                    break;
+                }
+                *best = best.min(s.cut(x, y));
+            }
+        }
+    });
+    let all: Vec<Sweep> =
+        others.iter().chain(rasters.iter().flat_map(|r| &r.lines).flat_map(|l| &l.sweeps)).copied().collect();
+    let field = HeightField { spacing, nx, ny, z };
+    summarize(cavity, cfg, field, &all)
+}
+
+/// Horizontal bounding box of a sweep's footprint.
+fn footprint(s: &Sweep) -> (DVec2, DVec2) {
+    let (a, b) = (s.from.truncate(), s.motion.end().truncate());
+    let (mut lo, mut hi) = (a.min(b), a.max(b));
+    if let Motion::Arc { centre, plane, .. } = s.motion {
+        let rho = (s.from - centre).length();
+        let c = centre.truncate();
+        let ext = match plane {
+            Plane::Xy => {
+                DVec2::splat(plane_coords(plane, s.from - centre).0.hypot(plane_coords(plane, s.from - centre).1))
+            }
+            Plane::Xz => DVec2::new(rho, 0.0),
+            Plane::Yz => DVec2::new(0.0, rho),
+        };
+        lo = lo.min(c - ext);
+        hi = hi.max(c + ext);
+    }
+    (lo - DVec2::splat(s.radius), hi + DVec2::splat(s.radius))
+}
+
+fn summarize(cavity: &Cavity, cfg: &CamConfig, field: HeightField, sweeps: &[Sweep]) -> Simulation {
+    use crate::fabrication::machining::wall_fillet_band;
+    let (big_r, half) = (cavity.field.radius, 0.5 * cavity.field.pitch);
+    let band = |r: f64| wall_fillet_band(r, big_r, half).unwrap_or(half).max(0.0);
+    let (field_band, optical_band) = (band(cfg.finish.radius()), band(cfg.rim.radius()));
+    let (mut gouge, mut gouge_at) = (0.0f64, DVec2::ZERO);
+    let (mut res, mut res_at, mut sum2, mut n) = (f64::NEG_INFINITY, DVec2::ZERO, 0.0, 0usize);
+    let (mut opt, mut opt_at) = (f64::NEG_INFINITY, DVec2::ZERO);
+    for j in 0..field.ny {
+        for i in 0..field.nx {
+            let p = field.node(i, j);
+            let d = field.z[j * field.nx + i] - cavity.floor_z(p.x, p.y);
+            if -d > gouge {
+                (gouge, gouge_at) = (-d, p);
+            }
+            let wall = p.x.min(p.y).min(cavity.pocket.x - p.x).min(cavity.pocket.y - p.y);
+            if wall >= optical_band && d > opt {
+                (opt, opt_at) = (d, p);
+            }
+            if wall >= field_band {
+                sum2 += d * d;
+                n += 1;
+                if d > res {
+                    (res, res_at) = (d, p);
+                }
+            }
+        }
+    }
+    let r_min = cfg.finish.radius().min(cfg.rim.radius());
+    let error = field_error(field.spacing, r_min, scallop_slope(cfg));
+    Simulation {
+        error,
+        max_gouge: gouge,
+        max_gouge_at: gouge_at,
+        max_residual: res,
+        max_residual_at: res_at,
+        rms_residual: (sum2 / n.max(1) as f64).sqrt(),
+        max_residual_optical: opt,
+        max_residual_optical_at: opt_at,
+        field_band,
+        optical_band,
+        max_wall_gouge: wall_gouge(cavity, sweeps),
+        moves: sweeps.len(),
+        field,
+    }
+}
+
+/// How far any tool below the block top reaches beyond the pocket walls, outside the reliefs: checked
+/// at every move end (every move is straight or an arc within the pocket between its ends).
+fn wall_gouge(cavity: &Cavity, sweeps: &[Sweep]) -> f64 {
+    let mut worst = 0.0f64;
+    for s in sweeps {
+        for p in [s.from, s.motion.end()] {
+            if p.z >= cavity.top_z {
+                continue;
+            }
+            let out = (s.radius - p.x)
+                .max(s.radius - p.y)
+                .max(p.x + s.radius - cavity.pocket.x)
+                .max(p.y + s.radius - cavity.pocket.y);
+            // A relief bore: the tool at a relief centre is inside its own hole.
+            if out > 1e-9 && !(p.x < 0.0 || p.y < 0.0 || p.x > cavity.pocket.x || p.y > cavity.pocket.y) {
+                worst = worst.max(out);
+            }
+        }
+    }
+    worst
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Brute force: the tool sampled at many points along the move, each a full ball/disc.
+    fn brute_ball(a: DVec3, b: DVec3, r: f64, x: f64, y: f64) -> f64 {
+        (0..=20000)
+            .map(|k| {
+                let c = a.lerp(b, k as f64 / 20000.0);
+                let d2 = (c.x - x).powi(2) + (c.y - y).powi(2);
+                if d2 <= r * r {
+                    c.z - (r * r - d2).sqrt()
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    #[test]
+    fn ball_segment_matches_dense_sampling() {
+        let r = 3.0;
+        for (a, b) in [
+            (DVec3::new(0.0, 0.0, 5.0), DVec3::new(4.0, 0.0, 3.0)),
+            (DVec3::new(0.0, 1.0, 5.0), DVec3::new(0.0, 1.0, 1.0)),
+            (DVec3::new(-1.0, -1.0, 2.0), DVec3::new(2.0, 1.5, 2.0)),
+            (DVec3::new(0.5, 0.0, 2.0), DVec3::new(2.0, 0.3, 6.0)),
+        ] {
+            for k in 0..50 {
+                let (x, y) = (-2.0 + 0.13 * k as f64, -1.5 + 0.07 * k as f64);
+                let (e, bf) = (ball_segment(a, b, r, x, y), brute_ball(a, b, r, x, y));
+                assert!(e <= bf + 1e-9 && (e.is_infinite() == bf.is_infinite()), "{a} {b} ({x},{y}): {e} vs {bf}");
+                if e.is_finite() {
+                    assert!(bf - e < 1e-5, "{a} {b} ({x},{y}): {e} vs {bf}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn ball_arc_matches_dense_sampling() {
+        let r = 3.0;
+        // Lower arc about (10, 2, 10) of radius 4.5 in the plane y = 2 (XZ), moving +x (clockwise about +Y).
+        let c = DVec3::new(10.0, 2.0, 10.0);
+        let at = |t: f64| c + 4.5 * DVec3::new(t.sin(), 0.0, -t.cos());
+        let (a, b) = (at(-0.6), at(0.5));
+        for k in 0..80 {
+            let (x, y) = (5.0 + 0.13 * k as f64, 2.0 + 0.035 * (k % 40) as f64 - 0.7);
+            let e = ball_arc(a, b, c, Plane::Xz, false, r, x, y);
+            let bf = (0..=20000)
+                .map(|s| {
+                    let p = at(-0.6 + 1.1 * s as f64 / 20000.0);
+                    let d2 = (p.x - x).powi(2) + (p.y - y).powi(2);
+                    if d2 <= r * r {
+                        p.z - (r * r - d2).sqrt()
+                    } else {
+                        f64::INFINITY
+                    }
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert!(e <= bf + 1e-9, "({x},{y}): {e} vs {bf}");
+            if bf.is_finite() {
+                assert!(bf - e < 1e-5, "({x},{y}): {e} vs {bf}");
+            }
+        }
+    }
+
+    #[test]
+    fn flat_helix_matches_dense_sampling() {
+        let c = DVec3::new(0.0, 0.0, 0.0);
+        let (a, b) = (DVec3::new(2.0, 0.0, 5.0), DVec3::new(-2.0, 0.0, 4.0));
+        for k in 0..100 {
+            let (x, y) = (-6.0 + 0.12 * k as f64, 3.0 - 0.05 * k as f64);
+            let e = flat_helix(a, b, c, true, 3.0, x, y);
+            let bf = (0..=20000)
+                .map(|s| {
+                    let t = std::f64::consts::PI * s as f64 / 20000.0;
+                    let p = DVec3::new(2.0 * t.cos(), 2.0 * t.sin(), 5.0 - t / std::f64::consts::PI);
+                    if (p.x - x).hypot(p.y - y) <= 3.0 {
+                        p.z
+                    } else {
+                        f64::INFINITY
+                    }
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert!(e <= bf + 1e-9 && (bf - e < 1e-3 || bf.is_infinite()), "({x},{y}): {e} vs {bf}");
+        }
+    }
+}

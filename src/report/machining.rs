@@ -1,0 +1,68 @@
+//! The `machining` section of `build.json`: one entry per G-code program and the cutting simulation's
+//! figures. Plain serialized data computed by [`crate::fabrication::cam`]; deterministic (no timings:
+//! the stage's wall clock is in `timings_ms` with the other stages). Field names and order are the JSON's.
+
+use serde::Serialize;
+
+/// A program's tool.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ToolReport {
+    /// "flat" or "ball".
+    pub kind: &'static str,
+    pub diameter: f64,
+    pub number: u32,
+    pub flutes: u32,
+    pub spindle_rpm: f64,
+    pub feed_mm_min: f64,
+}
+
+/// One G-code program.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ProgramReport {
+    pub file: String,
+    /// "rough", "walls", "finish" or "rim".
+    pub operation: &'static str,
+    pub tool: ToolReport,
+    /// Lines of the program file.
+    pub lines: usize,
+    pub path_length_mm: f64,
+    /// Estimated from feed, path length and the machine model (setup.md states it).
+    pub cycle_time_s: f64,
+}
+
+/// The cutting simulation against the exact cavity (mm; positions in the mold frame).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SimulationReport {
+    pub resolution_mm: f64,
+    pub error_mm: f64,
+    pub max_gouge_mm: f64,
+    pub max_gouge_at: [f64; 2],
+    /// Over the dimple field the finishing ball reaches (at least `field_band_mm` from the walls).
+    pub max_residual_mm: f64,
+    pub max_residual_at: [f64; 2],
+    pub rms_residual_mm: f64,
+    /// Over everything the optics sees (at least `optical_band_mm` from the walls: the rim ball's band).
+    pub max_residual_optical_mm: f64,
+    pub max_residual_optical_at: [f64; 2],
+    pub field_band_mm: f64,
+    pub optical_band_mm: f64,
+    pub scallop_budget_mm: f64,
+    pub tolerance_mm: f64,
+    /// Largest reach of a tool below the block top into a pocket wall (0: none).
+    pub max_wall_gouge_mm: f64,
+    /// Largest measured chord error of the finishing and rim polylines below the exact path.
+    pub max_chord_gouge_mm: f64,
+    pub nodes: [usize; 2],
+    pub moves: usize,
+    /// The residual height map beside build.json.
+    pub image: String,
+}
+
+/// `build.json`'s `machining`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MachiningReport {
+    pub programs: Vec<ProgramReport>,
+    pub simulation: SimulationReport,
+    /// The machine model of the cycle times, in words.
+    pub cycle_time_model: String,
+}
