@@ -9,8 +9,9 @@
 //! everywhere, and on each line the stretch over each dimple is one exact arc.
 //!
 //! Each line is sampled every `δ = √(8·ε·r)` (ε the chord tolerance: the sagitta of a chord of length
-//! δ on the tightest stretch, the ridge crossing, whose centre path has radius ≈ r); the ball centre at
-//! every sample is the exact drop-cutter of [`Cavity::ball_centre`]. A run of samples resting on one
+//! δ on a centre path of radius r, the ridge crossing's); the ball centre at every sample is the exact
+//! drop-cutter of [`Cavity::ball_centre`]. Where a chord's midpoint is still more than ε off the exact
+//! path (near the corners, where the path turns faster), the step is halved, up to three times. A run of samples resting on one
 //! dimple face lies on one circle (the offset sphere cut by the line's vertical plane), written as
 //! one G18/G19 arc; the ridge crossings in between are polylines through the exact samples.
 
@@ -75,8 +76,26 @@ fn push_line(cavity: &Cavity, tool: &Tool, a: DVec2, b: DVec2, along: Along, cho
                 continue;
             }
         }
-        out.push(Motion::Line { to: samples[k].0, feed });
+        refine(cavity, r, samples[k - 1].0, samples[k].0, chord, MAX_REFINE, feed, out);
         k += 1;
+    }
+}
+
+/// Deepest halving of a sample step on the ridges: segments stay at least `δ/2³` long (≈ 20 µm for
+/// the default ball), which a controller follows.
+const MAX_REFINE: u32 = 3;
+
+/// A line to `b` from `a` (both exact tip positions), halved while its midpoint is more than `chord`
+/// off the exact path (the ridge and corner crossings, where the centre path turns fastest).
+#[allow(clippy::too_many_arguments)] // the recursion carries the line's fixed parts
+fn refine(cavity: &Cavity, r: f64, a: DVec3, b: DVec3, chord: f64, depth: u32, feed: f64, out: &mut Vec<Motion>) {
+    let mid = a.lerp(b, 0.5);
+    let exact = DVec3::new(mid.x, mid.y, cavity.ball_centre(mid.x, mid.y, r).0 - r);
+    if depth > 0 && (exact.z - mid.z).abs() > chord {
+        refine(cavity, r, a, exact, chord, depth - 1, feed, out);
+        refine(cavity, r, exact, b, chord, depth - 1, feed, out);
+    } else {
+        out.push(Motion::Line { to: b, feed });
     }
 }
 

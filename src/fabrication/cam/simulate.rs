@@ -17,6 +17,7 @@ use rayon::prelude::*;
 
 use super::cavity::Cavity;
 use super::{arc_sweep, plane_coords, Along, CamConfig, Motion, Plane, Program, ToolKind};
+use crate::geometry::array::Field;
 
 /// One cutting primitive: a tool swept along one move (tool-tip coordinates).
 #[derive(Debug, Clone, Copy)]
@@ -311,12 +312,26 @@ impl Raster {
     /// per node, a line is skipped when the lowest ball centre in its window minus `r'` cannot go below
     /// the node's value, and a move when `lowest centre − √(r'² − gap²)` cannot. The windows slide
     /// with the node, so the work per node and line is a few comparisons.
-    fn cut_row(&self, v: f64, spacing: f64, z: &mut [f64]) {
+    ///
+    /// The order is what makes the bounds bite: on a dimple face the ball that cuts a point `p` has its
+    /// centre at `C + (p − C)·(R − r)/R` (C the sphere centre), so the lines and the move nearest that
+    /// point are taken first, and the value they give is already close to final.
+    fn cut_row(&self, v: f64, spacing: f64, dimples: &Field, z: &mut [f64]) {
         let r = self.radius;
+        let shrink = (dimples.radius - r) / dimples.radius;
+        let centre_of = |t: f64, origin: f64, n: u32| {
+            origin + (((t - origin) / dimples.pitch).floor().clamp(0.0, n as f64 - 1.0) + 0.5) * dimples.pitch
+        };
+        let (v_origin, v_cells, u_origin, u_cells) = match self.along {
+            Along::X => (dimples.origin.y, dimples.rows, dimples.origin.x, dimples.cols),
+            Along::Y => (dimples.origin.x, dimples.cols, dimples.origin.y, dimples.rows),
+        };
+        let cv = centre_of(v, v_origin, v_cells);
+        let v_contact = cv + (v - cv) * shrink;
         let lo_line = self.lines.partition_point(|l| l.offset < v - r);
         let hi_line = self.lines.partition_point(|l| l.offset <= v + r);
         let mut near: Vec<&Line> = self.lines[lo_line..hi_line].iter().collect();
-        near.sort_by(|a, b| (a.offset - v).abs().total_cmp(&(b.offset - v).abs()));
+        near.sort_by(|a, b| (a.offset - v_contact).abs().total_cmp(&(b.offset - v_contact).abs()));
         let mut window: std::collections::VecDeque<usize> = std::collections::VecDeque::new();
         for line in near {
             let dv = line.offset - v;
@@ -326,7 +341,7 @@ impl Raster {
             }
             let rp = rp2.sqrt();
             let n = line.sweeps.len();
-            let (mut i0, mut i1, mut ic) = (0usize, 0usize, 0usize);
+            let (mut i0, mut i1) = (0usize, 0usize);
             window.clear();
             let first = (((line.lo[0] - rp) / spacing - 0.5).ceil().max(0.0) as usize).min(z.len());
             let last = (((line.hi[n - 1] + rp) / spacing - 0.5).floor().max(-1.0) as isize + 1)
@@ -352,11 +367,11 @@ impl Raster {
                 if line.centre_low[min_at] - rp >= *zk {
                     continue;
                 }
-                // The move over the node first: it usually sets the value the others must beat.
-                while ic < n && line.hi[ic] < u {
-                    ic += 1;
-                }
-                let c = ic.clamp(i0, i1 - 1);
+                // The move under the predicted ball centre first: it usually sets the value the others
+                // must beat.
+                let cu = centre_of(u, u_origin, u_cells);
+                let uc = cu + (u - cu) * shrink;
+                let c = (line.hi[i0..i1].partition_point(|&h| h < uc) + i0).min(i1 - 1);
                 let mut best = zk.min(line.sweeps[c].cut_at(self.along, u, v));
                 for m in i0..i1 {
                     if m != c && line.centre_low[m] - rp < best {
@@ -416,8 +431,10 @@ pub fn simulate(cavity: &Cavity, cfg: &CamConfig, programs: &[Program], spacing:
         others.extend(moves.iter().zip(&in_line).filter(|(_, &f)| !f).map(|((from, m), _)| sweep(p, *from, m)));
     }
     let others: Vec<Sweep> = others.into_iter().filter(|s| s.lowest < cavity.top_z).collect();
-    let (nx, ny) = ((cavity.pocket.x / spacing).round() as usize, (cavity.pocket.y / spacing).round() as usize);
+    // Square cells no larger than asked, fitting the pocket's x side exactly.
+    let nx = (cavity.pocket.x / spacing).ceil() as usize;
     let spacing = cavity.pocket.x / nx as f64;
+    let ny = ((cavity.pocket.y / spacing).round() as usize).max(1);
     // Buckets of the node grid, each listing the sweeps whose footprint box meets it, lowest first.
     let bucket = 2.0f64;
     let (bx, by) = ((cavity.pocket.x / bucket).ceil() as usize, (cavity.pocket.y / bucket).ceil() as usize);
@@ -443,7 +460,7 @@ pub fn simulate(cavity: &Cavity, cfg: &CamConfig, programs: &[Program], spacing:
     z.par_chunks_mut(nx).enumerate().for_each(|(j, row)| {
         let y = (j as f64 + 0.5) * spacing;
         for r in rasters.iter().filter(|r| r.along == Along::X) {
-            r.cut_row(y, spacing, row);
+            r.cut_row(y, spacing, &cavity.field, row);
         }
     });
     for r in rasters.iter().filter(|r| r.along == Along::Y) {
@@ -454,7 +471,7 @@ pub fn simulate(cavity: &Cavity, cfg: &CamConfig, programs: &[Program], spacing:
             .into_par_iter()
             .map(|i| {
                 let mut col: Vec<f64> = (0..ny).map(|j| z[j * nx + i]).collect();
-                r.cut_row((i as f64 + 0.5) * spacing, spacing, &mut col);
+                r.cut_row((i as f64 + 0.5) * spacing, spacing, &cavity.field, &mut col);
                 (i, col)
             })
             .collect();

@@ -1,0 +1,279 @@
+//! The mold's G-code judged from outside: LinuxCNC's stand-alone interpreter (`rs274`, Debian's
+//! `linuxcnc-uspace`) reads every program without an error, and its canonical machining commands —
+//! parsed here — stay inside the stock and the pocket, above the fixture, and with the ball tips never
+//! below the cavity floor as the README describes it (sphere caps, computed here); OpenCAMLib's
+//! drop-cutter on the exported `mold.stl` agrees with the finishing path's heights within the STL's
+//! deviation; Pillow reads the residual map; the simulation's figures meet the limits.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+use serde_json::Value;
+
+use crate::cases::{build, Built, Case, DEFAULT};
+use crate::interop::{num, run_python_check};
+
+/// A small array of the prototype's cells (the programs of the 33x33 default take minutes to interpret).
+const SMALL: Case = Case { name: "cam-4x5", rows: 4, cols: 5, ..DEFAULT };
+
+/// `rs274`: `$LENSMOLD_RS274`, else on PATH (tests/run installs Debian's linuxcnc-uspace).
+fn rs274() -> PathBuf {
+    let p = std::env::var_os("LENSMOLD_RS274").map_or_else(|| PathBuf::from("/usr/bin/rs274"), PathBuf::from);
+    assert!(
+        p.is_file(),
+        "{} does not exist: run tests/run (it installs linuxcnc-uspace) or set LENSMOLD_RS274",
+        p.display()
+    );
+    p
+}
+
+/// One canonical motion: its end point, and for arcs the midpoint of the arc (from rs274's centre and
+/// rotation, so the arc's sense as the interpreter understood it is what gets checked).
+#[derive(Debug, Clone, Copy)]
+struct Canon {
+    start: [f64; 3],
+    end: [f64; 3],
+    mid: Option<[f64; 3]>,
+    feed: bool,
+}
+
+/// Runs `rs274 -g` on `program` with a tool table of the build's tools; returns the motions.
+fn interpret(built: &Built, program: &Path) -> Vec<Canon> {
+    let tools = &built.manifest["machining"]["programs"];
+    let mut table = String::new();
+    for p in tools.as_array().unwrap() {
+        let t = &p["tool"];
+        table.push_str(&format!("T{n} P{n} D{} Z0 ;{}\n", num(t, "diameter"), t["kind"], n = t["number"]));
+    }
+    let tbl = built.dir.create("tools.tbl", table);
+    let out = built.dir.path().join("canon.txt");
+    let run = Command::new(rs274())
+        .arg("-t")
+        .arg(&tbl)
+        .arg("-g")
+        .arg(program)
+        .arg(&out)
+        .stdin(Stdio::null())
+        .output()
+        .expect("rs274 runs");
+    let text = std::fs::read_to_string(&out).unwrap_or_default();
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        run.status.success(),
+        "rs274 failed on {}: {stdout}\n{}",
+        program.display(),
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(
+        !stdout.to_lowercase().contains("error") && !text.to_lowercase().contains("error"),
+        "rs274 reported an error: {stdout}"
+    );
+    assert!(
+        text.contains("PROGRAM_END"),
+        "the program did not run to M30: {}",
+        &text[text.len().saturating_sub(500)..]
+    );
+    let args = |line: &str| -> Vec<f64> {
+        let inner = &line[line.find('(').unwrap() + 1..line.rfind(')').unwrap()];
+        inner.split(',').map(|s| s.trim().parse().unwrap()).collect()
+    };
+    let mut plane = "XY";
+    let mut at = [0.0f64; 3];
+    let mut moves = Vec::new();
+    for line in text.lines() {
+        if line.contains("SELECT_PLANE(") {
+            plane = if line.contains("XZ") {
+                "XZ"
+            } else if line.contains("YZ") {
+                "YZ"
+            } else {
+                "XY"
+            };
+        } else if line.contains("STRAIGHT_FEED(") || line.contains("STRAIGHT_TRAVERSE(") {
+            let a = args(line);
+            moves.push(Canon { start: at, end: [a[0], a[1], a[2]], mid: None, feed: line.contains("FEED(") });
+            at = [a[0], a[1], a[2]];
+        } else if line.contains("ARC_FEED(") {
+            // ARC_FEED(first_end, second_end, first_axis, second_axis, rotation, axis_end, a, b, c): the
+            // first and second axes are (X, Y) in XY, (Z, X) in XZ, (Y, Z) in YZ.
+            let a = args(line);
+            let (fi, si, ni) = match plane {
+                "XY" => (0, 1, 2),
+                "XZ" => (2, 0, 1),
+                _ => (1, 2, 0),
+            };
+            let mut end = [0.0; 3];
+            end[fi] = a[0];
+            end[si] = a[1];
+            end[ni] = a[5];
+            let (c1, c2) = (a[2], a[3]);
+            let t0 = (at[si] - c2).atan2(at[fi] - c1);
+            let t1 = (end[si] - c2).atan2(end[fi] - c1);
+            let mut sweep = t1 - t0;
+            if a[4] > 0.0 {
+                while sweep <= 1e-12 {
+                    sweep += std::f64::consts::TAU;
+                }
+            } else {
+                while sweep >= -1e-12 {
+                    sweep -= std::f64::consts::TAU;
+                }
+            }
+            let rho = (at[fi] - c1).hypot(at[si] - c2);
+            let tm = t0 + 0.5 * sweep;
+            let mut mid = [0.0; 3];
+            mid[fi] = c1 + rho * tm.cos();
+            mid[si] = c2 + rho * tm.sin();
+            mid[ni] = 0.5 * (at[ni] + end[ni]);
+            moves.push(Canon { start: at, end, mid: Some(mid), feed: true });
+            at = end;
+        }
+    }
+    assert!(moves.len() > 10, "rs274 produced only {} motions", moves.len());
+    moves
+}
+
+/// The cavity floor of `c` at `(x, y)` in the pocket: the README's mold frame (dimple bottoms at
+/// `floor`, cell `(i, j)` the lower cap of a sphere of radius `s·R` about its cell centre).
+fn floor_z(c: &Case, x: f64, y: f64) -> f64 {
+    let (s, w) = (c.scale(), c.scale() * c.pitch);
+    let i = (x / w).floor().clamp(0.0, c.cols as f64 - 1.0);
+    let j = (y / w).floor().clamp(0.0, c.rows as f64 - 1.0);
+    let (cx, cy) = ((i + 0.5) * w, (j + 0.5) * w);
+    let big_r = s * c.radius;
+    c.floor + big_r - (big_r * big_r - (x - cx).powi(2) - (y - cy).powi(2)).max(0.0).sqrt()
+}
+
+#[test]
+fn programs_run_in_linuxcncs_interpreter_and_stay_in_the_stock_and_above_the_floor() {
+    let b = build(&SMALL);
+    let m = &b.manifest["machining"];
+    let programs = m["programs"].as_array().unwrap();
+    let ops: Vec<&str> = programs.iter().map(|p| p["operation"].as_str().unwrap()).collect();
+    assert_eq!(ops, ["rough", "walls", "finish", "rim"]);
+    let [px, py] = SMALL.pocket();
+    let top = SMALL.top();
+    let relief = SMALL.relief_centres();
+    for p in programs {
+        let file = p["file"].as_str().unwrap();
+        let text = std::fs::read_to_string(b.out(file)).unwrap();
+        assert_eq!(text.lines().count() as f64, num(p, "lines"), "{file}: build.json's line count");
+        for word in ["G21 G90 G17", "G54", "M6", "M3", "M8", "M30"] {
+            assert!(text.contains(word), "{file} lacks {word}");
+        }
+        let r = 0.5 * num(&p["tool"], "diameter");
+        let ball = p["tool"]["kind"] == "ball";
+        let moves = interpret(&b, &b.out(file));
+        let mut arcs = 0;
+        for mv in &moves {
+            for q in std::iter::once(mv.end).chain(mv.mid) {
+                let [x, y, z] = q;
+                assert!(z > 0.0 && z <= top + 5.0 + 1e-9, "{file}: z {z} outside the stock's height (fixture at 0)");
+                if z < top {
+                    // Below the rim the tool is inside the pocket (or boring a relief at its centre).
+                    let in_relief = relief.iter().any(|c| (c[0] - x).hypot(c[1] - y) < 1e-3);
+                    let inside = x >= r - 1e-4 && y >= r - 1e-4 && x <= px - r + 1e-4 && y <= py - r + 1e-4;
+                    assert!(in_relief || inside, "{file}: tool at ({x}, {y}, {z}) cuts a wall");
+                    if ball {
+                        // The tip is a point of the ball: it is never below the floor under it.
+                        let f = floor_z(&SMALL, x, y);
+                        assert!(z >= f - 1e-4, "{file}: ball tip at ({x}, {y}, {z}) is {} below the floor", f - z);
+                    } else {
+                        assert!(
+                            z >= SMALL.field_corner_z() - 1e-4,
+                            "{file}: flat tip at ({x}, {y}, {z}) below the floor top"
+                        );
+                    }
+                }
+            }
+            if let (Some(mid), true) = (mv.mid, ball) {
+                arcs += 1;
+                // The finishing arcs run in the dimples' bowls: the arc sags below its chord (the
+                // long way round would rise through the sphere centre).
+                let chord = 0.5 * (mv.start[2] + mv.end[2]);
+                assert!(
+                    mid[2] < chord,
+                    "{file}: arc from {:?} to {:?} bulges up to {mid:?}: the wrong way round",
+                    mv.start,
+                    mv.end
+                );
+            }
+        }
+        if p["operation"] == "finish" {
+            assert!(arcs > 100, "the finishing path states the dimple stretches as arcs: {arcs}");
+        }
+    }
+}
+
+#[test]
+fn finishing_heights_agree_with_opencamlibs_drop_cutter_on_the_stl() {
+    let b = build(&SMALL);
+    let finish = b.manifest["machining"]["programs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["operation"] == "finish")
+        .unwrap()
+        .clone();
+    let d = num(&finish["tool"], "diameter");
+    let moves = interpret(&b, &b.out(finish["file"].as_str().unwrap()));
+    // The points on the floor (below the field's top), every third one, leaving out the lines' ends
+    // where the ball is tangent to a wall (OpenCAMLib then rests it on the wall's facets).
+    let [px, py] = SMALL.pocket();
+    let clear = |q: &[f64; 3]| q[0].min(q[1]).min(px - q[0]).min(py - q[1]) > 0.5 * d + 0.01;
+    let on_floor: Vec<[f64; 3]> = moves
+        .iter()
+        .filter(|m| m.feed && m.end[2] < SMALL.field_corner_z() && clear(&m.end))
+        .map(|m| m.end)
+        .step_by(3)
+        .collect();
+    assert!(on_floor.len() > 500, "{} points", on_floor.len());
+    let pts = b.dir.create("points.json", serde_json::to_vec(&on_floor).unwrap());
+    let stl = b.out("mold.stl");
+    let r: Value = run_python_check("check_ocl.py", &[stl.as_os_str(), d.to_string().as_ref(), pts.as_os_str()]);
+    // The STL's facets are chords of the concave dimples, so they lie above the exact spheres by at
+    // most mesh.max_deviation along the normal: OpenCAMLib's ball rests at most that over the cosine
+    // of the steepest slope higher (the slope at a cell corner, sin θ = (w/√2)/R), never lower.
+    // Margin: the programs' 4-decimal rounding and the STL's f32 coordinates (1e-4 mm together).
+    let margin = 1e-4;
+    let sin = SMALL.pitch / 2f64.sqrt() / SMALL.radius;
+    let allowed = SMALL.max_dev / (1.0 - sin * sin).sqrt() + margin;
+    let (lo, hi) = (num(&r, "min_diff"), num(&r, "max_diff"));
+    eprintln!("OpenCAMLib vs the finishing path over {} points: diff in [{lo:.6}, {hi:.6}] mm", num(&r, "n"));
+    assert!(lo >= -margin, "OpenCAMLib's ball sits {} below the programmed tip: a gouge", -lo);
+    assert!(
+        hi <= allowed,
+        "OpenCAMLib's ball sits {hi} above the programmed tip, more than the STL deviation allows ({allowed})"
+    );
+}
+
+#[test]
+fn simulation_meets_the_scallop_budget_without_a_gouge_and_the_map_reads_back() {
+    let b = build(&SMALL);
+    let s = &b.manifest["machining"]["simulation"];
+    let budget = 0.2 * SMALL.tolerance;
+    assert!((num(s, "scallop_budget_mm") - budget).abs() < 1e-15);
+    assert!(num(s, "max_gouge_mm") <= num(s, "error_mm"), "{s:#}");
+    assert!(num(s, "max_residual_mm") <= budget, "{s:#}");
+    assert!(
+        num(s, "max_residual_mm") > 0.2 * budget,
+        "a scallop budget met with nothing to spare is a sign the raster is too dense or the field is wrong: {s:#}"
+    );
+    assert!(num(s, "max_residual_optical_mm") <= SMALL.tolerance, "{s:#}");
+    assert!(num(s, "error_mm") <= 0.5 * budget + 1e-12, "{s:#}");
+    assert_eq!(num(s, "max_wall_gouge_mm"), 0.0);
+    let r = run_python_check(
+        "check_png.py",
+        &[b.out("machining-residual.png").as_os_str(), "220".as_ref(), "0".as_ref(), "0".as_ref()],
+    );
+    assert_eq!(r["format"], "PNG");
+    assert_eq!(r["mode"], "RGB");
+    let nodes = s["nodes"].as_array().unwrap();
+    assert!(num(&r, "width") >= 100.0 && num(&r, "width") <= nodes[0].as_f64().unwrap());
+    assert_eq!(r["counts"]["220 0 0"], 0, "the map shows a gouge");
+    let setup = std::fs::read_to_string(b.out("setup.md")).unwrap();
+    for p in b.manifest["machining"]["programs"].as_array().unwrap() {
+        assert!(setup.contains(p["file"].as_str().unwrap()), "setup.md lists {}", p["file"]);
+    }
+    assert!(!setup.contains("FAIL"), "{setup}");
+}
