@@ -442,7 +442,13 @@ mod tests {
                 "aperture-sheet.drl",
                 "mold-drawing.dxf",
                 "mold-drawing.svg",
-                "fabrication.md"
+                "fabrication.md",
+                "mold-1-rough.ngc",
+                "mold-2-walls.ngc",
+                "mold-3-finish.ngc",
+                "mold-4-rim.ngc",
+                "setup.md",
+                "machining-residual.png"
             ]
         );
         assert_eq!(b.manifest.files.len(), b.files.len());
@@ -462,6 +468,7 @@ mod tests {
                 "building exact B-reps",
                 "tessellating",
                 "aperture sheet, drawings, machining aids",
+                "toolpaths and cutting simulation",
                 "encoding and hashing files"
             ]
         );

@@ -485,6 +485,9 @@ fn read_mechanics(r: &mut Reader, array: &ArraySpec) -> MechanicsSpec {
     MechanicsSpec { model, accuracy, strip_lenses: if lenses_ok { lenses as u32 } else { 1 } }
 }
 
+/// The flat end mills `machining.rough_diameter` defaults to, largest first (mm).
+const ROUGH_DIAMETERS_MM: [f64; 9] = [10.0, 8.0, 6.0, 5.0, 4.0, 3.0, 2.0, 1.0, 0.5];
+
 /// `[machining]`; the stock allowance must stay below the form tolerance's reach of the roughing and the
 /// chord tolerance well inside the scallop budget.
 fn read_machining(r: &mut Reader, mold: &MoldSpec, pocket_min: f64) -> MachiningSpec {
@@ -492,16 +495,20 @@ fn read_machining(r: &mut Reader, mold: &MoldSpec, pocket_min: f64) -> Machining
     let flutes = |r: &mut Reader, key: &str, default: u64| {
         r.u64_or(c, key, default, 1, "cutting edges of the tool").map_or(1, |n| n.min(16) as u32)
     };
+    let stock_allowance = r.f64_or(c, "stock_allowance", 0.3);
+    // Default: a 10 mm end mill, or the largest standard one that fits a smaller pocket.
+    let allow = if stock_allowance.is_finite() { stock_allowance.max(0.0) } else { 0.3 };
+    let rough_default = ROUGH_DIAMETERS_MM.into_iter().find(|d| d + 2.0 * allow < pocket_min).unwrap_or(0.5);
     let m = MachiningSpec {
         spindle_speed: r.f64_or(c, "spindle_speed", 12_000.0),
-        rough_diameter: r.f64_or(c, "rough_diameter", 10.0),
+        rough_diameter: r.f64_or(c, "rough_diameter", rough_default),
         rough_flutes: flutes(r, "rough_flutes", 3),
         ball_flutes: flutes(r, "ball_flutes", 2),
         rough_chip_load: r.f64_or(c, "rough_chip_load", 0.05),
         finish_chip_load: r.f64_or(c, "finish_chip_load", 0.03),
         rough_stepdown: r.f64_or(c, "rough_stepdown", 2.0),
         rough_stepover: r.f64_or(c, "rough_stepover", 0.4),
-        stock_allowance: r.f64_or(c, "stock_allowance", 0.3),
+        stock_allowance,
         ramp_angle: r.f64_or(c, "ramp_angle", 3.0),
         safe_clearance: r.f64_or(c, "safe_clearance", 5.0),
         chord_tolerance: r.f64_or(c, "chord_tolerance", 0.001),
@@ -594,5 +601,29 @@ mod tests {
         assert_eq!(s.mesh().max_deviation, s.mold().tolerance / 10.0);
         assert_eq!(s.optics(), &OpticsSpec::default());
         assert_eq!(s.optics().kappa_t, crate::optics::sweep::DEFAULT_KAPPA_T.to_vec());
+    }
+
+    #[test]
+    fn machining_defaults_match_the_template_and_bad_keys_are_named() {
+        let bare =
+            Spec::from_toml("[array]\nrows = 33\ncols = 33\npitch = 7\nlens_radius = 7.5\nthickness = 23\n").unwrap();
+        assert_eq!(bare.machining(), Spec::default_spec().machining());
+        // A one-row pocket (7 mm) takes the largest standard end mill that fits with the allowance.
+        let narrow =
+            Spec::from_toml("[array]\nrows = 1\ncols = 4\npitch = 7\nlens_radius = 7.5\nthickness = 23\n").unwrap();
+        assert_eq!(narrow.machining().rough_diameter, 6.0);
+        let bad = "[array]\nrows = 2\ncols = 2\npitch = 7\nlens_radius = 7.5\nthickness = 23\n[machining]\n\
+                   rough_diameter = 20\nrough_stepover = 1.5\nchord_tolerance = 0.01\nrough_flutes = 0\nspindle_speed = -1\n";
+        let Err(SpecError::Invalid(problems)) = Spec::from_toml(bad) else { panic!("accepted") };
+        let keys: Vec<&str> = problems.iter().map(|p| p.key.as_str()).collect();
+        for k in [
+            "machining.rough_diameter",
+            "machining.rough_stepover",
+            "machining.chord_tolerance",
+            "machining.rough_flutes",
+            "machining.spindle_speed",
+        ] {
+            assert!(keys.contains(&k), "{k} not named: {problems:?}");
+        }
     }
 }

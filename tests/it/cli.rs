@@ -67,11 +67,17 @@ fn build_writes_every_file_deterministically_and_lists_it() {
             "fabrication.md",
             "lens-array.step",
             "lens-array.stl",
+            "machining-residual.png",
+            "mold-1-rough.ngc",
+            "mold-2-walls.ngc",
+            "mold-3-finish.ngc",
+            "mold-4-rim.ngc",
             "mold-drawing.dxf",
             "mold-drawing.svg",
             "mold.glb",
             "mold.step",
-            "mold.stl"
+            "mold.stl",
+            "setup.md"
         ]
     );
     for f in files {
