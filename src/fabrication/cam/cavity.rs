@@ -13,6 +13,7 @@
 //!   `r' = √(r² − dx²)`, which rests inside the arc's circle, its centre `a − r'` from the circle's
 //!   centre; valid when the contact point is between the arc's ends;
 //! - a corner: `z = z_corner + √(r² − d²)`.
+//!
 //! The pocket walls are not features: every ball path stays at least `r` from them.
 
 use glam::DVec2;
