@@ -117,9 +117,15 @@ fn fov_gap_run_time_is_the_same_figure_in_the_help_and_the_readme() {
 #[test]
 fn spec_template_header_names_the_units_its_keys_have() {
     let text = Dir::new().command().arg("spec").run().assert_success().stdout;
-    // No key is an angle: the only units are mm and Shore A.
-    let words: Vec<String> = text.split(|c: char| !c.is_alphabetic()).map(str::to_lowercase).collect();
-    assert!(!words.iter().any(|w| w.starts_with("angle") || w.starts_with("degree")), "{text}");
+    // The one angle is machining.ramp_angle, and the header says it is in degrees.
     let header: String = text.lines().take_while(|l| l.starts_with('#')).collect::<Vec<_>>().join("\n");
     assert!(header.contains("Lengths in mm") && header.contains("shore_a in Shore A"), "{header}");
+    assert!(header.contains("ramp_angle in degrees") && header.contains("spindle_speed in\n# rpm"), "{header}");
+    let is_angle = |l: &&str| {
+        l.split(|c: char| !c.is_alphabetic())
+            .map(str::to_lowercase)
+            .any(|w| w.starts_with("angle") || w.starts_with("degree"))
+    };
+    let angle_keys: Vec<&str> = text.lines().filter(|l| !l.starts_with('#')).filter(is_angle).collect();
+    assert!(angle_keys.len() == 1 && angle_keys[0].starts_with("ramp_angle"), "{angle_keys:?}");
 }
