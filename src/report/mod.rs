@@ -2,7 +2,7 @@
 //!
 //! [`plot`] is the shared SVG line-plot writer (every plot ships with its JSON source data);
 //! [`trace`] is the `lensmold trace` report, [`mechanics`] its deformation part, [`gap`] the
-//! `--study fov-gap` report, [`fabrication`] the machining section of `lensmold build`'s `build.json`;
+//! `--study fov-gap` report, [`fabrication`] the machining section of `lensmold build`'s `build.json`, [`machining`] its G-code programs and cutting simulation;
 //! [`build`] is `build.json`, the manifest of `lensmold build`; [`check`] is `check.json` of
 //! `lensmold check`, [`check_doc`] its `check.md`, `check.html` and plots; [`render`] is
 //! `lensmold render`'s `render.json`.
@@ -11,6 +11,7 @@ pub mod check;
 pub mod check_doc;
 pub mod fabrication;
 pub mod gap;
+pub mod machining;
 pub mod mechanics;
 pub mod plot;
 pub mod render;
