@@ -509,8 +509,10 @@ mod tests {
         let rho2: f64 = 24.5;
         let s = |r: f64| r - (r * r - rho2).sqrt();
         assert!((s(7.5) - s(7.5 + dr) - a).abs() < 1e-12, "{dr}");
-        // A flatter sphere gains height at the rim: ΔR > 0 for a > 0, about 2R²a/ρ² to first order.
-        assert!(dr > 0.0 && (dr / (2.0 * 56.25 * a / rho2) - 1.0).abs() < 0.2, "{dr}");
+        // A flatter sphere gains height at the rim: ΔR > 0 for a > 0, to first order a / |∂sag/∂R| with
+        // ∂sag/∂R = 1 − R/√(R² − ρ²) (differentiating the sag by hand).
+        let dsag = 1.0 - 7.5 / (56.25 - rho2).sqrt();
+        assert!(dr > 0.0 && (dr * dsag.abs() / a - 1.0).abs() < 0.05, "{dr}");
         assert_eq!(shape.radius_mode(0.0, 0.0), 0.0);
         assert!((shape.radius_mode(3.5, 3.5) - 1.0).abs() < 1e-12);
     }
