@@ -9,7 +9,11 @@
 //! front's at refinement levels 0 and 1 of the same support, on the same coordinates and the same
 //! jittered rays (common random numbers, so the sampling error largely cancels in the difference),
 //! stated as `max(|Δ₀|, |Δ₁|) + |Δ₁ − Δ₀|` (the change between levels as its own uncertainty). It is
-//! eligible if that is at most half the budget; the exact front always is (error 0 against itself).
+//! eligible if that is at most half the budget. Between a cheaper front and the exact one sits the same
+//! front *corrected*: its `FOV_sim` plus the measured difference `Δ₁` (a control variate: the cheap
+//! front carries the fine sampling, the exact front only the coarse difference), stated as `2|Δ₁ − Δ₀|`
+//! (first-order convergence leaves about `|Δ₁ − Δ₀|` after level 1; doubled, two levels being all). The exact front is always eligible
+//! (error 0 against itself).
 //! The sampling then gets what is left: `FOV_sim` refines until its estimated error ([`FovSim`]'s
 //! `est_rel_error` times the width) is inside `budget − front error`. The stated error of the result
 //! is the sum. The flat lens is its sphere: no front choice to make.
@@ -45,6 +49,9 @@ pub struct MethodChoice {
 #[derive(Debug, Clone)]
 pub struct FrontChoice {
     pub front: FrontModel,
+    /// Added to the traced width (rad): the measured `FOV_sim(exact) − FOV_sim(front)` at level 1,
+    /// when the rung is the cheaper front *corrected* (0 otherwise).
+    pub correction: f64,
     pub sys: LensSystem,
     /// Stated error against the exact front (degrees of `FOV_sim`).
     pub error_deg: f64,
@@ -67,6 +74,7 @@ pub fn choose_front(
     if kappa_t == 0.0 {
         return Ok(FrontChoice {
             front: FrontModel::Exact,
+            correction: 0.0,
             sys: exact,
             error_deg: 0.0,
             reference_deg: f64::NAN,
@@ -89,38 +97,44 @@ pub fn choose_front(
     };
     let we = widths(&exact, &mut rays)?;
     let mut why = Vec::new();
+    let reference_deg = deg(we[1]);
+    let choice = |front, correction, sys, error_deg, why: &[String], rays| FrontChoice {
+        front,
+        correction,
+        sys,
+        error_deg,
+        reference_deg,
+        why: why.join("; "),
+        rays,
+    };
     for front in FRONT_RUNGS {
         if front == FrontModel::Exact {
             why.push("exact: the reference (error 0 against itself)".to_string());
-            return Ok(FrontChoice {
-                front,
-                sys: exact,
-                error_deg: 0.0,
-                reference_deg: deg(we[1]),
-                why: why.join("; "),
-                rays,
-            });
+            return Ok(choice(front, 0.0, exact, 0.0, &why, rays));
         }
         let sys =
             if front == FrontModel::Surrogate { surrogate.clone() } else { system_at(cfg, model, kappa_t, front)? };
         let wf = widths(&sys, &mut rays)?;
         let (d0, d1) = (wf[0] - we[0], wf[1] - we[1]);
         let err = deg(d0.abs().max(d1.abs()) + (d1 - d0).abs());
+        let name = front.name();
         if err <= share_deg {
-            why.push(format!(
-                "{}: {err:.4}° from exact (levels 0-1, same rays) <= {share_deg:.4}°: chosen",
-                front.name()
-            ));
-            return Ok(FrontChoice {
-                front,
-                sys,
-                error_deg: err,
-                reference_deg: deg(we[1]),
-                why: why.join("; "),
-                rays,
-            });
+            why.push(format!("{name}: {err:.4}° from exact (levels 0-1, same rays) <= {share_deg:.4}°: chosen"));
+            return Ok(choice(front, 0.0, sys, err, &why, rays));
         }
-        why.push(format!("{}: {err:.4}° from exact > {share_deg:.4}°", front.name()));
+        why.push(format!("{name}: {err:.4}° from exact > {share_deg:.4}°"));
+        // Twice the change between the two levels: first-order convergence leaves about that change
+        // after level 1, doubled because two levels are all that is measured.
+        let residual = deg(2.0 * (d1 - d0).abs());
+        if residual <= share_deg {
+            why.push(format!(
+                "{name} corrected by {:+.4}° (exact - it at level 1): {residual:.4}° (twice the change from level 0) <= \
+                 {share_deg:.4}°: chosen",
+                deg(-d1)
+            ));
+            return Ok(choice(front, -d1, sys, residual, &why, rays));
+        }
+        why.push(format!("{name} corrected: {residual:.4}° > {share_deg:.4}°"));
     }
     unreachable!("the exact front ends FRONT_RUNGS")
 }
@@ -154,10 +168,22 @@ pub fn trace_within(
     };
     let rel_tol = (left / scale).clamp(1e-4, 0.05);
     let opts = FovOptions { rel_tol, ..cfg.fov };
-    let sim = fov_sim(&fc.sys, &opts)?;
+    let mut sim = fov_sim(&fc.sys, &opts)?;
     let sampling_deg = (sim.est_rel_error * sim.width).to_degrees();
+    if fc.correction != 0.0 {
+        // The control variate applies to the width; at infinity the angle is the width.
+        sim.width += fc.correction;
+        sim.lo -= 0.5 * fc.correction;
+        sim.hi += 0.5 * fc.correction;
+        sim.angle = match cfg.fov.scene {
+            super::psf::Scene::Infinite => sim.width,
+            super::psf::Scene::Finite(z) => super::closed::eq1_fov(sim.width, z, fc.sys.kappa()),
+        };
+    }
+    let rung =
+        if fc.correction != 0.0 { format!("{} corrected", fc.front.name()) } else { fc.front.name().to_string() };
     let methods = vec![
-        MethodChoice { stage: "front", rung: fc.front.name().to_string(), error_deg: fc.error_deg, why: fc.why.clone() },
+        MethodChoice { stage: "front", rung, error_deg: fc.error_deg, why: fc.why.clone() },
         MethodChoice {
             stage: "sampling",
             rung: format!("level {} ({} rays, {} per axis)", sim.level, sim.rays_total, sim.rays_per_axis),

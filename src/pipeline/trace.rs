@@ -294,8 +294,13 @@ mod tests {
     #[test]
     fn the_default_sweep_is_minutes_and_its_cost_follows_front_target_and_comparison() {
         let (cfg, kind, config) = prototype();
+        // The default: 12 κT within the 0.1° budget, under a minute.
+        assert_eq!(cfg.budget_deg, Some(0.1));
+        let budgeted = sweep_estimate(&cfg, kind, &config);
+        assert!((5.0..60.0).contains(&budgeted.typical_s), "{budgeted:?}");
+        // 12 κT, exact front, 1e-3 asked for by name: the line a user sees before waiting.
+        let cfg = SweepConfig { budget_deg: None, ..cfg };
         let e = sweep_estimate(&cfg, kind, &config);
-        // 12 κT, exact front, 1e-3: the line a user sees before waiting.
         assert!((240.0..1200.0).contains(&e.typical_s), "{e:?}");
         assert!(e.at_most_s.unwrap() > 10.0 * e.typical_s, "{e:?}");
         let fitted = sweep_estimate(&SweepConfig { front: FrontModel::FittedSphere, ..cfg.clone() }, kind, &config);
