@@ -17,8 +17,15 @@ use crate::cli_util::{Dir, Outcome};
 const SECTIONS: [&str; 2] = ["## Usage", "## Optics: `lensmold trace`"];
 
 /// Lines not run, by their command (the text before the `#` comment), with the reason.
-const TOO_SLOW: [(&str, &str); 2] = [
-    ("lensmold trace mine.toml --json > trace.json", "every default κT with the exact front, to 1e-3: many minutes"),
+const TOO_SLOW: [(&str, &str); 3] = [
+    (
+        "lensmold trace mine.toml --json > trace.json",
+        "every default κT within the 0.1° budget: a minute or more on a shared machine",
+    ),
+    (
+        "lensmold trace mine.toml --front exact --rel-tol 1e-3",
+        "every default κT with the exact front, to 1e-3: many minutes",
+    ),
     ("lensmold trace --convergence --kappa-t 0,0.085", "levels 0 to 7 at two κT with the exact front: many minutes"),
 ];
 

@@ -117,9 +117,9 @@ fn fov_gap_run_time_is_the_same_figure_in_the_help_and_the_readme() {
 #[test]
 fn spec_template_header_names_the_units_its_keys_have() {
     let text = Dir::new().command().arg("spec").run().assert_success().stdout;
-    // No key is an angle: the only units are mm and Shore A.
-    let words: Vec<String> = text.split(|c: char| !c.is_alphabetic()).map(str::to_lowercase).collect();
-    assert!(!words.iter().any(|w| w.starts_with("angle") || w.starts_with("degree")), "{text}");
+    // One key is an angle (optics.fov_budget, degrees of FOV_sim) and the header says so; the other
+    // units are mm and Shore A.
     let header: String = text.lines().take_while(|l| l.starts_with('#')).collect::<Vec<_>>().join("\n");
     assert!(header.contains("Lengths in mm") && header.contains("shore_a in Shore A"), "{header}");
+    assert!(header.contains("optics.fov_budget in degrees"), "{header}");
 }
