@@ -117,15 +117,30 @@ fn fov_gap_run_time_is_the_same_figure_in_the_help_and_the_readme() {
 #[test]
 fn spec_template_header_names_the_units_its_keys_have() {
     let text = Dir::new().command().arg("spec").run().assert_success().stdout;
-    // The one angle is machining.ramp_angle, and the header says it is in degrees.
-    let header: String = text.lines().take_while(|l| l.starts_with('#')).collect::<Vec<_>>().join("\n");
-    assert!(header.contains("Lengths in mm") && header.contains("shore_a in Shore A"), "{header}");
-    assert!(header.contains("ramp_angle in degrees") && header.contains("spindle_speed in\n# rpm"), "{header}");
+    // The angles are optics.fov_budget, tolerance.registration_rotation and machining.ramp_angle, and
+    // the header says they are in degrees; the other units are mm, Shore A and the machining rates.
+    let header: String = text.lines().take_while(|l| l.starts_with('#')).collect::<Vec<_>>().join(
+        "
+",
+    );
+    let flat = header.replace(
+        "
+# ", " ",
+    );
+    assert!(flat.contains("Lengths in mm") && flat.contains("shore_a in Shore A"), "{header}");
+    assert!(flat.contains("optics.fov_budget (of FOV_sim) and tolerance.registration_rotation in degrees"), "{header}");
+    assert!(flat.contains("ramp_angle in degrees") && flat.contains("spindle_speed in rpm"), "{header}");
     let is_angle = |l: &&str| {
         l.split(|c: char| !c.is_alphabetic())
             .map(str::to_lowercase)
             .any(|w| w.starts_with("angle") || w.starts_with("degree"))
     };
-    let angle_keys: Vec<&str> = text.lines().filter(|l| !l.starts_with('#')).filter(is_angle).collect();
-    assert!(angle_keys.len() == 1 && angle_keys[0].starts_with("ramp_angle"), "{angle_keys:?}");
+    let mut angle_keys: Vec<&str> = text
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .filter(is_angle)
+        .filter_map(|l| l.split_whitespace().next())
+        .collect();
+    angle_keys.sort();
+    assert_eq!(angle_keys, ["fov_budget", "ramp_angle", "registration_rotation"], "{angle_keys:?}");
 }
