@@ -17,7 +17,7 @@ use crate::cli_util::{Dir, Outcome};
 const SECTIONS: [&str; 3] = ["## Usage", "## Optics: `lensmold trace`", "## What the sheet sees: `lensmold render`"];
 
 /// Lines not run, by their command (the text before the `#` comment), with the reason.
-const TOO_SLOW: [(&str, &str); 3] = [
+const TOO_SLOW: [(&str, &str); 4] = [
     (
         "lensmold trace mine.toml --json > trace.json",
         "every default κT within the 0.1° budget: a minute or more on a shared machine",
