@@ -148,6 +148,10 @@ fn run_checked(args: &RenderArgs, quiet: bool) -> anyhow::Result<()> {
     optics.rel_tol = rel_tol;
     optics.scene_distance = scene_distance;
     optics.front = args.front.unwrap_or(DEFAULT_FRONT);
+    // The render states its own accuracy (--front, --rel-tol: measured against the exact front in the
+    // README), so the trace's degree budget, which asks for far finer sampling of the small footprints
+    // at a finite scene distance, does not apply.
+    optics.fov_budget = None;
     let sweep = spec.sweep_config(&optics);
     if sweep.fov.scene == Scene::Infinite && sweep.kappa_t.iter().all(|&k| k == 0.0) {
         bail!("--kappa-t: a flat sheet looking at infinity sees one direction; give at least one κT other than 0");

@@ -20,6 +20,7 @@ fn prototype(kappa_t: &[f64], scene: Scene) -> (ImagingConfig, ModelKind, ModelC
     optics.kappa_t = kappa_t.to_vec();
     optics.rel_tol = lensmold::cli::render::DEFAULT_REL_TOL;
     optics.front = FrontModel::FittedSphere;
+    optics.fov_budget = None; // as the CLI: the render states its own accuracy
     optics.scene_distance = match scene {
         Scene::Infinite => None,
         Scene::Finite(z) => Some(z),
