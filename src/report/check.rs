@@ -12,7 +12,8 @@
 //! - `design`: the nominal design. `pass`; `kappa_t[]`; `fov_des_deg[]` (wκ); `fov_fix_deg` (the flat
 //!   lens's traced `FOV_sim`, what a rigid array keeps, as an angle from `o`); `lenses[]`, one per lens
 //!   evaluated: `lens`, `fov_sim_deg[]` (traced, per κT, angle from `o`), `ratio_low[]`/`ratio_high[]`
-//!   (the pair's gap-side and overlap-side ratios, per κT), `margin[]` (per κT), `worst_margin`,
+//!   (the pair's boundary ratio ρ per κT; one boundary per pair, so both carry the same ρ, tested
+//!   against `1 − gap` and `1 + overlap`), `margin[]` (per κT), `worst_margin`,
 //!   `limiting_kappa_t`, `pass`; `limiting_lens`; `scene_scan[]`: {`distance_mm`, `margin_centre`,
 //!   `margin_edge` (`null` when not evaluated), `pass`} from the two-stop model calibrated on the trace;
 //!   `adapts_mm[]`: the distance intervals [from, to] where the scan passes.

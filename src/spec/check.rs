@@ -118,8 +118,9 @@ impl CheckSpec {
         Self {
             kappa_t: DEFAULT_CHECK_KAPPA_T.to_vec(),
             scene_distance,
-            // A gap of 10 % of the pitch's field between two 85 % footprints is still inside the PSFs'
-            // 15 % tails (7.5 % of the energy each side; the report measures the tail width).
+            // A gap of 10 % of the pitch's field between two 85 % footprints still lies where the PSFs'
+            // 15 % tails fall (7.5 % of the energy each side); how wide those tails are is not measured
+            // by the check, so this is a stated allowance, not a derived one.
             gap: 0.10,
             // 25 % overlap: the box-PSF contrast at half the array's Nyquist frequency falls from
             // sinc(1/4) = 0.90 to sinc(1.25/4) = 0.85, a blur a viewer barely notices.

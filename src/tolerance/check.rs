@@ -18,7 +18,7 @@
 use rayon::prelude::*;
 
 use super::criterion::{wilson95, Criterion};
-use super::deviation::{Bounds, FormShape, LensDeviation, LensPlace, Parameter, Sample, PARAMETERS};
+use super::deviation::{Bounds, LensDeviation, LensPlace, Parameter, Sample, PARAMETERS};
 use super::evaluate::{Context, EvalError, Interval, LensKind, Quadratic, Ranges, Surface, AXES};
 use crate::optics::psf::{FovSim, Psf, Scene};
 use crate::pipeline::Progress;
@@ -811,9 +811,4 @@ fn lens_ranges(ctx: &Context, plan: &Plan, place: LensPlace) -> Ranges {
         nodes,
         poisson_nominal: nu,
     }
-}
-
-/// The form shape of a context (for tests and the pipeline).
-pub fn shape(ctx: &Context) -> &FormShape {
-    &ctx.shape
 }

@@ -457,7 +457,7 @@ pub fn scallop_height(h: f64, stepover: f64, x: f64) -> f64 {
 mod tests {
     use super::*;
 
-    fn bounds() -> Bounds {
+    pub(super) fn bounds() -> Bounds {
         Bounds {
             zone: 0.04,
             scallop: 0.01,
@@ -550,27 +550,12 @@ mod tests {
 
 #[cfg(test)]
 mod bounds_tests {
+    use super::tests::bounds;
     use super::*;
 
     #[test]
     fn every_drawn_deviation_stays_inside_its_bound_and_reaches_near_it() {
-        let b = Bounds {
-            zone: 0.04,
-            scallop: 0.01,
-            stepover: 0.3,
-            position: 0.01,
-            shrinkage: 0.005,
-            refractive_index: 0.005,
-            poisson: [0.48, 0.49],
-            hole_diameter: 0.02,
-            sheet_thickness: 0.05,
-            registration: 0.1,
-            rotation: 0.05f64.to_radians(),
-            form_correlation: 2.0,
-            measured_shrinkage: 0.0005,
-            fiducial_registration: 0.02,
-            half_span: 105.0,
-        };
+        let b = bounds();
         let shape = FormShape::new(7.0, 7.5, 2.0);
         let samples: Vec<Sample> = (0..400).map(|i| Sample::draw(11, i, 2, &b, &shape)).collect();
         let check = |name: &str, v: &dyn Fn(&Sample) -> f64, lo: f64, hi: f64| {
