@@ -14,12 +14,6 @@ use crate::tolerance::criterion::Criterion;
 use crate::tolerance::deviation::{Bounds, FormShape, LensPlace};
 use crate::tolerance::evaluate::{Context, LensKind};
 
-/// Relative accuracy of the check's traced `FOV_sim`: a margin is a ratio of two footprint edges to
-/// `FOV_des`, so this moves a margin by about 0.003 — a thirtieth of the default gap tolerance, which is
-/// the resolution the verdict needs; the nominal and every traced sample share the seed, so their
-/// differences are far less noisy than that.
-pub const CHECK_REL_TOL: f64 = 3e-3;
-
 /// Scene distances of the scan (mm from the base; `None` = infinity); those within 2T are skipped.
 pub const SCAN_DISTANCES: [Option<f64>; 11] = [
     Some(60.0),
@@ -68,7 +62,9 @@ pub fn setup(spec: &Spec) -> Result<(Context, Plan), CheckRunError> {
     let scene = c.scene_distance.map_or(Scene::Infinite, Scene::Finite);
     let fov = FovOptions {
         energy: o.fov_energy,
-        rel_tol: CHECK_REL_TOL,
+        // The flat lens's footprint (the rigid array's curve); every traced deformed lens gets the
+        // accuracy its front rung leaves (`Context::choose_front`).
+        rel_tol: 0.25 * c.accuracy,
         seed: o.seed,
         max_rays: o.max_rays,
         ..FovOptions::default()
@@ -99,6 +95,7 @@ pub fn setup(spec: &Spec) -> Result<(Context, Plan), CheckRunError> {
         fov,
         shape,
         -scallop / 3.0,
+        c.accuracy,
     );
     let half_cols = 0.5 * (a.cols as f64 - 1.0) * w;
     let mut sites = Vec::new();
@@ -304,8 +301,7 @@ fn report(spec: &Spec, ctx: &Context, plan: &Plan, c: &Check, timings: &Timings)
             min_yield: plan.min_yield,
             fov_energy: ctx.fov.energy,
             lenses: plan.sites.iter().map(|s| s.name.to_string()).collect(),
-            front: "fitted-sphere".into(),
-            rel_tol: ctx.fov.rel_tol,
+            accuracy: ctx.accuracy,
         },
         design: DesignRow {
             pass: design_pass,
@@ -383,6 +379,20 @@ fn report(spec: &Spec, ctx: &Context, plan: &Plan, c: &Check, timings: &Timings)
                 unit: s.unit.into(),
                 measured_on: s.measured_on,
                 redone: s.redone,
+            })
+            .collect(),
+        methods: c
+            .fronts
+            .iter()
+            .map(|(kind, kt, r)| MethodRow {
+                lens: kind.name().into(),
+                kappa_t: *kt,
+                front: r.front.name().into(),
+                corrected: r.correction != [0.0; 2],
+                correction_deg: r.correction.map(|v| ctx.angle_at(v, *kt).to_degrees()),
+                front_error: r.error,
+                rel_tol: r.rel_tol,
+                why: r.why.clone(),
             })
             .collect(),
         psf: PsfCompareRow {

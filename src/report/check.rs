@@ -8,7 +8,8 @@
 //! - `criterion`: `scene_distance_mm` (`null` = infinity), `kappa_t[]` (the design curvature range as
 //!   evaluated), `gap` and `overlap` (the tolerances on `FOV_sim/FOV_des`: pass when
 //!   `1 − gap ≤ ratio ≤ 1 + overlap` for every adjacent lens pair), `min_yield`, `fov_energy`, `lenses[]`
-//!   (`"centre"`, `"edge"`), `front` (tracer front model), `rel_tol` (of the traced `FOV_sim`).
+//!   (`"centre"`, `"edge"`), `accuracy` (the margin resolution the traced footprints are chosen for,
+//!   fraction of `FOV_des`: `check.accuracy`).
 //! - `design`: the nominal design. `pass`; `kappa_t[]`; `fov_des_deg[]` (wκ); `fov_fix_deg` (the flat
 //!   lens's traced `FOV_sim`, what a rigid array keeps, as an angle from `o`); `lenses[]`, one per lens
 //!   evaluated: `lens`, `fov_sim_deg[]` (traced, per κT, angle from `o`), `ratio_low[]`/`ratio_high[]`
@@ -33,6 +34,13 @@
 //! - `shortcuts[]`: every cheap rung the check used instead of the full path, with its error measured
 //!   against the full path on samples: {`name`, `replaces`, `error`, `unit`, `measured_on`, `redone`
 //!   (samples re-done on the full path because they were within that error of the pass line)}.
+//! - `methods[]`: the front rung and sampling of every traced lens and κT, chosen within `accuracy`:
+//!   {`lens` (`"interior"`, `"edge-outer"`, `"edge-inner"`), `kappa_t`, `front` (`"fitted-sphere"`,
+//!   `"surrogate"`, `"exact"`), `corrected` (the cheaper front plus its measured level-1 difference from
+//!   the exact front), `correction_deg` [lo, hi] (that difference on each footprint edge, angle from
+//!   `o`), `front_error` (stated error of an edge against the exact front, fraction of `FOV_des`),
+//!   `rel_tol` (the sampling accuracy the rest of the budget leaves), `why` (every rung tried and its
+//!   measured error)}.
 //! - `psf`: the centre lens's PSF at the limiting κT, nominal vs the worst sample: {`kappa_t`,
 //!   `angle_deg[]`, `nominal[]`, `worst[]`}.
 //! - `timings_ms`: wall-clock per stage (the only run-dependent content).
@@ -51,6 +59,7 @@ pub struct CheckReport {
     pub top_deviations: Vec<String>,
     pub mesh_trace: Option<MeshTraceRow>,
     pub shortcuts: Vec<ShortcutRow>,
+    pub methods: Vec<MethodRow>,
     pub psf: PsfCompareRow,
     pub timings_ms: Vec<(String, u64)>,
 }
@@ -64,8 +73,19 @@ pub struct CriterionRow {
     pub min_yield: f64,
     pub fov_energy: f64,
     pub lenses: Vec<String>,
+    pub accuracy: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct MethodRow {
+    pub lens: String,
+    pub kappa_t: f64,
     pub front: String,
+    pub corrected: bool,
+    pub correction_deg: [f64; 2],
+    pub front_error: f64,
     pub rel_tol: f64,
+    pub why: String,
 }
 
 #[derive(Debug, Clone, Serialize)]

@@ -171,6 +171,8 @@ pub fn markdown(r: &CheckReport) -> String {
         );
     }
 
+    methods_section(&mut md, r);
+
     md.push_str("## The exported mesh, traced\n\n");
     match &r.mesh_trace {
         Some(m) => {
@@ -355,6 +357,38 @@ fn scene_section(md: &mut String, r: &CheckReport) {
     }
 }
 
+fn methods_section(md: &mut String, r: &CheckReport) {
+    md.push_str("## Front rungs and sampling\n\n");
+    if r.methods.is_empty() {
+        md.push_str("No lens was traced.\n\n");
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "Each traced lens goes through the cheapest front whose error on the footprint edges, measured \
+         against the exact mapped front on the same rays, fits a quarter of the accuracy {} (half the budget \
+         for the front, shared by the two lenses of a pair); the sampling gets the other half.\n",
+        g(r.criterion.accuracy)
+    );
+    md.push_str(&table(
+        &["lens", "κT", "front", "edge error (FOV_des)", "correction lo / hi", "rel_tol"],
+        r.methods
+            .iter()
+            .map(|m| {
+                vec![
+                    m.lens.clone(),
+                    g(m.kappa_t),
+                    if m.corrected { format!("{} corrected", m.front) } else { m.front.clone() },
+                    g(m.front_error),
+                    format!("{:+.4}° / {:+.4}°", m.correction_deg[0], m.correction_deg[1]),
+                    format!("{:.1e}", m.rel_tol),
+                ]
+            })
+            .collect(),
+    ));
+    md.push('\n');
+}
+
 fn criterion_section(md: &mut String, r: &CheckReport) {
     let c = &r.criterion;
     md.push_str("## Criterion: what \"adapts\" means\n\n");
@@ -367,14 +401,14 @@ fn criterion_section(md: &mut String, r: &CheckReport) {
          lens's pointing and the cast pitch. Below the lower limit adjacent lenses leave gaps between the scene segments they image \
          (aliasing); above the upper limit they overlap more than allowed (blur). FOV_des = wκ is the \
          field each lens must cover on the bent array; FOV_sim is the traced equal-tail interval that \
-         holds {} of the PSF's energy ({} front model, relative accuracy {}).\n",
+         holds {} of the PSF's energy, traced to resolve a margin of {} (the front rung and sampling of \
+         each lens are in \"Front rungs and sampling\").\n",
         g(1.0 - c.gap),
         g(1.0 + c.overlap),
         g(c.gap),
         g(c.overlap),
         pct0(c.fov_energy),
-        c.front,
-        g(c.rel_tol)
+        g(c.accuracy)
     );
     let _ = writeln!(
         md,
@@ -779,8 +813,7 @@ mod tests {
                 min_yield: 0.9,
                 fov_energy: 0.85,
                 lenses: vec!["centre".into(), "edge".into()],
-                front: "exact".into(),
-                rel_tol: 0.01,
+                accuracy: 0.01,
             },
             design: DesignRow {
                 pass: true,
@@ -864,6 +897,16 @@ mod tests {
                 unit: "margin".into(),
                 measured_on: 24,
                 redone: 3,
+            }],
+            methods: vec![MethodRow {
+                lens: "interior".into(),
+                kappa_t: 0.3,
+                front: "fitted-sphere".into(),
+                corrected: true,
+                correction_deg: [-0.01, 0.02],
+                front_error: 0.002,
+                rel_tol: 2.5e-3,
+                why: "fitted-sphere corrected".into(),
             }],
             psf: PsfCompareRow {
                 kappa_t: 0.5,

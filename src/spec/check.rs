@@ -99,6 +99,10 @@ pub struct CheckSpec {
     pub gap: f64,
     /// Overlap tolerance: pass needs `FOV_sim/FOV_des ≤ 1 + overlap`.
     pub overlap: f64,
+    /// The margin resolution (fraction of `FOV_des`) the traced footprints are chosen for: half to the
+    /// front rung, half to the sampling. Default: a tenth of the tighter of `gap` and `overlap` (the
+    /// margins the verdict has to tell apart are fractions of those), within [`ACCURACY_RANGE`].
+    pub accuracy: f64,
     /// The tolerance verdict passes when the yield's 95 % interval lies above this.
     pub min_yield: f64,
     pub lenses: Vec<LensSite>,
@@ -113,6 +117,15 @@ pub struct CheckSpec {
 /// wκ is negative and "adjacent segments without gap" has no meaning; κT = 0 itself has FOV_des = 0.
 pub const DEFAULT_CHECK_KAPPA_T: [f64; 4] = [0.0125, 0.025, 0.05, 0.085];
 
+/// `check.accuracy`'s range: below 0.004 the sampling alone would need `rel_tol` < 1e-3 (minutes per
+/// footprint); above 0.1 the check could not resolve the default gap tolerance.
+pub const ACCURACY_RANGE: (f64, f64) = (0.004, 0.1);
+
+/// `check.accuracy` when the spec leaves it out: a tenth of the tighter tolerance, kept in range.
+pub fn default_accuracy(gap: f64, overlap: f64) -> f64 {
+    (0.1 * gap.min(overlap)).clamp(ACCURACY_RANGE.0, 0.5 * ACCURACY_RANGE.1)
+}
+
 impl CheckSpec {
     fn defaults(scene_distance: Option<f64>) -> Self {
         Self {
@@ -125,6 +138,7 @@ impl CheckSpec {
             // 25 % overlap: the box-PSF contrast at half the array's Nyquist frequency falls from
             // sinc(1/4) = 0.90 to sinc(1.25/4) = 0.85, a blur a viewer barely notices.
             overlap: 0.25,
+            accuracy: default_accuracy(0.10, 0.25),
             // Nine good arrays in ten castings.
             min_yield: 0.9,
             lenses: vec![LensSite::Centre, LensSite::Edge],
@@ -269,6 +283,18 @@ pub(super) fn read_check(r: &mut Reader, thickness: f64, optics_scene: Option<f6
         (0.0..=10.0).contains(&overlap),
         "must be a fraction in [0, 10] (0.25: FOV_sim may exceed FOV_des by 25 %)",
     );
+    let accuracy = r.f64_or(s, "accuracy", default_accuracy(gap, overlap));
+    r.check(
+        s,
+        "accuracy",
+        accuracy,
+        (ACCURACY_RANGE.0..=ACCURACY_RANGE.1).contains(&accuracy),
+        format!(
+            "must be in [{}, {}] (fraction of FOV_des the traced margins resolve; default a tenth of the tighter of \
+             gap and overlap)",
+            ACCURACY_RANGE.0, ACCURACY_RANGE.1
+        ),
+    );
     let min_yield = r.f64_or(s, "min_yield", d.min_yield);
     r.check(
         s,
@@ -318,5 +344,5 @@ pub(super) fn read_check(r: &mut Reader, thickness: f64, optics_scene: Option<f6
     if max_samples > 100_000 {
         r.problem("check.max_samples", Some(max_samples.to_string()), "must be at most 100000");
     }
-    CheckSpec { kappa_t, scene_distance, gap, overlap, min_yield, lenses, seed, samples, max_samples }
+    CheckSpec { kappa_t, scene_distance, gap, overlap, accuracy, min_yield, lenses, seed, samples, max_samples }
 }

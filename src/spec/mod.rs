@@ -209,7 +209,18 @@ const SECTIONS: &[SectionKeys] = &[
     },
     SectionKeys {
         name: "check",
-        keys: &["kappa_t", "scene_distance", "gap", "overlap", "min_yield", "lenses", "seed", "samples", "max_samples"],
+        keys: &[
+            "kappa_t",
+            "scene_distance",
+            "gap",
+            "overlap",
+            "accuracy",
+            "min_yield",
+            "lenses",
+            "seed",
+            "samples",
+            "max_samples",
+        ],
     },
     SectionKeys {
         name: "machining",

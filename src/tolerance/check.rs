@@ -19,7 +19,7 @@ use rayon::prelude::*;
 
 use super::criterion::{wilson95, Criterion};
 use super::deviation::{Bounds, LensDeviation, LensPlace, Parameter, Sample, PARAMETERS};
-use super::evaluate::{Context, EvalError, Interval, LensKind, Quadratic, Ranges, Surface, AXES};
+use super::evaluate::{Context, EvalError, FrontRung, Interval, LensKind, Quadratic, Ranges, Surface, AXES};
 use crate::optics::psf::{FovSim, Psf, Scene};
 use crate::pipeline::Progress;
 
@@ -119,6 +119,8 @@ pub struct Check {
     /// Per site: per κT, 2.5 % and 97.5 % quantiles of lens A's footprint width.
     pub band: Vec<(Vec<f64>, Vec<f64>)>,
     pub shortcuts: Vec<Shortcut>,
+    /// The front rung of every lens kind at every κT (in the order chosen).
+    pub fronts: Vec<(LensKind, f64, FrontRung)>,
     pub psf: (f64, Vec<f64>, Vec<f64>, Vec<f64>),
     /// Wall-clock time of each stage, in order.
     pub stage_times: Vec<(String, std::time::Duration)>,
@@ -226,14 +228,15 @@ fn level_margin(
 fn traced_margin(
     ctx: &Context,
     plan: &Plan,
+    nom: &Nominal,
     devs: &[[LensDeviation; 2]],
     site: usize,
     k: usize,
 ) -> Result<(f64, FovSim), EvalError> {
     let kt = plan.kappa_t[k];
     let s = &plan.sites[site];
-    let a = ctx.traced(s.kinds[0], &devs[site][0], kt)?;
-    let b = ctx.traced(s.kinds[1], &devs[site][1], kt)?;
+    let a = ctx.traced(s.kinds[0], &devs[site][0], kt, nom.max_offset[site])?;
+    let b = ctx.traced(s.kinds[1], &devs[site][1], kt, nom.max_offset[site])?;
     let m = plan.criterion.margin(Criterion::ratio(a.0, b.0, pitch_angle(ctx, kt, devs[site][0].scale)));
     Ok((m, a.1))
 }
@@ -302,12 +305,37 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
     let nk = plan.kappa_t.len();
     let nominal_dev = LensDeviation::nominal(ctx.poisson);
 
+    // 0. The front rung of every lens kind at every κT, measured against the exact front.
+    clock.lap("front rungs (against the exact front)");
+    let max_offset: Vec<f64> = plan
+        .sites
+        .iter()
+        .map(|site| site.places.iter().map(|&p| lens_ranges(ctx, plan, p).half[2]).fold(0.0, f64::max))
+        .collect();
+    let mut jobs: Vec<(LensKind, f64, f64)> = Vec::new();
+    for (i, site) in plan.sites.iter().enumerate() {
+        for kind in site.kinds {
+            for &kt in &plan.kappa_t {
+                if !jobs.iter().any(|j| j.0 == kind && j.1 == kt) {
+                    jobs.push((kind, kt, max_offset[i]));
+                }
+            }
+        }
+    }
+    progress.stage("front rungs (against the exact front)", Some(jobs.len() as u64));
+    let mut fronts = Vec::new();
+    for (kind, kt, off) in jobs {
+        let rung = ctx.choose_front(kind, kt, off)?;
+        progress.step(&format!("{kind:?} at κT {kt}: {}", rung.front.name()));
+        fronts.push((kind, kt, rung));
+    }
+
     // 1. Nominal: traced and model footprints of every lens.
     clock.lap("nominal design (traced)");
     progress.stage("nominal design (traced)", Some((plan.sites.len() * 2 * nk) as u64));
     let mut nom = Nominal { max_offset: Vec::new(), model: Vec::new(), level: Vec::new(), traced: Vec::new() };
-    for site in &plan.sites {
-        let max_offset = site.places.iter().map(|&p| lens_ranges(ctx, plan, p).half[2]).fold(0.0, f64::max);
+    for (i, site) in plan.sites.iter().enumerate() {
+        let max_offset = max_offset[i];
         nom.max_offset.push(max_offset);
         let mut traced: [Vec<(Interval, FovSim)>; 2] = [Vec::new(), Vec::new()];
         let mut model: [Vec<Interval>; 2] = [Vec::new(), Vec::new()];
@@ -324,7 +352,7 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
                 continue;
             }
             for &kt in &plan.kappa_t {
-                traced[j].push(ctx.traced(site.kinds[j], &nominal_dev, kt)?);
+                traced[j].push(ctx.traced(site.kinds[j], &nominal_dev, kt, max_offset)?);
                 model[j].push(ctx.model(site.kinds[j], &nominal_dev, kt)?);
                 level[j].push(ctx.traced_level(site.kinds[j], &nominal_dev, kt, max_offset)?);
                 progress.step(&format!("{} lens {} at κT {kt}", site.name, j + 1));
@@ -525,7 +553,7 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
     let (worst_predicted, wi, wk) = surfaces.margin(ctx, plan, &worst_devs);
     clock.lap("worst case (traced)");
     progress.stage("worst case (traced)", Some(1));
-    let (worst_traced, worst_sim) = traced_margin(ctx, plan, &worst_devs, wi, wk)?;
+    let (worst_traced, worst_sim) = traced_margin(ctx, plan, &nom, &worst_devs, wi, wk)?;
     progress.step(&format!("margin {worst_traced:.3}"));
 
     // 5. Monte Carlo on the surfaces, batch by batch.
@@ -601,7 +629,7 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
     let mut tprobe = Vec::new();
     for &(i, (m_level, si, k)) in checked.iter().take(2) {
         let devs = deviations(plan, &samples[i], false);
-        let (m_traced, _) = traced_margin(ctx, plan, &devs, si, k)?;
+        let (m_traced, _) = traced_margin(ctx, plan, &nom, &devs, si, k)?;
         trace_error = trace_error.max((m_level - m_traced).abs());
         margins[i] = m_traced;
         tprobe.push(i);
@@ -613,7 +641,7 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
         }
         if m_level.abs() <= trace_error {
             let devs = deviations(plan, &samples[i], false);
-            margins[i] = traced_margin(ctx, plan, &devs, si, k)?.0;
+            margins[i] = traced_margin(ctx, plan, &nom, &devs, si, k)?.0;
             traced_redone += 1;
         }
     }
@@ -697,6 +725,7 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
         compensated,
         band,
         shortcuts,
+        fronts,
         psf,
         stage_times: clock.finish(),
     })

@@ -5,9 +5,15 @@
 //!   model by one-at-a-time ± bound evaluations (microseconds per sample);
 //! - [`Context::model`]: the isoplanatic two-stop model (`optics::stops`) of the deviated lens,
 //!   offset by the traced nominal (`calibrate`): milliseconds;
-//! - [`Context::traced`]: the exact tracer with the fitted-sphere front of the deformed, deviated
-//!   cell (the hole offset as a lens shift along the bend), at the check's `rel_tol` with the nominal's
-//!   seed (common random numbers): about a second.
+//! - [`Context::traced`]: the exact tracer through the front rung chosen for the lens and κT
+//!   ([`Context::choose_front`]: the cheapest of the fitted sphere, the surrogate and the exact mapped
+//!   front whose error on the footprint edges, measured against the exact front, fits the check's
+//!   accuracy) on the deformed, deviated cell (the hole offset as a lens shift along the bend), with
+//!   the sampling accuracy the same budget leaves, on the nominal's seed (common random numbers).
+//!
+//! The common-random-numbers rung ([`Context::traced_level`]) stays on the fitted sphere: it serves
+//! differences between samples and the nominal, calibrated at the nominal, and the check measures its
+//! error against [`Context::traced`] on samples (the "level 1" shortcut).
 //!
 //! The deformation of a deviated cell is solved again (FEM unit cell: ~20 ms) for the centre lens; the
 //! edge lenses take the nominal full-length strip plus the change a 9-lens strip predicts for the
@@ -22,6 +28,7 @@ use super::deviation::{FormShape, LensDeviation, Residual, ResidualField};
 use crate::geometry::cell::LensCell;
 use crate::mechanics::{DeformationModel, DeformedCell, FemCell, FemOptions, FemStrip, MechanicsError, NeoHookean};
 use crate::optics::closed::eq1_fov;
+use crate::optics::ladder::FRONT_RUNGS;
 use crate::optics::psf::{fov_at_level, fov_sim, support, FovOptions, FovSim, Scene, Support};
 use crate::optics::stops::{Rays, StopModel};
 use crate::optics::sweep::ring_for;
@@ -37,6 +44,17 @@ pub enum LensKind {
     EdgeOuter,
     /// Its inner neighbour (lens 1 of the strip).
     EdgeInner,
+}
+
+impl LensKind {
+    /// The name `check.json` uses.
+    pub fn name(self) -> &'static str {
+        match self {
+            LensKind::Interior => "interior",
+            LensKind::EdgeOuter => "edge-outer",
+            LensKind::EdgeInner => "edge-inner",
+        }
+    }
 }
 
 /// Lenses of the short strip whose change is added to the full strip's edge lenses.
@@ -80,6 +98,10 @@ pub struct Context {
     pub shape: FormShape,
     /// Mean depth of the scallop grooves (`−h/3`), added to every lens's depth.
     pub scallop_mean: f64,
+    /// The margin resolution the traced footprints are chosen for (fraction of `FOV_des`): half goes to
+    /// the front rung, half to the sampling.
+    pub accuracy: f64,
+    fronts: Mutex<HashMap<(LensKind, u64), FrontRung>>,
     cache: Mutex<HashMap<CellKey, DeformedCell>>,
     supports: Mutex<HashMap<(LensKind, u64), Arc<Support>>>,
 }
@@ -98,6 +120,7 @@ impl Context {
         fov: FovOptions,
         shape: FormShape,
         scallop_mean: f64,
+        accuracy: f64,
     ) -> Self {
         Self {
             cell,
@@ -111,6 +134,8 @@ impl Context {
             fov: FovOptions { scene, ..fov },
             shape,
             scallop_mean,
+            accuracy,
+            fronts: Mutex::new(HashMap::new()),
             cache: Mutex::new(HashMap::new()),
             supports: Mutex::new(HashMap::new()),
         }
@@ -233,8 +258,14 @@ impl Context {
         Ok(Interval { lo: angle(f.lo), hi: angle(f.hi) })
     }
 
-    /// The traced system of a deviated lens (fitted-sphere front, the hole offset as a lens shift).
-    pub fn system(&self, kind: LensKind, d: &LensDeviation, kappa_t: f64) -> Result<LensSystem, EvalError> {
+    /// The traced system of a deviated lens through `front` (the hole offset as a lens shift).
+    pub fn system_with(
+        &self,
+        kind: LensKind,
+        d: &LensDeviation,
+        kappa_t: f64,
+        front: FrontModel,
+    ) -> Result<LensSystem, EvalError> {
         let cell = self.deviated_cell(d)?;
         let kappa = kappa_t / self.cell.thickness();
         let mut def = self.deformed(kind, &cell, d.poisson, kappa)?;
@@ -244,7 +275,92 @@ impl Context {
         let eta = self.eta + d.d_eta;
         let aperture = self.aperture_of(d)?;
         let probe = LensSystem::deformed(cell, eta, aperture, &def, FrontModel::FittedSphere, 1)?;
-        Ok(LensSystem::deformed(cell, eta, aperture, &def, FrontModel::FittedSphere, ring_for(&probe))?)
+        Ok(LensSystem::deformed(cell, eta, aperture, &def, front, ring_for(&probe))?)
+    }
+
+    /// The traced system of a deviated lens on the fitted sphere (the common-random-numbers rung).
+    pub fn system(&self, kind: LensKind, d: &LensDeviation, kappa_t: f64) -> Result<LensSystem, EvalError> {
+        self.system_with(kind, d, kappa_t, FrontModel::FittedSphere)
+    }
+
+    /// The front rung for `kind` at `kappa_t` (chosen once, then cached): the cheapest of
+    /// [`FRONT_RUNGS`] whose error on the nominal's footprint edges fits a quarter of the accuracy
+    /// budget per edge (a pair's margin takes one edge of each lens: the fronts may take half the
+    /// budget), and the sampling accuracy the rest of the lens's half leaves.
+    ///
+    /// Each cheaper front's edges are measured against the exact front's at refinement levels 0 and 1
+    /// of the same support, on the same rays (common random numbers), and stated as
+    /// `max(|Δ₀|, |Δ₁|) + |Δ₁ − Δ₀|`; failing that, the same front *corrected* by the measured `Δ₁`
+    /// (a control variate) is stated as `2|Δ₁ − Δ₀|` — the rule of `optics::ladder`, applied to the
+    /// edges the criterion reads instead of the width.
+    pub fn choose_front(&self, kind: LensKind, kappa_t: f64, max_offset: f64) -> Result<FrontRung, EvalError> {
+        let key = (kind, kappa_t.to_bits());
+        if let Some(r) = self.fronts.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
+            return Ok(r.clone());
+        }
+        let nominal = LensDeviation::nominal(self.poisson);
+        let support = self.support_of(kind, kappa_t, max_offset)?;
+        let kappa = kappa_t / self.cell.thickness();
+        let fov_des = self.cell.pitch() * kappa;
+        // Edge coordinates → margin units (eq 1 is linear in the coordinate).
+        let margin = |c: f64| self.angle(c, kappa).abs() / fov_des;
+        let share = 0.25 * self.accuracy;
+        let edges = |sys: &LensSystem| -> Result<[[f64; 2]; 2], EvalError> {
+            let mut e = [[0.0; 2]; 2];
+            for (l, v) in e.iter_mut().enumerate() {
+                let (lo, hi, _) = fov_at_level(sys, &self.fov, &support, l as u32)?;
+                *v = [lo, hi];
+            }
+            Ok(e)
+        };
+        let exact = edges(&self.system_with(kind, &nominal, kappa_t, FrontModel::Exact)?)?;
+        let mut why = Vec::new();
+        let mut chosen = None;
+        for front in FRONT_RUNGS {
+            if front == FrontModel::Exact {
+                why.push("exact: the reference (error 0 against itself)".to_string());
+                chosen = Some((front, [0.0; 2], 0.0));
+                break;
+            }
+            let name = front.name();
+            // A front whose PSF leaves the reference's support is no rung for this lens.
+            let f = match edges(&self.system_with(kind, &nominal, kappa_t, front)?) {
+                Ok(f) => f,
+                Err(EvalError::Optics(OpticsError::NoSignal { .. })) => {
+                    why.push(format!("{name}: no signal on the exact front's support"));
+                    continue;
+                }
+                Err(e) => return Err(e),
+            };
+            let d = |l: usize, e: usize| f[l][e] - exact[l][e];
+            let stated = (0..2).map(|e| margin(d(0, e).abs().max(d(1, e).abs()) + (d(1, e) - d(0, e)).abs()));
+            let err = stated.fold(0.0, f64::max);
+            if err <= share {
+                why.push(format!("{name}: {err:.4} of FOV_des per edge from exact (levels 0-1) <= {share:.4}: chosen"));
+                chosen = Some((front, [0.0; 2], err));
+                break;
+            }
+            why.push(format!("{name}: {err:.4} > {share:.4}"));
+            let residual = (0..2).map(|e| margin(2.0 * (d(1, e) - d(0, e)).abs())).fold(0.0, f64::max);
+            if residual <= share {
+                why.push(format!(
+                    "{name} corrected by the level-1 difference: {residual:.4} (twice the change from level 0) <= \
+                     {share:.4}: chosen"
+                ));
+                chosen = Some((front, [-d(1, 0), -d(1, 1)], residual));
+                break;
+            }
+            why.push(format!("{name} corrected: {residual:.4} > {share:.4}"));
+        }
+        let (front, correction, error) = chosen.expect("the exact front ends FRONT_RUNGS");
+        // The sampling gets what the front leaves of this lens's half of the pair's budget (a pair's
+        // margin takes one edge of each lens); an edge moves by at most `est_rel_error · width`, the
+        // exact front's level-1 width the scale.
+        let width = margin(exact[1][1] - exact[1][0]);
+        let rel_tol = ((0.5 * self.accuracy - error) / width).min(MAX_REL_TOL);
+        let rung = FrontRung { front, correction, error, rel_tol, why: why.join("; ") };
+        self.fronts.lock().unwrap_or_else(|e| e.into_inner()).insert(key, rung.clone());
+        Ok(rung)
     }
 
     /// A nominal lens's footprint without and with a front `field` (a residual form error, the STL's
@@ -288,11 +404,23 @@ impl Context {
         Ok((b.lo - a.lo, b.hi - a.hi))
     }
 
-    /// The traced footprint of a deviated lens: `FOV_sim` to the check's `rel_tol`.
-    pub fn traced(&self, kind: LensKind, d: &LensDeviation, kappa_t: f64) -> Result<(Interval, FovSim), EvalError> {
-        let sys = self.system(kind, d, kappa_t)?;
-        let sim = fov_sim(&sys, &self.fov)?;
+    /// The traced footprint of a deviated lens through its lens's front rung ([`Context::choose_front`],
+    /// the rung's correction added), `FOV_sim` to the rung's sampling accuracy.
+    pub fn traced(
+        &self,
+        kind: LensKind,
+        d: &LensDeviation,
+        kappa_t: f64,
+        max_offset: f64,
+    ) -> Result<(Interval, FovSim), EvalError> {
+        let rung = self.choose_front(kind, kappa_t, max_offset)?;
+        let sys = self.system_with(kind, d, kappa_t, rung.front)?;
+        let mut sim = fov_sim(&sys, &FovOptions { rel_tol: rung.rel_tol, ..self.fov })?;
+        sim.lo += rung.correction[0];
+        sim.hi += rung.correction[1];
+        sim.width = sim.hi - sim.lo;
         let k = kappa_t / self.cell.thickness();
+        sim.angle = self.angle(sim.width, k);
         Ok((Interval { lo: self.angle(sim.lo, k), hi: self.angle(sim.hi, k) }, sim))
     }
 
@@ -323,7 +451,11 @@ impl Context {
         match cached {
             Some(s) => Ok(s),
             None => {
-                let nominal = self.system(kind, &LensDeviation::nominal(self.poisson), kappa_t)?;
+                // On the surrogate front: its lit region is the exact front's to a fraction of a coarse
+                // step (the search widens every run by two), where the fitted sphere of a leaning edge
+                // lens points its PSF elsewhere; every rung is measured and traced on it.
+                let nominal =
+                    self.system_with(kind, &LensDeviation::nominal(self.poisson), kappa_t, FrontModel::Surrogate)?;
                 let (runs, coarse, rays) = support(&nominal, &self.fov)?;
                 let a = self.aperture;
                 let depth = self.cell.thickness() / self.eta + a.sheet_thickness() / a.fill_index();
@@ -360,6 +492,24 @@ impl Context {
     pub fn angle_at(&self, coord: f64, kappa_t: f64) -> f64 {
         self.angle(coord, kappa_t / self.cell.thickness())
     }
+}
+
+/// The loosest traced sampling accuracy (relative error of `FOV_sim`) the budget may leave: above it the
+/// support's coarse step, not the sampling, would set the error.
+const MAX_REL_TOL: f64 = 2e-2;
+
+/// The front rung chosen for one lens kind at one κT.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrontRung {
+    pub front: FrontModel,
+    /// Added to the traced edges `[lo, hi]` (scene coordinates): the exact − rung difference at level 1
+    /// when the rung is the cheaper front corrected; zero otherwise.
+    pub correction: [f64; 2],
+    /// Stated error of an edge against the exact front (fraction of `FOV_des`).
+    pub error: f64,
+    /// The sampling accuracy (`FovOptions::rel_tol`) the budget leaves.
+    pub rel_tol: f64,
+    pub why: String,
 }
 
 /// Refinement level of the common-random-numbers rung: coordinate step a quarter of the support

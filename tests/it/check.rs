@@ -9,13 +9,19 @@ use lensmold::pipeline::Silent;
 use lensmold::spec::Spec;
 
 /// The paper's lens in a small array, checked at the centre lens over [0.05, 0.085] at 120 mm, with
-/// `extra` TOML appended (later keys of a section override nothing: the sections are new).
+/// `extra` TOML appended (later keys of a section override nothing: the sections are new). These test
+/// the verdicts' logic on designs far from the pass line, so a loose `check.accuracy` (0.1 of FOV_des)
+/// keeps them on cheap front rungs.
 fn spec_text(mold_tolerance: f64, hole: f64, tolerance_section: &str) -> String {
+    spec_text_at(mold_tolerance, hole, tolerance_section, 0.1)
+}
+
+fn spec_text_at(mold_tolerance: f64, hole: f64, tolerance_section: &str, accuracy: f64) -> String {
     format!(
         "name = \"chk\"\n[array]\nrows = 3\ncols = 3\npitch = 7\nlens_radius = 7.5\nthickness = 23\n\
          [aperture]\nhole_diameter = {hole}\n[mold]\ntolerance = {mold_tolerance}\n[mesh]\nmax_deviation = 0.005\n\
          [check]\nlenses = [\"centre\"]\nkappa_t = [0.05, 0.085]\nscene_distance = 120\nsamples = 40\nmax_samples = 80\n\
-         [tolerance]\n{tolerance_section}\n"
+         accuracy = {accuracy}\n[tolerance]\n{tolerance_section}\n"
     )
 }
 
@@ -89,6 +95,7 @@ fn bad_check_and_tolerance_keys_are_one_error_each_naming_the_key() {
         ("[check]\ngap = 1.5\n", "check.gap"),
         ("[check]\nscene_distance = 10\n", "check.scene_distance"),
         ("[check]\nsamples = 100\nmax_samples = 50\n", "check.max_samples"),
+        ("[check]\naccuracy = 0.5\n", "check.accuracy"),
         ("[tolerance]\npoisson_ratio = [0.3, 0.4]\n", "tolerance.poisson_ratio"),
         ("[tolerance]\nshrinkage = -0.01\n", "tolerance.shrinkage"),
         ("[tolerance]\nform_correlation = 0\n", "tolerance.form_correlation"),
@@ -104,6 +111,57 @@ fn bad_check_and_tolerance_keys_are_one_error_each_naming_the_key() {
         assert!(out.stderr.contains(key), "{section}: the error names {key}: {}", out.stderr);
         assert_eq!(out.stderr.matches("error:").count(), 1, "{}", out.stderr);
         assert_eq!(dir.files(), vec!["s.toml".to_string()], "nothing written for {section}");
+    }
+}
+
+/// Model no more than the verdict needs: a looser `check.accuracy` picks a cheaper (or the same) front
+/// rung for the centre lens at κT 0.085, the loose one is cheaper than the exact front, and its traced
+/// footprint edges lie within their stated error (front + sampling) of an exact-front trace four times
+/// finer than the loose sampling.
+#[test]
+fn a_looser_check_accuracy_picks_cheaper_fronts_and_the_stated_error_holds() {
+    use lensmold::optics::psf::{fov_sim, FovOptions};
+    use lensmold::optics::FrontModel;
+    use lensmold::pipeline::check::setup;
+    use lensmold::tolerance::deviation::LensDeviation;
+    use lensmold::tolerance::evaluate::LensKind;
+    let kt = 0.085;
+    let rank = |r: &lensmold::tolerance::evaluate::FrontRung| {
+        let base = match r.front {
+            FrontModel::FittedSphere => 0,
+            FrontModel::Surrogate => 2,
+            _ => 4,
+        };
+        base + usize::from(r.correction != [0.0; 2])
+    };
+    let mut chosen = Vec::new();
+    for accuracy in [0.1, 0.01] {
+        let spec = Spec::from_toml(&spec_text_at(0.05, 0.5, "", accuracy)).unwrap();
+        let (ctx, _) = setup(&spec).unwrap();
+        let rung = ctx.choose_front(LensKind::Interior, kt, 0.0).unwrap();
+        chosen.push((ctx, rung));
+    }
+    let (loose, tight) = (&chosen[0], &chosen[1]);
+    assert!(rank(&loose.1) <= rank(&tight.1), "loose {:?} vs tight {:?}", loose.1, tight.1);
+    assert!(rank(&loose.1) < 4, "at accuracy 0.1 a cheaper front than the exact one fits: {}", loose.1.why);
+    assert!(loose.1.error <= 0.25 * 0.1 && tight.1.error <= 0.25 * 0.01);
+
+    let ctx = &loose.0;
+    let nominal = LensDeviation::nominal(ctx.poisson);
+    let (got, sim) = ctx.traced(LensKind::Interior, &nominal, kt, 0.0).unwrap();
+    let exact = ctx.system_with(LensKind::Interior, &nominal, kt, FrontModel::Exact).unwrap();
+    let reference = fov_sim(&exact, &FovOptions { rel_tol: 0.25 * loose.1.rel_tol, ..ctx.fov }).unwrap();
+    let fov_des = ctx.cell.pitch() * kt / ctx.cell.thickness();
+    let angle = |c: f64| ctx.angle_at(c, kt);
+    let allowed = loose.1.error
+        + (sim.est_rel_error * angle(sim.width) + reference.est_rel_error * angle(reference.width)) / fov_des;
+    for (edge, g, r) in [("lo", got.lo, angle(reference.lo)), ("hi", got.hi, angle(reference.hi))] {
+        let err = (g - r).abs() / fov_des;
+        assert!(
+            err <= allowed,
+            "{edge}: {err:.4} of FOV_des from the exact front > stated {allowed:.4} ({})",
+            loose.1.why
+        );
     }
 }
 

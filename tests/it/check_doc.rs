@@ -108,8 +108,7 @@ fn report() -> CheckReport {
             min_yield: 0.8,
             fov_energy: 0.85,
             lenses: vec!["centre".into(), "edge".into()],
-            front: "exact".into(),
-            rel_tol: 0.02,
+            accuracy: 0.02,
         },
         design: DesignRow {
             pass: true,
@@ -189,6 +188,16 @@ fn report() -> CheckReport {
                 redone: 11,
             },
         ],
+        methods: vec![MethodRow {
+            lens: "interior".into(),
+            kappa_t: 0.5,
+            front: "exact".into(),
+            corrected: false,
+            correction_deg: [0.0, 0.0],
+            front_error: 0.0,
+            rel_tol: 0.01,
+            why: "exact: the reference".into(),
+        }],
         psf: PsfCompareRow {
             kappa_t: 0.5,
             nominal: angles.iter().map(|&a| gauss(1.0, a, 4.0)).collect(),
