@@ -4,6 +4,7 @@
 //! or was inconclusive; 2 an error (bad spec, bad arguments, IO).
 
 pub mod atomic;
+pub mod bench;
 pub mod build;
 pub mod check;
 pub mod folder;
@@ -55,6 +56,9 @@ pub enum Command {
     /// Fig 11): per κT both captures as PNG, the sheet render.png and render.json with each one's
     /// aliasing figure and the contrast kept at each scene frequency.
     Render(render::RenderArgs),
+    /// Run the method ladder on the spec: each family's rungs (tessellation, deformation, front surface,
+    /// PSF sampling, closed forms) with their error and time, the speed-accuracy chart and its JSON.
+    Bench(bench::BenchArgs),
 }
 
 /// The spec argument shared by subcommands: a TOML file, `-` for stdin, or nothing for the
@@ -118,6 +122,7 @@ pub fn main() -> ExitCode {
         Command::Trace(args) => trace::run(&args, cli.quiet),
         Command::Check(args) => check::run(&args, cli.quiet),
         Command::Render(args) => render::run(&args, cli.quiet),
+        Command::Bench(args) => bench::run(&args, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

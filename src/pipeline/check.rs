@@ -188,20 +188,9 @@ pub fn check(spec: &Spec, progress: &mut dyn Progress) -> Result<CheckRun, Check
 /// every cell is tessellated alike) read back and its centre cell's facets traced at the largest check
 /// κT, against the exact front on the same rays.
 pub fn mesh_trace(spec: &Spec, ctx: &Context, plan: &Plan) -> Result<MeshTraceRow, CheckRunError> {
-    use crate::geometry::design::ArrayDesign;
-    use crate::geometry::tessellate::lens_array_mesh;
     use crate::tolerance::mesh_trace::{facet_direction_bound, field, FacetField};
     let cell = ctx.cell;
-    let array = ArrayDesign { rows: 3, cols: 3, cell };
-    let tess = lens_array_mesh(&array, spec.mesh().max_deviation).map_err(|e| CheckRunError::Mesh(e.to_string()))?;
-    let mut bytes = Vec::new();
-    crate::export::stl::write_stl(&tess.mesh, &mut bytes).map_err(|e| CheckRunError::Mesh(e.to_string()))?;
-    let back = stl_io::read_stl(&mut std::io::Cursor::new(&bytes)).map_err(|e| CheckRunError::Mesh(e.to_string()))?;
-    let tris: Vec<[glam::DVec3; 3]> = back
-        .faces
-        .iter()
-        .map(|f| f.vertices.map(|i| glam::DVec3::from(back.vertices[i].0.map(|c| c as f64))))
-        .collect();
+    let tris = stl_triangles(cell, spec.mesh().max_deviation).map_err(CheckRunError::Mesh)?;
     let w = cell.pitch();
     let facets = FacetField::new(&tris, cell, 1.5 * w, 1.5 * w);
     let kt = plan.kappa_t.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -219,6 +208,19 @@ pub fn mesh_trace(spec: &Spec, ctx: &Context, plan: &Plan) -> Result<MeshTraceRo
         fov_sim_mesh_deg: (mesh.hi - mesh.lo).to_degrees(),
         bound_deg: (2.0 * edge).to_degrees(),
     })
+}
+
+/// The triangles of `lens-array.stl` as `lensmold build` writes it for a 3x3 array of `cell` at
+/// `max_deviation`, read back from the file's bytes (so the f32 coordinates are the file's).
+pub fn stl_triangles(cell: crate::geometry::cell::LensCell, max_deviation: f64) -> Result<Vec<[glam::DVec3; 3]>, String> {
+    use crate::geometry::design::ArrayDesign;
+    use crate::geometry::tessellate::lens_array_mesh;
+    let array = ArrayDesign { rows: 3, cols: 3, cell };
+    let tess = lens_array_mesh(&array, max_deviation).map_err(|e| e.to_string())?;
+    let mut bytes = Vec::new();
+    crate::export::stl::write_stl(&tess.mesh, &mut bytes).map_err(|e| e.to_string())?;
+    let back = stl_io::read_stl(&mut std::io::Cursor::new(&bytes)).map_err(|e| e.to_string())?;
+    Ok(back.faces.iter().map(|f| f.vertices.map(|i| glam::DVec3::from(back.vertices[i].0.map(|c| c as f64)))).collect())
 }
 
 fn deg(v: &[f64]) -> Vec<f64> {

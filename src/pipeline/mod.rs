@@ -5,6 +5,7 @@
 //! No IO here: a run returns its files as bytes ([`OutputFile`]) and the CLI writes them; progress goes
 //! to a [`Progress`] the caller supplies (the CLI's draws on stderr, [`Silent`] draws nothing).
 
+pub mod bench;
 pub mod build;
 pub mod check;
 pub mod render;

@@ -6,6 +6,7 @@
 //! [`build`] is `build.json`, the manifest of `lensmold build`; [`check`] is `check.json` of
 //! `lensmold check`, [`check_doc`] its `check.md`, `check.html` and plots; [`render`] is
 //! `lensmold render`'s `render.json`.
+pub mod bench;
 pub mod build;
 pub mod check;
 pub mod check_doc;

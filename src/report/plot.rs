@@ -8,7 +8,13 @@
 //! never to a path, and are deterministic: fixed colours in series order, fixed float formatting
 //! (4 significant decimals in the SVG, shortest round-trip `f64` in the JSON), no timestamps. Axes
 //! span the data (plus 4 %), or what [`LinePlot::x_range`]/[`LinePlot::y_range`] fix, with "nice"
-//! 1-2-5 ticks; set `log_y` for convergence plots (non-positive values are skipped).
+//! 1-2-5 ticks; set `log_y` (and `log_x`) for convergence and speed-accuracy plots (non-positive values are
+//! skipped): a log axis gets decade ticks labelled as numbers (`1e-3`, `0.01`, `0.1`, `1`, `10`, `100`,
+//! `1e4`), with 2 and 5 between them when the axis spans less than two decades.
+//!
+//! Why our own writer and not `plotters` (SVG backend): the golden and CLI tests pin these plots' SVG
+//! and JSON, other report code extends this writer (bands, bar charts, histograms, inline SVG for
+//! `check.html`), and every plot ships its JSON; a second writer would be two ways of drawing one chart.
 //!
 //! Besides lines: a [`Style::Fill`] series is a filled band ([`Series::band`], e.g. a Monte Carlo
 //! range); [`BarChart`] draws horizontal bars from zero (a tornado chart), [`Histogram`] bins values
@@ -78,6 +84,9 @@ pub struct LinePlot {
     pub x_range: Option<(f64, f64)>,
     pub y_range: Option<(f64, f64)>,
     pub log_y: bool,
+    /// Left out of the JSON when false, so the data of every linear-x plot reads as before.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub log_x: bool,
 }
 
 const PALETTE: [&str; 8] = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf"];
@@ -98,6 +107,7 @@ impl LinePlot {
             x_range: None,
             y_range: None,
             log_y: false,
+            log_x: false,
         }
     }
 
@@ -122,18 +132,18 @@ impl LinePlot {
     }
 
     fn ty(&self, y: f64) -> Option<f64> {
-        if self.log_y {
-            (y > 0.0 && y.is_finite()).then(|| y.log10())
-        } else {
-            y.is_finite().then_some(y)
-        }
+        axis_value(self.log_y, y)
+    }
+
+    fn tx(&self, x: f64) -> Option<f64> {
+        axis_value(self.log_x, x)
     }
 
     fn extent(&self) -> ((f64, f64), (f64, f64)) {
         let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
         for s in &self.series {
             for (&x, &y) in s.x.iter().zip(&s.y) {
-                if let (true, Some(y)) = (x.is_finite(), self.ty(y)) {
+                if let (Some(x), Some(y)) = (self.tx(x), self.ty(y)) {
                     x0 = x0.min(x);
                     x1 = x1.max(x);
                     y0 = y0.min(y);
@@ -153,7 +163,11 @@ impl LinePlot {
                 (a - d, b + d)
             }
         };
-        let xr = self.x_range.unwrap_or_else(|| pad(x0, x1));
+        let xr = match self.x_range {
+            Some((a, b)) if self.log_x => (a.max(1e-300).log10(), b.max(1e-300).log10()),
+            Some(r) => r,
+            None => pad(x0, x1),
+        };
         let yr = match self.y_range {
             Some((a, b)) if self.log_y => (a.max(1e-300).log10(), b.max(1e-300).log10()),
             Some(r) => r,
@@ -180,14 +194,13 @@ impl LinePlot {
             esc(&self.title)
         )?;
         writeln!(out, r##"<rect x="{ML}" y="{MT}" width="{pw}" height="{ph}" fill="none" stroke="#444"/>"##)?;
-        for t in ticks(x0, x1) {
+        for (t, label) in axis_ticks(self.log_x, x0, x1) {
             let x = sx(t);
             writeln!(out, r##"<line x1="{x:.2}" y1="{:.2}" x2="{x:.2}" y2="{MT}" stroke="#ddd"/>"##, MT + ph)?;
-            writeln!(out, r#"<text x="{x:.2}" y="{:.2}" text-anchor="middle">{}</text>"#, MT + ph + 16.0, fmt_tick(t))?;
+            writeln!(out, r#"<text x="{x:.2}" y="{:.2}" text-anchor="middle">{label}</text>"#, MT + ph + 16.0)?;
         }
-        for t in ticks(y0, y1) {
+        for (t, label) in axis_ticks(self.log_y, y0, y1) {
             let y = sy(t);
-            let label = if self.log_y { format!("1e{}", fmt_tick(t)) } else { fmt_tick(t) };
             writeln!(out, r##"<line x1="{ML}" y1="{y:.2}" x2="{:.2}" y2="{y:.2}" stroke="#ddd"/>"##, ML + pw)?;
             writeln!(out, r#"<text x="{:.2}" y="{:.2}" text-anchor="end">{}</text>"#, ML - 6.0, y + 4.0, label)?;
         }
@@ -211,7 +224,7 @@ impl LinePlot {
             let pts: Vec<(f64, f64)> =
                 s.x.iter()
                     .zip(&s.y)
-                    .filter_map(|(&x, &y)| Some((x, self.ty(y)?)).filter(|p| p.0.is_finite()))
+                    .filter_map(|(&x, &y)| Some((self.tx(x)?, self.ty(y)?)))
                     .map(|(x, y)| (sx(x), sy(y)))
                     .collect();
             let (ly, lx) = (MT + 14.0 + 18.0 * i as f64, ML + pw + 12.0);
@@ -254,6 +267,56 @@ impl LinePlot {
 
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+/// A data value in axis coordinates: its `log10` on a log axis (non-positive values have none).
+fn axis_value(log: bool, v: f64) -> Option<f64> {
+    if log {
+        (v > 0.0 && v.is_finite()).then(|| v.log10())
+    } else {
+        v.is_finite().then_some(v)
+    }
+}
+
+/// An axis's ticks (in axis coordinates) and their labels over `[a, b]`: 1-2-5 ticks on a linear axis;
+/// on a log axis (`a`, `b` are `log10`s) the decades inside, every second or fifth one when there are
+/// many, and 2 and 5 within each decade when fewer than three decades fit.
+fn axis_ticks(log: bool, a: f64, b: f64) -> Vec<(f64, String)> {
+    if !log {
+        return ticks(a, b).into_iter().map(|t| (t, fmt_tick(t))).collect();
+    }
+    if !(a.is_finite() && b.is_finite() && b > a) {
+        return vec![(a, decade_label(a.round() as i32, 1.0))];
+    }
+    let (k0, k1) = (a.floor() as i32, b.ceil() as i32);
+    let inside = |t: f64| t >= a - 1e-9 && t <= b + 1e-9;
+    let decades: Vec<i32> = (k0..=k1).filter(|&k| inside(k as f64)).collect();
+    let mantissas: &[f64] = if decades.len() >= 3 { &[1.0] } else { &[1.0, 2.0, 5.0] };
+    let every = match decades.len() {
+        0..=8 => 1,
+        9..=16 => 2,
+        _ => 5,
+    };
+    let mut out = Vec::new();
+    for k in k0..=k1 {
+        for &m in mantissas {
+            let t = k as f64 + m.log10();
+            if inside(t) && (m != 1.0 || k.rem_euclid(every) == 0) {
+                out.push((t, decade_label(k, m)));
+            }
+        }
+    }
+    out
+}
+
+/// `m·10^k` as a tick label: plain decimals from 0.01 to 1000 (`0.02`, `5`, `100`), `me±k` beyond
+/// (`1e-3`, `2e-5`, `1e4`).
+fn decade_label(k: i32, m: f64) -> String {
+    if (-2..=3).contains(&k) {
+        fmt_tick(m * 10f64.powi(k))
+    } else {
+        format!("{m}e{k}")
+    }
 }
 
 /// 1-2-5 ticks covering `[a, b]`, about 6 of them.
@@ -593,6 +656,18 @@ mod tests {
         assert_eq!(ticks(0.0, 1.0), vec![0.0, 0.2, 0.4, 0.6000000000000001, 0.8, 1.0]);
         assert_eq!(fmt_tick(0.6000000000000001), "0.6");
         assert_eq!(ticks(-3.0, 3.0), vec![-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0]);
+    }
+
+    #[test]
+    fn log_axes_tick_decades_with_plain_labels() {
+        let labels = |a: f64, b: f64| axis_ticks(true, a, b).into_iter().map(|t| t.1).collect::<Vec<_>>();
+        assert_eq!(labels(-3.2, 2.1), ["1e-3", "0.01", "0.1", "1", "10", "100"]);
+        assert_eq!(labels(3.5, 5.2), ["5000", "1e4", "2e4", "5e4", "1e5"]);
+        assert_eq!(labels(-12.0, 0.0), ["1e-12", "1e-10", "1e-8", "1e-6", "1e-4", "0.01", "1"]);
+        // Each tick sits at the log of the number it names.
+        for (t, l) in axis_ticks(true, -3.2, 2.1) {
+            assert!((10f64.powf(t) / l.parse::<f64>().unwrap() - 1.0).abs() < 1e-12, "{l} at {t}");
+        }
     }
 
     #[test]

@@ -1,0 +1,232 @@
+//! The `lensmold bench` report: `speed-accuracy.json` (stable, documented field names), its chart
+//! (`speed-accuracy.svg`: error against time, log-log, one marker set per family with its Pareto front)
+//! and its table.
+//!
+//! JSON fields:
+//! - `name` (the spec's), `quick` (the `--quick` ladder: fewer knobs and repeats), `kappa_t` (the
+//!   curvature the deformation, front and sampling families are measured at: the spec's largest
+//!   `optics.kappa_t`), `level` (the refinement level the front and deformation families trace at),
+//!   `timing` (how times were taken: `min_total_s`, `max_repeats`, `min_batch_s`), `wall_s` (the whole
+//!   run), `surrogate_bound` (`max_height_error_mm`, `max_normal_error_rad` of the surrogate front at
+//!   `kappa_t`, and the same for the fitted sphere alone), `notes[]` (what was skipped and why).
+//! - `points[]`, one per rung: `family` (`tessellation`, `deformation`, `front`, `sampling`,
+//!   `closed-forms`), `method`, `knob` (the accuracy parameter's value, as text with its name),
+//!   `error` (non-negative, in `error_unit`: `mm`, `relative` or `deg`), `reference` (what the error is
+//!   measured against), `time_s` (median over `repeats`), `time_min_s`, `time_max_s`, `repeats`, and
+//!   `cost` (triangles or rays, when the rung has a count; `null` otherwise); deformation rungs also carry
+//!   `fov_error_deg` (the `FOV_sim` their `R'`/`T'` lead to, against the reference mesh's).
+//! - `cheapest[]`, one per family: the fastest rung whose `error` is at most `threshold` (1e-3 in its
+//!   unit), or `null` fields when none is.
+
+use serde::Serialize;
+
+use super::plot::{LinePlot, Series, Style};
+
+/// The error every family's cheapest rung is picked within (in the family's unit).
+pub const THRESHOLD: f64 = 1e-3;
+
+/// The families, in chart and table order.
+pub const FAMILIES: [&str; 5] = ["tessellation", "deformation", "front", "sampling", "closed-forms"];
+
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchPoint {
+    pub family: &'static str,
+    pub method: String,
+    pub knob: String,
+    pub error: f64,
+    pub error_unit: &'static str,
+    pub reference: String,
+    pub time_s: f64,
+    pub time_min_s: f64,
+    pub time_max_s: f64,
+    pub repeats: u32,
+    pub cost: Option<u64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fov_error_deg: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Timing {
+    /// A rung is repeated until its repeats add up to this (s) ...
+    pub min_total_s: f64,
+    /// ... or this many repeats were made (at least one).
+    pub max_repeats: u32,
+    /// A fast rung runs in batches of at least this long (s); its time is the batch's per call.
+    pub min_batch_s: f64,
+}
+
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct BoundRow {
+    pub max_height_error_mm: f64,
+    pub max_normal_error_rad: f64,
+    pub sphere_max_height_error_mm: f64,
+    pub sphere_max_normal_error_rad: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Cheapest {
+    pub family: &'static str,
+    pub threshold: f64,
+    pub method: Option<String>,
+    pub knob: Option<String>,
+    pub error: Option<f64>,
+    pub error_unit: Option<&'static str>,
+    pub time_s: Option<f64>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchReport {
+    pub name: String,
+    pub quick: bool,
+    pub kappa_t: f64,
+    pub level: u32,
+    pub timing: Timing,
+    pub wall_s: f64,
+    pub surrogate_bound: Option<BoundRow>,
+    pub notes: Vec<String>,
+    pub points: Vec<BenchPoint>,
+    pub cheapest: Vec<Cheapest>,
+}
+
+impl BenchReport {
+    /// Fill `cheapest` from `points`.
+    pub fn rank(&mut self) {
+        self.cheapest = FAMILIES
+            .iter()
+            .map(|&family| {
+                let best = self
+                    .points
+                    .iter()
+                    .filter(|p| p.family == family && p.error <= THRESHOLD)
+                    .min_by(|a, b| a.time_s.total_cmp(&b.time_s));
+                Cheapest {
+                    family,
+                    threshold: THRESHOLD,
+                    method: best.map(|p| p.method.clone()),
+                    knob: best.map(|p| p.knob.clone()),
+                    error: best.map(|p| p.error),
+                    error_unit: best.map(|p| p.error_unit),
+                    time_s: best.map(|p| p.time_s),
+                }
+            })
+            .collect();
+    }
+
+    /// The stdout table: per family each rung, then the cheapest rung inside the threshold.
+    pub fn table(&self) -> String {
+        let mut s = format!(
+            "lensmold bench{}: {} at κT {} (traced at level {}); {:.1} s\n",
+            if self.quick { " --quick" } else { "" },
+            self.name,
+            self.kappa_t,
+            self.level,
+            self.wall_s
+        );
+        for &family in &FAMILIES {
+            s += &format!("\n{family}\n  {:<34} {:<22} {:>11} {:<8} {:>10} {:>4}\n", "method", "knob", "error", "unit", "time_s", "n");
+            for p in self.points.iter().filter(|p| p.family == family) {
+                s += &format!(
+                    "  {:<34} {:<22} {:>11.3e} {:<8} {:>10.3e} {:>4}\n",
+                    p.method, p.knob, p.error, p.error_unit, p.time_s, p.repeats
+                );
+            }
+            if let Some(c) = self.cheapest.iter().find(|c| c.family == family) {
+                s += &match (&c.method, &c.knob, c.error, c.error_unit, c.time_s) {
+                    (Some(m), Some(k), Some(e), Some(u), Some(t)) => {
+                        format!("  cheapest within {:e}: {m} ({k}): {e:.3e} {u} in {t:.3e} s\n", c.threshold)
+                    }
+                    _ => format!("  cheapest within {:e}: none\n", c.threshold),
+                };
+            }
+        }
+        if let Some(b) = &self.surrogate_bound {
+            s += &format!(
+                "\nsurrogate front bound at κT {}: height {:.2e} mm, normal {:.2e} rad (fitted sphere: {:.2e} mm, {:.2e} rad)\n",
+                self.kappa_t,
+                b.max_height_error_mm,
+                b.max_normal_error_rad,
+                b.sphere_max_height_error_mm,
+                b.sphere_max_normal_error_rad
+            );
+        }
+        for n in &self.notes {
+            s += &format!("note: {n}\n");
+        }
+        s
+    }
+
+    /// Error against time, log-log: per family its rungs as markers and its Pareto front (no rung both
+    /// faster and more accurate) as a line in the same colour; rungs with error 0 (a reference
+    /// against itself) have no place on a log axis and are only in the JSON.
+    pub fn plot(&self) -> LinePlot {
+        const COLOURS: [&str; 5] = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd"];
+        let mut plot = LinePlot::new(
+            format!("{}: speed against accuracy at κT {}", self.name, self.kappa_t),
+            "time per answer (s)",
+            "error (unit per family, in the legend)",
+        );
+        plot.log_x = true;
+        plot.log_y = true;
+        for (&family, colour) in FAMILIES.iter().zip(COLOURS) {
+            let pts: Vec<&BenchPoint> = self.points.iter().filter(|p| p.family == family && p.error > 0.0).collect();
+            if pts.is_empty() {
+                continue;
+            }
+            let units: Vec<&str> = {
+                let mut u: Vec<&str> = pts.iter().map(|p| p.error_unit).collect();
+                u.dedup();
+                u
+            };
+            let label = format!("{family} ({})", units.join(", "));
+            let (x, y): (Vec<f64>, Vec<f64>) = pts.iter().map(|p| (p.time_s, p.error)).unzip();
+            plot = plot.with(Series::new(label, x, y, Style::Points).coloured(colour));
+            let front = pareto(&pts);
+            let (x, y): (Vec<f64>, Vec<f64>) = front.iter().map(|p| (p.time_s, p.error)).unzip();
+            plot = plot.with(Series::new(format!("{family}: Pareto front"), x, y, Style::Dashed).coloured(colour));
+        }
+        plot
+    }
+}
+
+/// The rungs no other rung beats on both time and error, by increasing time.
+pub fn pareto<'a>(points: &[&'a BenchPoint]) -> Vec<&'a BenchPoint> {
+    let mut sorted: Vec<&BenchPoint> = points.to_vec();
+    sorted.sort_by(|a, b| a.time_s.total_cmp(&b.time_s).then(a.error.total_cmp(&b.error)));
+    let mut front: Vec<&BenchPoint> = Vec::new();
+    for p in sorted {
+        if front.last().is_none_or(|l| p.error < l.error) {
+            front.push(p);
+        }
+    }
+    front
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn point(time_s: f64, error: f64) -> BenchPoint {
+        BenchPoint {
+            family: "front",
+            method: "m".into(),
+            knob: "k".into(),
+            error,
+            error_unit: "deg",
+            reference: "r".into(),
+            time_s,
+            time_min_s: time_s,
+            time_max_s: time_s,
+            repeats: 1,
+            cost: None,
+            fov_error_deg: None,
+        }
+    }
+
+    #[test]
+    fn the_pareto_front_keeps_only_undominated_rungs() {
+        let p = [point(1.0, 0.1), point(2.0, 0.2), point(3.0, 0.01), point(0.5, 0.5), point(4.0, 0.01)];
+        let refs: Vec<&BenchPoint> = p.iter().collect();
+        let f: Vec<(f64, f64)> = pareto(&refs).iter().map(|p| (p.time_s, p.error)).collect();
+        assert_eq!(f, [(0.5, 0.5), (1.0, 0.1), (3.0, 0.01)]);
+    }
+}
