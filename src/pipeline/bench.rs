@@ -107,7 +107,7 @@ impl Ladder {
                 fem_elements: vec![6, 8, 12],
                 level: 0,
                 max_level: 2,
-                rel_tols: vec![1e-2, 3e-3],
+                rel_tols: vec![1e-2],
             }
         } else {
             Ladder {
@@ -116,7 +116,7 @@ impl Ladder {
                 truck_tolerances: vec![0.02, 0.01, 0.005, 0.0025],
                 fem_elements: vec![4, 6, 8, 12, 16, 24],
                 level: 2,
-                max_level: 5,
+                max_level: 4,
                 rel_tols: vec![1e-2, 3e-3, 1e-3],
             }
         }
@@ -165,7 +165,14 @@ fn time<T>(timing: &Timing, mut f: impl FnMut() -> T) -> (T, Times) {
 }
 
 /// One rung as a report point.
-fn point(family: &'static str, method: &str, knob: String, error: (f64, &'static str), reference: &str, t: Times) -> BenchPoint {
+fn point(
+    family: &'static str,
+    method: &str,
+    knob: String,
+    error: (f64, &'static str),
+    reference: &str,
+    t: Times,
+) -> BenchPoint {
     BenchPoint {
         family,
         method: method.to_string(),
@@ -199,6 +206,9 @@ pub fn bench(spec: &Spec, quick: bool, progress: &mut dyn Progress) -> Result<Be
         0.085
     };
     let mut points = Vec::new();
+    notes.push(
+        "truck-meshalgo's time is its triangulation of the shell read back from our STEP (reading not included)".into(),
+    );
 
     let design = spec.design();
     let array = ArrayDesign { rows: design.array.rows.min(3), cols: design.array.cols.min(3), cell: design.array.cell };
@@ -209,7 +219,8 @@ pub fn bench(spec: &Spec, quick: bool, progress: &mut dyn Progress) -> Result<Be
     points.extend(deformation_points);
     notes.push(note);
 
-    let (front_points, bound) = fronts(&cfg, model.as_ref(), kind.name(), spec.mesh().max_deviation, kt, &ladder, progress)?;
+    let (front_points, bound) =
+        fronts(&cfg, model.as_ref(), kind.name(), spec.mesh().max_deviation, kt, &ladder, progress)?;
     points.extend(front_points);
 
     let (sampling_points, converged_deg, support_note) = sampling(&cfg, model.as_ref(), kt, &ladder, progress)?;
@@ -241,7 +252,11 @@ pub fn bench(spec: &Spec, quick: bool, progress: &mut dyn Progress) -> Result<Be
 }
 
 /// The tessellation family on `array`.
-fn tessellation(array: &ArrayDesign, ladder: &Ladder, progress: &mut dyn Progress) -> Result<Vec<BenchPoint>, BenchError> {
+fn tessellation(
+    array: &ArrayDesign,
+    ladder: &Ladder,
+    progress: &mut dyn Progress,
+) -> Result<Vec<BenchPoint>, BenchError> {
     const REFERENCE: &str = "exact spheres of the spec's cells (vertices, facet samples, nearest points)";
     let steps = ladder.mesh_deviations.len() + ladder.truck_tolerances.len();
     progress.stage("tessellation", Some(steps as u64));
@@ -258,7 +273,14 @@ fn tessellation(array: &ArrayDesign, ladder: &Ladder, progress: &mut dyn Progres
             .map(|t| t.map(|i| tess.mesh.positions[i as usize].as_vec3().as_dvec3()))
             .collect();
         let err = true_deviation(&tris, array);
-        let mut p = point("tessellation", "lensmold structured grid", format!("max_deviation {dev} mm ({label})"), (err, "mm"), REFERENCE, t);
+        let mut p = point(
+            "tessellation",
+            "lensmold structured grid",
+            format!("max_deviation {dev} mm ({label})"),
+            (err, "mm"),
+            REFERENCE,
+            t,
+        );
         p.cost = Some(tris.len() as u64);
         progress.step(&format!("lensmold {dev} mm: {err:.2e} mm, {} triangles", tris.len()));
         out.push(p);
@@ -359,7 +381,12 @@ fn nearest_on_triangle(p: DVec3, t: &[DVec3; 3]) -> DVec3 {
 }
 
 /// The `FOV_sim` angle (rad, from `o`) of `sys` at `level` on the support `sup`.
-fn width(sys: &LensSystem, fov: &FovOptions, sup: &(Vec<(f64, f64)>, f64, u64), level: u32) -> Result<f64, OpticsError> {
+fn width(
+    sys: &LensSystem,
+    fov: &FovOptions,
+    sup: &(Vec<(f64, f64)>, f64, u64),
+    level: u32,
+) -> Result<f64, OpticsError> {
     Ok(angle(fov, sys.kappa(), width_at_level(sys, fov, &sup.0, sup.1, level)?.0))
 }
 
@@ -445,14 +472,22 @@ fn fronts(
     progress.stage("front surface", Some(4));
     let level = ladder.level;
     let exact = system_at(cfg, model, kt, FrontModel::Exact)?;
-    let sup = support(&exact, &cfg.fov)?;
+    // The support from the surrogate, as the rung chooser takes it (its lit region is the exact one's to
+    // a fraction of a coarse step, and the search widens every run by two steps): the exact front's
+    // search would cost ~20 M Newton rays.
+    let sup = support(&exact.surrogate_of()?, &cfg.fov)?;
     let (w_exact, t_exact) = time(&ladder.timing, || width(&exact, &cfg.fov, &sup, level));
     let w_exact = w_exact?;
     let reference = format!("exact front's FOV_sim, level {level}, same support and rays ({model_name} at κT {kt})");
     let knob = |extra: &str| format!("level {level}{extra}");
     let mut out = vec![point("front", "exact mapped front (Newton)", knob(""), (0.0, "deg"), &reference, t_exact)];
     progress.step(&format!("exact: FOV_sim {:.4}°", w_exact.to_degrees()));
-    let other = |name: &str, extra: &str, build: &dyn Fn() -> Result<LensSystem, OpticsError>, out: &mut Vec<BenchPoint>, progress: &mut dyn Progress| -> Result<LensSystem, BenchError> {
+    let other = |name: &str,
+                 extra: &str,
+                 build: &dyn Fn() -> Result<LensSystem, OpticsError>,
+                 out: &mut Vec<BenchPoint>,
+                 progress: &mut dyn Progress|
+     -> Result<LensSystem, BenchError> {
         let (w, t) = time(&ladder.timing, || -> Result<(f64, LensSystem), OpticsError> {
             let sys = build()?;
             Ok((width(&sys, &cfg.fov, &sup, level)?, sys))
@@ -471,8 +506,11 @@ fn fronts(
         &stl_extra,
         &|| {
             use crate::tolerance::mesh_trace::{field, FacetField};
-            let tris = super::check::stl_triangles(cfg.cell, max_deviation)
-                .map_err(|_| OpticsError::BadParameter { name: "mesh.max_deviation", value: max_deviation, constraint: "a bound the tessellator meets" })?;
+            let tris = super::check::stl_triangles(cfg.cell, max_deviation).map_err(|_| OpticsError::BadParameter {
+                name: "mesh.max_deviation",
+                value: max_deviation,
+                constraint: "a bound the tessellator meets",
+            })?;
             let w = cfg.cell.pitch();
             exact.clone().with_front_field(field(FacetField::new(&tris, cfg.cell, 1.5 * w, 1.5 * w)))
         },
@@ -514,7 +552,14 @@ fn sampling(
         let (r, t) = time(&ladder.timing, || width_at_level(&sys, &cfg.fov, &sup.0, sup.1, l));
         let (w, rays) = r?;
         let w = angle(&cfg.fov, sys.kappa(), w);
-        let mut p = point("sampling", "fixed level", format!("level {l}"), ((w - w_ref).abs().to_degrees(), "deg"), &reference, t);
+        let mut p = point(
+            "sampling",
+            "fixed level",
+            format!("level {l}"),
+            ((w - w_ref).abs().to_degrees(), "deg"),
+            &reference,
+            t,
+        );
         p.cost = Some(rays);
         progress.step(&format!("level {l}: {:.4}° off, {rays} rays", p.error));
         out.push(p);
@@ -536,12 +581,26 @@ fn sampling(
         out.push(p);
     }
     let d = model.deform(&cfg.cell, kt / cfg.cell.thickness())?;
-    for (rays, name) in [(Rays::Paraxial, "two-stop model, paraxial"), (Rays::Isoplanatic, "two-stop model, isoplanatic")] {
+    for (rays, name) in
+        [(Rays::Paraxial, "two-stop model, paraxial"), (Rays::Isoplanatic, "two-stop model, isoplanatic")]
+    {
         let (r, t) = time(&ladder.timing, || {
-            StopModel::deformed(cfg.cell.pitch(), cfg.eta, &cfg.aperture, &d, rays)?.fov(cfg.fov.scene, cfg.fov.energy, FOV_SAMPLES, 1e-5)
+            StopModel::deformed(cfg.cell.pitch(), cfg.eta, &cfg.aperture, &d, rays)?.fov(
+                cfg.fov.scene,
+                cfg.fov.energy,
+                FOV_SAMPLES,
+                1e-5,
+            )
         });
         let m = r?;
-        let p = point("sampling", name, format!("{FOV_SAMPLES} PSF samples"), ((m.angle - w_ref).abs().to_degrees(), "deg"), &reference, t);
+        let p = point(
+            "sampling",
+            name,
+            format!("{FOV_SAMPLES} PSF samples"),
+            ((m.angle - w_ref).abs().to_degrees(), "deg"),
+            &reference,
+            t,
+        );
         progress.step(&format!("{name}: {:.4}° off", p.error));
         out.push(p);
     }
@@ -569,17 +628,39 @@ fn closed_forms(
     // A near-axis ray at 1e-4 of the half-pitch: its focus differs from the paraxial one by ~(h/R)²·f.
     let h = 1e-4 * 0.5 * c.pitch();
     let (traced, t_traced) = time(&ladder.timing, || axis_crossing(&flat, h, 0.0, false));
-    let traced = traced.ok_or(OpticsError::BadParameter { name: "array.lens_radius", value: c.radius(), constraint: "a lens whose near-axis ray reaches the axis" })?;
+    let traced = traced.ok_or(OpticsError::BadParameter {
+        name: "array.lens_radius",
+        value: c.radius(),
+        constraint: "a lens whose near-axis ray reaches the axis",
+    })?;
     let fill = cfg.aperture.fill_index();
-    let (closed, t_closed) = time(&ladder.timing, || paraxial_focus_from_apex(cfg.eta, c.radius(), c.thickness(), fill));
+    // The inputs through black_box, so the timed call is not folded into a constant.
+    let bb = std::hint::black_box;
+    let (closed, t_closed) =
+        time(&ladder.timing, || paraxial_focus_from_apex(bb(cfg.eta), bb(c.radius()), bb(c.thickness()), bb(fill)));
     let focus_ref = format!("traced near-axis ray at {h:.1e} mm, flat lens");
     let mut out = vec![
-        point("closed-forms", "paraxial focus: traced near-axis ray", "exact tracer".into(), (0.0, "mm"), &focus_ref, t_traced),
-        point("closed-forms", "paraxial focus: closed form (eq 3 + base refraction)", "closed form".into(), ((closed - traced).abs(), "mm"), &focus_ref, t_closed),
+        point(
+            "closed-forms",
+            "paraxial focus: traced near-axis ray",
+            "exact tracer".into(),
+            (0.0, "mm"),
+            &focus_ref,
+            t_traced,
+        ),
+        point(
+            "closed-forms",
+            "paraxial focus: closed form (eq 3 + base refraction)",
+            "closed form".into(),
+            ((closed - traced).abs(), "mm"),
+            &focus_ref,
+            t_closed,
+        ),
     ];
     progress.step(&format!("paraxial focus: {:.2e} mm between closed form and trace", out[1].error));
     let d = model.deform(&c, kt / c.thickness())?;
-    let (fm, t_fm) = time(&ladder.timing, || fov_max(cfg.eta, c.pitch(), d.kappa, d.t_prime, d.r_prime));
+    let (fm, t_fm) =
+        time(&ladder.timing, || fov_max(bb(cfg.eta), bb(c.pitch()), bb(d.kappa), bb(d.t_prime), bb(d.r_prime)));
     out.push(point(
         "closed-forms",
         "FOV_max (limiting ray, the model's T', R')",

@@ -212,7 +212,10 @@ pub fn mesh_trace(spec: &Spec, ctx: &Context, plan: &Plan) -> Result<MeshTraceRo
 
 /// The triangles of `lens-array.stl` as `lensmold build` writes it for a 3x3 array of `cell` at
 /// `max_deviation`, read back from the file's bytes (so the f32 coordinates are the file's).
-pub fn stl_triangles(cell: crate::geometry::cell::LensCell, max_deviation: f64) -> Result<Vec<[glam::DVec3; 3]>, String> {
+pub fn stl_triangles(
+    cell: crate::geometry::cell::LensCell,
+    max_deviation: f64,
+) -> Result<Vec<[glam::DVec3; 3]>, String> {
     use crate::geometry::design::ArrayDesign;
     use crate::geometry::tessellate::lens_array_mesh;
     let array = ArrayDesign { rows: 3, cols: 3, cell };

@@ -123,10 +123,13 @@ impl BenchReport {
             self.wall_s
         );
         for &family in &FAMILIES {
-            s += &format!("\n{family}\n  {:<34} {:<22} {:>11} {:<8} {:>10} {:>4}\n", "method", "knob", "error", "unit", "time_s", "n");
+            s += &format!(
+                "\n{family}\n  {:<52} {:<40} {:>10} {:<8} {:>10} {:>3}\n",
+                "method", "knob", "error", "unit", "time_s", "n"
+            );
             for p in self.points.iter().filter(|p| p.family == family) {
                 s += &format!(
-                    "  {:<34} {:<22} {:>11.3e} {:<8} {:>10.3e} {:>4}\n",
+                    "  {:<52} {:<40} {:>10.3e} {:<8} {:>10.3e} {:>3}\n",
                     p.method, p.knob, p.error, p.error_unit, p.time_s, p.repeats
                 );
             }

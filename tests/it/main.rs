@@ -5,6 +5,7 @@
 //! Add a topic as `mod <topic>;` on its own line, kept sorted, so parallel branches merge cleanly.
 
 mod aperture;
+mod bench;
 mod cam;
 mod cases;
 mod check;
