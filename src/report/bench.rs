@@ -129,8 +129,14 @@ impl BenchReport {
             );
             for p in self.points.iter().filter(|p| p.family == family) {
                 s += &format!(
-                    "  {:<52} {:<40} {:>10.3e} {:<8} {:>10.3e} {:>3}\n",
-                    p.method, p.knob, p.error, p.error_unit, p.time_s, p.repeats
+                    "  {:<52} {:<40} {:>10.3e} {:<8} {:>10.3e} {:>3}{}\n",
+                    p.method,
+                    p.knob,
+                    p.error,
+                    p.error_unit,
+                    p.time_s,
+                    p.repeats,
+                    p.fov_error_deg.map_or(String::new(), |e| format!("  FOV_sim {e:.2e} deg"))
                 );
             }
             if let Some(c) = self.cheapest.iter().find(|c| c.family == family) {

@@ -254,11 +254,16 @@ impl LinePlot {
             }
             let ly = MT + 14.0 + 18.0 * i as f64;
             let lx = ML + pw + 12.0;
-            writeln!(
-                out,
-                r#"<line x1="{lx:.1}" y1="{ly:.1}" x2="{:.1}" y2="{ly:.1}" stroke="{c}" stroke-width="2"{dash}/>"#,
-                lx + 24.0
-            )?;
+            if s.style == Style::Points {
+                // Markers only: the legend shows a marker, not a line the plot does not draw.
+                writeln!(out, r#"<circle cx="{:.1}" cy="{ly:.1}" r="3" fill="{c}"/>"#, lx + 12.0)?;
+            } else {
+                writeln!(
+                    out,
+                    r#"<line x1="{lx:.1}" y1="{ly:.1}" x2="{:.1}" y2="{ly:.1}" stroke="{c}" stroke-width="2"{dash}/>"#,
+                    lx + 24.0
+                )?;
+            }
             writeln!(out, r#"<text x="{:.1}" y="{:.1}">{}</text>"#, lx + 30.0, ly + 4.0, esc(&s.label))?;
         }
         writeln!(out, "</svg>")
@@ -643,7 +648,7 @@ mod tests {
         let s = String::from_utf8(s1).unwrap();
         assert!(s.starts_with("<svg") && s.trim_end().ends_with("</svg>"));
         assert_eq!(s.matches("<polyline").count(), 1);
-        assert_eq!(s.matches("<circle").count(), 2);
+        assert_eq!(s.matches("<circle").count(), 3, "two markers and the legend's");
         assert!(s.contains("t &lt;1&gt;"));
         let mut j = Vec::new();
         p.write_json(&mut j).unwrap();
