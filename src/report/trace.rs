@@ -378,7 +378,9 @@ impl ConvergenceReport {
     pub fn plot(&self) -> LinePlot {
         let mut plot =
             LinePlot::new("FOV_sim convergence with ray count", "rays (level alone)", "relative error vs reference");
+        // Log-log: the rays grow ~2.8x per level over three decades, the error falls as a power of them.
         plot.log_y = true;
+        plot.log_x = true;
         for c in &self.curves {
             plot = plot.with(Series::new(
                 format!("κT = {}", c.kappa_t),
@@ -390,5 +392,31 @@ impl ConvergenceReport {
         let xs: Vec<f64> = plot.series.iter().flat_map(|s| s.x.clone()).collect();
         let (lo, hi) = (xs.iter().cloned().fold(f64::INFINITY, f64::min), xs.iter().cloned().fold(0.0, f64::max));
         plot.with(Series::new("target", vec![lo, hi], vec![self.target, self.target], Style::Dashed))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_convergence_plot_is_log_log_with_decade_labels() {
+        let levels = (0..6u32)
+            .map(|l| ConvergenceLevel {
+                fov_sim_deg: 3.0,
+                level: l,
+                rays: (2e6 * 2.83f64.powi(l as i32)) as u64,
+                rel_error: 1e-2 / 2.83f64.powi(l as i32),
+            })
+            .collect();
+        let curve =
+            ConvergenceCurve { kappa_t: 0.085, levels, rays_for_target: None, reference_deg: 3.0, reference_rays: 1 };
+        let r = ConvergenceReport { curves: vec![curve], front: "exact".into(), target: 1e-3, reference_level: 7 };
+        let [svg, _] = r.plot().files("c.svg", "c.json");
+        let svg = String::from_utf8(svg.bytes).unwrap();
+        for label in [">1e7<", ">2e7<", ">1e-4<", ">1e-3<", ">0.01<"] {
+            assert!(svg.contains(label), "no {label} in\n{svg}");
+        }
+        assert!(!svg.contains(">1e-2.5<") && !svg.contains(">1e6.5<"), "{svg}");
     }
 }
