@@ -17,7 +17,7 @@ use super::progress::Spinner;
 use super::trace::SceneDistanceArg;
 use super::{CliError, SpecInput};
 use crate::imaging::scene::decode_png;
-use crate::imaging::ImagingConfig;
+use crate::imaging::{Bend, ImagingConfig};
 use crate::mechanics::ModelKind;
 use crate::optics::psf::Scene;
 use crate::optics::FrontModel;
@@ -73,6 +73,36 @@ pub struct RenderArgs {
     /// Deformation model [default: the spec's mechanics.model]
     #[arg(long, value_enum)]
     pub model: Option<ModelKind>,
+    /// Bend profile along the sheet: `uniform` (every lens at the row's κT) or `sharp` (the paper's Fig
+    /// 2c: the middle of the sheet bent at the row's κT, flat on both sides)
+    #[arg(long, value_enum, default_value = "uniform")]
+    pub bend: BendArg,
+    /// With --bend sharp: the share of the sheet's length that is bent, centred (0 < width <= 1; 1 is
+    /// the uniform bend) [default: 1/3]
+    #[arg(long)]
+    pub bend_width: Option<f64>,
+}
+
+/// `--bend`: the built-in bend profiles ([`crate::imaging::Bend`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum BendArg {
+    Uniform,
+    Sharp,
+}
+
+/// The profile `--bend` and `--bend-width` ask for, checked.
+fn bend_of(args: &RenderArgs) -> anyhow::Result<Bend> {
+    match (args.bend, args.bend_width) {
+        (BendArg::Uniform, None) => Ok(Bend::Uniform),
+        (BendArg::Uniform, Some(_)) => bail!("--bend-width: only for --bend sharp (a uniform bend bends it all)"),
+        (BendArg::Sharp, w) => {
+            let width = w.unwrap_or(Bend::SHARP_WIDTH);
+            if !(width > 0.0 && width <= 1.0) {
+                bail!("--bend-width {width}: must be a share of the sheet's length, 0 < width <= 1 (e.g. 0.333)");
+            }
+            Ok(Bend::Sharp { width })
+        }
+    }
 }
 
 /// `WxH` with each side in 8..=4096.
@@ -118,6 +148,19 @@ fn run_checked(args: &RenderArgs, quiet: bool) -> anyhow::Result<()> {
         None => spec.optics().scene_distance,
     };
     let size = parse_size(&args.size)?;
+    let bend = bend_of(args)?;
+    if let (Bend::Sharp { .. }, Some(z)) = (bend, scene_distance) {
+        let t = spec.array().thickness;
+        if let Some(&kt) = kappa_t.iter().find(|&&kt| 1.0 + z * kt / t <= 0.0) {
+            bail!(
+                "--kappa-t {kt}: with --bend sharp and the scene {z} mm away, 1 + zκ = {:.3} <= 0 folds the scene \
+                 surface in the bend while the flat parts see it upright; use κT > {:.4}, a nearer scene or --bend \
+                 uniform",
+                1.0 + z * kt / t,
+                -t / z
+            );
+        }
+    }
     let (low, high) =
         (frequency("low-frequency", args.low_frequency)?, frequency("high-frequency", args.high_frequency)?);
     let scene = if args.scene == "two-sinusoids" {
@@ -159,8 +202,11 @@ fn run_checked(args: &RenderArgs, quiet: bool) -> anyhow::Result<()> {
     let (spec_model, config) = spec.model().context("mechanics model")?;
     let kind = args.model.unwrap_or(spec_model);
     let a = spec.array();
-    let cfg =
-        RenderConfig { imaging: ImagingConfig { sweep, cols: a.cols as usize, rows: a.rows as usize }, scene, size };
+    let cfg = RenderConfig {
+        imaging: ImagingConfig { sweep, cols: a.cols as usize, rows: a.rows as usize, bend },
+        scene,
+        size,
+    };
     let dir =
         OutputDir::prepare(&args.out.clone().unwrap_or_else(|| Path::new("output").join(spec.name()).join("render")))?;
     let mut progress = Spinner::new(quiet);

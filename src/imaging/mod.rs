@@ -13,15 +13,27 @@
 //! - Uniform bend κ: lens column `i` (arc `xᵢ = (i − (N−1)/2)w` on the base) looks along its principal
 //!   ray at `uᵢ = κxᵢ` (eq 1–2) at infinity, `uᵢ = xᵢ(1 + zκ)` at `z`; row `j` at `yⱼ = ((M−1)/2 − j)w` at
 //!   `z` and `yⱼ = 0` at infinity (the sheet is flat across the bend: every row looks the same way).
+//! - A bend profile κ(s) ([`Bend`]; the sharp bend of the paper's Fig 2c): there is no one centre of
+//!   curvature, so the scene surface is the base's parallel curve at distance `z` along each lens's
+//!   normal (for a uniform bend, the concentric surface above). Lens `i`'s normal is turned by
+//!   `θᵢ = ∫₀^xᵢ κ ds` and `u` is the arc of that surface, `uᵢ = ∫₀^xᵢ (1 + zκ) ds = xᵢ + zθᵢ` (at infinity
+//!   the direction `θᵢ`); the surface folds where `1 + zκ < 0`, which the CLI refuses for a sharp bend.
+//!   Each lens's PSF is its uniform-bend PSF at its own κ(sᵢ) (adaptive; rigid: the flat lens's), laid
+//!   on that surface about its principal ray: over a footprint the parallel curve is taken as the
+//!   local concentric one, and a lens at the hinge as a cell of a uniform bend (the transition's own
+//!   mechanics is not modelled). The built-in profiles are piecewise constant, so every distinct
+//!   κ(sᵢ) is traced exactly (no quantisation): a sharp bend costs what a uniform one does.
 //! - The 2-D PSF is taken separable, `P(u, y) ∝ P_along(u)·P_across(y)`, from the tracer's two line
 //!   scans, and normalised to unit energy: a constant scene gives a constant image whatever the lens's
 //!   throughput (as a flat-field calibration would).
-//! - Aliasing figure: the scene is split at the array's Nyquist frequency `1/(2|Δu|)` along the bend into
-//!   an in-band and an out-of-band part; by linearity the capture is the sum of their captures, and the
-//!   out-of-band part's capture is all false signal (it lands at its alias `|f − k/Δu|`). The figure is
-//!   its share of the captured signal energy (mean removed; luminance for colour):
-//!   `E_out/(E_in + E_out)`. Across the bend both arrays sample alike (the sheet stays flat), so the split
-//!   is along the bend only.
+//! - Aliasing figure: the scene is split at each lens's local Nyquist frequency `1/(2|Δuᵢ|)` along the
+//!   bend, `Δuᵢ` the wider of its two gaps to its neighbours' principal rays (a uniform bend: `Δu`
+//!   everywhere), into an in-band and an out-of-band part; by linearity the lens's value is the sum of
+//!   their captures, and the out-of-band part's capture is all false signal (it lands at its alias
+//!   `|f − k/Δu|`). The figure is its share of the captured signal energy (mean removed; luminance for
+//!   colour), `E_out/(E_in + E_out)`, over the sheet or over one region of a profile
+//!   ([`Captured::aliasing_over`]). Across the bend both arrays sample alike (the sheet stays flat), so
+//!   the split is along the bend only.
 
 pub mod font;
 pub mod raster;
@@ -100,14 +112,55 @@ impl LineSpread {
     }
 }
 
-/// Where the lenses look: a uniform grid of principal-ray coordinates on the scene surface.
+/// The bend profile along the sheet, `κ(s) = κ·shape(s)` with `s` the arc from the sheet's centre on the
+/// base and `κ` the curvature a render row names (its peak).
 #[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Bend {
+    /// `κ(s) = κ` over the whole sheet (the paper's Fig 2b).
+    Uniform,
+    /// The paper's Fig 2c: `κ(s) = κ` over the middle `width` share of the sheet's length `cols·w`, flat
+    /// (`κ = 0`) outside — a hinge between two flat parts. `width` in `(0, 1]`; 1 is the uniform bend.
+    Sharp { width: f64 },
+}
+
+impl Bend {
+    /// The default share of the sheet a sharp bend bends: its middle third.
+    pub const SHARP_WIDTH: f64 = 1.0 / 3.0;
+
+    /// Half the bent length on a sheet of `length` (infinite for a uniform bend).
+    fn half_bent(&self, length: f64) -> f64 {
+        match *self {
+            Bend::Uniform => f64::INFINITY,
+            Bend::Sharp { width } => 0.5 * width * length,
+        }
+    }
+
+    /// The local curvature `κ(s)` at arc `s` from the centre.
+    pub fn kappa_at(&self, s: f64, length: f64, kappa: f64) -> f64 {
+        if s.abs() <= self.half_bent(length) {
+            kappa
+        } else {
+            0.0
+        }
+    }
+
+    /// The normal's turn from the centre's, `θ(s) = ∫₀ˢ κ ds` (closed form: the profile is piecewise
+    /// constant).
+    pub fn angle_at(&self, s: f64, length: f64, kappa: f64) -> f64 {
+        let a = self.half_bent(length);
+        kappa * s.clamp(-a, a)
+    }
+}
+
+/// Where the lenses look: each column's principal-ray coordinate on the scene surface.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Sampling {
     pub cols: usize,
     pub rows: usize,
-    /// `u` of column 0 and the step between columns (negative for a concave sheet; 0 flat at infinity).
-    pub u0: f64,
-    pub du: f64,
+    /// `u` of each column's principal ray (module doc: angle at infinity, arc of the scene surface at `z`).
+    pub u: Vec<f64>,
+    /// Each column's local curvature κ(sᵢ) (1/mm).
+    pub kappa: Vec<f64>,
     /// `y` of row 0 (the top row) and the step down the rows (`≤ 0`).
     pub y0: f64,
     pub dy: f64,
@@ -116,33 +169,91 @@ pub struct Sampling {
 impl Sampling {
     /// The `cols × rows` array of pitch `w` bent uniformly to `κ`, the scene where `scene` says.
     pub fn uniform(cols: usize, rows: usize, pitch: f64, kappa: f64, scene: Scene) -> Self {
+        Self::bent(cols, rows, pitch, Bend::Uniform, kappa, scene)
+    }
+
+    /// The array bent to the profile `bend` of peak `κ`. Column `i` sits at arc `xᵢ = (i − (N−1)/2)w`
+    /// on the base, its normal turned by `θᵢ = ∫₀^xᵢ κ ds`; the scene surface is the base's parallel
+    /// curve at distance `z` along the normals, so its arc is `∫(1 + zκ) ds` and `uᵢ = xᵢ + zθᵢ` (at
+    /// infinity `uᵢ = θᵢ`, the direction). A uniform bend gives eq 1–2's concentric surface, `uᵢ =
+    /// xᵢ(1 + zκ)`.
+    pub fn bent(cols: usize, rows: usize, pitch: f64, bend: Bend, kappa: f64, scene: Scene) -> Self {
         let (cx, cy) = (0.5 * (cols as f64 - 1.0), 0.5 * (rows as f64 - 1.0));
-        let (du, dy) = match scene {
-            Scene::Infinite => (pitch * kappa, 0.0),
-            Scene::Finite(z) => (pitch * (1.0 + z * kappa), -pitch),
+        let length = cols as f64 * pitch;
+        let x = |i: usize| (i as f64 - cx) * pitch;
+        let (u, dy) = match scene {
+            Scene::Infinite => ((0..cols).map(|i| bend.angle_at(x(i), length, kappa)).collect(), 0.0),
+            Scene::Finite(z) => {
+                ((0..cols).map(|i| x(i) + z * bend.angle_at(x(i), length, kappa)).collect::<Vec<f64>>(), -pitch)
+            }
         };
-        Self { cols, rows, u0: -cx * du, du, y0: -cy * dy, dy }
+        let kappa = (0..cols).map(|i| bend.kappa_at(x(i), length, kappa)).collect();
+        Self { cols, rows, u, kappa, y0: -cy * dy, dy }
     }
 
     pub fn u(&self, i: usize) -> f64 {
-        self.u0 + i as f64 * self.du
+        self.u[i]
     }
 
     pub fn y(&self, j: usize) -> f64 {
         self.y0 + j as f64 * self.dy
     }
 
-    /// The array's Nyquist frequency along the bend (cycles per unit of `u`; infinite when flat at
-    /// infinity, where every lens looks the same way).
-    pub fn nyquist(&self) -> f64 {
-        0.5 / self.du.abs()
+    /// The local sampling interval of column `i`: the wider of its gaps to its neighbours (signed as
+    /// `u` runs; one side at the ends, 0 for a single lens). The wider gap is the one the lens's
+    /// neighbourhood is sampled no finer than.
+    pub fn step_at(&self, i: usize) -> f64 {
+        let left = (i > 0).then(|| self.u[i] - self.u[i - 1]);
+        let right = (i + 1 < self.cols).then(|| self.u[i + 1] - self.u[i]);
+        match (left, right) {
+            (Some(a), Some(b)) => {
+                if b.abs() > a.abs() {
+                    b
+                } else {
+                    a
+                }
+            }
+            (a, b) => a.or(b).unwrap_or(0.0),
+        }
     }
 
-    /// The field along the bend the lenses cover, half a step beyond the outer principal rays.
+    /// The widest local interval (signed; 0 flat at infinity, where every lens looks the same way).
+    pub fn step(&self) -> f64 {
+        (0..self.cols).map(|i| self.step_at(i)).fold(0.0, |a, b| if b.abs() > a.abs() { b } else { a })
+    }
+
+    /// The local Nyquist frequency of column `i`, `1/(2|Δuᵢ|)` (cycles per unit of `u`; infinite where
+    /// its neighbours look the same way).
+    pub fn nyquist_at(&self, i: usize) -> f64 {
+        0.5 / self.step_at(i).abs()
+    }
+
+    /// The array's lowest local Nyquist frequency along the bend.
+    pub fn nyquist(&self) -> f64 {
+        0.5 / self.step().abs()
+    }
+
+    /// The field along the bend the lenses cover, half a local step beyond the outer principal rays.
     pub fn field(&self) -> (f64, f64) {
         let (a, b) = (self.u(0), self.u(self.cols - 1));
-        let h = 0.5 * self.du.abs();
-        (a.min(b) - h, a.max(b) + h)
+        let (ha, hb) = (0.5 * self.step_at(0).abs(), 0.5 * self.step_at(self.cols - 1).abs());
+        if a <= b {
+            (a - ha, b + hb)
+        } else {
+            (b - hb, a + ha)
+        }
+    }
+
+    /// The runs of columns at one local curvature, in order: `(first, last, κ)`.
+    pub fn regions(&self) -> Vec<(usize, usize, f64)> {
+        let mut out: Vec<(usize, usize, f64)> = Vec::new();
+        for (i, &k) in self.kappa.iter().enumerate() {
+            match out.last_mut() {
+                Some(r) if r.2 == k => r.1 = i,
+                _ => out.push((i, i, k)),
+            }
+        }
+        out
     }
 }
 
@@ -179,7 +290,15 @@ impl Capture {
 
     /// Energy of the luminance about its mean.
     pub fn energy(&self) -> f64 {
-        let y: Vec<f64> = self.values.chunks(self.channels).map(luminance).collect();
+        self.energy_over(0, self.cols - 1)
+    }
+
+    /// Energy of the luminance about its mean over columns `first..=last`.
+    pub fn energy_over(&self, first: usize, last: usize) -> f64 {
+        let y: Vec<f64> = (0..self.rows)
+            .flat_map(|j| (first..=last).map(move |i| (i, j)))
+            .map(|(i, j)| luminance(&self.values[(j * self.cols + i) * self.channels..][..self.channels]))
+            .collect();
         let mean = y.iter().sum::<f64>() / y.len() as f64;
         y.iter().map(|v| (v - mean).powi(2)).sum()
     }
@@ -189,15 +308,18 @@ impl Capture {
     }
 }
 
-/// The pixel of every lens: the scene weighted by its PSF around its principal ray.
+/// The pixel of lens `(i, j)`: the scene weighted by its PSF around its principal ray.
+fn pixel(scene: &SceneTexture, sampling: &Sampling, psfs: &ArrayPsfs, i: usize, j: usize, out: &mut [f64]) {
+    scene.weighted(&psfs.along[psfs.psf_of_column[i]], &psfs.across, sampling.u(i), sampling.y(j), out);
+}
+
+/// The pixel of every lens.
 pub fn capture(scene: &SceneTexture, sampling: &Sampling, psfs: &ArrayPsfs) -> Capture {
     let ch = scene.channels();
     let mut values = vec![0.0; sampling.cols * sampling.rows * ch];
-    let mut px = vec![0.0; ch];
     for j in 0..sampling.rows {
         for i in 0..sampling.cols {
-            scene.weighted(&psfs.along[psfs.psf_of_column[i]], &psfs.across, sampling.u(i), sampling.y(j), &mut px);
-            values[(j * sampling.cols + i) * ch..][..ch].copy_from_slice(&px);
+            pixel(scene, sampling, psfs, i, j, &mut values[(j * sampling.cols + i) * ch..][..ch]);
         }
     }
     Capture { cols: sampling.cols, rows: sampling.rows, channels: ch, values }
@@ -207,19 +329,61 @@ pub fn capture(scene: &SceneTexture, sampling: &Sampling, psfs: &ArrayPsfs) -> C
 #[derive(Debug, Clone, PartialEq)]
 pub struct Captured {
     pub capture: Capture,
+    /// The capture of the scene's part above each lens's local Nyquist frequency: all false signal.
+    pub alias: Capture,
     /// Share of the captured signal energy that is alias (module doc), in `[0, 1]`.
     pub aliasing: f64,
 }
 
-/// Capture `scene` and measure its aliasing: the in-band and out-of-band parts at the array's Nyquist
-/// captured apart (their sum is the capture).
+impl Captured {
+    /// The aliasing figure over columns `first..=last` (a region of one local curvature).
+    pub fn aliasing_over(&self, first: usize, last: usize) -> f64 {
+        let inband = Capture {
+            values: self.capture.values.iter().zip(&self.alias.values).map(|(c, a)| c - a).collect(),
+            ..self.capture.clone()
+        };
+        let (ea, eb) = (inband.energy_over(first, last), self.alias.energy_over(first, last));
+        if ea + eb > 0.0 {
+            eb / (ea + eb)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Local Nyquist frequencies this close (relative) share one band split: they differ by rounding of the
+/// principal-ray sums only, and no scene has detail in so thin a band.
+const NYQUIST_MATCH: f64 = 1e-9;
+
+/// Capture `scene` and measure its aliasing: each lens's value is the sum of its captures of the
+/// scene's part below and above that lens's local Nyquist frequency ([`Sampling::nyquist_at`]; one
+/// split per distinct value, a uniform bend has one).
 pub fn capture_with_aliasing(scene: &SceneTexture, sampling: &Sampling, psfs: &ArrayPsfs) -> Captured {
-    let (inband, outband) = scene.split(sampling.nyquist());
-    let a = capture(&inband, sampling, psfs);
-    let b = capture(&outband, sampling, psfs);
+    let ch = scene.channels();
+    let mut splits: Vec<(f64, SceneTexture, SceneTexture)> = Vec::new();
+    let n = sampling.cols * sampling.rows * ch;
+    let (mut inband, mut outband) = (vec![0.0; n], vec![0.0; n]);
+    for i in 0..sampling.cols {
+        let nyq = sampling.nyquist_at(i);
+        let k = match splits.iter().position(|s| s.0 == nyq || (s.0 - nyq).abs() <= NYQUIST_MATCH * nyq) {
+            Some(k) => k,
+            None => {
+                let (a, b) = scene.split(nyq);
+                splits.push((nyq, a, b));
+                splits.len() - 1
+            }
+        };
+        for j in 0..sampling.rows {
+            let at = (j * sampling.cols + i) * ch;
+            pixel(&splits[k].1, sampling, psfs, i, j, &mut inband[at..][..ch]);
+            pixel(&splits[k].2, sampling, psfs, i, j, &mut outband[at..][..ch]);
+        }
+    }
+    let a = Capture { cols: sampling.cols, rows: sampling.rows, channels: ch, values: inband };
+    let b = Capture { values: outband, ..a.clone() };
     let (ea, eb) = (a.energy(), b.energy());
     let aliasing = if ea + eb > 0.0 { eb / (ea + eb) } else { 0.0 };
-    Captured { capture: a.add(&b), aliasing }
+    Captured { capture: a.add(&b), alias: b, aliasing }
 }
 
 /// Where a scene frequency lands on the samples: itself below Nyquist, else its alias `|f − k/Δu|`
@@ -240,6 +404,8 @@ pub struct ImagingConfig {
     /// Lenses along the bend (columns) and across it (rows).
     pub cols: usize,
     pub rows: usize,
+    /// The bend profile each κT of `sweep.kappa_t` is the peak of.
+    pub bend: Bend,
 }
 
 /// One curvature: the sampling, both arrays' PSFs and captures.
@@ -271,32 +437,38 @@ fn spreads(p: &sweep::CurvePoint) -> Result<(LineSpread, LineSpread), ImagingErr
     Ok((along, across))
 }
 
-/// The sampling of every κT of `cfg` (uniform bend), checked to cover a field.
+/// The sampling of every κT of `cfg` (its bend profile at that peak), checked to cover a field.
 pub fn samplings(cfg: &ImagingConfig) -> Result<Vec<(f64, Sampling)>, ImagingError> {
     let (w, t) = (cfg.sweep.cell.pitch(), cfg.sweep.cell.thickness());
     let s: Vec<(f64, Sampling)> = cfg
         .sweep
         .kappa_t
         .iter()
-        .map(|&kt| (kt, Sampling::uniform(cfg.cols, cfg.rows, w, kt / t, cfg.sweep.fov.scene)))
+        .map(|&kt| (kt, Sampling::bent(cfg.cols, cfg.rows, w, cfg.bend, kt / t, cfg.sweep.fov.scene)))
         .collect();
-    if s.iter().all(|(_, s)| s.du == 0.0) {
+    if s.iter().all(|(_, s)| s.step() == 0.0) {
         return Err(ImagingError::NoField);
     }
     Ok(s)
 }
 
-/// The sampling with the widest step (the highest |κT|): it sets the field every image is drawn over.
-pub fn widest(samplings: &[(f64, Sampling)]) -> Sampling {
-    samplings.iter().map(|s| s.1).fold(samplings[0].1, |a, b| if b.du.abs() > a.du.abs() { b } else { a })
+/// The sampling with the widest local step (the highest |κT|): it sets the frequencies.
+pub fn widest(samplings: &[(f64, Sampling)]) -> &Sampling {
+    samplings.iter().map(|s| &s.1).fold(&samplings[0].1, |a, b| if b.step().abs() > a.step().abs() { b } else { a })
+}
+
+/// The field every image is drawn over: the union of every κT's (the widest bend covers the most).
+pub fn field(samplings: &[(f64, Sampling)]) -> (f64, f64) {
+    samplings.iter().map(|s| s.1.field()).fold((f64::INFINITY, f64::NEG_INFINITY), |a, b| (a.0.min(b.0), a.1.max(b.1)))
 }
 
 /// The built-in two-sinusoid frequencies `(low, high)` for `cfg`, in the tracer's units (cycles per rad
 /// at infinity, per mm at a finite distance), that make the paper's point for the sampling at hand:
-/// with `N` the Nyquist frequency at the widest step (the highest |κT|), the high one at `1.3 N` —
-/// above it, so the rigid array aliases it to `0.7 N` — unless that is not below the flat array's
-/// Nyquist (finite distance, small `zκ`), then halfway (in ratio) between the two; the low one at
-/// `N/4`, well below, reproduced by both. The check's scene: `Sinusoids::two(low, high)`.
+/// with `N` the lowest local Nyquist frequency at the widest step (the highest |κT|, where the sheet
+/// is bent), the high one at `1.3 N` — above it, so the rigid array aliases it to `0.7 N` — unless that
+/// is not below the flat array's Nyquist (finite distance, small `zκ`), then halfway (in ratio) between
+/// the two; the low one at `N/4`, well below, reproduced by both. The check's scene:
+/// `Sinusoids::two(low, high)`.
 pub fn default_frequencies(cfg: &ImagingConfig) -> Result<(f64, f64), ImagingError> {
     let n = widest(&samplings(cfg)?).nyquist();
     let flat = match cfg.sweep.fov.scene {
@@ -307,10 +479,37 @@ pub fn default_frequencies(cfg: &ImagingConfig) -> Result<(f64, f64), ImagingErr
     Ok((0.25 * n, high))
 }
 
-/// Trace the flat lens and each κT's lens with the model `kind` (the adaptive array's PSF; the flat one
-/// is the rigid array's at every κT), capture `scene` with both arrays. With `fem-strip` the two edge
-/// columns get the strip's edge lens's own PSF (traced for the first lens, mirrored for the last);
-/// every other column the centre lens's. `progress(done, total, message)` hears of each traced lens.
+/// The κT values `study` traces — the flat lens's (0) first, then each distinct local κT of the
+/// samplings in order — and those of the `fem-strip` edge lens (distinct non-zero κT of column 0).
+fn lenses_to_trace(samplings: &[(f64, Sampling)], thickness: f64, kind: ModelKind) -> (Vec<f64>, Vec<f64>) {
+    let mut traced: Vec<f64> = vec![0.0];
+    let mut edges: Vec<f64> = Vec::new();
+    for (_, s) in samplings {
+        for (i, k) in s.kappa.iter().enumerate() {
+            let kt = k * thickness;
+            if !traced.contains(&kt) {
+                traced.push(kt);
+            }
+            if i == 0 && kind == ModelKind::FemStrip && s.cols > 1 && kt != 0.0 && !edges.contains(&kt) {
+                edges.push(kt);
+            }
+        }
+    }
+    (traced, edges)
+}
+
+/// How many lenses [`study`] traces for `cfg` with `kind` (the progress bar's total).
+pub fn lens_count(cfg: &ImagingConfig, kind: ModelKind) -> Result<usize, ImagingError> {
+    let (a, b) = lenses_to_trace(&samplings(cfg)?, cfg.sweep.cell.thickness(), kind);
+    Ok(a.len() + b.len())
+}
+
+/// Trace the flat lens and each distinct local κT of the profile (every κT of `cfg` times the profile;
+/// each traced once, through the memoized model: a value shared by rows or columns is solved and
+/// traced once), capture `scene` with both arrays: the adaptive array's column `i` gets the PSF at its
+/// own κ(sᵢ), the rigid array's every column the flat lens's. With `fem-strip` the two edge columns get
+/// the strip's edge lens's own PSF at their local κ (traced for the first lens, mirrored for the last;
+/// a flat edge is the flat lens). `progress(done, total, message)` hears of each traced lens.
 pub fn study(
     cfg: &ImagingConfig,
     kind: ModelKind,
@@ -320,40 +519,63 @@ pub fn study(
 ) -> Result<Study, ImagingError> {
     let model = Memoized::new(build_model(kind, config).map_err(ImagingError::Mechanics)?);
     let samplings = samplings(cfg)?;
-    let mut traced: Vec<f64> = vec![0.0];
-    traced.extend(cfg.sweep.kappa_t.iter().copied().filter(|&k| k != 0.0));
-    let edges = kind == ModelKind::FemStrip && cfg.cols > 1;
-    let total = traced.len() * if edges { 2 } else { 1 } - usize::from(edges);
-    let tcfg = SweepConfig { kappa_t: traced, ..cfg.sweep.clone() };
+    let t = cfg.sweep.cell.thickness();
+    let local = |s: &Sampling, i: usize| s.kappa[i] * t;
+    let (traced, edge_kts) = lenses_to_trace(&samplings, t, kind);
+    let total = traced.len() + edge_kts.len();
+    let tcfg = SweepConfig { kappa_t: traced.clone(), ..cfg.sweep.clone() };
     let swept = sweep::sweep(&tcfg, &model, &mut |i, p| {
-        progress(i + 1, total, &format!("κT {}: centre lens PSF of {} rays", p.kappa_t, p.sim.rays_total))
+        progress(i + 1, total, &format!("κT {}: lens PSF of {} rays", p.kappa_t, p.sim.rays_total))
     })
     .map_err(ImagingError::Optics)?;
+    let mut lenses = Vec::with_capacity(traced.len());
+    for p in &swept.curves {
+        let rays = if p.kappa_t == 0.0 { 0 } else { p.sim.rays_total + p.psf_cross.rays() };
+        lenses.push((spreads(p)?, rays));
+    }
     let flat = &swept.curves[0];
-    let (flat_along, flat_across) = spreads(flat)?;
+    let (flat_along, flat_across) = lenses[0].0.clone();
     let rigid_psfs = ArrayPsfs::uniform(cfg.cols, flat_along, flat_across);
     let strip = FemStrip::new(config.material, FemOptions::for_accuracy(config.accuracy), config.strip_lenses);
     let mut done = swept.curves.len();
+    let mut edge_psfs: Vec<(f64, LineSpread, u64)> = Vec::new();
+    for &kt in &edge_kts {
+        let (edge, edge_rays) = edge_psf(&cfg.sweep, &strip, kt)?;
+        done += 1;
+        progress(done, total, &format!("κT {kt}: edge lens PSF of {edge_rays} rays"));
+        edge_psfs.push((kt, edge, edge_rays));
+    }
     let mut curvatures = Vec::with_capacity(samplings.len());
     for (kt, sampling) in samplings {
-        let p = swept.curves.iter().find(|p| p.kappa_t == kt).expect("every κT was traced");
-        let (along, across) = spreads(p)?;
-        let mut rays = if kt == 0.0 { 0 } else { p.sim.rays_total + p.psf_cross.rays() };
-        let mut adaptive_psfs = ArrayPsfs::uniform(cfg.cols, along, across);
-        if edges && kt != 0.0 {
-            let (edge, edge_rays) = edge_psf(&cfg.sweep, &strip, kt)?;
+        // The adaptive array's PSFs: one per distinct local κT, in column order; the across-the-bend
+        // PSF is the peak κT's (across the bend the sheet is flat; the lens's across spread follows its
+        // own deformation, and a row's columns differ only along the bend).
+        let mut used: Vec<usize> = Vec::new();
+        let mut psf_of_column = Vec::with_capacity(sampling.cols);
+        for i in 0..sampling.cols {
+            let k = traced.iter().position(|&v| v == local(&sampling, i)).expect("every local κT was traced");
+            let at = used.iter().position(|&u| u == k).unwrap_or_else(|| {
+                used.push(k);
+                used.len() - 1
+            });
+            psf_of_column.push(at);
+        }
+        let peak = traced.iter().position(|&v| v == kt).unwrap_or(0);
+        let across = lenses[peak].0 .1.clone();
+        let mut rays: u64 = used.iter().map(|&k| lenses[k].1).sum();
+        let mut adaptive_psfs =
+            ArrayPsfs { along: used.iter().map(|&k| lenses[k].0 .0.clone()).collect(), psf_of_column, across };
+        if let Some((_, edge, edge_rays)) = edge_psfs.iter().find(|e| e.0 == local(&sampling, 0)) {
             rays += edge_rays;
-            done += 1;
-            progress(done, total, &format!("κT {kt}: edge lens PSF of {edge_rays} rays"));
             adaptive_psfs.along.extend([edge.clone(), edge.mirrored()]);
-            adaptive_psfs.psf_of_column[0] = 1;
-            adaptive_psfs.psf_of_column[cfg.cols - 1] = 2;
+            adaptive_psfs.psf_of_column[0] = adaptive_psfs.along.len() - 2;
+            adaptive_psfs.psf_of_column[cfg.cols - 1] = adaptive_psfs.along.len() - 1;
         }
         curvatures.push(CurvatureImages {
             kappa_t: kt,
-            sampling,
             adaptive: capture_with_aliasing(scene, &sampling, &adaptive_psfs),
             rigid: capture_with_aliasing(scene, &sampling, &rigid_psfs),
+            sampling,
             adaptive_psfs,
             rigid_psfs: rigid_psfs.clone(),
             rays,
@@ -421,6 +643,12 @@ mod tests {
             .0
     }
 
+    /// One row of `cols` lenses at `u₀ + i·du`, unbent (κ only matters to the PSFs, given here).
+    fn grid(cols: usize, u0: f64, du: f64) -> Sampling {
+        let u = (0..cols).map(|i| u0 + i as f64 * du).collect();
+        Sampling { cols, rows: 1, u, kappa: vec![0.0; cols], y0: 0.0, dy: 0.0 }
+    }
+
     fn one_sinusoid(f: f64) -> SceneTexture {
         SceneTexture::Sinusoids(Sinusoids::single(f))
     }
@@ -433,7 +661,7 @@ mod tests {
     fn below_nyquist_a_sinusoid_is_reproduced_above_it_appears_at_its_alias() {
         // 65 pinhole lenses 1 unit apart: Nyquist 0.5. The sampling theorem: f = 0.3 stays 0.3, f = 0.7
         // shows as |0.7 − 1| = 0.3, f = 1.18 as |1.18 − 1| = 0.18.
-        let s = Sampling { cols: 65, rows: 1, u0: -32.0, du: 1.0, y0: 0.0, dy: 0.0 };
+        let s = grid(65, -32.0, 1.0);
         let psfs = ArrayPsfs::uniform(65, LineSpread::delta(), LineSpread::delta());
         for (f, seen) in [(0.3, 0.3), (0.7, 0.3), (1.18, 0.18), (0.12, 0.12)] {
             let c = capture_with_aliasing(&one_sinusoid(f), &s, &psfs);
@@ -457,7 +685,7 @@ mod tests {
         let (b, n) = (0.8, 4000);
         let coords: Vec<f64> = (0..n).map(|k| -0.5 * b + b * (k as f64 + 0.5) / n as f64).collect();
         let psf = LineSpread { weights: vec![1.0 / n as f64; n], coords };
-        let s = Sampling { cols: 41, rows: 1, u0: -20.0 * 0.25, du: 0.25, y0: 0.0, dy: 0.0 };
+        let s = grid(41, -20.0 * 0.25, 0.25);
         for f in [0.3, 0.9, 1.6] {
             let x = std::f64::consts::PI * f * b;
             let exact = (x.sin() / x).abs();
@@ -475,6 +703,55 @@ mod tests {
         let psf = LineSpread { coords: vec![-0.01, 0.0, 0.02], weights: vec![0.2, 0.5, 0.3] };
         let c = capture(&one_sinusoid(40.0), &s, &ArrayPsfs::uniform(33, psf.clone(), psf));
         assert!(c.values.iter().all(|&v| v == c.values[0]));
-        assert_eq!(apparent_frequency(3.0, s.du), None);
+        assert_eq!(apparent_frequency(3.0, s.step()), None);
+    }
+
+    #[test]
+    fn a_bend_of_constant_curvature_is_the_uniform_bend_of_eq_1_2() {
+        // Eq 1–2: lens i at arc xᵢ looks at uᵢ = κxᵢ from o (infinity), at xᵢ(1 + zκ) on the concentric
+        // scene surface at z; the step is wκ (w(1 + zκ)) everywhere.
+        let (w, kappa) = (7.0, 0.085 / 23.0);
+        for scene in [Scene::Infinite, Scene::Finite(120.0), Scene::Finite(1000.0)] {
+            let factor = match scene {
+                Scene::Infinite => kappa,
+                Scene::Finite(z) => 1.0 + z * kappa,
+            };
+            for bend in [Bend::Uniform, Bend::Sharp { width: 1.0 }] {
+                let s = Sampling::bent(33, 5, w, bend, kappa, scene);
+                for i in 0..33 {
+                    let x = (i as f64 - 16.0) * w;
+                    assert!((s.u(i) - x * factor).abs() < 1e-12, "{bend:?} {scene:?} lens {i}");
+                    assert!((s.step_at(i) - w * factor).abs() < 1e-12);
+                }
+                assert_eq!(s.regions(), vec![(0, 32, kappa)]);
+            }
+        }
+    }
+
+    #[test]
+    fn a_sharp_bend_aliases_only_where_it_is_bent() {
+        // Sharp bend over the middle third of 33 lenses (11 bent), scene 1 m away: the flat parts sample
+        // at w = 7 mm (Nyquist 1/14), the bent part at w(1 + zκ) = 32.87 mm (Nyquist 0.0152). A sinusoid
+        // of 0.025 cycles/mm lies between: the sampling theorem says the flat lenses reproduce it and
+        // the bent ones show it at |0.025 − 1/32.87|.
+        let (w, kappa, z, f) = (7.0, 0.085 / 23.0, 1000.0, 0.025);
+        let s = Sampling::bent(33, 1, w, Bend::Sharp { width: Bend::SHARP_WIDTH }, kappa, Scene::Finite(z));
+        let regions = s.regions();
+        assert_eq!(regions, vec![(0, 10, 0.0), (11, 21, kappa), (22, 32, 0.0)]);
+        let bent_step = w * (1.0 + z * kappa);
+        assert!((s.step_at(16) - bent_step).abs() < 1e-9 && (s.step_at(5) - w).abs() < 1e-12);
+        // The hinge gap (lenses 10 and 11) is half bent; lens 10, on the flat side, takes it as its step.
+        assert!(s.step_at(10) > w && s.step_at(10) < bent_step);
+        let psfs = ArrayPsfs::uniform(33, LineSpread::delta(), LineSpread::delta());
+        let c = capture_with_aliasing(&one_sinusoid(f), &s, &psfs);
+        let v = row(&c.capture);
+        let alias = (f - 1.0 / bent_step).abs();
+        let seen_flat = dominant(&v[0..=10], w);
+        let seen_bent = dominant(&v[11..=21], bent_step);
+        assert!((seen_flat - f).abs() < 1e-5, "flat part sees {seen_flat}, the scene has {f}");
+        assert!((seen_bent - alias).abs() < 1e-5, "bent part sees {seen_bent}, the sampling theorem {alias}");
+        // The figure per region: none of the flat parts' signal is alias, all of the bent part's.
+        assert_eq!((c.aliasing_over(0, 10), c.aliasing_over(22, 32)), (0.0, 0.0));
+        assert!((c.aliasing_over(11, 21) - 1.0).abs() < 1e-12, "{}", c.aliasing_over(11, 21));
     }
 }

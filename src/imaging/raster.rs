@@ -85,27 +85,41 @@ fn taps(t: f64, n: usize) -> [(usize, f64); 4] {
     out
 }
 
+/// The fractional lens index at which the principal rays reach `u` (linear between neighbouring rays,
+/// half a local step beyond the outer ones), `None` outside the sheet's coverage. Lenses whose rays
+/// coincide (a flat part at infinity) cover one point: `u` within `tol` of it.
+fn lens_index(s: &Sampling, u: f64, tol: f64) -> Option<f64> {
+    let n = s.cols;
+    if n == 1 || s.step() == 0.0 {
+        return ((u - s.u(0)).abs() <= tol).then_some(0.0);
+    }
+    let (h0, h1) = (s.step_at(0), s.step_at(n - 1));
+    let t0 = (u - s.u(0)) / h0;
+    if (-0.5..0.0).contains(&t0) {
+        return Some(t0);
+    }
+    for i in 0..n - 1 {
+        let (a, b) = (s.u(i), s.u(i + 1));
+        if a != b && (a.min(b)..=a.max(b)).contains(&u) {
+            return Some(i as f64 + (u - a) / (b - a));
+        }
+    }
+    let t1 = (u - s.u(n - 1)) / h1;
+    (t1 > 0.0 && t1 <= 0.5).then_some((n - 1) as f64 + t1)
+}
+
 /// The field along the bend `field = (u_left, u_right)` drawn `width × height`: column `x` is at
 /// `u = u_left + (x + ½)(u_right − u_left)/width`; the rows span the capture's rows. Where the sheet
-/// covers `u` (within half a lens step of a principal ray) the value is bicubic in the lens grid,
-/// elsewhere black. A flat sheet at infinity covers one point: the column holding it.
+/// covers `u` (between principal rays, or within half a local step beyond the outer ones) the value is
+/// bicubic in the lens grid at the fractional lens index the rays reach `u` at ([`lens_index`]: for a
+/// uniform bend `(u − u₀)/Δu`), elsewhere black. A flat sheet at infinity covers one point: the column
+/// holding it.
 pub fn reconstruct(c: &Capture, s: &Sampling, field: (f64, f64), width: usize, height: usize) -> Raster {
     let mut r = Raster::filled(width, height, c.channels, 0.0);
     let step = (field.1 - field.0) / width as f64;
     for x in 0..width {
         let u = field.0 + (x as f64 + 0.5) * step;
-        let t = if s.du == 0.0 {
-            if (u - s.u0).abs() <= 0.5 * step.abs() {
-                0.0
-            } else {
-                continue;
-            }
-        } else {
-            (u - s.u0) / s.du
-        };
-        if !(-0.5..=s.cols as f64 - 0.5).contains(&t) {
-            continue;
-        }
+        let Some(t) = lens_index(s, u, 0.5 * step.abs()) else { continue };
         let tx = taps(t, s.cols);
         for y in 0..height {
             let ty = taps((y as f64 + 0.5) / height as f64 * s.rows as f64 - 0.5, s.rows);

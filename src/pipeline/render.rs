@@ -9,12 +9,14 @@ use crate::export::png::{write_png, Channels};
 use crate::imaging::raster::{reconstruct, scene_panel, sheet, Raster, SheetRow};
 use crate::imaging::scene::{Decoded, SceneImage, SceneTexture, Sinusoids};
 use crate::imaging::{
-    apparent_frequency, default_frequencies, samplings, study, widest, Captured, ImagingConfig, ImagingError,
-    LineSpread,
+    apparent_frequency, default_frequencies, field as field_of, lens_count, samplings, study, ArrayPsfs, Bend,
+    Captured, ImagingConfig, ImagingError, LineSpread,
 };
 use crate::mechanics::{ModelConfig, ModelKind};
 use crate::optics::psf::Scene;
-use crate::report::render::{ArrayRow, ContrastRow, CurvatureRow, RenderReport, SceneRow};
+use crate::report::render::{
+    ArrayRow, BendRow, ContrastRow, CurvatureRow, RegionArray, RegionRow, RenderReport, SceneRow,
+};
 
 /// Why a render failed.
 #[derive(Debug, thiserror::Error)]
@@ -86,8 +88,7 @@ pub fn render(
     let scene_at = sweep.fov.scene;
     let (scale, unit) = unit_scale(scene_at);
     let samps = samplings(&cfg.imaging).map_err(RenderError::Imaging)?;
-    let widest = widest(&samps);
-    let field = widest.field();
+    let field = field_of(&samps);
     let (w, rows) = (sweep.cell.pitch(), cfg.imaging.rows as f64);
     let (width, height) = cfg.size;
     // Across the bend: the rows' extent at a finite distance; at infinity (every row looks the same
@@ -126,8 +127,7 @@ pub fn render(
         }
     };
     let panel_half = across_half(height as f64 / width as f64);
-    let bent = sweep.kappa_t.iter().filter(|&&k| k != 0.0).count();
-    let traced = 1 + bent + if kind == ModelKind::FemStrip { bent } else { 0 };
+    let traced = lens_count(&cfg.imaging, kind).map_err(RenderError::Imaging)?;
     progress.stage("tracing PSFs", Some(traced as u64));
     let result =
         study(&cfg.imaging, kind, config, &texture, &mut |_, _, m| progress.step(m)).map_err(RenderError::Imaging)?;
@@ -138,24 +138,25 @@ pub fn render(
     let mut sheet_rows = Vec::new();
     for c in &result.curvatures {
         let tag = format!("kt{}", c.kappa_t);
-        let contrast = |psf: &LineSpread| match frequencies {
+        let contrast = |psf: &LineSpread, step: f64| match frequencies {
             Some(fs) => fs
                 .iter()
                 .map(|&f| ContrastRow {
                     frequency: f,
                     kept: psf.mtf(f * scale),
-                    appears_at: apparent_frequency(f * scale, c.sampling.du).map(|a| a / scale),
+                    appears_at: apparent_frequency(f * scale, step).map(|a| a / scale),
                 })
                 .collect(),
             None => Vec::new(),
         };
+        let step = c.sampling.step();
         let mut array = |which: &str, cap: &Captured, psf: &LineSpread, rays: u64| {
             let png = format!("{which}-{tag}.png");
             let lenses_png = format!("{which}-{tag}-lenses.png");
             let recon = reconstruct(&cap.capture, &c.sampling, field, width, height);
             images.push(png_file(png.clone(), &recon));
             images.push(png_file(lenses_png.clone(), &Raster::of_capture(&cap.capture)));
-            (ArrayRow { aliasing: cap.aliasing, contrast: contrast(psf), png, lenses_png, rays }, recon)
+            (ArrayRow { aliasing: cap.aliasing, contrast: contrast(psf, step), png, lenses_png, rays }, recon)
         };
         let centre = c.sampling.cols / 2;
         let (adaptive, ra) =
@@ -164,14 +165,44 @@ pub fn render(
             array("rigid", &c.rigid, &c.rigid_psfs.along[c.rigid_psfs.psf_of_column[centre]], result.flat_rays);
         let nyquist = c.sampling.nyquist();
         let (a, b) = c.sampling.field();
-        sheet_rows.push((format!("κT {}", c.kappa_t), ra, rr, adaptive.aliasing, rigid.aliasing));
+        let region_psf = |p: &ArrayPsfs, i: usize| p.along[p.psf_of_column[i]].clone();
+        let regions = c
+            .sampling
+            .regions()
+            .into_iter()
+            .map(|(first, last, kappa)| {
+                // Interior columns of the run (the sheet's edge columns may carry the fem-strip edge lens).
+                let mid = (first + last) / 2;
+                let region_step = c.sampling.step_at(mid);
+                let ny = 0.5 / region_step.abs();
+                let of = |cap: &Captured, p: &ArrayPsfs| RegionArray {
+                    aliasing: cap.aliasing_over(first, last),
+                    contrast: contrast(&region_psf(p, mid), region_step),
+                };
+                RegionRow {
+                    kind: if kappa == 0.0 { "flat" } else { "bent" }.into(),
+                    columns: [first, last],
+                    kappa_t: kappa * sweep.cell.thickness(),
+                    step: region_step * scale,
+                    nyquist: ny.is_finite().then_some(ny / scale),
+                    adaptive: of(&c.adaptive, &c.adaptive_psfs),
+                    rigid: of(&c.rigid, &c.rigid_psfs),
+                }
+            })
+            .collect();
+        let label = match cfg.imaging.bend {
+            Bend::Uniform => format!("κT {}", c.kappa_t),
+            Bend::Sharp { .. } => format!("bend κT {}", c.kappa_t),
+        };
+        sheet_rows.push((label, ra, rr, adaptive.aliasing, rigid.aliasing));
         curvatures.push(CurvatureRow {
             kappa_t: c.kappa_t,
-            step: c.sampling.du * scale,
+            step: step * scale,
             nyquist: nyquist.is_finite().then_some(nyquist / scale),
             fov: (b - a) * scale,
             adaptive,
             rigid,
+            regions,
         });
         progress.step(&format!(
             "κT {}: aliasing {:.4} adaptive, {:.4} rigid",
@@ -207,6 +238,10 @@ pub fn render(
         frequencies,
         size: [width, height],
         lenses: [cfg.imaging.cols, cfg.imaging.rows],
+        bend: match cfg.imaging.bend {
+            Bend::Uniform => BendRow { profile: "uniform".into(), width: 1.0 },
+            Bend::Sharp { width } => BendRow { profile: "sharp".into(), width },
+        },
         curvatures,
         render_png: "render.png".into(),
     };

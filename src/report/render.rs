@@ -17,6 +17,14 @@
 //!   the samples: itself below Nyquist, its alias above; null at zero step)), `png` (reconstruction),
 //!   `lenses_png` (one pixel per lens) and `rays` (rays traced for its PSFs; the rigid array's are the
 //!   flat lens's, traced once).
+//!   `regions[]`: the runs of columns at one local curvature along the bend profile (a uniform bend is
+//!   one run; a sharp bend flat, bent, flat): `kind` (`flat` or `bent`), `columns` `[first, last]`,
+//!   `kappa_t` (its local κT), `step` and `nyquist` (its local sampling interval and Nyquist frequency,
+//!   as above), and `adaptive`, `rigid`, each with `aliasing` (the figure over that run's lenses) and
+//!   `contrast[]` (as above, for that run's lens). A curvature row's own `kappa_t` is the profile's
+//!   peak, its `step` the widest local step and its `nyquist` the lowest local Nyquist frequency.
+//! - `bend`: the profile, `profile` (`uniform` or `sharp`) and `width` (the share of the sheet's length
+//!   that is bent; 1 for uniform).
 //! - `render_png`: the Fig-11 sheet.
 
 use serde::Serialize;
@@ -49,6 +57,29 @@ pub struct ArrayRow {
 }
 
 #[derive(Debug, Clone, Serialize)]
+pub struct RegionArray {
+    pub aliasing: f64,
+    pub contrast: Vec<ContrastRow>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct RegionRow {
+    pub kind: String,
+    pub columns: [usize; 2],
+    pub kappa_t: f64,
+    pub step: f64,
+    pub nyquist: Option<f64>,
+    pub adaptive: RegionArray,
+    pub rigid: RegionArray,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct BendRow {
+    pub profile: String,
+    pub width: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
 pub struct CurvatureRow {
     pub kappa_t: f64,
     pub step: f64,
@@ -56,6 +87,7 @@ pub struct CurvatureRow {
     pub fov: f64,
     pub adaptive: ArrayRow,
     pub rigid: ArrayRow,
+    pub regions: Vec<RegionRow>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -70,6 +102,7 @@ pub struct RenderReport {
     pub frequencies: Option<[f64; 2]>,
     pub size: [usize; 2],
     pub lenses: [usize; 2],
+    pub bend: BendRow,
     pub curvatures: Vec<CurvatureRow>,
     pub render_png: String,
 }
@@ -94,6 +127,12 @@ impl RenderReport {
                 Some(z) => format!("{z} mm away"),
             }
         );
+        if self.bend.profile != "uniform" {
+            s.push_str(&format!(
+                "bend: {} (the middle {:.3} of the sheet bent at each row's κT, flat outside)\n",
+                self.bend.profile, self.bend.width
+            ));
+        }
         match self.frequencies {
             Some([lo, hi]) => s.push_str(&format!("scene: two sinusoids, {lo:.4} and {hi:.4} cycles/{u}\n")),
             None => s.push_str(&format!(
@@ -124,6 +163,20 @@ impl RenderReport {
                 kept(&c.adaptive),
                 kept(&c.rigid),
             ));
+            if c.regions.len() > 1 {
+                for r in &c.regions {
+                    s.push_str(&format!(
+                        "        {:<5} lenses {:>2}-{:<2} κT {:.4}, Nyquist {:>7}: aliasing {:.4} adaptive, {:.4} rigid\n",
+                        r.kind,
+                        r.columns[0],
+                        r.columns[1],
+                        r.kappa_t,
+                        r.nyquist.map_or("-".to_string(), |n| format!("{n:.4}")),
+                        r.adaptive.aliasing,
+                        r.rigid.aliasing
+                    ));
+                }
+            }
         }
         s
     }

@@ -3,7 +3,7 @@
 //! flag named, nothing on disk), and the PNGs read back by Pillow, with a Pillow-made user scene.
 
 use lensmold::imaging::scene::{SceneTexture, Sinusoids};
-use lensmold::imaging::{capture, default_frequencies, study, ImagingConfig};
+use lensmold::imaging::{capture, default_frequencies, study, Bend, ImagingConfig};
 use lensmold::mechanics::{ModelConfig, ModelKind};
 use lensmold::optics::psf::Scene;
 use lensmold::optics::FrontModel;
@@ -26,7 +26,7 @@ fn prototype(kappa_t: &[f64], scene: Scene) -> (ImagingConfig, ModelKind, ModelC
         Scene::Finite(z) => Some(z),
     };
     let (kind, config) = spec.model().unwrap();
-    let cfg = ImagingConfig { sweep: spec.sweep_config(&optics), cols: 33, rows: 33 };
+    let cfg = ImagingConfig { sweep: spec.sweep_config(&optics), cols: 33, rows: 33, bend: Bend::Uniform };
     (cfg, kind, config)
 }
 
