@@ -15,6 +15,11 @@ use crate::interop::run_python_check;
 
 /// The default spec's imaging at `kappa_t`, as `lensmold render` sets it up by default.
 fn prototype(kappa_t: &[f64], scene: Scene) -> (ImagingConfig, ModelKind, ModelConfig) {
+    prototype_bent(kappa_t, scene, Bend::Uniform)
+}
+
+/// The same with the bend profile `bend`.
+fn prototype_bent(kappa_t: &[f64], scene: Scene, bend: Bend) -> (ImagingConfig, ModelKind, ModelConfig) {
     let spec = Spec::default_spec();
     let mut optics = spec.optics().clone();
     optics.kappa_t = kappa_t.to_vec();
@@ -26,7 +31,7 @@ fn prototype(kappa_t: &[f64], scene: Scene) -> (ImagingConfig, ModelKind, ModelC
         Scene::Finite(z) => Some(z),
     };
     let (kind, config) = spec.model().unwrap();
-    let cfg = ImagingConfig { sweep: spec.sweep_config(&optics), cols: 33, rows: 33, bend: Bend::Uniform };
+    let cfg = ImagingConfig { sweep: spec.sweep_config(&optics), cols: 33, rows: 33, bend };
     (cfg, kind, config)
 }
 
@@ -72,6 +77,54 @@ fn at_0_085_the_rigid_array_aliases_far_more_than_the_adaptive_and_flat_they_are
 }
 
 #[test]
+fn a_sharp_bend_aliases_in_the_bend_only_and_a_constant_profile_is_the_uniform_render() {
+    // The paper's Fig 2c on the default spec at κT 0.085, the scene 1 m away (at infinity the flat parts
+    // each see one direction and carry no signal to alias).
+    let scene_at = Scene::Finite(1000.0);
+    let run = |bend: Bend| {
+        let (cfg, kind, config) = prototype_bent(&[0.085], scene_at, bend);
+        let (lo, hi) = default_frequencies(&cfg).unwrap();
+        let s = study(&cfg, kind, &config, &SceneTexture::Sinusoids(Sinusoids::two(lo, hi)), &mut |_, _, _| {});
+        (s.unwrap().curvatures.remove(0), hi)
+    };
+    let (uniform, _) = run(Bend::Uniform);
+    // A sharp bend as wide as the sheet is a constant κ: the same sampling, PSFs and captures as the
+    // uniform bend, to rounding.
+    let (whole, _) = run(Bend::Sharp { width: 1.0 });
+    let close = |a: &[f64], b: &[f64]| a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12);
+    assert!(close(&whole.sampling.u, &uniform.sampling.u));
+    assert_eq!((&whole.adaptive_psfs, &whole.rigid_psfs), (&uniform.adaptive_psfs, &uniform.rigid_psfs));
+    for (a, b) in [(&whole.adaptive, &uniform.adaptive), (&whole.rigid, &uniform.rigid)] {
+        assert!(close(&a.capture.values, &b.capture.values) && (a.aliasing - b.aliasing).abs() < 1e-12);
+    }
+    // The middle third bent: 11 lenses at κT 0.085 between two flat parts of 11.
+    let (sharp, hi) = run(Bend::Sharp { width: Bend::SHARP_WIDTH });
+    let (w, kappa) = (7.0, 0.085 / 23.0);
+    assert_eq!(sharp.sampling.regions(), vec![(0, 10, 0.0), (11, 21, kappa), (22, 32, 0.0)]);
+    // The sampling theorem: the flat parts' Nyquist 1/(2w) is above the scene's high frequency, the
+    // bent part's 1/(2w(1 + zκ)) below it.
+    assert!(hi < 0.5 / w && hi > 0.5 / (w * (1.0 + 1000.0 * kappa)));
+    for (first, last) in [(0, 10), (22, 32)] {
+        assert_eq!(sharp.rigid.aliasing_over(first, last), 0.0);
+        assert_eq!(sharp.adaptive.aliasing_over(first, last), 0.0);
+        // A flat part's lenses are undeformed in either array: the same values.
+        for j in 0..33 {
+            for i in first..=last {
+                assert_eq!(sharp.adaptive.capture.get(i, j, 0), sharp.rigid.capture.get(i, j, 0));
+            }
+        }
+    }
+    let (ra, aa) = (sharp.rigid.aliasing_over(11, 21), sharp.adaptive.aliasing_over(11, 21));
+    eprintln!("sharp bend κT 0.085, 1 m: bent part aliasing rigid {ra} adaptive {aa} ratio {}", ra / aa);
+    assert!(ra > 0.1 && ra > 20.0 * aa, "bent part: rigid {ra}, adaptive {aa}");
+    // In the bent part the rigid figure is the lens's transfer function's, as for the uniform bend.
+    let h = |f: f64| sharp.rigid_psfs.along[0].mtf(f).powi(2);
+    let (lo, _) = default_frequencies(&prototype(&[0.085], scene_at).0).unwrap();
+    let expected = h(hi) / (h(hi) + h(lo));
+    assert!((ra - expected).abs() < 0.1 * expected, "{ra} vs {expected}");
+}
+
+#[test]
 fn bad_flags_are_errors_naming_the_flag_and_write_nothing() {
     let dir = Dir::new();
     dir.create("not.png", "hello");
@@ -86,6 +139,11 @@ fn bad_flags_are_errors_naming_the_flag_and_write_nothing() {
         (&["--scene", "missing.png"], "--scene missing.png"),
         (&["--scene", "not.png"], "--scene not.png"),
         (&["--scene", "not.png", "--high-frequency", "1"], "--high-frequency"),
+        (&["--bend", "zigzag"], "--bend"),
+        (&["--bend-width", "0.5"], "--bend-width"),
+        (&["--bend", "sharp", "--bend-width", "0"], "--bend-width"),
+        (&["--bend", "sharp", "--bend-width", "1.5"], "--bend-width"),
+        (&["--bend", "sharp", "--scene-distance", "100", "--kappa-t", "-0.4"], "--kappa-t -0.4"),
     ];
     for (args, flag) in cases {
         let out = dir.command().arg("render").args(*args).args(["-o", "out"]).run().assert_code(2);
