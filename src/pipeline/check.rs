@@ -5,7 +5,7 @@
 use super::{OutputFile, Progress, Timings};
 use crate::fabrication::machining::ball_end_mill;
 use crate::mechanics::FemOptions;
-use crate::optics::psf::{FovOptions, Scene};
+use crate::optics::psf::{fov_sim, FovOptions, Scene};
 use crate::report::check::*;
 use crate::report::check_doc;
 use crate::spec::{LensSite, Spec};
@@ -35,6 +35,11 @@ pub const SCAN_DISTANCES: [Option<f64>; 11] = [
     None,
 ];
 
+/// Relative accuracy of the render's PSFs (`FOV_sim` to 1 %, `lensmold render`'s default): there, at
+/// 1e-3 no aliasing figure or contrast moves by more than 0.002 (README), and it costs a tenth of the
+/// check's `CHECK_REL_TOL`.
+pub const RENDER_REL_TOL: f64 = 1e-2;
+
 /// A finished check: its report (as `check.json` holds it), the files, the timings.
 #[derive(Debug)]
 pub struct CheckRun {
@@ -54,6 +59,8 @@ pub enum CheckRunError {
     StripTooShort(u32),
     #[error("the check failed")]
     Check(#[from] CheckError),
+    #[error("rendering what the sheet captures")]
+    Render(#[source] crate::imaging::ImagingError),
     #[error("tessellating the lens array for the STL trace failed: {0}")]
     Mesh(String),
 }
@@ -173,14 +180,20 @@ pub fn check(spec: &Spec, progress: &mut dyn Progress) -> Result<CheckRun, Check
     let mesh = mesh_trace(spec, &ctx, &plan)?;
     progress.step(&format!("FOV_sim {:.4}° vs {:.4}°", mesh.fov_sim_mesh_deg, mesh.fov_sim_exact_deg));
     timings.stages.push(("mesh trace".into(), t0.elapsed()));
+    let t0 = std::time::Instant::now();
+    progress.stage("what the sheet captures (nominal and worst sample)", Some(4));
+    let (render, render_png) = render(spec, &ctx, &plan, &check, progress)?;
+    timings.stages.push(("render".into(), t0.elapsed()));
     let mut report = report(spec, &ctx, &plan, &check, &timings);
     report.mesh_trace = Some(mesh);
+    report.render = Some(render);
     let mut files = vec![
         OutputFile::new("check.json", report.to_json()),
         OutputFile::new("check.md", check_doc::markdown(&report).into_bytes()),
-        OutputFile::new("check.html", check_doc::html(&report).into_bytes()),
+        OutputFile::new("check.html", check_doc::html(&report, Some(&render_png.bytes)).into_bytes()),
     ];
     files.extend(check_doc::plots(&report));
+    files.push(render_png);
     Ok(CheckRun { report, files, check })
 }
 
@@ -219,6 +232,137 @@ pub fn mesh_trace(spec: &Spec, ctx: &Context, plan: &Plan) -> Result<MeshTraceRo
         fov_sim_mesh_deg: (mesh.hi - mesh.lo).to_degrees(),
         bound_deg: (2.0 * edge).to_degrees(),
     })
+}
+
+/// What the sheet captures at the check's scene distance and its highest κT (uniform bend, the built-in
+/// two sinusoids at their default frequencies), for the nominal design and for the worst Monte Carlo
+/// sample (the lowest margin): both re-traced through the check's deviated-lens system
+/// (`Context::system`: its front, seed and cached deformations) at [`RENDER_REL_TOL`], bent (the adaptive array) and flat (the rigid one), every lens of the array
+/// taking that lens's PSF. The worst sample's lens is its lens A at the first checked site's draws,
+/// at the array's centre. The across-the-bend PSF is left out (a delta): the scene does not vary across
+/// the bend, so it cannot change a capture. Returns the report row and `render.png`.
+pub fn render(
+    spec: &Spec,
+    ctx: &Context,
+    plan: &Plan,
+    c: &Check,
+    progress: &mut dyn Progress,
+) -> Result<(CheckRenderRow, OutputFile), CheckRunError> {
+    use crate::imaging::raster::{reconstruct, scene_panel, sheet, SheetRow};
+    use crate::imaging::scene::{SceneTexture, Sinusoids};
+    use crate::imaging::{
+        apparent_frequency, capture_with_aliasing, default_frequencies, ArrayPsfs, Bend, Captured, ImagingConfig,
+        ImagingError, LineSpread, Sampling,
+    };
+    use crate::pipeline::render::{png_file, unit_scale};
+    use crate::report::check::{CaptureRow, RenderedDesign, WorstSampleRender};
+    use crate::report::render::ContrastRow;
+    use crate::tolerance::deviation::{LensDeviation, Sample};
+    let kt = plan.kappa_t.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let a = spec.array();
+    let (cols, rows) = (a.cols as usize, a.rows as usize);
+    let mut optics = spec.optics().clone();
+    optics.kappa_t = vec![kt];
+    optics.scene_distance = match ctx.scene {
+        Scene::Infinite => None,
+        Scene::Finite(z) => Some(z),
+    };
+    let imaging = ImagingConfig { sweep: spec.sweep_config(&optics), cols, rows, bend: Bend::Uniform };
+    let (lo, hi) = default_frequencies(&imaging).map_err(CheckRunError::Render)?;
+    let scene = SceneTexture::Sinusoids(Sinusoids::two(lo, hi));
+    let (w, t) = (ctx.cell.pitch(), ctx.cell.thickness());
+    let sampling = Sampling::uniform(cols, rows, w, kt / t, ctx.scene);
+    let (scale, unit) = unit_scale(ctx.scene);
+    // The worst Monte Carlo sample: its draw index is its place in `margins` (draw order).
+    let worst = c.margins.iter().enumerate().min_by(|x, y| x.1.total_cmp(y.1)).map_or(0, |(i, _)| i);
+    let centre = crate::tolerance::deviation::LensPlace { along: 0.0, across: 0.0 };
+    let sample = Sample::draw(plan.seed, worst as u64, plan.sites.len(), &plan.bounds, &ctx.shape);
+    let devs = [LensDeviation::nominal(ctx.poisson), sample.lens(0, 0, centre, plan.nominal_shrinkage, false)];
+    let mut rays = 0;
+    let mut spread = |d: &LensDeviation, k: f64, what: &str| -> Result<LineSpread, CheckRunError> {
+        let eval = |e| CheckRunError::Check(CheckError::Eval(e));
+        let sys = ctx.system(LensKind::Interior, d, k).map_err(eval)?;
+        let fov = FovOptions { rel_tol: RENDER_REL_TOL, ..ctx.fov };
+        let sim = fov_sim(&sys, &fov).map_err(|e| eval(e.into()))?;
+        rays += sim.rays_total;
+        progress.step(&format!("{what} at κT {k}: PSF of {} rays", sim.rays_total));
+        LineSpread::from_psf(&sim.psf).ok_or(CheckRunError::Render(ImagingError::NoLight { kappa_t: k, axis: "bend" }))
+    };
+    let mut captures: Vec<(Captured, Captured, LineSpread, LineSpread)> = Vec::new();
+    for (d, what) in devs.iter().zip(["nominal lens", "worst sample's lens"]) {
+        let bent = spread(d, kt, what)?;
+        let flat = spread(d, 0.0, what)?;
+        let of = |psf: &LineSpread| ArrayPsfs::uniform(cols, psf.clone(), LineSpread::delta());
+        captures.push((
+            capture_with_aliasing(&scene, &sampling, &of(&bent)),
+            capture_with_aliasing(&scene, &sampling, &of(&flat)),
+            bent,
+            flat,
+        ));
+    }
+    let row = |cap: &Captured, psf: &LineSpread| CaptureRow {
+        aliasing: cap.aliasing,
+        contrast: [lo, hi]
+            .iter()
+            .map(|&f| ContrastRow {
+                frequency: f / scale,
+                kept: psf.mtf(f),
+                appears_at: apparent_frequency(f, sampling.step()).map(|a| a / scale),
+            })
+            .collect(),
+    };
+    let field = sampling.field();
+    let (size, half) = (176, 0.5 * rows as f64 * w);
+    let across = match ctx.scene {
+        Scene::Finite(_) => (half, -half),
+        Scene::Infinite => (0.5 * (field.1 - field.0), -0.5 * (field.1 - field.0)),
+    };
+    let panel = scene_panel(&scene, field, across, size, size);
+    let recon: Vec<_> = captures
+        .iter()
+        .map(|(ad, ri, _, _)| {
+            (
+                reconstruct(&ad.capture, &sampling, field, size, size),
+                reconstruct(&ri.capture, &sampling, field, size, size),
+            )
+        })
+        .collect();
+    let rows_png: Vec<SheetRow> = recon
+        .iter()
+        .zip(&captures)
+        .zip(["nominal", "worst sample"])
+        .map(|(((ra, rr), (ad, ri, _, _)), label)| SheetRow {
+            label: label.into(),
+            adaptive: (ra, format!("aliasing {:.3}", ad.aliasing)),
+            rigid: (rr, format!("aliasing {:.3}", ri.aliasing)),
+        })
+        .collect();
+    let caption = format!("κT {kt}: two sinusoids {:.3} and {:.3} cycles/{unit}", lo / scale, hi / scale);
+    let png = png_file(check_doc::RENDER_PNG.into(), &sheet(&panel, &caption, &rows_png));
+    let design = |k: usize| RenderedDesign {
+        adaptive: row(&captures[k].0, &captures[k].2),
+        rigid: row(&captures[k].1, &captures[k].3),
+    };
+    let (nominal, worst_design) = (design(0), design(1));
+    Ok((
+        CheckRenderRow {
+            kappa_t: kt,
+            scene_distance_mm: optics.scene_distance,
+            unit: unit.into(),
+            frequencies: [lo / scale, hi / scale],
+            nyquist: sampling.nyquist() / scale,
+            nominal,
+            worst_sample: WorstSampleRender {
+                index: worst,
+                margin: c.margins.get(worst).copied().unwrap_or(f64::NAN),
+                adaptive: worst_design.adaptive,
+                rigid: worst_design.rigid,
+            },
+            rays,
+            png: check_doc::RENDER_PNG.into(),
+        },
+        png,
+    ))
 }
 
 fn deg(v: &[f64]) -> Vec<f64> {
@@ -385,6 +529,7 @@ fn report(spec: &Spec, ctx: &Context, plan: &Plan, c: &Check, timings: &Timings)
                 redone: s.redone,
             })
             .collect(),
+        render: None,
         psf: PsfCompareRow {
             kappa_t: c.psf.0,
             angle_deg: deg(&c.psf.1),

@@ -55,7 +55,7 @@ pub struct Render {
 }
 
 /// Degrees per unit of `u` at infinity (the tracer works in radians), 1 at a finite distance (mm).
-fn unit_scale(scene: Scene) -> (f64, &'static str) {
+pub(crate) fn unit_scale(scene: Scene) -> (f64, &'static str) {
     match scene {
         Scene::Infinite => (180.0 / std::f64::consts::PI, "deg"),
         Scene::Finite(_) => (1.0, "mm"),
@@ -68,7 +68,7 @@ fn json(name: &str, report: &impl Serialize) -> OutputFile {
 }
 
 /// A raster as an sRGB PNG file.
-fn png_file(name: String, r: &Raster) -> OutputFile {
+pub(crate) fn png_file(name: String, r: &Raster) -> OutputFile {
     let ch = if r.channels == 1 { Channels::Grey } else { Channels::Rgb };
     let mut bytes = Vec::new();
     write_png(&mut bytes, r.width as u32, r.height as u32, ch, &r.srgb8()).expect("a raster has its own size");

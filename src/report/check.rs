@@ -35,6 +35,15 @@
 //!   (samples re-done on the full path because they were within that error of the pass line)}.
 //! - `psf`: the centre lens's PSF at the limiting κT, nominal vs the worst sample: {`kappa_t`,
 //!   `angle_deg[]`, `nominal[]`, `worst[]`}.
+//! - `render`: what the sheet captures (the `lensmold render` model, [`crate::imaging`]) at the check's
+//!   scene distance and its highest κT, uniform bend, the built-in two sinusoids at their default
+//!   frequencies, for the nominal design and for the worst Monte Carlo sample (the lowest margin),
+//!   re-traced: {`kappa_t`, `scene_distance_mm`, `unit` (`deg` at infinity, `mm` of scene arc at a finite
+//!   distance), `frequencies` `[low, high]` (cycles per `unit`), `nyquist` (the bent array's, same unit),
+//!   `nominal` and `worst_sample`, each {`adaptive`, `rigid`: {`aliasing` (share of the captured signal
+//!   energy that is alias, [0, 1]), `contrast[]` {`frequency`, `kept`, `appears_at`}}}, with the worst
+//!   sample's `index` (its draw) and `margin`; `rays` (traced for the four PSFs), `png` (`render.png`,
+//!   the sheet: scene, then the nominal and the worst sample, adaptive left, rigid right)}, or `null`.
 //! - `timings_ms`: wall-clock per stage (the only run-dependent content).
 
 use serde::Serialize;
@@ -52,6 +61,7 @@ pub struct CheckReport {
     pub mesh_trace: Option<MeshTraceRow>,
     pub shortcuts: Vec<ShortcutRow>,
     pub psf: PsfCompareRow,
+    pub render: Option<CheckRenderRow>,
     pub timings_ms: Vec<(String, u64)>,
 }
 
@@ -181,6 +191,36 @@ pub struct PsfCompareRow {
     pub angle_deg: Vec<f64>,
     pub nominal: Vec<f64>,
     pub worst: Vec<f64>,
+}
+
+/// One array's capture in the check's render (the type `render.json`'s regions use).
+pub use super::render::RegionArray as CaptureRow;
+
+#[derive(Debug, Clone, Serialize)]
+pub struct RenderedDesign {
+    pub adaptive: CaptureRow,
+    pub rigid: CaptureRow,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct WorstSampleRender {
+    pub index: usize,
+    pub margin: f64,
+    pub adaptive: CaptureRow,
+    pub rigid: CaptureRow,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct CheckRenderRow {
+    pub kappa_t: f64,
+    pub scene_distance_mm: Option<f64>,
+    pub unit: String,
+    pub frequencies: [f64; 2],
+    pub nyquist: f64,
+    pub nominal: RenderedDesign,
+    pub worst_sample: WorstSampleRender,
+    pub rays: u64,
+    pub png: String,
 }
 
 impl CheckReport {

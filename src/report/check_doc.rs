@@ -124,6 +124,7 @@ pub fn markdown(r: &CheckReport) -> String {
 
     design_section(&mut md, r);
     tolerance_section(&mut md, r);
+    render_section(&mut md, r);
 
     md.push_str("## Sensitivity: one deviation at a time, at the ends of its bound\n\n");
     md.push_str(&table(
@@ -199,7 +200,51 @@ pub fn markdown(r: &CheckReport) -> String {
     for (stem, caption) in PLOTS {
         let _ = writeln!(md, "- [`{stem}.svg`]({stem}.svg) with its data `{stem}.json`: {caption}");
     }
+    if r.render.is_some() {
+        let _ = writeln!(md, "- [`{RENDER_PNG}`]({RENDER_PNG}): {RENDER_CAPTION}");
+    }
     md
+}
+
+/// The render's sheet beside `check.json` (embedded in `check.html` as a data URI) and its caption.
+pub const RENDER_PNG: &str = "render.png";
+const RENDER_CAPTION: &str =
+    "What the sheet captures: the scene, then the nominal design and the worst sample, adaptive left, rigid right";
+
+/// What the sheet captures, nominal and worst sample (`lensmold render`'s model at the check's scene).
+fn render_section(md: &mut String, r: &CheckReport) {
+    let Some(x) = &r.render else { return };
+    md.push_str(
+        "## What the sheet captures: aliasing, nominal and worst sample
+
+",
+    );
+    let _ = writeln!(
+        md,
+        "At κT = {} and the scene at {}, two sinusoids of {:.4} and {:.4} cycles/{} (the bent array's \
+         Nyquist frequency is {:.4}): the share of the captured signal that is alias, and the contrast each array \
+         keeps of each sinusoid. The worst sample is Monte Carlo draw {} (margin {}), re-traced.\n",
+        g(x.kappa_t),
+        distance(x.scene_distance_mm),
+        x.frequencies[0],
+        x.frequencies[1],
+        x.unit,
+        x.nyquist,
+        x.worst_sample.index,
+        pct(x.worst_sample.margin)
+    );
+    let kept = |c: &super::check::CaptureRow| c.contrast.iter().map(|k| g(k.kept)).collect::<Vec<_>>().join(" / ");
+    let rows = [
+        ("nominal", &x.nominal.adaptive, &x.nominal.rigid),
+        ("worst sample", &x.worst_sample.adaptive, &x.worst_sample.rigid),
+    ];
+    md.push_str(&table(
+        &["design", "aliasing adaptive", "aliasing rigid", "contrast kept adaptive (low / high)", "rigid (low / high)"],
+        rows.iter()
+            .map(|(name, a, b)| vec![name.to_string(), g(a.aliasing), g(b.aliasing), kept(a), kept(b)])
+            .collect(),
+    ));
+    let _ = writeln!(md, "\n![{RENDER_CAPTION}]({RENDER_PNG})\n");
 }
 
 fn design_section(md: &mut String, r: &CheckReport) {
@@ -408,8 +453,10 @@ pub fn plots(r: &CheckReport) -> Vec<OutputFile> {
     files
 }
 
-/// `check.html`: `check.md` rendered, each plot inline, one inline style sheet; no script and no URL.
-pub fn html(r: &CheckReport) -> String {
+/// `check.html`: `check.md` rendered, each plot inline, `render.png`'s bytes (`render_png`) as a data
+/// URI, one inline style sheet; no script and no URL.
+pub fn html(r: &CheckReport, render_png: Option<&[u8]>) -> String {
+    use base64::Engine as _;
     let svgs: BTreeMap<String, String> = plots(r)
         .into_iter()
         .filter_map(|f| {
@@ -438,6 +485,19 @@ pub fn html(r: &CheckReport) -> String {
                     escape(&alt)
                 ))));
             }
+            Event::Start(Tag::Image { dest_url, .. }) if dest_url.as_ref() == RENDER_PNG && render_png.is_some() => {
+                for inner in parser.by_ref() {
+                    if let Event::End(TagEnd::Image) = inner {
+                        break;
+                    }
+                }
+                let data = base64::engine::general_purpose::STANDARD.encode(render_png.unwrap_or_default());
+                events.push(Event::InlineHtml(CowStr::from(format!(
+                    "<span class=\"figure\"><img alt=\"render\" src=\"data:image/png;base64,{data}\">\
+                     <span class=\"caption\">{}</span></span>",
+                    escape(RENDER_CAPTION)
+                ))));
+            }
             ev => events.push(ev),
         }
     }
@@ -463,7 +523,7 @@ th, td { border: 1px solid #bbb; padding: 3px 8px; text-align: left; vertical-al
 th { background: #eee; }
 code { font-family: "DejaVu Sans Mono", "Liberation Mono", monospace; font-size: .9em; }
 .figure { display: block; margin: 1em 0; break-inside: avoid; }
-.figure svg { display: block; max-width: 100%; height: auto; border: 1px solid #ddd; }
+.figure svg, .figure img { display: block; max-width: 100%; height: auto; border: 1px solid #ddd; }
 .caption { display: block; font-size: .88em; color: #444; margin-top: .3em; }
 @page { size: A4; margin: 14mm; }
 @media print {
@@ -871,9 +931,33 @@ mod tests {
                 nominal: (0..41).map(|i| (-((i as f64 - 20.0) / 6.0).powi(2)).exp()).collect(),
                 worst: (0..41).map(|i| 0.8 * (-((i as f64 - 21.0) / 7.0).powi(2)).exp()).collect(),
             },
+            render: Some(CheckRenderRow {
+                kappa_t: 0.5,
+                scene_distance_mm: Some(120.0),
+                unit: "mm".into(),
+                frequencies: [0.0125, 0.0625],
+                nyquist: 0.05,
+                nominal: RenderedDesign { adaptive: capture(0.004, 0.3), rigid: capture(0.31, 0.7) },
+                worst_sample: WorstSampleRender {
+                    index: 7,
+                    margin: -0.02,
+                    adaptive: capture(0.006, 0.35),
+                    rigid: capture(0.33, 0.72),
+                },
+                rays: 1000,
+                png: RENDER_PNG.into(),
+            }),
             timings_ms: vec![("trace".into(), 1234)],
         }
     }
+
+    fn capture(aliasing: f64, high: f64) -> CaptureRow {
+        let row = |frequency, kept| crate::report::render::ContrastRow { frequency, kept, appears_at: Some(frequency) };
+        CaptureRow { aliasing, contrast: vec![row(0.0125, 0.97), row(0.0625, high)] }
+    }
+
+    /// A small PNG to embed (its bytes only matter as bytes).
+    const PNG: &[u8] = b"\x89PNG\r\n\x1a\n-not-decoded-";
 
     #[test]
     fn markdown_carries_the_verdicts_and_their_numbers() {
@@ -910,6 +994,13 @@ mod tests {
             "](check-tornado.svg)",
             "](check-margins.svg)",
             "](check-psf.svg)",
+            // what the sheet captures, nominal and worst sample
+            "At κT = 0.5 and the scene at 120 mm, two sinusoids of 0.0125 and 0.0625 cycles/mm (the bent array's \
+             Nyquist frequency is 0.0500)",
+            "The worst sample is Monte Carlo draw 7 (margin −2.00 %), re-traced.",
+            "| nominal | 0.004 | 0.31 | 0.97 / 0.3 | 0.97 / 0.7 |",
+            "| worst sample | 0.006 | 0.33 | 0.97 / 0.35 | 0.97 / 0.72 |",
+            "](render.png)",
         ] {
             assert!(md.contains(want), "check.md lacks {want:?}:\n{md}");
         }
@@ -946,11 +1037,19 @@ mod tests {
     #[test]
     fn html_is_self_contained_and_shows_the_same_content() {
         let r = report();
-        let h = html(&r);
+        let h = html(&r, Some(PNG));
         assert!(h.starts_with("<!DOCTYPE html>") && h.trim_end().ends_with("</html>"));
-        for banned in ["http:", "https:", "<script", "src=", "@import", "<link", "<img", "xmlns"] {
+        for banned in ["http:", "https:", "<script", "@import", "<link", "xmlns"] {
             assert!(!h.contains(banned), "check.html contains {banned:?}");
         }
+        // The one image is render.png's bytes as a data URI: no other source, no file reference.
+        use base64::Engine as _;
+        let uri = format!(
+            "<img alt=\"render\" src=\"data:image/png;base64,{}\">",
+            base64::engine::general_purpose::STANDARD.encode(PNG)
+        );
+        assert_eq!((h.matches("src=").count(), h.matches("<img").count(), h.matches(&uri).count()), (1, 1, 1));
+        assert!(!h.contains("src=\"render.png\""));
         // Every url( is a reference to a clip path of the page itself, and every clip id is unique.
         assert_eq!(h.matches("url(").count(), h.matches("url(#").count());
         let ids: Vec<&str> = h.split("<clipPath id=\"").skip(1).map(|s| &s[..s.find('"').unwrap()]).collect();
@@ -1008,11 +1107,11 @@ mod tests {
     fn output_is_deterministic() {
         let r = report();
         assert_eq!(markdown(&r), markdown(&r));
-        assert_eq!(html(&r), html(&r));
+        assert_eq!(html(&r, Some(PNG)), html(&r, Some(PNG)));
         assert_eq!(plots(&r), plots(&r));
         let mut later = r.clone();
         later.timings_ms = vec![("trace".into(), 99999)];
-        assert_eq!(html(&r), html(&later), "timings must not reach the document");
+        assert_eq!(html(&r, Some(PNG)), html(&later, Some(PNG)), "timings must not reach the document");
     }
 
     #[test]
@@ -1031,7 +1130,7 @@ mod tests {
         let md = markdown(&r);
         assert!(md.contains("No deviation was evaluated.") && md.contains("Every sample went the full path"));
         assert!(md.contains("no lens evaluated"), "{md}");
-        assert_eq!(html(&r).matches("<svg").count(), PLOTS.len());
+        assert_eq!(html(&r, Some(PNG)).matches("<svg").count(), PLOTS.len());
         assert_eq!(plots(&r).len(), 2 * PLOTS.len());
     }
 

@@ -79,6 +79,31 @@ fn the_same_seed_gives_the_same_report_apart_from_timings() {
     // tolerances (margins ~0.1 against sensitivities of a few hundredths).
     assert!(a.report.design.pass);
     assert!(a.report.tolerance.samples >= 40);
+    // What the sheet captures at the highest κT, nominal and worst sample: the rigid array (the flat
+    // lens's PSF) aliases the high sinusoid more than the adaptive one (the bent lens's wider PSF).
+    let j = &ja["render"];
+    assert_eq!(j["kappa_t"], 0.085);
+    assert_eq!(j["scene_distance_mm"], 120.0);
+    let worst = j["worst_sample"]["index"].as_u64().unwrap() as usize;
+    let margins = &ja["tolerance"]["margins"];
+    let lowest = margins.as_array().unwrap().iter().map(|m| m.as_f64().unwrap()).fold(f64::INFINITY, f64::min);
+    assert_eq!(margins[worst].as_f64().unwrap(), lowest, "the worst sample is the lowest margin's");
+    for design in ["nominal", "worst_sample"] {
+        let fig = |array: &str| j[design][array]["aliasing"].as_f64().unwrap();
+        assert!(fig("rigid") > fig("adaptive") && fig("adaptive") >= 0.0 && fig("rigid") <= 1.0, "{design}: {}", j);
+        // The contrast each array keeps at each frequency: the flat lens keeps more of the high one.
+        let kept = |array: &str| j[design][array]["contrast"][1]["kept"].as_f64().unwrap();
+        assert!(kept("rigid") > kept("adaptive"), "{design}");
+    }
+    // render.png ships beside check.json and reads back in Pillow: scene + two rows of two panels.
+    let png = a.files.iter().find(|f| f.name == "render.png").expect("render.png is written");
+    let dir = crate::cli_util::Dir::new();
+    std::fs::write(dir.path().join("render.png"), &png.bytes).unwrap();
+    let path = dir.path().join("render.png");
+    let r = crate::interop::run_python_check("check_png.py", &[&path])["files"][path.to_str().unwrap()].clone();
+    assert_eq!((r["mode"].as_str(), r["srgb"].as_bool()), (Some("L"), Some(true)), "{r}");
+    let size: Vec<u64> = r["size"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
+    assert!(size[0] > 2 * 176 && size[1] > 3 * 176, "{size:?}");
 }
 
 #[test]

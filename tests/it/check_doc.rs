@@ -189,6 +189,7 @@ fn report() -> CheckReport {
                 redone: 11,
             },
         ],
+        render: None,
         psf: PsfCompareRow {
             kappa_t: 0.5,
             nominal: angles.iter().map(|&a| gauss(1.0, a, 4.0)).collect(),
@@ -239,7 +240,7 @@ fn render_failures(shot: &Value) -> Vec<String> {
 #[test]
 fn check_html_renders_every_plot_in_chromium() {
     let dir = Dir::new();
-    let shot = shoot(&dir, &html(&report()));
+    let shot = shoot(&dir, &html(&report(), None));
     let bad = render_failures(&shot);
     assert!(bad.is_empty(), "{bad:?}\n{shot:#}");
     let ink = shot["last_ink_row"].as_u64().unwrap();
@@ -264,7 +265,7 @@ fn check_html_renders_every_plot_in_chromium() {
 
 #[test]
 fn a_page_whose_plots_do_not_render_fails_the_screenshot_check() {
-    let page = html(&report());
+    let page = html(&report(), None);
     // Break two plots the ways an SVG writer can: the FOV band's outline unparsable (NaN points), and
     // the tornado chart's root element misspelt, so the browser draws none of its children.
     let fov_band = page.find(r#"<polygon"#).expect("the FOV band");
