@@ -1,5 +1,6 @@
-//! `lensmold render [SPEC] [--scene two-sinusoids|FILE.png] [--kappa-t LIST] [-o DIR]`: what the
-//! adaptive and the rigid arrays capture of a scene as the sheet bends (the paper's Fig 11). Writes
+//! `lensmold render [SPEC] [--scene two-sinusoids|FILE.png] [--kappa-t LIST] [--bend uniform|sharp]
+//! [-o DIR]`: what the adaptive and the rigid arrays capture of a scene as the sheet bends (the paper's
+//! Fig 11), uniformly or with a sharp bend (Fig 2c). Writes
 //! `render.json`, the sheet `render.png`, `scene.png` and per κT `adaptive-ktK.png`, `rigid-ktK.png`
 //! (reconstructions) and `…-lenses.png` (one pixel per lens), atomically; prints a table.
 //!

@@ -144,6 +144,13 @@ impl Bend {
         }
     }
 
+    /// The profile at each of `cols` lens centres of pitch `pitch` for the peak `peak` (a curvature or a
+    /// κT: the profile scales it), in column order.
+    pub fn local(&self, cols: usize, pitch: f64, peak: f64) -> Vec<f64> {
+        let (cx, length) = (0.5 * (cols as f64 - 1.0), cols as f64 * pitch);
+        (0..cols).map(|i| self.kappa_at((i as f64 - cx) * pitch, length, peak)).collect()
+    }
+
     /// The normal's turn from the centre's, `θ(s) = ∫₀ˢ κ ds` (closed form: the profile is piecewise
     /// constant).
     pub fn angle_at(&self, s: f64, length: f64, kappa: f64) -> f64 {
@@ -187,8 +194,7 @@ impl Sampling {
                 ((0..cols).map(|i| x(i) + z * bend.angle_at(x(i), length, kappa)).collect::<Vec<f64>>(), -pitch)
             }
         };
-        let kappa = (0..cols).map(|i| bend.kappa_at(x(i), length, kappa)).collect();
-        Self { cols, rows, u, kappa, y0: -cy * dy, dy }
+        Self { cols, rows, u, kappa: bend.local(cols, pitch, kappa), y0: -cy * dy, dy }
     }
 
     pub fn u(&self, i: usize) -> f64 {
@@ -480,17 +486,18 @@ pub fn default_frequencies(cfg: &ImagingConfig) -> Result<(f64, f64), ImagingErr
 }
 
 /// The κT values `study` traces — the flat lens's (0) first, then each distinct local κT of the
-/// samplings in order — and those of the `fem-strip` edge lens (distinct non-zero κT of column 0).
-fn lenses_to_trace(samplings: &[(f64, Sampling)], thickness: f64, kind: ModelKind) -> (Vec<f64>, Vec<f64>) {
+/// profile at every κT of `cfg` in order — and those of the `fem-strip` edge lens (distinct non-zero κT
+/// of column 0). Local κT is the profile applied to the row's κT itself (not κ·T back from κ), so a
+/// uniform bend traces exactly the κT asked for.
+fn lenses_to_trace(cfg: &ImagingConfig, kind: ModelKind) -> (Vec<f64>, Vec<f64>) {
     let mut traced: Vec<f64> = vec![0.0];
     let mut edges: Vec<f64> = Vec::new();
-    for (_, s) in samplings {
-        for (i, k) in s.kappa.iter().enumerate() {
-            let kt = k * thickness;
+    for &peak in &cfg.sweep.kappa_t {
+        for (i, kt) in cfg.bend.local(cfg.cols, cfg.sweep.cell.pitch(), peak).into_iter().enumerate() {
             if !traced.contains(&kt) {
                 traced.push(kt);
             }
-            if i == 0 && kind == ModelKind::FemStrip && s.cols > 1 && kt != 0.0 && !edges.contains(&kt) {
+            if i == 0 && kind == ModelKind::FemStrip && cfg.cols > 1 && kt != 0.0 && !edges.contains(&kt) {
                 edges.push(kt);
             }
         }
@@ -500,7 +507,8 @@ fn lenses_to_trace(samplings: &[(f64, Sampling)], thickness: f64, kind: ModelKin
 
 /// How many lenses [`study`] traces for `cfg` with `kind` (the progress bar's total).
 pub fn lens_count(cfg: &ImagingConfig, kind: ModelKind) -> Result<usize, ImagingError> {
-    let (a, b) = lenses_to_trace(&samplings(cfg)?, cfg.sweep.cell.thickness(), kind);
+    samplings(cfg)?;
+    let (a, b) = lenses_to_trace(cfg, kind);
     Ok(a.len() + b.len())
 }
 
@@ -519,9 +527,7 @@ pub fn study(
 ) -> Result<Study, ImagingError> {
     let model = Memoized::new(build_model(kind, config).map_err(ImagingError::Mechanics)?);
     let samplings = samplings(cfg)?;
-    let t = cfg.sweep.cell.thickness();
-    let local = |s: &Sampling, i: usize| s.kappa[i] * t;
-    let (traced, edge_kts) = lenses_to_trace(&samplings, t, kind);
+    let (traced, edge_kts) = lenses_to_trace(cfg, kind);
     let total = traced.len() + edge_kts.len();
     let tcfg = SweepConfig { kappa_t: traced.clone(), ..cfg.sweep.clone() };
     let swept = sweep::sweep(&tcfg, &model, &mut |i, p| {
@@ -547,25 +553,27 @@ pub fn study(
     }
     let mut curvatures = Vec::with_capacity(samplings.len());
     for (kt, sampling) in samplings {
-        // The adaptive array's PSFs: one per distinct local κT, in column order; the across-the-bend
-        // PSF is the peak κT's (across the bend the sheet is flat; the lens's across spread follows its
-        // own deformation, and a row's columns differ only along the bend).
+        let local = cfg.bend.local(cfg.cols, cfg.sweep.cell.pitch(), kt);
+        // The adaptive array's PSFs: one per distinct local κT, in column order; one across-the-bend PSF
+        // for the array, the centre column's (a stated simplification for a profile: a flat part's
+        // lenses keep the bent centre's across spread; a scene that varies only along the bend, as the
+        // two sinusoids, is captured alike whatever the across PSF).
         let mut used: Vec<usize> = Vec::new();
         let mut psf_of_column = Vec::with_capacity(sampling.cols);
-        for i in 0..sampling.cols {
-            let k = traced.iter().position(|&v| v == local(&sampling, i)).expect("every local κT was traced");
+        for &kt_i in &local {
+            let k = traced.iter().position(|&v| v == kt_i).expect("every local κT was traced");
             let at = used.iter().position(|&u| u == k).unwrap_or_else(|| {
                 used.push(k);
                 used.len() - 1
             });
             psf_of_column.push(at);
         }
-        let peak = traced.iter().position(|&v| v == kt).unwrap_or(0);
-        let across = lenses[peak].0 .1.clone();
+        let centre = traced.iter().position(|&v| v == local[cfg.cols / 2]).expect("every local κT was traced");
+        let across = lenses[centre].0 .1.clone();
         let mut rays: u64 = used.iter().map(|&k| lenses[k].1).sum();
         let mut adaptive_psfs =
             ArrayPsfs { along: used.iter().map(|&k| lenses[k].0 .0.clone()).collect(), psf_of_column, across };
-        if let Some((_, edge, edge_rays)) = edge_psfs.iter().find(|e| e.0 == local(&sampling, 0)) {
+        if let Some((_, edge, edge_rays)) = edge_psfs.iter().find(|e| e.0 == local[0]) {
             rays += edge_rays;
             adaptive_psfs.along.extend([edge.clone(), edge.mirrored()]);
             adaptive_psfs.psf_of_column[0] = adaptive_psfs.along.len() - 2;
