@@ -37,6 +37,51 @@ pub struct Tessellation {
 pub enum TessError {
     #[error("no grid up to {divisions} divisions per cell keeps triangles within {max_deviation} mm of the sphere")]
     Unreachable { divisions: u32, max_deviation: f64 },
+    #[error("a bound of {max_deviation} mm is within the f32 rounding of this part's coordinates ({rounding:.2e} mm)")]
+    BelowStoredPrecision { max_deviation: f64, rounding: f64 },
+}
+
+/// Half the spacing of `f32` values at `|v|`: how far storing `v` in an STL or glB can move it.
+fn half_f32_ulp(v: f64) -> f64 {
+    let x = v.abs() as f32;
+    0.5 * (f32::from_bits(x.to_bits() + 1) - x) as f64
+}
+
+/// The farthest a point of a part within the box `[lo, hi]` can move when its vertices are stored as
+/// `f32`: half an ulp of the largest `|coordinate|` on each axis, combined (a triangle's points are
+/// convex combinations of its corners, so none moves farther than its corners do).
+pub fn f32_rounding(lo: DVec3, hi: DVec3) -> f64 {
+    let m = lo.abs().max(hi.abs());
+    DVec3::new(half_f32_ulp(m.x), half_f32_ulp(m.y), half_f32_ulp(m.z)).length()
+}
+
+/// [`f32_rounding`] of the larger part, the mold: its block spans `[−wall, pocket + wall]` in x and y and
+/// `[0, top]` in z, and the lens array lies within those coordinates.
+pub fn design_f32_rounding(design: &Design) -> f64 {
+    let (lv, wall) = (mold_levels(design), design.mold.wall);
+    f32_rounding(DVec3::new(-wall, -wall, 0.0), DVec3::new(lv.pocket[0] + wall, lv.pocket[1] + wall, lv.top_z))
+}
+
+/// Tessellate at `max_deviation` (`build` takes the bound its divisions and arcs aim at); if rounding
+/// to the `f32` the files store moved a triangle out of it (measured on the stored corners), build
+/// again aiming at the bound less the part's [`f32_rounding`], which the stored mesh then meets by
+/// construction. The spec keeps `max_deviation` at least twice the rounding, so that target is positive.
+fn within_stored_bound(
+    max_deviation: f64,
+    build: impl Fn(f64) -> Result<Tessellation, TessError>,
+) -> Result<Tessellation, TessError> {
+    let first = build(max_deviation)?;
+    if first.measured_deviation <= max_deviation {
+        return Ok(first);
+    }
+    let (lo, hi) = first.mesh.bounds().expect("a tessellation has vertices");
+    let rounding = f32_rounding(lo, hi);
+    if max_deviation <= rounding {
+        return Err(TessError::BelowStoredPrecision { max_deviation, rounding });
+    }
+    let mut t = build(max_deviation - rounding)?;
+    t.max_deviation = max_deviation;
+    Ok(t)
 }
 
 /// Closest point of triangle `abc` to `p` (Ericson, Real-Time Collision Detection, 5.1.5).
@@ -237,8 +282,13 @@ fn field_deviation(f: &Field, mesh: &TriMesh, count: usize, n: u32) -> f64 {
         .reduce(|| 0.0, f64::max)
 }
 
-/// The cast lens array as a welded, outward-wound mesh within `max_deviation` of the exact solid.
+/// The cast lens array as a welded, outward-wound mesh within `max_deviation` of the exact solid, as
+/// stored in `f32` ([`within_stored_bound`]).
 pub fn lens_array_mesh(array: &ArrayDesign, max_deviation: f64) -> Result<Tessellation, TessError> {
+    within_stored_bound(max_deviation, |target| lens_array_attempt(array, target))
+}
+
+fn lens_array_attempt(array: &ArrayDesign, max_deviation: f64) -> Result<Tessellation, TessError> {
     let f = lens_field(array);
     let (n, diag) = choose_divisions(&f, max_deviation)?;
     let mut mesh = TriMesh::default();
@@ -329,8 +379,13 @@ fn arc_segments(radius: f64, sweep: f64, max_deviation: f64) -> usize {
     ((sweep / step).ceil() as usize).max(2)
 }
 
-/// The mold as a welded, outward-wound mesh within `max_deviation` of the exact solid.
+/// The mold as a welded, outward-wound mesh within `max_deviation` of the exact solid, as stored in
+/// `f32` ([`within_stored_bound`]).
 pub fn mold_mesh(design: &Design, max_deviation: f64) -> Result<Tessellation, TessError> {
+    within_stored_bound(max_deviation, |target| mold_attempt(design, target))
+}
+
+fn mold_attempt(design: &Design, max_deviation: f64) -> Result<Tessellation, TessError> {
     let f = mold_field(design);
     let lv = mold_levels(design);
     let rel = mold_reliefs(design);

@@ -258,6 +258,15 @@ pub(super) enum Front {
 /// Newton settings for exact surfaces: converged when the step is below `NEWTON_TOL` mm.
 const NEWTON_TOL: f64 = 1e-13;
 const NEWTON_MAX: usize = 40;
+/// Samples of the ray's segment between the front's bound levels in the bracketing search that backs
+/// Newton up ([`LensSystem::mapped_bracketed`]): its resolution along the ray.
+const BRACKET_SAMPLES: usize = 64;
+
+/// What Newton on the mapped front found: a converged `(λ, material x)`, or nothing it can vouch for.
+enum Newton {
+    Hit(f64, f64),
+    Failed,
+}
 
 /// One lens with its `ring` of neighbours on each side (along and across the bend), its aperture
 /// and detector, bent to curvature `κ` (or flat). Immutable and `Sync`: trace from many threads.
@@ -588,7 +597,7 @@ impl LensSystem {
             for j in jlo.max(-self.ring)..=jhi.min(self.ring) {
                 let mut pl = f.to_local_p(p);
                 pl.y -= j as f64 * w;
-                if let Some((t, n)) = self.front_hit_local(pl, dl, inside)? {
+                if let Some((t, n)) = self.front_hit_local(pl, dl, inside, (l0, l1))? {
                     let better = best.is_none_or(|(bt, (bk, bj), _)| {
                         t < bt - 1e-12 || (t <= bt + 1e-12 && k.abs() + j.abs() < bk.abs() + bj.abs())
                     });
@@ -603,17 +612,22 @@ impl LensSystem {
 
     /// Front hit in a cell's local frame, clipped to that cell. Returns `(λ, outward unit normal)`.
     #[inline]
-    fn front_hit_local(&self, p: DVec3, d: DVec3, inside: bool) -> Result<Option<(f64, DVec3)>, ()> {
+    fn front_hit_local(
+        &self,
+        p: DVec3,
+        d: DVec3,
+        inside: bool,
+        segment: (f64, f64),
+    ) -> Result<Option<(f64, DVec3)>, ()> {
         match &self.front {
             Front::Sphere { centre, radius } => {
                 let Some(t) = sphere_hit(p, d, *centre, *radius, inside) else { return Ok(None) };
                 let q = p + t * d;
-                if !self.in_cell_local(q) {
-                    return Ok(None);
-                }
-                Ok(Some((t, (q - *centre) / *radius)))
+                Ok(self.in_cell_local(q).then(|| (t, (q - *centre) / *radius)))
             }
-            Front::Mapped { map, centre, radius } => self.mapped_hit(map.as_ref(), *centre, *radius, p, d, inside),
+            Front::Mapped { map, centre, radius } => {
+                self.mapped_hit(map.as_ref(), *centre, *radius, p, d, inside, segment)
+            }
             Front::Surrogate(s) => {
                 let Some((t, n)) = s.hit(p, d, inside) else { return Ok(None) };
                 Ok(self.in_cell_local(p + t * d).then_some((t, n)))
@@ -621,8 +635,11 @@ impl LensSystem {
         }
     }
 
-    /// Newton on `map(x, front_z(x, y)) = ray(λ)` with `y = p.y + λ d.y`, started from the fitted
-    /// sphere's hit; the hit is accepted only inside the material cell `|x|, |y| <= w/2`.
+    /// The hit of the ray with the mapped front of this cell: Newton on `map(x, front_z(x, y)) = ray(λ)`
+    /// ([`Self::mapped_newton`]); when Newton cannot say (no convergence, an iterate off the sphere's
+    /// footprint, a singular step), the bracketing search [`Self::mapped_bracketed`] over the ray's
+    /// segment `[l0, l1]` between the front's bound levels decides.
+    #[allow(clippy::too_many_arguments)] // the front's parts, the ray and its segment: one call site
     fn mapped_hit(
         &self,
         map: &dyn PlaneMap,
@@ -631,11 +648,26 @@ impl LensSystem {
         p: DVec3,
         d: DVec3,
         inside: bool,
+        (l0, l1): (f64, f64),
     ) -> Result<Option<(f64, DVec3)>, ()> {
+        match self.mapped_newton(map, centre, radius, p, d) {
+            Newton::Hit(t, x) => {
+                let y = p.y + t * d.y;
+                let w = self.cell.pitch();
+                let inside_cell = t > 1e-12 && x.abs() <= 0.5 * w && y.abs() <= 0.5 * w;
+                Ok(inside_cell.then(|| (t, self.mapped_normal(map, x, y))))
+            }
+            Newton::Failed => self.mapped_bracketed(map, p, d, inside, l0, l1),
+        }
+    }
+
+    /// Newton on `map(x, front_z(x, y)) = ray(λ)` with `y = p.y + λ d.y`, started from the fitted
+    /// sphere's hit. Returns the converged `(λ, x)` wherever it lies (the caller clips it to the cell).
+    fn mapped_newton(&self, map: &dyn PlaneMap, centre: DVec3, radius: f64, p: DVec3, d: DVec3) -> Newton {
         let w = self.cell.pitch();
         let r = self.cell.radius();
         // Starting guess: the fitted sphere (or the apex level) and the radial line through it.
-        let t0 = sphere_hit(p, d, centre, radius, inside).unwrap_or((self.cell.thickness() - p.z) / d.z);
+        let t0 = sphere_hit(p, d, centre, radius, false).unwrap_or((self.cell.thickness() - p.z) / d.z);
         let q0 = p + t0 * d;
         let (mut x, mut t) = (self.arc_of(q0.x, q0.z), t0);
         let lim = 0.75 * w;
@@ -644,7 +676,7 @@ impl LensSystem {
             let y = p.y + t * d.y;
             let rho2 = x * x + y * y;
             if rho2 >= r * r {
-                return Ok(None);
+                return Newton::Failed;
             }
             let root = (r * r - rho2).sqrt();
             let h = self.material_front(x, y);
@@ -657,32 +689,95 @@ impl LensSystem {
             let jac = DMat2::from_cols(jx, jt);
             let det = jac.determinant();
             if det.abs() < 1e-300 {
-                return Err(());
+                return Newton::Failed;
             }
             let step = jac.inverse() * g;
             x -= step.x;
             t -= step.y;
             if step.x.abs() + step.y.abs() < NEWTON_TOL * (1.0 + t.abs()) {
-                let y = p.y + t * d.y;
-                if t <= 1e-12 || x.abs() > 0.5 * w || y.abs() > 0.5 * w {
-                    return Ok(None);
-                }
-                let root = (r * r - x * x - y * y).sqrt();
-                let h = self.material_front(x, y);
-                let f = map.gradient(DVec2::new(x, h));
-                let (dx, dy) = self.field.as_ref().map_or((0.0, 0.0), |f| f.gradient(x, y));
-                let su = f * DVec2::new(1.0, -x / root + dx);
-                let sy2 = f * DVec2::new(0.0, -y / root + dy);
-                let su3 = DVec3::new(su.x, 0.0, su.y);
-                let sy3 = DVec3::new(sy2.x, 1.0, sy2.y);
-                let mut n = su3.cross(sy3).normalize();
-                if n.z < 0.0 {
-                    n = -n;
-                }
-                return Ok(Some((t, n)));
+                return Newton::Hit(t, x);
             }
         }
-        Err(())
+        Newton::Failed
+    }
+
+    /// Outward unit normal of the mapped front above material point `(x, y)`.
+    fn mapped_normal(&self, map: &dyn PlaneMap, x: f64, y: f64) -> DVec3 {
+        let r = self.cell.radius();
+        let root = (r * r - x * x - y * y).sqrt();
+        let f = map.gradient(DVec2::new(x, self.material_front(x, y)));
+        let (dx, dy) = self.field.as_ref().map_or((0.0, 0.0), |f| f.gradient(x, y));
+        let su = f * DVec2::new(1.0, -x / root + dx);
+        let sy = f * DVec2::new(0.0, -y / root + dy);
+        let n = DVec3::new(su.x, 0.0, su.y).cross(DVec3::new(sy.x, 1.0, sy.y)).normalize();
+        if n.z < 0.0 {
+            -n
+        } else {
+            n
+        }
+    }
+
+    /// Signed radial height of the ray point `q` (local frame) above the mapped front of this cell, and
+    /// the material `x` of the front point on the same radial line, or `None` when that line or `q.y`
+    /// is outside the cell. The front point is found by regula falsi on the arc coordinate, which
+    /// rises monotonically with `x` along the front of an unfolded map (so the bracket is the cell).
+    fn height_above_front(&self, map: &dyn PlaneMap, q: DVec3) -> Option<(f64, f64)> {
+        let half = 0.5 * self.cell.pitch();
+        if q.y.abs() > half {
+            return None;
+        }
+        let front = |x: f64| map.map(DVec2::new(x, self.material_front(x, q.y)));
+        let target = self.arc_of(q.x, q.z);
+        let g = |x: f64| {
+            let m = front(x);
+            self.arc_of(m.x, m.y) - target
+        };
+        let x = illinois(g, -half, half, 1e-14 * half)?;
+        let m = front(x);
+        Some((self.radial_height(q.x, q.z) - self.radial_height(m.x, m.y), x))
+    }
+
+    /// Height above the bent base along its normal (local frame): `(κ(X² + Z²) + 2Z)/(1 + √(κ²X² + (1 + κZ)²))`,
+    /// `|P − o| − 1/κ` without the `1/κ` (exactly `Z` at `κ = 0`).
+    fn radial_height(&self, x: f64, z: f64) -> f64 {
+        let k = self.kappa;
+        (k * (x * x + z * z) + 2.0 * z) / (1.0 + (k * k * x * x + (1.0 + k * z).powi(2)).sqrt())
+    }
+
+    /// The first crossing of the mapped front by the ray within `[l0, l1]`, by sampling the signed
+    /// height above the front at [`BRACKET_SAMPLES`] points and refining the first sign change from
+    /// outside to inside (or inside to outside for a ray in the silicone) by regula falsi. Stable where
+    /// Newton is not (rays that pass a patch's edge or graze it); a sliver of the patch that the ray
+    /// enters and leaves between two samples is not seen. `Err` if the refinement of a sign change
+    /// fails (the ray's fate is then `NoConvergence`).
+    fn mapped_bracketed(
+        &self,
+        map: &dyn PlaneMap,
+        p: DVec3,
+        d: DVec3,
+        inside: bool,
+        l0: f64,
+        l1: f64,
+    ) -> Result<Option<(f64, DVec3)>, ()> {
+        // Entering: height above the front goes from > 0 to <= 0; leaving: from < 0 to >= 0.
+        let s = if inside { -1.0 } else { 1.0 };
+        let f = |t: f64| self.height_above_front(map, p + t * d).map(|(h, _)| s * h);
+        let mut prev: Option<(f64, f64)> = None;
+        for i in 0..=BRACKET_SAMPLES {
+            let t = l0 + (l1 - l0) * i as f64 / BRACKET_SAMPLES as f64;
+            let here = f(t);
+            if let (Some((ta, fa)), Some(fb)) = (prev, here) {
+                if fa > 0.0 && fb <= 0.0 {
+                    let g = |t: f64| f(t).unwrap_or(fa);
+                    let t = illinois(g, ta, t, NEWTON_TOL * (1.0 + t.abs())).ok_or(())?;
+                    let (_, x) = self.height_above_front(map, p + t * d).ok_or(())?;
+                    let y = p.y + t * d.y;
+                    return Ok((t > 1e-12).then(|| (t, self.mapped_normal(map, x, y))));
+                }
+            }
+            prev = here.map(|v| (t, v));
+        }
+        Ok(None)
     }
 
     /// Trace one ray like [`LensSystem::trace`], through a specialised path for the common case: a
@@ -891,6 +986,46 @@ pub(super) fn round_i32(v: f64) -> i32 {
     } else {
         a
     }
+}
+
+/// A root of `g` in `[a, b]` by the Illinois variant of regula falsi (superlinear, never leaves the
+/// bracket), to `|b − a| <= tol` or an exact zero; `None` if `g(a)` and `g(b)` have the same sign.
+fn illinois(g: impl Fn(f64) -> f64, mut a: f64, mut b: f64, tol: f64) -> Option<f64> {
+    let (mut fa, mut fb) = (g(a), g(b));
+    if fa == 0.0 {
+        return Some(a);
+    }
+    if fb == 0.0 {
+        return Some(b);
+    }
+    if fa.signum() == fb.signum() || fa.is_nan() || fb.is_nan() {
+        return None;
+    }
+    let (mut side, mut last) = (0, f64::NAN);
+    for _ in 0..200 {
+        let c = (a * fb - b * fa) / (fb - fa);
+        let fc = g(c);
+        if fc == 0.0 || (b - a).abs() <= tol || (c - last).abs() <= tol {
+            return Some(c);
+        }
+        last = c;
+        if fc.signum() == fb.signum() {
+            b = c;
+            fb = fc;
+            if side == -1 {
+                fa *= 0.5;
+            }
+            side = -1;
+        } else {
+            a = c;
+            fa = fc;
+            if side == 1 {
+                fb *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    Some(0.5 * (a + b))
 }
 
 /// Entering (`inside = false`) or leaving root of a ray with a sphere.

@@ -261,11 +261,26 @@ impl Spec {
         let tolerance = check::read_tolerance(&mut r, material.poisson_ratio, array.pitch);
         let check = check::read_check(&mut r, array.thickness, optics.scene_distance);
         check_size(&mut r, &array, mesh.max_deviation);
-        if r.problems.is_empty() {
-            Ok(Self { name, array, material, aperture, mold, mesh, mechanics, optics, machining, tolerance, check })
-        } else {
-            Err(SpecError::Invalid(r.problems))
+        if !r.problems.is_empty() {
+            return Err(SpecError::Invalid(r.problems));
         }
+        let spec = Self { name, array, material, aperture, mold, mesh, mechanics, optics, machining, tolerance, check };
+        // STL and glB store f32: the tessellator keeps the stored mesh within the bound (rebuilding at the
+        // bound less the rounding when rounding pushed a corner out), which needs the bound to be at
+        // least twice the rounding of this part's largest coordinates.
+        let floor = 2.0 * crate::geometry::tessellate::design_f32_rounding(&spec.design());
+        if spec.mesh.max_deviation < floor {
+            r.problem(
+                "mesh.max_deviation",
+                Some(fmt_num(spec.mesh.max_deviation)),
+                format!(
+                    "is below what the STL/glB's f32 coordinates hold at this part's size (a vertex moves by up to {:.2e} mm when stored); use at least {floor:.2e} mm",
+                    0.5 * floor
+                ),
+            );
+            return Err(SpecError::Invalid(r.problems));
+        }
+        Ok(spec)
     }
 
     pub fn name(&self) -> &str {

@@ -31,4 +31,5 @@ mod optics_optiland;
 mod outputs;
 mod render;
 mod spec;
+mod stability;
 mod step_truck;

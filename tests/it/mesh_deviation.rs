@@ -73,6 +73,19 @@ const STEEP: Case = Case {
     ..DEFAULT
 };
 
+/// One lens in a 100 mm wall, at a bound just above the f32 floor the spec computes for this size:
+/// the mold's coordinates reach 107 mm (half an f32 ulp 3.8e-6 mm in x and y, 1.9e-6 mm in z at 36 mm),
+/// so a stored vertex moves by up to 5.7e-6 mm and the floor is twice that, 1.14e-5 mm.
+pub const F32_FLOOR: Case = Case { name: "dev-f32-floor", rows: 1, cols: 1, wall: 100.0, max_dev: 1.2e-5, ..DEFAULT };
+
+/// A sphere a hair wider than its cell's half-diagonal (5/√2 = 3.5355 mm): a sliver of cap at the
+/// corners, whose mesh still meets the bound both ways.
+const CORNER_SLIVER: Case = Case { name: "dev-sliver", radius: 3.5356, ..STEEP };
+
+/// A bound far above the sag of a cell (0.87 mm for the paper's cell; `mold.tolerance` has no upper
+/// limit): the coarsest grid, two divisions per cell, still meets it and is a valid mesh.
+const HUGE_BOUND: Case = Case { name: "dev-huge", tolerance: 5.0, max_dev: 5.0, ..GRID };
+
 /// One part's exact faces, from the spec's numbers.
 struct Exact {
     part: &'static str,
@@ -412,10 +425,11 @@ fn check(c: &Case) {
             (worst.exact - reported).abs(),
             c.max_dev
         );
-        // The files store f32: a corner may sit half an ulp of its largest coordinate off the surface.
+        // The files store f32, and lensmold keeps the stored triangles within the bound (no slack); the
+        // exact surface's sampled points may sit half an ulp of the largest coordinate beyond a stored one.
+        assert!(worst.exact <= c.max_dev, "{} {}: a triangle {} from the surface", c.name, e.part, worst.exact);
         let max_coord = tris.iter().flatten().map(|p| p.abs().max_element()).fold(0.0, f64::max);
         let slack = max_coord * f32::EPSILON as f64;
-        assert!(worst.exact <= c.max_dev + slack, "{} {}: a triangle {} from the surface", c.name, e.part, worst.exact);
         assert!(back <= c.max_dev + slack, "{} {}: the exact surface {back} from the mesh", c.name, e.part);
         // lensmold measures on the same f32 corners, so its figure is this one, not merely a bound; the
         // tolerance covers only the order of the arithmetic.
@@ -449,4 +463,23 @@ fn shrunk_cavity_mesh_is_within_the_bound_both_ways() {
 #[test]
 fn steep_single_lens_meshes_are_within_the_bound_both_ways() {
     check(&STEEP);
+}
+
+#[test]
+fn a_bound_just_above_the_f32_floor_is_met_as_stored() {
+    check(&F32_FLOOR);
+}
+
+#[test]
+fn a_radius_just_above_the_half_diagonal_meshes_within_the_bound() {
+    check(&CORNER_SLIVER);
+}
+
+#[test]
+fn a_bound_above_the_sag_gives_the_coarsest_valid_mesh() {
+    check(&HUGE_BOUND);
+    // two divisions per cell side: 2·2² triangles per cell on the lens field
+    let b = build(&HUGE_BOUND);
+    let field = read_stl(&b.out("lens-array.stl")).iter().filter(|t| t.iter().all(|p| p.z > 1.0)).count();
+    assert_eq!(field, 8 * HUGE_BOUND.cells(), "{field} field triangles");
 }

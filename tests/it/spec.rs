@@ -266,3 +266,27 @@ fn optics_fresnel_is_a_boolean() {
 fn optics_unknown_key_suggests() {
     assert_problem("optics:rel_tolerance = 1e-3", "optics.rel_tolerance", "did you mean `optics.rel_tol`");
 }
+
+#[test]
+fn mesh_deviation_below_the_f32_floor() {
+    // One lens in a 100 mm wall: the mold's coordinates reach 107 mm, where f32 spacing is 7.6e-6 mm
+    // (3.8e-6 in z at 36 mm): a stored vertex moves by up to √(2·3.8² + 1.9²)e-6 = 5.7e-6 mm, floor 1.14e-5.
+    let base = crate::mesh_deviation::F32_FLOOR;
+    let ps = problems(&crate::cases::Case { max_dev: 1.1e-5, ..base }.toml());
+    assert!(
+        ps.iter().any(|p| p.starts_with("mesh.max_deviation") && p.contains("f32") && p.contains("1.14e-5")),
+        "{ps:#?}"
+    );
+    assert!(Spec::from_toml(&crate::cases::Case { max_dev: 1.15e-5, ..base }.toml()).is_ok());
+}
+
+#[test]
+fn radius_at_the_half_diagonal_is_an_error() {
+    // 5/√2 = 3.5355339 mm: equal (to the digits given) and just below are errors, a hair above is valid.
+    let spec = |r: f64| format!("[array]\nrows = 1\ncols = 1\npitch = 5\nlens_radius = {r}\nthickness = 6\n");
+    for r in [3.5355339, 3.5355, 3.0] {
+        let ps = problems(&spec(r));
+        assert!(ps.iter().any(|p| p.starts_with("array.lens_radius") && p.contains("half-diagonal")), "R {r}: {ps:#?}");
+    }
+    assert!(Spec::from_toml(&spec(3.5356)).is_ok());
+}
