@@ -68,8 +68,21 @@ pub enum MechanicsError {
     Material(#[from] material::MaterialError),
     #[error("fem setup failed")]
     Setup(#[from] fem::SetupError),
-    #[error("fem solve did not reach κT = {kappa_t}: stopped at κT = {reached_kappa_t} after {halvings} step halvings ({reason})")]
+    #[error("fem solve did not reach κT = {kappa_t}: stopped at κT = {reached_kappa_t} after {halvings} step halvings ({reason}){}", concave_hint(.kappa_t))]
     Diverged { kappa_t: f64, reached_kappa_t: f64, halvings: usize, reason: String },
+}
+
+/// What a failed concave solve means and what to change: the unit cell's valleys crease (measured
+/// along the load path: the cusp where two caps meet sinks below Rivlin's flexure and its flanks turn
+/// onto the radial line between the lenses, the sooner the finer the mesh at the cusp).
+fn concave_hint(kappa_t: &f64) -> &'static str {
+    if *kappa_t < 0.0 {
+        "; bent concave, the valleys crease: the cusp where neighbouring caps meet folds under the front's \
+         compression until the flanks meet, which this FEM (no contact) cannot follow; bend less concavely \
+         or use mechanics.model = \"analytic\""
+    } else {
+        ""
+    }
 }
 
 /// The domain of eq 7, which every bent-sheet computation shares (models, closed forms, tracer, the

@@ -5,7 +5,7 @@
 
 use glam::{DMat2, DVec2};
 use lensmold::geometry::cell::LensCell;
-use lensmold::mechanics::analytic::{r_prime_appendix_b, t_prime};
+use lensmold::mechanics::analytic::{r_prime_appendix_b, t_prime, RivlinFlexure};
 use lensmold::mechanics::fem::{BentState, NewtonOptions, NodeBc, Predictor, Problem};
 use lensmold::mechanics::slab::solve_slab;
 use lensmold::mechanics::{
@@ -435,6 +435,44 @@ fn strong_concave_bending_ends_in_an_answer_or_an_error_never_nan() {
         .deform(&cell, -0.45 / T)
         .unwrap_err();
     assert!(e.to_string().contains("lost stability") || e.to_string().contains("did not converge"), "{e}");
+}
+
+#[test]
+fn concave_valleys_fold_toward_a_crease_and_the_error_says_so() {
+    // Concave bending compresses the front; at the valley (the cusp where two caps meet, a re-entrant
+    // corner) the strain concentrates: the valley sinks below Rivlin's flexure (the closed form of the
+    // notch-free slab), faster than linearly, and the flank of its first element turns from the cast
+    // chord's angle to the radial line (the symmetry plane between lenses) toward 0°, where neighbouring
+    // flanks meet: a crease. 8² uniform elements; finer meshes fold sooner (12², grading 2 reaches the
+    // radial line near κT = −0.095).
+    let cell = paper_cell();
+    let o = FemOptions { max_halvings: 8, ..opts(Formulation::Q9P1, 8, 8) };
+    let problem = BendingProblem::unit_cell(&cell, silicone(0.49), o).unwrap();
+    let (ncol, nrow) = problem.mesh().grid();
+    let top = |i: usize| problem.mesh().node(i, nrow - 1);
+    let x0 = problem.mesh().nodes.clone();
+    let flat = (x0[top(2)] - x0[top(0)]).normalize().y.acos().to_degrees();
+    let valley = |kt: f64| {
+        let k = kt / T;
+        let s = problem.solve(k).unwrap();
+        let x = s.positions();
+        let up = (DVec2::new(0.0, -1.0 / k) - x[top(0)]).normalize();
+        let angle = (x[top(2)] - x[top(0)]).normalize().dot(up).acos().to_degrees();
+        let sink = (RivlinFlexure { kappa: k }.map(x0[top(0)]) - x[top(0)]).dot(up);
+        let apex =
+            (x[top(ncol / 2 + 1)] - x[top(ncol / 2)]).length() / (x0[top(ncol / 2 + 1)] - x0[top(ncol / 2)]).length();
+        (angle, sink, apex)
+    };
+    let (a1, s1, _) = valley(-0.12);
+    let (a2, s2, apex) = valley(-0.24);
+    assert!((flat - 65.85).abs() < 0.01, "{flat}");
+    assert!(a1 < flat - 5.0 && a2 < 25.0, "flank to the radial line: {flat:.1}° cast, {a1:.1}°, {a2:.1}°");
+    assert!(s2 > 0.6 && s2 / s1 > 3.0, "valley below Rivlin: {s1:.3} mm at κT −0.12, {s2:.3} mm at −0.24");
+    // the rest of the front is compressed only moderately (far from Biot's 0.544): the fold is the cusp's
+    assert!(apex > 0.9 && apex < 0.95, "apex stretch {apex}");
+    // one step further Newton fails (measured: stops at κT −0.244), and the error names the crease and the fix
+    let e = problem.solve(-0.25 / T).unwrap_err().to_string();
+    assert!(e.contains("crease") && e.contains("mechanics.model = \"analytic\""), "{e}");
 }
 
 #[test]

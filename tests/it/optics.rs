@@ -184,7 +184,7 @@ fn column_filter_agrees_with_double_precision_ray_by_ray() {
         bent(-0.085, FrontModel::Surrogate),
     ];
     let mut rng = lensmold::optics::rng::SplitMix64::new(11, 0);
-    let (mut settled_checked, mut near_edge, mut crossed) = (0u64, 0u64, 0u64);
+    let (mut settled_checked, mut near_edge, mut crossed, mut at_guard) = (0u64, 0u64, 0u64, 0u64);
     let mut max_err = 0f64;
     for sys in &systems {
         for guard in [FILTER_GUARD, FILTER_GUARD / 10.0] {
@@ -246,6 +246,12 @@ fn column_filter_agrees_with_double_precision_ray_by_ray() {
                     if o.cell != o.entry {
                         crossed += 1;
                     }
+                    // Sheet rays whose base point is within the margin of the hole's edge: the decision
+                    // the filter must hand to f64 (or, at a tenth of the margin, still get right).
+                    let r_hole = 0.5 * sys.aperture().hole_diameter();
+                    if o.fate == Fate::AbsorbedSheet && (o.local.truncate().length() - r_hole).abs() < FILTER_GUARD {
+                        at_guard += 1;
+                    }
                 }
                 // The tally sink sees the same totals.
                 let mut t = Tally::default();
@@ -255,12 +261,12 @@ fn column_filter_agrees_with_double_precision_ray_by_ray() {
         }
     }
     assert!(
-        settled_checked > 500_000 && near_edge > 50_000 && crossed > 50_000,
-        "{settled_checked} {near_edge} {crossed}"
+        settled_checked > 500_000 && near_edge > 50_000 && crossed > 50_000 && at_guard > 100,
+        "{settled_checked} {near_edge} {crossed} {at_guard}"
     );
     // The measured f32 error of the decision positions is far inside the margin.
     eprintln!(
-        "{settled_checked} rays ({near_edge} at a hole, {crossed} across cells): largest f32 position error of the column filter {max_err:.3e} mm (margin {FILTER_GUARD} mm)"
+        "{settled_checked} rays ({near_edge} at a hole, {crossed} across cells, {at_guard} sheet rays within the margin of a hole's edge): largest f32 position error of the column filter {max_err:.3e} mm (margin {FILTER_GUARD} mm)"
     );
     assert!(max_err > 0.0 && max_err < FILTER_GUARD / 10.0, "{max_err}");
 }

@@ -5,7 +5,7 @@ use glam::DVec3;
 
 use lensmold::geometry::cell::LensCell;
 use lensmold::mechanics::{Analytic, DeformationModel};
-use lensmold::optics::psf;
+use lensmold::optics::psf::{self, FovOptions, ScanAxis, Scene};
 use lensmold::optics::{Aperture, Fate, FrontModel, LensSystem, Ray};
 
 const ETA: f64 = 1.41;
@@ -117,4 +117,48 @@ fn total_internal_reflection_in_the_lens_is_followed_to_its_exit() {
     assert_eq!((o.fate, o.entry, o.cell), (Fate::Escaped, (0, 0), (2, 0)), "{o:?}");
     assert!((o.local - DVec3::new(exit.x - 2.0 * w, 0.0, exit.y)).length() < 1e-9, "{o:?} vs {exit}");
     assert!((o.dir - DVec3::new(out.sin(), 0.0, out.cos())).length() < 1e-9, "{o:?} vs {out}");
+}
+
+#[test]
+fn support_search_finds_the_crosstalk_lobes() {
+    // Wide holes (0.9 and 1.2 mm in a 1.5 mm sheet, filled n = 1.33) open the cross-talk path: light
+    // entering a neighbour reaches the centre hole at large scene angles, ghost lobes beside the main
+    // one. The support search (241 coarse angles over ±30°, 96² rays per tile) must cover every angle
+    // where a dense reference scan (0.05° steps, 48² rays per tile) sees light.
+    let mut ghosts_seen = 0;
+    for hole in [0.9, 1.2] {
+        let big = Aperture::new(1.5, hole, 1.33).unwrap();
+        let ring = psf::ring_bound(&LensSystem::flat(proto(), ETA, big, 1).unwrap()).unwrap_or(4);
+        let sys = LensSystem::flat(proto(), ETA, big, ring).unwrap();
+        let (runs, _, _) = psf::support(&sys, &FovOptions::default()).unwrap();
+        let coords: Vec<f64> = (0..=1200).map(|i| (-30.0 + 0.05 * i as f64).to_radians()).collect();
+        let dense = psf::scan_with(&sys, Scene::Infinite, ScanAxis::Bending, &coords, 48, 0xD5, 1);
+        // Lobes of the dense PSF: maximal runs of lit angles, with their peak power.
+        let mut lobes: Vec<(f64, f64, f64)> = Vec::new();
+        for (i, (&u, &p)) in coords.iter().zip(&dense.power).enumerate() {
+            if p > 0.0 {
+                match lobes.last_mut() {
+                    Some(l) if i > 0 && dense.power[i - 1] > 0.0 => {
+                        l.1 = u;
+                        l.2 = l.2.max(p);
+                    }
+                    _ => lobes.push((u, u, p)),
+                }
+            }
+        }
+        let main = lobes.iter().fold(0.0, |m: f64, l| m.max(l.2));
+        ghosts_seen += lobes.iter().filter(|l| !(l.0 <= 0.0 && l.1 >= 0.0)).count();
+        eprintln!(
+            "hole {hole} mm, ring {ring}: lobes {:?} (deg, peak/main), support {:?} deg",
+            lobes.iter().map(|l| (l.0.to_degrees(), l.1.to_degrees(), l.2 / main)).collect::<Vec<_>>(),
+            runs.iter().map(|r| (r.0.to_degrees(), r.1.to_degrees())).collect::<Vec<_>>()
+        );
+        for (&u, &p) in coords.iter().zip(&dense.power) {
+            if p > 0.0 {
+                let inside = runs.iter().any(|r| r.0 <= u && u <= r.1);
+                assert!(inside, "hole {hole}: lit angle {}° (power {p:.2e}) outside the support", u.to_degrees());
+            }
+        }
+    }
+    assert!(ghosts_seen >= 2, "the cases must have ghost lobes");
 }
