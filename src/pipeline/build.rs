@@ -444,9 +444,10 @@ mod tests {
                 "mold-drawing.svg",
                 "fabrication.md",
                 "mold-1-rough.ngc",
-                "mold-2-walls.ngc",
-                "mold-3-finish.ngc",
-                "mold-4-rim.ngc",
+                "mold-2-dimples.ngc",
+                "mold-3-walls.ngc",
+                "mold-4-finish.ngc",
+                "mold-5-rim.ngc",
                 "setup.md",
                 "machining-residual.png"
             ]

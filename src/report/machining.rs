@@ -20,7 +20,7 @@ pub struct ToolReport {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ProgramReport {
     pub file: String,
-    /// "rough", "walls", "finish" or "rim".
+    /// "rough", "dimples", "walls", "finish" or "rim".
     pub operation: &'static str,
     pub tool: ToolReport,
     /// Lines of the program file.
@@ -52,6 +52,14 @@ pub struct SimulationReport {
     pub max_wall_gouge_mm: f64,
     /// Largest measured chord error of the finishing and rim polylines below the exact path.
     pub max_chord_gouge_mm: f64,
+    /// The roughing programs ("rough", "dimples") alone: least material left over the exact floor
+    /// anywhere in the pocket (must be at least `stock_allowance_mm − error_mm`), and most over the
+    /// dimple field (what the finishing ball removes).
+    pub stock_allowance_mm: f64,
+    pub rough_min_left_mm: f64,
+    pub rough_min_left_at: [f64; 2],
+    pub rough_max_left_mm: f64,
+    pub rough_max_left_at: [f64; 2],
     pub nodes: [usize; 2],
     pub moves: usize,
     /// The residual height map beside build.json.

@@ -132,6 +132,10 @@ pub struct MachiningSpec {
     pub rough_stepdown: f64,
     /// Roughing stepover as a fraction of the rough diameter.
     pub rough_stepover: f64,
+    /// Flat end mill that roughs each dimple below the pocket level (mm).
+    pub dimple_diameter: f64,
+    /// Depth of each dimple-roughing level (mm).
+    pub dimple_stepdown: f64,
     /// Material the roughing leaves above the finished surface and on the walls (mm).
     pub stock_allowance: f64,
     /// Helix and ramp angle of the entries (degrees).
@@ -222,6 +226,8 @@ const SECTIONS: &[SectionKeys] = &[
             "finish_chip_load",
             "rough_stepdown",
             "rough_stepover",
+            "dimple_diameter",
+            "dimple_stepdown",
             "stock_allowance",
             "ramp_angle",
             "safe_clearance",
@@ -257,7 +263,9 @@ impl Spec {
         let optics = optics::read(&mut r, array.thickness);
         // The pocket's smaller side, s·min(rows, cols)·pitch (not finite when [array] was invalid).
         let pocket_min = array.pitch * array.rows.min(array.cols) as f64 / (1.0 - material.linear_shrinkage);
-        let machining = read_machining(&mut r, &mold, pocket_min);
+        // The cell's pitch in the mold (not finite when [array] was invalid).
+        let mold_pitch = array.pitch / (1.0 - material.linear_shrinkage);
+        let machining = read_machining(&mut r, &mold, pocket_min, mold_pitch);
         let tolerance = check::read_tolerance(&mut r, material.poisson_ratio, array.pitch);
         let check = check::read_check(&mut r, array.thickness, optics.scene_distance);
         check_size(&mut r, &array, mesh.max_deviation);
@@ -533,7 +541,7 @@ const ROUGH_DIAMETERS_MM: [f64; 9] = [10.0, 8.0, 6.0, 5.0, 4.0, 3.0, 2.0, 1.0, 0
 
 /// `[machining]`; the stock allowance must stay below the form tolerance's reach of the roughing and the
 /// chord tolerance well inside the scallop budget.
-fn read_machining(r: &mut Reader, mold: &MoldSpec, pocket_min: f64) -> MachiningSpec {
+fn read_machining(r: &mut Reader, mold: &MoldSpec, pocket_min: f64, mold_pitch: f64) -> MachiningSpec {
     let c = "machining";
     let flutes = |r: &mut Reader, key: &str, default: u64| {
         r.u64_or(c, key, default, 1, "cutting edges of the tool").map_or(1, |n| n.min(16) as u32)
@@ -542,6 +550,10 @@ fn read_machining(r: &mut Reader, mold: &MoldSpec, pocket_min: f64) -> Machining
     // Default: a 10 mm end mill, or the largest standard one that fits a smaller pocket.
     let allow = if stock_allowance.is_finite() { stock_allowance.max(0.0) } else { 0.3 };
     let rough_default = ROUGH_DIAMETERS_MM.into_iter().find(|d| d + 2.0 * allow < pocket_min).unwrap_or(0.5);
+    // The dimple end mill helixes on a radius of a quarter of its diameter and keeps the allowance
+    // from the walls in the outer cells: 0.75·D + allowance ≤ pitch/2 (`cam::dimples`).
+    let dimple_fits = |d: f64| 0.75 * d + allow <= 0.5 * mold_pitch;
+    let dimple_default = ROUGH_DIAMETERS_MM.into_iter().filter(|&d| d <= 4.0).find(|&d| dimple_fits(d)).unwrap_or(0.5);
     let m = MachiningSpec {
         spindle_speed: r.f64_or(c, "spindle_speed", 12_000.0),
         rough_diameter: r.f64_or(c, "rough_diameter", rough_default),
@@ -551,6 +563,8 @@ fn read_machining(r: &mut Reader, mold: &MoldSpec, pocket_min: f64) -> Machining
         finish_chip_load: r.f64_or(c, "finish_chip_load", 0.03),
         rough_stepdown: r.f64_or(c, "rough_stepdown", 2.0),
         rough_stepover: r.f64_or(c, "rough_stepover", 0.4),
+        dimple_diameter: r.f64_or(c, "dimple_diameter", dimple_default),
+        dimple_stepdown: r.f64_or(c, "dimple_stepdown", 0.5),
         stock_allowance,
         ramp_angle: r.f64_or(c, "ramp_angle", 3.0),
         safe_clearance: r.f64_or(c, "safe_clearance", 5.0),
@@ -580,6 +594,11 @@ fn read_machining(r: &mut Reader, mold: &MoldSpec, pocket_min: f64) -> Machining
         0.9,
         "fraction of the rough diameter; above 0.9 the passes leave ridges",
     );
+    range(r, "dimple_diameter", m.dimple_diameter, 0.5, 50.0, "mm, the flat end mill that roughs each dimple");
+    range(r, "dimple_stepdown", m.dimple_stepdown, 0.05, 5.0, "mm per dimple-roughing level");
+    if mold_pitch.is_finite() && m.dimple_diameter.is_finite() && m.stock_allowance.is_finite() {
+        r.check(c, "dimple_diameter", m.dimple_diameter, dimple_fits(m.dimple_diameter), format!("must satisfy 0.75 x D + machining.stock_allowance <= half the mold pitch {} mm (the helix of radius D/4 and the allowance from the walls in the outer dimples); use a smaller end mill", fmt_num(0.5 * mold_pitch)));
+    }
     range(r, "stock_allowance", m.stock_allowance, 0.0, 5.0, "mm left for the finishing tools");
     range(r, "ramp_angle", m.ramp_angle, 0.5, 30.0, "degrees of the helical and ramped entries");
     range(r, "safe_clearance", m.safe_clearance, 0.5, 200.0, "mm above the block top for rapids");
@@ -656,12 +675,13 @@ mod tests {
             Spec::from_toml("[array]\nrows = 1\ncols = 4\npitch = 7\nlens_radius = 7.5\nthickness = 23\n").unwrap();
         assert_eq!(narrow.machining().rough_diameter, 6.0);
         let bad = "[array]\nrows = 2\ncols = 2\npitch = 7\nlens_radius = 7.5\nthickness = 23\n[machining]\n\
-                   rough_diameter = 20\nrough_stepover = 1.5\nchord_tolerance = 0.01\nrough_flutes = 0\nspindle_speed = -1\n";
+                   rough_diameter = 20\nrough_stepover = 1.5\ndimple_diameter = 5\nchord_tolerance = 0.01\nrough_flutes = 0\nspindle_speed = -1\n";
         let Err(SpecError::Invalid(problems)) = Spec::from_toml(bad) else { panic!("accepted") };
         let keys: Vec<&str> = problems.iter().map(|p| p.key.as_str()).collect();
         for k in [
             "machining.rough_diameter",
             "machining.rough_stepover",
+            "machining.dimple_diameter",
             "machining.chord_tolerance",
             "machining.rough_flutes",
             "machining.spindle_speed",

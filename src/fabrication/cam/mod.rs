@@ -1,5 +1,6 @@
 //! Toolpaths for the mold and the cutting simulation that proves them. One module per operation:
-//! [`rough`] (flat end mill: the pocket in step-downs above a stock allowance), [`raster`] (the ball
+//! [`rough`] (flat end mill: the pocket in step-downs above a stock allowance), [`dimples`] (a smaller
+//! flat end mill: each dimple in z-levels above the same allowance), [`raster`] (the ball
 //! finishing of the dimple field and the rim pass along the walls, from the exact drop-cutter of
 //! [`cavity`]), [`walls`] (the wall contour and the corner reliefs with the relief end mill);
 //! [`simulate`] cuts them all into a height field of the stock and compares it with the exact
@@ -10,6 +11,7 @@
 //! STEP directly. No IO here.
 
 pub mod cavity;
+pub mod dimples;
 pub mod raster;
 pub mod rough;
 pub mod setup;
@@ -151,6 +153,7 @@ pub struct Stroke {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Operation {
     Rough,
+    Dimples,
     Finish,
     Rim,
     Walls,
@@ -160,6 +163,7 @@ impl Operation {
     pub fn name(self) -> &'static str {
         match self {
             Operation::Rough => "rough",
+            Operation::Dimples => "dimples",
             Operation::Finish => "finish",
             Operation::Rim => "rim",
             Operation::Walls => "walls",
@@ -170,9 +174,10 @@ impl Operation {
     pub fn file(self) -> &'static str {
         match self {
             Operation::Rough => "mold-1-rough.ngc",
-            Operation::Walls => "mold-2-walls.ngc",
-            Operation::Finish => "mold-3-finish.ngc",
-            Operation::Rim => "mold-4-rim.ngc",
+            Operation::Dimples => "mold-2-dimples.ngc",
+            Operation::Walls => "mold-3-walls.ngc",
+            Operation::Finish => "mold-4-finish.ngc",
+            Operation::Rim => "mold-5-rim.ngc",
         }
     }
 }
@@ -296,6 +301,8 @@ fn trapezoid(len: f64, v0: f64, v1: f64, v: f64, a: f64) -> f64 {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CamConfig {
     pub rough: Tool,
+    /// The flat end mill that roughs each dimple ([`dimples`]).
+    pub dimples: Tool,
     pub finish: Tool,
     pub rim: Tool,
     pub walls: Tool,
@@ -303,6 +310,8 @@ pub struct CamConfig {
     pub rough_stepdown: f64,
     /// Roughing stepover as a fraction of the rough tool's diameter.
     pub rough_stepover: f64,
+    /// Depth of each dimple-roughing level (mm).
+    pub dimple_stepdown: f64,
     /// Helical entry angle (degrees).
     pub ramp_angle_deg: f64,
     /// Rapid plane above the block top (mm).
@@ -365,9 +374,11 @@ impl CamConfig {
             finish: tool(2, ToolKind::Ball, finish_d, m.ball_flutes, m.finish_chip_load),
             rim: tool(3, ToolKind::Ball, rim_d, m.ball_flutes, m.finish_chip_load),
             walls: tool(4, ToolKind::Flat, 2.0 * spec.mold().corner_radius, m.rough_flutes, m.finish_chip_load),
+            dimples: tool(5, ToolKind::Flat, m.dimple_diameter, m.rough_flutes, m.rough_chip_load),
             stock_allowance: m.stock_allowance,
             rough_stepdown: m.rough_stepdown,
             rough_stepover: m.rough_stepover,
+            dimple_stepdown: m.dimple_stepdown,
             ramp_angle_deg: m.ramp_angle,
             safe_clearance: m.safe_clearance,
             chord_tolerance: m.chord_tolerance,
@@ -382,16 +393,17 @@ impl CamConfig {
 /// Tool change time of the cycle-time model (s).
 pub const TOOL_CHANGE_S: f64 = 10.0;
 
-/// Every program for `spec`, in machining order: rough, walls and reliefs, finish, rim.
+/// Every program for `spec`, in machining order: rough, dimples, walls and reliefs, finish, rim.
 pub fn programs(spec: &Spec) -> Result<Vec<Program>, CamError> {
     let cfg = CamConfig::from_spec(spec)?;
     let design = spec.design();
     let cavity = Cavity::new(&design);
     let rough = rough::rough(&cavity, &cfg);
+    let dimples = dimples::dimples(&cavity, &cfg);
     let walls = walls::walls(&cavity, &design, &cfg);
     let finish = raster::finish(&cavity, &cfg);
     let rim = raster::rim(&cavity, &cfg);
-    Ok(vec![rough, walls, finish, rim])
+    Ok(vec![rough, dimples, walls, finish, rim])
 }
 
 /// The programs of a spec with their simulation.
@@ -468,6 +480,11 @@ impl Machined {
                 tolerance_mm: spec.mold().tolerance,
                 max_wall_gouge_mm: s.max_wall_gouge,
                 max_chord_gouge_mm: self.chord_gouge,
+                stock_allowance_mm: self.config.stock_allowance,
+                rough_min_left_mm: s.roughing.min_left,
+                rough_min_left_at: xy(s.roughing.min_left_at),
+                rough_max_left_mm: s.roughing.max_left,
+                rough_max_left_at: xy(s.roughing.max_left_at),
                 nodes: [s.field.nx, s.field.ny],
                 moves: s.moves,
                 image: RESIDUAL_IMAGE.to_string(),

@@ -78,11 +78,11 @@ pub fn write_setup_md(
         writeln!(w, "- `{}`: {}.", p.file, p.summary)?;
     }
     let m = spec.machining();
-    writeln!(w, "\nCutting data (`[machining]`): feed = rpm × flutes × chip load ({} mm/tooth roughing, {} mm/tooth finishing), entries at {:.0} % of the feed; roughing step-down {}, stepover {} x D, stock allowance {}; the finishing ball removes the dimple depth below the last roughing level ({:.3}) in one pass.", m.rough_chip_load, m.finish_chip_load, 100.0 * super::ENTRY_FEED_FRACTION, m.rough_stepdown, m.rough_stepover, m.stock_allowance, mold_field(&design).corner_z() + m.stock_allowance - lv.dimple_bottom_z)?;
+    let s = &report.simulation;
+    writeln!(w, "\nCutting data (`[machining]`): feed = rpm × flutes × chip load ({} mm/tooth roughing, {} mm/tooth finishing), entries at {:.0} % of the feed; roughing step-down {} (pocket) and {} (dimples), stepover {} x D, stock allowance {}; the finishing ball removes in one pass at most {:.3} of material over the dimple field (simulated after the two roughing programs, at ({:.2}, {:.2}); without the dimple roughing it would be the dimple depth plus the allowance, {:.3}).", m.rough_chip_load, m.finish_chip_load, 100.0 * super::ENTRY_FEED_FRACTION, m.rough_stepdown, m.dimple_stepdown, m.rough_stepover, m.stock_allowance, s.rough_max_left_mm, s.rough_max_left_at[0], s.rough_max_left_at[1], mold_field(&design).corner_z() + m.stock_allowance - lv.dimple_bottom_z)?;
     writeln!(w, "The relief end mill leaves its own radius along each wall between the relief and one tool radius from the corner; a square corner there needs a smaller end mill.\n")?;
     writeln!(w, "## Cutting simulation\n")?;
-    let s = &report.simulation;
-    writeln!(w, "All four programs cut into a height field of the stock, one node every {:.4} ({} x {} nodes, {} moves), each node exact for the programmed moves; a residual read off it is within ±{:.5} of the true one (the sagitta of the smallest ball between nodes plus the scallop slope term).\n", s.resolution_mm, s.nodes[0], s.nodes[1], s.moves, s.error_mm)?;
+    writeln!(w, "All {} programs cut into a height field of the stock, one node every {:.4} ({} x {} nodes, {} moves), each node exact for the programmed moves; a residual read off it is within ±{:.5} of the true one (the sagitta of the smallest ball between nodes plus the scallop slope term).\n", programs.len(), s.resolution_mm, s.nodes[0], s.nodes[1], s.moves, s.error_mm)?;
     let verdict = |ok: bool| if ok { "**pass**" } else { "**FAIL**" };
     writeln!(w, "| figure | value | limit | |")?;
     writeln!(w, "|---|---:|---:|---|")?;
@@ -98,6 +98,16 @@ pub fn write_setup_md(
     writeln!(w, "| max residual, dimple field (≥ {:.3} from the walls) | {:.5} at ({:.2}, {:.2}) | {:.4} (scallop budget) | {} |", s.field_band_mm, s.max_residual_mm, s.max_residual_at[0], s.max_residual_at[1], s.scallop_budget_mm, verdict(s.max_residual_mm <= s.scallop_budget_mm + s.error_mm))?;
     writeln!(w, "| RMS residual, dimple field | {:.5} | | |", s.rms_residual_mm)?;
     writeln!(w, "| max residual, all the optics sees (≥ {:.3} from the walls) | {:.5} at ({:.2}, {:.2}) | {} (mold.tolerance) | {} |", s.optical_band_mm, s.max_residual_optical_mm, s.max_residual_optical_at[0], s.max_residual_optical_at[1], s.tolerance_mm, verdict(s.max_residual_optical_mm <= s.tolerance_mm))?;
+    writeln!(
+        w,
+        "| least material the roughing leaves over the floor | {:.5} at ({:.2}, {:.2}) | ≥ {} − {:.5} (allowance − simulation error) | {} |",
+        s.rough_min_left_mm,
+        s.rough_min_left_at[0],
+        s.rough_min_left_at[1],
+        s.stock_allowance_mm,
+        s.error_mm,
+        verdict(s.rough_min_left_mm >= s.stock_allowance_mm - s.error_mm)
+    )?;
     writeln!(
         w,
         "| tool reach into a wall below the top | {:.5} | 0 | {} |",

@@ -16,7 +16,7 @@ use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 
 use super::cavity::Cavity;
-use super::{arc_sweep, plane_coords, Along, CamConfig, Motion, Plane, Program, ToolKind};
+use super::{arc_sweep, plane_coords, Along, CamConfig, Motion, Operation, Plane, Program, ToolKind};
 use crate::geometry::array::Field;
 
 /// One cutting primitive: a tool swept along one move (tool-tip coordinates).
@@ -287,6 +287,8 @@ pub struct Simulation {
     pub max_wall_gouge: f64,
     /// Cut primitives simulated.
     pub moves: usize,
+    /// What the roughing programs alone leave.
+    pub roughing: Roughing,
 }
 
 /// A raster line indexed for the node queries: its sweeps in order along the line, each with its
@@ -387,16 +389,18 @@ impl Raster {
     }
 }
 
+/// The cutting primitive of move `m` of `p` from `from`.
+fn sweep(p: &Program, from: DVec3, m: &Motion) -> Sweep {
+    let lowest = match *m {
+        Motion::Arc { centre, plane: Plane::Xz | Plane::Yz, .. } => centre.z - (from - centre).length(),
+        _ => from.z.min(m.end().z),
+    };
+    Sweep { kind: p.tool.kind, radius: p.tool.radius(), from, motion: *m, lowest }
+}
+
 /// Simulates `programs` on the stock (block top `cavity.top_z`) over the pocket at node spacing
 /// `spacing` and compares the result with the exact floor.
 pub fn simulate(cavity: &Cavity, cfg: &CamConfig, programs: &[Program], spacing: f64) -> Simulation {
-    let sweep = |p: &Program, from: DVec3, m: &Motion| {
-        let lowest = match *m {
-            Motion::Arc { centre, plane: Plane::Xz | Plane::Yz, .. } => centre.z - (from - centre).length(),
-            _ => from.z.min(m.end().z),
-        };
-        Sweep { kind: p.tool.kind, radius: p.tool.radius(), from, motion: *m, lowest }
-    };
     // The raster lines by program; every other move goes to the buckets.
     let mut rasters = Vec::new();
     let mut others = Vec::new();
@@ -435,25 +439,7 @@ pub fn simulate(cavity: &Cavity, cfg: &CamConfig, programs: &[Program], spacing:
     let nx = (cavity.pocket.x / spacing).ceil() as usize;
     let spacing = cavity.pocket.x / nx as f64;
     let ny = ((cavity.pocket.y / spacing).round() as usize).max(1);
-    // Buckets of the node grid, each listing the sweeps whose footprint box meets it, lowest first.
-    let bucket = 2.0f64;
-    let (bx, by) = ((cavity.pocket.x / bucket).ceil() as usize, (cavity.pocket.y / bucket).ceil() as usize);
-    let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); bx * by];
-    for (k, s) in others.iter().enumerate() {
-        let (lo, hi) = footprint(s);
-        let i0 = ((lo.x / bucket).floor().max(0.0) as usize).min(bx);
-        let i1 = ((hi.x / bucket).floor().max(-1.0) as isize).min(bx as isize - 1);
-        let j0 = ((lo.y / bucket).floor().max(0.0) as usize).min(by);
-        let j1 = ((hi.y / bucket).floor().max(-1.0) as isize).min(by as isize - 1);
-        for j in j0 as isize..=j1 {
-            for i in i0 as isize..=i1 {
-                buckets[j as usize * bx + i as usize].push(k as u32);
-            }
-        }
-    }
-    buckets
-        .par_iter_mut()
-        .for_each(|b| b.sort_by(|&p, &q| others[p as usize].lowest.total_cmp(&others[q as usize].lowest)));
+    let buckets = Buckets::new(&others, cavity.pocket);
     // Rasters along x cut the node rows, rasters along y the node columns (into a transposed buffer),
     // then every other move per node, lowest first, until none can go below the node's value.
     let mut z = vec![cavity.top_z; nx * ny];
@@ -481,24 +467,118 @@ pub fn simulate(cavity: &Cavity, cfg: &CamConfig, programs: &[Program], spacing:
             }
         }
     }
-    z.par_chunks_mut(nx).enumerate().for_each(|(j, row)| {
-        let y = (j as f64 + 0.5) * spacing;
-        for (i, best) in row.iter_mut().enumerate() {
-            let x = (i as f64 + 0.5) * spacing;
-            let b = &buckets[((y / bucket) as usize).min(by - 1) * bx + ((x / bucket) as usize).min(bx - 1)];
-            for &k in b {
-                let s = &others[k as usize];
-                if s.lowest >= *best {
-                    break;
-                }
-                *best = best.min(s.cut(x, y));
-            }
-        }
-    });
+    buckets.cut(&others, spacing, nx, &mut z);
     let all: Vec<Sweep> =
         others.iter().chain(rasters.iter().flat_map(|r| &r.lines).flat_map(|l| &l.sweeps)).copied().collect();
     let field = HeightField { spacing, nx, ny, z };
-    summarize(cavity, cfg, field, &all)
+    let roughing = roughing(cavity, cfg, programs, &field);
+    summarize(cavity, cfg, field, &all, roughing)
+}
+
+/// The sweeps of a set of moves by square buckets of the node grid, each listing the sweeps whose
+/// footprint box meets it, lowest first.
+struct Buckets {
+    size: f64,
+    bx: usize,
+    by: usize,
+    lists: Vec<Vec<u32>>,
+}
+
+impl Buckets {
+    fn new(sweeps: &[Sweep], pocket: DVec2) -> Self {
+        let size = 2.0f64;
+        let (bx, by) = ((pocket.x / size).ceil() as usize, (pocket.y / size).ceil() as usize);
+        let mut lists: Vec<Vec<u32>> = vec![Vec::new(); bx * by];
+        for (k, s) in sweeps.iter().enumerate() {
+            let (lo, hi) = footprint(s);
+            let i0 = ((lo.x / size).floor().max(0.0) as usize).min(bx);
+            let i1 = ((hi.x / size).floor().max(-1.0) as isize).min(bx as isize - 1);
+            let j0 = ((lo.y / size).floor().max(0.0) as usize).min(by);
+            let j1 = ((hi.y / size).floor().max(-1.0) as isize).min(by as isize - 1);
+            for j in j0 as isize..=j1 {
+                for i in i0 as isize..=i1 {
+                    lists[j as usize * bx + i as usize].push(k as u32);
+                }
+            }
+        }
+        lists
+            .par_iter_mut()
+            .for_each(|b| b.sort_by(|&p, &q| sweeps[p as usize].lowest.total_cmp(&sweeps[q as usize].lowest)));
+        Self { size, bx, by, lists }
+    }
+
+    /// Lowers every node of `z` (rows of `nx` at `spacing`) to the lowest point of the sweeps over it,
+    /// lowest sweep first, until none can go below the node's value.
+    fn cut(&self, sweeps: &[Sweep], spacing: f64, nx: usize, z: &mut [f64]) {
+        z.par_chunks_mut(nx).enumerate().for_each(|(j, row)| {
+            let y = (j as f64 + 0.5) * spacing;
+            let bj = ((y / self.size) as usize).min(self.by - 1);
+            for (i, best) in row.iter_mut().enumerate() {
+                let x = (i as f64 + 0.5) * spacing;
+                for &k in &self.lists[bj * self.bx + ((x / self.size) as usize).min(self.bx - 1)] {
+                    let s = &sweeps[k as usize];
+                    if s.lowest >= *best {
+                        break;
+                    }
+                    *best = best.min(s.cut(x, y));
+                }
+            }
+        });
+    }
+}
+
+/// The stock the flat roughing programs ([`Operation::Rough`], [`Operation::Dimples`]) leave, against
+/// the exact floor: the least material over it anywhere in the pocket (the allowance they must keep)
+/// and the most over the dimple field (what the finishing ball then removes).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Roughing {
+    pub min_left: f64,
+    pub min_left_at: DVec2,
+    pub max_left: f64,
+    pub max_left_at: DVec2,
+}
+
+/// Cuts only the roughing programs into a fresh field of `like`'s nodes and measures [`Roughing`];
+/// the field band of the figures is the finishing ball's ([`summarize`]).
+fn roughing(cavity: &Cavity, cfg: &CamConfig, programs: &[Program], like: &HeightField) -> Roughing {
+    let sweeps: Vec<Sweep> = programs
+        .iter()
+        .filter(|p| matches!(p.operation, Operation::Rough | Operation::Dimples))
+        .flat_map(|p| p.walk().map(move |(from, m)| sweep(p, from, m)))
+        .filter(|s| s.lowest < cavity.top_z)
+        .collect();
+    let mut z = vec![cavity.top_z; like.nx * like.ny];
+    Buckets::new(&sweeps, cavity.pocket).cut(&sweeps, like.spacing, like.nx, &mut z);
+    let band = field_band(cavity, cfg);
+    let field = HeightField { z, ..*like };
+    let mut out =
+        Roughing { min_left: f64::INFINITY, min_left_at: DVec2::ZERO, max_left: 0.0, max_left_at: DVec2::ZERO };
+    for j in 0..field.ny {
+        for i in 0..field.nx {
+            let p = field.node(i, j);
+            let d = field.z[j * field.nx + i] - cavity.floor_z(p.x, p.y);
+            if d < out.min_left {
+                (out.min_left, out.min_left_at) = (d, p);
+            }
+            let wall = p.x.min(p.y).min(cavity.pocket.x - p.x).min(cavity.pocket.y - p.y);
+            if wall >= band && d > out.max_left {
+                (out.max_left, out.max_left_at) = (d, p);
+            }
+        }
+    }
+    out
+}
+
+/// The band along the walls the finishing ball cannot reach (its wall fillet), and the rim ball's.
+fn bands(cavity: &Cavity, cfg: &CamConfig) -> (f64, f64) {
+    use crate::fabrication::machining::wall_fillet_band;
+    let (big_r, half) = (cavity.field.radius, 0.5 * cavity.field.pitch);
+    let band = |r: f64| wall_fillet_band(r, big_r, half).unwrap_or(half).max(0.0);
+    (band(cfg.finish.radius()), band(cfg.rim.radius()))
+}
+
+fn field_band(cavity: &Cavity, cfg: &CamConfig) -> f64 {
+    bands(cavity, cfg).0
 }
 
 /// Horizontal bounding box of a sweep's footprint.
@@ -521,11 +601,8 @@ fn footprint(s: &Sweep) -> (DVec2, DVec2) {
     (lo - DVec2::splat(s.radius), hi + DVec2::splat(s.radius))
 }
 
-fn summarize(cavity: &Cavity, cfg: &CamConfig, field: HeightField, sweeps: &[Sweep]) -> Simulation {
-    use crate::fabrication::machining::wall_fillet_band;
-    let (big_r, half) = (cavity.field.radius, 0.5 * cavity.field.pitch);
-    let band = |r: f64| wall_fillet_band(r, big_r, half).unwrap_or(half).max(0.0);
-    let (field_band, optical_band) = (band(cfg.finish.radius()), band(cfg.rim.radius()));
+fn summarize(cavity: &Cavity, cfg: &CamConfig, field: HeightField, sweeps: &[Sweep], roughing: Roughing) -> Simulation {
+    let (field_band, optical_band) = bands(cavity, cfg);
     let (mut gouge, mut gouge_at) = (0.0f64, DVec2::ZERO);
     let (mut res, mut res_at, mut sum2, mut n) = (f64::NEG_INFINITY, DVec2::ZERO, 0.0, 0usize);
     let (mut opt, mut opt_at) = (f64::NEG_INFINITY, DVec2::ZERO);
@@ -564,6 +641,7 @@ fn summarize(cavity: &Cavity, cfg: &CamConfig, field: HeightField, sweeps: &[Swe
         optical_band,
         max_wall_gouge: wall_gouge(cavity, sweeps),
         moves: sweeps.len(),
+        roughing,
         field,
     }
 }
