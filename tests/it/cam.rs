@@ -144,13 +144,35 @@ fn floor_z(c: &Case, x: f64, y: f64) -> f64 {
     c.floor + big_r - (big_r * big_r - (x - cx).powi(2) - (y - cy).powi(2)).max(0.0).sqrt()
 }
 
+/// The highest floor point under a flat tip of radius `r` at `(x, y)` and the bound on how much the
+/// sampling can miss: the floor rises away from the dimple axes, so the maximum over the disc is on its
+/// rim or at a grid corner inside it; the rim is sampled every 0.1°, where the floor (slope below 1.1
+/// in the prototype's cells) changes by at most `1.1·r·π/1800` between samples, plus the programs'
+/// 4-decimal rounding.
+fn disc_floor_max(c: &Case, x: f64, y: f64, r: f64) -> (f64, f64) {
+    let mut high = f64::NEG_INFINITY;
+    for k in 0..3600 {
+        let t = std::f64::consts::TAU * k as f64 / 3600.0;
+        high = high.max(floor_z(c, x + r * t.cos(), y + r * t.sin()));
+    }
+    let w = c.scale() * c.pitch;
+    for (i, j) in [(x - r, y - r), (x + r, y - r), (x - r, y + r), (x + r, y + r)] {
+        let (gx, gy) = ((i / w).round() * w, (j / w).round() * w);
+        if (gx - x).hypot(gy - y) <= r {
+            high = high.max(floor_z(c, gx, gy));
+        }
+    }
+    (high, 1.1 * r * std::f64::consts::PI / 1800.0 + 1e-4)
+}
+
 #[test]
 fn programs_run_in_linuxcncs_interpreter_and_stay_in_the_stock_and_above_the_floor() {
     let b = build(&SMALL);
     let m = &b.manifest["machining"];
     let programs = m["programs"].as_array().unwrap();
     let ops: Vec<&str> = programs.iter().map(|p| p["operation"].as_str().unwrap()).collect();
-    assert_eq!(ops, ["rough", "walls", "finish", "rim"]);
+    assert_eq!(ops, ["rough", "dimples", "walls", "finish", "rim"]);
+    let allowance = num(&b.manifest["spec"]["machining"], "stock_allowance");
     let [px, py] = SMALL.pocket();
     let top = SMALL.top();
     let relief = SMALL.relief_centres();
@@ -178,6 +200,15 @@ fn programs_run_in_linuxcncs_interpreter_and_stay_in_the_stock_and_above_the_flo
                         // The tip is a point of the ball: it is never below the floor under it.
                         let f = floor_z(&SMALL, x, y);
                         assert!(z >= f - 1e-4, "{file}: ball tip at ({x}, {y}, {z}) is {} below the floor", f - z);
+                    } else if p["operation"] == "dimples" {
+                        // Below the pocket level the flat tip keeps the allowance over every floor point
+                        // under it: the highest is on the tip's rim (or a grid corner inside it).
+                        let high = disc_floor_max(&SMALL, x, y, r);
+                        assert!(
+                            z >= high.0 + allowance - high.1,
+                            "{file}: flat tip at ({x}, {y}, {z}) is {} above the floor under it, less than the allowance {allowance}",
+                            z - high.0
+                        );
                     } else {
                         assert!(
                             z >= SMALL.field_corner_z() - 1e-4,
@@ -262,6 +293,16 @@ fn simulation_meets_the_scallop_budget_without_a_gouge_and_the_map_reads_back() 
     assert!(num(s, "max_residual_optical_mm") <= SMALL.tolerance, "{s:#}");
     assert!(num(s, "error_mm") <= 0.5 * budget + 1e-12, "{s:#}");
     assert_eq!(num(s, "max_wall_gouge_mm"), 0.0);
+    // The roughing programs alone keep the allowance over the exact floor everywhere (within the
+    // simulation's error) and the dimple roughing takes at least one of its levels off the depth the
+    // ball would otherwise remove, the dimple depth at the grid corners R − √(R² − w²/2) plus the
+    // allowance (closed form of the cells).
+    let m = &b.manifest["spec"]["machining"];
+    let allowance = num(m, "stock_allowance");
+    assert!(num(s, "rough_min_left_mm") >= allowance - num(s, "error_mm"), "{s:#}");
+    let (big_r, w) = (SMALL.scale() * SMALL.radius, SMALL.scale() * SMALL.pitch);
+    let corner_depth = big_r - (big_r * big_r - 0.5 * w * w).sqrt();
+    assert!(num(s, "rough_max_left_mm") <= corner_depth + allowance - num(m, "dimple_stepdown"), "{s:#}");
     let r = run_python_check(
         "check_png_colours.py",
         &[b.out("machining-residual.png").as_os_str(), "220".as_ref(), "0".as_ref(), "0".as_ref()],
