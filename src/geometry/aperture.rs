@@ -53,8 +53,20 @@ fn rev(edge: u32) -> EdgeUse {
     EdgeUse { edge, forward: false }
 }
 
-/// The plate as one closed solid: top and bottom planes (each with one inner loop per hole), four
-/// side planes, and one cylindrical face per hole.
+/// Cells along a row that share one face of the plate's top and bottom ([`plate_solid`]). Measured
+/// with OpenCASCADE 8.0 (PyPI cadquery-ocp-novtk 8.0.1) reading the 33x33 default's STEP (CPU seconds for read + transfer, on a
+/// loaded machine): one face for the whole top 4.4, one per row 2.2, per 11 cells 2.0, per 3 cells 2.0,
+/// per cell 3.7 (the reader's cost per face takes over).
+pub const CELLS_PER_FACE: usize = 11;
+
+/// The plate as one closed solid: the top and bottom planes split into rectangles of up to
+/// [`CELLS_PER_FACE`] cells along each row (each with its holes' loops; neighbouring faces share their
+/// edges), four side planes (each bounded by the faces' edges along it), and one cylindrical face per
+/// hole.
+///
+/// Why split: OpenCASCADE's STEP import of one planar face with 1089 inner loops is superlinear in the
+/// loops; split, the same solid (volume, validity) reads in less than half the time (figures at
+/// [`CELLS_PER_FACE`]).
 ///
 /// Each hole wall is a single face bounded by its full top circle, a vertical seam line, its full
 /// bottom circle and the seam again in the other direction — the seam-edge form OpenCASCADE itself
@@ -62,61 +74,123 @@ fn rev(edge: u32) -> EdgeUse {
 /// The circles start and end at one vertex at angle 0 (`+x` from the axis).
 pub fn plate_solid(design: &Design) -> Solid {
     let l = sheet_layout(design);
-    let (w, h, t, r) = (l.size.x, l.size.y, l.thickness, l.hole_radius);
+    let (t, r) = (l.thickness, l.hole_radius);
+    let (cols, rows) = (design.array.cols as usize, design.array.rows as usize);
+    let pitch = design.array.cell.pitch();
     let mut s = Solid::default();
-    let rect = |s: &mut Solid, z: f64| -> [u32; 4] {
-        [
-            s.add_vertex(DVec3::new(0.0, 0.0, z)),
-            s.add_vertex(DVec3::new(w, 0.0, z)),
-            s.add_vertex(DVec3::new(w, h, z)),
-            s.add_vertex(DVec3::new(0.0, h, z)),
-        ]
-    };
-    let o = rect(&mut s, 0.0);
-    let d = rect(&mut s, -t);
-    let top: Vec<u32> = (0..4).map(|i| s.add_line(o[i], o[(i + 1) % 4])).collect();
-    let up: Vec<u32> = (0..4).map(|i| s.add_line(d[i], o[i])).collect();
-    let bot: Vec<u32> = (0..4).map(|i| s.add_line(d[i], d[(i + 1) % 4])).collect();
-
-    let mut top_loops = vec![vec![fwd(top[0]), fwd(top[1]), fwd(top[2]), fwd(top[3])]];
-    let mut bot_loops = vec![vec![rev(bot[3]), rev(bot[2]), rev(bot[1]), rev(bot[0])]];
-    let mut walls = Vec::with_capacity(l.centres.len());
-    for c in &l.centres {
-        let vt = s.add_vertex(DVec3::new(c.x + r, c.y, 0.0));
-        let vb = s.add_vertex(DVec3::new(c.x + r, c.y, -t));
-        // Both circles counter-clockwise about +z, so each edge is one full turn from its vertex.
-        let circle =
-            |z: f64| Curve::Circle { centre: DVec3::new(c.x, c.y, z), axis: DVec3::Z, ref_dir: DVec3::X, radius: r };
-        let ct = s.add_edge(vt, vt, circle(0.0));
-        let cb = s.add_edge(vb, vb, circle(-t));
-        let seam = s.add_edge(vb, vt, Curve::Line { origin: DVec3::new(c.x + r, c.y, -t), dir: DVec3::Z });
-        // Seen from outside (from the hole's axis) the wall's interior lies below the top circle
-        // walked counter-clockwise about +z, and above the bottom circle walked clockwise.
-        walls.push(Face {
-            surface: Surface::Cylinder {
-                origin: DVec3::new(c.x, c.y, -t),
-                axis: DVec3::Z,
-                ref_dir: DVec3::X,
-                radius: r,
-            },
-            // Material is outside the cylinder: the solid's outward normal points at the axis.
-            same_sense: false,
-            loops: vec![vec![fwd(ct), rev(seam), rev(cb), fwd(seam)]],
-        });
-        // A hole in the top face runs clockwise seen from +z; in the bottom face, clockwise seen from −z.
-        top_loops.push(vec![rev(ct)]);
-        bot_loops.push(vec![fwd(cb)]);
+    // Grid corners, their edges along x (`h[j][i]`: corner (i, j) to (i+1, j)) and along y (`v[i][j]`:
+    // (i, j) to (i, j+1)), on the top (z = 0) and the bottom (z = −t).
+    struct Grid {
+        corner: Vec<Vec<u32>>,
+        h: Vec<Vec<u32>>,
+        v: Vec<Vec<u32>>,
     }
+    let grid = |s: &mut Solid, z: f64| {
+        let corner: Vec<Vec<u32>> = (0..=rows)
+            .map(|j| (0..=cols).map(|i| s.add_vertex(DVec3::new(i as f64 * pitch, j as f64 * pitch, z))).collect())
+            .collect();
+        let h = (0..=rows).map(|j| (0..cols).map(|i| s.add_line(corner[j][i], corner[j][i + 1])).collect()).collect();
+        // Only on the face boundaries: every `CELLS_PER_FACE` cells and at the far side.
+        let v = (0..=cols)
+            .map(|i| {
+                if i % CELLS_PER_FACE == 0 || i == cols {
+                    (0..rows).map(|j| s.add_line(corner[j][i], corner[j + 1][i])).collect()
+                } else {
+                    Vec::new()
+                }
+            })
+            .collect();
+        Grid { corner, h, v }
+    };
+    let top = grid(&mut s, 0.0);
+    let bot = grid(&mut s, -t);
     let plane = |origin: DVec3, normal: DVec3| {
         let ref_dir = if normal.z.abs() > 0.9 { DVec3::X } else { DVec3::Z };
         Surface::Plane { origin, normal, ref_dir }
     };
-    let (o0, o2) = (DVec3::new(0.0, 0.0, -t), DVec3::new(w, h, -t));
-    s.faces.push(Face { surface: plane(DVec3::ZERO, DVec3::Z), same_sense: true, loops: top_loops });
-    s.faces.push(Face { surface: plane(o0, -DVec3::Z), same_sense: true, loops: bot_loops });
+    let mut walls = Vec::with_capacity(l.centres.len());
+    let mut circles = Vec::with_capacity(l.centres.len());
+    for j in 0..rows {
+        for i in 0..cols {
+            let c = l.centres[j * cols + i];
+            let vt = s.add_vertex(DVec3::new(c.x + r, c.y, 0.0));
+            let vb = s.add_vertex(DVec3::new(c.x + r, c.y, -t));
+            // Both circles counter-clockwise about +z, so each edge is one full turn from its vertex.
+            let circle = |z: f64| Curve::Circle {
+                centre: DVec3::new(c.x, c.y, z),
+                axis: DVec3::Z,
+                ref_dir: DVec3::X,
+                radius: r,
+            };
+            let ct = s.add_edge(vt, vt, circle(0.0));
+            let cb = s.add_edge(vb, vb, circle(-t));
+            let seam = s.add_edge(vb, vt, Curve::Line { origin: DVec3::new(c.x + r, c.y, -t), dir: DVec3::Z });
+            // Seen from outside (from the hole's axis) the wall's interior lies below the top circle
+            // walked counter-clockwise about +z, and above the bottom circle walked clockwise.
+            walls.push(Face {
+                surface: Surface::Cylinder {
+                    origin: DVec3::new(c.x, c.y, -t),
+                    axis: DVec3::Z,
+                    ref_dir: DVec3::X,
+                    radius: r,
+                },
+                // Material is outside the cylinder: the solid's outward normal points at the axis.
+                same_sense: false,
+                loops: vec![vec![fwd(ct), rev(seam), rev(cb), fwd(seam)]],
+            });
+            circles.push((ct, cb));
+        }
+    }
+    // The faces of the top and bottom: runs of up to CELLS_PER_FACE cells along each row, counter-
+    // clockwise seen from +z on top and seen from −z at the bottom, the holes clockwise seen from
+    // outside in both.
+    for j in 0..rows {
+        for i0 in (0..cols).step_by(CELLS_PER_FACE) {
+            let i1 = (i0 + CELLS_PER_FACE).min(cols);
+            let mut top_loops = vec![(i0..i1)
+                .map(|i| fwd(top.h[j][i]))
+                .chain([fwd(top.v[i1][j])])
+                .chain((i0..i1).rev().map(|i| rev(top.h[j + 1][i])))
+                .chain([rev(top.v[i0][j])])
+                .collect::<Vec<_>>()];
+            let mut bot_loops = vec![std::iter::once(fwd(bot.v[i0][j]))
+                .chain((i0..i1).map(|i| fwd(bot.h[j + 1][i])))
+                .chain([rev(bot.v[i1][j])])
+                .chain((i0..i1).rev().map(|i| rev(bot.h[j][i])))
+                .collect::<Vec<_>>()];
+            for i in i0..i1 {
+                let (ct, cb) = circles[j * cols + i];
+                top_loops.push(vec![rev(ct)]);
+                bot_loops.push(vec![fwd(cb)]);
+            }
+            s.faces.push(Face { surface: plane(DVec3::ZERO, DVec3::Z), same_sense: true, loops: top_loops });
+            s.faces.push(Face {
+                surface: plane(DVec3::new(0.0, 0.0, -t), -DVec3::Z),
+                same_sense: true,
+                loops: bot_loops,
+            });
+        }
+    }
+    // Vertical edges at the four corners, bottom to top, counter-clockwise from the origin.
+    let corners = [(0, 0), (cols, 0), (cols, rows), (0, rows)];
+    let up: Vec<u32> = corners.iter().map(|&(i, j)| s.add_line(bot.corner[j][i], top.corner[j][i])).collect();
+    let (o0, o2) = (DVec3::new(0.0, 0.0, -t), DVec3::new(l.size.x, l.size.y, -t));
+    // Each side: along the bottom in the side's direction (counter-clockwise about +z), up, back along
+    // the top, down.
+    let along = |g: &Grid, k: usize| -> Vec<EdgeUse> {
+        match k {
+            0 => (0..cols).map(|i| fwd(g.h[0][i])).collect(),
+            1 => (0..rows).map(|j| fwd(g.v[cols][j])).collect(),
+            2 => (0..cols).rev().map(|i| rev(g.h[rows][i])).collect(),
+            _ => (0..rows).rev().map(|j| rev(g.v[0][j])).collect(),
+        }
+    };
     for (k, normal) in [(0usize, -DVec3::Y), (1, DVec3::X), (2, DVec3::Y), (3, -DVec3::X)] {
         let origin = if (1..=2).contains(&k) { o2 } else { o0 };
-        let lp = vec![fwd(bot[k]), fwd(up[(k + 1) % 4]), rev(top[k]), rev(up[k])];
+        let mut lp = along(&bot, k);
+        lp.push(fwd(up[(k + 1) % 4]));
+        lp.extend(along(&top, k).into_iter().rev().map(|e| EdgeUse { edge: e.edge, forward: !e.forward }));
+        lp.push(rev(up[k]));
         s.faces.push(Face { surface: plane(origin, normal), same_sense: true, loops: vec![lp] });
     }
     s.faces.extend(walls);
@@ -320,7 +394,8 @@ mod tests {
         let s = plate_solid(&design(""));
         s.check(1e-12).unwrap();
         assert_eq!(cylinder_faces(&s), 12);
-        assert_eq!(s.faces.len(), 6 + 12);
+        // Per row (4 cells, fewer than CELLS_PER_FACE) a top and a bottom face, four sides, one wall per hole.
+        assert_eq!(s.faces.len(), 2 * 3 + 4 + 12);
         // Euler–Poincaré with inner loops: V − E + F − (L − F) = 2(1 − genus), genus = holes.
         let loops: usize = s.faces.iter().map(|f| f.loops.len()).sum();
         let chi = s.vertices.len() as i64 - s.edges.len() as i64 + 2 * s.faces.len() as i64 - loops as i64;

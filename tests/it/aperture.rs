@@ -182,7 +182,10 @@ fn check_step(dir: &Dir, case: &Case) {
     let r = run_check_step_with(&dir.path().join("out/aperture-sheet.step"), &["--pcurve-samples", "0"]);
     assert_step_clean(&r);
     let n = case.rows * case.cols;
-    assert_eq!(r["face_types"], serde_json::json!({ "cylinder": n, "plane": 6 }), "{r:#}");
+    // The top and bottom split into runs of up to 11 cells along each row (lensmold's
+    // CELLS_PER_FACE, so OpenCASCADE reads it fast), four sides.
+    let planes = 2 * case.rows * case.cols.div_ceil(11) + 4;
+    assert_eq!(r["face_types"], serde_json::json!({ "cylinder": n, "plane": planes }), "{r:#}");
     let key = format!("{}", 0.5 * case.hole);
     assert_eq!(r["cylinder_radii"], serde_json::json!({ key: n }), "finished radius d/2, no kerf");
     let (w, h) = (case.cols as f64 * case.pitch, case.rows as f64 * case.pitch);
