@@ -173,8 +173,13 @@ pub fn check(spec: &Spec, progress: &mut dyn Progress) -> Result<CheckRun, Check
     let mesh = mesh_trace(spec, &ctx, &plan)?;
     progress.step(&format!("FOV_sim {:.4}° vs {:.4}°", mesh.fov_sim_mesh_deg, mesh.fov_sim_exact_deg));
     timings.stages.push(("mesh trace".into(), t0.elapsed()));
+    let t0 = std::time::Instant::now();
+    progress.stage("the simulated machined cavity traced against the exact front", Some(plan.sites.len() as u64));
+    let machined = machined_trace(spec, &ctx, &plan, progress)?;
+    timings.stages.push(("machined trace".into(), t0.elapsed()));
     let mut report = report(spec, &ctx, &plan, &check, &timings);
     report.mesh_trace = Some(mesh);
+    report.machined = machined;
     let mut files = vec![
         OutputFile::new("check.json", report.to_json()),
         OutputFile::new("check.md", check_doc::markdown(&report).into_bytes()),
@@ -219,6 +224,57 @@ pub fn mesh_trace(spec: &Spec, ctx: &Context, plan: &Plan) -> Result<MeshTraceRo
         fov_sim_mesh_deg: (mesh.hi - mesh.lo).to_degrees(),
         bound_deg: (2.0 * edge).to_degrees(),
     })
+}
+
+/// The toolpaths of `lensmold build` simulated, and each checked lens's cell of the machined cavity
+/// ([`crate::fabrication::cam::front::CellFront`]) traced at the largest check κT against the exact
+/// front on the same rays. The bound is `mesh_trace`'s with the residual's largest slope `σ` for the
+/// facets' tilt: an object-side direction error of at most `(η − 1)·σ` per footprint edge. Empty when
+/// no programs can be planned (no ball fits).
+pub fn machined_trace(
+    spec: &Spec,
+    ctx: &Context,
+    plan: &Plan,
+    progress: &mut dyn Progress,
+) -> Result<Vec<MachinedRow>, CheckRunError> {
+    use crate::fabrication::cam::{front::CellFront, machine};
+    let Ok(m) = machine(spec) else { return Ok(Vec::new()) };
+    let (a, cell) = (spec.array(), ctx.cell);
+    let kt = plan.kappa_t.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let mut rows = Vec::new();
+    for site in &plan.sites {
+        // The site's first lens: the array's centre, or the outermost along the bend (x = 0 side).
+        let (i, j) = if site.name == "edge" { (0, a.rows / 2) } else { (a.cols / 2, a.rows / 2) };
+        let front = CellFront::new(&m, spec.cavity_scale(), i, j);
+        let (max_residual_mm, rms_residual_mm, slope) = (front.max_residual, front.rms_residual, front.max_slope);
+        let (ideal, machined) = ctx
+            .field_effect(site.kinds[0], kt, front.field(), 0.0, false)
+            .map_err(|e| CheckRunError::Check(CheckError::Eval(e)))?;
+        let psi = (ctx.eta - 1.0) * slope;
+        let edge = match ctx.scene {
+            Scene::Infinite => psi,
+            Scene::Finite(z) => ctx.angle_at(psi * (z + cell.thickness()), kt),
+        };
+        progress.step(&format!(
+            "{}: FOV_sim {:.4}° machined vs {:.4}°",
+            site.name,
+            (machined.hi - machined.lo).to_degrees(),
+            (ideal.hi - ideal.lo).to_degrees()
+        ));
+        rows.push(MachinedRow {
+            lens: site.name.into(),
+            cell: [i, j],
+            kappa_t: kt,
+            source: "cutting simulation".into(),
+            max_residual_mm,
+            rms_residual_mm,
+            max_slope_rad: slope,
+            fov_sim_ideal_deg: (ideal.hi - ideal.lo).to_degrees(),
+            fov_sim_machined_deg: (machined.hi - machined.lo).to_degrees(),
+            bound_deg: (2.0 * edge).to_degrees(),
+        });
+    }
+    Ok(rows)
 }
 
 fn deg(v: &[f64]) -> Vec<f64> {
@@ -373,6 +429,7 @@ fn report(spec: &Spec, ctx: &Context, plan: &Plan, c: &Check, timings: &Timings)
         top_deviations: sensitivity.iter().take(3).map(|s| s.parameter.clone()).collect(),
         sensitivity,
         mesh_trace: None,
+        machined: Vec::new(),
         shortcuts: c
             .shortcuts
             .iter()

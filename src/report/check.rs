@@ -30,6 +30,12 @@
 //! - `top_deviations[]`: the three most damaging parameter names.
 //! - `mesh_trace`: the exported `lens-array.stl` traced through its facets against the exact front:
 //!   {`kappa_t`, `fov_sim_exact_deg`, `fov_sim_mesh_deg`, `bound_deg`}, or `null` when not run.
+//! - `machined[]`: the simulated machined cavity of `lensmold build` (scallops included) as each checked
+//!   lens's front error, its nominal traced with it against the ideal front on the same rays: {`lens`,
+//!   `cell` [i, j] of the mold, `kappa_t`, `source` ("cutting simulation"), `max_residual_mm`,
+//!   `rms_residual_mm` (the cavity residual over the cell), `max_slope_rad`, `fov_sim_ideal_deg`,
+//!   `fov_sim_machined_deg`, `bound_deg` (what the residual's slope can move, as for `mesh_trace`)};
+//!   empty when no programs could be planned. The Monte Carlo's nominal keeps the analytic scallop mean.
 //! - `shortcuts[]`: every cheap rung the check used instead of the full path, with its error measured
 //!   against the full path on samples: {`name`, `replaces`, `error`, `unit`, `measured_on`, `redone`
 //!   (samples re-done on the full path because they were within that error of the pass line)}.
@@ -50,6 +56,7 @@ pub struct CheckReport {
     pub sensitivity: Vec<SensitivityRow>,
     pub top_deviations: Vec<String>,
     pub mesh_trace: Option<MeshTraceRow>,
+    pub machined: Vec<MachinedRow>,
     pub shortcuts: Vec<ShortcutRow>,
     pub psf: PsfCompareRow,
     pub timings_ms: Vec<(String, u64)>,
@@ -162,6 +169,20 @@ pub struct MeshTraceRow {
     pub kappa_t: f64,
     pub fov_sim_exact_deg: f64,
     pub fov_sim_mesh_deg: f64,
+    pub bound_deg: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct MachinedRow {
+    pub lens: String,
+    pub cell: [u32; 2],
+    pub kappa_t: f64,
+    pub source: String,
+    pub max_residual_mm: f64,
+    pub rms_residual_mm: f64,
+    pub max_slope_rad: f64,
+    pub fov_sim_ideal_deg: f64,
+    pub fov_sim_machined_deg: f64,
     pub bound_deg: f64,
 }
 

@@ -857,6 +857,7 @@ mod tests {
                 fov_sim_mesh_deg: 19.781,
                 bound_deg: 0.02,
             }),
+            machined: Vec::new(),
             shortcuts: vec![ShortcutRow {
                 name: "two-stop model".into(),
                 replaces: "exact-front trace".into(),

@@ -150,3 +150,43 @@ fn the_exported_stl_traces_like_the_exact_lens_within_its_bound() {
     }
     assert!(diffs[2] + diffs[3] > diffs[0] + diffs[1], "a coarser STL moves FOV_sim more: {diffs:?}");
 }
+
+/// The simulated machined cavity (the toolpaths of `lensmold build`, scallops included) as the centre
+/// lens's front error traces like the exact lens within what the residual's slope implies: the
+/// facet bound of `mesh_trace` with the residual's largest slope σ for the facets' tilt, `(η − 1)·σ`
+/// per footprint edge; and the residual is there (a scallop, not zero) and within the scallop budget.
+#[test]
+fn the_machined_cavity_traces_like_the_exact_lens_within_its_slope_bound() {
+    use lensmold::fabrication::cam::{front::CellFront, machine};
+    use lensmold::optics::trace::FrontField;
+    use lensmold::pipeline::check::setup;
+    use lensmold::tolerance::evaluate::LensKind;
+    let text = "name = \"machined\"\n[array]\nrows = 3\ncols = 3\npitch = 7\nlens_radius = 7.5\nthickness = 23\n\
+                [check]\nscene_distance = \"infinity\"\n";
+    let spec = Spec::from_toml(text).unwrap();
+    let m = machine(&spec).unwrap();
+    let front = CellFront::new(&m, spec.cavity_scale(), 1, 1);
+    let budget = 0.2 * spec.mold().tolerance;
+    assert!(front.max_residual > 0.1 * budget && front.max_residual <= budget + m.simulation.error, "{front:?}");
+    // The lens is thinner where the cavity kept material: δ at the cell centre is minus the residual there.
+    let c = m.cavity.field.centre(1, 1);
+    let r = m.simulation.field.residual(&m.cavity, c.x, c.y);
+    assert!((front.height(0.0, 0.0) + r).abs() < 1e-12, "{} vs {r}", front.height(0.0, 0.0));
+    let (ctx, _) = setup(&spec).unwrap();
+    let bound = 2.0 * (ctx.eta - 1.0) * front.max_slope;
+    for kt in [0.0, 0.085] {
+        let (ideal, machined) = ctx
+            .field_effect(LensKind::Interior, kt, CellFront::new(&m, spec.cavity_scale(), 1, 1).field(), 0.0, false)
+            .unwrap();
+        let d = ((machined.hi - machined.lo) - (ideal.hi - ideal.lo)).abs();
+        println!(
+            "κT {kt}: FOV_sim ideal {:.4}°, machined {:.4}°, bound {:.4}° (max residual {:.5} mm, slope {:.4})",
+            (ideal.hi - ideal.lo).to_degrees(),
+            (machined.hi - machined.lo).to_degrees(),
+            bound.to_degrees(),
+            front.max_residual,
+            front.max_slope
+        );
+        assert!(d <= bound, "κT {kt}: |Δ FOV_sim| {d} exceeds the bound {bound}");
+    }
+}

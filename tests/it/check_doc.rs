@@ -171,6 +171,7 @@ fn report() -> CheckReport {
             fov_sim_mesh_deg: 10.418,
             bound_deg: 0.015,
         }),
+        machined: Vec::new(),
         shortcuts: vec![
             ShortcutRow {
                 name: "two-stop model".into(),

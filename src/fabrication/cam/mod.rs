@@ -4,7 +4,8 @@
 //! finishing of the dimple field and the rim pass along the walls, from the exact drop-cutter of
 //! [`cavity`]), [`walls`] (the wall contour and the corner reliefs with the relief end mill);
 //! [`simulate`] cuts them all into a height field of the stock and compares it with the exact
-//! cavity; [`setup`] renders `setup.md`. The G-code writer is [`crate::export::gcode`].
+//! cavity; [`front`] turns one cell of the simulated cavity into a lens front error for the check;
+//! [`setup`] renders `setup.md`. The G-code writer is [`crate::export::gcode`].
 //!
 //! Coordinates are the mold frame of `mold.step` (block bottom at `z = 0`, pocket from the origin) and
 //! program the tool tip (tool length measured to the tip), so a program can be checked against the
@@ -12,6 +13,7 @@
 
 pub mod cavity;
 pub mod dimples;
+pub mod front;
 pub mod raster;
 pub mod rough;
 pub mod setup;
