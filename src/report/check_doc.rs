@@ -191,6 +191,36 @@ pub fn markdown(r: &CheckReport) -> String {
         None => md.push_str("Not run in this check.\n\n"),
     }
 
+    if !r.machined.is_empty() {
+        md.push_str(
+            "## The machined cavity, traced
+
+",
+        );
+        md.push_str(
+            "The toolpaths of `lensmold build`, cut in its simulation, give each lens's front error (scallops \
+             included); the nominal traced with it against the exact front on the same rays (the Monte Carlo \
+             keeps the analytic scallop mean):\n\n| lens | cell | κT | max / RMS residual (mm) | FOV_sim exact | \
+             machined | bound |\n|---|---|---:|---:|---:|---:|---:|\n",
+        );
+        for m in &r.machined {
+            let _ = writeln!(
+                md,
+                "| {} | {}, {} | {} | {:.5} / {:.5} | {:.4}° | {:.4}° | ±{}° |",
+                m.lens,
+                m.cell[0],
+                m.cell[1],
+                g(m.kappa_t),
+                m.max_residual_mm,
+                m.rms_residual_mm,
+                m.fov_sim_ideal_deg,
+                m.fov_sim_machined_deg,
+                g(m.bound_deg)
+            );
+        }
+        md.push('\n');
+    }
+
     criterion_section(&mut md, r);
 
     md.push_str("## Files\n\n");
