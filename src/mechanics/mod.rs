@@ -70,6 +70,12 @@ pub enum MechanicsError {
     Setup(#[from] fem::SetupError),
     #[error("fem solve did not reach κT = {kappa_t}: stopped at κT = {reached_kappa_t} after {halvings} step halvings ({reason}){}", concave_hint(.kappa_t))]
     Diverged { kappa_t: f64, reached_kappa_t: f64, halvings: usize, reason: String },
+    #[error(
+        "fem unit cell at κT = {kappa_t}: the valleys fold, the flanks of neighbouring lenses crossing the radial line \
+         between them (this FEM has no contact, so the state is not physical); bend less concavely or use \
+         mechanics.model = \"analytic\""
+    )]
+    Folded { kappa_t: f64 },
 }
 
 /// What a failed concave solve means and what to change: the unit cell's valleys crease (measured

@@ -688,3 +688,27 @@ mod trace_cli {
         assert!(dir.files().is_empty());
     }
 }
+
+#[test]
+fn fem_cell_valleys_folded_past_the_radial_line_are_an_error_not_an_answer() {
+    // At the spec's default accuracy (1e-4) the unit cell's valley flank turns onto the radial line
+    // between lenses near κT −0.095 (measured along the load path); past it the neighbours' flanks
+    // would overlap, a state without contact forces that is not physical. At the default sweep's −0.085
+    // the cell is unfolded: every top node lies between the two radial lines through its sides.
+    let cell = paper_cell();
+    let model = FemCell::new(silicone(0.49), FemOptions::for_accuracy(1e-4));
+    let kt = -0.085;
+    let s = model.solve(&cell, kt / T).unwrap();
+    let x = s.positions();
+    let mesh = s.mesh();
+    let (ncol, nrow) = mesh.grid();
+    let c = DVec2::new(0.0, -T / kt);
+    // radial line through each side's top node; the first interior top node stays on the inner side
+    let side = |wall: DVec2, p: DVec2| (wall - c).perp_dot(p - c);
+    let (l, r) = (x[mesh.node(0, nrow - 1)], x[mesh.node(ncol - 1, nrow - 1)]);
+    let (l1, r1) = (x[mesh.node(1, nrow - 1)], x[mesh.node(ncol - 2, nrow - 1)]);
+    let centre = x[mesh.node(ncol / 2, nrow - 1)];
+    assert!(side(l, l1) * side(l, centre) > 0.0 && side(r, r1) * side(r, centre) > 0.0, "unfolded at κT {kt}");
+    let e = model.solve(&cell, -0.12 / T).unwrap_err().to_string();
+    assert!(e.contains("fold") && e.contains("mechanics.model = \"analytic\""), "{e}");
+}

@@ -307,6 +307,9 @@ impl BendingProblem {
                 }
             }
         }
+        if self.sides == Sides::Radial && kappa != 0.0 && folded(&self.mesh, &x, kappa) {
+            return Err(MechanicsError::Folded { kappa_t: kappa * self.thickness });
+        }
         Ok(BentState {
             kappa,
             mesh: self.mesh.clone(),
@@ -318,6 +321,28 @@ impl BendingProblem {
             sides: self.sides,
         })
     }
+}
+
+/// Whether a unit cell's material crossed the radial lines its sides slide on: the valleys folded onto
+/// the neighbours' flanks, which the FEM (no contact) lets them do. Every node's angle about the centre
+/// of curvature must lie between the two sides' (the sides' nodes are on them by construction).
+fn folded(mesh: &Mesh, x: &[DVec2], kappa: f64) -> bool {
+    let (ncol, nrow) = mesh.grid();
+    let c = DVec2::new(0.0, -1.0 / kappa);
+    let reference = x[mesh.node(ncol / 2, nrow - 1)] - c;
+    let angle = |p: DVec2| {
+        let d = p - c;
+        reference.perp_dot(d).atan2(reference.dot(d))
+    };
+    (0..nrow).any(|j| {
+        let (a, b) = (angle(x[mesh.node(0, j)]), angle(x[mesh.node(ncol - 1, j)]));
+        let (lo, hi) = (a.min(b), a.max(b));
+        let slack = 1e-12 * (hi - lo);
+        (1..ncol - 1).any(|i| {
+            let t = angle(x[mesh.node(i, j)]);
+            t < lo - slack || t > hi + slack
+        })
+    })
 }
 
 fn boundary(mesh: &Mesh) -> Vec<usize> {
