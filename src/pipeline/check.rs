@@ -2,15 +2,19 @@
 //! plan of [`crate::tolerance::check`]; its result becomes `check.json` ([`CheckReport`]), `check.md`,
 //! `check.html` and the plots. No IO.
 
+use std::collections::HashMap;
+use std::sync::Arc;
+
 use super::{OutputFile, Progress, Timings};
-use crate::fabrication::machining::ball_end_mill;
+use crate::fabrication::cam::{front::CellFront, machine};
 use crate::mechanics::FemOptions;
 use crate::optics::psf::{fov_sim, FovOptions, Scene};
+use crate::optics::trace::FrontField;
 use crate::optics::FrontModel;
 use crate::report::check::*;
 use crate::report::check_doc;
 use crate::spec::{LensSite, Spec};
-use crate::tolerance::check::{run, Check, CheckError, Plan, Site};
+use crate::tolerance::check::{run, Check, CheckError, MachinedCell, Plan, Site};
 use crate::tolerance::criterion::Criterion;
 use crate::tolerance::deviation::{Bounds, FormShape, LensPlace};
 use crate::tolerance::evaluate::{Context, LensKind};
@@ -31,8 +35,7 @@ pub const SCAN_DISTANCES: [Option<f64>; 11] = [
 ];
 
 /// Relative accuracy of the render's PSFs (`FOV_sim` to 1 %, `lensmold render`'s default): there, at
-/// 1e-3 no aliasing figure or contrast moves by more than 0.002 (README), and it costs a tenth of the
-/// check's `CHECK_REL_TOL`.
+/// 1e-3 no aliasing figure or contrast moves by more than 0.002 (README).
 pub const RENDER_REL_TOL: f64 = 1e-2;
 
 /// A finished check: its report (as `check.json` holds it), the files, the timings.
@@ -77,19 +80,40 @@ pub fn setup(spec: &Spec) -> Result<(Context, Plan), CheckRunError> {
         max_rays: o.max_rays,
         ..FovOptions::default()
     };
-    // The scallop of the finishing pass `fabrication` recommends (cavity scale ≈ 1: its height on the
-    // lens is the cavity's divided by the scale, a 1e-3 correction at most).
-    let (scallop, stepover) = if t.scallop {
-        let mill = ball_end_mill(spec);
-        mill.recommended_diameter_mm
-            .and_then(|d| mill.table.iter().find(|r| r.diameter_mm == d))
-            .and_then(|r| {
-                Some((r.exact_scallop_mm? / spec.cavity_scale(), r.raster_stepover_mm? / spec.cavity_scale()))
-            })
-            .unwrap_or((0.0, 0.0))
-    } else {
-        (0.0, 0.0)
-    };
+    // The deterministic part of the as-molded front: `lensmold build`'s toolpaths cut in its simulation,
+    // each checked lens kind's cell of the machined cavity (scallops included) as a front field; the
+    // random form error gets the zone its largest residual over the optical area leaves. A spec whose
+    // dimples no standard ball fits has no programs (`fabrication.md` says why): the report says so.
+    let mut machined_cells = Vec::new();
+    let mut fields: HashMap<LensKind, Arc<dyn FrontField>> = HashMap::new();
+    let mut machined_max = 0.0;
+    if t.scallop {
+        if let Ok(m) = machine(spec) {
+            machined_max = m.simulation.max_residual_optical.max(0.0) / spec.cavity_scale();
+            for site in &c.lenses {
+                let kinds: &[(LensKind, u32)] = match site {
+                    LensSite::Centre => &[(LensKind::Interior, a.cols / 2)],
+                    LensSite::Edge => &[(LensKind::EdgeOuter, 0), (LensKind::EdgeInner, 1)],
+                };
+                for &(kind, i) in kinds {
+                    if fields.contains_key(&kind) || i >= a.cols {
+                        continue;
+                    }
+                    // Lens 0 of the strip is the outermost along the bend at −x: mold column 0.
+                    let cell = [i, a.rows / 2];
+                    let front = CellFront::new(&m, spec.cavity_scale(), cell[0], cell[1]);
+                    machined_cells.push(MachinedCell {
+                        kind,
+                        cell,
+                        max_residual: front.max_residual,
+                        rms_residual: front.rms_residual,
+                        max_slope: front.max_slope,
+                    });
+                    fields.insert(kind, front.field());
+                }
+            }
+        }
+    }
     let shape = FormShape::new(w, cell.radius(), t.form_correlation);
     let ctx = Context::new(
         cell,
@@ -102,7 +126,7 @@ pub fn setup(spec: &Spec) -> Result<(Context, Plan), CheckRunError> {
         scene,
         fov,
         shape,
-        -scallop / 3.0,
+        fields,
         c.accuracy,
     );
     let half_cols = 0.5 * (a.cols as f64 - 1.0) * w;
@@ -135,9 +159,8 @@ pub fn setup(spec: &Spec) -> Result<(Context, Plan), CheckRunError> {
     // The fiducials sit one pitch in from the array's corners (fabrication::sheet).
     let half_span = (0.5 * a.cols as f64 - 1.0).max(0.5) * w;
     let bounds = Bounds {
-        zone: (spec.mold().tolerance - scallop).max(0.0),
-        scallop,
-        stepover,
+        zone: (spec.mold().tolerance - machined_max).max(0.0),
+        machined: machined_max,
         position: t.position,
         shrinkage: t.shrinkage,
         refractive_index: t.refractive_index,
@@ -163,6 +186,7 @@ pub fn setup(spec: &Spec) -> Result<(Context, Plan), CheckRunError> {
         batch: c.samples as usize,
         max_samples: c.max_samples as usize,
         scan: SCAN_DISTANCES.iter().copied().filter(|z| z.is_none_or(|z| z > min_scene)).collect(),
+        machined: machined_cells,
     };
     Ok((ctx, plan))
 }
@@ -170,7 +194,10 @@ pub fn setup(spec: &Spec) -> Result<(Context, Plan), CheckRunError> {
 /// Run the check of `spec`.
 pub fn check(spec: &Spec, progress: &mut dyn Progress) -> Result<CheckRun, CheckRunError> {
     let mut timings = Timings::default();
+    let t0 = std::time::Instant::now();
+    progress.stage("the toolpaths cut in their simulation (the machined cavity)", None);
     let (ctx, plan) = setup(spec)?;
+    timings.stages.push(("setup and machined cavity".into(), t0.elapsed()));
     let check = run(&ctx, &plan, progress)?;
     timings.stages.extend(check.stage_times.iter().cloned());
     let t0 = std::time::Instant::now();
@@ -182,14 +209,9 @@ pub fn check(spec: &Spec, progress: &mut dyn Progress) -> Result<CheckRun, Check
     progress.stage("what the sheet captures (nominal and worst sample)", Some(4));
     let (render, render_png) = render(spec, &ctx, &plan, &check, progress)?;
     timings.stages.push(("render".into(), t0.elapsed()));
-    let t0 = std::time::Instant::now();
-    progress.stage("the simulated machined cavity traced against the exact front", Some(plan.sites.len() as u64));
-    let machined = machined_trace(spec, &ctx, &plan, progress)?;
-    timings.stages.push(("machined trace".into(), t0.elapsed()));
     let mut report = report(spec, &ctx, &plan, &check, &timings);
     report.mesh_trace = Some(mesh);
     report.render = Some(render);
-    report.machined = machined;
     let mut files = vec![
         OutputFile::new("check.json", report.to_json()),
         OutputFile::new("check.md", check_doc::markdown(&report).into_bytes()),
@@ -379,55 +401,42 @@ pub fn render(
     ))
 }
 
-/// The toolpaths of `lensmold build` simulated, and each checked lens's cell of the machined cavity
-/// ([`crate::fabrication::cam::front::CellFront`]) traced at the largest check κT against the exact
-/// front on the same rays. The bound is `mesh_trace`'s with the residual's largest slope `σ` for the
+/// Each checked lens kind's cell of the simulated machined cavity and what it does to the nominal
+/// lens at the largest check κT: its footprint traced on the exact front with and without it (the
+/// front-rung measurement, [`crate::tolerance::evaluate::MachinedEffect`], whose shift every traced lens
+/// of the kind carries). The bound is `mesh_trace`'s with the residual's largest slope `σ` for the
 /// facets' tilt: an object-side direction error of at most `(η − 1)·σ` per footprint edge. Empty when
-/// no programs can be planned (no ball fits).
-pub fn machined_trace(
-    spec: &Spec,
-    ctx: &Context,
-    plan: &Plan,
-    progress: &mut dyn Progress,
-) -> Result<Vec<MachinedRow>, CheckRunError> {
-    use crate::fabrication::cam::{front::CellFront, machine};
-    let Ok(m) = machine(spec) else { return Ok(Vec::new()) };
-    let (a, cell) = (spec.array(), ctx.cell);
+/// no programs can be planned (no ball fits) or `tolerance.scallop = false`.
+pub fn machined_rows(ctx: &Context, plan: &Plan, c: &Check) -> Vec<MachinedRow> {
     let kt = plan.kappa_t.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let mut rows = Vec::new();
-    for site in &plan.sites {
-        // The site's first lens: the array's centre, or the outermost along the bend (x = 0 side).
-        let (i, j) = if site.name == "edge" { (0, a.rows / 2) } else { (a.cols / 2, a.rows / 2) };
-        let front = CellFront::new(&m, spec.cavity_scale(), i, j);
-        let (max_residual_mm, rms_residual_mm, slope) = (front.max_residual, front.rms_residual, front.max_slope);
-        let (ideal, machined) = ctx
-            .field_effect(site.kinds[0], kt, front.field(), 0.0, false)
-            .map_err(|e| CheckRunError::Check(CheckError::Eval(e)))?;
-        let psi = (ctx.eta - 1.0) * slope;
+    for m in &plan.machined {
+        let Some(effect) = c.fronts.iter().find(|f| f.0 == m.kind && f.1 == kt).and_then(|f| f.2.machined.as_ref())
+        else {
+            continue;
+        };
+        let psi = (ctx.eta - 1.0) * m.max_slope;
         let edge = match ctx.scene {
             Scene::Infinite => psi,
-            Scene::Finite(z) => ctx.angle_at(psi * (z + cell.thickness()), kt),
+            Scene::Finite(z) => ctx.angle_at(psi * (z + ctx.cell.thickness()), kt),
         };
-        progress.step(&format!(
-            "{}: FOV_sim {:.4}° machined vs {:.4}°",
-            site.name,
-            (machined.hi - machined.lo).to_degrees(),
-            (ideal.hi - ideal.lo).to_degrees()
-        ));
+        let width = |e: [f64; 2]| ctx.angle_at(e[1] - e[0], kt).to_degrees();
         rows.push(MachinedRow {
-            lens: site.name.into(),
-            cell: [i, j],
+            lens: m.kind.name().into(),
+            cell: [m.cell[0], m.cell[1]],
             kappa_t: kt,
             source: "cutting simulation".into(),
-            max_residual_mm,
-            rms_residual_mm,
-            max_slope_rad: slope,
-            fov_sim_ideal_deg: (ideal.hi - ideal.lo).to_degrees(),
-            fov_sim_machined_deg: (machined.hi - machined.lo).to_degrees(),
+            max_residual_mm: m.max_residual,
+            rms_residual_mm: m.rms_residual,
+            max_slope_rad: m.max_slope,
+            fov_sim_ideal_deg: width(effect.ideal),
+            fov_sim_machined_deg: width(effect.machined),
+            shift_deg: effect.shift.map(|v| ctx.angle_at(v, kt).to_degrees()),
+            shift_error: effect.error,
             bound_deg: (2.0 * edge).to_degrees(),
         });
     }
-    Ok(rows)
+    rows
 }
 
 fn deg(v: &[f64]) -> Vec<f64> {
@@ -581,7 +590,7 @@ fn report(spec: &Spec, ctx: &Context, plan: &Plan, c: &Check, timings: &Timings)
         top_deviations: sensitivity.iter().take(3).map(|s| s.parameter.clone()).collect(),
         sensitivity,
         mesh_trace: None,
-        machined: Vec::new(),
+        machined: machined_rows(ctx, plan, c),
         shortcuts: c
             .shortcuts
             .iter()
@@ -604,6 +613,7 @@ fn report(spec: &Spec, ctx: &Context, plan: &Plan, c: &Check, timings: &Timings)
                 corrected: r.correction != [0.0; 2],
                 correction_deg: r.correction.map(|v| ctx.angle_at(v, *kt).to_degrees()),
                 front_error: r.error,
+                machined_error: r.machined.as_ref().map_or(0.0, |m| m.error),
                 rel_tol: r.rel_tol,
                 why: r.why.clone(),
             })

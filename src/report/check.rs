@@ -31,12 +31,15 @@
 //! - `top_deviations[]`: the three most damaging parameter names.
 //! - `mesh_trace`: the exported `lens-array.stl` traced through its facets against the exact front:
 //!   {`kappa_t`, `fov_sim_exact_deg`, `fov_sim_mesh_deg`, `bound_deg`}, or `null` when not run.
-//! - `machined[]`: the simulated machined cavity of `lensmold build` (scallops included) as each checked
-//!   lens's front error, its nominal traced with it against the ideal front on the same rays: {`lens`,
-//!   `cell` [i, j] of the mold, `kappa_t`, `source` ("cutting simulation"), `max_residual_mm`,
-//!   `rms_residual_mm` (the cavity residual over the cell), `max_slope_rad`, `fov_sim_ideal_deg`,
-//!   `fov_sim_machined_deg`, `bound_deg` (what the residual's slope can move, as for `mesh_trace`)};
-//!   empty when no programs could be planned. The Monte Carlo's nominal keeps the analytic scallop mean.
+//! - `machined[]`: the simulated machined cavity of `lensmold build` (scallops included), the
+//!   deterministic part of the as-molded front, per checked lens kind at the largest κT: {`lens` (kind),
+//!   `cell` [column, row] of the array, `kappa_t`, `source` ("cutting simulation"), `max_residual_mm`,
+//!   `rms_residual_mm` (the cavity residual over the cell, on the lens), `max_slope_rad`,
+//!   `fov_sim_ideal_deg`, `fov_sim_machined_deg` (the nominal traced on the exact front without and with
+//!   it, same rays), `shift_deg` [lo, hi] (what it moves the footprint's edges: every traced lens of the
+//!   kind carries it, at every κT), `shift_error` (its stated error, fraction of FOV_des), `bound_deg`
+//!   (what the residual's slope can move, as for `mesh_trace`)}; empty when no programs could be planned
+//!   or `tolerance.scallop = false`.
 //! - `shortcuts[]`: every cheap rung the check used instead of the full path, with its error measured
 //!   against the full path on samples: {`name`, `replaces`, `error`, `unit`, `measured_on`, `redone`
 //!   (samples re-done on the full path because they were within that error of the pass line)}.
@@ -45,6 +48,7 @@
 //!   `"surrogate"`, `"exact"`), `corrected` (the cheaper front plus its measured level-1 difference from
 //!   the exact front), `correction_deg` [lo, hi] (that difference on each footprint edge, angle from
 //!   `o`), `front_error` (stated error of an edge against the exact front, fraction of `FOV_des`),
+//!   `machined_error` (stated error of the machined cavity's edge shift, see `machined[]`; 0 without it),
 //!   `rel_tol` (the sampling accuracy the rest of the budget leaves), `why` (every rung tried and its
 //!   measured error)}.
 //! - `psf`: the centre lens's PSF at the limiting κT, nominal vs the worst sample: {`kappa_t`,
@@ -101,6 +105,8 @@ pub struct MethodRow {
     pub corrected: bool,
     pub correction_deg: [f64; 2],
     pub front_error: f64,
+    /// Stated error of the machined cavity's edge shift (fraction of FOV_des; 0 without it).
+    pub machined_error: f64,
     pub rel_tol: f64,
     pub why: String,
 }
@@ -213,6 +219,8 @@ pub struct MachinedRow {
     pub max_slope_rad: f64,
     pub fov_sim_ideal_deg: f64,
     pub fov_sim_machined_deg: f64,
+    pub shift_deg: [f64; 2],
+    pub shift_error: f64,
     pub bound_deg: f64,
 }
 

@@ -194,22 +194,26 @@ pub fn markdown(r: &CheckReport) -> String {
         None => md.push_str("Not run in this check.\n\n"),
     }
 
-    if !r.machined.is_empty() {
+    md.push_str("## The machined cavity\n\n");
+    if r.machined.is_empty() {
         md.push_str(
-            "## The machined cavity, traced
-
-",
+            "Not in this check (`tolerance.scallop = false`, or no standard ball fits the dimples and no \
+             programs were planned): the as-molded front carries only the random form error.\n\n",
         );
+    } else {
         md.push_str(
-            "The toolpaths of `lensmold build`, cut in its simulation, give each lens's front error (scallops \
-             included); the nominal traced with it against the exact front on the same rays (the Monte Carlo \
-             keeps the analytic scallop mean):\n\n| lens | cell | κT | max / RMS residual (mm) | FOV_sim exact | \
-             machined | bound |\n|---|---|---:|---:|---:|---:|---:|\n",
+            "The toolpaths of `lensmold build`, cut in its simulation, leave a residual on each lens's cell \
+             (scallops included): the deterministic part of the as-molded front. Each lens kind's nominal is \
+             traced on the exact front with and without it, on the same rays, at every κT; the shift of the \
+             footprint's edges is added to every traced lens of that kind, and the random form error gets \
+             the zone the largest residual leaves. At the largest κT:\n\n| lens | cell | κT | max / RMS \
+             residual (mm) | FOV_sim ideal | machined | edge shift lo / hi | its error (FOV_des) | slope bound \
+             |\n|---|---|---:|---:|---:|---:|---:|---:|---:|\n",
         );
         for m in &r.machined {
             let _ = writeln!(
                 md,
-                "| {} | {}, {} | {} | {:.5} / {:.5} | {:.4}° | {:.4}° | ±{}° |",
+                "| {} | {}, {} | {} | {:.5} / {:.5} | {:.4}° | {:.4}° | {:+.4}° / {:+.4}° | {} | ±{}° |",
                 m.lens,
                 m.cell[0],
                 m.cell[1],
@@ -218,6 +222,9 @@ pub fn markdown(r: &CheckReport) -> String {
                 m.rms_residual_mm,
                 m.fov_sim_ideal_deg,
                 m.fov_sim_machined_deg,
+                m.shift_deg[0],
+                m.shift_deg[1],
+                g(m.shift_error),
                 g(m.bound_deg)
             );
         }
@@ -446,7 +453,7 @@ fn methods_section(md: &mut String, r: &CheckReport) {
         g(r.criterion.accuracy)
     );
     md.push_str(&table(
-        &["lens", "κT", "front", "edge error (FOV_des)", "correction lo / hi", "rel_tol"],
+        &["lens", "κT", "front", "edge error (FOV_des)", "correction lo / hi", "machined error", "rel_tol"],
         r.methods
             .iter()
             .map(|m| {
@@ -456,6 +463,7 @@ fn methods_section(md: &mut String, r: &CheckReport) {
                     if m.corrected { format!("{} corrected", m.front) } else { m.front.clone() },
                     g(m.front_error),
                     format!("{:+.4}° / {:+.4}°", m.correction_deg[0], m.correction_deg[1]),
+                    g(m.machined_error),
                     format!("{:.1e}", m.rel_tol),
                 ]
             })
@@ -996,6 +1004,7 @@ mod tests {
                 corrected: true,
                 correction_deg: [-0.01, 0.02],
                 front_error: 0.002,
+                machined_error: 0.0,
                 rel_tol: 2.5e-3,
                 why: "fitted-sphere corrected".into(),
             }],

@@ -17,8 +17,9 @@ pub struct ToleranceSpec {
     /// ball of 3–6 mm and the machine's thermal drift make errors that vary over millimetres, not
     /// over the 0.1–0.3 mm stepover (that part is the deterministic scallop).
     pub form_correlation: f64,
-    /// Include the finishing pass's scallop (deterministic, from the ball and stepover `fabrication`
-    /// recommends) in the cast surface.
+    /// Include the machined cavity in the cast surface: `lensmold build`'s toolpaths cut in its
+    /// simulation, each checked lens's cell traced as the deterministic part of its front (scallops
+    /// included); the random form error gets the zone its largest residual leaves.
     pub scallop: bool,
     /// ± dimple position error per axis (mm): machine positioning of a vertical machining centre.
     pub position: f64,

@@ -45,6 +45,20 @@ pub struct Plan {
     pub max_samples: usize,
     /// Scene distances of the scan (mm; `None` = infinity).
     pub scan: Vec<Option<f64>>,
+    /// The cells of the simulated machined cavity each lens kind's front carries (empty: none).
+    pub machined: Vec<MachinedCell>,
+}
+
+/// One lens kind's cell of the simulated machined cavity (its residual, mm of the cast lens).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MachinedCell {
+    pub kind: LensKind,
+    /// Column and row in the array.
+    pub cell: [u32; 2],
+    pub max_residual: f64,
+    pub rms_residual: f64,
+    /// Largest slope of the residual (rad).
+    pub max_slope: f64,
 }
 
 /// The nominal footprint of one lens of one site at every κT.

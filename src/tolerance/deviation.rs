@@ -10,11 +10,11 @@
 //!   exact change of the sphere's radius at a fixed apex, scaled to 1 at the cell corner) and a
 //!   correlated random field `H` (24 random plane waves with a Gaussian spectrum of correlation length
 //!   `tolerance.form_correlation`, normalized to peak 1); `g_* ~ N(0, 1)`; the sum is scaled so that its
-//!   peak `|δ|` over the cell is `u·zone`, `u ~ U(0, 1)` and `zone = mold.tolerance − scallop`, so every
-//!   realisation stays inside the ± profile zone with the scallop added (tested on a fine grid);
-//! - the scallop (deterministic): the finishing raster of the ball `fabrication` recommends leaves
-//!   ridges of stock up to `h` on the cavity, i.e. grooves `−(1/r − 1/R)·x'²/2` on the lens between
-//!   passes (`x'` from the nearest pass); its mean `−h/3` deepens the lens like the depth mode.
+//!   peak `|δ|` over the cell is `u·zone`, `u ~ U(0, 1)` and `zone = mold.tolerance − machined`, so every
+//!   realisation stays inside the ± profile zone with the machined residual added (tested on a fine grid);
+//! - the machined cavity (deterministic, not drawn): `lensmold build`'s toolpaths cut in its simulation
+//!   leave up to `machined` of stock over the optical area (the scallops); each checked lens's cell of
+//!   it is traced as a front field (`super::evaluate::MachinedEffect`).
 //!
 //! What the evaluated lens sees ([`LensDeviation`]): its form as depth, radius and residual amplitudes;
 //! the offset of its hole from its axis along and across the bend (sheet registration, shrinkage
@@ -93,11 +93,11 @@ impl Parameter {
 /// The bounds of one check, from the spec (mm unless said).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Bounds {
-    /// Form zone left for the random form error: `mold.tolerance − scallop`.
+    /// Form zone left for the random form error: `mold.tolerance − machined`.
     pub zone: f64,
-    /// Scallop height `h` (0 when `tolerance.scallop = false`) and the raster's horizontal stepover.
-    pub scallop: f64,
-    pub stepover: f64,
+    /// The simulated machined cavity's largest residual over the optical area (0 when
+    /// `tolerance.scallop = false` or no programs): the deterministic part, traced per lens.
+    pub machined: f64,
     pub position: f64,
     pub shrinkage: f64,
     pub refractive_index: f64,
@@ -442,17 +442,6 @@ fn sag(r: f64, rho2: f64) -> f64 {
     rho2 / (r + (r * r - rho2).max(0.0).sqrt())
 }
 
-/// The scallop groove of the cast lens at horizontal position `x` (raster along y, passes every
-/// `stepover` in x starting at the cell centre): `−(κ_rel/2)·x'²` with `κ_rel = 8h/stepover²`, `x'` the
-/// distance to the nearest pass; its peak is `−h` midway and its mean `−h/3`.
-pub fn scallop_height(h: f64, stepover: f64, x: f64) -> f64 {
-    if h <= 0.0 || stepover <= 0.0 {
-        return 0.0;
-    }
-    let xp = x - stepover * (x / stepover).round();
-    -4.0 * h * xp * xp / (stepover * stepover)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -460,8 +449,7 @@ mod tests {
     pub(super) fn bounds() -> Bounds {
         Bounds {
             zone: 0.04,
-            scallop: 0.01,
-            stepover: 0.3,
+            machined: 0.01,
             position: 0.01,
             shrinkage: 0.005,
             refractive_index: 0.005,
@@ -515,16 +503,6 @@ mod tests {
         assert!(dr > 0.0 && (dr * dsag.abs() / a - 1.0).abs() < 0.05, "{dr}");
         assert_eq!(shape.radius_mode(0.0, 0.0), 0.0);
         assert!((shape.radius_mode(3.5, 3.5) - 1.0).abs() < 1e-12);
-    }
-
-    #[test]
-    fn scallop_groove_has_its_peak_midway_and_mean_a_third() {
-        let (h, s) = (0.01, 0.3);
-        assert_eq!(scallop_height(h, s, 0.0), 0.0);
-        assert!((scallop_height(h, s, 0.15) + h).abs() < 1e-15);
-        let n = 30000;
-        let mean: f64 = (0..n).map(|i| scallop_height(h, s, s * i as f64 / n as f64)).sum::<f64>() / n as f64;
-        assert!((mean + h / 3.0).abs() < 1e-6, "{mean}");
     }
 
     #[test]

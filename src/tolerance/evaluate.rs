@@ -96,8 +96,9 @@ pub struct Context {
     pub scene: Scene,
     pub fov: FovOptions,
     pub shape: FormShape,
-    /// Mean depth of the scallop grooves (`−h/3`), added to every lens's depth.
-    pub scallop_mean: f64,
+    /// The deterministic part of the as-molded front per lens kind: the simulated machined cavity's
+    /// residual over that lens's cell (scallops included), or nothing (`tolerance.scallop = false`).
+    machined: HashMap<LensKind, Arc<dyn FrontField>>,
     /// The margin resolution the traced footprints are chosen for (fraction of `FOV_des`): half goes to
     /// the front rung, half to the sampling.
     pub accuracy: f64,
@@ -119,7 +120,7 @@ impl Context {
         scene: Scene,
         fov: FovOptions,
         shape: FormShape,
-        scallop_mean: f64,
+        machined: HashMap<LensKind, Arc<dyn FrontField>>,
         accuracy: f64,
     ) -> Self {
         Self {
@@ -133,7 +134,7 @@ impl Context {
             scene,
             fov: FovOptions { scene, ..fov },
             shape,
-            scallop_mean,
+            machined,
             accuracy,
             fronts: Mutex::new(HashMap::new()),
             cache: Mutex::new(HashMap::new()),
@@ -141,16 +142,12 @@ impl Context {
         }
     }
 
-    /// The cast cell of a deviated lens: scaled, its sphere changed by the depth and radius modes
-    /// (and the scallop's mean depth).
+    /// The cast cell of a deviated lens: scaled, its sphere changed by the depth and radius modes.
     pub fn deviated_cell(&self, d: &LensDeviation) -> Result<LensCell, EvalError> {
         let c = self.cell;
         let dr = self.shape.radius_change(d.form.radius);
-        let (pitch, radius, thickness) = (
-            c.pitch() * d.scale,
-            (c.radius() + dr) * d.scale,
-            (c.thickness() + d.form.depth + self.scallop_mean) * d.scale,
-        );
+        let (pitch, radius, thickness) =
+            (c.pitch() * d.scale, (c.radius() + dr) * d.scale, (c.thickness() + d.form.depth) * d.scale);
         LensCell::new(pitch, radius, thickness).map_err(|_| EvalError::Cell { pitch, radius, thickness })
     }
 
@@ -313,7 +310,30 @@ impl Context {
             }
             Ok(e)
         };
-        let exact = edges(&self.system_with(kind, &nominal, kappa_t, FrontModel::Exact)?)?;
+        let exact_sys = self.system_with(kind, &nominal, kappa_t, FrontModel::Exact)?;
+        let exact = edges(&exact_sys)?;
+        // The machined cavity's effect on the edges, on the exact front (a field needs it), by the same
+        // rule as a corrected rung one level finer: the level-2 difference, stated as twice its change
+        // from level 1 (at level 0 the coarse ray grid aliases with the scallops, tenths of a mm apart).
+        let machined = match self.machined.get(&kind) {
+            None => None,
+            Some(field) => {
+                let at = |sys: &LensSystem, l: u32| -> Result<[f64; 2], EvalError> {
+                    let (lo, hi, _) = fov_at_level(sys, &self.fov, &support, l)?;
+                    Ok([lo, hi])
+                };
+                let with_sys = exact_sys.clone().with_front_field(Arc::clone(field))?;
+                let (e2, w1, w2) = (at(&exact_sys, 2)?, at(&with_sys, 1)?, at(&with_sys, 2)?);
+                let (d1, d2) = ([w1[0] - exact[1][0], w1[1] - exact[1][1]], [w2[0] - e2[0], w2[1] - e2[1]]);
+                Some(MachinedEffect {
+                    shift: d2,
+                    error: (0..2).map(|e| margin(2.0 * (d2[e] - d1[e]).abs())).fold(0.0, f64::max),
+                    ideal: e2,
+                    machined: w2,
+                })
+            }
+        };
+        let machined_error = machined.as_ref().map_or(0.0, |m| m.error);
         let mut why = Vec::new();
         let mut chosen = None;
         for front in FRONT_RUNGS {
@@ -353,12 +373,22 @@ impl Context {
             why.push(format!("{name} corrected: {residual:.4} > {share:.4}"));
         }
         let (front, correction, error) = chosen.expect("the exact front ends FRONT_RUNGS");
-        // The sampling gets what the front leaves of this lens's half of the pair's budget (a pair's
-        // margin takes one edge of each lens); an edge moves by at most `est_rel_error · width`, the
-        // exact front's level-1 width the scale.
+        if let Some(m) = &machined {
+            why.push(format!(
+                "machined cavity (exact front with and without it): edges {:+.5} / {:+.5}, stated {:.4} of FOV_des",
+                m.shift[0], m.shift[1], m.error
+            ));
+        }
+        // The sampling gets what the front and the machined cavity's effect leave of this lens's half of
+        // the pair's budget (a pair's margin takes one edge of each lens); an edge moves by at most
+        // `est_rel_error · width`, the exact front's level-1 width the scale. The machined effect's
+        // error is the sampling noise of a two-level difference, which finer sampling of every lens
+        // would not reduce: should it take more than half of what the front leaves, the sampling keeps
+        // that half, and the stated errors (`methods`) say the budget is exceeded.
         let width = margin(exact[1][1] - exact[1][0]);
-        let rel_tol = ((0.5 * self.accuracy - error) / width).min(MAX_REL_TOL);
-        let rung = FrontRung { front, correction, error, rel_tol, why: why.join("; ") };
+        let left = (0.5 * self.accuracy - error - machined_error).max(0.5 * (0.5 * self.accuracy - error));
+        let rel_tol = (left / width).min(MAX_REL_TOL);
+        let rung = FrontRung { front, correction, error, rel_tol, machined, why: why.join("; ") };
         self.fronts.lock().unwrap_or_else(|e| e.into_inner()).insert(key, rung.clone());
         Ok(rung)
     }
@@ -416,8 +446,9 @@ impl Context {
         let rung = self.choose_front(kind, kappa_t, max_offset)?;
         let sys = self.system_with(kind, d, kappa_t, rung.front)?;
         let mut sim = fov_sim(&sys, &FovOptions { rel_tol: rung.rel_tol, ..self.fov })?;
-        sim.lo += rung.correction[0];
-        sim.hi += rung.correction[1];
+        let shift = rung.machined.as_ref().map_or([0.0; 2], |m| m.shift);
+        sim.lo += rung.correction[0] + shift[0];
+        sim.hi += rung.correction[1] + shift[1];
         sim.width = sim.hi - sim.lo;
         let k = kappa_t / self.cell.thickness();
         sim.angle = self.angle(sim.width, k);
@@ -509,7 +540,24 @@ pub struct FrontRung {
     pub error: f64,
     /// The sampling accuracy (`FovOptions::rel_tol`) the budget leaves.
     pub rel_tol: f64,
+    /// The machined cavity's effect, added to every traced edge of this lens kind and κT.
+    pub machined: Option<MachinedEffect>,
     pub why: String,
+}
+
+/// What the simulated machined cavity does to a nominal lens's footprint edges (scene coordinates),
+/// traced on the exact front with and without it on the same rays: the deterministic part of the
+/// as-molded deviation, taken as the same for every deviated lens of the kind (a first-order
+/// assumption: the residual is microns, the deviations move the lens by less than its size).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MachinedEffect {
+    /// Added to `[lo, hi]`: the level-2 difference.
+    pub shift: [f64; 2],
+    /// Stated error of the shift per edge (fraction of `FOV_des`): twice its change from level 1.
+    pub error: f64,
+    /// The level-2 edges `[lo, hi]` of the ideal and of the machined lens.
+    pub ideal: [f64; 2],
+    pub machined: [f64; 2],
 }
 
 /// Refinement level of the common-random-numbers rung: coordinate step a quarter of the support

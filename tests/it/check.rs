@@ -39,7 +39,9 @@ fn margins(j: &serde_json::Value) -> Vec<f64> {
 
 #[test]
 fn a_one_millimetre_mold_tolerance_fails_the_tolerance_verdict() {
-    let (out, j, _dir) = run_cli(&spec_text(1.0, 0.5, ""));
+    // Without the machined cavity: a 1 mm tolerance lets the finishing raster leave 0.2 mm scallops, and
+    // the lens they cast fails the design already (ratio 0.76 at κT 0.05); this is about the form zone.
+    let (out, j, _dir) = run_cli(&spec_text(1.0, 0.5, "scallop = false"));
     assert_eq!(out.code, Some(1), "exit 1 for a failed check: {}", out.stderr);
     assert_eq!(j["design"]["pass"], true, "the nominal design passes here: {}", j["design"]);
     assert_eq!(j["tolerance"]["status"], "fail", "{}", j["tolerance"]["yield_ci95"]);
@@ -141,10 +143,11 @@ fn bad_check_and_tolerance_keys_are_one_error_each_naming_the_key() {
 
 /// Model no more than the verdict needs: a looser `check.accuracy` picks a cheaper (or the same) front
 /// rung for the centre lens at κT 0.085, the loose one is cheaper than the exact front, and its traced
-/// footprint edges lie within their stated error (front + sampling) of an exact-front trace four times
-/// finer than the loose sampling.
+/// footprint edges lie within their stated error (front + machined cavity + sampling) of an exact-front
+/// trace of the machined lens four times finer than the loose sampling.
 #[test]
 fn a_looser_check_accuracy_picks_cheaper_fronts_and_the_stated_error_holds() {
+    use lensmold::fabrication::cam::{front::CellFront, machine};
     use lensmold::optics::psf::{fov_sim, FovOptions};
     use lensmold::optics::FrontModel;
     use lensmold::pipeline::check::setup;
@@ -171,14 +174,32 @@ fn a_looser_check_accuracy_picks_cheaper_fronts_and_the_stated_error_holds() {
     assert!(rank(&loose.1) < 4, "at accuracy 0.1 a cheaper front than the exact one fits: {}", loose.1.why);
     assert!(loose.1.error <= 0.25 * 0.1 && tight.1.error <= 0.25 * 0.01);
 
+    // The reference: the exact front carrying the centre cell's machined cavity (the build's programs cut
+    // in their simulation), traced adaptively four times finer. The check's traced edges carry the
+    // machined cavity as a shift measured once on the nominal; both its error and the front's are stated.
     let ctx = &loose.0;
+    let spec = Spec::from_toml(&spec_text_at(0.05, 0.5, "", 0.1)).unwrap();
+    let m = machine(&spec).unwrap();
+    let field = CellFront::new(&m, spec.cavity_scale(), 1, 1).field();
+    let machined = loose.1.machined.as_ref().expect("tolerance.scallop = true: the machined cavity is in the check");
     let nominal = LensDeviation::nominal(ctx.poisson);
     let (got, sim) = ctx.traced(LensKind::Interior, &nominal, kt, 0.0).unwrap();
-    let exact = ctx.system_with(LensKind::Interior, &nominal, kt, FrontModel::Exact).unwrap();
-    let reference = fov_sim(&exact, &FovOptions { rel_tol: 0.25 * loose.1.rel_tol, ..ctx.fov }).unwrap();
+    let exact = ctx.system_with(LensKind::Interior, &nominal, kt, FrontModel::Exact).unwrap().with_front_field(field);
+    let reference = fov_sim(&exact.unwrap(), &FovOptions { rel_tol: 0.25 * loose.1.rel_tol, ..ctx.fov }).unwrap();
     let fov_des = ctx.cell.pitch() * kt / ctx.cell.thickness();
     let angle = |c: f64| ctx.angle_at(c, kt);
+    println!(
+        "front {} error {:.4}, machined shift {:+.5} / {:+.5} ({:+.4} / {:+.4} of FOV_des) stated {:.4}",
+        loose.1.front.name(),
+        loose.1.error,
+        machined.shift[0],
+        machined.shift[1],
+        angle(machined.shift[0]) / fov_des,
+        angle(machined.shift[1]) / fov_des,
+        machined.error
+    );
     let allowed = loose.1.error
+        + machined.error
         + (sim.est_rel_error * angle(sim.width) + reference.est_rel_error * angle(reference.width)) / fov_des;
     for (edge, g, r) in [("lo", got.lo, angle(reference.lo)), ("hi", got.hi, angle(reference.hi))] {
         let err = (g - r).abs() / fov_des;

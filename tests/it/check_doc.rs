@@ -196,6 +196,7 @@ fn report() -> CheckReport {
             corrected: false,
             correction_deg: [0.0, 0.0],
             front_error: 0.0,
+            machined_error: 0.0,
             rel_tol: 0.01,
             why: "exact: the reference".into(),
         }],
