@@ -47,7 +47,13 @@ fn interpret(built: &Built, program: &Path) -> Vec<Canon> {
     }
     let tbl = built.dir.create("tools.tbl", table);
     let out = built.dir.path().join("canon.txt");
+    // rs274 keeps its tool table in `$HOME/.tool.mmap`, truncated and rewritten by every run: runs that
+    // share a HOME (the tests run in parallel) die of SIGBUS when another truncates the mapping under
+    // them. Each build gets its own HOME; its runs are sequential.
+    let home = built.dir.path().join("rs274-home");
+    std::fs::create_dir_all(&home).expect("rs274's HOME");
     let run = Command::new(rs274())
+        .env("HOME", &home)
         .arg("-t")
         .arg(&tbl)
         .arg("-g")
@@ -60,7 +66,8 @@ fn interpret(built: &Built, program: &Path) -> Vec<Canon> {
     let stdout = String::from_utf8_lossy(&run.stdout);
     assert!(
         run.status.success(),
-        "rs274 failed on {}: {stdout}\n{}",
+        "rs274 failed ({}) on {}: {stdout}\n{}",
+        run.status,
         program.display(),
         String::from_utf8_lossy(&run.stderr)
     );
