@@ -13,6 +13,11 @@ use crate::spec::Spec;
 
 /// Standard metric ball-end mill diameters (mm) a job shop stocks.
 pub const STANDARD_BALLS_MM: [f64; 12] = [0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 12.0, 16.0];
+/// Standard metric flat end-mill diameters (mm), largest first: the solid-carbide sizes a job shop
+/// stocks, whole millimetres from 10 down to 1, then the micro end mills 0.5, 0.4, 0.3 and 0.2. The
+/// tools that must fit the geometry (`machining.rough_diameter`, `machining.dimple_diameter`,
+/// `mold.corner_radius`) default to the largest of these that fits (`spec::fitting_end_mill`).
+pub const STANDARD_END_MILLS_MM: [f64; 12] = [10.0, 8.0, 6.0, 5.0, 4.0, 3.0, 2.0, 1.0, 0.5, 0.4, 0.3, 0.2];
 /// Share of the ± form tolerance the finishing scallop may use; the rest is left for machine,
 /// tool-wear and set-up errors.
 pub const SCALLOP_FRACTION: f64 = 0.2;

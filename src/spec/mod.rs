@@ -15,6 +15,7 @@ pub use read::Problem;
 use read::{fmt_num, quoted_names, Reader, SectionKeys};
 use serde::Serialize;
 
+use crate::fabrication::machining::STANDARD_END_MILLS_MM;
 use crate::geometry::cell::LensCell;
 use crate::mechanics::ModelKind;
 
@@ -268,12 +269,12 @@ impl Spec {
         let array = read_array(&mut r);
         let material = read_material(&mut r);
         let aperture = read_aperture(&mut r, &array);
-        let mold = read_mold(&mut r, &array);
+        // The pocket's smaller side, s·min(rows, cols)·pitch (not finite when [array] was invalid).
+        let pocket_min = array.pitch * array.rows.min(array.cols) as f64 / (1.0 - material.linear_shrinkage);
+        let mold = read_mold(&mut r, &array, pocket_min);
         let mesh = read_mesh(&mut r, &mold);
         let mechanics = read_mechanics(&mut r, &array);
         let optics = optics::read(&mut r, array.thickness);
-        // The pocket's smaller side, s·min(rows, cols)·pitch (not finite when [array] was invalid).
-        let pocket_min = array.pitch * array.rows.min(array.cols) as f64 / (1.0 - material.linear_shrinkage);
         // The cell's pitch in the mold (not finite when [array] was invalid).
         let mold_pitch = array.pitch / (1.0 - material.linear_shrinkage);
         let machining = read_machining(&mut r, &mold, pocket_min, mold_pitch);
@@ -498,16 +499,50 @@ fn read_aperture(r: &mut Reader, array: &ArraySpec) -> ApertureSpec {
     aperture
 }
 
-/// `[mold]`; the corner reliefs must fit the wall and the corner cell of `array`.
-fn read_mold(r: &mut Reader, array: &ArraySpec) -> MoldSpec {
+/// Slack of the fit rules (mm), far below the programs' 0.1 µm resolution: a tool that fits exactly
+/// (0.75 × 0.4 + 0.3 = 0.6) must not fail by the rounding of the sum.
+const FIT_SLACK_MM: f64 = 1e-9;
+
+/// The largest standard flat end mill ([`STANDARD_END_MILLS_MM`]) of at most `cap` mm (the key's fixed
+/// default before it followed the geometry, so every spec that took it keeps it) whose diameter passes
+/// `fits`, the rule an explicit value is checked by; `None` when even the smallest does not.
+fn fitting_end_mill(cap: f64, fits: impl Fn(f64) -> bool) -> Option<f64> {
+    STANDARD_END_MILLS_MM.into_iter().filter(|&d| d <= cap).find(|&d| fits(d))
+}
+
+/// A tool key whose default follows the geometry: its value as written, else `default`; unset with no
+/// default (no standard end mill fits), the key is named with `none` (what to change) and NaN returned.
+fn tool_or(r: &mut Reader, section: &str, key: &str, default: Option<f64>, none: impl FnOnce() -> String) -> f64 {
+    match default {
+        Some(d) => r.f64_or(section, key, d),
+        None if r.value(section, key).is_some() => r.f64_or(section, key, f64::NAN),
+        None => {
+            r.problem(&format!("{section}.{key}"), None, none());
+            f64::NAN
+        }
+    }
+}
+
+/// `[mold]`; the corner reliefs must fit the wall and the corner cell of `array`, and their end mill
+/// (which also contours the walls) the pocket's smaller side `pocket_min`. Unset, `corner_radius` is
+/// the radius of the largest standard end mill up to Ø6 (radius 3) that meets all three.
+fn read_mold(r: &mut Reader, array: &ArraySpec, pocket_min: f64) -> MoldSpec {
     let o = "mold";
-    let mold = MoldSpec {
-        tolerance: r.f64_or(o, "tolerance", 0.05),
-        wall: r.f64_or(o, "wall", 15.0),
-        floor: r.f64_or(o, "floor", 10.0),
-        pour_margin: r.f64_or(o, "pour_margin", 3.0),
-        corner_radius: r.f64_or(o, "corner_radius", 3.0),
-    };
+    let (tolerance, wall) = (r.f64_or(o, "tolerance", 0.05), r.f64_or(o, "wall", 15.0));
+    let (floor, pour_margin) = (r.f64_or(o, "floor", 10.0), r.f64_or(o, "pour_margin", 3.0));
+    // Each rule holds vacuously while the length it relates to is invalid (reported by its own key).
+    let known = |v: f64| v.is_finite() && v > 0.0;
+    let in_wall = |cr: f64| !known(wall) || crate::geometry::array::relief_reach(cr) < wall;
+    let in_cell = |cr: f64| !known(array.pitch) || cr < 2.0 * array.pitch;
+    let in_pocket = |cr: f64| !known(pocket_min) || 2.0 * cr < pocket_min;
+    let fitting = fitting_end_mill(6.0, |d| in_wall(0.5 * d) && in_cell(0.5 * d) && in_pocket(0.5 * d));
+    let corner_radius = tool_or(r, o, "corner_radius", fitting.map(|d| 0.5 * d), || {
+        format!(
+            "no standard end mill (smallest Ø{} mm) makes corner reliefs within mold.wall, below 2 x array.pitch and with its diameter below the pocket's smaller side; set mold.corner_radius to a special end mill's radius or increase mold.wall",
+            fmt_num(STANDARD_END_MILLS_MM[STANDARD_END_MILLS_MM.len() - 1])
+        )
+    });
+    let mold = MoldSpec { tolerance, wall, floor, pour_margin, corner_radius };
     positive(r, o, "tolerance", mold.tolerance, "the ± form deviation of the cavity");
     positive(r, o, "wall", mold.wall, "aluminium around the pocket");
     positive(r, o, "floor", mold.floor, "aluminium under the dimples");
@@ -519,7 +554,10 @@ fn read_mold(r: &mut Reader, array: &ArraySpec) -> MoldSpec {
         r.check(o, "corner_radius", cr, reach < mold.wall, format!("makes corner reliefs reaching {} mm into the wall, which is only mold.wall = {} mm; reduce mold.corner_radius or increase mold.wall", fmt_num(reach), fmt_num(mold.wall)));
     }
     if cr.is_finite() && cr > 0.0 && array.pitch.is_finite() && array.pitch > 0.0 {
-        r.check(o, "corner_radius", cr, cr < 2.0 * array.pitch, format!("must be below 2 x array.pitch = {} mm so the relief stays within the corner lens's cell; use a smaller end mill", fmt_num(2.0 * array.pitch)));
+        r.check(o, "corner_radius", cr, in_cell(cr), format!("must be below 2 x array.pitch = {} mm so the relief stays within the corner lens's cell; use a smaller end mill", fmt_num(2.0 * array.pitch)));
+    }
+    if cr.is_finite() && cr > 0.0 {
+        r.check(o, "corner_radius", cr, in_pocket(cr), format!("makes a wall end mill Ø{} mm (2 x mold.corner_radius) that does not fit the pocket's smaller side {} mm; use a smaller end mill", fmt_num(2.0 * cr), fmt_num(pocket_min)));
     }
     mold
 }
@@ -562,9 +600,6 @@ fn read_mechanics(r: &mut Reader, array: &ArraySpec) -> MechanicsSpec {
     MechanicsSpec { model, accuracy, strip_lenses: if lenses_ok { lenses as u32 } else { 1 } }
 }
 
-/// The flat end mills `machining.rough_diameter` defaults to, largest first (mm).
-const ROUGH_DIAMETERS_MM: [f64; 9] = [10.0, 8.0, 6.0, 5.0, 4.0, 3.0, 2.0, 1.0, 0.5];
-
 /// `[machining]`; the stock allowance must stay below the form tolerance's reach of the roughing and the
 /// chord tolerance well inside the scallop budget.
 fn read_machining(r: &mut Reader, mold: &MoldSpec, pocket_min: f64, mold_pitch: f64) -> MachiningSpec {
@@ -573,23 +608,32 @@ fn read_machining(r: &mut Reader, mold: &MoldSpec, pocket_min: f64, mold_pitch: 
         r.u64_or(c, key, default, 1, "cutting edges of the tool").map_or(1, |n| n.min(16) as u32)
     };
     let stock_allowance = r.f64_or(c, "stock_allowance", 0.3);
-    // Default: a 10 mm end mill, or the largest standard one that fits a smaller pocket.
+    // The fit rules below take an invalid allowance (reported by its own key) as the default's.
     let allow = if stock_allowance.is_finite() { stock_allowance.max(0.0) } else { 0.3 };
-    let rough_default = ROUGH_DIAMETERS_MM.into_iter().find(|d| d + 2.0 * allow < pocket_min).unwrap_or(0.5);
+    // Each rule holds vacuously while the pocket or pitch is invalid (reported under [array]).
+    let known = |v: f64| v.is_finite() && v > 0.0;
+    // The rough end mill clears the pocket keeping the allowance from both walls (`cam::rough`).
+    let rough_fits = |d: f64| !known(pocket_min) || d + 2.0 * allow < pocket_min;
     // The dimple end mill helixes on a radius of a quarter of its diameter and keeps the allowance
     // from the walls in the outer cells: 0.75·D + allowance ≤ pitch/2 (`cam::dimples`).
-    let dimple_fits = |d: f64| 0.75 * d + allow <= 0.5 * mold_pitch;
-    let dimple_default = ROUGH_DIAMETERS_MM.into_iter().filter(|&d| d <= 4.0).find(|&d| dimple_fits(d)).unwrap_or(0.5);
+    let dimple_fits = |d: f64| !known(mold_pitch) || 0.75 * d + allow <= 0.5 * mold_pitch + FIT_SLACK_MM;
+    let smallest = fmt_num(STANDARD_END_MILLS_MM[STANDARD_END_MILLS_MM.len() - 1]);
+    let rough_diameter = tool_or(r, c, "rough_diameter", fitting_end_mill(10.0, rough_fits), || {
+        format!("no standard end mill (smallest Ø{smallest} mm) is narrower than the pocket's smaller side {} mm less twice machining.stock_allowance ({} mm); lower machining.stock_allowance or set machining.rough_diameter to a special end mill that fits", fmt_num(pocket_min), fmt_num(allow))
+    });
+    let dimple_diameter = tool_or(r, c, "dimple_diameter", fitting_end_mill(4.0, dimple_fits), || {
+        format!("no standard end mill (smallest Ø{smallest} mm) satisfies 0.75 x D + machining.stock_allowance ({} mm) <= half the mold pitch {} mm; lower machining.stock_allowance or set machining.dimple_diameter to a special end mill that fits", fmt_num(allow), fmt_num(0.5 * mold_pitch))
+    });
     let m = MachiningSpec {
         spindle_speed: r.f64_or(c, "spindle_speed", 12_000.0),
-        rough_diameter: r.f64_or(c, "rough_diameter", rough_default),
+        rough_diameter,
         rough_flutes: flutes(r, "rough_flutes", 3),
         ball_flutes: flutes(r, "ball_flutes", 2),
         rough_chip_load: r.f64_or(c, "rough_chip_load", 0.05),
         finish_chip_load: r.f64_or(c, "finish_chip_load", 0.03),
         rough_stepdown: r.f64_or(c, "rough_stepdown", 2.0),
         rough_stepover: r.f64_or(c, "rough_stepover", 0.4),
-        dimple_diameter: r.f64_or(c, "dimple_diameter", dimple_default),
+        dimple_diameter,
         dimple_stepdown: r.f64_or(c, "dimple_stepdown", 0.5),
         stock_allowance,
         ramp_angle: r.f64_or(c, "ramp_angle", 3.0),
@@ -608,7 +652,7 @@ fn read_machining(r: &mut Reader, mold: &MoldSpec, pocket_min: f64, mold_pitch: 
         );
     };
     range(r, "spindle_speed", m.spindle_speed, 100.0, 100_000.0, "rpm of every tool");
-    range(r, "rough_diameter", m.rough_diameter, 0.5, 50.0, "mm, the flat end mill that roughs the pocket");
+    range(r, "rough_diameter", m.rough_diameter, 0.2, 50.0, "mm, the flat end mill that roughs the pocket");
     range(r, "rough_chip_load", m.rough_chip_load, 0.001, 1.0, "mm per tooth");
     range(r, "finish_chip_load", m.finish_chip_load, 0.001, 1.0, "mm per tooth");
     range(r, "rough_stepdown", m.rough_stepdown, 0.05, 20.0, "mm per roughing level");
@@ -620,10 +664,10 @@ fn read_machining(r: &mut Reader, mold: &MoldSpec, pocket_min: f64, mold_pitch: 
         0.9,
         "fraction of the rough diameter; above 0.9 the passes leave ridges",
     );
-    range(r, "dimple_diameter", m.dimple_diameter, 0.5, 50.0, "mm, the flat end mill that roughs each dimple");
+    range(r, "dimple_diameter", m.dimple_diameter, 0.2, 50.0, "mm, the flat end mill that roughs each dimple");
     range(r, "dimple_stepdown", m.dimple_stepdown, 0.05, 5.0, "mm per dimple-roughing level");
     if mold_pitch.is_finite() && m.dimple_diameter.is_finite() && m.stock_allowance.is_finite() {
-        r.check(c, "dimple_diameter", m.dimple_diameter, dimple_fits(m.dimple_diameter), format!("must satisfy 0.75 x D + machining.stock_allowance <= half the mold pitch {} mm (the helix of radius D/4 and the allowance from the walls in the outer dimples); use a smaller end mill", fmt_num(0.5 * mold_pitch)));
+        r.check(c, "dimple_diameter", m.dimple_diameter, dimple_fits(m.dimple_diameter), format!("must satisfy 0.75 x D + machining.stock_allowance <= half the mold pitch {} mm (the helix of radius D/4 and the allowance from the walls in the outer dimples); use a smaller end mill, or leave the key out for the largest standard one that fits", fmt_num(0.5 * mold_pitch)));
     }
     range(r, "stock_allowance", m.stock_allowance, 0.0, 5.0, "mm left for the finishing tools");
     range(r, "ramp_angle", m.ramp_angle, 0.5, 30.0, "degrees of the helical and ramped entries");
@@ -632,7 +676,7 @@ fn read_machining(r: &mut Reader, mold: &MoldSpec, pocket_min: f64, mold_pitch: 
     range(r, "rapid_feed", m.rapid_feed, 100.0, 200_000.0, "mm/min of the cycle-time model");
     let need = m.rough_diameter + 2.0 * m.stock_allowance;
     if pocket_min.is_finite() && pocket_min > 0.0 && need.is_finite() {
-        r.check(c, "rough_diameter", m.rough_diameter, need < pocket_min, format!("plus twice machining.stock_allowance ({} mm) must be below the pocket's smaller side {} mm; use a smaller rough end mill", fmt_num(need), fmt_num(pocket_min)));
+        r.check(c, "rough_diameter", m.rough_diameter, need < pocket_min, format!("plus twice machining.stock_allowance ({} mm) must be below the pocket's smaller side {} mm; use a smaller rough end mill, or leave the key out for the largest standard one that fits", fmt_num(need), fmt_num(pocket_min)));
     }
     let budget = crate::fabrication::machining::SCALLOP_FRACTION * mold.tolerance;
     let ct = m.chord_tolerance;
@@ -714,5 +758,30 @@ mod tests {
         ] {
             assert!(keys.contains(&k), "{k} not named: {problems:?}");
         }
+    }
+
+    #[test]
+    fn unset_tools_follow_the_pitch_and_a_misfit_names_its_key() {
+        let fine = "[array]\nrows = 1\ncols = 3\npitch = 1.2\nlens_radius = 1.3\nthickness = 2\n";
+        let s = Spec::from_toml(fine).unwrap();
+        // By hand from the rules: rough D + 0.6 < 1.2 (the 1-row pocket) gives 0.5; dimples
+        // 0.75 D + 0.3 <= 0.6 gives 0.4 (exactly); reliefs D/2 < 2.4 and D < 1.2 give 1, radius 0.5.
+        assert_eq!((s.machining().rough_diameter, s.machining().dimple_diameter), (0.5, 0.4));
+        assert_eq!(s.mold().corner_radius, 0.5);
+        // Set by hand, a tool that does not fit stays an error naming its key.
+        let Err(SpecError::Invalid(p)) = Spec::from_toml(&format!("{fine}[machining]\ndimple_diameter = 0.5\n")) else {
+            panic!("accepted")
+        };
+        assert_eq!(p.len(), 1, "{p:?}");
+        assert_eq!(p[0].key, "machining.dimple_diameter");
+        // When not even the smallest standard end mill fits, the unset keys are named with the fix.
+        let tiny = "[array]\nrows = 1\ncols = 1\npitch = 0.8\nlens_radius = 0.6\nthickness = 1\n";
+        let Err(SpecError::Invalid(p)) = Spec::from_toml(tiny) else { panic!("accepted") };
+        let keys: Vec<&str> = p.iter().map(|p| p.key.as_str()).collect();
+        assert_eq!(keys, ["machining.rough_diameter", "machining.dimple_diameter"], "{p:?}");
+        assert!(p.iter().all(|p| p.message.contains("no standard end mill") && p.message.contains("stock_allowance")));
+        // A thinner allowance lets the smallest ones in.
+        let s = Spec::from_toml(&format!("{tiny}[machining]\nstock_allowance = 0.1\n")).unwrap();
+        assert_eq!((s.machining().rough_diameter, s.machining().dimple_diameter), (0.5, 0.4));
     }
 }

@@ -10,11 +10,16 @@ use std::process::{Command, Stdio};
 
 use serde_json::Value;
 
-use crate::cases::{build, Built, Case, DEFAULT};
+use crate::cases::{build, build_text, Built, Case, DEFAULT};
 use crate::interop::{num, run_python_check};
 
 /// A small array of the prototype's cells (the programs of the 33x33 default take minutes to interpret).
 const SMALL: Case = Case { name: "cam-4x5", rows: 4, cols: 5, ..DEFAULT };
+
+/// A fine pitch (1.2 mm) that no tool of the 7 mm defaults fits, given as `[array]` alone: the tools
+/// follow the geometry. `corner_radius` restates the rule's pick (see the test).
+const FINE: Case =
+    Case { name: "cam-fine", rows: 6, cols: 6, pitch: 1.2, radius: 1.3, thickness: 2.0, corner_radius: 2.0, ..DEFAULT };
 
 /// `rs274`: `$LENSMOLD_RS274`, else on PATH (tests/run installs Debian's linuxcnc-uspace).
 fn rs274() -> PathBuf {
@@ -153,9 +158,9 @@ fn floor_z(c: &Case, x: f64, y: f64) -> f64 {
 
 /// The highest floor point under a flat tip of radius `r` at `(x, y)` and the bound on how much the
 /// sampling can miss: the floor rises away from the dimple axes, so the maximum over the disc is on its
-/// rim or at a grid corner inside it; the rim is sampled every 0.1°, where the floor (slope below 1.1
-/// in the prototype's cells) changes by at most `1.1·r·π/1800` between samples, plus the programs'
-/// 4-decimal rounding.
+/// rim or at a grid corner inside it; the rim is sampled every 0.1°, where the floor changes by at most
+/// `slope·r·π/1800` between samples (`slope` the steepest, at a cell corner: `(w/√2)/√(R² − w²/2)`),
+/// plus the programs' 4-decimal rounding.
 fn disc_floor_max(c: &Case, x: f64, y: f64, r: f64) -> (f64, f64) {
     let mut high = f64::NEG_INFINITY;
     for k in 0..3600 {
@@ -169,20 +174,31 @@ fn disc_floor_max(c: &Case, x: f64, y: f64, r: f64) -> (f64, f64) {
             high = high.max(floor_z(c, gx, gy));
         }
     }
-    (high, 1.1 * r * std::f64::consts::PI / 1800.0 + 1e-4)
+    let (big_r, hd) = (c.scale() * c.radius, w / 2f64.sqrt());
+    let slope = hd / (big_r * big_r - hd * hd).sqrt();
+    (high, slope * r * std::f64::consts::PI / 1800.0 + 1e-4)
 }
 
 #[test]
 fn programs_run_in_linuxcncs_interpreter_and_stay_in_the_stock_and_above_the_floor() {
-    let b = build(&SMALL);
+    let arcs = programs_stay_in_the_stock_and_above_the_floor(&SMALL, &build(&SMALL));
+    assert!(arcs > 100, "the finishing path states the dimple stretches as arcs: {arcs}");
+}
+
+/// Every program of `b` (a build of `case`) runs in `rs274` to M30 without an error, its motions stay in
+/// the stock and the pocket, the balls' tips on or above the floor, the flat tips above the floor by
+/// the allowance (dimples) or above the field's top (the others), the ball arcs in the bowls. Returns
+/// the number of arcs in the finishing program.
+fn programs_stay_in_the_stock_and_above_the_floor(case: &Case, b: &Built) -> usize {
     let m = &b.manifest["machining"];
     let programs = m["programs"].as_array().unwrap();
     let ops: Vec<&str> = programs.iter().map(|p| p["operation"].as_str().unwrap()).collect();
     assert_eq!(ops, ["rough", "dimples", "walls", "finish", "rim"]);
     let allowance = num(&b.manifest["spec"]["machining"], "stock_allowance");
-    let [px, py] = SMALL.pocket();
-    let top = SMALL.top();
-    let relief = SMALL.relief_centres();
+    let [px, py] = case.pocket();
+    let top = case.top();
+    let relief = case.relief_centres();
+    let mut finish_arcs = 0;
     for p in programs {
         let file = p["file"].as_str().unwrap();
         let text = std::fs::read_to_string(b.out(file)).unwrap();
@@ -192,7 +208,7 @@ fn programs_run_in_linuxcncs_interpreter_and_stay_in_the_stock_and_above_the_flo
         }
         let r = 0.5 * num(&p["tool"], "diameter");
         let ball = p["tool"]["kind"] == "ball";
-        let moves = interpret(&b, &b.out(file));
+        let moves = interpret(b, &b.out(file));
         let mut arcs = 0;
         for mv in &moves {
             for q in std::iter::once(mv.end).chain(mv.mid) {
@@ -205,12 +221,12 @@ fn programs_run_in_linuxcncs_interpreter_and_stay_in_the_stock_and_above_the_flo
                     assert!(in_relief || inside, "{file}: tool at ({x}, {y}, {z}) cuts a wall");
                     if ball {
                         // The tip is a point of the ball: it is never below the floor under it.
-                        let f = floor_z(&SMALL, x, y);
+                        let f = floor_z(case, x, y);
                         assert!(z >= f - 1e-4, "{file}: ball tip at ({x}, {y}, {z}) is {} below the floor", f - z);
                     } else if p["operation"] == "dimples" {
                         // Below the pocket level the flat tip keeps the allowance over every floor point
                         // under it: the highest is on the tip's rim (or a grid corner inside it).
-                        let high = disc_floor_max(&SMALL, x, y, r);
+                        let high = disc_floor_max(case, x, y, r);
                         assert!(
                             z >= high.0 + allowance - high.1,
                             "{file}: flat tip at ({x}, {y}, {z}) is {} above the floor under it, less than the allowance {allowance}",
@@ -218,7 +234,7 @@ fn programs_run_in_linuxcncs_interpreter_and_stay_in_the_stock_and_above_the_flo
                         );
                     } else {
                         assert!(
-                            z >= SMALL.field_corner_z() - 1e-4,
+                            z >= case.field_corner_z() - 1e-4,
                             "{file}: flat tip at ({x}, {y}, {z}) below the floor top"
                         );
                     }
@@ -238,9 +254,10 @@ fn programs_run_in_linuxcncs_interpreter_and_stay_in_the_stock_and_above_the_flo
             }
         }
         if p["operation"] == "finish" {
-            assert!(arcs > 100, "the finishing path states the dimple stretches as arcs: {arcs}");
+            finish_arcs = arcs;
         }
     }
+    finish_arcs
 }
 
 #[test]
@@ -324,4 +341,24 @@ fn simulation_meets_the_scallop_budget_without_a_gouge_and_the_map_reads_back() 
         assert!(setup.contains(p["file"].as_str().unwrap()), "setup.md lists {}", p["file"]);
     }
     assert!(!setup.contains("FAIL"), "{setup}");
+}
+
+#[test]
+fn a_fine_pitch_spec_without_machining_keys_builds_with_tools_that_fit() {
+    let toml = "name = \"cam-fine\"\n[array]\nrows = 6\ncols = 6\npitch = 1.2\nlens_radius = 1.3\nthickness = 2\n";
+    let b = build_text(&FINE, toml);
+    // The README's rule by hand: the largest of 10, 8, 6, 5, 4, 3, 2, 1, 0.5, 0.4, 0.3, 0.2 (at most the
+    // fixed default) that fits. Rough: D + 2 x 0.3 < 7.2 (the pocket) gives 6. Dimples: 0.75 D + 0.3 <=
+    // 0.6 (half the pitch) gives 0.4. Reliefs (at most Ø6): D/2 < 2 x 1.2 and D < 7.2 give 4, radius 2.
+    let spec = &b.manifest["spec"];
+    assert_eq!(num(&spec["machining"], "rough_diameter"), 6.0);
+    assert_eq!(num(&spec["machining"], "dimple_diameter"), 0.4);
+    assert_eq!(num(&spec["mold"], "corner_radius"), 2.0);
+    let arcs = programs_stay_in_the_stock_and_above_the_floor(&FINE, &b);
+    assert!(arcs >= FINE.cells(), "the finishing path states the dimple stretches as arcs: {arcs}");
+    let s = &b.manifest["machining"]["simulation"];
+    assert!(num(s, "max_gouge_mm") <= num(s, "error_mm"), "{s:#}");
+    assert_eq!(num(s, "max_wall_gouge_mm"), 0.0, "{s:#}");
+    assert!(num(s, "max_residual_mm") <= 0.2 * FINE.tolerance, "{s:#}");
+    assert!(num(s, "rough_min_left_mm") >= num(&spec["machining"], "stock_allowance") - num(s, "error_mm"), "{s:#}");
 }

@@ -136,6 +136,14 @@ pub fn build(case: &Case) -> Built {
     finish(dir, out, case)
 }
 
+/// Builds the spec text `toml`, whose numbers `case` restates (the keys it leaves out at their defaults).
+pub fn build_text(case: &Case, toml: &str) -> Built {
+    let dir = Dir::new();
+    dir.create("spec.toml", toml);
+    let out = dir.command().args(["build", "spec.toml", "-o", "out", "-q"]).run();
+    finish(dir, out, case)
+}
+
 /// Builds the spec embedded in the binary (no spec file), whose numbers `DEFAULT` restates.
 pub fn build_embedded() -> Built {
     let dir = Dir::new();

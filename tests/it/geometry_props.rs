@@ -27,10 +27,8 @@ fn closed_manifold(m: &TriMesh) -> Result<(), String> {
     Ok(())
 }
 
-/// (rows, cols, pitch, R, T, shrinkage, max_deviation) with R > w/√2 and T above the corner sag. The
-/// machining keys are set to the smallest tools and a thin allowance: the default end mills do not fit
-/// a pocket or a dimple of a millimetre (a spec error, tested in `spec`), and this test is about the
-/// solids and meshes.
+/// (rows, cols, pitch, R, T, shrinkage, max_deviation) with R > w/√2 and T above the corner sag; the
+/// machining tools at their defaults, which follow the pitch and the pocket.
 fn specs() -> impl Strategy<Value = String> {
     (1u32..4, 1u32..5, 1.0f64..9.0, 0.0f64..1.0, 0.2f64..3.0, 0.0f64..0.05, 0.002f64..0.04).prop_map(
         |(rows, cols, w, rf, tf, shrink, dev)| {
@@ -39,8 +37,7 @@ fn specs() -> impl Strategy<Value = String> {
             let sag = r - (r * r - hd * hd).sqrt();
             let t = sag + tf * w;
             format!(
-                "[array]\nrows = {rows}\ncols = {cols}\npitch = {w}\nlens_radius = {r}\nthickness = {t}\n[material]\nlinear_shrinkage = {shrink}\n[mold]\ntolerance = 0.05\ncorner_radius = {}\n[mesh]\nmax_deviation = {dev}\n\
-                 [machining]\nstock_allowance = 0.05\nrough_diameter = 0.5\ndimple_diameter = 0.5\n",
+                "[array]\nrows = {rows}\ncols = {cols}\npitch = {w}\nlens_radius = {r}\nthickness = {t}\n[material]\nlinear_shrinkage = {shrink}\n[mold]\ntolerance = 0.05\ncorner_radius = {}\n[mesh]\nmax_deviation = {dev}\n",
                 0.4 * w
             )
         },

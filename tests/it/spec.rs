@@ -186,7 +186,9 @@ fn corner_relief_must_fit() {
     assert_problem("mold:corner_radius = 0", "mold.corner_radius", "> 0");
     // Reach = offset + r ≈ 1.57 r: 12 mm reliefs do not fit a 15 mm wall.
     assert_problem("mold:corner_radius = 12", "mold.corner_radius = 12.0", "into the wall");
-    let ps = problems("[array]\nrows = 3\ncols = 3\npitch = 1\nlens_radius = 1\nthickness = 3\n");
+    // Set by hand (unset, it follows the pitch: `spec::tests`).
+    let ps =
+        problems("[array]\nrows = 3\ncols = 3\npitch = 1\nlens_radius = 1\nthickness = 3\n[mold]\ncorner_radius = 3\n");
     assert!(ps.iter().any(|p| p.starts_with("mold.corner_radius = 3.0") && p.contains("2 x array.pitch")), "{ps:#?}");
 }
 
