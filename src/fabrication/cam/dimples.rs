@@ -25,7 +25,7 @@
 use glam::DVec3;
 
 use super::cavity::Cavity;
-use super::{safe_z, CamConfig, Motion, Operation, Plane, Program};
+use super::{circle, helix, safe_z, CamConfig, Motion, Operation, Program};
 
 /// Height above the pocket level at which the tool moves between dimples.
 const LINK_LIFT: f64 = 1.0;
@@ -55,21 +55,12 @@ pub fn reach(cavity: &Cavity, cfg: &CamConfig, i: u32, j: u32, z: f64) -> f64 {
     }
 }
 
-/// A full counter-clockwise circle of radius `r` about `c` (at its height), from and back to
-/// `c + (r, 0, 0)`, as two half arcs.
-fn circle(m: &mut Vec<Motion>, c: DVec3, r: f64, feed: f64) {
-    for side in [-1.0, 1.0] {
-        m.push(Motion::Arc { to: DVec3::new(c.x + side * r, c.y, c.z), centre: c, plane: Plane::Xy, ccw: true, feed });
-    }
-}
-
 /// The dimple-roughing program, cells in rows along x, alternating direction.
 pub fn dimples(cavity: &Cavity, cfg: &CamConfig) -> Program {
     let tool = cfg.dimples;
     let f = &cavity.field;
     let rh = 0.5 * tool.radius();
     let step = tool.diameter * cfg.rough_stepover;
-    let per_half_turn = std::f64::consts::PI * rh * cfg.ramp_angle_deg.to_radians().tan();
     let top = cavity.floor_top() + cfg.stock_allowance;
     let link = top + LINK_LIFT;
     let zs = levels(cavity, cfg);
@@ -98,30 +89,8 @@ pub fn dimples(cavity: &Cavity, cfg: &CamConfig) -> Program {
         let c = f.centre(i, j);
         let mut z_prev = top;
         for &z in &zs {
-            // Helix down in whole turns, then one flat turn at the level to clean the helix bottom.
-            let turns = ((z_prev - z) / (2.0 * per_half_turn)).ceil().max(1.0) as usize;
-            for t in 1..=turns {
-                let (za, zb) = (
-                    z_prev - (z_prev - z) * (2 * t - 1) as f64 / (2 * turns) as f64,
-                    z_prev - (z_prev - z) * (2 * t) as f64 / (2 * turns) as f64,
-                );
-                m.push(Motion::Arc {
-                    to: DVec3::new(c.x - rh, c.y, za),
-                    centre: DVec3::new(c.x, c.y, za),
-                    plane: Plane::Xy,
-                    ccw: true,
-                    feed: tool.entry_feed,
-                });
-                m.push(Motion::Arc {
-                    to: DVec3::new(c.x + rh, c.y, zb),
-                    centre: DVec3::new(c.x, c.y, zb),
-                    plane: Plane::Xy,
-                    ccw: true,
-                    feed: tool.entry_feed,
-                });
-            }
+            helix(&mut m, c, rh, z_prev, z, cfg.ramp_angle_deg, &tool);
             let at = DVec3::new(c.x, c.y, z);
-            circle(&mut m, at, rh, tool.feed);
             // Circles outwards in equal steps of at most the stepover, to the level's reach.
             let q = reach(cavity, cfg, i, j, z);
             let n = ((q - rh) / step).ceil().max(0.0) as usize;

@@ -535,6 +535,39 @@ fn safe_z(cavity: &Cavity, cfg: &CamConfig) -> f64 {
     cavity.top_z + cfg.safe_clearance
 }
 
+/// A full counter-clockwise circle of radius `r` about `c` (at its height), from and back to
+/// `c + (r, 0, 0)`, as two half arcs: an arc's end point never equals its start, which in RS-274
+/// would make it a full circle and after rounding could make it a sliver.
+fn circle(m: &mut Vec<Motion>, c: DVec3, r: f64, feed: f64) {
+    for side in [-1.0, 1.0] {
+        m.push(Motion::Arc { to: DVec3::new(c.x + side * r, c.y, c.z), centre: c, plane: Plane::Xy, ccw: true, feed });
+    }
+}
+
+/// The helical entry of a flat end mill (no plunge) about the vertical axis through `(c.x, c.y)`:
+/// from `(c.x + r, c.y, z_from)`, where the tool stands, counter-clockwise (climb inside the circle)
+/// down to `z_to` in whole turns of at most `ramp_angle_deg`, each as two half arcs, at the tool's
+/// entry feed; then one flat turn at `z_to` at its cutting feed to clean the helix bottom. It ends
+/// where it started, at `(c.x + r, c.y, z_to)`. The roughing of the pocket and of each dimple enter
+/// with it.
+fn helix(m: &mut Vec<Motion>, c: DVec3, r: f64, z_from: f64, z_to: f64, ramp_angle_deg: f64, tool: &Tool) {
+    let per_turn = std::f64::consts::TAU * r * ramp_angle_deg.to_radians().tan();
+    let turns = ((z_from - z_to) / per_turn).ceil().max(1.0) as usize;
+    for t in 1..=turns {
+        for (half, side) in [(2 * t - 1, -1.0), (2 * t, 1.0)] {
+            let z = z_from - (z_from - z_to) * half as f64 / (2 * turns) as f64;
+            m.push(Motion::Arc {
+                to: DVec3::new(c.x + side * r, c.y, z),
+                centre: DVec3::new(c.x, c.y, z),
+                plane: Plane::Xy,
+                ccw: true,
+                feed: tool.entry_feed,
+            });
+        }
+    }
+    circle(m, DVec3::new(c.x, c.y, z_to), r, tool.feed);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -14,7 +14,7 @@
 use glam::DVec3;
 
 use super::cavity::Cavity;
-use super::{safe_z, CamConfig, Motion, Operation, Plane, Program};
+use super::{helix, safe_z, CamConfig, Motion, Operation, Program};
 
 /// Height above a cut pass at which the tool returns over it.
 const RETURN_LIFT: f64 = 0.2;
@@ -33,7 +33,6 @@ pub fn rough(cavity: &Cavity, cfg: &CamConfig) -> Program {
     // Helix radius: half the tool radius, within the level's region.
     let rh = (0.5 * rt).min(0.5 * (hi_x - lo_x)).min(0.5 * (hi_y - lo_y));
     let hc = DVec3::new(lo_x + rh, hi_y - rh, 0.0);
-    let per_half_turn = std::f64::consts::PI * rh * cfg.ramp_angle_deg.to_radians().tan();
     let safe = safe_z(cavity, cfg);
     let start = DVec3::new(hc.x + rh, hc.y, safe);
     let mut m = vec![Motion::Rapid(DVec3::new(start.x, start.y, cavity.top_z + 1.0))];
@@ -41,21 +40,7 @@ pub fn rough(cavity: &Cavity, cfg: &CamConfig) -> Program {
     let mut z_prev = cavity.top_z;
     for l in 1..=levels {
         let z = cavity.top_z - (cavity.top_z - bottom) * l as f64 / levels as f64;
-        // Helix down from the previous level, counter-clockwise (climb inside the circle), in half
-        // turns, then one flat turn at the level to clean the helix bottom.
-        let halves = ((z_prev - z) / per_half_turn).ceil().max(1.0) as usize;
-        let mut side = 1.0;
-        for h in 1..=halves + 2 {
-            side = -side;
-            let zh = if h <= halves { z_prev - (z_prev - z) * h as f64 / halves as f64 } else { z };
-            m.push(Motion::Arc {
-                to: DVec3::new(hc.x + side * rh, hc.y, zh),
-                centre: DVec3::new(hc.x, hc.y, zh),
-                plane: Plane::Xy,
-                ccw: true,
-                feed: tool.entry_feed,
-            });
-        }
+        helix(&mut m, hc, rh, z_prev, z, cfg.ramp_angle_deg, &tool);
         m.push(Motion::Line { to: DVec3::new(lo_x, hi_y, z), feed: tool.feed });
         for (k, &y) in ys.iter().enumerate() {
             if k > 0 {
@@ -71,18 +56,8 @@ pub fn rough(cavity: &Cavity, cfg: &CamConfig) -> Program {
         }
         // Back to the helix start over the cleared level.
         m.push(Motion::Line { to: DVec3::new(hi_x, lo_y, z + RETURN_LIFT), feed: tool.feed });
-        m.push(Motion::Rapid(DVec3::new(hc.x + side * rh, hc.y, z + RETURN_LIFT)));
-        m.push(Motion::Line { to: DVec3::new(hc.x + side * rh, hc.y, z), feed: tool.entry_feed });
-        // The next helix starts where this one's clean-up turn ended.
-        if side < 0.0 {
-            m.push(Motion::Arc {
-                to: DVec3::new(hc.x + rh, hc.y, z),
-                centre: DVec3::new(hc.x, hc.y, z),
-                plane: Plane::Xy,
-                ccw: true,
-                feed: tool.feed,
-            });
-        }
+        m.push(Motion::Rapid(DVec3::new(hc.x + rh, hc.y, z + RETURN_LIFT)));
+        m.push(Motion::Line { to: DVec3::new(hc.x + rh, hc.y, z), feed: tool.entry_feed });
         z_prev = z;
     }
     let last = m.last().map(|m| m.end()).unwrap_or_default();
