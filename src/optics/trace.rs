@@ -283,6 +283,10 @@ pub struct LensSystem {
     frames: Vec<Frame>,
     pub(super) z_top: f64,
     pub(super) z_bot: f64,
+    /// Conservative range of the arc coordinate ([`LensSystem::arc_of`], local frame) of the mapped
+    /// front patch over its cell (`(−∞, ∞)` for other fronts): a ray segment or radial line outside it
+    /// cannot meet the patch, so Newton and the bracketing search are skipped ([`Self::bound_front`]).
+    patch_arcs: (f64, f64),
     /// Wedge test of a local point: inside iff `|x| cos β − z sin β <= wedge_d`, `β = κw/2`.
     pub(super) wedge_c: f64,
     pub(super) wedge_s: f64,
@@ -429,6 +433,7 @@ impl LensSystem {
             frames,
             z_top: 0.0,
             z_bot: 0.0,
+            patch_arcs: (f64::NEG_INFINITY, f64::INFINITY),
             wedge_c,
             wedge_s,
             wedge_d: 0.5 * w * sinc(beta),
@@ -462,6 +467,33 @@ impl LensSystem {
         let margin = 1e-3 + 0.02 * (hi - lo);
         self.z_top = hi + margin;
         self.z_bot = lo - margin;
+        if matches!(self.front, Front::Mapped { .. }) {
+            self.patch_arcs = self.patch_arc_range();
+        }
+    }
+
+    /// The arc range of the mapped patch: along the front of an unfolded map the arc coordinate rises
+    /// with material `x` ([`Self::height_above_front`] relies on the same fact), so over the cell it
+    /// lies between the patch's `x = ±w/2` edges, sampled here densely in `y`. The margin, a thousandth
+    /// of the pitch plus twice the largest change between neighbouring samples, covers what the
+    /// samples miss of a smooth edge curve; the range only ever skips work that finds nothing.
+    fn patch_arc_range(&self) -> (f64, f64) {
+        let half = 0.5 * self.cell.pitch();
+        let n = 64;
+        let edge = |x: f64, b: usize| {
+            let q = self.front_point_local(x, half * (2.0 * b as f64 / n as f64 - 1.0));
+            self.arc_of(q.x, q.z)
+        };
+        let (lo, hi): (Vec<f64>, Vec<f64>) = (0..=n).map(|b| (edge(-half, b), edge(half, b))).unzip();
+        let step = |v: &[f64]| v.windows(2).fold(0.0f64, |m, p| m.max((p[1] - p[0]).abs()));
+        let margin = 1e-3 * half + 2.0 * step(&lo).max(step(&hi));
+        let min = lo.iter().fold(f64::INFINITY, |m, &v| m.min(v));
+        let max = hi.iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v));
+        if min.is_finite() && max.is_finite() {
+            (min - margin, max + margin)
+        } else {
+            (f64::NEG_INFINITY, f64::INFINITY)
+        }
     }
 
     /// A point of the local front surface above material position `(x, y)` of the cell (the one
@@ -650,6 +682,13 @@ impl LensSystem {
         inside: bool,
         (l0, l1): (f64, f64),
     ) -> Result<Option<(f64, DVec3)>, ()> {
+        // The segment's arc range (monotone along a line: the polar angle about the centre of
+        // curvature) outside the patch's: no hit, which Newton would only have found after failing.
+        let (a0, a1) = (p + l0 * d, p + l1 * d);
+        let (a0, a1) = (self.arc_of(a0.x, a0.z), self.arc_of(a1.x, a1.z));
+        if a0.max(a1) < self.patch_arcs.0 || a0.min(a1) > self.patch_arcs.1 {
+            return Ok(None);
+        }
         match self.mapped_newton(map, centre, radius, p, d) {
             Newton::Hit(t, x) => {
                 let y = p.y + t * d.y;
@@ -726,8 +765,11 @@ impl LensSystem {
         if q.y.abs() > half {
             return None;
         }
-        let front = |x: f64| map.map(DVec2::new(x, self.material_front(x, q.y)));
         let target = self.arc_of(q.x, q.z);
+        if target < self.patch_arcs.0 || target > self.patch_arcs.1 {
+            return None;
+        }
+        let front = |x: f64| map.map(DVec2::new(x, self.material_front(x, q.y)));
         let g = |x: f64| {
             let m = front(x);
             self.arc_of(m.x, m.y) - target
