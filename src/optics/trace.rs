@@ -262,9 +262,11 @@ const NEWTON_MAX: usize = 40;
 /// Newton up ([`LensSystem::mapped_bracketed`]): its resolution along the ray.
 const BRACKET_SAMPLES: usize = 64;
 
-/// What Newton on the mapped front found: a converged `(λ, material x)`, or nothing it can vouch for.
+/// What Newton on the mapped front found: a converged `(λ, material x)` with the map's gradient at
+/// the last iterate (within the tolerance of the root: the normal is built from it, one map evaluation
+/// fewer per hit), or nothing it can vouch for.
 enum Newton {
-    Hit(f64, f64),
+    Hit(f64, f64, DMat2),
     Failed,
 }
 
@@ -690,11 +692,11 @@ impl LensSystem {
             return Ok(None);
         }
         match self.mapped_newton(map, centre, radius, p, d) {
-            Newton::Hit(t, x) => {
+            Newton::Hit(t, x, f) => {
                 let y = p.y + t * d.y;
                 let w = self.cell.pitch();
                 let inside_cell = t > 1e-12 && x.abs() <= 0.5 * w && y.abs() <= 0.5 * w;
-                Ok(inside_cell.then(|| (t, self.mapped_normal(map, x, y))))
+                Ok(inside_cell.then(|| (t, self.normal_from(f, x, y))))
             }
             Newton::Failed => self.mapped_bracketed(map, p, d, inside, l0, l1),
         }
@@ -734,7 +736,7 @@ impl LensSystem {
             x -= step.x;
             t -= step.y;
             if step.x.abs() + step.y.abs() < NEWTON_TOL * (1.0 + t.abs()) {
-                return Newton::Hit(t, x);
+                return Newton::Hit(t, x, f);
             }
         }
         Newton::Failed
@@ -742,9 +744,13 @@ impl LensSystem {
 
     /// Outward unit normal of the mapped front above material point `(x, y)`.
     fn mapped_normal(&self, map: &dyn PlaneMap, x: f64, y: f64) -> DVec3 {
+        self.normal_from(map.gradient(DVec2::new(x, self.material_front(x, y))), x, y)
+    }
+
+    /// The outward unit normal above material point `(x, y)` from the map's gradient `f` there.
+    fn normal_from(&self, f: DMat2, x: f64, y: f64) -> DVec3 {
         let r = self.cell.radius();
         let root = (r * r - x * x - y * y).sqrt();
-        let f = map.gradient(DVec2::new(x, self.material_front(x, y)));
         let (dx, dy) = self.field.as_ref().map_or((0.0, 0.0), |f| f.gradient(x, y));
         let su = f * DVec2::new(1.0, -x / root + dx);
         let sy = f * DVec2::new(0.0, -y / root + dy);

@@ -9,7 +9,7 @@
 use glam::{DMat2, DVec2};
 use std::sync::Arc;
 
-use super::element::{shape, NODES};
+use super::element::{lagrange, NODES};
 use super::mesh::Mesh;
 use crate::mechanics::PlaneMap;
 
@@ -17,7 +17,8 @@ use crate::mechanics::PlaneMap;
 #[derive(Debug, Clone)]
 pub struct FemField {
     mesh: Arc<Mesh>,
-    x: Arc<Vec<DVec2>>,
+    /// Deformed node positions per element (local node `3·j + i`): one contiguous read per evaluation.
+    nodes: Arc<Vec<[DVec2; NODES]>>,
     /// Lens centre in mesh coordinates.
     centre_x: f64,
     /// Foot of the lens axis on the bent base and the base tangent there.
@@ -31,13 +32,18 @@ pub struct FemField {
 impl FemField {
     pub(crate) fn new(
         mesh: Arc<Mesh>,
-        x: Arc<Vec<DVec2>>,
+        nodes: Arc<Vec<[DVec2; NODES]>>,
         centre_x: f64,
         origin: DVec2,
         tangent: DVec2,
         periodic: Option<(f64, f64)>,
     ) -> Self {
-        Self { mesh, x, centre_x, origin, tangent, periodic }
+        Self { mesh, nodes, centre_x, origin, tangent, periodic }
+    }
+
+    /// The deformed nodes `x` (mesh order) gathered per element, as [`FemField::new`] takes them.
+    pub(crate) fn element_nodes(mesh: &Mesh, x: &[DVec2]) -> Vec<[DVec2; NODES]> {
+        mesh.elements.iter().map(|conn| conn.map(|n| x[n])).collect()
     }
 
     /// Mesh-frame position and gradient, with the periodic extension of a unit cell: reduce `x` into
@@ -57,28 +63,34 @@ impl FemField {
     }
 
     /// Deformed position and gradient in mesh (global) coordinates at undeformed mesh point `p`.
+    ///
+    /// The Q9 interpolant in tensor form, `Σ_j L_j(η) Σ_i L_i(ξ) x_ij` (the shape functions are the
+    /// products `L_i(ξ)L_j(η)`), and its gradient through the undeformed element map
+    /// `x = x0 + (ξ+1)Δx/2`, `z = S(η)·H(ξ)`, whose Jacobian `[[Δx/2, 0], [S·H', S'·H]]` is lower
+    /// triangular: its inverse is written out.
     fn global(&self, p: DVec2) -> (DVec2, DMat2) {
         let m = &*self.mesh;
-        let (e, xi, eta) = m.locate(p);
-        let conn = &m.elements[e];
-        let (n, dn) = shape(xi, eta);
+        let at = m.locate(p);
+        let x = &self.nodes[at.element];
+        let ((lx, dlx), (ly, dly)) = (lagrange(at.xi), lagrange(at.eta));
         let (mut pos, mut dxi, mut deta) = (DVec2::ZERO, DVec2::ZERO, DVec2::ZERO);
-        for a in 0..NODES {
-            let xa = self.x[conn[a]];
-            pos += xa * n[a];
-            dxi += xa * dn[a].x;
-            deta += xa * dn[a].y;
+        for j in 0..3 {
+            let (a, b, c) = (x[3 * j], x[3 * j + 1], x[3 * j + 2]);
+            let row = a * lx[0] + b * lx[1] + c * lx[2];
+            let row_d = a * dlx[0] + b * dlx[1] + c * dlx[2];
+            pos += row * ly[j];
+            deta += row * dly[j];
+            dxi += row_d * ly[j];
         }
-        // undeformed map of this element: x = x0 + (ξ+1)Δx/2, z = S(η)·H(ξ)
-        let nex = m.xb.len() - 1;
-        let (ex, ez) = (e % nex, e / nex);
-        let dx = 0.5 * (m.xb[ex + 1] - m.xb[ex]);
+        let ex = at.column;
+        let ez = at.element / (m.xb.len() - 1);
+        let half_dx = 0.5 * (m.xb[ex + 1] - m.xb[ex]);
         let (s0, s1) = (m.sb[ez], m.sb[ez + 1]);
-        let s = s0 + 0.5 * (eta + 1.0) * (s1 - s0);
-        let (h, dh) = m.h_interp_d(ex, xi);
-        let jac = DMat2::from_cols(DVec2::new(dx, s * dh), DVec2::new(0.0, 0.5 * (s1 - s0) * h));
-        let f = DMat2::from_cols(dxi, deta) * jac.inverse();
-        (pos, f)
+        let s = s0 + 0.5 * (at.eta + 1.0) * (s1 - s0);
+        let dz_deta = 0.5 * (s1 - s0) * at.h;
+        let f_z = deta / dz_deta;
+        let f_x = (dxi - f_z * (s * at.dh)) / half_dx;
+        (pos, DMat2::from_cols(f_x, f_z))
     }
 
     fn to_local(&self, v: DVec2) -> DVec2 {

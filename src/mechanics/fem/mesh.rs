@@ -24,6 +24,21 @@ pub struct Mesh {
     pub nodes: Vec<DVec2>,
     /// Element connectivity, local node `3·j + i` as in [`super::element`].
     pub elements: Vec<[usize; NODES]>,
+    /// `2/(xb[k+1] − xb[k])` and `2/(sb[k+1] − sb[k])`: [`Mesh::locate`] multiplies instead of dividing.
+    inv_x: Vec<f64>,
+    inv_s: Vec<f64>,
+}
+
+/// Where [`Mesh::locate`] puts a point: the element, its column, the reference coordinates, and the
+/// profile interpolant `H(ξ)` with its `ξ`-derivative there (the field's Jacobian needs them too).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Location {
+    pub element: usize,
+    pub column: usize,
+    pub xi: f64,
+    pub eta: f64,
+    pub h: f64,
+    pub dh: f64,
 }
 
 impl Mesh {
@@ -53,7 +68,9 @@ impl Mesh {
                 elements.push(e);
             }
         }
-        Self { xb, sb, h, nodes, elements }
+        let inv = |b: &[f64]| b.windows(2).map(|p| 2.0 / (p[1] - p[0])).collect();
+        let (inv_x, inv_s) = (inv(&xb), inv(&sb));
+        Self { xb, sb, h, nodes, elements, inv_x, inv_s }
     }
 
     /// Node columns and rows.
@@ -69,24 +86,22 @@ impl Mesh {
     /// Element containing `p` and the reference coordinates of `p` in it, from the closed-form inverse
     /// of the structured map. Points outside the mesh get the nearest element and reference
     /// coordinates outside `[−1, 1]` (the field is then extrapolated, never undefined).
-    pub fn locate(&self, p: DVec2) -> (usize, f64, f64) {
+    pub fn locate(&self, p: DVec2) -> Location {
         let nex = self.xb.len() - 1;
         let ex = match self.xb.partition_point(|&b| b <= p.x) {
             0 => 0,
             k => (k - 1).min(nex - 1),
         };
-        let (x0, x1) = (self.xb[ex], self.xb[ex + 1]);
-        let xi = 2.0 * (p.x - x0) / (x1 - x0) - 1.0;
-        let hh = self.h_interp(ex, xi);
-        let s = p.y / hh;
+        let xi = (p.x - self.xb[ex]) * self.inv_x[ex] - 1.0;
+        let (h, dh) = self.h_interp_d(ex, xi);
+        let s = p.y / h;
         let nez = self.sb.len() - 1;
         let ez = match self.sb.partition_point(|&b| b <= s) {
             0 => 0,
             k => (k - 1).min(nez - 1),
         };
-        let (s0, s1) = (self.sb[ez], self.sb[ez + 1]);
-        let eta = 2.0 * (s - s0) / (s1 - s0) - 1.0;
-        (ez * nex + ex, xi, eta)
+        let eta = (s - self.sb[ez]) * self.inv_s[ez] - 1.0;
+        Location { element: ez * nex + ex, column: ex, xi, eta, h, dh }
     }
 
     /// Quadratic interpolant `H(ξ)` of the profile over element column `ex`, and its `ξ`-derivative.
@@ -94,10 +109,6 @@ impl Mesh {
         let (l, d) = super::element::lagrange(xi);
         let hs = &self.h[2 * ex..2 * ex + 3];
         (l[0] * hs[0] + l[1] * hs[1] + l[2] * hs[2], d[0] * hs[0] + d[1] * hs[1] + d[2] * hs[2])
-    }
-
-    fn h_interp(&self, ex: usize, xi: f64) -> f64 {
-        self.h_interp_d(ex, xi).0
     }
 }
 

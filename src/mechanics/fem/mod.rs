@@ -313,6 +313,7 @@ impl BendingProblem {
         Ok(BentState {
             kappa,
             mesh: self.mesh.clone(),
+            element_x: Arc::new(FemField::element_nodes(&self.mesh, &x)),
             x: Arc::new(x),
             stats,
             centres: self.centres.clone(),
@@ -413,6 +414,8 @@ pub struct BentState {
     pub kappa: f64,
     mesh: Arc<Mesh>,
     x: Arc<Vec<DVec2>>,
+    /// `x` gathered per element ([`FemField::element_nodes`]), shared by every lens's field.
+    element_x: Arc<Vec<[DVec2; element::NODES]>>,
     pub stats: SolveStats,
     centres: Vec<f64>,
     pitch: f64,
@@ -465,7 +468,14 @@ impl BentState {
         let c = self.centres[i];
         let n = base_normal(self.kappa, c);
         let periodic = (self.sides == Sides::Radial).then_some((self.pitch, self.kappa));
-        FemField::new(self.mesh.clone(), self.x.clone(), c, base_point(self.kappa, c), DVec2::new(n.y, -n.x), periodic)
+        FemField::new(
+            self.mesh.clone(),
+            self.element_x.clone(),
+            c,
+            base_point(self.kappa, c),
+            DVec2::new(n.y, -n.x),
+            periodic,
+        )
     }
 
     /// Lens `i` measured: apex, `T'`, fitted `R'`, chord `R'`.
