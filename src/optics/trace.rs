@@ -1106,6 +1106,67 @@ mod tests {
         assert!((r - 2.0).abs() < 1e-15, "{r}");
     }
 
+    /// Counts the map evaluations of the wrapped field.
+    #[derive(Debug)]
+    struct Counted(Arc<dyn PlaneMap>, std::sync::atomic::AtomicU64);
+    impl PlaneMap for Counted {
+        fn map(&self, p: DVec2) -> DVec2 {
+            self.1.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            self.0.map(p)
+        }
+        fn gradient(&self, p: DVec2) -> DMat2 {
+            self.1.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            self.0.gradient(p)
+        }
+        fn map_with_gradient(&self, p: DVec2) -> (DVec2, DMat2) {
+            self.1.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            self.0.map_with_gradient(p)
+        }
+    }
+
+    #[test]
+    fn arc_range_skip_changes_no_ray_and_saves_the_edge_lens_work() {
+        // The outermost lens of a bent FEM strip leans: rays through the gap between its patch and the
+        // neighbour's copy meet neither, and without the skip each cost a failed Newton (40 steps) and
+        // a bracketing search. The same system with the range opened to (−∞, ∞) is the full search:
+        // every ray must end identically, bit for bit, for fewer map evaluations (measured: 2505 of
+        // 8000 rays missed, 27 080 evaluations with the skip, 114 771 without).
+        use crate::mechanics::fem::{FemOptions, FemStrip};
+        use crate::mechanics::NeoHookean;
+        let cell = LensCell::new(7.0, 7.5, 23.0).unwrap();
+        let silicone = NeoHookean::from_shore_a(5.0, 0.49).unwrap();
+        let kappa = 0.085 / 23.0;
+        let strip = FemStrip::new(silicone, FemOptions::for_accuracy(1e-3), 33).solve(&cell, kappa).unwrap();
+        let mut d = strip.lens(&cell, 0).unwrap().deformed;
+        let counted = Arc::new(Counted(d.map.clone(), Default::default()));
+        d.map = counted.clone();
+        let ap = Aperture::new(2.0, 0.5, 1.0).unwrap();
+        let skip = LensSystem::deformed(cell, 1.41, ap, &d, FrontModel::Exact, 1).unwrap();
+        assert!(skip.patch_arcs.0.is_finite() && skip.patch_arcs.1.is_finite());
+        let full = LensSystem { patch_arcs: (f64::NEG_INFINITY, f64::INFINITY), ..skip.clone() };
+        let evaluations = |sys: &LensSystem| {
+            let before = counted.1.load(std::sync::atomic::Ordering::Relaxed);
+            let mut out = Vec::new();
+            for psi_deg in [-8.0f64, -3.0, 0.0, 2.0, 6.0] {
+                let (s, c) = psi_deg.to_radians().sin_cos();
+                let dir = DVec3::new(s, 0.1 * s, -c).normalize();
+                for a in 0..40 {
+                    for b in 0..40 {
+                        let x = -3.4 + 6.8 * (a as f64 + 0.5) / 40.0;
+                        let y = -3.4 + 6.8 * (b as f64 + 0.5) / 40.0;
+                        out.push(sys.trace(Ray { origin: DVec3::new(x, y, sys.z_top() + 0.01), dir }));
+                    }
+                }
+            }
+            (out, counted.1.load(std::sync::atomic::Ordering::Relaxed) - before)
+        };
+        let ((a, n_skip), (b, n_full)) = (evaluations(&skip), evaluations(&full));
+        assert_eq!(a, b);
+        let missed = a.iter().filter(|o| o.fate == Fate::Missed).count();
+        assert!(missed > a.len() / 20, "{missed} of {} rays missed: the gap is not exercised", a.len());
+        assert!(2 * n_skip < n_full, "{n_skip} map evaluations with the skip, {n_full} without; {missed} missed");
+    }
+
     #[test]
     fn frame_round_trip_and_base_centre() {
         let kappa = 0.085 / 23.0;

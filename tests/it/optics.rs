@@ -503,3 +503,46 @@ fn fresnel_losses_on_the_axis_and_their_effect_on_fov_sim() {
         assert!(energy > 0.88 && energy < 0.95, "{energy}");
     }
 }
+
+#[test]
+fn fem_exact_front_at_zero_curvature_is_the_closed_form_sphere() {
+    // At κT = 0 the FEM nodes stay where they were and the Q9 interpolant of undeformed nodes is the
+    // element map itself (x linear in ξ, z = S(η)·H(ξ) with S linear and H quadratic), so the exact
+    // front of an FEM field — the unit cell's and the strip's edge lens (no periodic extension, its
+    // ring copies) — is the lens sphere the flat system intersects in closed form. Every ray must hit
+    // the same cell at the same point with the same refracted direction: the FEM field's evaluation,
+    // Newton on it and the arc-range skip of patches a ray cannot meet change nothing measurable.
+    use lensmold::mechanics::fem::{FemCell, FemOptions, FemStrip};
+    use lensmold::mechanics::NeoHookean;
+    let silicone = NeoHookean::from_shore_a(5.0, 0.49).unwrap();
+    let unit = FemCell::new(silicone, FemOptions::default()).deform(&proto(), 0.0).unwrap();
+    let strip = FemStrip::new(silicone, FemOptions::for_accuracy(1e-3), 3).solve(&proto(), 0.0).unwrap();
+    let edge = strip.lens(&proto(), 0).unwrap().deformed;
+    let sphere = flat();
+    for d in [unit, edge] {
+        let exact = LensSystem::deformed(proto(), ETA, air_holes(), &d, FrontModel::Exact, 1).unwrap();
+        let (mut worst_hit, mut worst_dir, mut hits) = (0.0f64, 0.0f64, 0);
+        for psi_deg in [-20.0f64, -4.0, 0.0, 1.5, 12.0] {
+            let dir = psf::plane_wave_dir(psi_deg.to_radians(), (0.4 * psi_deg).to_radians());
+            for a in 0..30 {
+                for b in 0..30 {
+                    let x = -5.2 + 10.4 * (a as f64 + 0.5) / 30.0;
+                    let y = -5.2 + 10.4 * (b as f64 + 0.5) / 30.0;
+                    let ray = Ray { origin: DVec3::new(x, y, sphere.z_top() + 0.01), dir };
+                    let (e, s) = (exact.trace(ray), sphere.trace(ray));
+                    assert_eq!((e.fate, e.entry, e.cell), (s.fate, s.entry, s.cell), "{ray:?}");
+                    match (exact.trace_unclipped(ray), sphere.trace_unclipped(ray)) {
+                        (Some(e), Some(s)) => {
+                            worst_hit = worst_hit.max((e.front - s.front).length());
+                            worst_dir = worst_dir.max((e.in_lens - s.in_lens).length());
+                            hits += 1;
+                        }
+                        (e, s) => assert_eq!(e.is_some(), s.is_some(), "{ray:?}"),
+                    }
+                }
+            }
+        }
+        assert!(hits > 3000, "{hits}");
+        assert!(worst_hit < 1e-12 && worst_dir < 1e-12, "front hit {worst_hit:.2e} mm, direction {worst_dir:.2e}");
+    }
+}
