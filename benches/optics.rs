@@ -1,7 +1,8 @@
 //! Optics speed: ray-lens-aperture traces per second (one ray through a front patch, the base, the
 //! aperture sheet or hole and the detector, neighbours included) on the PSF workload, for the flat
 //! lens, the bent lens with its fitted sphere (the SIMD column filter) and with the exact mapped front
-//! (Newton); the same flat workload traced ray by ray in f64 (`trace_fast`, the reference the filter
+//! (Newton), and the exact front of the FEM fields the check traces (the unit cell and the strip's
+//! outermost lens, whose lean leaves gaps between its patches); the same flat workload traced ray by ray in f64 (`trace_fast`, the reference the filter
 //! agrees with ray for ray), and the cost of `FOV_sim` per accuracy target.
 //!
 //! `cargo bench --bench optics` (criterion prints elements/s = rays/s; both cores via rayon).
@@ -10,7 +11,8 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 
 use lensmold::geometry::cell::LensCell;
 use lensmold::mechanics::analytic::Analytic;
-use lensmold::mechanics::DeformationModel;
+use lensmold::mechanics::fem::{FemCell, FemOptions, FemStrip};
+use lensmold::mechanics::{DeformationModel, NeoHookean};
 use lensmold::optics::column::{Column, Light, Tally};
 use lensmold::optics::psf::{self, FovOptions, ScanAxis, Scene};
 use lensmold::optics::{Aperture, Fate, FrontModel, LensSystem, Ray};
@@ -26,6 +28,20 @@ fn systems() -> Vec<(&'static str, LensSystem)> {
     ]
 }
 
+fn fem_exact_systems() -> Vec<(&'static str, LensSystem)> {
+    let cell = LensCell::new(7.0, 7.5, 23.0).unwrap();
+    let ap = Aperture::new(2.0, 0.5, 1.0).unwrap();
+    let silicone = NeoHookean::from_shore_a(5.0, 0.49).unwrap();
+    let kappa = 0.085 / 23.0;
+    let opts = FemOptions::for_accuracy(1e-4);
+    let unit = FemCell::new(silicone, opts).deform(&cell, kappa).unwrap();
+    let edge = FemStrip::new(silicone, opts, 33).solve(&cell, kappa).unwrap().lens(&cell, 0).unwrap().deformed;
+    vec![
+        ("fem-unit-0.085-exact", LensSystem::deformed(cell, 1.41, ap, &unit, FrontModel::Exact, 1).unwrap()),
+        ("fem-edge-0.085-exact", LensSystem::deformed(cell, 1.41, ap, &edge, FrontModel::Exact, 1).unwrap()),
+    ]
+}
+
 fn rays_per_second(c: &mut Criterion) {
     let mut g = c.benchmark_group("trace");
     g.sample_size(10);
@@ -37,6 +53,16 @@ fn rays_per_second(c: &mut Criterion) {
         g.throughput(Throughput::Elements(rays));
         g.bench_function(BenchmarkId::new("psf-scan", name), |b| {
             b.iter(|| psf::scan(&sys, Scene::Infinite, ScanAxis::Bending, &coords, n, 1))
+        });
+    }
+    // The FEM exact fronts of the default check at κT 0.085 (paper silicone, mesh of accuracy 1e-4, a
+    // 33-lens strip), on the PSF workload of the finite scene the check uses (120 mm).
+    for (name, sys) in fem_exact_systems() {
+        let arcs: Vec<f64> = (0..16).map(|i| -6.0 + 0.8 * i as f64).collect();
+        let arcs: Vec<f64> = if name.contains("edge") { arcs.iter().map(|a| a + 10.0).collect() } else { arcs };
+        g.throughput(Throughput::Elements(arcs.len() as u64 * psf::rays_per_coord(&sys, 64)));
+        g.bench_function(BenchmarkId::new("psf-scan", name), |b| {
+            b.iter(|| psf::scan(&sys, Scene::Finite(120.0), ScanAxis::Bending, &arcs, 64, 1))
         });
     }
     // A finite scene (point sources 122 mm above the base, the distance at which FOV_sim tracks
