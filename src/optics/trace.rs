@@ -262,9 +262,11 @@ const NEWTON_MAX: usize = 40;
 /// Newton up ([`LensSystem::mapped_bracketed`]): its resolution along the ray.
 const BRACKET_SAMPLES: usize = 64;
 
-/// What Newton on the mapped front found: a converged `(λ, material x)`, or nothing it can vouch for.
+/// What Newton on the mapped front found: a converged `(λ, material x)` with the map's gradient at
+/// the last iterate (within the tolerance of the root: the normal is built from it, one map evaluation
+/// fewer per hit), or nothing it can vouch for.
 enum Newton {
-    Hit(f64, f64),
+    Hit(f64, f64, DMat2),
     Failed,
 }
 
@@ -283,6 +285,10 @@ pub struct LensSystem {
     frames: Vec<Frame>,
     pub(super) z_top: f64,
     pub(super) z_bot: f64,
+    /// Conservative range of the arc coordinate ([`LensSystem::arc_of`], local frame) of the mapped
+    /// front patch over its cell (`(−∞, ∞)` for other fronts): a ray segment or radial line outside it
+    /// cannot meet the patch, so Newton and the bracketing search are skipped ([`Self::bound_front`]).
+    patch_arcs: (f64, f64),
     /// Wedge test of a local point: inside iff `|x| cos β − z sin β <= wedge_d`, `β = κw/2`.
     pub(super) wedge_c: f64,
     pub(super) wedge_s: f64,
@@ -429,6 +435,7 @@ impl LensSystem {
             frames,
             z_top: 0.0,
             z_bot: 0.0,
+            patch_arcs: (f64::NEG_INFINITY, f64::INFINITY),
             wedge_c,
             wedge_s,
             wedge_d: 0.5 * w * sinc(beta),
@@ -462,6 +469,33 @@ impl LensSystem {
         let margin = 1e-3 + 0.02 * (hi - lo);
         self.z_top = hi + margin;
         self.z_bot = lo - margin;
+        if matches!(self.front, Front::Mapped { .. }) {
+            self.patch_arcs = self.patch_arc_range();
+        }
+    }
+
+    /// The arc range of the mapped patch: along the front of an unfolded map the arc coordinate rises
+    /// with material `x` ([`Self::height_above_front`] relies on the same fact), so over the cell it
+    /// lies between the patch's `x = ±w/2` edges, sampled here densely in `y`. The margin, a thousandth
+    /// of the pitch plus twice the largest change between neighbouring samples, covers what the
+    /// samples miss of a smooth edge curve; the range only ever skips work that finds nothing.
+    fn patch_arc_range(&self) -> (f64, f64) {
+        let half = 0.5 * self.cell.pitch();
+        let n = 64;
+        let edge = |x: f64, b: usize| {
+            let q = self.front_point_local(x, half * (2.0 * b as f64 / n as f64 - 1.0));
+            self.arc_of(q.x, q.z)
+        };
+        let (lo, hi): (Vec<f64>, Vec<f64>) = (0..=n).map(|b| (edge(-half, b), edge(half, b))).unzip();
+        let step = |v: &[f64]| v.windows(2).fold(0.0f64, |m, p| m.max((p[1] - p[0]).abs()));
+        let margin = 1e-3 * half + 2.0 * step(&lo).max(step(&hi));
+        let min = lo.iter().fold(f64::INFINITY, |m, &v| m.min(v));
+        let max = hi.iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v));
+        if min.is_finite() && max.is_finite() {
+            (min - margin, max + margin)
+        } else {
+            (f64::NEG_INFINITY, f64::INFINITY)
+        }
     }
 
     /// A point of the local front surface above material position `(x, y)` of the cell (the one
@@ -650,12 +684,19 @@ impl LensSystem {
         inside: bool,
         (l0, l1): (f64, f64),
     ) -> Result<Option<(f64, DVec3)>, ()> {
+        // The segment's arc range (monotone along a line: the polar angle about the centre of
+        // curvature) outside the patch's: no hit, which Newton would only have found after failing.
+        let (a0, a1) = (p + l0 * d, p + l1 * d);
+        let (a0, a1) = (self.arc_of(a0.x, a0.z), self.arc_of(a1.x, a1.z));
+        if a0.max(a1) < self.patch_arcs.0 || a0.min(a1) > self.patch_arcs.1 {
+            return Ok(None);
+        }
         match self.mapped_newton(map, centre, radius, p, d) {
-            Newton::Hit(t, x) => {
+            Newton::Hit(t, x, f) => {
                 let y = p.y + t * d.y;
                 let w = self.cell.pitch();
                 let inside_cell = t > 1e-12 && x.abs() <= 0.5 * w && y.abs() <= 0.5 * w;
-                Ok(inside_cell.then(|| (t, self.mapped_normal(map, x, y))))
+                Ok(inside_cell.then(|| (t, self.normal_from(f, x, y))))
             }
             Newton::Failed => self.mapped_bracketed(map, p, d, inside, l0, l1),
         }
@@ -695,7 +736,7 @@ impl LensSystem {
             x -= step.x;
             t -= step.y;
             if step.x.abs() + step.y.abs() < NEWTON_TOL * (1.0 + t.abs()) {
-                return Newton::Hit(t, x);
+                return Newton::Hit(t, x, f);
             }
         }
         Newton::Failed
@@ -703,9 +744,13 @@ impl LensSystem {
 
     /// Outward unit normal of the mapped front above material point `(x, y)`.
     fn mapped_normal(&self, map: &dyn PlaneMap, x: f64, y: f64) -> DVec3 {
+        self.normal_from(map.gradient(DVec2::new(x, self.material_front(x, y))), x, y)
+    }
+
+    /// The outward unit normal above material point `(x, y)` from the map's gradient `f` there.
+    fn normal_from(&self, f: DMat2, x: f64, y: f64) -> DVec3 {
         let r = self.cell.radius();
         let root = (r * r - x * x - y * y).sqrt();
-        let f = map.gradient(DVec2::new(x, self.material_front(x, y)));
         let (dx, dy) = self.field.as_ref().map_or((0.0, 0.0), |f| f.gradient(x, y));
         let su = f * DVec2::new(1.0, -x / root + dx);
         let sy = f * DVec2::new(0.0, -y / root + dy);
@@ -726,8 +771,11 @@ impl LensSystem {
         if q.y.abs() > half {
             return None;
         }
-        let front = |x: f64| map.map(DVec2::new(x, self.material_front(x, q.y)));
         let target = self.arc_of(q.x, q.z);
+        if target < self.patch_arcs.0 || target > self.patch_arcs.1 {
+            return None;
+        }
+        let front = |x: f64| map.map(DVec2::new(x, self.material_front(x, q.y)));
         let g = |x: f64| {
             let m = front(x);
             self.arc_of(m.x, m.y) - target
@@ -1056,6 +1104,67 @@ mod tests {
         // Tiny a: the near root stays accurate ((λ − 2)(1e-12 λ − 1) expanded).
         let r = first_root(1e-12, -0.5 * (1.0 + 2e-12), 2.0, 0.0).unwrap();
         assert!((r - 2.0).abs() < 1e-15, "{r}");
+    }
+
+    /// Counts the map evaluations of the wrapped field.
+    #[derive(Debug)]
+    struct Counted(Arc<dyn PlaneMap>, std::sync::atomic::AtomicU64);
+    impl PlaneMap for Counted {
+        fn map(&self, p: DVec2) -> DVec2 {
+            self.1.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            self.0.map(p)
+        }
+        fn gradient(&self, p: DVec2) -> DMat2 {
+            self.1.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            self.0.gradient(p)
+        }
+        fn map_with_gradient(&self, p: DVec2) -> (DVec2, DMat2) {
+            self.1.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            self.0.map_with_gradient(p)
+        }
+    }
+
+    #[test]
+    fn arc_range_skip_changes_no_ray_and_saves_the_edge_lens_work() {
+        // The outermost lens of a bent FEM strip leans: rays through the gap between its patch and the
+        // neighbour's copy meet neither, and without the skip each cost a failed Newton (40 steps) and
+        // a bracketing search. The same system with the range opened to (−∞, ∞) is the full search:
+        // every ray must end identically, bit for bit, for fewer map evaluations (measured: 2505 of
+        // 8000 rays missed, 27 080 evaluations with the skip, 114 771 without).
+        use crate::mechanics::fem::{FemOptions, FemStrip};
+        use crate::mechanics::NeoHookean;
+        let cell = LensCell::new(7.0, 7.5, 23.0).unwrap();
+        let silicone = NeoHookean::from_shore_a(5.0, 0.49).unwrap();
+        let kappa = 0.085 / 23.0;
+        let strip = FemStrip::new(silicone, FemOptions::for_accuracy(1e-3), 33).solve(&cell, kappa).unwrap();
+        let mut d = strip.lens(&cell, 0).unwrap().deformed;
+        let counted = Arc::new(Counted(d.map.clone(), Default::default()));
+        d.map = counted.clone();
+        let ap = Aperture::new(2.0, 0.5, 1.0).unwrap();
+        let skip = LensSystem::deformed(cell, 1.41, ap, &d, FrontModel::Exact, 1).unwrap();
+        assert!(skip.patch_arcs.0.is_finite() && skip.patch_arcs.1.is_finite());
+        let full = LensSystem { patch_arcs: (f64::NEG_INFINITY, f64::INFINITY), ..skip.clone() };
+        let evaluations = |sys: &LensSystem| {
+            let before = counted.1.load(std::sync::atomic::Ordering::Relaxed);
+            let mut out = Vec::new();
+            for psi_deg in [-8.0f64, -3.0, 0.0, 2.0, 6.0] {
+                let (s, c) = psi_deg.to_radians().sin_cos();
+                let dir = DVec3::new(s, 0.1 * s, -c).normalize();
+                for a in 0..40 {
+                    for b in 0..40 {
+                        let x = -3.4 + 6.8 * (a as f64 + 0.5) / 40.0;
+                        let y = -3.4 + 6.8 * (b as f64 + 0.5) / 40.0;
+                        out.push(sys.trace(Ray { origin: DVec3::new(x, y, sys.z_top() + 0.01), dir }));
+                    }
+                }
+            }
+            (out, counted.1.load(std::sync::atomic::Ordering::Relaxed) - before)
+        };
+        let ((a, n_skip), (b, n_full)) = (evaluations(&skip), evaluations(&full));
+        assert_eq!(a, b);
+        let missed = a.iter().filter(|o| o.fate == Fate::Missed).count();
+        assert!(missed > a.len() / 20, "{missed} of {} rays missed: the gap is not exercised", a.len());
+        assert!(2 * n_skip < n_full, "{n_skip} map evaluations with the skip, {n_full} without; {missed} missed");
     }
 
     #[test]
