@@ -505,7 +505,7 @@ const FIT_SLACK_MM: f64 = 1e-9;
 
 /// The largest standard flat end mill ([`STANDARD_END_MILLS_MM`]) of at most `cap` mm (the key's fixed
 /// default before it followed the geometry, so every spec that took it keeps it) whose diameter passes
-/// `fits` (the rule an explicit value is checked by, or a stricter one); `None` when even the smallest does not.
+/// `fits`, the rule an explicit value is checked by; `None` when even the smallest does not.
 fn fitting_end_mill(cap: f64, fits: impl Fn(f64) -> bool) -> Option<f64> {
     STANDARD_END_MILLS_MM.into_iter().filter(|&d| d <= cap).find(|&d| fits(d))
 }
@@ -523,9 +523,9 @@ fn tool_or(r: &mut Reader, section: &str, key: &str, default: Option<f64>, none:
     }
 }
 
-/// `[mold]`; the corner reliefs must fit the wall and the corner cell of `array`. Unset,
-/// `corner_radius` is the radius of the largest standard end mill up to Ø6 (radius 3) that meets both
-/// and whose diameter is below the pocket's smaller side `pocket_min` (it also contours the walls).
+/// `[mold]`; the corner reliefs must fit the wall and the corner cell of `array`, and their end mill
+/// (which also contours the walls) the pocket's smaller side `pocket_min`. Unset, `corner_radius` is
+/// the radius of the largest standard end mill up to Ø6 (radius 3) that meets all three.
 fn read_mold(r: &mut Reader, array: &ArraySpec, pocket_min: f64) -> MoldSpec {
     let o = "mold";
     let (tolerance, wall) = (r.f64_or(o, "tolerance", 0.05), r.f64_or(o, "wall", 15.0));
@@ -555,6 +555,9 @@ fn read_mold(r: &mut Reader, array: &ArraySpec, pocket_min: f64) -> MoldSpec {
     }
     if cr.is_finite() && cr > 0.0 && array.pitch.is_finite() && array.pitch > 0.0 {
         r.check(o, "corner_radius", cr, in_cell(cr), format!("must be below 2 x array.pitch = {} mm so the relief stays within the corner lens's cell; use a smaller end mill", fmt_num(2.0 * array.pitch)));
+    }
+    if cr.is_finite() && cr > 0.0 {
+        r.check(o, "corner_radius", cr, in_pocket(cr), format!("makes a wall end mill Ø{} mm (2 x mold.corner_radius) that does not fit the pocket's smaller side {} mm; use a smaller end mill", fmt_num(2.0 * cr), fmt_num(pocket_min)));
     }
     mold
 }
@@ -771,6 +774,17 @@ mod tests {
         };
         assert_eq!(p.len(), 1, "{p:?}");
         assert_eq!(p[0].key, "machining.dimple_diameter");
+        // An explicit relief radius whose wall end mill (Ø2r) is wider than the 1.2 mm pocket would cut
+        // the walls: an error naming the key, not a build with broken toolpaths.
+        let Err(SpecError::Invalid(p)) = Spec::from_toml(&format!(
+            "{fine}[mold]
+corner_radius = 1
+"
+        )) else {
+            panic!("accepted")
+        };
+        assert_eq!(p.iter().map(|p| p.key.as_str()).collect::<Vec<_>>(), ["mold.corner_radius"], "{p:?}");
+        assert!(p[0].message.contains("pocket"), "{p:?}");
         // When not even the smallest standard end mill fits, the unset keys are named with the fix.
         let tiny = "[array]\nrows = 1\ncols = 1\npitch = 0.8\nlens_radius = 0.6\nthickness = 1\n";
         let Err(SpecError::Invalid(p)) = Spec::from_toml(tiny) else { panic!("accepted") };

@@ -40,6 +40,8 @@ const ONE: Case = Case {
     thickness: 6.0,
     shrinkage: 0.01,
     max_dev: 0.001,
+    // Ø4 reliefs: the wall end mill (2 x corner_radius) must fit the 5.05 mm pocket.
+    corner_radius: 2.0,
     ..DEFAULT
 };
 
