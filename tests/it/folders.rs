@@ -114,7 +114,10 @@ fn spawn_ignoring(dir: &Dir, signal: i32, args: &[&str]) -> std::process::Child 
 }
 
 /// SIGINT and SIGTERM during the write: the run removes its temporaries and dies by the signal (a
-/// shell shows 130 / 143); the previous set is intact.
+/// shell shows 130 / 143); the previous set is intact. The poll sees a temporary and then signals; on a
+/// loaded machine the run may meanwhile have reached its renames, which a signal waits for: then the
+/// folder holds the whole new set (and if the last rename and the exit beat the signal thread, the run
+/// ends 0). Every outcome leaves one whole set and no temporaries; which set must match how it ended.
 #[cfg(unix)]
 #[test]
 fn sigint_and_sigterm_during_the_write_leave_the_previous_set_and_no_debris() {
@@ -122,10 +125,14 @@ fn sigint_and_sigterm_during_the_write_leave_the_previous_set_and_no_debris() {
     for signal in [libc::SIGINT, libc::SIGTERM] {
         let dir = Dir::new();
         let (status, previous, debris) = interrupt_a_write(&dir, signal, false);
-        assert_eq!(status.signal(), Some(signal), "{status:?}");
+        assert!(status.signal() == Some(signal) || status.success(), "signal {signal}: {status:?}");
         assert_eq!(debris, Vec::<String>::new(), "signal {signal} left temporaries");
-        assert_one_set(&dir.path().join("o"));
-        assert_eq!(dir.read("o/build.json"), previous, "signal {signal}: the previous set was replaced");
+        let manifest = assert_one_set(&dir.path().join("o"));
+        let replaced = dir.read("o/build.json") != previous;
+        if replaced {
+            assert_eq!(manifest["spec"]["array"]["thickness"].as_f64(), Some(22.0), "signal {signal}: a mixed set");
+        }
+        assert!(replaced || !status.success(), "signal {signal}: ended 0 but the previous set is still there");
     }
 }
 
