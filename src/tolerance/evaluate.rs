@@ -11,6 +11,10 @@
 //!   accuracy) on the deformed, deviated cell (the hole offset as a lens shift along the bend), with
 //!   the sampling accuracy the same budget leaves, on the nominal's seed (common random numbers).
 //!
+//! Every traced edge also carries its lens kind's [`MachinedEffect`]: the simulated machined cavity of
+//! that lens's cell (`lensmold build`'s toolpaths cut in their simulation), measured once on the nominal
+//! by tracing the exact front with and without it, with a stated error.
+//!
 //! The common-random-numbers rung ([`Context::traced_level`]) stays on the fitted sphere: it serves
 //! differences between samples and the nominal, calibrated at the nominal, and the check measures its
 //! error against [`Context::traced`] on samples (the "level 1" shortcut).
@@ -548,7 +552,8 @@ pub struct FrontRung {
 /// What the simulated machined cavity does to a nominal lens's footprint edges (scene coordinates),
 /// traced on the exact front with and without it on the same rays: the deterministic part of the
 /// as-molded deviation, taken as the same for every deviated lens of the kind (a first-order
-/// assumption: the residual is microns, the deviations move the lens by less than its size).
+/// assumption, not measured: the deviations move a lens by hundredths of a mm; the residual is microns
+/// on interior cells, but up to 0.38 mm in the wall band of the outermost cell on the default spec).
 #[derive(Debug, Clone, PartialEq)]
 pub struct MachinedEffect {
     /// Added to `[lo, hi]`: the level-2 difference.
