@@ -31,7 +31,7 @@ fn bench_cam(c: &mut Criterion) {
             p.cycle_time(&cfg.machine) / 60.0
         );
     }
-    let r_min = cfg.finish.radius().min(cfg.rim.radius());
+    let r_min = cfg.smallest_ball_radius();
     let default = simulate::spacing_for(cfg.scallop, r_min, simulate::scallop_slope(&cfg));
     let spacings = [4.0 * default, 2.0 * default, default];
     for &d in &spacings {

@@ -70,6 +70,18 @@ pub fn wall_fillet_band(r_tool: f64, r_surface: f64, a: f64) -> Option<f64> {
     (rho > 0.0).then(|| a + r_surface * (r_tool - a) / rho)
 }
 
+/// Height of the fillet a ball of radius `r` leaves against a pocket wall, at the middle of an outer
+/// dimple of radius `R` whose centre is `a` from the wall: the ball touching the wall has its centre
+/// `r` from it, `√((R − r)² − (a − r)²)` below the sphere centre, and its equator on the wall there;
+/// the nominal floor meets the wall `√(R² − a²)` below the centre. The difference is the material left
+/// at the wall, where a cast lens's rim gets rounded off. `None` when `r ≥ R` or the ball cannot touch
+/// the dimple within its cell.
+pub fn wall_fillet_height(r_tool: f64, r_surface: f64, a: f64) -> Option<f64> {
+    let (rho, d) = (r_surface - r_tool, a - r_tool);
+    (rho > 0.0 && rho > d.abs() && r_surface > a)
+        .then(|| (r_surface * r_surface - a * a).sqrt() - (rho * rho - d * d).sqrt())
+}
+
 /// The pocket's concave corner radius: the end mill that cuts the corner reliefs (dog-bones),
 /// `mold.corner_radius`. An `Option` so a pocket without reliefs needs no special case downstream.
 pub fn pocket_corner_radius(spec: &Spec) -> Option<f64> {
@@ -118,6 +130,7 @@ pub fn ball_end_mill(spec: &Spec) -> BallEndMill {
                 passes_per_cell: passes,
                 finishing_path_m: raster.map(|dx| lv.pocket[0] * lv.pocket[1] / dx / 1000.0),
                 wall_fillet_band_mm: wall_fillet_band(r, big_r, 0.5 * pitch),
+                wall_fillet_height_mm: wall_fillet_height(r, big_r, 0.5 * pitch),
                 reach_to_diameter: reach / d,
             }
         })
@@ -126,7 +139,16 @@ pub fn ball_end_mill(spec: &Spec) -> BallEndMill {
         table.iter().filter(|r| r.usable && ok(r)).map(|r| r.diameter_mm).reduce(f64::max)
     };
     let recommended = largest(&|_| true);
-    let rim = largest(&|r| r.wall_fillet_band_mm.is_some_and(|b| b <= MAX_FILLET_BAND_FRACTION * pitch));
+    // The trim rings hold the finishing ball's wall fillet when it is no wider than they are; then no
+    // rim pass is needed (what it would finish is cut off the casting).
+    let rings = pitch * m.trim_rings as f64;
+    let band_of = |d: Option<f64>| table.iter().find(|r| Some(r.diameter_mm) == d).and_then(|r| r.wall_fillet_band_mm);
+    let held = band_of(recommended).is_some_and(|b| m.trim_rings > 0 && b <= rings);
+    let rim = if held {
+        None
+    } else {
+        largest(&|r| r.wall_fillet_band_mm.is_some_and(|b| b <= MAX_FILLET_BAND_FRACTION * pitch))
+    };
     BallEndMill {
         cavity_radius_mm: big_r,
         pocket_corner_radius_mm: corner,
@@ -136,6 +158,8 @@ pub fn ball_end_mill(spec: &Spec) -> BallEndMill {
         max_slope_deg: slope.to_degrees(),
         reach_depth_mm: reach,
         recommended_diameter_mm: recommended,
+        trim_rings: m.trim_rings,
+        trim_ring_width_mm: rings,
         rim_diameter_mm: rim,
         table,
     }
@@ -213,7 +237,30 @@ fn warnings(spec: &Spec, ball: &BallEndMill, sh: &ShrinkageRegistration) -> Vec<
                 }
             }
             let pitch = mold_field(&spec.design()).pitch;
-            if let Some(band) = row.wall_fillet_band_mm.filter(|b| *b > MAX_FILLET_BAND_FRACTION * pitch) {
+            let last = ball.rim_diameter_mm.and_then(|d| ball.table.iter().find(|r| r.diameter_mm == d)).unwrap_or(row);
+            if m.trim_rings == 0 {
+                // The walls meet the outer lenses' dimples: whatever ball finishes last leaves its fillet
+                // on the optics.
+                let smallest = ball.table.iter().find(|r| r.usable && r.wall_fillet_height_mm.is_some());
+                if let (Some(h), Some(b), Some(sm)) = (last.wall_fillet_height_mm, last.wall_fillet_band_mm, smallest) {
+                    if h > m.tolerance {
+                        warn("wall-fillet-on-lenses", format!(
+                            "with mold.trim_rings = 0 the pocket walls meet the outer lenses' dimples: the Ø{} mm ball that finishes them last leaves a fillet {h:.3} mm high at the wall and {b:.3} mm wide on every outer lens, beyond mold.tolerance = {} mm (the smallest standard ball, Ø{} mm, would leave {:.3} mm, and must reach {:.1} mm deep); set mold.trim_rings = 1 (the default) and trim the casting to the array's outline",
+                            last.diameter_mm, m.tolerance, sm.diameter_mm, sm.wall_fillet_height_mm.unwrap_or_default(), ball.reach_depth_mm
+                        ));
+                    }
+                }
+            } else if let Some(band) = row.wall_fillet_band_mm.filter(|b| *b > ball.trim_ring_width_mm) {
+                warn("wall-fillet-past-trim-rings", format!(
+                    "the Ø{} mm ball's wall fillet reaches {band:.3} mm from the walls, past the {} trim ring{} ({:.3} mm){}",
+                    row.diameter_mm,
+                    m.trim_rings,
+                    if m.trim_rings == 1 { "" } else { "s" },
+                    ball.trim_ring_width_mm,
+                    ball.rim_diameter_mm.map_or("; no standard ball keeps its band within 10 % of the pitch: add a trim ring".to_string(), |d| format!("; a rim pass along the walls with a Ø{d} mm ball finishes the rest"))
+                ));
+            }
+            if let Some(band) = row.wall_fillet_band_mm.filter(|b| m.trim_rings == 0 && *b > MAX_FILLET_BAND_FRACTION * pitch) {
                 let reach = if band >= pitch {
                     "cannot touch the outer ring of dimples at all (the wall holds it off)".to_string()
                 } else {
@@ -260,6 +307,37 @@ mod tests {
         assert!((s - 0.4f64.sqrt()).abs() < 1e-15);
         assert!(stepover_for(0.01, 7.5, 7.5).is_none());
         assert!(stepover_for(0.01, 8.0, 7.5).is_none());
+    }
+
+    /// Brute-force reference for the fillet height: the ball centred `r` from the wall over the middle
+    /// of the outer dimple rests on the highest of the floor points under it, `max(z(p) + √(r² − |p − c|²))`
+    /// over a fine grid of the dimple's lower cap (the cell's points only: the wall holds the ball off
+    /// the rest), compared with the floor where the dimple meets the wall.
+    #[test]
+    fn fillet_height_matches_a_brute_force_drop_of_the_ball_against_the_wall() {
+        for (r, big_r, a) in [(1.0, 7.5, 3.5), (0.25, 7.5, 3.5), (3.0, 7.5, 3.5), (0.5, 2.0, 0.7)] {
+            let h = wall_fillet_height(r, big_r, a).unwrap();
+            // Sphere centre at (a, 0, 0); the cap below it; the wall at x = 0.
+            let floor = |x: f64, y: f64| -(big_r * big_r - (x - a).powi(2) - y * y).max(0.0).sqrt();
+            let n = 2000;
+            let mut centre = f64::NEG_INFINITY;
+            for ix in 0..=n {
+                let x = 2.0 * r * ix as f64 / n as f64;
+                for iy in 0..=n {
+                    let y = r * (2.0 * iy as f64 / n as f64 - 1.0);
+                    let d2 = (x - r).powi(2) + y * y;
+                    if d2 <= r * r {
+                        centre = centre.max(floor(x, y) + (r * r - d2).sqrt());
+                    }
+                }
+            }
+            let brute = centre - floor(0.0, 0.0);
+            // The grid approaches the exact rest from below (1 µm grid: within a few µm).
+            assert!(brute <= h + 1e-9 && h - brute < 5e-3 * r, "r {r} R {big_r} a {a}: closed form {h}, brute {brute}");
+        }
+        // The default prototype's Ø2 mm rim ball: 0.633 mm of aluminium left at the wall.
+        assert!((wall_fillet_height(1.0, 7.5, 3.5).unwrap() - (44.0f64.sqrt() - 6.0)).abs() < 1e-12);
+        assert!(wall_fillet_height(7.5, 7.5, 3.5).is_none());
     }
 
     #[test]

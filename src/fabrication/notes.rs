@@ -106,9 +106,13 @@ pub fn write_fabrication_md(
         "- Stepover from the concave-surface cusp relation h ≈ (s²/8)(1/r_tool − 1/R) for a scallop target h = {SCALLOP_FRACTION} x tolerance = {:.4}; a parallel-planes raster spaces the ball centres, which run on the offset sphere R − r, so it needs the horizontal stepover s·(R − r)/R·cos({:.2}°) for the target to hold at the steepest point (the cell corners). The exact scallop at that stepover is listed to show the relation's error.",
         ball.scallop_target_mm, ball.max_slope_deg
     )?;
-    writeln!(w, "- Wall band: how far from a pocket wall the ball first touches the outer dimples, a + R(r − a)/(R − r) with a = half the pitch; the outer ring of lenses gets a rounded edge that wide.\n")?;
-    writeln!(w, "| ball Ø | usable | stepover | raster stepover | exact scallop | passes per cell | finishing path (m) | wall band | reach / Ø |")?;
-    writeln!(w, "|---:|:---:|---:|---:|---:|---:|---:|---:|---:|")?;
+    writeln!(w, "- Wall band and fillet: no ball finishes the crease where a pocket wall meets the outer dimples. The ball first touches them a + R(r − a)/(R − r) from the wall (a = half the pitch) and leaves a fillet √(R² − a²) − √((R − r)² − (a − r)²) high at the wall (mid-dimple): even the smallest ball leaves far more than the tolerance there.")?;
+    match ball.trim_rings {
+        0 => writeln!(w, "- **No trim rings** (`mold.trim_rings = 0`): the walls meet the outer lenses' dimples, so every outer lens gets that fillet as a rounded edge, cast into its optics (see the warnings; `lensmold check` traces it).\n")?,
+        n => writeln!(w, "- **Trim rings**: the pocket holds {n} ring{} of sacrificial dimples around the {} x {} lenses ({:.4} mm from each wall to the lenses), so the fillet lies in the ring{} and every lens's dimple is finished to its ridges. **Cast, cure, then trim the casting to the array's outline** ({} x {} mm cured: the valleys between the last lenses and the ring, the phantom line of the shop drawing) with a long blade guided square to the base; the cut faces are the array's sides, which carry no optics.\n", if n == 1 { "" } else { "s" }, a.cols, a.rows, ball.trim_ring_width_mm, if n == 1 { "" } else { "s" }, fmt_dim(a.cols as f64 * a.pitch), fmt_dim(a.rows as f64 * a.pitch))?,
+    }
+    writeln!(w, "| ball Ø | usable | stepover | raster stepover | exact scallop | passes per cell | finishing path (m) | wall band | wall fillet height | reach / Ø |")?;
+    writeln!(w, "|---:|:---:|---:|---:|---:|---:|---:|---:|---:|---:|")?;
     for r in &ball.table {
         let band = match r.wall_fillet_band_mm {
             Some(b) if b >= s * a.pitch => "whole outer cell".to_string(),
@@ -116,7 +120,7 @@ pub fn write_fabrication_md(
         };
         writeln!(
             w,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.1} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} |",
             r.diameter_mm,
             if r.usable { "yes".to_string() } else { format!("no: {}", r.limited_by.clone().unwrap_or_default()) },
             opt(r.stepover_mm, 4),
@@ -125,11 +129,13 @@ pub fn write_fabrication_md(
             r.passes_per_cell.map_or("–".to_string(), |n| n.to_string()),
             opt(r.finishing_path_m, 1),
             band,
+            opt(r.wall_fillet_height_mm, 3),
             r.reach_to_diameter
         )?;
     }
     writeln!(w)?;
     match ball.recommended_diameter_mm {
+        Some(d) if ball.rim_diameter_mm.is_none() && ball.trim_rings > 0 => writeln!(w, "Recommended: **Ø{d}** for the dimples (largest usable, fewest passes); no rim pass: the trim rings hold its wall band.")?,
         Some(d) => writeln!(w, "Recommended: **Ø{d}** for the dimples (largest usable, fewest passes){}.", ball.rim_diameter_mm.filter(|r| *r != d).map_or(String::new(), |r| format!(", and **Ø{r}** for a rim pass along the walls (the largest whose wall band stays within {:.0} % of the pitch)", 100.0 * MAX_FILLET_BAND_FRACTION)))?,
         None => writeln!(w, "No standard ball fits: see the warnings.")?,
     }

@@ -12,7 +12,7 @@ use glam::DVec2;
 
 use super::drawing::{bulge, Align, Drawing, LineType, Shape, Vertex};
 use crate::geometry::array::{
-    mold_field, mold_levels, mold_reliefs, pocket_plan, Field, MoldLevels, PocketPlan, Reliefs,
+    mold_field, mold_levels, mold_reliefs, pocket_plan, trim_outline, Field, MoldLevels, PocketPlan, Reliefs,
 };
 use crate::report::fabrication::Fabrication;
 use crate::spec::Spec;
@@ -28,6 +28,8 @@ pub const FILL_LINE: &str = "FILL_LINE";
 pub const DIMENSIONS: &str = "DIMENSIONS";
 pub const TOLERANCE: &str = "TOLERANCE";
 pub const NOTES: &str = "NOTES";
+/// The array's outline inside the trim rings, where the casting is cut (only with `mold.trim_rings > 0`).
+pub const TRIM_LINE: &str = "TRIM_LINE";
 
 /// Text height (mm) of dimensions and notes, ISO 3098's 3.5 mm for titles and 2.5 mm otherwise.
 const TEXT: f64 = 2.5;
@@ -85,7 +87,7 @@ pub fn shop_layout(spec: &Spec) -> ShopLayout {
     let lv = mold_levels(&design);
     let f = mold_field(&design);
     let wall = design.mold.wall;
-    let row = design.array.rows / 2;
+    let row = f.rows / 2;
     let section_origin_y = -wall - 40.0 - lv.top_z;
     let k = detail_scale(f.pitch);
     let anchor = DVec2::new(-0.3 * f.pitch, lv.dimple_bottom_z - 0.2 * f.pitch);
@@ -216,6 +218,7 @@ struct Layers {
     dims: usize,
     tolerance: usize,
     notes: usize,
+    trim: usize,
 }
 
 impl Layers {
@@ -231,6 +234,7 @@ impl Layers {
             dims: d.layer(DIMENSIONS, 3, LineType::Continuous, 18),
             tolerance: d.layer(TOLERANCE, 1, LineType::Continuous, 25),
             notes: d.layer(NOTES, 7, LineType::Continuous, 25),
+            trim: d.layer(TRIM_LINE, 1, LineType::Phantom, 35),
         }
     }
 }
@@ -317,13 +321,26 @@ fn top_view(d: &mut Drawing, v: &Views) {
     }
     top_dimensions(d, v);
     let a = v.spec.array();
-    d.text(
-        l.notes,
-        DVec2::new(-wall, py + wall + 26.0),
-        3.5,
-        format!("TOP VIEW - {} x {} DIMPLES SR{} ON {} GRID", a.cols, a.rows, fmt_dim(f.radius), fmt_dim(f.pitch)),
-        Align::Left,
-    );
+    let rings = v.spec.mold().trim_rings;
+    let caption = if rings == 0 {
+        format!("TOP VIEW - {} x {} DIMPLES SR{} ON {} GRID", a.cols, a.rows, fmt_dim(f.radius), fmt_dim(f.pitch))
+    } else {
+        // The outline the casting is trimmed to, between the lenses and the sacrificial ring(s).
+        let [lo, hi] = trim_outline(&v.spec.design());
+        d.polygon(l.trim, &[lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)]);
+        format!(
+            "TOP VIEW - {} x {} DIMPLES SR{} ON {} GRID: {} x {} LENSES INSIDE {} TRIM RING{} (PHANTOM: TRIM LINE)",
+            f.cols,
+            f.rows,
+            fmt_dim(f.radius),
+            fmt_dim(f.pitch),
+            a.cols,
+            a.rows,
+            rings,
+            if rings == 1 { "" } else { "S" }
+        )
+    };
+    d.text(l.notes, DVec2::new(-wall, py + wall + 26.0), 3.5, caption, Align::Left);
 }
 
 /// The corner reliefs' callout: a leader from inside the wall band above the pocket to the relief of
@@ -392,7 +409,7 @@ fn section_view(d: &mut Drawing, v: &Views) {
         l.notes,
         lay.section(-wall, lv.top_z + 6.0),
         3.5,
-        format!("SECTION A-A (row {} of {}, through the dimple centres)", lay.section_row + 1, v.spec.array().rows),
+        format!("SECTION A-A (dimple row {} of {}, through the dimple centres)", lay.section_row + 1, f.rows),
         Align::Left,
     );
     // Where detail B is taken: a circle around the first dimples at the wall.
@@ -562,6 +579,18 @@ fn title_block(d: &mut Drawing, v: &Views, fab: &Fabrication) {
         lines.push((TEXT, rim));
     }
     lines.push((TEXT, "5. Cavity finish as fine as practical: the lens surfaces are cast from it".to_string()));
+    if m.trim_rings > 0 {
+        lines.push((
+            TEXT,
+            format!(
+                "6. Outer {} ring{} of dimples sacrificial: trim the casting on the phantom line ({} x {})",
+                m.trim_rings,
+                if m.trim_rings == 1 { "" } else { "s" },
+                fmt_dim(a.cols as f64 * a.pitch),
+                fmt_dim(a.rows as f64 * a.pitch)
+            ),
+        ));
+    }
     let width = lines.iter().map(|(h, t)| 0.7 * h * t.chars().count() as f64).fold(0.0, f64::max) + 6.0;
     let height = lines.len() as f64 * 6.0 + 4.0;
     let (x0, y0, x1, y1) = (tb.x, tb.y - height, tb.x + width, tb.y);
@@ -625,7 +654,8 @@ mod tests {
         let f = mold_field(&sp.design());
         let prof = section_profile(&sp);
         let arcs: Vec<_> = prof.iter().enumerate().filter(|(_, v)| v.bulge != 0.0).collect();
-        assert_eq!(arcs.len(), 4);
+        // The 4 lens columns and the trim ring's one column either side.
+        assert_eq!(arcs.len(), 4 + 2);
         for (k, v) in arcs {
             let q = prof[(k + 1) % prof.len()].p;
             // Radius from chord and bulge: r = c(1 + b²)/(4|b|); the lowest point is the dimple bottom.

@@ -171,7 +171,8 @@ pub fn mold_levels(design: &Design) -> MoldLevels {
     let s = m.cavity_scale;
     let fill_z = m.floor + s * a.cell.thickness();
     let top_z = fill_z + m.pour_margin;
-    let pocket = [s * a.cols as f64 * a.cell.pitch(), s * a.rows as f64 * a.cell.pitch()];
+    let f = mold_field(design);
+    let pocket = [f.cols as f64 * f.pitch, f.rows as f64 * f.pitch];
     MoldLevels {
         cavity_scale: s,
         dimple_bottom_z: m.floor,
@@ -182,19 +183,36 @@ pub fn mold_levels(design: &Design) -> MoldLevels {
     }
 }
 
-/// The dimple field of the mold (mold frame).
+/// The dimple field of the mold (mold frame): the array's cells and `mold.trim_rings` rings of
+/// sacrificial cells around them ([`mold_cell`] maps a lens to its dimple).
 pub fn mold_field(design: &Design) -> Field {
     let (a, m) = (&design.array, &design.mold);
     let s = m.cavity_scale;
     Field {
-        cols: a.cols,
-        rows: a.rows,
+        cols: a.cols + 2 * m.trim_rings,
+        rows: a.rows + 2 * m.trim_rings,
         pitch: s * a.cell.pitch(),
         radius: s * a.cell.radius(),
         origin: DVec2::ZERO,
         centre_z: m.floor + s * a.cell.radius(),
         up: false,
     }
+}
+
+/// The dimple of lens `(i, j)` in the mold's field. The cast part is the cavity's negative demolded by a
+/// half turn about the x axis (so lens row `j` is mold row `rows − 1 − j`), inside the trim rings.
+pub fn mold_cell(design: &Design, i: u32, j: u32) -> (u32, u32) {
+    let (a, n) = (&design.array, design.mold.trim_rings);
+    debug_assert!(i < a.cols && j < a.rows, "lens ({i}, {j}) outside the {}x{} array", a.cols, a.rows);
+    (i + n, a.rows - 1 - j + n)
+}
+
+/// The array's outline in the mold frame (`[lo, hi]` corners): where the casting is trimmed, the trim
+/// rings' ridge lines nearest the lenses (the whole pocket when `mold.trim_rings = 0`).
+pub fn trim_outline(design: &Design) -> [DVec2; 2] {
+    let (f, n) = (mold_field(design), design.mold.trim_rings);
+    let lo = DVec2::new(f.x(n), f.y(n));
+    [lo, DVec2::new(f.x(f.cols - n), f.y(f.rows - n))]
 }
 
 /// The cast lens array as a closed solid: `rows·cols` spherical faces, four planar side walls whose
@@ -445,13 +463,16 @@ pub fn lens_array_volume(array: &ArrayDesign) -> f64 {
     (array.rows as f64) * (array.cols as f64) * array.cell.volume()
 }
 
-/// Exact volume of the mold (mm³): block minus pocket above the fill line minus the scaled part.
+/// Exact volume of the mold (mm³): block minus pocket above the fill line minus the scaled cast, whose
+/// cells are the lenses' and the trim rings' ([`mold_field`]).
 pub fn mold_volume(design: &Design) -> f64 {
     let lv = mold_levels(design);
     let s = lv.cavity_scale;
     let block = lv.block.iter().product::<f64>();
     let headroom = lv.pocket[0] * lv.pocket[1] * design.mold.pour_margin;
-    block - headroom - s * s * s * lens_array_volume(&design.array) - 4.0 * relief_volume(&mold_reliefs(design))
+    let f = mold_field(design);
+    let cast = (f.rows as f64) * (f.cols as f64) * design.array.cell.volume();
+    block - headroom - s * s * s * cast - 4.0 * relief_volume(&mold_reliefs(design))
 }
 
 #[cfg(test)]
@@ -480,7 +501,9 @@ mod tests {
         let d = design("[material]\nlinear_shrinkage = 0.02\n");
         let s = mold_solid(&d);
         s.check(1e-9).unwrap();
-        assert_eq!(s.sphere_faces(), 12);
+        // The 3x4 lenses and one ring of trim cells (the default) around them.
+        assert_eq!(s.sphere_faces(), 5 * 6);
+        assert_eq!(mold_solid(&design("[mold]\ntrim_rings = 0\n")).sphere_faces(), 12);
         // One face (the top) has two loops: V − E + F − (L − F) = 2.
         let loops: usize = s.faces.iter().map(|f| f.loops.len()).sum();
         let chi = s.vertices.len() as i64 - s.edges.len() as i64 + 2 * s.faces.len() as i64 - loops as i64;
@@ -488,5 +511,30 @@ mod tests {
         let lv = mold_levels(&d);
         assert!((lv.cavity_scale - 1.0 / 0.98).abs() < 1e-15);
         assert!((lv.fill_z - (10.0 + 23.0 / 0.98)).abs() < 1e-12);
+        assert!((lv.pocket[0] - 6.0 * 7.0 / 0.98).abs() < 1e-12 && (lv.pocket[1] - 5.0 * 7.0 / 0.98).abs() < 1e-12);
+    }
+
+    /// A lens's dimple by the demolding transform: the cast part is the cavity turned over about the x
+    /// axis, so its lens centre `(x, y)` (lens frame, `y` from the base's first row) sits in the mold at
+    /// `(n·p + s·x, n·p + s·(rows·w − y))`, `p = s·w` the mold pitch and `n` the trim rings.
+    #[test]
+    fn a_lens_maps_to_its_dimple_inside_the_trim_rings() {
+        for rings in 0..=2u32 {
+            let d = design(&format!("[material]\nlinear_shrinkage = 0.02\n[mold]\ntrim_rings = {rings}\n"));
+            let f = mold_field(&d);
+            let (s, w, n) = (1.0 / 0.98, 7.0, rings as f64);
+            let p = s * w;
+            for (i, j) in [(0, 0), (3, 0), (1, 2), (3, 2)] {
+                let (x, y) = ((i as f64 + 0.5) * w, (j as f64 + 0.5) * w);
+                let (di, dj) = mold_cell(&d, i, j);
+                let c = f.centre(di, dj);
+                let want = DVec2::new(n * p + s * x, n * p + s * (3.0 * w - y));
+                assert!((c.truncate() - want).length() < 1e-12, "rings {rings}, lens ({i}, {j}): {c} vs {want}");
+            }
+            // The trim outline is the lenses' cells: n pitches in from the pocket, 4 x 3 lenses wide.
+            let [lo, hi] = trim_outline(&d);
+            assert!((lo - DVec2::splat(n * p)).length() < 1e-12, "rings {rings}: {lo}");
+            assert!((hi - lo - DVec2::new(4.0 * p, 3.0 * p)).length() < 1e-12, "rings {rings}: {hi}");
+        }
     }
 }

@@ -524,12 +524,14 @@ mod tests {
             let caps_area = 6.0 * 49.0 * 1.6;
             let vl = lens.mesh.volume();
             assert!(vl < exact_lens && exact_lens - vl < dev * caps_area, "lens volume {vl} vs {exact_lens}");
-            // The mold mesh encloses more aluminium: chords of the dimples and of the relief walls.
+            // The mold mesh encloses more aluminium: chords of the dimples (the lenses' and the trim
+            // ring's, 4 x 5 cells) and of the relief walls.
             let rel = mold_reliefs(&d);
             let relief_walls = 4.0 * std::f64::consts::TAU * rel.radius * (rel.top_z - rel.bottom_z);
+            let dimples_area = 20.0 * 49.0 * 1.6;
             let vm = mold.mesh.volume();
             assert!(
-                vm > exact_mold && vm - exact_mold < dev * (caps_area * 1.1 + relief_walls),
+                vm > exact_mold && vm - exact_mold < dev * (dimples_area * 1.1 + relief_walls),
                 "mold volume {vm} vs {exact_mold}"
             );
         }

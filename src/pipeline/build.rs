@@ -447,7 +447,6 @@ mod tests {
                 "mold-2-dimples.ngc",
                 "mold-3-walls.ngc",
                 "mold-4-finish.ngc",
-                "mold-5-rim.ngc",
                 "setup.md",
                 "machining-residual.png"
             ]

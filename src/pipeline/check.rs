@@ -7,6 +7,7 @@ use std::sync::Arc;
 
 use super::{OutputFile, Progress, Timings};
 use crate::fabrication::cam::{front::CellFront, machine};
+use crate::geometry::array::mold_cell;
 use crate::mechanics::FemOptions;
 use crate::optics::psf::{fov_sim, FovOptions, Scene};
 use crate::optics::trace::FrontField;
@@ -99,12 +100,14 @@ pub fn setup(spec: &Spec) -> Result<(Context, Plan), CheckRunError> {
                     if fields.contains_key(&kind) || i >= a.cols {
                         continue;
                     }
-                    // Lens 0 of the strip is the outermost along the bend at −x: mold column 0.
+                    // Lens 0 of the strip is the outermost along the bend at −x: array column 0.
                     let cell = [i, a.rows / 2];
-                    let front = CellFront::new(&m, spec.cavity_scale(), cell[0], cell[1]);
+                    let (di, dj) = mold_cell(&spec.design(), cell[0], cell[1]);
+                    let front = CellFront::new(&m, spec.cavity_scale(), di, dj);
                     machined_cells.push(MachinedCell {
                         kind,
                         cell,
+                        dimple: [di, dj],
                         max_residual: front.max_residual,
                         rms_residual: front.rms_residual,
                         max_slope: front.max_slope,
@@ -159,6 +162,8 @@ pub fn setup(spec: &Spec) -> Result<(Context, Plan), CheckRunError> {
     // The fiducials sit one pitch in from the array's corners (fabrication::sheet).
     let half_span = (0.5 * a.cols as f64 - 1.0).max(0.5) * w;
     let bounds = Bounds {
+        // Zero when the machined cavity alone exceeds the tolerance; the report then fails the
+        // tolerance verdict for that reason (`machined_exceeds_tolerance`), not silently.
         zone: (spec.mold().tolerance - machined_max).max(0.0),
         machined: machined_max,
         position: t.position,
@@ -423,7 +428,8 @@ pub fn machined_rows(ctx: &Context, plan: &Plan, c: &Check) -> Vec<MachinedRow> 
         let width = |e: [f64; 2]| ctx.angle_at(e[1] - e[0], kt).to_degrees();
         rows.push(MachinedRow {
             lens: m.kind.name().into(),
-            cell: [m.cell[0], m.cell[1]],
+            cell: m.cell,
+            dimple: m.dimple,
             kappa_t: kt,
             source: "cutting simulation".into(),
             max_residual_mm: m.max_residual,
@@ -456,7 +462,10 @@ pub fn status(y: &crate::tolerance::check::Yield, min_yield: f64) -> &'static st
 
 fn report(spec: &Spec, ctx: &Context, plan: &Plan, c: &Check, timings: &Timings) -> CheckReport {
     let design_pass = c.design_pass();
-    let tol_status = status(&c.raw, plan.min_yield);
+    // The machined cavity alone beyond mold.tolerance leaves no zone for the random form error: no
+    // mold made by these programs is inside the tolerance, whatever the samples say.
+    let machined_over = plan.bounds.machined > spec.mold().tolerance;
+    let tol_status = if machined_over { "fail" } else { status(&c.raw, plan.min_yield) };
     let verdict = if !design_pass || tol_status == "fail" {
         "fail"
     } else if tol_status == "inconclusive" {
@@ -555,6 +564,9 @@ fn report(spec: &Spec, ctx: &Context, plan: &Plan, c: &Check, timings: &Timings)
             yield_: c.raw.value(),
             yield_ci95: c.raw.ci95,
             min_yield: plan.min_yield,
+            machined_max_mm: plan.bounds.machined,
+            form_zone_mm: plan.bounds.zone,
+            machined_exceeds_tolerance: machined_over,
             margins: c.margins.clone(),
             worst_case: WorstCaseRow {
                 margin_predicted: c.worst_predicted,

@@ -19,7 +19,11 @@
 //!   `margin_edge` (`null` when not evaluated), `pass`} from the two-stop model calibrated on the trace;
 //!   `adapts_mm[]`: the distance intervals [from, to] where the scan passes.
 //! - `tolerance`: `pass`, `status` (`"pass"`, `"fail"`, `"inconclusive"`), `samples`, `passed`, `yield`,
-//!   `yield_ci95` [lo, hi] (Wilson score interval), `min_yield`, `margins[]` (worst margin of every
+//!   `yield_ci95` [lo, hi] (Wilson score interval), `min_yield`, `machined_max_mm` (the simulated
+//!   machined cavity's largest residual under the lenses, on the lens; 0 without it), `form_zone_mm`
+//!   (what that leaves the random form error: `mold.tolerance − machined_max_mm`, 0 when negative),
+//!   `machined_exceeds_tolerance` (then `status` is `"fail"` whatever the samples: no mold these
+//!   programs cut is inside the tolerance), `margins[]` (worst margin of every
 //!   sample, in draw order), `worst_case` {`margin_predicted`, `margin_traced`, `deviations[]`
 //!   {`parameter`, `value`}}, `compensated` (the same samples after the assembly compensators:
 //!   `samples`, `passed`, `yield`, `yield_ci95`, `compensators[]` (what was adjusted)), `band[]` per lens
@@ -33,7 +37,8 @@
 //!   {`kappa_t`, `fov_sim_exact_deg`, `fov_sim_mesh_deg`, `bound_deg`}, or `null` when not run.
 //! - `machined[]`: the simulated machined cavity of `lensmold build` (scallops included), the
 //!   deterministic part of the as-molded front, per checked lens kind at the largest κT: {`lens` (kind),
-//!   `cell` [column, row] of the array, `kappa_t`, `source` ("cutting simulation"), `max_residual_mm`,
+//!   `cell` [column, row] of the array, `dimple` [column, row] of its dimple in the mold's field (the
+//!   mold frame of `build.json`'s `machining.simulation`, trim rings included), `kappa_t`, `source` ("cutting simulation"), `max_residual_mm`,
 //!   `rms_residual_mm` (the cavity residual over the cell, on the lens), `max_slope_rad`,
 //!   `fov_sim_ideal_deg`, `fov_sim_machined_deg` (the nominal traced on the exact front without and with
 //!   it, same rays), `shift_deg` [lo, hi] (what it moves the footprint's edges: every traced lens of the
@@ -153,6 +158,9 @@ pub struct ToleranceRow {
     pub yield_: f64,
     pub yield_ci95: [f64; 2],
     pub min_yield: f64,
+    pub machined_max_mm: f64,
+    pub form_zone_mm: f64,
+    pub machined_exceeds_tolerance: bool,
     pub margins: Vec<f64>,
     pub worst_case: WorstCaseRow,
     pub compensated: CompensatedRow,
@@ -212,6 +220,7 @@ pub struct MeshTraceRow {
 pub struct MachinedRow {
     pub lens: String,
     pub cell: [u32; 2],
+    pub dimple: [u32; 2],
     pub kappa_t: f64,
     pub source: String,
     pub max_residual_mm: f64,

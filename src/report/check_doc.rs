@@ -344,6 +344,15 @@ fn tolerance_section(md: &mut String, r: &CheckReport) {
     let t = &r.tolerance;
     let comp = &t.compensated;
     md.push_str("## Tolerance verdict: does a mold made inside its tolerance still adapt?\n\n");
+    if t.machined_exceeds_tolerance {
+        let _ = writeln!(
+            md,
+            "- **fail before sampling**: the simulated machined cavity alone leaves {} mm under the lenses, \
+             more than mold.tolerance, so no mold these programs cut is inside the tolerance (the random form \
+             error got no zone); `fabrication.md` names the cause (with `mold.trim_rings = 0`, the wall fillet).",
+            g(t.machined_max_mm)
+        );
+    }
     let rule = match t.status.as_str() {
         "pass" => {
             format!("its lower end {} is at least min_yield {}: **pass**", pct0(t.yield_ci95[0]), pct0(t.min_yield))
@@ -706,6 +715,9 @@ fn overall_sentence(r: &CheckReport) -> String {
     }
     match r.tolerance.status.as_str() {
         "pass" => {}
+        "fail" if r.tolerance.machined_exceeds_tolerance => {
+            why.push("the simulated machined cavity alone exceeds mold.tolerance under the lenses".into())
+        }
         "fail" => why.push("too few molds made inside the tolerances keep the adaptation".into()),
         _ => why.push("the Monte Carlo could not decide the tolerance verdict within its sample cap".into()),
     }
@@ -948,6 +960,9 @@ mod tests {
                 yield_: 0.96,
                 yield_ci95: [0.9366, 0.9751],
                 min_yield: 0.9,
+                machined_max_mm: 0.0093,
+                form_zone_mm: 0.0407,
+                machined_exceeds_tolerance: false,
                 margins: (0..400).map(|i| 0.05 - 0.0002 * (i as f64)).collect(),
                 worst_case: WorstCaseRow {
                     margin_predicted: -0.031,
@@ -1112,6 +1127,19 @@ mod tests {
             "it straddles min_yield 90.0 % and the sample cap was reached: **inconclusive**",
             "the nominal design adapts at no scene distance in the scanned range.",
             "## The exported mesh, traced\n\nNot run in this check.",
+        ] {
+            assert!(md.contains(want), "check.md lacks {want:?}:\n{md}");
+        }
+        // A machined cavity beyond the tolerance fails the verdict by itself and says so.
+        let mut over = report();
+        over.verdict = "fail".into();
+        over.tolerance.status = "fail".into();
+        (over.tolerance.machined_max_mm, over.tolerance.form_zone_mm) = (0.41, 0.0);
+        over.tolerance.machined_exceeds_tolerance = true;
+        let md = markdown(&over);
+        for want in [
+            "**Verdict: FAIL.** The simulated machined cavity alone exceeds mold.tolerance under the lenses.",
+            "- **fail before sampling**: the simulated machined cavity alone leaves 0.41 mm under the lenses",
         ] {
             assert!(md.contains(want), "check.md lacks {want:?}:\n{md}");
         }

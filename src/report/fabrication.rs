@@ -27,6 +27,9 @@ pub struct BallRow {
     /// Width along the pocket walls that this ball cannot finish (see
     /// [`wall_fillet_band`](crate::fabrication::machining::wall_fillet_band)).
     pub wall_fillet_band_mm: Option<f64>,
+    /// Height of the material this ball leaves against a wall, at an outer dimple's middle (see
+    /// [`wall_fillet_height`](crate::fabrication::machining::wall_fillet_height)).
+    pub wall_fillet_height_mm: Option<f64>,
     /// Depth from the block top to the dimple bottoms over the tool diameter.
     pub reach_to_diameter: f64,
 }
@@ -50,8 +53,13 @@ pub struct BallEndMill {
     pub reach_depth_mm: f64,
     /// Largest usable standard diameter (fewest passes over the inner dimples), `None` if none fits.
     pub recommended_diameter_mm: Option<f64>,
-    /// Largest usable standard diameter whose wall fillet band stays within
-    /// `MAX_FILLET_BAND_FRACTION` of the pitch: the tool for a finishing pass along the pocket walls.
+    /// `mold.trim_rings` and their width from the walls to the lenses (mm): the sacrificial dimples
+    /// that hold the walls' fillet and are trimmed off the casting.
+    pub trim_rings: u32,
+    pub trim_ring_width_mm: f64,
+    /// The tool for a finishing pass along the pocket walls, when the trim rings do not hold the
+    /// recommended ball's fillet: the largest usable standard diameter whose wall fillet band stays
+    /// within `MAX_FILLET_BAND_FRACTION` of the pitch. `None` when no pass is needed or no ball fits.
     pub rim_diameter_mm: Option<f64>,
     pub table: Vec<BallRow>,
 }

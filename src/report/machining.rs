@@ -41,11 +41,13 @@ pub struct SimulationReport {
     pub max_residual_mm: f64,
     pub max_residual_at: [f64; 2],
     pub rms_residual_mm: f64,
-    /// Over everything the optics sees (at least `optical_band_mm` from the walls: the rim ball's band).
+    /// Over everything the optics sees: every lens's cell, the rectangle `lenses_mm` (`[lo, hi]` in
+    /// the mold frame), inside `trim_rings` rings of sacrificial dimples (none: right up to the walls).
     pub max_residual_optical_mm: f64,
     pub max_residual_optical_at: [f64; 2],
+    pub lenses_mm: [[f64; 2]; 2],
+    pub trim_rings: u32,
     pub field_band_mm: f64,
-    pub optical_band_mm: f64,
     pub scallop_budget_mm: f64,
     pub tolerance_mm: f64,
     /// Largest reach of a tool below the block top into a pocket wall (0: none).

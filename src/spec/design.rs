@@ -22,6 +22,7 @@ impl Spec {
                 floor: m.floor,
                 pour_margin: m.pour_margin,
                 corner_radius: m.corner_radius,
+                trim_rings: m.trim_rings,
             },
             sheet: SheetDesign { thickness: p.sheet_thickness, hole_diameter: p.hole_diameter },
         }

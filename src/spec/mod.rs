@@ -87,6 +87,9 @@ pub struct MoldSpec {
     pub pour_margin: f64,
     /// Radius of the end mill that cuts the pocket's corner reliefs (dog-bones).
     pub corner_radius: f64,
+    /// Rings of sacrificial dimples around the array in the mold, trimmed off the casting: the fillet a
+    /// ball leaves where the pocket walls meet the outermost dimples then lies outside the optics.
+    pub trim_rings: u32,
 }
 
 /// `[mesh]`: tessellation accuracy of the STL/glB outputs.
@@ -178,7 +181,7 @@ const SECTIONS: &[SectionKeys] = &[
         keys: &["name", "refractive_index", "poisson_ratio", "shore_a", "linear_shrinkage"],
     },
     SectionKeys { name: "aperture", keys: &["sheet_thickness", "hole_diameter", "fill_index", "kerf"] },
-    SectionKeys { name: "mold", keys: &["tolerance", "wall", "floor", "pour_margin", "corner_radius"] },
+    SectionKeys { name: "mold", keys: &["tolerance", "wall", "floor", "pour_margin", "corner_radius", "trim_rings"] },
     SectionKeys { name: "mesh", keys: &["max_deviation"] },
     SectionKeys { name: "mechanics", keys: &["model", "accuracy", "strip_lenses"] },
     SectionKeys {
@@ -269,9 +272,7 @@ impl Spec {
         let array = read_array(&mut r);
         let material = read_material(&mut r);
         let aperture = read_aperture(&mut r, &array);
-        // The pocket's smaller side, s·min(rows, cols)·pitch (not finite when [array] was invalid).
-        let pocket_min = array.pitch * array.rows.min(array.cols) as f64 / (1.0 - material.linear_shrinkage);
-        let mold = read_mold(&mut r, &array, pocket_min);
+        let (mold, pocket_min) = read_mold(&mut r, &array, material.linear_shrinkage);
         let mesh = read_mesh(&mut r, &mold);
         let mechanics = read_mechanics(&mut r, &array);
         let optics = optics::read(&mut r, array.thickness);
@@ -523,11 +524,29 @@ fn tool_or(r: &mut Reader, section: &str, key: &str, default: Option<f64>, none:
     }
 }
 
-/// `[mold]`; the corner reliefs must fit the wall and the corner cell of `array`, and their end mill
-/// (which also contours the walls) the pocket's smaller side `pocket_min`. Unset, `corner_radius` is
-/// the radius of the largest standard end mill up to Ø6 (radius 3) that meets all three.
-fn read_mold(r: &mut Reader, array: &ArraySpec, pocket_min: f64) -> MoldSpec {
+/// Largest `mold.trim_rings`: each ring costs two pitches of block and silicone, and one ring already
+/// holds the whole wall fillet of any ball that fits a cell.
+pub const MAX_TRIM_RINGS: u64 = 3;
+
+/// `[mold]` and the pocket's smaller side `s·(min(rows, cols) + 2·trim_rings)·pitch` (not finite when
+/// `[array]` was invalid), which the machining keys' fit rules use. The corner reliefs must fit the wall
+/// and the corner cell of the mold's field, and their end mill (which also contours the walls) the
+/// pocket's smaller side. Unset, `corner_radius` is the radius of the largest standard end mill up to
+/// Ø6 (radius 3) that meets all three.
+fn read_mold(r: &mut Reader, array: &ArraySpec, linear_shrinkage: f64) -> (MoldSpec, f64) {
     let o = "mold";
+    let trim_rings = r
+        .u64_or(o, "trim_rings", 1, 0, "rings of sacrificial dimples around the array, trimmed off the casting")
+        .unwrap_or(1);
+    r.check(
+        o,
+        "trim_rings",
+        trim_rings as f64,
+        trim_rings <= MAX_TRIM_RINGS,
+        format!("must be at most {MAX_TRIM_RINGS}: one ring already holds the wall fillet of any ball that fits a cell; each more ring only adds two pitches of block and silicone"),
+    );
+    let trim_rings = trim_rings.min(MAX_TRIM_RINGS) as u32;
+    let pocket_min = array.pitch * (array.rows.min(array.cols) + 2 * trim_rings) as f64 / (1.0 - linear_shrinkage);
     let (tolerance, wall) = (r.f64_or(o, "tolerance", 0.05), r.f64_or(o, "wall", 15.0));
     let (floor, pour_margin) = (r.f64_or(o, "floor", 10.0), r.f64_or(o, "pour_margin", 3.0));
     // Each rule holds vacuously while the length it relates to is invalid (reported by its own key).
@@ -542,7 +561,7 @@ fn read_mold(r: &mut Reader, array: &ArraySpec, pocket_min: f64) -> MoldSpec {
             fmt_num(STANDARD_END_MILLS_MM[STANDARD_END_MILLS_MM.len() - 1])
         )
     });
-    let mold = MoldSpec { tolerance, wall, floor, pour_margin, corner_radius };
+    let mold = MoldSpec { tolerance, wall, floor, pour_margin, corner_radius, trim_rings };
     positive(r, o, "tolerance", mold.tolerance, "the ± form deviation of the cavity");
     positive(r, o, "wall", mold.wall, "aluminium around the pocket");
     positive(r, o, "floor", mold.floor, "aluminium under the dimples");
@@ -559,7 +578,7 @@ fn read_mold(r: &mut Reader, array: &ArraySpec, pocket_min: f64) -> MoldSpec {
     if cr.is_finite() && cr > 0.0 {
         r.check(o, "corner_radius", cr, in_pocket(cr), format!("makes a wall end mill Ø{} mm (2 x mold.corner_radius) that does not fit the pocket's smaller side {} mm; use a smaller end mill", fmt_num(2.0 * cr), fmt_num(pocket_min)));
     }
-    mold
+    (mold, pocket_min)
 }
 
 /// `[mesh]`; the default deviation and its bound come from the mold tolerance.
@@ -740,11 +759,20 @@ mod tests {
         let bare =
             Spec::from_toml("[array]\nrows = 33\ncols = 33\npitch = 7\nlens_radius = 7.5\nthickness = 23\n").unwrap();
         assert_eq!(bare.machining(), Spec::default_spec().machining());
-        // A one-row pocket (7 mm) takes the largest standard end mill that fits with the allowance.
-        let narrow =
-            Spec::from_toml("[array]\nrows = 1\ncols = 4\npitch = 7\nlens_radius = 7.5\nthickness = 23\n").unwrap();
+        // A one-row pocket (7 mm, no trim rings) takes the largest standard end mill that fits with the
+        // allowance; a one-ring pocket (21 mm) the largest standard one, Ø10.
+        let narrow = "[array]\nrows = 1\ncols = 4\npitch = 7\nlens_radius = 7.5\nthickness = 23\n";
+        assert_eq!(Spec::from_toml(narrow).unwrap().machining().rough_diameter, 10.0);
+        let narrow = Spec::from_toml(&format!("{narrow}[mold]\ntrim_rings = 0\n")).unwrap();
         assert_eq!(narrow.machining().rough_diameter, 6.0);
-        let bad = "[array]\nrows = 2\ncols = 2\npitch = 7\nlens_radius = 7.5\nthickness = 23\n[machining]\n\
+        // trim_rings: an integer in 0..=3, named when outside.
+        for (bad, what) in [("4", "at most 3"), ("-1", ""), ("1.5", "")] {
+            let toml = format!("[array]\nrows = 2\ncols = 2\npitch = 7\nlens_radius = 7.5\nthickness = 23\n[mold]\ntrim_rings = {bad}\n");
+            let Err(SpecError::Invalid(p)) = Spec::from_toml(&toml) else { panic!("trim_rings = {bad} accepted") };
+            assert_eq!(p.iter().map(|p| p.key.as_str()).collect::<Vec<_>>(), ["mold.trim_rings"], "{bad}: {p:?}");
+            assert!(p[0].message.contains(what), "{bad}: {p:?}");
+        }
+        let bad = "[array]\nrows = 2\ncols = 2\npitch = 7\nlens_radius = 7.5\nthickness = 23\n[mold]\ntrim_rings = 0\n[machining]\n\
                    rough_diameter = 20\nrough_stepover = 1.5\ndimple_diameter = 5\nchord_tolerance = 0.01\nrough_flutes = 0\nspindle_speed = -1\n";
         let Err(SpecError::Invalid(problems)) = Spec::from_toml(bad) else { panic!("accepted") };
         let keys: Vec<&str> = problems.iter().map(|p| p.key.as_str()).collect();
@@ -762,10 +790,18 @@ mod tests {
 
     #[test]
     fn unset_tools_follow_the_pitch_and_a_misfit_names_its_key() {
-        let fine = "[array]\nrows = 1\ncols = 3\npitch = 1.2\nlens_radius = 1.3\nthickness = 2\n";
-        let s = Spec::from_toml(fine).unwrap();
-        // By hand from the rules: rough D + 0.6 < 1.2 (the 1-row pocket) gives 0.5; dimples
-        // 0.75 D + 0.3 <= 0.6 gives 0.4 (exactly); reliefs D/2 < 2.4 and D < 1.2 give 1, radius 0.5.
+        let ringed = "[array]\nrows = 1\ncols = 3\npitch = 1.2\nlens_radius = 1.3\nthickness = 2\n";
+        // By hand from the rules, with the default trim ring the pocket is 3 cells (3.6 mm) across:
+        // rough D + 0.6 < 3.6 gives 2; dimples 0.75 D + 0.3 <= 0.6 gives 0.4 (exactly); reliefs
+        // D/2 < 2.4 and D < 3.6 give 3, radius 1.5.
+        let s = Spec::from_toml(ringed).unwrap();
+        assert_eq!(s.mold().trim_rings, 1);
+        assert_eq!((s.machining().rough_diameter, s.machining().dimple_diameter), (2.0, 0.4));
+        assert_eq!(s.mold().corner_radius, 1.5);
+        // Without it the pocket is the 1-row array (1.2 mm): rough D + 0.6 < 1.2 gives 0.5; reliefs
+        // D/2 < 2.4 and D < 1.2 give 1, radius 0.5.
+        let fine = format!("{ringed}[mold]\ntrim_rings = 0\n");
+        let s = Spec::from_toml(&fine).unwrap();
         assert_eq!((s.machining().rough_diameter, s.machining().dimple_diameter), (0.5, 0.4));
         assert_eq!(s.mold().corner_radius, 0.5);
         // Set by hand, a tool that does not fit stays an error naming its key.
@@ -777,8 +813,7 @@ mod tests {
         // An explicit relief radius whose wall end mill (Ø2r) is wider than the 1.2 mm pocket would cut
         // the walls: an error naming the key, not a build with broken toolpaths.
         let Err(SpecError::Invalid(p)) = Spec::from_toml(&format!(
-            "{fine}[mold]
-corner_radius = 1
+            "{fine}corner_radius = 1
 "
         )) else {
             panic!("accepted")
@@ -786,7 +821,8 @@ corner_radius = 1
         assert_eq!(p.iter().map(|p| p.key.as_str()).collect::<Vec<_>>(), ["mold.corner_radius"], "{p:?}");
         assert!(p[0].message.contains("pocket"), "{p:?}");
         // When not even the smallest standard end mill fits, the unset keys are named with the fix.
-        let tiny = "[array]\nrows = 1\ncols = 1\npitch = 0.8\nlens_radius = 0.6\nthickness = 1\n";
+        let tiny =
+            "[array]\nrows = 1\ncols = 1\npitch = 0.8\nlens_radius = 0.6\nthickness = 1\n[mold]\ntrim_rings = 0\n";
         let Err(SpecError::Invalid(p)) = Spec::from_toml(tiny) else { panic!("accepted") };
         let keys: Vec<&str> = p.iter().map(|p| p.key.as_str()).collect();
         assert_eq!(keys, ["machining.rough_diameter", "machining.dimple_diameter"], "{p:?}");

@@ -55,6 +55,8 @@ pub struct MachinedCell {
     pub kind: LensKind,
     /// Column and row in the array.
     pub cell: [u32; 2],
+    /// Its dimple's column and row in the mold's field (inside the trim rings, demolded by a half turn).
+    pub dimple: [u32; 2],
     pub max_residual: f64,
     pub rms_residual: f64,
     /// Largest slope of the residual (rad).

@@ -146,11 +146,12 @@ fn interpret(built: &Built, program: &Path) -> Vec<Canon> {
 }
 
 /// The cavity floor of `c` at `(x, y)` in the pocket: the README's mold frame (dimple bottoms at
-/// `floor`, cell `(i, j)` the lower cap of a sphere of radius `s·R` about its cell centre).
+/// `floor`, cell `(i, j)` of the lenses' and the trim rings' cells the lower cap of a sphere of radius
+/// `s·R` about its cell centre).
 fn floor_z(c: &Case, x: f64, y: f64) -> f64 {
     let (s, w) = (c.scale(), c.scale() * c.pitch);
-    let i = (x / w).floor().clamp(0.0, c.cols as f64 - 1.0);
-    let j = (y / w).floor().clamp(0.0, c.rows as f64 - 1.0);
+    let i = (x / w).floor().clamp(0.0, c.mold_cols() as f64 - 1.0);
+    let j = (y / w).floor().clamp(0.0, c.mold_rows() as f64 - 1.0);
     let (cx, cy) = ((i + 0.5) * w, (j + 0.5) * w);
     let big_r = s * c.radius;
     c.floor + big_r - (big_r * big_r - (x - cx).powi(2) - (y - cy).powi(2)).max(0.0).sqrt()
@@ -193,7 +194,13 @@ fn programs_stay_in_the_stock_and_above_the_floor(case: &Case, b: &Built) -> usi
     let m = &b.manifest["machining"];
     let programs = m["programs"].as_array().unwrap();
     let ops: Vec<&str> = programs.iter().map(|p| p["operation"].as_str().unwrap()).collect();
-    assert_eq!(ops, ["rough", "dimples", "walls", "finish", "rim"]);
+    // The trim ring holds the finishing ball's wall band (README): no rim pass.
+    let want: &[&str] = if case.trim_rings == 0 {
+        &["rough", "dimples", "walls", "finish", "rim"]
+    } else {
+        &["rough", "dimples", "walls", "finish"]
+    };
+    assert_eq!(ops, want);
     let allowance = num(&b.manifest["spec"]["machining"], "stock_allowance");
     let [px, py] = case.pocket();
     let top = case.top();
@@ -314,7 +321,9 @@ fn simulation_meets_the_scallop_budget_without_a_gouge_and_the_map_reads_back() 
         num(s, "max_residual_mm") > 0.2 * budget,
         "a scallop budget met with nothing to spare is a sign the raster is too dense or the field is wrong: {s:#}"
     );
-    assert!(num(s, "max_residual_optical_mm") <= SMALL.tolerance, "{s:#}");
+    // Under the lenses (inside the trim ring) the finish is the raster's alone: the scallop budget,
+    // tighter than the mold.tolerance.
+    assert!(num(s, "max_residual_optical_mm") <= budget, "{s:#}");
     assert!(num(s, "error_mm") <= 0.5 * budget + 1e-12, "{s:#}");
     assert_eq!(num(s, "max_wall_gouge_mm"), 0.0);
     // The roughing programs alone keep the allowance over the exact floor everywhere (within the
@@ -348,10 +357,11 @@ fn a_fine_pitch_spec_without_machining_keys_builds_with_tools_that_fit() {
     let toml = "name = \"cam-fine\"\n[array]\nrows = 6\ncols = 6\npitch = 1.2\nlens_radius = 1.3\nthickness = 2\n";
     let b = build_text(&FINE, toml);
     // The README's rule by hand: the largest of 10, 8, 6, 5, 4, 3, 2, 1, 0.5, 0.4, 0.3, 0.2 (at most the
-    // fixed default) that fits. Rough: D + 2 x 0.3 < 7.2 (the pocket) gives 6. Dimples: 0.75 D + 0.3 <=
-    // 0.6 (half the pitch) gives 0.4. Reliefs (at most Ø6): D/2 < 2 x 1.2 and D < 7.2 give 4, radius 2.
+    // fixed default) that fits. Rough: D + 2 x 0.3 < 9.6 (the pocket: 6 lenses and the trim ring's 2
+    // cells) gives 8. Dimples: 0.75 D + 0.3 <= 0.6 (half the pitch) gives 0.4. Reliefs (at most Ø6):
+    // D/2 < 2 x 1.2 and D < 9.6 give 4, radius 2.
     let spec = &b.manifest["spec"];
-    assert_eq!(num(&spec["machining"], "rough_diameter"), 6.0);
+    assert_eq!(num(&spec["machining"], "rough_diameter"), 8.0);
     assert_eq!(num(&spec["machining"], "dimple_diameter"), 0.4);
     assert_eq!(num(&spec["mold"], "corner_radius"), 2.0);
     let arcs = programs_stay_in_the_stock_and_above_the_floor(&FINE, &b);
@@ -361,4 +371,34 @@ fn a_fine_pitch_spec_without_machining_keys_builds_with_tools_that_fit() {
     assert_eq!(num(s, "max_wall_gouge_mm"), 0.0, "{s:#}");
     assert!(num(s, "max_residual_mm") <= 0.2 * FINE.tolerance, "{s:#}");
     assert!(num(s, "rough_min_left_mm") >= num(&spec["machining"], "stock_allowance") - num(s, "error_mm"), "{s:#}");
+}
+
+/// Without trim rings the outer lenses' cells meet the pocket walls, where no ball finishes the floor:
+/// the smallest ball (the rim pass) leaves a fillet along each wall. The optics sees it, so the
+/// simulation's figure under the lenses exceeds mold.tolerance, setup.md says FAIL, and the build warns,
+/// naming the key that fixes it; the worst residual lies within the rim ball's wall band (closed form
+/// `a + R(r − a)/(R − r)` from a wall, `a` = half the mold pitch) of a pocket wall.
+#[test]
+fn without_trim_rings_the_wall_fillet_reaches_the_lenses_and_fails_the_tolerance() {
+    let case = Case { name: "cam-no-ring", trim_rings: 0, ..SMALL };
+    let b = build(&case);
+    let m = &b.manifest["machining"];
+    let rim = m["programs"].as_array().unwrap().iter().find(|p| p["operation"] == "rim").expect("a rim pass");
+    let r = 0.5 * num(&rim["tool"], "diameter");
+    let s = &m["simulation"];
+    let worst = num(s, "max_residual_optical_mm");
+    assert!(worst > case.tolerance, "the wall fillet stays within the tolerance: {s:#}");
+    let (big_r, a) = (case.scale() * case.radius, 0.5 * case.scale() * case.pitch);
+    let band = a + big_r * (r - a) / (big_r - r);
+    let at = s["max_residual_optical_at"].as_array().unwrap();
+    let (x, y) = (at[0].as_f64().unwrap(), at[1].as_f64().unwrap());
+    let [px, py] = case.pocket();
+    let to_wall = x.min(px - x).min(y).min(py - y);
+    assert!(
+        to_wall <= band + num(s, "resolution_mm"),
+        "worst residual {worst} at ({x}, {y}), {to_wall} from a wall; band {band}"
+    );
+    let setup = std::fs::read_to_string(b.out("setup.md")).unwrap();
+    assert!(setup.contains("FAIL"), "{setup}");
+    assert!(b.stdout.contains("mold.trim_rings"), "the build's warnings name the fix: {}", b.stdout);
 }

@@ -27,6 +27,8 @@ pub struct Case {
     pub floor: f64,
     pub pour: f64,
     pub corner_radius: f64,
+    /// Rings of sacrificial dimples around the lenses in the mold (`mold.trim_rings`).
+    pub trim_rings: u32,
     pub max_dev: f64,
 }
 
@@ -45,6 +47,7 @@ pub const DEFAULT: Case = Case {
     floor: 10.0,
     pour: 3.0,
     corner_radius: 3.0,
+    trim_rings: 1,
     max_dev: 0.005,
 };
 
@@ -54,7 +57,7 @@ impl Case {
         format!(
             "name = \"{}\"\n[array]\nrows = {}\ncols = {}\npitch = {}\nlens_radius = {}\nthickness = {}\n\
              [material]\nlinear_shrinkage = {}\n[aperture]\nhole_diameter = {}\n\
-             [mold]\ntolerance = {}\nwall = {}\nfloor = {}\npour_margin = {}\ncorner_radius = {}\n\
+             [mold]\ntolerance = {}\nwall = {}\nfloor = {}\npour_margin = {}\ncorner_radius = {}\ntrim_rings = {}\n\
              [mesh]\nmax_deviation = {}\n",
             self.name,
             self.rows,
@@ -69,6 +72,7 @@ impl Case {
             self.floor,
             self.pour,
             self.corner_radius,
+            self.trim_rings,
             self.max_dev
         )
     }
@@ -83,9 +87,20 @@ impl Case {
     }
 
     /// The pocket `[s·cols·w, s·rows·w]` (mold frame, corner at the origin).
+    /// The mold's dimples per row and column: the lenses' and the trim rings' (README: the mold frame).
+    pub fn mold_cols(&self) -> u32 {
+        self.cols + 2 * self.trim_rings
+    }
+    pub fn mold_rows(&self) -> u32 {
+        self.rows + 2 * self.trim_rings
+    }
+    pub fn mold_cells(&self) -> usize {
+        (self.mold_rows() * self.mold_cols()) as usize
+    }
+
     pub fn pocket(&self) -> [f64; 2] {
         let s = self.scale();
-        [s * self.cols as f64 * self.pitch, s * self.rows as f64 * self.pitch]
+        [s * self.mold_cols() as f64 * self.pitch, s * self.mold_rows() as f64 * self.pitch]
     }
 
     /// The rim: `floor + s·T + pour_margin` above the block bottom.
@@ -173,6 +188,7 @@ fn finish(dir: Dir, out: crate::cli_util::Outcome, case: &Case) -> Built {
         ("mold", "floor", case.floor),
         ("mold", "pour_margin", case.pour),
         ("mold", "corner_radius", case.corner_radius),
+        ("mold", "trim_rings", case.trim_rings as f64),
         ("mesh", "max_deviation", case.max_dev),
     ] {
         assert_eq!(got(section, key), want, "{}: spec.{section}.{key} is not the case's", case.name);

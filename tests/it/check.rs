@@ -180,7 +180,9 @@ fn a_looser_check_accuracy_picks_cheaper_fronts_and_the_stated_error_holds() {
     let ctx = &loose.0;
     let spec = Spec::from_toml(&spec_text_at(0.05, 0.5, "", 0.1)).unwrap();
     let m = machine(&spec).unwrap();
-    let field = CellFront::new(&m, spec.cavity_scale(), 1, 1).field();
+    let a = spec.array();
+    let (di, dj) = lensmold::geometry::array::mold_cell(&spec.design(), a.cols / 2, a.rows / 2);
+    let field = CellFront::new(&m, spec.cavity_scale(), di, dj).field();
     let machined = loose.1.machined.as_ref().expect("tolerance.scallop = true: the machined cavity is in the check");
     let nominal = LensDeviation::nominal(ctx.poisson);
     let (got, sim) = ctx.traced(LensKind::Interior, &nominal, kt, 0.0).unwrap();
@@ -269,18 +271,21 @@ fn the_machined_cavity_traces_like_the_exact_lens_within_its_slope_bound() {
                 [check]\nscene_distance = \"infinity\"\n";
     let spec = Spec::from_toml(text).unwrap();
     let m = machine(&spec).unwrap();
-    let front = CellFront::new(&m, spec.cavity_scale(), 1, 1);
+    // The centre lens's dimple: (2, 2) of the 5 x 5 field with the default trim ring.
+    let (di, dj) = lensmold::geometry::array::mold_cell(&spec.design(), 1, 1);
+    assert_eq!((di, dj), (2, 2));
+    let front = CellFront::new(&m, spec.cavity_scale(), di, dj);
     let budget = 0.2 * spec.mold().tolerance;
     assert!(front.max_residual > 0.1 * budget && front.max_residual <= budget + m.simulation.error, "{front:?}");
     // The lens is thinner where the cavity kept material: δ at the cell centre is minus the residual there.
-    let c = m.cavity.field.centre(1, 1);
+    let c = m.cavity.field.centre(di, dj);
     let r = m.simulation.field.residual(&m.cavity, c.x, c.y);
     assert!((front.height(0.0, 0.0) + r).abs() < 1e-12, "{} vs {r}", front.height(0.0, 0.0));
     let (ctx, _) = setup(&spec).unwrap();
     let bound = 2.0 * (ctx.eta - 1.0) * front.max_slope;
     for kt in [0.0, 0.085] {
         let (ideal, machined) = ctx
-            .field_effect(LensKind::Interior, kt, CellFront::new(&m, spec.cavity_scale(), 1, 1).field(), 0.0, false)
+            .field_effect(LensKind::Interior, kt, CellFront::new(&m, spec.cavity_scale(), di, dj).field(), 0.0, false)
             .unwrap();
         let d = ((machined.hi - machined.lo) - (ideal.hi - ideal.lo)).abs();
         println!(

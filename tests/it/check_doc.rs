@@ -142,6 +142,9 @@ fn report() -> CheckReport {
             yield_: passed as f64 / margins.len() as f64,
             yield_ci95: [0.877, 0.925],
             min_yield: 0.8,
+            machined_max_mm: 0.009,
+            form_zone_mm: 0.041,
+            machined_exceeds_tolerance: false,
             worst_case: WorstCaseRow {
                 margin_predicted: -0.04,
                 margin_traced: -0.035,

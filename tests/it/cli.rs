@@ -72,7 +72,6 @@ fn build_writes_every_file_deterministically_and_lists_it() {
             "mold-2-dimples.ngc",
             "mold-3-walls.ngc",
             "mold-4-finish.ngc",
-            "mold-5-rim.ngc",
             "mold-drawing.dxf",
             "mold-drawing.svg",
             "mold.glb",

@@ -65,7 +65,7 @@ fn check_drawing_dxf(dir: &Dir, c: &Case) {
     assert!((min_x + c.wall).abs() < 1e-9 && (max_x - (px + c.wall)).abs() < 1e-9, "section x extent {min_x}..{max_x}");
     assert!((max_y - min_y - top).abs() < 1e-9, "section height {} vs {top}", max_y - min_y);
     let arcs = sec[0]["arcs"].as_array().unwrap();
-    assert_eq!(arcs.len(), c.cols as usize, "one arc per dimple");
+    assert_eq!(arcs.len(), c.mold_cols() as usize, "one arc per dimple (trim rings included)");
     // Half the arc's angle: the section meets the cell edges half a pitch from the centre.
     let phi = (0.5 * sw / sr).asin().to_degrees();
     let mut xs: Vec<f64> = Vec::new();
@@ -84,7 +84,7 @@ fn check_drawing_dxf(dir: &Dir, c: &Case) {
     // Detail B: the same arcs enlarged by a standard scale.
     let det = &r["polylines"]["DETAIL_B"].as_array().unwrap()[0];
     let det_arcs = det["arcs"].as_array().unwrap();
-    assert_eq!(det_arcs.len(), c.cols.min(2) as usize);
+    assert_eq!(det_arcs.len(), c.mold_cols().min(2) as usize);
     let k = f(&det_arcs[0][2]) / sr;
     assert!([1.0, 2.0, 5.0, 10.0, 20.0, 50.0].iter().any(|s| (k - s).abs() < 1e-9), "detail scale {k}");
     // Top view: block and pocket outlines; one centre mark (two lines) per dimple plus the detail's.
@@ -124,8 +124,20 @@ fn check_drawing_dxf(dir: &Dir, c: &Case) {
         // The long way round: more than a half turn outside the pocket.
         assert!((f(&a[4]) - f(&a[3])).rem_euclid(360.0) > 180.0);
     }
+    // The trim line: the lenses' outline inside the trim rings, on its own phantom layer.
+    if c.trim_rings > 0 {
+        let trim = r["polylines"]["TRIM_LINE"].as_array().unwrap();
+        assert_eq!(trim.len(), 1, "{trim:?}");
+        let pts: Vec<[f64; 2]> = trim[0]["points"].as_array().unwrap().iter().map(|p| [f(&p[0]), f(&p[1])]).collect();
+        let n = c.trim_rings as f64;
+        let want = [n * sw, n * sw, (n + c.cols as f64) * sw, (n + c.rows as f64) * sw];
+        let got = pts.iter().fold([f64::MAX, f64::MAX, f64::MIN, f64::MIN], |e, p| {
+            [e[0].min(p[0]), e[1].min(p[1]), e[2].max(p[0]), e[3].max(p[1])]
+        });
+        assert!(got.iter().zip(want).all(|(g, w)| (g - w).abs() < 1e-9), "trim line {got:?} vs {want:?}");
+    }
     let marks = r["counts"]["CENTRES"]["LINE"].as_u64().unwrap();
-    assert_eq!(marks, 2 * (c.rows * c.cols) as u64 + 2 * c.cols.min(2) as u64);
+    assert_eq!(marks, 2 * c.mold_cells() as u64 + 2 * c.mold_cols().min(2) as u64);
     // Key dimensions and the ISO 1101 surface-profile frame (symbol U+2313, zone 2·tol).
     let dims: Vec<String> =
         r["texts"]["DIMENSIONS"].as_array().unwrap().iter().map(|t| t.as_str().unwrap().to_string()).collect();
@@ -156,7 +168,7 @@ fn check_drawing_svg(dir: &Dir, c: &Case) {
     assert!((vb[2] - f(&r["width"])).abs() < 1e-12 && (vb[3] - f(&r["height"])).abs() < 1e-12);
     let sec = &r["groups"]["SECTION_A"]["paths"].as_array().unwrap()[0];
     let d = sec.as_str().unwrap();
-    assert_eq!(d.matches('A').count(), c.cols as usize, "one SVG arc per dimple: {d}");
+    assert_eq!(d.matches('A').count(), c.mold_cols() as usize, "one SVG arc per dimple: {d}");
     let sr = c.radius / (1.0 - c.shrinkage);
     // Every arc command carries the cavity radius (rx = ry).
     for cmd in d.split('A').skip(1) {
@@ -265,10 +277,13 @@ fn default_shop_drawing_and_machining_aids() {
     // The paper's prototype: 16 pitches to the edge lens, 0.5 % of that is 0.56 mm > the 0.25 mm hole radius.
     assert!((f(&b.manifest["fabrication"]["shrinkage"]["edge_misregistration_mm"]) - 0.56).abs() < 1e-12);
     let c = codes(&b.manifest);
-    // The Ø2 rim-pass ball reaches 26 mm: 13 diameters.
-    for want in ["shrinkage-misregistration", "hole-aspect", "wall-fillet", "tool-reach"] {
+    for want in ["shrinkage-misregistration", "hole-aspect"] {
         assert!(c.iter().any(|x| x == want), "{want} missing from {c:?}");
     }
+    // The trim ring holds the Ø6 ball's wall band: no rim pass, so neither its fillet on the lenses nor
+    // the Ø2 rim ball's 26 mm reach (13 diameters) is a warning any more.
+    assert!(b.manifest["fabrication"]["ball_end_mill"]["rim_diameter_mm"].is_null(), "{:#}", b.manifest["fabrication"]);
+    assert!(!c.iter().any(|x| x.starts_with("wall-fillet") || x == "tool-reach"), "{c:?}");
     assert!(!c.iter().any(|x| x == "thin-wall" || x == "hole-below-kerf"), "{c:?}");
 }
 

@@ -135,8 +135,8 @@ impl Exact {
         Exact {
             part: "mold.stl",
             cell: s * c.pitch,
-            rows: c.rows,
-            cols: c.cols,
+            rows: c.mold_rows(),
+            cols: c.mold_cols(),
             centre_z: c.floor + s * c.radius,
             radius: s * c.radius,
             cap: -1.0,

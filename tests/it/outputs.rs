@@ -100,14 +100,15 @@ fn reliefs_volume(c: &Case) -> f64 {
     4.0 * (std::f64::consts::PI * r * r - inside) * (c.top() - c.field_corner_z())
 }
 
-/// The mold as the README describes it: the block `(s·cols·w + 2·wall) × (s·rows·w + 2·wall) × top`,
-/// less the pocket's headroom above the fill line, less the cavity (the lens array reflected and
-/// scaled by s, so s³ times its volume), less the four reliefs.
+/// The mold as the README describes it: the block `(s·(cols + 2n)·w + 2·wall) × (s·(rows + 2n)·w +
+/// 2·wall) × top` (n trim rings), less the pocket's headroom above the fill line, less the cavity (a
+/// lens array of the mold's cells reflected and scaled by s, so s³ times its volume), less the four
+/// reliefs.
 fn mold_volume(c: &Case) -> f64 {
     let ([px, py], s) = (c.pocket(), c.scale());
     (px + 2.0 * c.wall) * (py + 2.0 * c.wall) * c.top()
         - px * py * c.pour
-        - s.powi(3) * lens_volume(c)
+        - s.powi(3) * c.mold_cells() as f64 * cell_volume(c)
         - reliefs_volume(c)
 }
 
@@ -149,7 +150,7 @@ fn check_case(c: &Case) {
     assert_box(&lens, [0.0, 0.0, 0.0], [lx, ly, c.thickness], 1e-6);
     let mold = run_check_step(&b.out("mold.step"));
     assert_step_clean(&mold);
-    assert_eq!(mold["face_types"]["sphere"], cells);
+    assert_eq!(mold["face_types"]["sphere"], c.mold_cells());
     assert_eq!(mold["face_types"]["cylinder"], 4, "one relief per pocket corner");
     assert!(
         close(num(&mold, "volume"), mold_v, 1e-6),
@@ -161,11 +162,12 @@ fn check_case(c: &Case) {
 
     // STL: watertight, consistent outward winding; the volume misses the exact one by at most the
     // deviation times the cap area (bounded by the projected area times the steepest secant).
-    let caps = cells as f64 * c.pitch * c.pitch * c.radius / (c.radius.powi(2) - c.pitch.powi(2) / 2.0).sqrt();
+    let caps = |n: usize| n as f64 * c.pitch * c.pitch * c.radius / (c.radius.powi(2) - c.pitch.powi(2) / 2.0).sqrt();
     let relief_walls = 4.0 * std::f64::consts::TAU * c.corner_radius * (top - c.field_corner_z());
-    for (file, exact, area, key) in
-        [("lens-array.stl", lens_v, caps, "lens_array"), ("mold.stl", mold_v, caps * s * s + relief_walls, "mold")]
-    {
+    for (file, exact, area, key) in [
+        ("lens-array.stl", lens_v, caps(cells), "lens_array"),
+        ("mold.stl", mold_v, caps(c.mold_cells()) * s * s + relief_walls, "mold"),
+    ] {
         let r = run_check_stl(&b.out(file));
         assert_eq!(r["is_watertight"], true, "{file}: {r:#}");
         assert_eq!(r["is_winding_consistent"], true, "{file}: {r:#}");
@@ -196,7 +198,8 @@ fn default_spec_outputs_open_cleanly() {
     assert_box(&lens, [0.0; 3], [231.0, 231.0, 23.0], 1e-6);
     let mold = run_check_step(&b.out("mold.step"));
     assert_step_clean(&mold);
-    assert_eq!(mold["face_types"]["sphere"], 1089);
+    // The default mold: 33 x 33 lenses inside one trim ring.
+    assert_eq!(mold["face_types"]["sphere"], 35 * 35);
     let mold_v = mold_volume(&DEFAULT);
     assert!(close(num(&mold, "volume"), mold_v, 1e-6), "{} vs {mold_v}", num(&mold, "volume"));
     for f in ["lens-array.stl", "mold.stl"] {

@@ -51,5 +51,6 @@ fn lens_array_and_mold_round_trip_through_truck() {
     .unwrap();
     let design = spec.design();
     round_trip(&lens_array_solid(&design.array), 6, 4.0);
-    round_trip(&mold_solid(&design), 6, 4.0 / 0.98);
+    // The mold's dimples: the 3 x 2 lenses and the default trim ring around them, 5 x 4.
+    round_trip(&mold_solid(&design), 20, 4.0 / 0.98);
 }

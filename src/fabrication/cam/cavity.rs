@@ -18,7 +18,7 @@
 
 use glam::DVec2;
 
-use crate::geometry::array::{mold_field, mold_levels, Field};
+use crate::geometry::array::{mold_field, mold_levels, trim_outline, Field};
 use crate::geometry::design::Design;
 
 /// Which feature holds the ball up ([`Cavity::ball_centre`]); paths use it to find the stretches where
@@ -41,12 +41,26 @@ pub struct Cavity {
     pub pocket: DVec2,
     /// Block top (the pocket rim).
     pub top_z: f64,
+    /// The lenses' cells (`[lo, hi]`, [`crate::geometry::array::trim_outline`]): the floor the optics
+    /// sees; the trim rings around it are cut off the casting.
+    pub lenses: [DVec2; 2],
 }
 
 impl Cavity {
     pub fn new(design: &Design) -> Self {
         let lv = mold_levels(design);
-        Self { field: mold_field(design), pocket: DVec2::from(lv.pocket), top_z: lv.top_z }
+        Self {
+            field: mold_field(design),
+            pocket: DVec2::from(lv.pocket),
+            top_z: lv.top_z,
+            lenses: trim_outline(design),
+        }
+    }
+
+    /// Whether `(x, y)` lies over a lens's cell (the trim outline, edges included).
+    pub fn under_lens(&self, p: DVec2) -> bool {
+        let [lo, hi] = self.lenses;
+        p.cmpge(lo).all() && p.cmple(hi).all()
     }
 
     /// The cell whose column holds `(x, y)`, clamped to the field.

@@ -170,7 +170,6 @@ mod tests {
             max_residual_optical: 0.0,
             max_residual_optical_at: DVec2::ZERO,
             field_band: 0.0,
-            optical_band: 0.0,
             max_wall_gouge: 0.0,
             moves: 0,
             roughing: rough,

@@ -306,7 +306,9 @@ pub struct CamConfig {
     /// The flat end mill that roughs each dimple ([`dimples`]).
     pub dimples: Tool,
     pub finish: Tool,
-    pub rim: Tool,
+    /// The rim pass along the walls, when the trim rings do not hold the finishing ball's fillet
+    /// (`fabrication.md`'s rim ball).
+    pub rim: Option<RimPass>,
     pub walls: Tool,
     pub stock_allowance: f64,
     pub rough_stepdown: f64,
@@ -322,11 +324,24 @@ pub struct CamConfig {
     pub chord_tolerance: f64,
     /// Scallop budget of the finishing raster (mm): `SCALLOP_FRACTION · mold.tolerance`.
     pub scallop: f64,
-    /// Largest raster stepovers of the finishing and rim balls for that budget (the fabrication
-    /// table's `raster_stepover_mm`).
+    /// Largest raster stepover of the finishing ball for that budget (the fabrication table's
+    /// `raster_stepover_mm`).
     pub finish_stepover: f64,
-    pub rim_stepover: f64,
     pub machine: Machine,
+}
+
+/// The rim ball and its largest raster stepover for the scallop budget.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RimPass {
+    pub tool: Tool,
+    pub stepover: f64,
+}
+
+impl CamConfig {
+    /// The smallest ball of the finishing programs (it sets the simulation's resolution).
+    pub fn smallest_ball_radius(&self) -> f64 {
+        self.rim.map_or(self.finish.radius(), |rim| rim.tool.radius().min(self.finish.radius()))
+    }
 }
 
 /// Why no programs could be planned for a spec (the spec is valid, but no tool fits).
@@ -345,7 +360,7 @@ impl CamConfig {
         let m = spec.machining();
         let ball = machining::ball_end_mill(spec);
         let finish_d = ball.recommended_diameter_mm.ok_or(CamError::NoBall)?;
-        let rim_d = ball.rim_diameter_mm.unwrap_or(finish_d);
+        let rim_d = ball.rim_diameter_mm;
         let tool = |number, kind, diameter, flutes: u32, chip_load: f64| {
             let feed = m.spindle_speed * flutes as f64 * chip_load;
             Tool {
@@ -366,7 +381,7 @@ impl CamConfig {
                 .and_then(|row| row.raster_stepover_mm)
                 .ok_or(CamError::NoBall)
         };
-        for (role, d) in [("finishing ball", finish_d), ("rim ball", rim_d)] {
+        for (role, d) in std::iter::once(("finishing ball", finish_d)).chain(rim_d.map(|d| ("rim ball", d))) {
             if d >= 2.0 * pitch {
                 return Err(CamError::BallTooLarge { role, diameter: d, pitch });
             }
@@ -374,7 +389,13 @@ impl CamConfig {
         Ok(Self {
             rough: tool(1, ToolKind::Flat, m.rough_diameter, m.rough_flutes, m.rough_chip_load),
             finish: tool(2, ToolKind::Ball, finish_d, m.ball_flutes, m.finish_chip_load),
-            rim: tool(3, ToolKind::Ball, rim_d, m.ball_flutes, m.finish_chip_load),
+            rim: match rim_d {
+                Some(d) => Some(RimPass {
+                    tool: tool(3, ToolKind::Ball, d, m.ball_flutes, m.finish_chip_load),
+                    stepover: stepover(d)?,
+                }),
+                None => None,
+            },
             walls: tool(4, ToolKind::Flat, 2.0 * spec.mold().corner_radius, m.rough_flutes, m.finish_chip_load),
             dimples: tool(5, ToolKind::Flat, m.dimple_diameter, m.rough_flutes, m.rough_chip_load),
             stock_allowance: m.stock_allowance,
@@ -386,7 +407,6 @@ impl CamConfig {
             chord_tolerance: m.chord_tolerance,
             scallop: machining::SCALLOP_FRACTION * spec.mold().tolerance,
             finish_stepover: stepover(finish_d)?,
-            rim_stepover: stepover(rim_d)?,
             machine: Machine { acceleration: m.acceleration, rapid_feed: m.rapid_feed, tool_change_s: TOOL_CHANGE_S },
         })
     }
@@ -395,17 +415,20 @@ impl CamConfig {
 /// Tool change time of the cycle-time model (s).
 pub const TOOL_CHANGE_S: f64 = 10.0;
 
-/// Every program for `spec`, in machining order: rough, dimples, walls and reliefs, finish, rim.
+/// Every program for `spec`, in machining order: rough, dimples, walls and reliefs, finish, and the rim
+/// pass when the trim rings do not hold the finishing ball's fillet.
 pub fn programs(spec: &Spec) -> Result<Vec<Program>, CamError> {
     let cfg = CamConfig::from_spec(spec)?;
     let design = spec.design();
     let cavity = Cavity::new(&design);
-    let rough = rough::rough(&cavity, &cfg);
-    let dimples = dimples::dimples(&cavity, &cfg);
-    let walls = walls::walls(&cavity, &design, &cfg);
-    let finish = raster::finish(&cavity, &cfg);
-    let rim = raster::rim(&cavity, &cfg);
-    Ok(vec![rough, dimples, walls, finish, rim])
+    let mut out = vec![
+        rough::rough(&cavity, &cfg),
+        dimples::dimples(&cavity, &cfg),
+        walls::walls(&cavity, &design, &cfg),
+        raster::finish(&cavity, &cfg),
+    ];
+    out.extend(cfg.rim.map(|rim| raster::rim(&cavity, &cfg, &rim)));
+    Ok(out)
 }
 
 /// The programs of a spec with their simulation.
@@ -425,7 +448,7 @@ pub fn machine(spec: &Spec) -> Result<Machined, CamError> {
     let config = CamConfig::from_spec(spec)?;
     let cavity = Cavity::new(&spec.design());
     let programs = programs(spec)?;
-    let r_min = config.finish.radius().min(config.rim.radius());
+    let r_min = config.smallest_ball_radius();
     let spacing = simulate::spacing_for(config.scallop, r_min, simulate::scallop_slope(&config));
     let simulation = simulate::simulate(&cavity, &config, &programs, spacing);
     let chord_gouge = programs
@@ -476,8 +499,9 @@ impl Machined {
                 rms_residual_mm: s.rms_residual,
                 max_residual_optical_mm: s.max_residual_optical,
                 max_residual_optical_at: xy(s.max_residual_optical_at),
+                lenses_mm: self.cavity.lenses.map(xy),
+                trim_rings: spec.mold().trim_rings,
                 field_band_mm: s.field_band,
-                optical_band_mm: s.optical_band,
                 scallop_budget_mm: self.config.scallop,
                 tolerance_mm: spec.mold().tolerance,
                 max_wall_gouge_mm: s.max_wall_gouge,
@@ -496,7 +520,8 @@ impl Machined {
     }
 
     /// The residual height map as RGB rows (top row = largest y), at most `max_px` pixels a side: each
-    /// pixel shows the extreme residual of the nodes it covers (a gouge wins over material left).
+    /// pixel shows the extreme residual of the nodes it covers (a gouge wins over material left); with
+    /// trim rings, the pixels the trim outline crosses are dark grey.
     pub fn residual_image(&self, tolerance: f64, max_px: usize) -> (u32, u32, Vec<u8>) {
         let f = &self.simulation.field;
         let step = f.nx.max(f.ny).div_ceil(max_px).max(1);
@@ -515,7 +540,21 @@ impl Machined {
                         hi = hi.max(d);
                     }
                 }
-                let rgb = if lo < -err {
+                let (n0, n1) = (
+                    f.node(px * step, (j_top + 1).saturating_sub(step)),
+                    f.node(((px + 1) * step).min(f.nx) - 1, j_top),
+                );
+                let half = 0.5 * f.spacing;
+                let crosses = |v: f64, a: f64, b: f64| v >= a - half && v < b + half;
+                let [tlo, thi] = self.cavity.lenses;
+                let on_trim = tlo.x > 0.0
+                    && ((crosses(tlo.x, n0.x, n1.x) || crosses(thi.x, n0.x, n1.x)) && n1.y >= tlo.y && n0.y <= thi.y
+                        || (crosses(tlo.y, n0.y, n1.y) || crosses(thi.y, n0.y, n1.y))
+                            && n1.x >= tlo.x
+                            && n0.x <= thi.x);
+                let rgb = if on_trim {
+                    [60, 60, 60]
+                } else if lo < -err {
                     [220, 0, 0]
                 } else if hi > tolerance {
                     [255, 150, 0]

@@ -18,7 +18,7 @@
 use glam::{DVec2, DVec3};
 
 use super::cavity::{Cavity, Contact};
-use super::{safe_z, Along, CamConfig, Motion, Operation, Plane, Program, Stroke, Tool};
+use super::{safe_z, Along, CamConfig, Motion, Operation, Plane, Program, RimPass, Stroke, Tool};
 
 /// `n` evenly spaced offsets from `lo` to `hi` with spacing at most `max_step` (both ends included).
 fn offsets(lo: f64, hi: f64, max_step: f64) -> Vec<f64> {
@@ -169,11 +169,11 @@ pub fn finish(cavity: &Cavity, cfg: &CamConfig) -> Program {
 
 /// The rim pass: in a band along each wall, lines parallel to it from the rim ball touching the wall
 /// (`r_rim` off it) to where the finishing ball's first line runs (`r_finish` off it).
-pub fn rim(cavity: &Cavity, cfg: &CamConfig) -> Program {
-    let tool = cfg.rim;
+pub fn rim(cavity: &Cavity, cfg: &CamConfig, rim: &RimPass) -> Program {
+    let tool = rim.tool;
     let (r, rf) = (tool.radius(), cfg.finish.radius());
     let (px, py) = (cavity.pocket.x, cavity.pocket.y);
-    let band = offsets(r, rf.max(r), cfg.rim_stepover);
+    let band = offsets(r, rf.max(r), rim.stepover);
     let mut lines = Vec::new();
     // South, east, north, west; each band walked in a zigzag.
     for (k, &o) in band.iter().enumerate() {

@@ -40,7 +40,13 @@ pub fn write_setup_md(
     )?;
     writeln!(w, "- Work offset G54 at the datum of `mold.step`: X0 Y0 at the pocket corner ({} in from the block's lower-left corner in x and y), Z0 at the block bottom (the block top is Z{:.3}).", spec.mold().wall, lv.top_z)?;
     writeln!(w, "- Fixture: clamp on the block sides or bottom; every move stays inside the pocket and its reliefs and above Z{:.3} (the dimple bottoms); rapids run at Z{:.3}.", lv.dimple_bottom_z, lv.top_z + cfg.safe_clearance)?;
-    writeln!(w, "- Tool lengths measured to the tip: the programs give tip positions, for the ball mills too.\n")?;
+    writeln!(w, "- Tool lengths measured to the tip: the programs give tip positions, for the ball mills too.")?;
+    let (a, rings) = (spec.array(), spec.mold().trim_rings);
+    let f = mold_field(&design);
+    match rings {
+        0 => writeln!(w, "- The pocket holds the {} x {} dimples of the lenses only: the walls meet the outer lenses (no trim rings; see fabrication.md's warnings).\n", a.cols, a.rows)?,
+        n => writeln!(w, "- The pocket holds {} x {} dimples: the {} x {} lenses' and {n} sacrificial ring{} around them (`mold.trim_rings`), which take the walls' fillet and are trimmed off the casting (fabrication.md).\n", f.cols, f.rows, a.cols, a.rows, if n == 1 { "" } else { "s" })?,
+    }
     writeln!(w, "## Tools and programs (run in this order)\n")?;
     writeln!(w, "| program | operation | tool | flutes | rpm | feed (mm/min) | entry feed | path (m) | lines | est. cycle time |")?;
     writeln!(w, "|---|---|---|---:|---:|---:|---:|---:|---:|---:|")?;
@@ -97,7 +103,27 @@ pub fn write_setup_md(
     )?;
     writeln!(w, "| max residual, dimple field (≥ {:.3} from the walls) | {:.5} at ({:.2}, {:.2}) | {:.4} (scallop budget) | {} |", s.field_band_mm, s.max_residual_mm, s.max_residual_at[0], s.max_residual_at[1], s.scallop_budget_mm, verdict(s.max_residual_mm <= s.scallop_budget_mm + s.error_mm))?;
     writeln!(w, "| RMS residual, dimple field | {:.5} | | |", s.rms_residual_mm)?;
-    writeln!(w, "| max residual, all the optics sees (≥ {:.3} from the walls) | {:.5} at ({:.2}, {:.2}) | {} (mold.tolerance) | {} |", s.optical_band_mm, s.max_residual_optical_mm, s.max_residual_optical_at[0], s.max_residual_optical_at[1], s.tolerance_mm, verdict(s.max_residual_optical_mm <= s.tolerance_mm))?;
+    let [lo, hi] = s.lenses_mm;
+    let seen = match s.trim_rings {
+        0 => "up to the walls: no trim rings".to_string(),
+        n => format!(
+            "({:.2}, {:.2}) to ({:.2}, {:.2}), inside {n} trim ring{}",
+            lo[0],
+            lo[1],
+            hi[0],
+            hi[1],
+            if n == 1 { "" } else { "s" }
+        ),
+    };
+    writeln!(
+        w,
+        "| max residual, every lens's cell ({seen}) | {:.5} at ({:.2}, {:.2}) | {} (mold.tolerance) | {} |",
+        s.max_residual_optical_mm,
+        s.max_residual_optical_at[0],
+        s.max_residual_optical_at[1],
+        s.tolerance_mm,
+        verdict(s.max_residual_optical_mm <= s.tolerance_mm)
+    )?;
     writeln!(
         w,
         "| least material the roughing leaves over the floor | {:.5} at ({:.2}, {:.2}) | ≥ {} − {:.5} (allowance − simulation error) | {} |",

@@ -276,12 +276,12 @@ pub struct Simulation {
     pub max_residual: f64,
     pub max_residual_at: DVec2,
     pub rms_residual: f64,
-    /// Residual over everything the optics sees (at least the rim ball's wall band from the walls).
+    /// Residual over everything the optics sees: every lens's cell (the trim outline,
+    /// [`Cavity::lenses`]), right up to the walls when there are no trim rings.
     pub max_residual_optical: f64,
     pub max_residual_optical_at: DVec2,
-    /// Band from the walls excluded from the field figures and from the optical figures (mm).
+    /// Band from the walls excluded from the field figures (mm): the finishing ball's wall fillet.
     pub field_band: f64,
-    pub optical_band: f64,
     /// Largest horizontal reach of any tool below the block top beyond the pocket and its reliefs (mm,
     /// ≥ 0: 0 means no move cuts a wall).
     pub max_wall_gouge: f64,
@@ -569,16 +569,10 @@ fn roughing(cavity: &Cavity, cfg: &CamConfig, programs: &[Program], like: &Heigh
     out
 }
 
-/// The band along the walls the finishing ball cannot reach (its wall fillet), and the rim ball's.
-fn bands(cavity: &Cavity, cfg: &CamConfig) -> (f64, f64) {
-    use crate::fabrication::machining::wall_fillet_band;
-    let (big_r, half) = (cavity.field.radius, 0.5 * cavity.field.pitch);
-    let band = |r: f64| wall_fillet_band(r, big_r, half).unwrap_or(half).max(0.0);
-    (band(cfg.finish.radius()), band(cfg.rim.radius()))
-}
-
+/// The band along the walls the finishing ball cannot reach (its wall fillet).
 fn field_band(cavity: &Cavity, cfg: &CamConfig) -> f64 {
-    bands(cavity, cfg).0
+    let (big_r, half) = (cavity.field.radius, 0.5 * cavity.field.pitch);
+    crate::fabrication::machining::wall_fillet_band(cfg.finish.radius(), big_r, half).unwrap_or(half).max(0.0)
 }
 
 /// Horizontal bounding box of a sweep's footprint.
@@ -602,7 +596,7 @@ fn footprint(s: &Sweep) -> (DVec2, DVec2) {
 }
 
 fn summarize(cavity: &Cavity, cfg: &CamConfig, field: HeightField, sweeps: &[Sweep], roughing: Roughing) -> Simulation {
-    let (field_band, optical_band) = bands(cavity, cfg);
+    let field_band = field_band(cavity, cfg);
     let (mut gouge, mut gouge_at) = (0.0f64, DVec2::ZERO);
     let (mut res, mut res_at, mut sum2, mut n) = (f64::NEG_INFINITY, DVec2::ZERO, 0.0, 0usize);
     let (mut opt, mut opt_at) = (f64::NEG_INFINITY, DVec2::ZERO);
@@ -614,7 +608,7 @@ fn summarize(cavity: &Cavity, cfg: &CamConfig, field: HeightField, sweeps: &[Swe
                 (gouge, gouge_at) = (-d, p);
             }
             let wall = p.x.min(p.y).min(cavity.pocket.x - p.x).min(cavity.pocket.y - p.y);
-            if wall >= optical_band && d > opt {
+            if cavity.under_lens(p) && d > opt {
                 (opt, opt_at) = (d, p);
             }
             if wall >= field_band {
@@ -626,7 +620,7 @@ fn summarize(cavity: &Cavity, cfg: &CamConfig, field: HeightField, sweeps: &[Swe
             }
         }
     }
-    let r_min = cfg.finish.radius().min(cfg.rim.radius());
+    let r_min = cfg.smallest_ball_radius();
     let error = field_error(field.spacing, r_min, scallop_slope(cfg));
     Simulation {
         error,
@@ -638,7 +632,6 @@ fn summarize(cavity: &Cavity, cfg: &CamConfig, field: HeightField, sweeps: &[Swe
         max_residual_optical: opt,
         max_residual_optical_at: opt_at,
         field_band,
-        optical_band,
         max_wall_gouge: wall_gouge(cavity, sweeps),
         moves: sweeps.len(),
         roughing,
