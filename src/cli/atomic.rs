@@ -15,7 +15,9 @@
 //!   let a third run lock a new file while the second still holds the old one.
 //! - SIGINT, SIGTERM and SIGHUP remove this process's temporaries and then kill it by the same signal
 //!   (so a shell reports 130/143 and a script's loop stops, as for any interrupted command). A signal
-//!   during the renames waits for them to finish: the folder then holds the whole new set. SIGKILL leaves
+//!   during the renames waits for them to finish: the folder then holds the whole new set, and the
+//!   process still dies by the signal (the signal handler records it, `commit` re-raises it after its
+//!   last rename), so an interrupted run never exits 0. SIGKILL leaves
 //!   the temporaries; the next [`Staged::begin`] into that folder removes every file of their pattern it
 //!   finds, under the lock, where no other run's can be live.
 //! - Where locking fails as unsupported (ENOLCK: NFS, which turns flock into a byte-range lock, when no
@@ -98,7 +100,7 @@ impl Staged {
     }
 
     /// Renames every staged temporary onto its target, in staging order, then syncs the folder. A
-    /// signal waits until the renames are done.
+    /// signal waits until the renames are done, then kills the process by that signal.
     pub fn commit(mut self) -> Result<(), AtomicError> {
         let mut files = std::mem::take(&mut self.files).into_iter();
         {
@@ -120,6 +122,13 @@ impl Staged {
         #[cfg(unix)]
         if let Ok(f) = File::open(&self.dir) {
             let _ = f.sync_all();
+        }
+        // The clean-up thread, woken by a signal during the renames, races this thread to the exit once
+        // the lock is free; the flag the handler itself set decides it: the set is whole, the run died.
+        #[cfg(unix)]
+        if let Some(signal) = caught() {
+            // Does not return for these signals (it aborts if the default action fails).
+            let _ = signal_hook::low_level::emulate_default_handler(signal);
         }
         Ok(())
     }
@@ -288,6 +297,20 @@ fn discard(live: &mut Vec<PathBuf>, tmp: NamedTempFile) {
     live.retain(|p| p != &path);
 }
 
+/// The SIGINT/SIGTERM/SIGHUP that arrived, 0 for none: stored by the signal handler itself
+/// (async-signal-safe), so it is set the moment the signal lands, before the clean-up thread runs.
+#[cfg(unix)]
+static CAUGHT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// The signal [`CAUGHT`] holds, if one arrived.
+#[cfg(unix)]
+fn caught() -> Option<libc::c_int> {
+    match CAUGHT.load(std::sync::atomic::Ordering::SeqCst) {
+        0 => None,
+        signal => Some(signal as libc::c_int),
+    }
+}
+
 /// From the first temporary on, SIGINT, SIGTERM and SIGHUP delete every live temporary, then kill the
 /// process by the same signal (its default action). A thread does it, woken by signal-hook's self-pipe,
 /// so the clean-up may lock and call into std. A signal the process was started with ignored stays
@@ -300,15 +323,21 @@ fn clean_up_on_signals() {
         static INSTALLED: std::sync::Once = std::sync::Once::new();
         INSTALLED.call_once(|| {
             use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
-            let caught: Vec<libc::c_int> = [SIGINT, SIGTERM, SIGHUP].into_iter().filter(|&s| !ignored(s)).collect();
-            if caught.is_empty() {
+            let handled: Vec<libc::c_int> = [SIGINT, SIGTERM, SIGHUP].into_iter().filter(|&s| !ignored(s)).collect();
+            if handled.is_empty() {
                 return;
             }
             let (ready, registered) = std::sync::mpsc::channel();
             // The handlers are registered inside the thread: were it not spawned, none would catch a
             // signal that nothing then acts on.
             let spawned = std::thread::Builder::new().name("lensmold-signals".into()).spawn(move || {
-                let signals = signal_hook::iterator::Signals::new(caught);
+                let signals = signal_hook::iterator::Signals::new(&handled);
+                if signals.is_ok() {
+                    for &signal in &handled {
+                        // Read by `commit` after its renames; without it the run may exit 0 (see there).
+                        let _ = signal_hook::flag::register_usize(signal, &CAUGHT, signal as usize);
+                    }
+                }
                 let _ = ready.send(());
                 let Ok(mut signals) = signals else { return };
                 if let Some(signal) = signals.forever().next() {

@@ -54,12 +54,8 @@ fn coarse_case() -> Case {
 /// Build `case` into a fresh temp dir (folder `out`) with the real binary.
 fn build(case: &Case) -> Dir {
     let dir = Dir::new();
-    if case.toml.is_empty() {
-        dir.command().args(["build", "-o", "out", "-q"]).run().assert_success();
-    } else {
-        dir.create("spec.toml", &case.toml);
-        dir.command().args(["build", "spec.toml", "-o", "out", "-q"]).run().assert_success();
-    }
+    dir.create("spec.toml", &case.toml);
+    dir.command().args(["build", "spec.toml", "-o", "out", "-q"]).run().assert_success();
     dir
 }
 
@@ -245,7 +241,14 @@ fn check_drl(dir: &Dir, case: &Case) {
 }
 
 fn check_all(case: Case) {
-    let dir = build(&case);
+    // The default spec (no spec file) is the shared build of the embedded spec.
+    let built;
+    let dir = if case.toml.is_empty() {
+        &crate::cases::embedded().dir
+    } else {
+        built = build(&case);
+        &built
+    };
     let manifest: Value = serde_json::from_slice(&dir.read("out/build.json")).unwrap();
     for name in
         ["aperture-sheet.dxf", "aperture-sheet.svg", "aperture-sheet.step", "aperture-sheet.stl", "aperture-sheet.drl"]

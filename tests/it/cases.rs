@@ -6,6 +6,7 @@
 //! restated number cannot drift from the spec it claims to restate.
 
 use std::path::PathBuf;
+use std::sync::OnceLock;
 
 use serde_json::Value;
 
@@ -159,11 +160,18 @@ pub fn build_text(case: &Case, toml: &str) -> Built {
     finish(dir, out, case)
 }
 
-/// Builds the spec embedded in the binary (no spec file), whose numbers `DEFAULT` restates.
-pub fn build_embedded() -> Built {
-    let dir = Dir::new();
-    let out = dir.command().args(["build", "-o", "out", "-q"]).run();
-    finish(dir, out, &DEFAULT)
+/// The spec embedded in the binary (no spec file), whose numbers `DEFAULT` restates, built once per test
+/// process and shared by the tests that only read its files (none may
+/// write into its folder): the 33x33 build is ~130 MB and ~16 CPU-seconds, and those tests check the
+/// same command's outputs. The first test that asks builds it (the others wait), into a kept folder of
+/// `target/tmp` that each process empties first.
+pub fn embedded() -> &'static Built {
+    static BUILT: OnceLock<Built> = OnceLock::new();
+    BUILT.get_or_init(|| {
+        let dir = Dir::kept("embedded-build");
+        let out = dir.command().args(["build", "-o", "out", "-q"]).run();
+        finish(dir, out, &DEFAULT)
+    })
 }
 
 fn finish(dir: Dir, out: crate::cli_util::Outcome, case: &Case) -> Built {

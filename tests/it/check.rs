@@ -53,7 +53,9 @@ fn a_one_millimetre_mold_tolerance_fails_the_tolerance_verdict() {
 
 #[test]
 fn a_three_millimetre_hole_fails_the_design_by_overlap() {
-    let off = "position = 0\nshrinkage = 0\nrefractive_index = 0\nhole_diameter = 0\nsheet_thickness = 0\nregistration = 0\nregistration_rotation = 0";
+    // The design criterion alone: the deviations off, and the machined cavity too (its traced shifts are
+    // the costliest part of a check, and `the_machined_cavity_…` and the default run test them).
+    let off = "position = 0\nshrinkage = 0\nrefractive_index = 0\nhole_diameter = 0\nsheet_thickness = 0\nregistration = 0\nregistration_rotation = 0\nscallop = false";
     let (out, j, _dir) = run_cli(&spec_text(0.05, 3.0, off));
     assert_eq!(out.code, Some(1));
     assert_eq!(j["design"]["pass"], false);
@@ -64,7 +66,9 @@ fn a_three_millimetre_hole_fails_the_design_by_overlap() {
 
 #[test]
 fn a_point_two_millimetre_hole_fails_the_design_by_gaps() {
-    let off = "position = 0\nshrinkage = 0\nrefractive_index = 0\nhole_diameter = 0\nsheet_thickness = 0\nregistration = 0\nregistration_rotation = 0";
+    // The design criterion alone: the deviations off, and the machined cavity too (its traced shifts are
+    // the costliest part of a check, and `the_machined_cavity_…` and the default run test them).
+    let off = "position = 0\nshrinkage = 0\nrefractive_index = 0\nhole_diameter = 0\nsheet_thickness = 0\nregistration = 0\nregistration_rotation = 0\nscallop = false";
     let (out, j, _dir) = run_cli(&spec_text(0.05, 0.2, off));
     assert_eq!(out.code, Some(1));
     assert_eq!(j["design"]["pass"], false);

@@ -9,19 +9,33 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-/// A fresh, empty working directory, deleted when dropped.
+/// A fresh, empty working directory, deleted when dropped (unless [`Dir::kept`]).
 pub struct Dir {
-    tmp: tempfile::TempDir,
+    path: PathBuf,
+    /// Deletes the folder when dropped; `None` for a kept one.
+    _tmp: Option<tempfile::TempDir>,
 }
 
 impl Dir {
     pub fn new() -> Dir {
         let tmp = tempfile::Builder::new().prefix("lensmold-it-").tempdir().expect("create temp dir");
-        Dir { tmp }
+        Dir { path: tmp.path().to_path_buf(), _tmp: Some(tmp) }
+    }
+
+    /// The folder `name` in cargo's scratch folder for integration tests (`target/tmp`), emptied, and
+    /// not deleted afterwards: for a fixture in a `static`, which is never dropped, so a temporary
+    /// folder in `/tmp` would outlive every run.
+    pub fn kept(name: &str) -> Dir {
+        let path = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+        if path.exists() {
+            std::fs::remove_dir_all(&path).unwrap_or_else(|e| panic!("empty {}: {e}", path.display()));
+        }
+        std::fs::create_dir_all(&path).unwrap_or_else(|e| panic!("create {}: {e}", path.display()));
+        Dir { path, _tmp: None }
     }
 
     pub fn path(&self) -> &Path {
-        self.tmp.path()
+        &self.path
     }
 
     /// Writes `contents` to `name` (relative to the dir), creating parent folders.

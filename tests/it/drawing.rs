@@ -3,7 +3,7 @@
 
 use serde_json::Value;
 
-use crate::cases::{build, build_embedded, Case, DEFAULT};
+use crate::cases::{build, embedded, Case, DEFAULT};
 use crate::cli_util::Dir;
 use crate::interop::run_python_check;
 
@@ -270,7 +270,7 @@ fn codes(m: &Value) -> Vec<String> {
 
 #[test]
 fn default_shop_drawing_and_machining_aids() {
-    let b = build_embedded();
+    let b = embedded();
     check_drawing_dxf(&b.dir, &DEFAULT);
     check_drawing_svg(&b.dir, &DEFAULT);
     check_machining(&b.dir, &DEFAULT, &b.stdout);

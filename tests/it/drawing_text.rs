@@ -84,15 +84,30 @@ fn boxes(v: &Value) -> Vec<Vec<f64>> {
         .collect()
 }
 
-fn build(sheet: &Sheet) -> Dir {
-    let dir = Dir::new();
-    if sheet.toml.is_empty() {
-        dir.command().args(["build", "-o", "out", "-q"]).run().assert_success();
-    } else {
-        dir.create("spec.toml", sheet.toml);
-        dir.command().args(["build", "spec.toml", "-o", "out", "-q"]).run().assert_success();
+/// A sheet's build: its own folder, or for the embedded spec (no spec file) the shared build of it.
+enum SheetBuild {
+    Own(Dir),
+    Embedded,
+}
+
+impl std::ops::Deref for SheetBuild {
+    type Target = Dir;
+    fn deref(&self) -> &Dir {
+        match self {
+            SheetBuild::Own(dir) => dir,
+            SheetBuild::Embedded => &crate::cases::embedded().dir,
+        }
     }
-    dir
+}
+
+fn build(sheet: &Sheet) -> SheetBuild {
+    if sheet.toml.is_empty() {
+        return SheetBuild::Embedded;
+    }
+    let dir = Dir::new();
+    dir.create("spec.toml", sheet.toml);
+    dir.command().args(["build", "spec.toml", "-o", "out", "-q"]).run().assert_success();
+    SheetBuild::Own(dir)
 }
 
 /// Text without any whitespace, to compare wrapped lines with the sentence they came from.

@@ -69,31 +69,71 @@ fn concurrent_builds_into_one_folder_leave_one_complete_set() {
     }
 }
 
-/// Builds the default spec (33x33: ~100 MB, a write stage long enough to interrupt) into `o`, then
-/// starts a build of another spec into it and sends `signal` once its first temporary appears. Returns
-/// the interrupted run's status, the previous `build.json` and the debris listing right after.
+/// Fills `o` with the set a build of the default spec writes there: the shared build's files, copied.
+fn previous_set(dir: &Dir) {
+    let o = dir.path().join("o");
+    std::fs::create_dir_all(&o).unwrap();
+    for entry in std::fs::read_dir(crate::cases::embedded().dir.path().join("out")).unwrap() {
+        let entry = entry.unwrap();
+        if entry.file_name() != ".lensmold.lock" {
+            std::fs::copy(entry.path(), o.join(entry.file_name())).unwrap();
+        }
+    }
+}
+
+/// Puts the default spec's set (33x33: ~130 MB) into `o`, then starts a build of another spec (as big:
+/// a write stage long enough to interrupt) into it and sends `signal` while it writes: once its first temporary
+/// appears the run is stopped (SIGSTOP), and if a temporary is still there it is inside its write (the
+/// staging or the renames), where the signal is sent before it continues (SIGCONT); a run the poll saw
+/// too late (past its last rename when stopped) is let finish and the attempt made again. Returns the
+/// interrupted run's status, the previous `build.json` and the debris listing right after.
 #[cfg(unix)]
 fn interrupt_a_write(dir: &Dir, signal: i32, started_ignoring_it: bool) -> (ExitStatus, Vec<u8>, Vec<String>) {
-    dir.command().args(["build", "-o", "o", "-q"]).run().assert_success();
-    let previous = dir.read("o/build.json");
     let spec = dir.command().arg("spec").run().assert_success().stdout;
     assert!(spec.contains("thickness = 23.0"), "the default spec changed: adapt this test");
     dir.create("other.toml", spec.replace("thickness = 23.0", "thickness = 22.0"));
     let args = ["build", "other.toml", "-o", "o", "-q"];
-    let mut child =
-        if started_ignoring_it { spawn_ignoring(dir, signal, &args) } else { dir.command().args(args).spawn() };
-    // Poll for a temporary of an output (not the folder check's probe); no clock involved.
-    loop {
-        if debris(&dir.path().join("o")).iter().any(|n| !n.starts_with(".lensmold-probe.")) {
-            break;
+    let temporaries =
+        || debris(&dir.path().join("o")).into_iter().filter(|n| !n.starts_with(".lensmold-probe.")).count();
+    for _attempt in 0..5 {
+        previous_set(dir);
+        let previous = dir.read("o/build.json");
+        let mut child =
+            if started_ignoring_it { spawn_ignoring(dir, signal, &args) } else { dir.command().args(args).spawn() };
+        let pid = child.id() as libc::pid_t;
+        // Poll for a temporary of an output (not the folder check's probe); no clock involved.
+        while temporaries() == 0 {
+            assert!(child.try_wait().unwrap().is_none(), "the build ended before a temporary appeared");
+            std::thread::sleep(std::time::Duration::from_millis(1));
         }
-        assert!(child.try_wait().unwrap().is_none(), "the build ended before a temporary appeared");
-        std::thread::sleep(std::time::Duration::from_millis(1));
+        // SAFETY: kill(2) on our own child's pid, which it keeps until we wait for it.
+        assert_eq!(unsafe { libc::kill(pid, libc::SIGSTOP) }, 0);
+        assert!(stopped(pid), "the build ended instead of stopping");
+        if temporaries() == 0 {
+            // Past its renames: not a signal during the write. Let it finish and try again.
+            assert_eq!(unsafe { libc::kill(pid, libc::SIGCONT) }, 0);
+            assert!(child.wait().unwrap().success());
+            continue;
+        }
+        // Pending while stopped, delivered as the run continues: inside its write.
+        assert_eq!(unsafe { libc::kill(pid, signal) }, 0);
+        assert_eq!(unsafe { libc::kill(pid, libc::SIGCONT) }, 0);
+        let status = child.wait().unwrap();
+        return (status, previous, debris(&dir.path().join("o")));
     }
-    // SAFETY: kill(2) on our own child's pid, which it keeps until we wait for it.
-    assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, signal) }, 0);
-    let status = child.wait().unwrap();
-    (status, previous, debris(&dir.path().join("o")))
+    panic!("in 5 attempts the poll never caught the build inside its write");
+}
+
+/// Waits until the child `pid` has stopped (true) or ended (false), leaving it to be waited for.
+#[cfg(unix)]
+fn stopped(pid: libc::pid_t) -> bool {
+    // SAFETY: waitid(2) on our own child into a zeroed plain C struct; WNOWAIT leaves its state waitable.
+    unsafe {
+        let mut info: libc::siginfo_t = std::mem::zeroed();
+        let flags = libc::WSTOPPED | libc::WEXITED | libc::WNOWAIT;
+        assert_eq!(libc::waitid(libc::P_PID, pid as libc::id_t, &mut info, flags), 0);
+        info.si_code == libc::CLD_STOPPED
+    }
 }
 
 /// `lensmold ARGS` started with `signal` ignored, as `nohup` starts a command with SIGHUP.
@@ -113,11 +153,10 @@ fn spawn_ignoring(dir: &Dir, signal: i32, args: &[&str]) -> std::process::Child 
     cmd.spawn().unwrap()
 }
 
-/// SIGINT and SIGTERM during the write: the run removes its temporaries and dies by the signal (a
-/// shell shows 130 / 143); the previous set is intact. The poll sees a temporary and then signals; on a
-/// loaded machine the run may meanwhile have reached its renames, which a signal waits for: then the
-/// folder holds the whole new set (and if the last rename and the exit beat the signal thread, the run
-/// ends 0). Every outcome leaves one whole set and no temporaries; which set must match how it ended.
+/// SIGINT and SIGTERM during the write: the run dies by the signal (a shell shows 130 / 143). During
+/// the staging it removes its temporaries and the previous set is intact; during the renames it
+/// finishes them first and the folder holds the whole new set. Either way one whole set and no
+/// temporaries, and never exit 0: the run was interrupted.
 #[cfg(unix)]
 #[test]
 fn sigint_and_sigterm_during_the_write_leave_the_previous_set_and_no_debris() {
@@ -125,14 +164,12 @@ fn sigint_and_sigterm_during_the_write_leave_the_previous_set_and_no_debris() {
     for signal in [libc::SIGINT, libc::SIGTERM] {
         let dir = Dir::new();
         let (status, previous, debris) = interrupt_a_write(&dir, signal, false);
-        assert!(status.signal() == Some(signal) || status.success(), "signal {signal}: {status:?}");
+        assert_eq!(status.signal(), Some(signal), "signal {signal}: {status:?}");
         assert_eq!(debris, Vec::<String>::new(), "signal {signal} left temporaries");
         let manifest = assert_one_set(&dir.path().join("o"));
-        let replaced = dir.read("o/build.json") != previous;
-        if replaced {
+        if dir.read("o/build.json") != previous {
             assert_eq!(manifest["spec"]["array"]["thickness"].as_f64(), Some(22.0), "signal {signal}: a mixed set");
         }
-        assert!(replaced || !status.success(), "signal {signal}: ended 0 but the previous set is still there");
     }
 }
 

@@ -2,7 +2,7 @@
 //! trimesh for STL, the Khronos validator for glB. Expected volumes and boxes come from closed forms
 //! and an in-test quadrature, not from lensmold.
 
-use crate::cases::{build, build_embedded, Case, DEFAULT};
+use crate::cases::{build, embedded, Case, DEFAULT};
 use crate::interop::{assert_step_clean, num, run_check_glb, run_check_step, run_check_stl};
 
 const STRIP: Case = Case {
@@ -189,7 +189,7 @@ fn check_case(c: &Case) {
 
 #[test]
 fn default_spec_outputs_open_cleanly() {
-    let b = build_embedded();
+    let b = embedded();
     let lens = run_check_step(&b.out("lens-array.step"));
     assert_step_clean(&lens);
     assert_eq!(lens["face_types"]["sphere"], 1089);
@@ -215,7 +215,8 @@ fn default_spec_outputs_open_cleanly() {
 /// interop validator; the Simpson and relief quadratures are good to ~1e-12, far inside the bound.
 #[test]
 fn build_json_volumes_match_the_readme_description() {
-    for (c, b) in [(&DEFAULT, build_embedded()), (&STRIP, build(&STRIP)), (&FLAT, build(&FLAT)), (&ONE, build(&ONE))] {
+    let (strip, flat, one) = (build(&STRIP), build(&FLAT), build(&ONE));
+    for (c, b) in [(&DEFAULT, embedded()), (&STRIP, &strip), (&FLAT, &flat), (&ONE, &one)] {
         for (key, oracle) in [("lens_array", lens_volume(c)), ("mold", mold_volume(c))] {
             let reported = num(&b.manifest[key], "volume_mm3");
             let rel = (reported - oracle).abs() / oracle;
