@@ -262,11 +262,11 @@ fn check_all(case: Case) {
     // OpenCASCADE takes the longest (its STEP translator fixes up a face with n hole loops in
     // roughly quadratic time: ~15 s for the default 1089); the other readers run meanwhile.
     std::thread::scope(|s| {
-        let step = s.spawn(|| check_step(&dir, &case));
-        check_dxf(&dir, &case);
-        check_svg(&dir, &case);
-        check_drl(&dir, &case);
-        check_stl(&dir, &case, &manifest);
+        let step = s.spawn(|| check_step(dir, &case));
+        check_dxf(dir, &case);
+        check_svg(dir, &case);
+        check_drl(dir, &case);
+        check_stl(dir, &case, &manifest);
         step.join().unwrap_or_else(|e| std::panic::resume_unwind(e));
     });
 }

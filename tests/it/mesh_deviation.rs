@@ -72,13 +72,18 @@ const STEEP: Case = Case {
     max_dev: 0.001,
     // Ø4 reliefs: the wall end mill (2 x corner_radius) must fit the 5.05 mm pocket.
     corner_radius: 2.0,
+    // The one lens's dimple alone (trim rings only repeat it; `GRID` and `SHRUNK` mesh ringed molds), so
+    // the fine bound meshes 1 dimple, not 9.
+    trim_rings: 0,
     ..DEFAULT
 };
 
 /// One lens in a 100 mm wall, at a bound just above the f32 floor the spec computes for this size:
 /// the mold's coordinates reach 107 mm (half an f32 ulp 3.8e-6 mm in x and y, 1.9e-6 mm in z at 36 mm),
 /// so a stored vertex moves by up to 5.7e-6 mm and the floor is twice that, 1.14e-5 mm.
-pub const F32_FLOOR: Case = Case { name: "dev-f32-floor", rows: 1, cols: 1, wall: 100.0, max_dev: 1.2e-5, ..DEFAULT };
+/// Without trim rings (as `STEEP`): one dimple at this bound is already the costliest mesh of the suite.
+pub const F32_FLOOR: Case =
+    Case { name: "dev-f32-floor", rows: 1, cols: 1, wall: 100.0, max_dev: 1.2e-5, trim_rings: 0, ..DEFAULT };
 
 /// A sphere a hair wider than its cell's half-diagonal (5/√2 = 3.5355 mm): a sliver of cap at the
 /// corners, whose mesh still meets the bound both ways.
