@@ -83,7 +83,7 @@ pub fn setup(spec: &Spec) -> Result<(Context, Plan), CheckRunError> {
     };
     // The deterministic part of the as-molded front: `lensmold build`'s toolpaths cut in its simulation,
     // each checked lens kind's cell of the machined cavity (scallops included) as a front field; the
-    // random form error gets the zone its largest residual over the optical area leaves. A spec whose
+    // random form error gets the zone its largest residual under the lenses leaves. A spec whose
     // dimples no standard ball fits has no programs (`fabrication.md` says why): the report says so.
     let mut machined_cells = Vec::new();
     let mut fields: HashMap<LensKind, Arc<dyn FrontField>> = HashMap::new();

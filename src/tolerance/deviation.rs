@@ -13,7 +13,7 @@
 //!   peak `|δ|` over the cell is `u·zone`, `u ~ U(0, 1)` and `zone = mold.tolerance − machined`, so every
 //!   realisation stays inside the ± profile zone with the machined residual added (tested on a fine grid);
 //! - the machined cavity (deterministic, not drawn): `lensmold build`'s toolpaths cut in its simulation
-//!   leave up to `machined` of stock over the optical area (the scallops); each checked lens's cell of
+//!   leave up to `machined` of stock under the lenses (the scallops); each checked lens's cell of
 //!   it is traced as a front field (`super::evaluate::MachinedEffect`).
 //!
 //! What the evaluated lens sees ([`LensDeviation`]): its form as depth, radius and residual amplitudes;
@@ -95,7 +95,7 @@ impl Parameter {
 pub struct Bounds {
     /// Form zone left for the random form error: `mold.tolerance − machined`.
     pub zone: f64,
-    /// The simulated machined cavity's largest residual over the optical area (0 when
+    /// The simulated machined cavity's largest residual under the lenses (0 when
     /// `tolerance.scallop = false` or no programs): the deterministic part, traced per lens.
     pub machined: f64,
     pub position: f64,
