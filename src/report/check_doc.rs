@@ -357,6 +357,9 @@ fn tolerance_section(md: &mut String, r: &CheckReport) {
         "pass" => {
             format!("its lower end {} is at least min_yield {}: **pass**", pct0(t.yield_ci95[0]), pct0(t.min_yield))
         }
+        "fail" if t.machined_exceeds_tolerance => {
+            format!("against min_yield {} it does not decide the verdict here (above): **fail**", pct0(t.min_yield))
+        }
         "fail" => format!("its upper end {} is below min_yield {}: **fail**", pct0(t.yield_ci95[1]), pct0(t.min_yield)),
         _ => format!("it straddles min_yield {} and the sample cap was reached: **{}**", pct0(t.min_yield), t.status),
     };
@@ -1140,6 +1143,7 @@ mod tests {
         for want in [
             "**Verdict: FAIL.** The simulated machined cavity alone exceeds mold.tolerance under the lenses.",
             "- **fail before sampling**: the simulated machined cavity alone leaves 0.41 mm under the lenses",
+            "against min_yield 90.0 % it does not decide the verdict here (above): **fail**",
         ] {
             assert!(md.contains(want), "check.md lacks {want:?}:\n{md}");
         }

@@ -524,8 +524,9 @@ fn tool_or(r: &mut Reader, section: &str, key: &str, default: Option<f64>, none:
     }
 }
 
-/// Largest `mold.trim_rings`: each ring costs two pitches of block and silicone, and one ring already
-/// holds the whole wall fillet of any ball that fits a cell.
+/// Largest `mold.trim_rings`: each ring costs two pitches of block and silicone. One ring (a pitch wide)
+/// holds the finishing ball's wall band whenever that band is within a pitch (2.7 mm of 7 for the
+/// prototype's Ø6 ball); `wall-fillet-past-trim-rings` says when it is not.
 pub const MAX_TRIM_RINGS: u64 = 3;
 
 /// `[mold]` and the pocket's smaller side `s·(min(rows, cols) + 2·trim_rings)·pitch` (not finite when
@@ -543,7 +544,7 @@ fn read_mold(r: &mut Reader, array: &ArraySpec, linear_shrinkage: f64) -> (MoldS
         "trim_rings",
         trim_rings as f64,
         trim_rings <= MAX_TRIM_RINGS,
-        format!("must be at most {MAX_TRIM_RINGS}: one ring already holds the wall fillet of any ball that fits a cell; each more ring only adds two pitches of block and silicone"),
+        format!("must be at most {MAX_TRIM_RINGS}: each ring adds two pitches of block and silicone, and one ring already holds the wall band of a ball whose band is within a pitch (fabrication.md lists each ball's band); use 1 unless the wall-fillet-past-trim-rings warning asks for more"),
     );
     let trim_rings = trim_rings.min(MAX_TRIM_RINGS) as u32;
     let pocket_min = array.pitch * (array.rows.min(array.cols) + 2 * trim_rings) as f64 / (1.0 - linear_shrinkage);
