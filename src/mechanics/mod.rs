@@ -38,6 +38,27 @@ pub trait PlaneMap: Send + Sync + std::fmt::Debug {
     fn map_with_gradient(&self, p: DVec2) -> (DVec2, DMat2) {
         (self.map(p), self.gradient(p))
     }
+    /// The map's own piecewise form over the cell `|x| <= half_width`, when it has one a tracer can
+    /// evaluate in its own arithmetic (the FEM field's Q9 elements; [`Q9Cell`]). `None` (the default):
+    /// the map is only known through [`PlaneMap::map_with_gradient`].
+    fn q9_cell(&self, _half_width: f64) -> Option<Q9Cell> {
+        None
+    }
+}
+
+/// A structured Q9 field over one lens's cell, in the lens frame, as the FEM map evaluates it
+/// ([`fem::FemField`]): element columns between the breaks `xb` (material `x`, covering the cell),
+/// rows between the height fractions `sb` of the column's quadratic profile interpolant
+/// `H(ξ) = Σ Lᵢ(ξ) h[c][i]`, and per element (row-major: `row · columns + column`) its nine deformed
+/// nodes (local node `3·j + i`, `i` along `ξ`) already in the lens frame. The position at material
+/// `(x, z)` is `Σⱼ Lⱼ(η) Σᵢ Lᵢ(ξ) nodes[e][3j + i]` with `ξ = 2(x − xb[c])/(xb[c+1] − xb[c]) − 1` and
+/// `η = 2(z/H(ξ) − sb[r])/(sb[r+1] − sb[r]) − 1`, exactly [`PlaneMap::map`] inside the cell.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Q9Cell {
+    pub xb: Vec<f64>,
+    pub sb: Vec<f64>,
+    pub h: Vec<[f64; 3]>,
+    pub nodes: Vec<[DVec2; 9]>,
 }
 
 /// The state of one lens after bending to base curvature `κ`.

@@ -26,12 +26,14 @@
 //! portable build would run it 4 wide without FMA, 3× slower here). On CPUs without AVX2 + FMA the
 //! column is traced ray by ray with `trace_fast`: the same fates, slower.
 
-use glam::DVec3;
+use std::sync::Arc;
+
+use glam::{DVec2, DVec3};
 
 use super::atanc;
 use super::rng::jitter;
 use super::surrogate::{FILTER_NEWTON, SURROGATE_DEGREE};
-use super::trace::{round_i32, Fate, Frame, Front, LensSystem, Ray};
+use super::trace::{round_i32, Fate, FieldGrid, Frame, Front, LensSystem, Ray};
 
 /// Margin (mm) of every positional decision of the `f32` filter (and its square analogue for the
 /// squared radii). The chain has ~70 operations on values below 40 mm with no ill-conditioned step
@@ -46,6 +48,11 @@ const FILTER_DISC: f32 = 0.25;
 
 /// Rays per SIMD batch.
 pub const LANES: u32 = 16;
+
+/// The front kinds the kernel is built for (its `FRONT` parameter).
+const SPHERE: u8 = 0;
+const SURR: u8 = 1;
+const MAPPED: u8 = 2;
 
 /// One column of jittered strata on the launch plane `Z = z0`: ray `b` (`0 <= b < m`) starts at
 /// `(x0 + (a + u)·dx, y0 + (b + v)·dy, z0)` with `(u, v) = jitter(key, a·m + b)`.
@@ -195,7 +202,74 @@ struct FilterPlan {
     /// The surrogate front's height correction: monomial coefficients (`f32`, as
     /// `Surrogate::coeffs`) and `1/scale`; `None` for a sphere front.
     poly: Option<(Vec<f32>, f32)>,
+    /// The exact mapped front's Q9 elements and the patch's protrusion; `None` for a sphere or
+    /// surrogate front.
+    mapped: Option<Arc<(MappedPlan, f64)>>,
 }
+
+/// The exact mapped front as the filter evaluates it: the FEM field's own Q9 elements
+/// ([`crate::mechanics::Q9Cell`]) over the cell, the rows the front can reach, in `f32` relative to the
+/// fitted sphere's centre (the Newton start), and the material sphere with its bilinear form field.
+#[derive(Debug, Clone)]
+pub(super) struct MappedPlan {
+    /// Interior column breaks (material `x`): a lane's column is how many of them it is at or beyond.
+    col_breaks: Vec<f32>,
+    /// Per column: `x0`, `2/Δx`, `Δx/2`, the profile heights at its three node columns less `T`.
+    cols: Vec<[f32; 6]>,
+    /// Interior breaks (height fractions) between the kept rows.
+    row_breaks: Vec<f32>,
+    /// Per kept row: `s0`, `2/Δs`, `Δs/2`, `1 − s0`.
+    rows: Vec<[f32; 4]>,
+    /// Per element (kept row · columns + column): the centre node (relative to the sphere centre),
+    /// then the nine nodes less the centre node, `(X, Z)` each.
+    elems: Vec<[f32; 20]>,
+    /// The material sphere: `R`, `R²` and the apex height `T`. Heights are carried relative to `T`
+    /// (the sag, and the profile less `T`): the top rows are ~0.15 mm thick at z ≈ 22 mm, where the
+    /// `f32` spacing of z itself (2e-6 mm) would put 1e-5 of error on the row coordinate `η`, and the
+    /// narrow wall columns (Δx ≈ 0.1 mm) carry that into the gradient at ~5e-5.
+    r: f32,
+    r2: f32,
+    t: f32,
+    /// `w/2 − guard`: the material clip, the f64 tracer's `|x|, |y| <= w/2` with the margin.
+    half_in: f32,
+    field: Option<GridPlan>,
+    /// Per element: whether the front's normal turns faster than [`MAPPED_BEND`] in it (those hits go
+    /// to `f64`).
+    steep: Vec<bool>,
+}
+
+/// A [`FieldGrid`] in `f32`.
+#[derive(Debug, Clone)]
+struct GridPlan {
+    a: [f32; 2],
+    b: [f32; 2],
+    /// `nx − 1`, `ny − 1` (the clamp) and `nx − 2`, `ny − 2` (the last cell).
+    top: [f32; 2],
+    last: [f32; 2],
+    nx: i32,
+    values: Vec<f32>,
+}
+
+/// Newton steps of the filter on the mapped front from the fitted sphere's root: the start is within
+/// ~0.3 mm, the steps converge quadratically (~0.3 → 1e-2 → 1e-5 → rounding), and a lane whose last
+/// step exceeds [`MAPPED_STEP`] goes to `f64`.
+const MAPPED_NEWTON: usize = 4;
+/// Largest last Newton step (mm) the filter accepts on the mapped front: 10x the `f32` rounding floor
+/// of the position (~2e-6 mm at |p| < 10 mm from the sphere centre), 1/25 of [`FILTER_GUARD`].
+const MAPPED_STEP: f32 = 2e-5;
+/// A mapped-front hit must lie this far (in reference coordinates, of the element's half-width) inside
+/// its Q9 element, and inside its cell of a bilinear form field: there the element and the field cell
+/// the `f64` tracer picks are the filter's, though its last step moves the hit by up to [`MAPPED_STEP`]
+/// (≥ 4e-5 mm here: elements are ≥ 0.08 mm across, field cells ≥ 0.1 mm), so the normal is the same
+/// one (the gradients jump between elements and field cells).
+const MAPPED_INNER: f32 = 1e-3;
+/// Fastest turn of the front's normal (rad per mm of material position) at which the filter keeps a
+/// mapped-front hit. The `f32` hit carries ~2e-6 mm of rounding in its material position, so the normal
+/// carries `bend · 2e-6` rad, which the ~25 mm to the sheet (less the refraction, ×0.3) turns into
+/// ~`bend · 1.5e-5` mm at the base: 3e-5 mm at this limit, against [`FILTER_GUARD`] / 10 = 5e-5 (measured:
+/// the valley's wall elements of the concave cell, 11 rad/mm, put 1.2e-4 mm there). The sphere turns at
+/// 0.13; the limit leaves only the valley boundary layer's few elements to `f64`.
+const MAPPED_BEND: f64 = 2.0;
 
 /// The filter's scalar constants (broadcast once per column).
 #[derive(Debug, Clone, Copy)]
@@ -254,10 +328,23 @@ impl LensSystem {
         let sphere = match &self.front {
             Front::Sphere { centre, radius } => Some((*centre, *radius, None)),
             Front::Surrogate(s) => Some((s.centre, s.radius, Some(s))),
-            Front::Mapped { .. } => None,
+            Front::Mapped { centre, radius, .. } => Some((*centre, *radius, None)),
+        };
+        let mapped = match &self.front {
+            Front::Mapped { map, centre, .. } if guard == FILTER_GUARD => {
+                self.mapped_cache.get_or_init(|| self.mapped_plan(map.as_ref(), *centre, guard).map(Arc::new)).clone()
+            }
+            Front::Mapped { map, centre, .. } => self.mapped_plan(map.as_ref(), *centre, guard).map(Arc::new),
+            _ => None,
+        };
+        let usable = match &self.front {
+            Front::Mapped { .. } => mapped.is_some(),
+            _ => true,
         };
         let filter = match sphere {
-            Some((centre, radius, surrogate)) if downward && z0 >= self.z_top && den > 0.0 && cpu_has_avx2_fma() => {
+            Some((centre, radius, surrogate))
+                if usable && self.filter && downward && z0 >= self.z_top && den > 0.0 && cpu_has_avx2_fma() =>
+            {
                 let w = self.cell().pitch();
                 let r_hole = self.r_hole2.sqrt();
                 let g = guard;
@@ -285,17 +372,158 @@ impl LensSystem {
                     sh: self.aperture().sheet_thickness() as f32,
                     wc: self.wedge_c as f32,
                     ws: self.wedge_s as f32,
-                    wd: (self.wedge_d - g) as f32,
+                    wd: (self.wedge_d - g - mapped.as_ref().map_or(0.0, |m| m.1)) as f32,
                     yh: (0.5 * w - g) as f32,
                     rh2_out: ((r_hole + g) * (r_hole + g)) as f32,
                     rh2_in: ((r_hole - g).max(0.0) * (r_hole - g).max(0.0)) as f32,
                 };
                 let poly = surrogate.map(|s| (s.coeffs.iter().map(|&c| c as f32).collect(), (1.0 / s.scale) as f32));
-                Some(FilterPlan { inv_den: 1.0 / den, inv_w: 1.0 / w, w, frames, c, poly })
+                Some(FilterPlan { inv_den: 1.0 / den, inv_w: 1.0 / w, w, frames, c, poly, mapped })
             }
             _ => None,
         };
         ColumnPlan { light, z0, filter }
+    }
+
+    /// The mapped front's [`MappedPlan`] and its patch's protrusion (mm) beyond the cell's radial walls,
+    /// or `None` when the map has no Q9 form or the front's field no grid (those rays go to `f64`).
+    ///
+    /// The protrusion: the patch of a strip's lens is bounded by the images of its material walls,
+    /// which are near, not on, the radial planes of the wedge test, so a neighbour's copy can reach
+    /// into this cell's prism by as much as this patch reaches out of it. The filter shrinks the prism
+    /// test by it (measured on the patch's rim and just inside it, plus 1e-6 mm): a segment from the
+    /// launch point to the hit inside the shrunk prism met no other patch.
+    fn mapped_plan(
+        &self,
+        map: &dyn crate::mechanics::PlaneMap,
+        centre: DVec3,
+        guard: f64,
+    ) -> Option<(MappedPlan, f64)> {
+        let w = self.cell().pitch();
+        let half = 0.5 * w;
+        let q9 = map.q9_cell(half)?;
+        let field = match &self.field {
+            None => None,
+            Some(f) => Some(f.grid()?),
+        };
+        let nc = q9.xb.len() - 1;
+        let nrow = q9.sb.len() - 1;
+        // Lowest height fraction the front reaches over the cell (sampled, with a margin of a row's
+        // worth): rows below it are never needed.
+        let column_h = |x: f64| {
+            let c = q9.xb.partition_point(|&b| b <= x).clamp(1, nc) - 1;
+            let xi = 2.0 * (x - q9.xb[c]) / (q9.xb[c + 1] - q9.xb[c]) - 1.0;
+            let (l, _) = crate::mechanics::fem::element::lagrange(xi);
+            l[0] * q9.h[c][0] + l[1] * q9.h[c][1] + l[2] * q9.h[c][2]
+        };
+        let n = 32;
+        let mut s_min = f64::INFINITY;
+        for a in 0..=n {
+            for b in 0..=n {
+                let (x, y) = (w * (a as f64 / n as f64 - 0.5), w * (b as f64 / n as f64 - 0.5));
+                s_min = s_min.min(self.material_front(x, y) / column_h(x));
+            }
+        }
+        let s_min = s_min - 0.05 * (1.0 - s_min) - 1e-3;
+        let row0 = q9.sb.partition_point(|&b| b <= s_min).clamp(1, nrow) - 1;
+        // The normal's rate of change (rad per mm of material x or y) where the front crosses each kept
+        // element: the map's, sampled inside the element (finite differences that stay in it), plus the
+        // bilinear field's twist (its only second derivative). An element no sample reached is steep.
+        let kept = nrow - row0;
+        let mut bend = vec![f64::INFINITY; kept * nc];
+        let normal = |x: f64, y: f64| {
+            let h = self.material_front(x, y);
+            self.normal_with(map.gradient(DVec2::new(x, h)), x, y, (0.0, 0.0))
+        };
+        let row_of = |x: f64, y: f64| q9.sb.partition_point(|&b| b <= self.material_front(x, y) / column_h(x));
+        for c in 0..nc {
+            let (xa, dx) = (q9.xb[c], q9.xb[c + 1] - q9.xb[c]);
+            let eps = 1e-4 * dx;
+            for a in 0..8 {
+                let x = xa + dx * (a as f64 + 0.5) / 8.0;
+                for b in 0..=64 {
+                    let y = (w * (b as f64 / 64.0 - 0.5)).clamp(-half + 2.0 * eps, half - 2.0 * eps);
+                    let r = row_of(x, y);
+                    if r <= row0 || r > nrow || row_of(x + eps, y) != r || row_of(x, y + eps) != r {
+                        continue;
+                    }
+                    let e = (r - 1 - row0) * nc + c;
+                    let n0 = normal(x, y);
+                    let g = (normal(x + eps, y) - n0).length().max((normal(x, y + eps) - n0).length()) / eps;
+                    bend[e] = if bend[e].is_finite() { bend[e].max(g) } else { g };
+                }
+            }
+        }
+        let twist = field.as_ref().map_or(0.0, |g| {
+            let v = |i: usize, j: usize| g.values[j * g.nx + i];
+            let mut t: f64 = 0.0;
+            for j in 0..g.ny - 1 {
+                for i in 0..g.nx - 1 {
+                    t = t.max((v(i + 1, j + 1) - v(i + 1, j) - v(i, j + 1) + v(i, j)).abs());
+                }
+            }
+            t * (g.b.x * g.b.y).abs()
+        });
+        let steep = bend.iter().map(|&b| b + twist > MAPPED_BEND || b.is_nan()).collect();
+        let elems = (row0..nrow)
+            .flat_map(|r| (0..nc).map(move |c| r * nc + c))
+            .map(|e| {
+                let nodes = &q9.nodes[e];
+                let mid = nodes[4];
+                let mut out = [0f32; 20];
+                out[0] = (mid.x - centre.x) as f32;
+                out[1] = (mid.y - centre.z) as f32;
+                for (k, p) in nodes.iter().enumerate() {
+                    out[2 + 2 * k] = (p.x - mid.x) as f32;
+                    out[3 + 2 * k] = (p.y - mid.y) as f32;
+                }
+                out
+            })
+            .collect();
+        let cols = (0..nc)
+            .map(|c| {
+                let dx = q9.xb[c + 1] - q9.xb[c];
+                let h = q9.h[c];
+                let t = self.cell().thickness();
+                let (h0, h1, h2) = ((h[0] - t) as f32, (h[1] - t) as f32, (h[2] - t) as f32);
+                [q9.xb[c] as f32, (2.0 / dx) as f32, (0.5 * dx) as f32, h0, h1, h2]
+            })
+            .collect();
+        let rows = (row0..nrow)
+            .map(|r| {
+                let ds = q9.sb[r + 1] - q9.sb[r];
+                [q9.sb[r] as f32, (2.0 / ds) as f32, (0.5 * ds) as f32, (1.0 - q9.sb[r]) as f32]
+            })
+            .collect();
+        let field = field.map(|g: FieldGrid| GridPlan {
+            a: [g.a.x as f32, g.a.y as f32],
+            b: [g.b.x as f32, g.b.y as f32],
+            top: [(g.nx - 1) as f32, (g.ny - 1) as f32],
+            last: [(g.nx - 2) as f32, (g.ny - 2) as f32],
+            nx: g.nx as i32,
+            values: g.values.iter().map(|&v| v as f32).collect(),
+        });
+        let mut protrusion: f64 = 0.0;
+        for x in [-half, -0.99 * half, 0.99 * half, half] {
+            for b in 0..=n {
+                let p = self.front_point_local(x, w * (b as f64 / n as f64 - 0.5));
+                protrusion = protrusion.max(p.x.abs() * self.wedge_c - p.z * self.wedge_s - self.wedge_d);
+            }
+        }
+        let plan = MappedPlan {
+            col_breaks: q9.xb[1..nc].iter().map(|&b| b as f32).collect(),
+            cols,
+            row_breaks: q9.sb[row0 + 1..nrow].iter().map(|&b| b as f32).collect(),
+            rows,
+            elems,
+            r: self.cell().radius() as f32,
+            r2: (self.cell().radius() * self.cell().radius()) as f32,
+            t: self.cell().thickness() as f32,
+            half_in: (half - guard) as f32,
+            field,
+            steep,
+        };
+        Some((plan, protrusion.max(0.0) + 1e-6))
     }
 
     /// Trace every stratum of `col` along the plan's direction and report each fate to `sink`:
@@ -308,27 +536,27 @@ impl LensSystem {
                 // SAFETY: `filter` is set only when the running CPU reports AVX2 and FMA. The flat
                 // lens gets its own build with the κ terms dropped (plane base and detector).
                 unsafe {
-                    match (self.kappa == 0.0, plan.light, fp.poly.is_some()) {
-                        (true, Light::Parallel(_), false) => {
-                            self.column_avx2::<S, false, false, false>(plan, fp, col, sink)
-                        }
-                        (true, Light::Point(_), false) => {
-                            self.column_avx2::<S, false, true, false>(plan, fp, col, sink)
-                        }
-                        (false, Light::Parallel(_), false) => {
-                            self.column_avx2::<S, true, false, false>(plan, fp, col, sink)
-                        }
-                        (false, Light::Point(_), false) => {
-                            self.column_avx2::<S, true, true, false>(plan, fp, col, sink)
-                        }
-                        (true, Light::Parallel(_), true) => {
-                            self.column_avx2::<S, false, false, true>(plan, fp, col, sink)
-                        }
-                        (true, Light::Point(_), true) => self.column_avx2::<S, false, true, true>(plan, fp, col, sink),
-                        (false, Light::Parallel(_), true) => {
-                            self.column_avx2::<S, true, false, true>(plan, fp, col, sink)
-                        }
-                        (false, Light::Point(_), true) => self.column_avx2::<S, true, true, true>(plan, fp, col, sink),
+                    let front = if fp.mapped.is_some() {
+                        MAPPED
+                    } else if fp.poly.is_some() {
+                        SURR
+                    } else {
+                        SPHERE
+                    };
+                    macro_rules! go {
+                        ($bent:expr, $point:expr) => {
+                            match front {
+                                MAPPED => self.column_avx2::<S, $bent, $point, MAPPED>(plan, fp, col, sink),
+                                SURR => self.column_avx2::<S, $bent, $point, SURR>(plan, fp, col, sink),
+                                _ => self.column_avx2::<S, $bent, $point, SPHERE>(plan, fp, col, sink),
+                            }
+                        };
+                    }
+                    match (self.kappa == 0.0, plan.light) {
+                        (true, Light::Parallel(_)) => go!(false, false),
+                        (true, Light::Point(_)) => go!(false, true),
+                        (false, Light::Parallel(_)) => go!(true, false),
+                        (false, Light::Point(_)) => go!(true, true),
                     }
                 };
                 return;
@@ -348,7 +576,7 @@ impl LensSystem {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn column_avx2<S: Sink, const BENT: bool, const POINT: bool, const SURR: bool>(
+    fn column_avx2<S: Sink, const BENT: bool, const POINT: bool, const FRONT: u8>(
         &self,
         plan: &ColumnPlan,
         fp: &FilterPlan,
@@ -393,6 +621,7 @@ impl LensSystem {
             }
             None => ([zero; DP * DP], zero),
         };
+        let mapped = fp.mapped.as_deref().map(|m| &m.0);
         let poly = |x: V, y: V| {
             let (u, v) = (x.mul(inv_scale), y.mul(inv_scale));
             let (mut r, mut ru, mut rv) = (zero, zero, zero);
@@ -463,14 +692,14 @@ impl LensSystem {
                 // Surrogate: Newton on g(λ) = z − ζ(X, Y) − ρ(X, Y) (relative to the sphere centre,
                 // ζ = √(r² − X² − Y²)) from the sphere's root; converged when the last step is tiny
                 // and the hit stays well on the cap; the normal ∝ (−Z_x, −Z_y, 1) at the last point.
-                let mut surr_ok = one.ge(zero);
-                if SURR {
+                let mut front_ok = one.ge(zero);
+                if FRONT == SURR {
                     let r2v = s(c.r2);
                     let mut step = zero;
                     let (mut zx, mut zy) = (zero, zero);
                     for it in 0..=FILTER_NEWTON {
                         let q = sy.fnma(sy, sx.fnma(sx, r2v));
-                        surr_ok = surr_ok.and(q.gt(s(0.25)));
+                        front_ok = front_ok.and(q.gt(s(0.25)));
                         let zeta = q.max(s(0.25)).sqrt();
                         let (rho, rx, ry) = poly(sx.add(cx), sy);
                         zx = rx.sub(sx.div(zeta));
@@ -484,9 +713,65 @@ impl LensSystem {
                         t = t.sub(step);
                         (sx, sy, sz) = (t.fma(ddx, ox), t.fma(ddy, oy), t.fma(ddz, oz));
                     }
-                    surr_ok = surr_ok.and(step.abs().lt(s(1e-4)));
+                    front_ok = front_ok.and(step.abs().lt(s(1e-4)));
                     let inv = one.div(zx.fma(zx, zy.fma(zy, one)).sqrt());
                     (nx, ny, nz) = (zero.sub(zx).mul(inv), zero.sub(zy).mul(inv), inv);
+                }
+                if FRONT == MAPPED {
+                    // Newton on map(x, h(x, y)) = ray(λ), y = ray_y(λ), in the unknowns (x, λ), as
+                    // `LensSystem::mapped_newton`, from the sphere's root and x ≈ X/(1 + κZ); the
+                    // normal from the last iterate's gradient, as `normal_from`.
+                    let mp = mapped.expect("the MAPPED kernel runs with a mapped plan");
+                    let cand = live & inside(px, oy, pz).and(disc.gt(s(FILTER_DISC))).mask();
+                    let mut xm = sx.add(cx).div(kap.fma(sz.add(cz), one));
+                    let mut last = zero;
+                    let (mut na, mut nb, mut nc, mut nd, mut inner) = (one, zero, zero, zero, zero);
+                    // MAPPED_NEWTON steps, then one more evaluation at the last iterate for the
+                    // normal: the gradient jumps by up to ~1e-2 per 0.1 mm in the valley boundary
+                    // layer, so it is taken at the converged point, as the f64 tracer does.
+                    for it in 0..=MAPPED_NEWTON {
+                        let ym = t.fma(ddy, oy);
+                        let q = s(mp.r2).sub(xm.fma(xm, ym.mul(ym)));
+                        front_ok = front_ok.and(q.gt(s(0.25)));
+                        let root = q.max(s(0.25)).sqrt();
+                        let ir = one.div(root);
+                        // Height less T: minus the sag ρ²/(R + √(R² − ρ²)) (the stable form).
+                        let mut hz = zero.sub(s(mp.r2).sub(q).div(s(mp.r).add(root)));
+                        let (mut hx, mut hy) = (zero.sub(xm.mul(ir)), zero.sub(ym.mul(ir)));
+                        let mut ok_field = one.ge(zero);
+                        if let Some(g) = &mp.field {
+                            let (d, dx, dy, ok) = grid_field(g, xm, ym);
+                            (hz, hx, hy, ok_field) = (hz.add(d), hx.add(dx), hy.add(dy), ok);
+                        }
+                        let e = q9_eval(mp, xm, hz, cand);
+                        let (jxx, jxz) = (e.fzx.fma(hx, e.fxx), e.fzz.fma(hx, e.fxz));
+                        let (fyx, fyz) = (e.fzx.mul(hy), e.fzz.mul(hy));
+                        if it == MAPPED_NEWTON {
+                            (na, nb, nc, nd, inner) = (jxx, jxz, fyx, fyz, e.inner.and(ok_field));
+                            break;
+                        }
+                        let gx = e.px.sub(t.fma(ddx, ox));
+                        let gz = e.pz.sub(t.fma(ddz, oz));
+                        let (jtx, jtz) = (fyx.fms(ddy, ddx), fyz.fms(ddy, ddz));
+                        let inv_det = one.div(jxx.mul(jtz).sub(jtx.mul(jxz)));
+                        let step_x = gx.mul(jtz).sub(jtx.mul(gz)).mul(inv_det);
+                        let step_t = jxx.mul(gz).sub(gx.mul(jxz)).mul(inv_det);
+                        xm = xm.sub(step_x);
+                        t = t.sub(step_t);
+                        last = step_x.abs().add(step_t.abs());
+                    }
+                    (sx, sy, sz) = (t.fma(ddx, ox), t.fma(ddy, oy), t.fma(ddz, oz));
+                    // (a, 0, b) × (c, 1, d) = (−b, bc − ad, a): the outward normal (a > 0 is required).
+                    let ny_ = nb.fms(nc, na.mul(nd));
+                    let inv = one.div(nb.fma(nb, ny_.fma(ny_, na.mul(na))).sqrt());
+                    (nx, ny, nz) = (zero.sub(nb).mul(inv), ny_.mul(inv), na.mul(inv));
+                    let half_in = s(mp.half_in);
+                    front_ok = front_ok
+                        .and(last.lt(s(MAPPED_STEP)))
+                        .and(inner)
+                        .and(na.gt(s(0.1)))
+                        .and(xm.abs().le(half_in))
+                        .and(sy.abs().le(half_in));
                 }
                 let (qx, qy, qz) = (sx.add(cx), sy, sz.add(cz));
                 // The launch point and the hit lie in this cell's prism (convex), so the ray met no
@@ -536,7 +821,7 @@ impl LensSystem {
                 let cell_ok = arc.sub(dk.mul(wf)).abs().le(yh).and(by.sub(dj.mul(wf)).abs().le(yh)).and(arc_ok);
                 let (kb, jb) = (dk.add(s(k as f32)), dj.add(jf));
                 let ok = in0
-                    .and(surr_ok)
+                    .and(front_ok)
                     .and(disc.gt(s(FILTER_DISC)))
                     .and(t.gt(s(1e-3)))
                     .and(kk.gt(s(1e-2)))
@@ -624,6 +909,153 @@ impl LensSystem {
     }
 }
 
+/// The nine-node field of [`MappedPlan`] at material `(x, T + zr)` lane by lane (the arithmetic of
+/// `FemField::global`): position relative to the fitted sphere's centre, the gradient's columns
+/// `f_x`, `f_z`, and whether the point lies [`MAPPED_INNER`] inside its element. Lanes outside `cand`
+/// choose no element (their outputs are placeholders); the others are grouped by element, each group's
+/// nodes broadcast once (a batch's lanes share one or two elements: gathers cost more on this CPU).
+#[cfg(target_arch = "x86_64")]
+struct Q9Out {
+    px: x16::V,
+    pz: x16::V,
+    fxx: x16::V,
+    fxz: x16::V,
+    fzx: x16::V,
+    fzz: x16::V,
+    inner: x16::V,
+}
+
+/// `(L₀, L₁, L₂)(t)` and their derivatives: the quadratic Lagrange basis on the nodes −1, 0, 1
+/// (`mechanics::fem::element::lagrange`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn lagrange3(t: x16::V) -> ([x16::V; 3], [x16::V; 3]) {
+    let (one, half) = (x16::V::splat(1.0), x16::V::splat(0.5));
+    let ht = half.mul(t);
+    let l = [ht.mul(t.sub(one)), t.fnma(t, one), ht.mul(t.add(one))];
+    let d = [t.sub(half), x16::V::splat(-2.0).mul(t), t.add(half)];
+    (l, d)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn q9_eval(mp: &MappedPlan, x: x16::V, zr: x16::V, cand: u32) -> Q9Out {
+    use x16::V;
+    let s = V::splat;
+    let (one, zero) = (s(1.0), s(0.0));
+    // Column: how many interior breaks x is at or beyond (the f64 `partition_point`, clamped).
+    let mut col = zero;
+    for &b in &mp.col_breaks {
+        col = col.add(x.ge(s(b)).and(one));
+    }
+    let ca = col.to_array();
+    let (mut xi, mut hh, mut dh, mut hdx) = (zero, zero, zero, one);
+    let mut todo = cand;
+    while todo != 0 {
+        let c = ca[todo.trailing_zeros() as usize];
+        let m = col.eq(s(c));
+        let d = &mp.cols[c as usize];
+        let xc = x.sub(s(d[0])).fms(s(d[1]), one);
+        let (l, dl) = lagrange3(xc);
+        let hc = l[0].fma(s(d[3]), l[1].fma(s(d[4]), l[2].mul(s(d[5]))));
+        let dhc = dl[0].fma(s(d[3]), dl[1].fma(s(d[4]), dl[2].mul(s(d[5]))));
+        xi = m.select(xc, xi);
+        hh = m.select(hc, hh);
+        dh = m.select(dhc, dh);
+        hdx = m.select(s(d[2]), hdx);
+        todo &= !m.mask();
+    }
+    // Row: the height fraction of the column's profile interpolant, H = T + hh.
+    let tt = s(mp.t);
+    let big_h = tt.add(hh);
+    let sv = tt.add(zr).div(big_h);
+    let mut row = zero;
+    for &b in &mp.row_breaks {
+        row = row.add(sv.ge(s(b)).and(one));
+    }
+    let ra = row.to_array();
+    let (lx, dlx) = lagrange3(xi);
+    let (sdh, ihdx) = (sv.mul(dh), one.div(hdx));
+    let mut out = Q9Out { px: zero, pz: zero, fxx: one, fxz: zero, fzx: zero, fzz: one, inner: zero };
+    let (mut eta_all, mut steep) = (zero, zero);
+    let nc = mp.cols.len();
+    let mut todo = cand;
+    while todo != 0 {
+        let i = todo.trailing_zeros() as usize;
+        let (r, c) = (ra[i], ca[i]);
+        let m = row.eq(s(r)).and(col.eq(s(c)));
+        let rd = &mp.rows[r as usize];
+        let el = &mp.elems[r as usize * nc + c as usize];
+        // s − s0 = (z − s0·H)/H with z − s0·H = (1 − s0)·T + zr − s0·hh, every term small.
+        let ds = s(rd[3]).fma(tt, zr).sub(s(rd[0]).mul(hh)).div(big_h);
+        let eta = ds.fms(s(rd[1]), one);
+        let (ly, dly) = lagrange3(eta);
+        // Σⱼ Lⱼ(η) Σᵢ Lᵢ(ξ) Dᵢⱼ and its ξ and η derivatives (D: nodes less the centre node).
+        let mut acc = [zero; 6];
+        for j in 0..3 {
+            let n = |i: usize, k: usize| s(el[2 + 2 * (3 * j + i) + k]);
+            let row_x = lx[0].fma(n(0, 0), lx[1].fma(n(1, 0), lx[2].mul(n(2, 0))));
+            let row_z = lx[0].fma(n(0, 1), lx[1].fma(n(1, 1), lx[2].mul(n(2, 1))));
+            let rowd_x = dlx[0].fma(n(0, 0), dlx[1].fma(n(1, 0), dlx[2].mul(n(2, 0))));
+            let rowd_z = dlx[0].fma(n(0, 1), dlx[1].fma(n(1, 1), dlx[2].mul(n(2, 1))));
+            acc[0] = ly[j].fma(row_x, acc[0]);
+            acc[1] = ly[j].fma(row_z, acc[1]);
+            acc[2] = ly[j].fma(rowd_x, acc[2]);
+            acc[3] = ly[j].fma(rowd_z, acc[3]);
+            acc[4] = dly[j].fma(row_x, acc[4]);
+            acc[5] = dly[j].fma(row_z, acc[5]);
+        }
+        // f_z = ∂/∂η ÷ (½Δs·H); f_x = (∂/∂ξ − f_z·s·H')/(Δx/2): the triangular Jacobian inverted.
+        let inv_dz = one.div(s(rd[2]).mul(big_h));
+        let (fzx, fzz) = (acc[4].mul(inv_dz), acc[5].mul(inv_dz));
+        out.px = m.select(s(el[0]).add(acc[0]), out.px);
+        out.pz = m.select(s(el[1]).add(acc[1]), out.pz);
+        out.fxx = m.select(fzx.fnma(sdh, acc[2]).mul(ihdx), out.fxx);
+        out.fxz = m.select(fzz.fnma(sdh, acc[3]).mul(ihdx), out.fxz);
+        out.fzx = m.select(fzx, out.fzx);
+        out.fzz = m.select(fzz, out.fzz);
+        eta_all = m.select(eta, eta_all);
+        if mp.steep[r as usize * nc + c as usize] {
+            steep = steep.or(m);
+        }
+        todo &= !m.mask();
+    }
+    let lim = s(1.0 - MAPPED_INNER);
+    out.inner = xi.abs().le(lim).and(eta_all.abs().le(lim)).andnot(steep);
+    out
+}
+
+/// A [`GridPlan`] field at material `(x, y)`: `(δ, ∂δ/∂x, ∂δ/∂y)` as `FrontField::height`/`gradient`
+/// of the grid, and whether the point lies [`MAPPED_INNER`] inside its grid cell.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn grid_field(g: &GridPlan, x: x16::V, y: x16::V) -> (x16::V, x16::V, x16::V, x16::V) {
+    use x16::V;
+    let s = V::splat;
+    let (one, zero) = (s(1.0), s(0.0));
+    let fx = x.fma(s(g.b[0]), s(g.a[0])).max(zero).min(s(g.top[0]));
+    let fy = y.fma(s(g.b[1]), s(g.a[1])).max(zero).min(s(g.top[1]));
+    let (i, j) = (fx.floor().min(s(g.last[0])), fy.floor().min(s(g.last[1])));
+    let (u, v) = (fx.sub(i), fy.sub(j));
+    let idx = j.fma(s(g.nx as f32), i);
+    let p = g.values.as_ptr();
+    // SAFETY: i ≤ nx − 2 and j ≤ ny − 2 (clamped above), so every index is below nx·ny = values.len().
+    let (v00, v10, v01, v11) =
+        unsafe { (V::gather(p, idx, 0), V::gather(p, idx, 1), V::gather(p, idx, g.nx), V::gather(p, idx, g.nx + 1)) };
+    let (bu, bv) = (one.sub(u), one.sub(v));
+    let lo = bu.fma(v00, u.mul(v10));
+    let hi = bu.fma(v01, u.mul(v11));
+    let d = bv.fma(lo, v.mul(hi));
+    let du = bv.fma(v10.sub(v00), v.mul(v11.sub(v01)));
+    let dv = bu.fma(v01.sub(v00), u.mul(v11.sub(v10)));
+    let (lo_e, hi_e) = (s(MAPPED_INNER), s(1.0 - MAPPED_INNER));
+    let ok = u.ge(lo_e).and(u.le(hi_e)).and(v.ge(lo_e)).and(v.le(hi_e));
+    (d, du.mul(s(g.b[0])), dv.mul(s(g.b[1])), ok)
+}
+
 /// 16-lane vectors for the AVX2 + FMA filter: every operation is issued on two (f32) or four (f64)
 /// registers back to back, so independent dependency chains overlap (one 8-lane chain alone is
 /// bound by the latency of its square roots and divisions).
@@ -633,7 +1065,7 @@ mod x16 {
 
     /// 16 `f32` lanes; comparisons return all-ones lanes as masks.
     #[derive(Clone, Copy)]
-    pub(super) struct V([__m256; 2]);
+    pub(super) struct V(pub(super) [__m256; 2]);
 
     /// 16 `f64` lanes.
     #[derive(Clone, Copy)]
@@ -695,6 +1127,40 @@ mod x16 {
         #[inline]
         pub fn max(self, o: V) -> V {
             v2!(_mm256_max_ps, self, o)
+        }
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn min(self, o: V) -> V {
+            v2!(_mm256_min_ps, self, o)
+        }
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn floor(self) -> V {
+            V([_mm256_floor_ps(self.0[0]), _mm256_floor_ps(self.0[1])])
+        }
+        /// `a` where this mask is set, else `b`.
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn select(self, a: V, b: V) -> V {
+            V([_mm256_blendv_ps(b.0[0], a.0[0], self.0[0]), _mm256_blendv_ps(b.0[1], a.0[1], self.0[1])])
+        }
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub fn eq(self, o: V) -> V {
+            V([_mm256_cmp_ps::<_CMP_EQ_OQ>(self.0[0], o.0[0]), _mm256_cmp_ps::<_CMP_EQ_OQ>(self.0[1], o.0[1])])
+        }
+        /// `p[idx + off]` lane by lane (`idx` integer-valued and non-negative).
+        ///
+        /// # Safety
+        /// Every `idx + off` must index inside the allocation `p` points into.
+        #[target_feature(enable = "avx2,fma")]
+        #[inline]
+        pub unsafe fn gather(p: *const f32, idx: V, off: i32) -> V {
+            let o = _mm256_set1_epi32(off);
+            let i0 = _mm256_add_epi32(_mm256_cvttps_epi32(idx.0[0]), o);
+            let i1 = _mm256_add_epi32(_mm256_cvttps_epi32(idx.0[1]), o);
+            // SAFETY: the caller's contract.
+            unsafe { V([_mm256_i32gather_ps::<4>(p, i0), _mm256_i32gather_ps::<4>(p, i1)]) }
         }
         #[target_feature(enable = "avx2,fma")]
         #[inline]
@@ -916,5 +1382,80 @@ mod x16 {
             cv(_mm256_castsi256_si128(hh)),
             cv(_mm256_extracti128_si256::<1>(hh)),
         ])
+    }
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+    use crate::geometry::cell::LensCell;
+    use crate::mechanics::{DeformationModel, FemCell, FemOptions, NeoHookean};
+    use crate::optics::{Aperture, FrontModel};
+    use glam::DVec2;
+
+    /// The filter's Q9 evaluation against `FemField::map_with_gradient` at points over the cell and
+    /// the front's depth range: the same element arithmetic, so only `f32` rounding separates them
+    /// (far below what the filter's margin allows: a gradient error g moves a base point by ~7g mm).
+    #[test]
+    fn q9_eval_reproduces_the_fem_field() {
+        if !cpu_has_avx2_fma() {
+            return;
+        }
+        let cell = LensCell::new(7.0, 7.5, 23.0).unwrap();
+        let material = NeoHookean::from_shore_a(5.0, 0.49).unwrap();
+        let (mut dp, mut df) = (0f64, 0f64);
+        for kt in [0.085, -0.085] {
+            let d = FemCell::new(material, FemOptions::default()).deform(&cell, kt / 23.0).unwrap();
+            let ap = Aperture::new(2.0, 0.5, 1.0).unwrap();
+            let sys = LensSystem::deformed(cell, 1.41, ap, &d, FrontModel::Exact, 1).unwrap();
+            let Front::Mapped { map, centre, .. } = &sys.front else { panic!("mapped") };
+            let (mp, _) = sys.mapped_plan(map.as_ref(), *centre, FILTER_GUARD).unwrap();
+            let mut rng = crate::optics::rng::SplitMix64::new(3, 3);
+            for k in 0..400 {
+                let pts: Vec<(f64, f64)> = (0..16)
+                    .map(|_| {
+                        // Half of the points in the two wall columns (the boundary layer).
+                        let u = 2.0 * rng.next_f64() - 1.0;
+                        let x = if k % 2 == 0 { 3.49 * u } else { u.signum() * (3.49 - 0.4 * u.abs()) };
+                        let y = 3.49 * (2.0 * rng.next_f64() - 1.0);
+                        (x, cell.front_z(x, y))
+                    })
+                    .collect();
+                let xs: [f32; 16] = std::array::from_fn(|i| pts[i].0 as f32);
+                let zs: [f32; 16] = std::array::from_fn(|i| (pts[i].1 - 23.0) as f32);
+                // SAFETY: AVX2 + FMA checked above.
+                let out = unsafe { eval16(&mp, xs, zs) };
+                for (i, &(x, z)) in pts.iter().enumerate() {
+                    let (p, f) = map.map_with_gradient(DVec2::new(x, z));
+                    let q = DVec2::new(out[0][i] as f64 + centre.x, out[1][i] as f64 + centre.z);
+                    dp = dp.max((q - p).length());
+                    let g = DMat2::from_cols(
+                        DVec2::new(out[2][i] as f64, out[3][i] as f64),
+                        DVec2::new(out[4][i] as f64, out[5][i] as f64),
+                    );
+                    let e = (g - f).abs().to_cols_array().iter().fold(0.0f64, |m, v| m.max(*v));
+                    df = df.max(e);
+                }
+            }
+        }
+        // Measured: 9e-7 mm and 1.8e-6 (heights carried relative to T; 5e-6 and 5e-5 without).
+        assert!(dp < 5e-6 && df < 1e-5, "position {dp:e} mm, gradient {df:e}");
+    }
+
+    use glam::DMat2;
+
+    #[target_feature(enable = "avx2,fma")]
+    fn eval16(mp: &MappedPlan, xs: [f32; 16], zs: [f32; 16]) -> [[f32; 16]; 6] {
+        let load = |a: [f32; 16]| {
+            // SAFETY: 16 f32 in two unaligned loads.
+            unsafe {
+                x16::V([
+                    std::arch::x86_64::_mm256_loadu_ps(a.as_ptr()),
+                    std::arch::x86_64::_mm256_loadu_ps(a.as_ptr().add(8)),
+                ])
+            }
+        };
+        let o = q9_eval(mp, load(xs), load(zs), 0xffff);
+        [o.px.to_array(), o.pz.to_array(), o.fxx.to_array(), o.fxz.to_array(), o.fzx.to_array(), o.fzz.to_array()]
     }
 }

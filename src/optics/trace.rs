@@ -297,7 +297,13 @@ pub struct LensSystem {
     /// Weight detected rays by their Fresnel transmittance ([`LensSystem::with_fresnel`]).
     fresnel: bool,
     /// A height perturbation of the material front (a cast dimple's form error), or `None`.
-    field: Option<Arc<dyn FrontField>>,
+    pub(super) field: Option<Arc<dyn FrontField>>,
+    /// Whether [`LensSystem::column_plan`] may use the `f32` filter (off: every ray in `f64`, the
+    /// reference the filter is measured against).
+    pub(super) filter: bool,
+    /// The filter's plan of the mapped front at the default margin ([`LensSystem::column_plan`] runs per
+    /// tile of every scan coordinate; the plan depends only on the front): built on first use.
+    pub(super) mapped_cache: std::sync::OnceLock<Option<Arc<(super::column::MappedPlan, f64)>>>,
 }
 
 /// A smooth height perturbation of the undeformed front, `z = front_z(x, y) + δ(x, y)` in the cell's
@@ -307,6 +313,24 @@ pub trait FrontField: Send + Sync + std::fmt::Debug {
     fn height(&self, x: f64, y: f64) -> f64;
     /// `(∂δ/∂x, ∂δ/∂y)`.
     fn gradient(&self, x: f64, y: f64) -> (f64, f64);
+    /// The field as the bilinear grid it is, when it is one ([`FieldGrid`]): the `f32` column filter
+    /// then evaluates it as [`FrontField::height`] does. `None` (the default): rays through a front
+    /// carrying this field are traced in `f64`.
+    fn grid(&self) -> Option<FieldGrid> {
+        None
+    }
+}
+
+/// A [`FrontField`] that is bilinear on a regular grid: at material `(x, y)` the grid coordinates are
+/// `f = clamp(a + b·(x, y), 0, n − 1)`, the cell `i = min(⌊f⌋, n − 2)`, `u = f − i`, and
+/// `δ = bilinear(values)` with `∂δ/∂x = ∂δ/∂u · b.x` (likewise `y`); `values` row-major, `nx` per row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldGrid {
+    pub a: DVec2,
+    pub b: DVec2,
+    pub nx: usize,
+    pub ny: usize,
+    pub values: Vec<f64>,
 }
 
 impl LensSystem {
@@ -384,13 +408,21 @@ impl LensSystem {
             });
         }
         self.field = Some(field);
+        self.mapped_cache = std::sync::OnceLock::new();
         self.bound_front();
         Ok(self)
     }
 
+    /// The same lens with every column traced ray by ray in `f64` (`filter = false`): the reference the
+    /// `f32` filter's fates are measured against (they are the same, ray for ray; tested and benched).
+    pub fn with_filter(mut self, filter: bool) -> Self {
+        self.filter = filter;
+        self
+    }
+
     /// The material front's height at `(x, y)`: the sphere's plus the field's.
     #[inline]
-    fn material_front(&self, x: f64, y: f64) -> f64 {
+    pub(super) fn material_front(&self, x: f64, y: f64) -> f64 {
         self.cell.front_z(x, y) + self.field.as_ref().map_or(0.0, |f| f.height(x, y))
     }
 
@@ -442,6 +474,8 @@ impl LensSystem {
             r_hole2: 0.25 * aperture.hole_diameter * aperture.hole_diameter,
             fresnel: false,
             field: None,
+            filter: true,
+            mapped_cache: std::sync::OnceLock::new(),
         };
         sys.bound_front();
         Ok(sys)
@@ -505,7 +539,7 @@ impl LensSystem {
     }
 
     /// A point of the local front surface above material position `(x, y)` (for bounds and plots).
-    fn front_point_local(&self, x: f64, y: f64) -> DVec3 {
+    pub(super) fn front_point_local(&self, x: f64, y: f64) -> DVec3 {
         match &self.front {
             Front::Sphere { centre, radius } => {
                 let (dx, dy) = (x * (1.0 + self.kappa * centre.z.max(0.0)), y);
@@ -749,9 +783,14 @@ impl LensSystem {
 
     /// The outward unit normal above material point `(x, y)` from the map's gradient `f` there.
     fn normal_from(&self, f: DMat2, x: f64, y: f64) -> DVec3 {
+        let d = self.field.as_ref().map_or((0.0, 0.0), |f| f.gradient(x, y));
+        self.normal_with(f, x, y, d)
+    }
+
+    /// [`LensSystem::normal_from`] with the field's gradient `(dx, dy)` given (zero: the map's own).
+    pub(super) fn normal_with(&self, f: DMat2, x: f64, y: f64, (dx, dy): (f64, f64)) -> DVec3 {
         let r = self.cell.radius();
         let root = (r * r - x * x - y * y).sqrt();
-        let (dx, dy) = self.field.as_ref().map_or((0.0, 0.0), |f| f.gradient(x, y));
         let su = f * DVec2::new(1.0, -x / root + dx);
         let sy = f * DVec2::new(0.0, -y / root + dy);
         let n = DVec3::new(su.x, 0.0, su.y).cross(DVec3::new(sy.x, 1.0, sy.y)).normalize();

@@ -8,11 +8,12 @@ use proptest::prelude::*;
 use lensmold::geometry::cell::LensCell;
 use lensmold::mechanics::analytic::{r_prime_appendix_b, Analytic};
 use lensmold::mechanics::DeformationModel;
+use lensmold::mechanics::{DeformedCell, FemCell, FemOptions, FemStrip, NeoHookean};
 use lensmold::optics::closed;
 use lensmold::optics::column::{Column, LaneCells, Light, Probe, Sink, Tally, FILTER_GUARD};
 use lensmold::optics::focus::{axis_crossing, flat_focus};
 use lensmold::optics::psf::{self, FovOptions, ScanAxis, Scene};
-use lensmold::optics::trace::refract;
+use lensmold::optics::trace::{refract, FieldGrid, FrontField};
 use lensmold::optics::{Aperture, Fate, FrontModel, LensSystem, OpticsError, Ray};
 
 const ETA: f64 = 1.41;
@@ -170,25 +171,25 @@ impl Sink for Record {
 /// focus onto the hole (0.25 mm radius) and its edge, and the partial last batches of odd-length
 /// columns are covered. A tenth of the margin still agreeing on every ray bounds the f32 error of
 /// the filter below FILTER_GUARD / 10.
-#[test]
-fn column_filter_agrees_with_double_precision_ray_by_ray() {
-    let big_holes = Aperture::new(1.5, 1.2, 1.33).unwrap();
-    let systems = [
-        flat(),
-        bent(0.085, FrontModel::FittedSphere),
-        bent(-0.085, FrontModel::FittedSphere),
-        bent(-0.3, FrontModel::FittedSphere),
-        LensSystem::flat(proto(), ETA, big_holes, 1).unwrap(),
-        // The surrogate front (sphere + height correction, Newton in the filter) against its f64 path.
-        bent(0.085, FrontModel::Surrogate),
-        bent(-0.085, FrontModel::Surrogate),
-    ];
-    let mut rng = lensmold::optics::rng::SplitMix64::new(11, 0);
-    let (mut settled_checked, mut near_edge, mut crossed, mut at_guard) = (0u64, 0u64, 0u64, 0u64);
-    let mut max_err = 0f64;
-    for sys in &systems {
+/// What [`filter_against_f64`] saw.
+#[derive(Debug, Default)]
+struct Agreement {
+    checked: u64,
+    settled: u64,
+    near_edge: u64,
+    crossed: u64,
+    at_guard: u64,
+    max_err: f64,
+}
+
+/// Trace `columns` random columns per system through the filter (at its margin and at a tenth of it)
+/// and every stratum again by `trace_fast`, asserting the same fate, entry and end cell ray by ray.
+fn filter_against_f64(systems: &[LensSystem], columns: usize, seed: u64) -> Agreement {
+    let mut rng = lensmold::optics::rng::SplitMix64::new(seed, 0);
+    let mut a = Agreement::default();
+    for sys in systems {
         for guard in [FILTER_GUARD, FILTER_GUARD / 10.0] {
-            for _ in 0..500 {
+            for _ in 0..columns {
                 // Near-normal incidence (rays focus onto the hole and its edge) or up to ±30° (rays
                 // cross into neighbouring cells and their holes, or leave the modelled ring).
                 let tilt = if rng.next_f64() < 0.5 { 0.06 } else { 1.05 };
@@ -218,6 +219,7 @@ fn column_filter_agrees_with_double_precision_ray_by_ray() {
                 sys.trace_column(&plan, &col, &mut rec);
                 rec.0.sort_by_key(|r| r.0);
                 assert_eq!(rec.0.len(), m as usize);
+                a.settled += rec.2.len() as u64;
                 for (b, fate, entry, cell) in rec.0 {
                     let origin = col.origin(b, z0);
                     let o = sys.trace_fast(Ray { origin, dir: plan.dir(origin) });
@@ -227,30 +229,32 @@ fn column_filter_agrees_with_double_precision_ray_by_ray() {
                         let err = |p: [f32; 2]| {
                             ((p[0] as f64 - o.local.x).powi(2) + (p[1] as f64 - o.local.y).powi(2)).sqrt()
                         };
-                        match (o.fate, det) {
-                            (Fate::AbsorbedSheet, _) => max_err = max_err.max(err(*base)),
-                            (Fate::Detected, Some(e)) => max_err = max_err.max(err(*e)),
-                            _ => {}
-                        }
+                        let e = match (o.fate, det) {
+                            (Fate::AbsorbedSheet, _) => err(*base),
+                            (Fate::Detected, Some(e)) => err(*e),
+                            _ => 0.0,
+                        };
+                        a.max_err = a.max_err.max(e);
                     }
                     assert_eq!(
                         (fate, entry, cell),
                         (o.fate, o.entry, o.cell),
-                        "κ {} guard {guard} column {col:?} stratum {b}",
-                        sys.kappa()
+                        "κ {} front {:?} guard {guard} column {col:?} stratum {b}",
+                        sys.kappa(),
+                        sys.front_model()
                     );
-                    settled_checked += 1;
+                    a.checked += 1;
                     if o.fate == Fate::Detected || o.fate == Fate::AbsorbedWall {
-                        near_edge += 1;
+                        a.near_edge += 1;
                     }
                     if o.cell != o.entry {
-                        crossed += 1;
+                        a.crossed += 1;
                     }
                     // Sheet rays whose base point is within the margin of the hole's edge: the decision
                     // the filter must hand to f64 (or, at a tenth of the margin, still get right).
                     let r_hole = 0.5 * sys.aperture().hole_diameter();
                     if o.fate == Fate::AbsorbedSheet && (o.local.truncate().length() - r_hole).abs() < FILTER_GUARD {
-                        at_guard += 1;
+                        a.at_guard += 1;
                     }
                 }
                 // The tally sink sees the same totals.
@@ -260,15 +264,93 @@ fn column_filter_agrees_with_double_precision_ray_by_ray() {
             }
         }
     }
-    assert!(
-        settled_checked > 500_000 && near_edge > 50_000 && crossed > 50_000 && at_guard > 100,
-        "{settled_checked} {near_edge} {crossed} {at_guard}"
-    );
+    a
+}
+
+/// Columns through the SIMD filter against ray-by-ray `trace_fast`: the same fate, entry and end
+/// cell for every stratum, with the filter's margin at its default and cut tenfold. Rays are
+/// crowded where decisions are close: launch points over the centre lens at near-normal incidence
+/// focus onto the hole (0.25 mm radius) and its edge, and the partial last batches of odd-length
+/// columns are covered. A tenth of the margin still agreeing on every ray bounds the f32 error of
+/// the filter below FILTER_GUARD / 10.
+#[test]
+fn column_filter_agrees_with_double_precision_ray_by_ray() {
+    let big_holes = Aperture::new(1.5, 1.2, 1.33).unwrap();
+    let systems = [
+        flat(),
+        bent(0.085, FrontModel::FittedSphere),
+        bent(-0.085, FrontModel::FittedSphere),
+        bent(-0.3, FrontModel::FittedSphere),
+        LensSystem::flat(proto(), ETA, big_holes, 1).unwrap(),
+        // The surrogate front (sphere + height correction, Newton in the filter) against its f64 path.
+        bent(0.085, FrontModel::Surrogate),
+        bent(-0.085, FrontModel::Surrogate),
+    ];
+    let a = filter_against_f64(&systems, 500, 11);
+    assert!(a.checked > 500_000 && a.near_edge > 50_000 && a.crossed > 50_000 && a.at_guard > 100, "{a:?}");
     // The measured f32 error of the decision positions is far inside the margin.
-    eprintln!(
-        "{settled_checked} rays ({near_edge} at a hole, {crossed} across cells, {at_guard} sheet rays within the margin of a hole's edge): largest f32 position error of the column filter {max_err:.3e} mm (margin {FILTER_GUARD} mm)"
-    );
-    assert!(max_err > 0.0 && max_err < FILTER_GUARD / 10.0, "{max_err}");
+    eprintln!("{a:?}: largest f32 position error of the column filter {:.3e} mm (margin {FILTER_GUARD} mm)", a.max_err);
+    assert!(a.max_err > 0.0 && a.max_err < FILTER_GUARD / 10.0, "{}", a.max_err);
+}
+
+/// A bilinear height field on a regular grid, as the machined cavity's cell is (`CellFront`): the
+/// `f64` evaluation written here from `FieldGrid`'s definition, so the filter's grid path is checked
+/// against an independent one.
+#[derive(Debug)]
+struct Bilinear(FieldGrid);
+
+impl Bilinear {
+    fn sample(&self, x: f64, y: f64) -> (f64, f64, f64) {
+        let g = &self.0;
+        let fx = (g.a.x + g.b.x * x).clamp(0.0, (g.nx - 1) as f64);
+        let fy = (g.a.y + g.b.y * y).clamp(0.0, (g.ny - 1) as f64);
+        let (i, j) = ((fx as usize).min(g.nx - 2), (fy as usize).min(g.ny - 2));
+        let (u, v) = (fx - i as f64, fy - j as f64);
+        let r = |a: usize, b: usize| g.values[b * g.nx + a];
+        let (r00, r10, r01, r11) = (r(i, j), r(i + 1, j), r(i, j + 1), r(i + 1, j + 1));
+        let h = (1.0 - v) * ((1.0 - u) * r00 + u * r10) + v * ((1.0 - u) * r01 + u * r11);
+        let du = (1.0 - v) * (r10 - r00) + v * (r11 - r01);
+        let dv = (1.0 - u) * (r01 - r00) + u * (r11 - r10);
+        (h, du * g.b.x, dv * g.b.y)
+    }
+}
+
+impl FrontField for Bilinear {
+    fn height(&self, x: f64, y: f64) -> f64 {
+        self.sample(x, y).0
+    }
+    fn gradient(&self, x: f64, y: f64) -> (f64, f64) {
+        let (_, gx, gy) = self.sample(x, y);
+        (gx, gy)
+    }
+    fn grid(&self) -> Option<FieldGrid> {
+        Some(self.0.clone())
+    }
+}
+
+/// The exact FEM front (the Q9 elements evaluated in the filter, Newton in f32, the rest in f64)
+/// against the exact tracer ray by ray: the unit cell bent both ways, the outermost lens of a strip
+/// (its walls are not radial planes), and the cell with a 10 µm scallop field on a 0.14 mm grid
+/// (the machined cavity's form). The filter must also settle most rays, or it buys nothing.
+#[test]
+fn mapped_front_filter_agrees_with_the_exact_tracer_ray_by_ray() {
+    let material = NeoHookean::from_shore_a(5.0, 0.49).unwrap();
+    let cell = proto();
+    let fem = |kt: f64| FemCell::new(material, FemOptions::default()).deform(&cell, kt / 23.0).unwrap();
+    let sys = |d: &DeformedCell| LensSystem::deformed(cell, ETA, air_holes(), d, FrontModel::Exact, 1).unwrap();
+    let strip = FemStrip::new(material, FemOptions::default(), 9).solve(&cell, 0.085 / 23.0).unwrap();
+    let edge = strip.lens(&cell, 0).unwrap().deformed;
+    let (nx, ny, h) = (60, 60, 0.14);
+    let mut rng = lensmold::optics::rng::SplitMix64::new(5, 1);
+    let values = (0..nx * ny).map(|_| 0.01 * (rng.next_f64() - 0.5)).collect();
+    let grid = FieldGrid { a: DVec2::new(30.0, 30.0), b: DVec2::new(1.0 / h, -1.0 / h), nx, ny, values };
+    let scalloped = sys(&fem(0.085)).with_front_field(std::sync::Arc::new(Bilinear(grid))).unwrap();
+    let systems = [sys(&fem(0.085)), sys(&fem(-0.085)), sys(&edge), scalloped];
+    let a = filter_against_f64(&systems, 120, 17);
+    eprintln!("{a:?}: settled by the filter {:.3}", a.settled as f64 / a.checked as f64);
+    assert!(a.checked > 100_000 && a.near_edge > 5_000 && a.crossed > 5_000, "{a:?}");
+    assert!(a.max_err > 0.0 && a.max_err < FILTER_GUARD / 10.0, "{}", a.max_err);
+    assert!(a.settled as f64 > 0.7 * a.checked as f64, "{a:?}");
 }
 
 proptest! {

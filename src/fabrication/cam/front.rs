@@ -17,7 +17,7 @@ use std::sync::Arc;
 use glam::DVec2;
 
 use super::Machined;
-use crate::optics::trace::FrontField;
+use crate::optics::trace::{FieldGrid, FrontField};
 
 /// The residual over one cell of the mold, sampled at the simulation's nodes.
 #[derive(Debug, Clone)]
@@ -126,6 +126,14 @@ impl FrontField for CellFront {
         // δ(x, y) = −ρ(C + s·(x, −y))/s: ∂δ/∂x = −∂ρ/∂X, ∂δ/∂y = +∂ρ/∂Y.
         let (_, gx, gy) = self.sample(self.mold_point(x, y));
         (-gx, gy)
+    }
+    /// `sample`'s grid in material coordinates: `f = (mold_point(x, y) − origin)/spacing`, the values
+    /// `−ρ/s` (so `∂δ/∂x = −∂ρ/∂X` and `∂δ/∂y = ∂ρ/∂Y`, as `gradient`).
+    fn grid(&self) -> Option<FieldGrid> {
+        let a = (self.centre - self.origin) / self.spacing;
+        let b = DVec2::new(self.scale, -self.scale) / self.spacing;
+        let values = self.residual.iter().map(|r| -r / self.scale).collect();
+        Some(FieldGrid { a, b, nx: self.nx, ny: self.ny, values })
     }
 }
 

@@ -11,7 +11,7 @@ use std::sync::Arc;
 
 use super::element::{lagrange, NODES};
 use super::mesh::Mesh;
-use crate::mechanics::PlaneMap;
+use crate::mechanics::{PlaneMap, Q9Cell};
 
 /// A lens's view of the solved field.
 #[derive(Debug, Clone)]
@@ -112,6 +112,27 @@ impl PlaneMap for FemField {
     fn map_with_gradient(&self, p: DVec2) -> (DVec2, DMat2) {
         let (pos, f) = self.extended(p + DVec2::X * self.centre_x);
         (self.to_local(pos - self.origin), DMat2::from_cols(self.to_local(f.x_axis), self.to_local(f.y_axis)))
+    }
+
+    /// The element columns of the mesh that meet the lens's cell (every row), the breaks moved into the
+    /// lens's material frame and the nodes into its deformed frame: inside the cell this is the field
+    /// [`FemField::global`] evaluates (the periodic extension only acts outside it).
+    fn q9_cell(&self, half_width: f64) -> Option<Q9Cell> {
+        let m = &*self.mesh;
+        let nex = m.xb.len() - 1;
+        let (lo, hi) = (self.centre_x - half_width, self.centre_x + half_width);
+        let cols: Vec<usize> = (0..nex).filter(|&c| m.xb[c + 1] > lo + 1e-12 && m.xb[c] < hi - 1e-12).collect();
+        let (&first, &last) = (cols.first()?, cols.last()?);
+        if m.xb[first] > lo + 1e-9 || m.xb[last + 1] < hi - 1e-9 {
+            return None;
+        }
+        let xb = (first..=last + 1).map(|c| m.xb[c] - self.centre_x).collect();
+        let h = cols.iter().map(|&c| [m.h[2 * c], m.h[2 * c + 1], m.h[2 * c + 2]]).collect();
+        let nodes = (0..m.sb.len() - 1)
+            .flat_map(|r| cols.iter().map(move |&c| r * nex + c))
+            .map(|e| self.nodes[e].map(|p| self.to_local(p - self.origin)))
+            .collect();
+        Some(Q9Cell { xb, sb: m.sb.clone(), h, nodes })
     }
 }
 
