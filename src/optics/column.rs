@@ -205,6 +205,9 @@ struct FilterPlan {
     /// The exact mapped front's Q9 elements and the patch's protrusion; `None` for a sphere or
     /// surrogate front.
     mapped: Option<Arc<(MappedPlan, f64)>>,
+    /// The band table ([`LensSystem::wall_band`]): entry `i`, the highest point (relative to the sphere
+    /// centre) of the patch within `(i + 1)·BAND_STEP` of a wall `y = ±w/2`.
+    band: Arc<[f32]>,
 }
 
 /// The exact mapped front as the filter evaluates it: the FEM field's own Q9 elements
@@ -263,6 +266,13 @@ const MAPPED_STEP: f32 = 2e-5;
 /// (≥ 4e-5 mm here: elements are ≥ 0.08 mm across, field cells ≥ 0.1 mm), so the normal is the same
 /// one (the gradients jump between elements and field cells).
 const MAPPED_INNER: f32 = 1e-3;
+/// The band table's step (mm) and length: lanes launched within `BAND_STEP · BAND_STEPS` of a wall in
+/// `y` may cross it before their hit (the steepest scan rays drift ~0.2 mm over the patch's depth).
+const BAND_STEP: f64 = 0.02;
+const BAND_STEPS: usize = 24;
+/// What the band table's sampling may miss (mm): the patch's slope (≤ ~1 near the walls) over half a
+/// grid step of `w/128`, ×2.
+const BAND_SLACK: f64 = 0.06;
 /// Fastest turn of the front's normal (rad per mm of material position) at which the filter keeps a
 /// mapped-front hit. The `f32` hit carries ~2e-6 mm of rounding in its material position, so the normal
 /// carries `bend · 2e-6` rad, which the ~25 mm to the sheet (less the refraction, ×0.3) turns into
@@ -288,6 +298,8 @@ struct FilterConsts {
     yh: f32,
     rh2_out: f32,
     rh2_in: f32,
+    /// The margin `guard` (mm).
+    g: f32,
 }
 
 /// One cell frame of the ring: the frame, the direction in it (`f32`), and the launch-point
@@ -376,13 +388,44 @@ impl LensSystem {
                     yh: (0.5 * w - g) as f32,
                     rh2_out: ((r_hole + g) * (r_hole + g)) as f32,
                     rh2_in: ((r_hole - g).max(0.0) * (r_hole - g).max(0.0)) as f32,
+                    g: g as f32,
                 };
                 let poly = surrogate.map(|s| (s.coeffs.iter().map(|&c| c as f32).collect(), (1.0 / s.scale) as f32));
-                Some(FilterPlan { inv_den: 1.0 / den, inv_w: 1.0 / w, w, frames, c, poly, mapped })
+                let band = Arc::clone(self.band_cache.get_or_init(|| self.wall_band(centre.z)));
+                Some(FilterPlan { inv_den: 1.0 / den, inv_w: 1.0 / w, w, frames, c, poly, mapped, band })
             }
             _ => None,
         };
         ColumnPlan { light, z0, filter }
+    }
+
+    /// The band table of [`FilterPlan`]: for `i < BAND_STEPS`, the highest local `z` (less `cz`, the
+    /// filter's sphere centre) of the front patch over `|y| >= w/2 − (i + 1)·BAND_STEP`, sampled on
+    /// a grid of `w/128` in `x` and `BAND_STEP/4` in `y`, plus [`BAND_SLACK`] for what the grid misses.
+    fn wall_band(&self, cz: f64) -> Arc<[f32]> {
+        let w = self.cell().pitch();
+        let half = 0.5 * w;
+        let mut band = Vec::with_capacity(BAND_STEPS);
+        let mut top = f64::NEG_INFINITY;
+        for i in 0..BAND_STEPS {
+            for q in 0..4 {
+                let y = half - (i as f64 + (q as f64 + 1.0) / 4.0) * BAND_STEP;
+                for a in 0..=128 {
+                    let x = w * (a as f64 / 128.0 - 0.5);
+                    for y in [y, -y] {
+                        top = top.max(self.front_point_local(x, y).z);
+                    }
+                }
+            }
+            if i == 0 {
+                for a in 0..=128 {
+                    let x = w * (a as f64 / 128.0 - 0.5);
+                    top = top.max(self.front_point_local(x, half).z).max(self.front_point_local(x, -half).z);
+                }
+            }
+            band.push((top - cz + BAND_SLACK) as f32);
+        }
+        band.into()
     }
 
     /// The mapped front's [`MappedPlan`] and its patch's protrusion (mm) beyond the cell's radial walls,
@@ -593,6 +636,7 @@ impl LensSystem {
         let s = V::splat;
         let (one, zero, two) = (s(1.0), s(0.0), s(2.0));
         let (wc, ws, wd, yh) = (s(c.wc), s(c.ws), s(c.wd), s(c.yh));
+        let half = s((0.5 * fp.w) as f32);
         let (cx, cz, kap) = (s(c.cx), s(c.cz), s(c.kap));
         let (rh2_out, rh2_in) = (s(c.rh2_out), s(c.rh2_in));
         let (wf, inv_wf, theta) = (s(fp.w as f32), s((1.0 / fp.w) as f32), s((self.kappa * fp.w) as f32));
@@ -663,12 +707,12 @@ impl LensSystem {
             if k.abs() <= ring {
                 let f = &fp.frames[(k + ring) as usize];
                 let jd = ys.mul(D::splat(fp.inv_w)).round();
-                let jf = jd.to_f32();
+                let jf_launch = jd.to_f32();
                 // Cell frame, relative to the sphere centre, then f32 (|o| < 2R).
                 let ex = xs.sub(D::splat(f.f.tx));
                 let ox = ex.fms(D::splat(f.f.c), D::splat(f.kx)).to_f32();
                 let oz = ex.fma(D::splat(f.f.s), D::splat(f.kz)).to_f32();
-                let oy = ys.sub(jd.mul(D::splat(fp.w))).to_f32();
+                let oy_launch = ys.sub(jd.mul(D::splat(fp.w))).to_f32();
                 let (ddx, ddy, ddz) = match plan.light {
                     Light::Point(src) if POINT => {
                         // Per lane: (origin − source)/|…| (as `ColumnPlan::dir`), into the cell frame.
@@ -682,10 +726,46 @@ impl LensSystem {
                 };
                 let (px, pz) = (ox.add(cx), oz.add(cz));
                 // Front sphere (|d| = 1): λ = −b − √(b² − c).
-                let bq = ox.fma(ddx, oy.fma(ddy, oz.mul(ddz)));
-                let cq = ox.fma(ox, oy.fma(oy, oz.fms(oz, s(c.r2))));
-                let disc = bq.fms(bq, cq);
-                let mut t = zero.sub(bq).sub(disc.max(zero).sqrt());
+                let sphere = |oy: V| {
+                    let bq = ox.fma(ddx, oy.fma(ddy, oz.mul(ddz)));
+                    let cq = ox.fma(ox, oy.fma(oy, oz.fms(oz, s(c.r2))));
+                    let disc = bq.fms(bq, cq);
+                    (disc, zero.sub(bq).sub(disc.max(zero).sqrt()))
+                };
+                let (mut disc, mut t) = sphere(oy_launch);
+                // A lane whose sphere hit lies in the next row across y (the rows are translates: the
+                // same frame) is traced in that row's frame. The ray then crosses the shared wall
+                // `y = ±w/2` at W before its hit; it met no patch of the launch row if W lies in the
+                // prism and above every point of that patch within the band the segment L→W spans
+                // (`half − |y_L|` of the wall: the band table, [`BAND_STEP`] per entry): the segment
+                // lies in that band, above W (the ray descends).
+                let sy0 = t.fma(ddy, oy_launch);
+                let shift = sy0.gt(half).and(one).sub(sy0.lt(zero.sub(half)).and(one));
+                let crossing = shift.ne(zero);
+                let cross_mask = crossing.mask() & live;
+                let (oy, jf) = if cross_mask != 0 {
+                    let oy = shift.fnma(wf, oy_launch);
+                    (disc, t) = sphere(oy);
+                    (oy, jf_launch.add(shift))
+                } else {
+                    (oy_launch, jf_launch)
+                };
+                let launch_ok = if cross_mask != 0 {
+                    let tw = shift.mul(half).sub(oy_launch).div(ddy);
+                    let (xw, zw) = (tw.fma(ddx, ox), tw.fma(ddz, oz));
+                    let bin = half.sub(oy_launch.abs()).mul(s(1.0 / BAND_STEP as f32)).floor();
+                    let nb = fp.band.len() as f32;
+                    // SAFETY: the index is clamped to the table (lanes past it fail `bin < nb`).
+                    let zb = unsafe { V::gather(fp.band.as_ptr(), bin.max(zero).min(s(nb - 1.0)), 0) };
+                    let across = bin
+                        .lt(s(nb))
+                        .and(tw.gt(zero))
+                        .and(xw.add(cx).abs().fms(wc, zw.add(cz).mul(ws)).le(wd))
+                        .and(zw.ge(zb.add(s(c.g))));
+                    crossing.select(across, inside(px, oy_launch, pz))
+                } else {
+                    inside(px, oy_launch, pz)
+                };
                 let (mut sx, mut sy, mut sz) = (t.fma(ddx, ox), t.fma(ddy, oy), t.fma(ddz, oz));
                 let ir = s(c.inv_r);
                 let (mut nx, mut ny, mut nz) = (sx.mul(ir), sy.mul(ir), sz.mul(ir));
@@ -722,7 +802,7 @@ impl LensSystem {
                     // `LensSystem::mapped_newton`, from the sphere's root and x ≈ X/(1 + κZ); the
                     // normal from the last iterate's gradient, as `normal_from`.
                     let mp = mapped.expect("the MAPPED kernel runs with a mapped plan");
-                    let cand = live & inside(px, oy, pz).and(disc.gt(s(FILTER_DISC))).mask();
+                    let cand = live & launch_ok.and(disc.gt(s(FILTER_DISC))).mask();
                     let mut xm = sx.add(cx).div(kap.fma(sz.add(cz), one));
                     let mut last = zero;
                     let (mut na, mut nb, mut nc, mut nd, mut inner) = (one, zero, zero, zero, zero);
@@ -776,7 +856,7 @@ impl LensSystem {
                 let (qx, qy, qz) = (sx.add(cx), sy, sz.add(cz));
                 // The launch point and the hit lie in this cell's prism (convex), so the ray met no
                 // other patch before this one: the front inside the prism is this patch alone.
-                let in0 = inside(px, oy, pz).and(inside(qx, qy, qz)).and(jf.abs().le(ring_f));
+                let in0 = launch_ok.and(inside(qx, qy, qz)).and(jf.abs().le(ring_f));
                 // Refraction into the silicone.
                 let er = s(c.er);
                 let cosi = zero.sub(ddx.fma(nx, ddy.fma(ny, ddz.mul(nz))));

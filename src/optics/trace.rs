@@ -304,6 +304,8 @@ pub struct LensSystem {
     /// The filter's plan of the mapped front at the default margin ([`LensSystem::column_plan`] runs per
     /// tile of every scan coordinate; the plan depends only on the front): built on first use.
     pub(super) mapped_cache: std::sync::OnceLock<Option<Arc<(super::column::MappedPlan, f64)>>>,
+    /// The filter's wall-band table ([`LensSystem::column_plan`]), built on first use.
+    pub(super) band_cache: std::sync::OnceLock<Arc<[f32]>>,
 }
 
 /// A smooth height perturbation of the undeformed front, `z = front_z(x, y) + δ(x, y)` in the cell's
@@ -409,6 +411,7 @@ impl LensSystem {
         }
         self.field = Some(field);
         self.mapped_cache = std::sync::OnceLock::new();
+        self.band_cache = std::sync::OnceLock::new();
         self.bound_front();
         Ok(self)
     }
@@ -476,6 +479,7 @@ impl LensSystem {
             field: None,
             filter: true,
             mapped_cache: std::sync::OnceLock::new(),
+            band_cache: std::sync::OnceLock::new(),
         };
         sys.bound_front();
         Ok(sys)
