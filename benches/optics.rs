@@ -2,7 +2,8 @@
 //! aperture sheet or hole and the detector, neighbours included) on the PSF workload, for the flat
 //! lens, the bent lens with its fitted sphere (the SIMD column filter) and with the exact mapped front
 //! (Newton), and the exact front of the FEM fields the check traces (the unit cell and the strip's
-//! outermost lens, whose lean leaves gaps between its patches); the same flat workload traced ray by ray in f64 (`trace_fast`, the reference the filter
+//! outermost lens, whose lean leaves gaps between its patches), through the filter and with it off
+//! (`-f64`); the same flat workload traced ray by ray in f64 (`trace_fast`, the reference the filter
 //! agrees with ray for ray), and the cost of `FOV_sim` per accuracy target.
 //!
 //! `cargo bench --bench optics` (criterion prints elements/s = rays/s; both cores via rayon).
@@ -36,9 +37,15 @@ fn fem_exact_systems() -> Vec<(&'static str, LensSystem)> {
     let opts = FemOptions::for_accuracy(1e-4);
     let unit = FemCell::new(silicone, opts).deform(&cell, kappa).unwrap();
     let edge = FemStrip::new(silicone, opts, 33).solve(&cell, kappa).unwrap().lens(&cell, 0).unwrap().deformed;
+    let unit = LensSystem::deformed(cell, 1.41, ap, &unit, FrontModel::Exact, 1).unwrap();
+    let edge = LensSystem::deformed(cell, 1.41, ap, &edge, FrontModel::Exact, 1).unwrap();
+    // `-f64`: the same fronts with the filter off, every ray through the f64 tracer (the fates the
+    // filter reproduces ray for ray): the speed-up the exact front's f32 filter buys.
     vec![
-        ("fem-unit-0.085-exact", LensSystem::deformed(cell, 1.41, ap, &unit, FrontModel::Exact, 1).unwrap()),
-        ("fem-edge-0.085-exact", LensSystem::deformed(cell, 1.41, ap, &edge, FrontModel::Exact, 1).unwrap()),
+        ("fem-unit-0.085-exact", unit.clone()),
+        ("fem-unit-0.085-exact-f64", unit.with_filter(false)),
+        ("fem-edge-0.085-exact", edge.clone()),
+        ("fem-edge-0.085-exact-f64", edge.with_filter(false)),
     ]
 }
 

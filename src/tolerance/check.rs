@@ -72,7 +72,16 @@ pub struct LensResult {
     pub margin: Vec<f64>,
     pub worst_margin: f64,
     pub limiting_kappa_t: f64,
+    /// Per κT: the margin's stated error (both lenses' edges: sampling, front rung, machined cavity).
+    pub margin_error: Vec<f64>,
+    /// Per κT: whether the pair was traced again at the rung's accuracy (its coarse margin lay within
+    /// its coarse error of the pass line), or kept the coarse pass ([`COARSE`]).
+    pub refined: Vec<bool>,
 }
+
+/// The nominal design's coarse pass: each lens's sampling accuracy loosened this many times (the
+/// margins far from the pass line need no more; the others are traced again at the rung's accuracy).
+pub const COARSE: f64 = 4.0;
 
 #[derive(Debug, Clone)]
 pub struct ScenePoint {
@@ -249,12 +258,37 @@ fn traced_margin(
     site: usize,
     k: usize,
 ) -> Result<(f64, FovSim), EvalError> {
+    let (m, sim, _) = traced_margin_loose(ctx, plan, nom, devs, site, k, 1.0)?;
+    Ok((m, sim))
+}
+
+/// [`traced_margin`] with the sampling loosened `loosen` times ([`Context::traced_loose`]), and the
+/// margin's stated sampling error (both lenses' edges, margin units).
+fn traced_margin_loose(
+    ctx: &Context,
+    plan: &Plan,
+    nom: &Nominal,
+    devs: &[[LensDeviation; 2]],
+    site: usize,
+    k: usize,
+    loosen: f64,
+) -> Result<(f64, FovSim, f64), EvalError> {
     let kt = plan.kappa_t[k];
     let s = &plan.sites[site];
-    let a = ctx.traced(s.kinds[0], &devs[site][0], kt, nom.max_offset[site])?;
-    let b = ctx.traced(s.kinds[1], &devs[site][1], kt, nom.max_offset[site])?;
-    let m = plan.criterion.margin(Criterion::ratio(a.0, b.0, pitch_angle(ctx, kt, devs[site][0].scale)));
-    Ok((m, a.1))
+    let (a, b) = rayon::join(
+        || ctx.traced_loose(s.kinds[0], &devs[site][0], kt, nom.max_offset[site], loosen),
+        || ctx.traced_loose(s.kinds[1], &devs[site][1], kt, nom.max_offset[site], loosen),
+    );
+    let (a, b) = (a?, b?);
+    let pitch = pitch_angle(ctx, kt, devs[site][0].scale);
+    let m = plan.criterion.margin(Criterion::ratio(a.0, b.0, pitch));
+    // Sampling, and the rung's front and machined-cavity errors (cached: chosen in stage 0).
+    let mut e = 0.0;
+    for (t, kind) in [(&a, s.kinds[0]), (&b, s.kinds[1])] {
+        let r = ctx.choose_front(kind, kt, nom.max_offset[site])?;
+        e += t.1.est_rel_error * (t.0.hi - t.0.lo) / pitch + r.error + r.machined.as_ref().map_or(0.0, |m| m.error);
+    }
+    Ok((m, a.1, e))
 }
 
 /// Apply one parameter at normalized end `e` (−1 or +1) to a nominal sample.
@@ -339,9 +373,12 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
         }
     }
     progress.stage("front rungs (against the exact front)", Some(jobs.len() as u64));
+    // In parallel across lenses and κT (each scan is parallel over its coordinates too, but the
+    // coarse levels have too few of them to keep both cores busy).
+    let rungs: Vec<FrontRung> =
+        jobs.par_iter().map(|&(kind, kt, off)| ctx.choose_front(kind, kt, off)).collect::<Result<_, _>>()?;
     let mut fronts = Vec::new();
-    for (kind, kt, off) in jobs {
-        let rung = ctx.choose_front(kind, kt, off)?;
+    for ((kind, kt, _), rung) in jobs.into_iter().zip(rungs) {
         progress.step(&format!("{kind:?} at κT {kt}: {}", rung.front.name()));
         fronts.push((kind, kt, rung));
     }
@@ -367,10 +404,22 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
                 }
                 continue;
             }
-            for &kt in &plan.kappa_t {
-                traced[j].push(ctx.traced(site.kinds[j], &nominal_dev, kt, max_offset)?);
-                model[j].push(ctx.model(site.kinds[j], &nominal_dev, kt)?);
-                level[j].push(ctx.traced_level(site.kinds[j], &nominal_dev, kt, max_offset)?);
+            let kind = site.kinds[j];
+            let per_kt: Vec<_> = plan
+                .kappa_t
+                .par_iter()
+                .map(|&kt| -> Result<_, EvalError> {
+                    Ok((
+                        ctx.traced_loose(kind, &nominal_dev, kt, max_offset, COARSE)?,
+                        ctx.model(kind, &nominal_dev, kt)?,
+                        ctx.traced_level(kind, &nominal_dev, kt, max_offset)?,
+                    ))
+                })
+                .collect::<Result<_, _>>()?;
+            for (&kt, (t, m, l)) in plan.kappa_t.iter().zip(per_kt) {
+                traced[j].push(t);
+                model[j].push(m);
+                level[j].push(l);
                 progress.step(&format!("{} lens {} at κT {kt}", site.name, j + 1));
             }
         }
@@ -379,6 +428,47 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
         nom.level.push(level);
     }
     let fov_des: Vec<f64> = plan.kappa_t.iter().map(|&kt| pitch_angle(ctx, kt, 1.0)).collect();
+    // 1b. Fine where the verdict needs it: a pair whose coarse margin lies within its stated error of
+    // the pass line has both lenses traced again at the rung's accuracy; the others keep the coarse
+    // footprints, and the error they carry is stated with their margin.
+    let rung_of = |kind: LensKind, kt: f64| {
+        fronts.iter().find(|f| f.0 == kind && f.1 == kt).map(|f| &f.2).expect("a rung per lens kind and κT")
+    };
+    // Stated error of one lens's edge (margin units): sampling, front rung and machined cavity.
+    let edge_error = |t: &(Interval, FovSim), kind: LensKind, k: usize| {
+        let r = rung_of(kind, plan.kappa_t[k]);
+        t.1.est_rel_error * (t.0.hi - t.0.lo) / fov_des[k] + r.error + r.machined.as_ref().map_or(0.0, |m| m.error)
+    };
+    let pair_error = |nom: &Nominal, i: usize, k: usize| {
+        let kinds = plan.sites[i].kinds;
+        edge_error(&nom.traced[i][0][k], kinds[0], k) + edge_error(&nom.traced[i][1][k], kinds[1], k)
+    };
+    let pair_margin = |nom: &Nominal, i: usize, k: usize| {
+        plan.criterion.margin(Criterion::ratio(nom.traced[i][0][k].0, nom.traced[i][1][k].0, fov_des[k]))
+    };
+    let mut refine: Vec<(usize, usize, usize)> = Vec::new();
+    for (i, site) in plan.sites.iter().enumerate() {
+        for k in 0..nk {
+            if pair_margin(&nom, i, k).abs() <= pair_error(&nom, i, k) {
+                refine.push((i, 0, k));
+                if site.kinds[1] != site.kinds[0] {
+                    refine.push((i, 1, k));
+                }
+            }
+        }
+    }
+    let fine: Vec<(Interval, FovSim)> = refine
+        .par_iter()
+        .map(|&(i, j, k)| ctx.traced(plan.sites[i].kinds[j], &nominal_dev, plan.kappa_t[k], nom.max_offset[i]))
+        .collect::<Result<_, _>>()?;
+    let mut refined = vec![vec![false; nk]; plan.sites.len()];
+    for (&(i, j, k), t) in refine.iter().zip(fine) {
+        refined[i][k] = true;
+        if plan.sites[i].kinds[1] == plan.sites[i].kinds[0] {
+            nom.traced[i][1][k] = t.clone();
+        }
+        nom.traced[i][j][k] = t;
+    }
     let lenses: Vec<LensResult> = plan
         .sites
         .iter()
@@ -391,6 +481,8 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
             let (k, worst) =
                 margin.iter().enumerate().fold((0, f64::INFINITY), |acc, (k, &m)| if m < acc.1 { (k, m) } else { acc });
             LensResult {
+                margin_error: (0..nk).map(|k| pair_error(&nom, i, k)).collect(),
+                refined: refined[i].clone(),
                 site: site.name,
                 fov_sim: a.iter().map(|x| x.hi - x.lo).collect(),
                 ratio,
@@ -569,7 +661,16 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
     let (worst_predicted, wi, wk) = surfaces.margin(ctx, plan, &worst_devs);
     clock.lap("worst case (traced)");
     progress.stage("worst case (traced)", Some(1));
-    let (worst_traced, worst_sim) = traced_margin(ctx, plan, &nom, &worst_devs, wi, wk)?;
+    // Coarse first; at the rung's accuracy only if the coarse margin lies within its error of the line.
+    let (worst_traced, worst_sim) = {
+        let coarse = traced_margin_loose(ctx, plan, &nom, &worst_devs, wi, wk, COARSE)?;
+        if coarse.0.abs() <= coarse.2 {
+            let (m, sim, _) = traced_margin_loose(ctx, plan, &nom, &worst_devs, wi, wk, 1.0)?;
+            (m, sim)
+        } else {
+            (coarse.0, coarse.1)
+        }
+    };
     progress.step(&format!("margin {worst_traced:.3}"));
 
     // 5. Monte Carlo on the surfaces, batch by batch.

@@ -45,12 +45,30 @@ pub fn wilson95(successes: usize, n: usize) -> [f64; 2] {
     let den = 1.0 + z * z / n;
     let centre = (p + z * z / (2.0 * n)) / den;
     let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / den;
-    [(centre - half).max(0.0), (centre + half).min(1.0)]
+    // At 0 (n) successes the lower (upper) end is exactly 0 (1): centre and half are equal there in
+    // exact arithmetic, and their rounded difference is not a bound anyone should read.
+    let lo = if successes == 0 { 0.0 } else { (centre - half).max(0.0) };
+    let hi = if k == n { 1.0 } else { (centre + half).min(1.0) };
+    [lo, hi]
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn wilson_ends_are_exact_at_none_and_all() {
+        // Closed form at k = 0: [0, z²/(n + z²)]; at k = n: [n/(n + z²), 1].
+        let z2 = 1.959_963_984_540_054f64.powi(2);
+        for n in [1usize, 7, 200, 5000] {
+            let (lo, hi) = (wilson95(0, n), wilson95(n, n));
+            let nf = n as f64;
+            assert_eq!(lo[0], 0.0);
+            assert!((lo[1] - z2 / (nf + z2)).abs() < 1e-15, "{lo:?}");
+            assert_eq!(hi[1], 1.0);
+            assert!((hi[0] - nf / (nf + z2)).abs() < 1e-15, "{hi:?}");
+        }
+    }
 
     #[test]
     fn identical_centred_lenses_give_fov_sim_over_fov_des() {

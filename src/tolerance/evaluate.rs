@@ -17,7 +17,10 @@
 //!
 //! The common-random-numbers rung ([`Context::traced_level`]) stays on the fitted sphere: it serves
 //! differences between samples and the nominal, calibrated at the nominal, and the check measures its
-//! error against [`Context::traced`] on samples (the "level 1" shortcut).
+//! error against [`Context::traced`] on samples (the "level 1" shortcut). On the default spec that
+//! error is 0.106 of `FOV_des` (the sphere's error does not cancel in the differences at the edge
+//! lens); on the exact front it is 0.003, but the edge lens's exact front still takes the `f64` path
+//! for most rays (its patch leans ~2 mm out of its cell), which made the check 10 minutes slower.
 //!
 //! The deformation of a deviated cell is solved again (FEM unit cell: ~20 ms) for the centre lens; the
 //! edge lenses take the nominal full-length strip plus the change a 9-lens strip predicts for the
@@ -279,11 +282,6 @@ impl Context {
         Ok(LensSystem::deformed(cell, eta, aperture, &def, front, ring_for(&probe))?)
     }
 
-    /// The traced system of a deviated lens on the fitted sphere (the common-random-numbers rung).
-    pub fn system(&self, kind: LensKind, d: &LensDeviation, kappa_t: f64) -> Result<LensSystem, EvalError> {
-        self.system_with(kind, d, kappa_t, FrontModel::FittedSphere)
-    }
-
     /// The front rung for `kind` at `kappa_t` (chosen once, then cached): the cheapest of
     /// [`FRONT_RUNGS`] whose error on the nominal's footprint edges fits a quarter of the accuracy
     /// budget per edge (a pair's margin takes one edge of each lens: the fronts may take half the
@@ -447,9 +445,24 @@ impl Context {
         kappa_t: f64,
         max_offset: f64,
     ) -> Result<(Interval, FovSim), EvalError> {
+        self.traced_loose(kind, d, kappa_t, max_offset, 1.0)
+    }
+
+    /// [`Context::traced`] with the rung's sampling accuracy loosened `loosen` times (at most to
+    /// [`MAX_REL_TOL`]): the coarse pass of a coarse-then-fine refinement. The footprint's edges then
+    /// carry up to `est_rel_error · width` each ([`FovSim`]).
+    pub fn traced_loose(
+        &self,
+        kind: LensKind,
+        d: &LensDeviation,
+        kappa_t: f64,
+        max_offset: f64,
+        loosen: f64,
+    ) -> Result<(Interval, FovSim), EvalError> {
         let rung = self.choose_front(kind, kappa_t, max_offset)?;
         let sys = self.system_with(kind, d, kappa_t, rung.front)?;
-        let mut sim = fov_sim(&sys, &FovOptions { rel_tol: rung.rel_tol, ..self.fov })?;
+        let opts = FovOptions { rel_tol: (rung.rel_tol * loosen).min(MAX_REL_TOL.max(rung.rel_tol)), ..self.fov };
+        let mut sim = fov_sim(&sys, &opts)?;
         let shift = rung.machined.as_ref().map_or([0.0; 2], |m| m.shift);
         sim.lo += rung.correction[0] + shift[0];
         sim.hi += rung.correction[1] + shift[1];
@@ -473,7 +486,7 @@ impl Context {
         max_offset: f64,
     ) -> Result<Interval, EvalError> {
         let support = self.support_of(kind, kappa_t, max_offset)?;
-        let sys = self.system(kind, d, kappa_t)?;
+        let sys = self.system_with(kind, d, kappa_t, FrontModel::FittedSphere)?;
         let (lo, hi, _) = fov_at_level(&sys, &self.fov, &support, CRN_LEVEL)?;
         let k = kappa_t / self.cell.thickness();
         Ok(Interval { lo: self.angle(lo, k), hi: self.angle(hi, k) })
