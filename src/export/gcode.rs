@@ -15,19 +15,54 @@ use crate::fabrication::cam::{Motion, Plane, Program, ToolKind};
 
 /// A coordinate or feed: 4 decimals, trailing zeros and a trailing point trimmed, no `-0`.
 pub fn num(v: f64) -> String {
-    let mut s = format!("{v:.4}");
-    if s.contains('.') {
-        while s.ends_with('0') {
-            s.pop();
-        }
-        if s.ends_with('.') {
-            s.pop();
-        }
+    let mut s = Vec::new();
+    push_num(&mut s, quantize(v));
+    String::from_utf8(s).expect("digits are ASCII")
+}
+
+/// `v` in units of the last written decimal (0.1 µm) as [`num`] writes it: the text is a function of
+/// this integer alone, so the modal words compare integers instead of formatting twice. `v·10⁴` is
+/// within 1e-9 of exact for any coordinate of a mold, so rounding it agrees with the standard
+/// library's exact decimal rounding except within that of a tie; there (and for huge values) the
+/// standard formatter decides.
+fn quantize(v: f64) -> i64 {
+    let t = v * 1e4;
+    if t.abs() < 1e12 && ((t - t.floor()) - 0.5).abs() > 1e-6 {
+        return t.round() as i64;
     }
-    if s == "-0" {
-        s = "0".to_string();
+    let s = format!("{v:.4}");
+    s.replace('.', "").parse().unwrap_or(0)
+}
+
+/// Appends the text of a quantized value: `-`, the integer part, and the decimals less trailing zeros.
+fn push_num(out: &mut Vec<u8>, q: i64) {
+    if q < 0 {
+        out.push(b'-');
     }
-    s
+    let a = q.unsigned_abs();
+    push_digits(out, a / 10_000, 1);
+    let mut frac = a % 10_000;
+    if frac != 0 {
+        out.push(b'.');
+        let mut width = 4;
+        while frac % 10 == 0 {
+            frac /= 10;
+            width -= 1;
+        }
+        push_digits(out, frac, width);
+    }
+}
+
+/// Appends the decimal digits of `n`, zero-padded to at least `width`.
+fn push_digits(out: &mut Vec<u8>, mut n: u64, width: usize) {
+    let mut buf = [b'0'; 20];
+    let mut k = buf.len();
+    while n > 0 || buf.len() - k < width {
+        k -= 1;
+        buf[k] = b'0' + (n % 10) as u8;
+        n /= 10;
+    }
+    out.extend_from_slice(&buf[k..]);
 }
 
 /// The program header comment lines: what the program is, for which mold, how it is set up.
@@ -63,48 +98,58 @@ pub fn write_gcode<W: Write>(p: &Program, header: &Header, mut w: W) -> io::Resu
     writeln!(w, "M8")?;
     let mut state = State { at: [None; 3], feed: None, plane: Plane::Xy };
     writeln!(w, "G0 Z{}", num(p.start.z))?;
-    state.at[2] = Some(p.start.z);
-    writeln!(w, "G0{}", state.axes(p.start))?;
+    state.at[2] = Some(quantize(p.start.z));
+    // One line buffer for the whole program: a finishing raster has a million lines.
+    let mut line = Vec::with_capacity(96);
+    line.extend_from_slice(b"G0");
+    state.axes(&mut line, p.start);
+    line.push(b'\n');
+    w.write_all(&line)?;
     let mut from = p.start;
     for m in &p.motions {
+        line.clear();
         match *m {
             Motion::Rapid(to) => {
-                let axes = state.axes(to);
-                if !axes.is_empty() {
-                    writeln!(w, "G0{axes}")?;
+                line.extend_from_slice(b"G0");
+                if state.axes(&mut line, to) {
+                    line.push(b'\n');
+                    w.write_all(&line)?;
                 }
             }
             Motion::Line { to, feed } => {
-                let axes = state.axes(to);
-                if !axes.is_empty() {
-                    let f = state.feed(feed);
-                    writeln!(w, "G1{axes}{f}")?;
+                line.extend_from_slice(b"G1");
+                if state.axes(&mut line, to) {
+                    state.feed(&mut line, feed);
+                    line.push(b'\n');
+                    w.write_all(&line)?;
                 }
             }
             Motion::Arc { to, centre, plane, ccw, feed } => {
                 if plane != state.plane {
-                    writeln!(
-                        w,
-                        "{}",
-                        match plane {
-                            Plane::Xy => "G17",
-                            Plane::Xz => "G18",
-                            Plane::Yz => "G19",
-                        }
-                    )?;
+                    w.write_all(match plane {
+                        Plane::Xy => b"G17\n",
+                        Plane::Xz => b"G18\n",
+                        Plane::Yz => b"G19\n",
+                    })?;
                     state.plane = plane;
                 }
                 let off = centre - from;
-                let offsets = match plane {
-                    Plane::Xy => format!(" I{} J{}", num(off.x), num(off.y)),
-                    Plane::Xz => format!(" I{} K{}", num(off.x), num(off.z)),
-                    Plane::Yz => format!(" J{} K{}", num(off.y), num(off.z)),
-                };
+                line.extend_from_slice(if ccw { b"G3" } else { b"G2" });
                 // Every arc states all its axes: an end point equal to the start is a full circle.
                 state.at = [None; 3];
-                let axes = state.axes(to);
-                let f = state.feed(feed);
-                writeln!(w, "{}{axes}{offsets}{f}", if ccw { "G3" } else { "G2" })?;
+                state.axes(&mut line, to);
+                let (words, offsets) = match plane {
+                    Plane::Xy => ([b'I', b'J'], [off.x, off.y]),
+                    Plane::Xz => ([b'I', b'K'], [off.x, off.z]),
+                    Plane::Yz => ([b'J', b'K'], [off.y, off.z]),
+                };
+                for (word, v) in words.into_iter().zip(offsets) {
+                    line.extend_from_slice(&[b' ', word]);
+                    push_num(&mut line, quantize(v));
+                }
+                state.feed(&mut line, feed);
+                line.push(b'\n');
+                w.write_all(&line)?;
             }
         }
         from = m.end();
@@ -120,35 +165,38 @@ pub fn write_gcode<W: Write>(p: &Program, header: &Header, mut w: W) -> io::Resu
     Ok(())
 }
 
-/// Modal state of the writer: the last written axis values, feed and plane.
+/// Modal state of the writer: the last written axis values and feed (quantized, [`quantize`]) and
+/// the plane.
 struct State {
-    at: [Option<f64>; 3],
-    feed: Option<f64>,
+    at: [Option<i64>; 3],
+    feed: Option<i64>,
     plane: Plane,
 }
 
 impl State {
-    /// The axis words of `to` that differ (as written) from the last ones.
-    fn axes(&mut self, to: DVec3) -> String {
-        let mut s = String::new();
-        for (k, (name, v)) in [('X', to.x), ('Y', to.y), ('Z', to.z)].into_iter().enumerate() {
-            let text = num(v);
-            if self.at[k].map(num).as_deref() != Some(text.as_str()) {
-                s.push(' ');
-                s.push(name);
-                s.push_str(&text);
-                self.at[k] = Some(v);
+    /// Appends the axis words of `to` that differ (as written) from the last ones; whether any did.
+    fn axes(&mut self, out: &mut Vec<u8>, to: DVec3) -> bool {
+        let mut any = false;
+        for (k, (name, v)) in [(b'X', to.x), (b'Y', to.y), (b'Z', to.z)].into_iter().enumerate() {
+            let q = quantize(v);
+            if self.at[k] != Some(q) {
+                out.extend_from_slice(&[b' ', name]);
+                push_num(out, q);
+                self.at[k] = Some(q);
+                any = true;
             }
         }
-        s
+        any
     }
 
-    fn feed(&mut self, f: f64) -> String {
-        if self.feed.map(num) == Some(num(f)) {
-            return String::new();
+    /// Appends the feed word when the feed changed (as written).
+    fn feed(&mut self, out: &mut Vec<u8>, f: f64) {
+        let q = quantize(f);
+        if self.feed != Some(q) {
+            out.extend_from_slice(b" F");
+            push_num(out, q);
+            self.feed = Some(q);
         }
-        self.feed = Some(f);
-        format!(" F{}", num(f))
     }
 }
 
@@ -174,5 +222,37 @@ mod tests {
         assert_eq!(num(-0.00001), "0");
         assert_eq!(num(12.34567), "12.3457");
         assert_eq!(num(-3.5), "-3.5");
+        assert_eq!(num(-0.00015), "-0.0001");
+        assert_eq!(num(100.05), "100.05");
+    }
+
+    /// The fast formatter agrees with the standard library's exact decimal rounding (trimmed as the
+    /// files write it) over a deterministic scatter of mold-sized values, ties and near-ties included.
+    #[test]
+    fn numbers_match_the_standard_formatter() {
+        let reference = |v: f64| {
+            let s = format!("{v:.4}");
+            let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s };
+            if s == "-0" {
+                "0".to_string()
+            } else {
+                s
+            }
+        };
+        let mut x = 0x9E37_79B9_7F4A_7C15u64;
+        for k in 0..200_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let u = (x >> 11) as f64 / (1u64 << 53) as f64;
+            let v = match k % 4 {
+                0 => (u - 0.5) * 600.0,
+                1 => (u - 0.5) * 2e-3,
+                // Ties and near-ties of the fourth decimal.
+                2 => ((u * 2e6).floor() + 0.5) / 1e4,
+                _ => ((u * 2e6).floor() + 0.5) / 1e4 + (u - 0.5) * 1e-12,
+            };
+            assert_eq!(num(v), reference(v), "{v:e}");
+        }
     }
 }

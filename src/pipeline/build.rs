@@ -126,13 +126,16 @@ pub fn build<'s>(spec: &'s Spec, options: &BuildOptions, progress: &mut dyn Prog
             let shop_drawing = shop::shop_drawing(spec, &fabrication);
             Ok::<_, BuildError>((plate, plate_mesh, fabrication, sheet_drawing, shop_drawing))
         })?;
-    let machined = timings.stage(progress, "toolpaths and cutting simulation", || cam::machine(spec).ok());
+    // No ball fits: no programs (fabrication.md's `no-ball-fits` warning says why).
+    let planned = timings.stage(progress, "toolpaths", || cam::programs(spec).ok());
     // The programs are encoded here, not in the parallel pass below: setup.md and build.json give
     // their line counts.
-    let programs: Vec<(&'static str, Vec<u8>)> = machined.as_ref().map_or_else(Vec::new, |m| {
+    let programs: Vec<(&'static str, Vec<u8>)> = timings.stage(progress, "encoding G-code", || {
+        let Some(planned) = &planned else { return Vec::new() };
         let title = format!("lensmold {}: {} mold", env!("CARGO_PKG_VERSION"), spec.name());
-        let header = Header { title: &title, safe_z: m.cavity.top_z + m.config.safe_clearance };
-        m.programs
+        let cfg = cam::CamConfig::from_spec(spec).expect("the programs were planned from this config");
+        let header = Header { title: &title, safe_z: cam::safe_z(&cam::cavity::Cavity::new(&design), &cfg) };
+        planned
             .par_iter()
             .map(|p| {
                 let mut buf = Vec::new();
@@ -141,9 +144,12 @@ pub fn build<'s>(spec: &'s Spec, options: &BuildOptions, progress: &mut dyn Prog
             })
             .collect()
     });
-    let machining = machined.as_ref().map(|m| {
-        let lines: Vec<usize> = programs.iter().map(|(_, b)| b.iter().filter(|&&c| c == b'\n').count()).collect();
-        m.report(spec, &lines)
+    let machined = timings.stage(progress, "cutting simulation", || planned.and_then(|p| Machined::cut(spec, p).ok()));
+    let machining = timings.stage(progress, "path lengths and cycle times", || {
+        machined.as_ref().map(|m| {
+            let lines: Vec<usize> = programs.iter().map(|(_, b)| b.iter().filter(|&&c| c == b'\n').count()).collect();
+            m.report(spec, &lines)
+        })
     });
     let parts = Parts { lens, mold, plate, lens_mesh, mold_mesh, plate_mesh, sheet_drawing, shop_drawing, machined };
 
@@ -468,7 +474,10 @@ mod tests {
                 "building exact B-reps",
                 "tessellating",
                 "aperture sheet, drawings, machining aids",
-                "toolpaths and cutting simulation",
+                "toolpaths",
+                "encoding G-code",
+                "cutting simulation",
+                "path lengths and cycle times",
                 "encoding and hashing files"
             ]
         );

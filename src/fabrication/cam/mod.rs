@@ -416,18 +416,28 @@ impl CamConfig {
 pub const TOOL_CHANGE_S: f64 = 10.0;
 
 /// Every program for `spec`, in machining order: rough, dimples, walls and reliefs, finish, and the rim
-/// pass when the trim rings do not hold the finishing ball's fillet.
+/// pass when the trim rings do not hold the finishing ball's fillet. The programs are independent of
+/// each other, so they are planned in parallel.
 pub fn programs(spec: &Spec) -> Result<Vec<Program>, CamError> {
     let cfg = CamConfig::from_spec(spec)?;
     let design = spec.design();
     let cavity = Cavity::new(&design);
-    let mut out = vec![
-        rough::rough(&cavity, &cfg),
-        dimples::dimples(&cavity, &cfg),
-        walls::walls(&cavity, &design, &cfg),
-        raster::finish(&cavity, &cfg),
-    ];
-    out.extend(cfg.rim.map(|rim| raster::rim(&cavity, &cfg, &rim)));
+    let ((rough, dimples), (walls, (finish, rim))) = rayon::join(
+        || rayon::join(|| rough::rough(&cavity, &cfg), || dimples::dimples(&cavity, &cfg)),
+        || {
+            rayon::join(
+                || walls::walls(&cavity, &design, &cfg),
+                || {
+                    rayon::join(
+                        || raster::finish(&cavity, &cfg),
+                        || cfg.rim.map(|rim| raster::rim(&cavity, &cfg, &rim)),
+                    )
+                },
+            )
+        },
+    );
+    let mut out = vec![rough, dimples, walls, finish];
+    out.extend(rim);
     Ok(out)
 }
 
@@ -442,21 +452,31 @@ pub struct Machined {
     pub chord_gouge: f64,
 }
 
-/// Plans every program and simulates them at the resolution [`simulate::spacing_for`] the scallop
-/// budget and the smallest ball.
+/// Plans every program and simulates them ([`Machined::cut`]).
 pub fn machine(spec: &Spec) -> Result<Machined, CamError> {
-    let config = CamConfig::from_spec(spec)?;
-    let cavity = Cavity::new(&spec.design());
-    let programs = programs(spec)?;
-    let r_min = config.smallest_ball_radius();
-    let spacing = simulate::spacing_for(config.scallop, r_min, simulate::scallop_slope(&config));
-    let simulation = simulate::simulate(&cavity, &config, &programs, spacing);
-    let chord_gouge = programs
-        .iter()
-        .filter(|p| p.tool.kind == ToolKind::Ball)
-        .map(|p| raster::max_chord_gouge(&cavity, p))
-        .fold(0.0, f64::max);
-    Ok(Machined { config, cavity, programs, simulation, chord_gouge })
+    Machined::cut(spec, programs(spec)?)
+}
+
+impl Machined {
+    /// Simulates `spec`'s `programs` at the resolution [`simulate::spacing_for`] the scallop budget and
+    /// the smallest ball, and measures the ball rasters' chord error (the two in parallel).
+    pub fn cut(spec: &Spec, programs: Vec<Program>) -> Result<Machined, CamError> {
+        let config = CamConfig::from_spec(spec)?;
+        let cavity = Cavity::new(&spec.design());
+        let r_min = config.smallest_ball_radius();
+        let spacing = simulate::spacing_for(config.scallop, r_min, simulate::scallop_slope(&config));
+        let (simulation, chord_gouge) = rayon::join(
+            || simulate::simulate(&cavity, &config, &programs, spacing),
+            || {
+                programs
+                    .iter()
+                    .filter(|p| p.tool.kind == ToolKind::Ball)
+                    .map(|p| raster::max_chord_gouge(&cavity, p))
+                    .fold(0.0, f64::max)
+            },
+        );
+        Ok(Machined { config, cavity, programs, simulation, chord_gouge })
+    }
 }
 
 /// File name of the residual height map.
@@ -569,8 +589,8 @@ impl Machined {
     }
 }
 
-/// Rapid height: `safe_clearance` above the block top.
-fn safe_z(cavity: &Cavity, cfg: &CamConfig) -> f64 {
+/// Rapid height: `safe_clearance` above the block top (every program's, and its final retract).
+pub fn safe_z(cavity: &Cavity, cfg: &CamConfig) -> f64 {
     cavity.top_z + cfg.safe_clearance
 }
 

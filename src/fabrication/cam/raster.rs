@@ -16,6 +16,7 @@
 //! one G18/G19 arc; the ridge crossings in between are polylines through the exact samples.
 
 use glam::{DVec2, DVec3};
+use rayon::prelude::*;
 
 use super::cavity::{Cavity, Contact};
 use super::{safe_z, Along, CamConfig, Motion, Operation, Plane, Program, RimPass, Stroke, Tool};
@@ -111,17 +112,26 @@ fn raster_program(
     let (safe, link) = (safe_z(cavity, cfg), link_z(cavity, cfg));
     let r = tool.radius();
     let first = lines[0].0;
+    // Each line's entry height and cutting moves depend on the line alone: computed in parallel, then
+    // linked in order.
+    let cut: Vec<(f64, Vec<Motion>)> = lines
+        .par_iter()
+        .map(|&(a, b, along)| {
+            let mut out = Vec::new();
+            push_line(cavity, tool, a, b, along, cfg.chord_tolerance, &mut out);
+            (cavity.ball_centre(a.x, a.y, r).0 - r, out)
+        })
+        .collect();
     let mut m = vec![Motion::Rapid(DVec3::new(first.x, first.y, link))];
     let mut strokes = Vec::with_capacity(lines.len());
-    for &(a, b, along) in lines {
-        let z0 = cavity.ball_centre(a.x, a.y, r).0 - r;
+    for (&(a, b, along), (z0, moves)) in lines.iter().zip(cut) {
         let at = m.last().map(|m| m.end()).unwrap_or_default();
         if at.truncate() != a {
             m.push(Motion::Line { to: DVec3::new(a.x, a.y, link), feed: tool.feed });
         }
         m.push(Motion::Line { to: DVec3::new(a.x, a.y, z0), feed: tool.entry_feed });
         let first = m.len();
-        push_line(cavity, tool, a, b, along, cfg.chord_tolerance, &mut m);
+        m.extend(moves);
         let offset = if along == Along::X { a.y } else { a.x };
         strokes.push(Stroke { along, offset, motions: first..m.len() });
         m.push(Motion::Line { to: DVec3::new(b.x, b.y, link), feed: tool.feed });
@@ -208,20 +218,23 @@ pub fn rim(cavity: &Cavity, cfg: &CamConfig, rim: &RimPass) -> Program {
 pub fn max_chord_gouge(cavity: &Cavity, p: &Program) -> f64 {
     let r = p.tool.radius();
     let floor_top = cavity.floor_top();
-    let mut worst: f64 = 0.0;
-    for (from, m) in p.walk() {
-        if let Motion::Line { to, .. } = *m {
+    let moves: Vec<(DVec3, &Motion)> = p.walk().collect();
+    moves
+        .par_iter()
+        .map(|&(from, m)| {
+            let Motion::Line { to, .. } = *m else { return 0.0 };
             if from.truncate() == to.truncate() || from.z > floor_top || to.z > floor_top {
-                continue;
+                return 0.0;
             }
-            for t in [0.25, 0.5, 0.75] {
-                let q = from.lerp(to, t);
-                let exact = cavity.ball_centre(q.x, q.y, r).0 - r;
-                worst = worst.max(exact - q.z);
-            }
-        }
-    }
-    worst
+            [0.25, 0.5, 0.75]
+                .into_iter()
+                .map(|t| {
+                    let q = from.lerp(to, t);
+                    cavity.ball_centre(q.x, q.y, r).0 - r - q.z
+                })
+                .fold(0.0, f64::max)
+        })
+        .reduce(|| 0.0, f64::max)
 }
 
 #[cfg(test)]
