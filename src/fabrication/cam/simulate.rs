@@ -28,6 +28,17 @@ struct Sweep {
     motion: Motion,
     /// Lowest tip height anywhere on the move: no node is cut below it.
     lowest: f64,
+    /// A flat end mill's horizontal arc: its radius, swept angle and start angle ([`Helix`]), which
+    /// every node it covers would otherwise compute again.
+    helix: Option<Helix>,
+}
+
+/// The node-independent parts of a flat end mill's horizontal arc or helix ([`flat_helix`]).
+#[derive(Debug, Clone, Copy)]
+struct Helix {
+    rho: f64,
+    sweep: f64,
+    start: f64,
 }
 
 impl Sweep {
@@ -48,7 +59,10 @@ impl Sweep {
                 ball_arc(self.from + DVec3::Z * r, to + DVec3::Z * r, centre + DVec3::Z * r, plane, ccw, r, x, y)
             }
             (ToolKind::Ball, m) => ball_segment(self.from + DVec3::Z * r, m.end() + DVec3::Z * r, r, x, y),
-            (ToolKind::Flat, Motion::Arc { to, centre, ccw, .. }) => flat_helix(self.from, to, centre, ccw, r, x, y),
+            (ToolKind::Flat, Motion::Arc { to, centre, ccw, .. }) => {
+                let h = self.helix.expect("a flat arc's sweep has its helix");
+                flat_helix(self.from, to, centre, &h, ccw, r, x, y)
+            }
             (ToolKind::Flat, m) => flat_segment(self.from, m.end(), r, x, y),
         }
     }
@@ -182,12 +196,16 @@ fn flat_segment(a: DVec3, b: DVec3, r: f64, x: f64, y: f64) -> f64 {
 /// Flat end mill along a horizontal arc or helix (XY plane): the disc covers the node at the angles
 /// within `acos(κ)` of the node's direction; z is linear in the swept angle, so the lowest covered
 /// point is at an end of that set within the sweep.
-fn flat_helix(a: DVec3, b: DVec3, c: DVec3, ccw: bool, r: f64, x: f64, y: f64) -> f64 {
-    let (ax, ay) = (a.x - c.x, a.y - c.y);
-    let rho = ax.hypot(ay);
+#[allow(clippy::too_many_arguments)] // the arc's parts and the node, as the hot loop has them
+fn flat_helix(a: DVec3, b: DVec3, c: DVec3, h: &Helix, ccw: bool, r: f64, x: f64, y: f64) -> f64 {
+    let (rho, sweep) = (h.rho, h.sweep);
     let (nx, ny) = (x - c.x, y - c.y);
+    // Far outside the annulus the disc sweeps: decided without the square root (the margin keeps the
+    // exact test below the only one near its edge).
+    if nx * nx + ny * ny > (rho + r) * (rho + r) * (1.0 + 1e-9) + 1e-12 {
+        return f64::INFINITY;
+    }
     let d = nx.hypot(ny);
-    let sweep = arc_sweep(Plane::Xy, a, b, c, ccw);
     let z_at = |s: f64| a.z + (b.z - a.z) * s / sweep;
     if d + rho <= r {
         return a.z.min(b.z);
@@ -199,7 +217,7 @@ fn flat_helix(a: DVec3, b: DVec3, c: DVec3, ccw: bool, r: f64, x: f64, y: f64) -
     let half = kappa.acos();
     // Angle of the node relative to the start, measured in the arc's sense.
     let sense = if ccw { 1.0 } else { -1.0 };
-    let phi = (sense * (ny.atan2(nx) - ay.atan2(ax))).rem_euclid(std::f64::consts::TAU);
+    let phi = (sense * (ny.atan2(nx) - h.start)).rem_euclid(std::f64::consts::TAU);
     let mut best = f64::INFINITY;
     for k in -1..=1 {
         let centre = phi + k as f64 * std::f64::consts::TAU;
@@ -209,6 +227,13 @@ fn flat_helix(a: DVec3, b: DVec3, c: DVec3, ccw: bool, r: f64, x: f64, y: f64) -
         }
     }
     best
+}
+
+impl Helix {
+    fn new(a: DVec3, b: DVec3, c: DVec3, ccw: bool) -> Self {
+        let (ax, ay) = (a.x - c.x, a.y - c.y);
+        Self { rho: ax.hypot(ay), sweep: arc_sweep(Plane::Xy, a, b, c, ccw), start: ay.atan2(ax) }
+    }
 }
 
 /// The simulated stock over the pocket: node `(i, j)` at `((i + ½)Δ, (j + ½)Δ)`.
@@ -395,15 +420,20 @@ fn sweep(p: &Program, from: DVec3, m: &Motion) -> Sweep {
         Motion::Arc { centre, plane: Plane::Xz | Plane::Yz, .. } => centre.z - (from - centre).length(),
         _ => from.z.min(m.end().z),
     };
-    Sweep { kind: p.tool.kind, radius: p.tool.radius(), from, motion: *m, lowest }
+    let helix = match (p.tool.kind, *m) {
+        (ToolKind::Flat, Motion::Arc { to, centre, ccw, .. }) => Some(Helix::new(from, to, centre, ccw)),
+        _ => None,
+    };
+    Sweep { kind: p.tool.kind, radius: p.tool.radius(), from, motion: *m, lowest, helix }
 }
 
 /// Simulates `programs` on the stock (block top `cavity.top_z`) over the pocket at node spacing
 /// `spacing` and compares the result with the exact floor.
 pub fn simulate(cavity: &Cavity, cfg: &CamConfig, programs: &[Program], spacing: f64) -> Simulation {
-    // The raster lines by program; every other move goes to the buckets.
+    // The raster lines by program; every other move goes to the buckets, the roughing programs' apart:
+    // they are cut first, so what they alone leave is read off the field before the rest cuts it.
     let mut rasters = Vec::new();
-    let mut others = Vec::new();
+    let (mut rough, mut others) = (Vec::new(), Vec::new());
     for p in programs {
         let moves: Vec<(DVec3, &Motion)> = p.walk().collect();
         let mut in_line = vec![false; moves.len()];
@@ -432,17 +462,29 @@ pub fn simulate(cavity: &Cavity, cfg: &CamConfig, programs: &[Program], spacing:
                 rasters.push(Raster { along, radius: p.tool.radius(), lines });
             }
         }
-        others.extend(moves.iter().zip(&in_line).filter(|(_, &f)| !f).map(|((from, m), _)| sweep(p, *from, m)));
+        let into = if matches!(p.operation, Operation::Rough | Operation::Dimples) { &mut rough } else { &mut others };
+        into.extend(
+            moves
+                .iter()
+                .zip(&in_line)
+                .filter(|(_, &f)| !f)
+                .map(|((from, m), _)| sweep(p, *from, m))
+                .filter(|s| s.lowest < cavity.top_z),
+        );
     }
-    let others: Vec<Sweep> = others.into_iter().filter(|s| s.lowest < cavity.top_z).collect();
     // Square cells no larger than asked, fitting the pocket's x side exactly.
     let nx = (cavity.pocket.x / spacing).ceil() as usize;
     let spacing = cavity.pocket.x / nx as f64;
     let ny = ((cavity.pocket.y / spacing).round() as usize).max(1);
-    let buckets = Buckets::new(&others, cavity.pocket);
-    // Rasters along x cut the node rows, rasters along y the node columns (into a transposed buffer),
-    // then every other move per node, lowest first, until none can go below the node's value.
-    let mut z = vec![cavity.top_z; nx * ny];
+    let mut field = HeightField { spacing, nx, ny, z: vec![cavity.top_z; nx * ny] };
+    // Every node keeps the lowest point of all the moves over it, in any order: the roughing first
+    // (and what it leaves measured), then every other move that is not a raster line, then the rasters
+    // along x over the node rows and along y over the node columns (into a transposed buffer), each
+    // skipping what cannot go below a node's value so far.
+    Buckets::new(&rough, cavity.pocket).cut(&rough, spacing, nx, &mut field.z);
+    let roughing = roughing(cavity, cfg, &field);
+    Buckets::new(&others, cavity.pocket).cut(&others, spacing, nx, &mut field.z);
+    let z = &mut field.z;
     z.par_chunks_mut(nx).enumerate().for_each(|(j, row)| {
         let y = (j as f64 + 0.5) * spacing;
         for r in rasters.iter().filter(|r| r.along == Along::X) {
@@ -467,12 +509,9 @@ pub fn simulate(cavity: &Cavity, cfg: &CamConfig, programs: &[Program], spacing:
             }
         }
     }
-    buckets.cut(&others, spacing, nx, &mut z);
-    let all: Vec<Sweep> =
-        others.iter().chain(rasters.iter().flat_map(|r| &r.lines).flat_map(|l| &l.sweeps)).copied().collect();
-    let field = HeightField { spacing, nx, ny, z };
-    let roughing = roughing(cavity, cfg, programs, &field);
-    summarize(cavity, cfg, field, &all, roughing)
+    let sweeps = || rough.iter().chain(&others).chain(rasters.iter().flat_map(|r| &r.lines).flat_map(|l| &l.sweeps));
+    let (moves, wall) = (sweeps().count(), wall_gouge(cavity, sweeps()));
+    summarize(cavity, cfg, field, moves, wall, roughing)
 }
 
 /// The sweeps of a set of moves by square buckets of the node grid, each listing the sweeps whose
@@ -538,19 +577,10 @@ pub struct Roughing {
     pub max_left_at: DVec2,
 }
 
-/// Cuts only the roughing programs into a fresh field of `like`'s nodes and measures [`Roughing`];
-/// the field band of the figures is the finishing ball's ([`summarize`]).
-fn roughing(cavity: &Cavity, cfg: &CamConfig, programs: &[Program], like: &HeightField) -> Roughing {
-    let sweeps: Vec<Sweep> = programs
-        .iter()
-        .filter(|p| matches!(p.operation, Operation::Rough | Operation::Dimples))
-        .flat_map(|p| p.walk().map(move |(from, m)| sweep(p, from, m)))
-        .filter(|s| s.lowest < cavity.top_z)
-        .collect();
-    let mut z = vec![cavity.top_z; like.nx * like.ny];
-    Buckets::new(&sweeps, cavity.pocket).cut(&sweeps, like.spacing, like.nx, &mut z);
+/// [`Roughing`] of `field` as the roughing programs alone left it; the field band of the figures is
+/// the finishing ball's ([`summarize`]).
+fn roughing(cavity: &Cavity, cfg: &CamConfig, field: &HeightField) -> Roughing {
     let band = field_band(cavity, cfg);
-    let field = HeightField { z, ..*like };
     let mut out =
         Roughing { min_left: f64::INFINITY, min_left_at: DVec2::ZERO, max_left: 0.0, max_left_at: DVec2::ZERO };
     for j in 0..field.ny {
@@ -595,7 +625,14 @@ fn footprint(s: &Sweep) -> (DVec2, DVec2) {
     (lo - DVec2::splat(s.radius), hi + DVec2::splat(s.radius))
 }
 
-fn summarize(cavity: &Cavity, cfg: &CamConfig, field: HeightField, sweeps: &[Sweep], roughing: Roughing) -> Simulation {
+fn summarize(
+    cavity: &Cavity,
+    cfg: &CamConfig,
+    field: HeightField,
+    moves: usize,
+    max_wall_gouge: f64,
+    roughing: Roughing,
+) -> Simulation {
     let field_band = field_band(cavity, cfg);
     let (mut gouge, mut gouge_at) = (0.0f64, DVec2::ZERO);
     let (mut res, mut res_at, mut sum2, mut n) = (f64::NEG_INFINITY, DVec2::ZERO, 0.0, 0usize);
@@ -632,8 +669,8 @@ fn summarize(cavity: &Cavity, cfg: &CamConfig, field: HeightField, sweeps: &[Swe
         max_residual_optical: opt,
         max_residual_optical_at: opt_at,
         field_band,
-        max_wall_gouge: wall_gouge(cavity, sweeps),
-        moves: sweeps.len(),
+        max_wall_gouge,
+        moves,
         roughing,
         field,
     }
@@ -641,7 +678,7 @@ fn summarize(cavity: &Cavity, cfg: &CamConfig, field: HeightField, sweeps: &[Swe
 
 /// How far any tool below the block top reaches beyond the pocket walls, outside the reliefs: checked
 /// at every move end (every move is straight or an arc within the pocket between its ends).
-fn wall_gouge(cavity: &Cavity, sweeps: &[Sweep]) -> f64 {
+fn wall_gouge<'a>(cavity: &Cavity, sweeps: impl Iterator<Item = &'a Sweep>) -> f64 {
     let mut worst = 0.0f64;
     for s in sweeps {
         for p in [s.from, s.motion.end()] {
@@ -734,7 +771,7 @@ mod tests {
         let (a, b) = (DVec3::new(2.0, 0.0, 5.0), DVec3::new(-2.0, 0.0, 4.0));
         for k in 0..100 {
             let (x, y) = (-6.0 + 0.12 * k as f64, 3.0 - 0.05 * k as f64);
-            let e = flat_helix(a, b, c, true, 3.0, x, y);
+            let e = flat_helix(a, b, c, &Helix::new(a, b, c, true), true, 3.0, x, y);
             let bf = (0..=20000)
                 .map(|s| {
                     let t = std::f64::consts::PI * s as f64 / 20000.0;
