@@ -66,8 +66,10 @@ impl Cavity {
     /// The cell whose column holds `(x, y)`, clamped to the field.
     fn cell(&self, x: f64, y: f64) -> (i64, i64) {
         let f = &self.field;
-        let i = ((x - f.origin.x) / f.pitch).floor().clamp(0.0, f.cols as f64 - 1.0) as i64;
-        let j = ((y - f.origin.y) / f.pitch).floor().clamp(0.0, f.rows as f64 - 1.0) as i64;
+        // Clamped first, then truncated: the floor of a non-negative value (`f64::floor` is a library
+        // call on the baseline x86-64, and this runs for every drop-cutter sample and node).
+        let i = ((x - f.origin.x) / f.pitch).clamp(0.0, f.cols as f64 - 1.0) as i64;
+        let j = ((y - f.origin.y) / f.pitch).clamp(0.0, f.rows as f64 - 1.0) as i64;
         (i, j)
     }
 
@@ -124,7 +126,8 @@ impl Cavity {
                 return;
             }
             let rp = rp2.sqrt();
-            let jc = ((along - origin_along) / w).floor() as i64;
+            let t = (along - origin_along) / w;
+            let jc = t as i64 - i64::from(t < (t as i64) as f64);
             for j in jc - 1..=jc + 1 {
                 if !in_range(j, n_along) {
                     continue;

@@ -17,7 +17,6 @@ use rayon::prelude::*;
 
 use super::cavity::Cavity;
 use super::{arc_sweep, plane_coords, Along, CamConfig, Motion, Operation, Plane, Program, ToolKind};
-use crate::geometry::array::Field;
 
 /// One cutting primitive: a tool swept along one move (tool-tip coordinates).
 #[derive(Debug, Clone, Copy)]
@@ -210,7 +209,8 @@ fn flat_helix(a: DVec3, b: DVec3, c: DVec3, h: &Helix, ccw: bool, r: f64, x: f64
     if d + rho <= r {
         return a.z.min(b.z);
     }
-    if d > rho + r || d == 0.0 {
+    // Outside the annulus the disc sweeps, or in the hole inside it (a circle wider than the tool).
+    if d > rho + r || d < rho - r || d == 0.0 {
         return f64::INFINITY;
     }
     let kappa = ((d * d + rho * rho - r * r) / (2.0 * d * rho)).clamp(-1.0, 1.0);
@@ -316,14 +316,206 @@ pub struct Simulation {
     pub roughing: Roughing,
 }
 
-/// A raster line indexed for the node queries: its sweeps in order along the line, each with its
-/// extent along the line and its lowest ball-centre height.
+/// One raster line's ball-centre path in its vertical plane: `u` along the line (increasing) and `z`
+/// up, vertices `(u[k], z[k])` joined by `pieces[k]`.
+///
+/// A node `d` across from the line sees the ball as a disc of radius `r' = √(r² − d²)` swept along the
+/// path, whose lowest point over the node at `u` is `min_p z_p − √(r'² − (u − u_p)²)` over the path
+/// points `p`. Where that minimum lies inside a piece, the disc touches the offset curve `r'` below the
+/// path along its normal: the node is in the piece's normal band `[u₀ + r'σ₀, u₁ + r'σ₁]` (σ the sine
+/// of the path's slope angle at the ends), and the value is a closed form (a segment of slope `s`: the
+/// line `r'√(1 + s²)` below it; an arc: the circle of radius `ρ + r'` about its centre; the function
+/// is convex along either, so inside its band the piece's minimum is that point). Where it lies at a
+/// vertex, the node is between the normals of the two pieces meeting there, which exist only where
+/// the path turns upwards (the line's ends take the whole half disc beyond them). So each piece and
+/// vertex lowers only the nodes of its band, one closed form each: the cost of a line per node row is
+/// its moves plus its nodes, not their product. Any other move is an [`Piece::Exact`] sweep cut over
+/// its whole footprint (its ends' vertices then take the whole side towards it, which only adds
+/// candidates that are points of the swept ball).
 struct Line {
     offset: f64,
-    sweeps: Vec<Sweep>,
-    lo: Vec<f64>,
-    hi: Vec<f64>,
-    centre_low: Vec<f64>,
+    u: Vec<f64>,
+    z: Vec<f64>,
+    pieces: Vec<Piece>,
+    /// Sweeps of the [`Piece::Exact`] moves.
+    exact: Vec<Sweep>,
+    /// A move off the line's plane: every move is then cut as its exact sweep, no vertex is used.
+    off_plane: bool,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Piece {
+    /// Slope `s`, `κ = √(1 + s²)`, `σ = s/κ`.
+    Segment { s: f64, kappa: f64, sigma: f64 },
+    /// The lower part of the circle about `(cu, cz)` of radius `rho`, less than a quarter turn from
+    /// its bottom on either side.
+    Arc { cu: f64, cz: f64, rho: f64 },
+    /// Index into [`Line::exact`].
+    Exact(u32),
+}
+
+impl Line {
+    /// The line of stroke `st` of `p` (ball `p.tool`).
+    fn new(p: &Program, st: &super::Stroke) -> Self {
+        let r = p.tool.radius();
+        let x_line = st.along == Along::X;
+        let along = |q: DVec3| if x_line { q.x } else { q.y };
+        let across = |q: DVec3| if x_line { q.y } else { q.x };
+        let from = |k: usize| if k == 0 { p.start } else { p.motions[k - 1].end() };
+        let mut off_plane = false;
+        let mut pts = vec![from(st.motions.start)];
+        pts.extend(p.motions[st.motions.clone()].iter().map(Motion::end));
+        for q in &pts {
+            off_plane |= (across(*q) - st.offset).abs() > 1e-9;
+        }
+        let moves: Vec<&Motion> = p.motions[st.motions.clone()].iter().collect();
+        let forward = along(pts[0]) <= along(pts[pts.len() - 1]);
+        let order: Vec<usize> = if forward { (0..moves.len()).collect() } else { (0..moves.len()).rev().collect() };
+        let mut line = Line {
+            offset: st.offset,
+            u: Vec::with_capacity(pts.len()),
+            z: Vec::with_capacity(pts.len()),
+            pieces: Vec::with_capacity(moves.len()),
+            exact: Vec::new(),
+            off_plane,
+        };
+        let first = if forward { pts[0] } else { pts[pts.len() - 1] };
+        line.u.push(along(first));
+        line.z.push(first.z + r);
+        for k in order {
+            let (a, b) = (pts[k], pts[k + 1]);
+            let (a, b) = if forward { (a, b) } else { (b, a) };
+            let (u0, z0, u1, z1) = (along(a), a.z + r, along(b), b.z + r);
+            let piece = match *moves[k] {
+                _ if off_plane || u1 <= u0 => None,
+                Motion::Line { .. } | Motion::Rapid(_) => {
+                    let s = (z1 - z0) / (u1 - u0);
+                    let kappa = (1.0 + s * s).sqrt();
+                    Some(Piece::Segment { s, kappa, sigma: s / kappa })
+                }
+                Motion::Arc { centre, plane, ccw, .. } if plane != Plane::Xy => {
+                    let (cu, cz) = (along(centre), centre.z + r);
+                    let rho = (a - centre).length();
+                    // The short arc between two points below the centre, less than a quarter turn
+                    // from its bottom: the sweep equals the angle between the radii.
+                    let (e0, e1) = ((a - centre).normalize(), (b - centre).normalize());
+                    let short = e0.dot(e1).clamp(-1.0, 1.0).acos();
+                    let sweep = arc_sweep(plane, pts[k], pts[k + 1], centre, ccw);
+                    let below = z0 < cz && z1 < cz && (u0 - cu).abs() < rho && (u1 - cu).abs() < rho;
+                    (below && (sweep - short).abs() < 1e-9).then_some(Piece::Arc { cu, cz, rho })
+                }
+                _ => None,
+            };
+            line.pieces.push(piece.unwrap_or_else(|| {
+                line.exact.push(sweep(p, pts[k], moves[k]));
+                Piece::Exact(line.exact.len() as u32 - 1)
+            }));
+            line.u.push(u1);
+            line.z.push(z1);
+        }
+        line
+    }
+
+    /// The sines of the path's slope angle where piece `m` starts and ends (`±1` for an exact sweep:
+    /// its neighbours' vertices take the whole side towards it).
+    fn sines(&self, m: usize) -> (f64, f64) {
+        match self.pieces[m] {
+            Piece::Segment { sigma, .. } => (sigma, sigma),
+            Piece::Arc { cu, rho, .. } => ((self.u[m] - cu) / rho, (self.u[m + 1] - cu) / rho),
+            Piece::Exact(_) => (1.0, -1.0),
+        }
+    }
+
+    /// Lowers the nodes of `rows` (each `(v, z)`: the node row `v` across, `z[k]` at
+    /// `u = (k + ½)·spacing` along) to the lowest point of the ball of radius `r` swept along the line.
+    /// The rows are taken together so that each piece is read once for all of them.
+    fn cut(&self, along: Along, r: f64, spacing: f64, rows: &mut [(f64, &mut [f64])]) {
+        // (row, r', r'²) of the rows the ball reaches.
+        let active: Vec<(usize, f64, f64)> = rows
+            .iter()
+            .enumerate()
+            .filter_map(|(i, (v, _))| {
+                let dv = self.offset - v;
+                let rp2 = r * r - dv * dv;
+                (rp2 > 0.0).then(|| (i, rp2.sqrt(), rp2))
+            })
+            .collect();
+        let Some(n) = rows.first().map(|row| row.1.len()) else { return };
+        let (inv, nf) = (1.0 / spacing, n as f64);
+        // The nodes `first..end` with lo ≤ u ≤ hi, from the same expression for the bands that share an
+        // end; rounded by hand and without branches (`f64::floor` and `ceil` are library calls on the
+        // baseline x86-64, and whether a short piece's band holds a node is a coin toss).
+        let nodes = |lo: f64, hi: f64| {
+            let (a, b) = ((lo * inv - 0.5).clamp(-1.0, nf), (hi * inv - 0.5).clamp(-1.0, nf));
+            let (ta, tb) = (a as i64, b as i64);
+            let first = ta + i64::from((ta as f64) < a);
+            let end = tb + 1 - i64::from(b < tb as f64);
+            (first.max(0) as usize, (end.min(n as i64)).max(0) as usize)
+        };
+        let at = |k: usize| (k as f64 + 0.5) * spacing;
+        let count = self.pieces.len();
+        // The out-sine of the piece before the vertex (the line's start takes the half disc before it).
+        let mut before = -1.0;
+        for m in 0..=count {
+            let (s0, s1) = if m < count { self.sines(m) } else { (1.0, 1.0) };
+            // Vertex m, where the path turns upwards.
+            if !self.off_plane && s0 > before {
+                let (um, zm) = (self.u[m], self.z[m]);
+                for &(i, rp, rp2) in &active {
+                    let z = &mut *rows[i].1;
+                    let (first, end) = nodes(um + rp * before, um + rp * s0);
+                    for (k, zk) in z[first..end].iter_mut().enumerate() {
+                        let du = at(first + k) - um;
+                        *zk = zk.min(zm - (rp2 - du * du).max(0.0).sqrt());
+                    }
+                }
+            }
+            if m == count {
+                break;
+            }
+            let (u0, u1, z0) = (self.u[m], self.u[m + 1], self.z[m]);
+            match self.pieces[m] {
+                Piece::Segment { s, kappa, sigma } if !self.off_plane => {
+                    for &(i, rp, _) in &active {
+                        let (z, drop) = (&mut *rows[i].1, rp * kappa);
+                        let (first, end) = nodes(u0 + rp * sigma, u1 + rp * sigma);
+                        // A band holds at most a node or two: the first without a branch.
+                        let k = first.min(n - 1);
+                        let v = z0 + s * (at(k) - u0) - drop;
+                        z[k] = z[k].min(if first < end { v } else { f64::INFINITY });
+                        for (k, zk) in z[(first + 1).min(end)..end].iter_mut().enumerate() {
+                            *zk = zk.min(z0 + s * (at(first + 1 + k) - u0) - drop);
+                        }
+                    }
+                }
+                Piece::Arc { cu, cz, rho } if !self.off_plane => {
+                    for &(i, rp, _) in &active {
+                        let (z, big) = (&mut *rows[i].1, rho + rp);
+                        let (first, end) = nodes(cu + big * s0, cu + big * s1);
+                        for (k, zk) in z[first..end].iter_mut().enumerate() {
+                            let du = at(first + k) - cu;
+                            *zk = zk.min(cz - (big * big - du * du).max(0.0).sqrt());
+                        }
+                    }
+                }
+                Piece::Exact(e) => {
+                    let s = &self.exact[e as usize];
+                    let (lo, hi) = footprint(s);
+                    let (lo, hi) = if along == Along::X { (lo.x, hi.x) } else { (lo.y, hi.y) };
+                    for &(i, _, _) in &active {
+                        let (v, z) = (rows[i].0, &mut *rows[i].1);
+                        let (first, end) = nodes(lo, hi);
+                        for (k, zk) in z[first..end].iter_mut().enumerate() {
+                            *zk = zk.min(s.cut_at(along, at(first + k), v));
+                        }
+                    }
+                }
+                // Off the plane every move is an exact sweep (`Line::new`).
+                _ => unreachable!("an off-plane line holds exact sweeps only"),
+            }
+            before = s1;
+        }
+    }
 }
 
 /// The lines of one raster program, sorted by offset.
@@ -333,84 +525,25 @@ struct Raster {
     lines: Vec<Line>,
 }
 
+/// Node rows a raster cuts together ([`Line::cut`]): enough to read each line's pieces once per band
+/// of rows rather than once per row, few enough that the band stays in cache.
+const BAND: usize = 16;
+
 impl Raster {
-    /// Lowers `z[k]`, the nodes at `u = (k + ½)·spacing` along the raster's lines and `v` across them,
-    /// to the lowest point any of the raster's balls reaches over them. Lines are taken nearest first;
-    /// per node, a line is skipped when the lowest ball centre in its window minus `r'` cannot go below
-    /// the node's value, and a move when `lowest centre − √(r'² − gap²)` cannot. The windows slide
-    /// with the node, so the work per node and line is a few comparisons.
-    ///
-    /// The order is what makes the bounds bite: on a dimple face the ball that cuts a point `p` has its
-    /// centre at `C + (p − C)·(R − r)/R` (C the sphere centre), so the lines and the move nearest that
-    /// point are taken first, and the value they give is already close to final.
-    fn cut_row(&self, v: f64, spacing: f64, dimples: &Field, z: &mut [f64]) {
+    /// Lowers the nodes of `rows` (as [`Line::cut`] takes them) to the lowest point any of the
+    /// raster's balls reaches over them.
+    fn cut_rows(&self, spacing: f64, rows: &mut [(f64, &mut [f64])]) {
         let r = self.radius;
-        let shrink = (dimples.radius - r) / dimples.radius;
-        let centre_of = |t: f64, origin: f64, n: u32| {
-            origin + (((t - origin) / dimples.pitch).floor().clamp(0.0, n as f64 - 1.0) + 0.5) * dimples.pitch
-        };
-        let (v_origin, v_cells, u_origin, u_cells) = match self.along {
-            Along::X => (dimples.origin.y, dimples.rows, dimples.origin.x, dimples.cols),
-            Along::Y => (dimples.origin.x, dimples.cols, dimples.origin.y, dimples.rows),
-        };
-        let cv = centre_of(v, v_origin, v_cells);
-        let v_contact = cv + (v - cv) * shrink;
-        let lo_line = self.lines.partition_point(|l| l.offset < v - r);
-        let hi_line = self.lines.partition_point(|l| l.offset <= v + r);
-        let mut near: Vec<&Line> = self.lines[lo_line..hi_line].iter().collect();
-        near.sort_by(|a, b| (a.offset - v_contact).abs().total_cmp(&(b.offset - v_contact).abs()));
-        let mut window: std::collections::VecDeque<usize> = std::collections::VecDeque::new();
-        for line in near {
-            let dv = line.offset - v;
-            let rp2 = r * r - dv * dv;
-            if rp2 <= 0.0 {
-                continue;
-            }
-            let rp = rp2.sqrt();
-            let n = line.sweeps.len();
-            let (mut i0, mut i1) = (0usize, 0usize);
-            window.clear();
-            let first = (((line.lo[0] - rp) / spacing - 0.5).ceil().max(0.0) as usize).min(z.len());
-            let last = (((line.hi[n - 1] + rp) / spacing - 0.5).floor().max(-1.0) as isize + 1)
-                .min(z.len() as isize)
-                .max(0) as usize;
-            for (k, zk) in z.iter_mut().enumerate().take(last).skip(first) {
-                let u = (k as f64 + 0.5) * spacing;
-                // Window of moves within r' along the line, with its running minimum (a monotone deque).
-                while i1 < n && line.lo[i1] <= u + rp {
-                    while window.back().is_some_and(|&b| line.centre_low[b] >= line.centre_low[i1]) {
-                        window.pop_back();
-                    }
-                    window.push_back(i1);
-                    i1 += 1;
-                }
-                while i0 < i1 && line.hi[i0] < u - rp {
-                    i0 += 1;
-                }
-                while window.front().is_some_and(|&f| f < i0) {
-                    window.pop_front();
-                }
-                let Some(&min_at) = window.front() else { continue };
-                if line.centre_low[min_at] - rp >= *zk {
-                    continue;
-                }
-                // The move under the predicted ball centre first: it usually sets the value the others
-                // must beat.
-                let cu = centre_of(u, u_origin, u_cells);
-                let uc = cu + (u - cu) * shrink;
-                let c = (line.hi[i0..i1].partition_point(|&h| h < uc) + i0).min(i1 - 1);
-                let mut best = zk.min(line.sweeps[c].cut_at(self.along, u, v));
-                for m in i0..i1 {
-                    if m != c && line.centre_low[m] - rp < best {
-                        let gap = (line.lo[m] - u).max(u - line.hi[m]).max(0.0);
-                        if line.centre_low[m] - (rp2 - gap * gap).max(0.0).sqrt() < best {
-                            best = best.min(line.sweeps[m].cut_at(self.along, u, v));
-                        }
-                    }
-                }
-                *zk = best;
-            }
+        let (Some(first), Some(last)) = (rows.first().map(|row| row.0), rows.last().map(|row| row.0)) else { return };
+        let lo = self.lines.partition_point(|l| l.offset <= first - r);
+        let hi = self.lines.partition_point(|l| l.offset < last + r);
+        for line in &self.lines[lo..hi] {
+            line.cut(self.along, r, spacing, rows);
         }
+    }
+
+    fn moves(&self) -> usize {
+        self.lines.iter().map(|l| l.pieces.len()).sum()
     }
 }
 
@@ -435,26 +568,13 @@ pub fn simulate(cavity: &Cavity, cfg: &CamConfig, programs: &[Program], spacing:
     let mut rasters = Vec::new();
     let (mut rough, mut others) = (Vec::new(), Vec::new());
     for p in programs {
-        let moves: Vec<(DVec3, &Motion)> = p.walk().collect();
-        let mut in_line = vec![false; moves.len()];
+        let mut in_line = vec![false; p.motions.len()];
         // Lines of a program run along one axis or (the rim) two: one raster per axis.
         let mut by_axis: [Vec<Line>; 2] = [Vec::new(), Vec::new()];
-        for st in &p.strokes {
-            let along = |q: DVec3| if st.along == Along::X { q.x } else { q.y };
-            let mut items: Vec<Sweep> = st.motions.clone().map(|k| sweep(p, moves[k].0, moves[k].1)).collect();
-            let start = |s: &Sweep| along(s.from).min(along(s.motion.end()));
-            items.sort_by(|a, b| start(a).total_cmp(&start(b)));
-            let mut line =
-                Line { offset: st.offset, sweeps: Vec::new(), lo: Vec::new(), hi: Vec::new(), centre_low: Vec::new() };
-            for s in items {
-                let (a, b) = (along(s.from), along(s.motion.end()));
-                line.lo.push(a.min(b));
-                line.hi.push(a.max(b));
-                line.centre_low.push(s.lowest + s.radius);
-                line.sweeps.push(s);
-            }
-            in_line[st.motions.clone()].iter_mut().for_each(|f| *f = true);
+        let lines: Vec<Line> = p.strokes.par_iter().map(|st| Line::new(p, st)).collect();
+        for (st, line) in p.strokes.iter().zip(lines) {
             by_axis[(st.along == Along::Y) as usize].push(line);
+            in_line[st.motions.clone()].iter_mut().for_each(|f| *f = true);
         }
         for (along, mut lines) in [Along::X, Along::Y].into_iter().zip(by_axis) {
             if !lines.is_empty() {
@@ -464,11 +584,10 @@ pub fn simulate(cavity: &Cavity, cfg: &CamConfig, programs: &[Program], spacing:
         }
         let into = if matches!(p.operation, Operation::Rough | Operation::Dimples) { &mut rough } else { &mut others };
         into.extend(
-            moves
-                .iter()
+            p.walk()
                 .zip(&in_line)
                 .filter(|(_, &f)| !f)
-                .map(|((from, m), _)| sweep(p, *from, m))
+                .map(|((from, m), _)| sweep(p, from, m))
                 .filter(|s| s.lowest < cavity.top_z),
         );
     }
@@ -485,32 +604,40 @@ pub fn simulate(cavity: &Cavity, cfg: &CamConfig, programs: &[Program], spacing:
     let roughing = roughing(cavity, cfg, &field);
     Buckets::new(&others, cavity.pocket).cut(&others, spacing, nx, &mut field.z);
     let z = &mut field.z;
-    z.par_chunks_mut(nx).enumerate().for_each(|(j, row)| {
-        let y = (j as f64 + 0.5) * spacing;
+    z.par_chunks_mut(nx * BAND).enumerate().for_each(|(b, band)| {
+        let mut rows: Vec<(f64, &mut [f64])> =
+            band.chunks_mut(nx).enumerate().map(|(k, row)| (((b * BAND + k) as f64 + 0.5) * spacing, row)).collect();
         for r in rasters.iter().filter(|r| r.along == Along::X) {
-            r.cut_row(y, spacing, &cavity.field, row);
+            r.cut_rows(spacing, &mut rows);
         }
     });
     for r in rasters.iter().filter(|r| r.along == Along::Y) {
         let (lo, hi) = (r.lines[0].offset - r.radius, r.lines[r.lines.len() - 1].offset + r.radius);
         let i_lo = ((lo / spacing - 0.5).floor().max(0.0) as usize).min(nx);
         let i_hi = ((hi / spacing - 0.5).ceil().max(0.0) as usize + 1).min(nx);
-        let columns: Vec<(usize, Vec<f64>)> = (i_lo..i_hi)
+        let starts: Vec<usize> = (i_lo..i_hi).step_by(BAND).collect();
+        let bands: Vec<(usize, Vec<f64>)> = starts
             .into_par_iter()
-            .map(|i| {
-                let mut col: Vec<f64> = (0..ny).map(|j| z[j * nx + i]).collect();
-                r.cut_row((i as f64 + 0.5) * spacing, spacing, &cavity.field, &mut col);
-                (i, col)
+            .map(|i0| {
+                let i1 = (i0 + BAND).min(i_hi);
+                let mut cols: Vec<f64> =
+                    (i0..i1).flat_map(|i| (0..ny).map(move |j| (i, j))).map(|(i, j)| z[j * nx + i]).collect();
+                let mut rows: Vec<(f64, &mut [f64])> =
+                    cols.chunks_mut(ny).enumerate().map(|(k, col)| (((i0 + k) as f64 + 0.5) * spacing, col)).collect();
+                r.cut_rows(spacing, &mut rows);
+                (i0, cols)
             })
             .collect();
-        for (i, col) in columns {
-            for (j, v) in col.into_iter().enumerate() {
-                z[j * nx + i] = v;
+        for (i0, cols) in bands {
+            for (k, col) in cols.chunks(ny).enumerate() {
+                for (j, v) in col.iter().enumerate() {
+                    z[j * nx + i0 + k] = *v;
+                }
             }
         }
     }
-    let sweeps = || rough.iter().chain(&others).chain(rasters.iter().flat_map(|r| &r.lines).flat_map(|l| &l.sweeps));
-    let (moves, wall) = (sweeps().count(), wall_gouge(cavity, sweeps()));
+    let moves = rough.len() + others.len() + rasters.iter().map(Raster::moves).sum::<usize>();
+    let wall = wall_gouge(cavity, programs);
     summarize(cavity, cfg, field, moves, wall, roughing)
 }
 
@@ -581,22 +708,35 @@ pub struct Roughing {
 /// the finishing ball's ([`summarize`]).
 fn roughing(cavity: &Cavity, cfg: &CamConfig, field: &HeightField) -> Roughing {
     let band = field_band(cavity, cfg);
-    let mut out =
-        Roughing { min_left: f64::INFINITY, min_left_at: DVec2::ZERO, max_left: 0.0, max_left_at: DVec2::ZERO };
-    for j in 0..field.ny {
-        for i in 0..field.nx {
-            let p = field.node(i, j);
-            let d = field.z[j * field.nx + i] - cavity.floor_z(p.x, p.y);
-            if d < out.min_left {
-                (out.min_left, out.min_left_at) = (d, p);
+    let start = Roughing { min_left: f64::INFINITY, min_left_at: DVec2::ZERO, max_left: 0.0, max_left_at: DVec2::ZERO };
+    // Rows in parallel, combined in row order: the first extreme in row-major order wins, as in one loop.
+    let rows: Vec<Roughing> = (0..field.ny)
+        .into_par_iter()
+        .map(|j| {
+            let mut out = start;
+            for i in 0..field.nx {
+                let p = field.node(i, j);
+                let d = field.z[j * field.nx + i] - cavity.floor_z(p.x, p.y);
+                if d < out.min_left {
+                    (out.min_left, out.min_left_at) = (d, p);
+                }
+                let wall = p.x.min(p.y).min(cavity.pocket.x - p.x).min(cavity.pocket.y - p.y);
+                if wall >= band && d > out.max_left {
+                    (out.max_left, out.max_left_at) = (d, p);
+                }
             }
-            let wall = p.x.min(p.y).min(cavity.pocket.x - p.x).min(cavity.pocket.y - p.y);
-            if wall >= band && d > out.max_left {
-                (out.max_left, out.max_left_at) = (d, p);
-            }
+            out
+        })
+        .collect();
+    rows.into_iter().fold(start, |mut out, row| {
+        if row.min_left < out.min_left {
+            (out.min_left, out.min_left_at) = (row.min_left, row.min_left_at);
         }
-    }
-    out
+        if row.max_left > out.max_left {
+            (out.max_left, out.max_left_at) = (row.max_left, row.max_left_at);
+        }
+        out
+    })
 }
 
 /// The band along the walls the finishing ball cannot reach (its wall fillet).
@@ -634,29 +774,59 @@ fn summarize(
     roughing: Roughing,
 ) -> Simulation {
     let field_band = field_band(cavity, cfg);
-    let (mut gouge, mut gouge_at) = (0.0f64, DVec2::ZERO);
-    let (mut res, mut res_at, mut sum2, mut n) = (f64::NEG_INFINITY, DVec2::ZERO, 0.0, 0usize);
-    let (mut opt, mut opt_at) = (f64::NEG_INFINITY, DVec2::ZERO);
-    for j in 0..field.ny {
-        for i in 0..field.nx {
-            let p = field.node(i, j);
-            let d = field.z[j * field.nx + i] - cavity.floor_z(p.x, p.y);
-            if -d > gouge {
-                (gouge, gouge_at) = (-d, p);
-            }
-            let wall = p.x.min(p.y).min(cavity.pocket.x - p.x).min(cavity.pocket.y - p.y);
-            if cavity.under_lens(p) && d > opt {
-                (opt, opt_at) = (d, p);
-            }
-            if wall >= field_band {
-                sum2 += d * d;
-                n += 1;
-                if d > res {
-                    (res, res_at) = (d, p);
+    /// One row's extremes and sums (gouge, residual over the field band, under the lenses).
+    #[derive(Clone, Copy)]
+    struct Row {
+        gouge: (f64, DVec2),
+        res: (f64, DVec2),
+        opt: (f64, DVec2),
+        sum2: f64,
+        n: usize,
+    }
+    let start = Row {
+        gouge: (0.0, DVec2::ZERO),
+        res: (f64::NEG_INFINITY, DVec2::ZERO),
+        opt: (f64::NEG_INFINITY, DVec2::ZERO),
+        sum2: 0.0,
+        n: 0,
+    };
+    // Rows in parallel, combined in row order: the first extreme in row-major order wins, as in one loop.
+    let rows: Vec<Row> = (0..field.ny)
+        .into_par_iter()
+        .map(|j| {
+            let mut row = start;
+            for i in 0..field.nx {
+                let p = field.node(i, j);
+                let d = field.z[j * field.nx + i] - cavity.floor_z(p.x, p.y);
+                if -d > row.gouge.0 {
+                    row.gouge = (-d, p);
+                }
+                let wall = p.x.min(p.y).min(cavity.pocket.x - p.x).min(cavity.pocket.y - p.y);
+                if cavity.under_lens(p) && d > row.opt.0 {
+                    row.opt = (d, p);
+                }
+                if wall >= field_band {
+                    row.sum2 += d * d;
+                    row.n += 1;
+                    if d > row.res.0 {
+                        row.res = (d, p);
+                    }
                 }
             }
+            row
+        })
+        .collect();
+    let all = rows.into_iter().fold(start, |mut all, row| {
+        for (a, r) in [(&mut all.gouge, row.gouge), (&mut all.res, row.res), (&mut all.opt, row.opt)] {
+            if r.0 > a.0 {
+                *a = r;
+            }
         }
-    }
+        all.sum2 += row.sum2;
+        all.n += row.n;
+        all
+    });
+    let ((gouge, gouge_at), (res, res_at), (opt, opt_at), (sum2, n)) = (all.gouge, all.res, all.opt, (all.sum2, all.n));
     let r_min = cfg.smallest_ball_radius();
     let error = field_error(field.spacing, r_min, scallop_slope(cfg));
     Simulation {
@@ -678,17 +848,15 @@ fn summarize(
 
 /// How far any tool below the block top reaches beyond the pocket walls, outside the reliefs: checked
 /// at every move end (every move is straight or an arc within the pocket between its ends).
-fn wall_gouge<'a>(cavity: &Cavity, sweeps: impl Iterator<Item = &'a Sweep>) -> f64 {
+fn wall_gouge(cavity: &Cavity, programs: &[Program]) -> f64 {
     let mut worst = 0.0f64;
-    for s in sweeps {
-        for p in [s.from, s.motion.end()] {
+    for prog in programs {
+        let r = prog.tool.radius();
+        for p in std::iter::once(prog.start).chain(prog.motions.iter().map(Motion::end)) {
             if p.z >= cavity.top_z {
                 continue;
             }
-            let out = (s.radius - p.x)
-                .max(s.radius - p.y)
-                .max(p.x + s.radius - cavity.pocket.x)
-                .max(p.y + s.radius - cavity.pocket.y);
+            let out = (r - p.x).max(r - p.y).max(p.x + r - cavity.pocket.x).max(p.y + r - cavity.pocket.y);
             // A relief bore: the tool at a relief centre is inside its own hole.
             if out > 1e-9 && !(p.x < 0.0 || p.y < 0.0 || p.x > cavity.pocket.x || p.y > cavity.pocket.y) {
                 worst = worst.max(out);
@@ -785,5 +953,73 @@ mod tests {
                 .fold(f64::INFINITY, f64::min);
             assert!(e <= bf + 1e-9 && (bf - e < 1e-3 || bf.is_infinite()), "({x},{y}): {e} vs {bf}");
         }
+    }
+
+    /// The raster lines' envelopes (normal bands and vertex cones, [`Line`]) against brute force: at
+    /// nodes all over a 3x3 mold without trim rings (the finishing raster along x and the rim pass
+    /// along both axes), the simulated height is the lowest of every move's exact sweep, tested one by
+    /// one with the closed forms the dense-sampling tests above check.
+    #[test]
+    fn raster_envelopes_equal_the_lowest_of_every_exact_sweep() {
+        let spec = crate::spec::Spec::from_toml(
+            "[array]\nrows = 3\ncols = 3\npitch = 7\nlens_radius = 7.5\nthickness = 23\n[mold]\ntrim_rings = 0\n",
+        )
+        .unwrap();
+        let (cfg, cavity) = (CamConfig::from_spec(&spec).unwrap(), Cavity::new(&spec.design()));
+        let rasters: Vec<Program> = super::super::programs(&spec)
+            .unwrap()
+            .into_iter()
+            .filter(|p| matches!(p.operation, Operation::Finish | Operation::Rim))
+            .collect();
+        assert_eq!(rasters.len(), 2, "a finishing raster and a rim pass");
+        let sim = simulate(&cavity, &cfg, &rasters, 0.1);
+        let f = &sim.field;
+        let sweeps: Vec<Sweep> =
+            rasters.iter().flat_map(|p| p.walk().map(move |(from, m)| sweep(p, from, m))).collect();
+        let boxes: Vec<(DVec2, DVec2)> = sweeps.iter().map(footprint).collect();
+        let (mut cut, mut checked) = (0, 0);
+        for k in 0..(f.nx * f.ny) {
+            // A deterministic scatter of about 450 nodes, walls and ridges included.
+            if k % 97 != 0 {
+                continue;
+            }
+            let (i, j) = (k % f.nx, k / f.nx);
+            let p = f.node(i, j);
+            let brute = sweeps
+                .iter()
+                .zip(&boxes)
+                .filter(|(_, (lo, hi))| p.cmpge(*lo).all() && p.cmple(*hi).all())
+                .map(|(s, _)| s.cut(p.x, p.y))
+                .fold(cavity.top_z, f64::min);
+            let z = f.z[j * f.nx + i];
+            assert!((z - brute).abs() < 1e-9, "node ({i}, {j}) at {p}: simulated {z}, brute force {brute}");
+            checked += 1;
+            cut += usize::from(brute < cavity.top_z);
+        }
+        assert!(checked > 300 && cut > 200, "{checked} nodes checked, {cut} of them cut");
+    }
+
+    /// A half circle wider than the tool (radius 4, tool radius 1.5) leaves a hole inside its annulus:
+    /// nodes there are not cut, nodes in the annulus are cut as dense sampling says.
+    #[test]
+    fn flat_arc_wider_than_the_tool_leaves_its_hole_uncut() {
+        let c = DVec3::new(1.0, -2.0, 0.0);
+        let (a, b) = (c + DVec3::new(4.0, 0.0, 3.0), c + DVec3::new(-4.0, 0.0, 3.0));
+        let (r, rho) = (1.5, 4.0);
+        let mut kinds = [0usize; 2];
+        for k in 0..800 {
+            let (x, y) = (c.x - 6.0 + 0.3 * (k % 40) as f64, c.y + 0.01 + 0.3 * (k / 40) as f64);
+            let e = flat_helix(a, b, c, &Helix::new(a, b, c, true), true, r, x, y);
+            let d = (x - c.x).hypot(y - c.y);
+            if d < rho - r - 1e-6 {
+                assert!(e.is_infinite(), "({x},{y}) in the hole ({d} from the centre) is cut at {e}");
+                kinds[0] += 1;
+            } else if d < rho + r - 1e-3 && y > c.y + 1e-3 {
+                // Covered by the half circle above the centre line: cut at its height.
+                assert!((e - 3.0).abs() < 1e-12, "({x},{y}): {e}");
+                kinds[1] += 1;
+            }
+        }
+        assert!(kinds.iter().all(|&n| n > 20), "both kinds of node exercised: {kinds:?}");
     }
 }
