@@ -31,6 +31,8 @@ use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, MutexGuard, PoisonError};
 
+use rayon::prelude::*;
+
 use tempfile::NamedTempFile;
 
 use super::folder::OutputDir;
@@ -99,6 +101,32 @@ impl Staged {
         }
     }
 
+    /// [`Staged::stage`] for a set of files: the temporaries are created in order, then written and
+    /// synced in parallel, so that the syncs of a build's 150 MB overlap instead of queueing. On a
+    /// failure the first error is returned; what was staged is discarded with `self`.
+    pub fn stage_all(&mut self, files: &[OutputFile]) -> Result<(), AtomicError> {
+        let mut tmps = Vec::with_capacity(files.len());
+        for f in files {
+            let tmp = temporary(&self.dir, &f.name)
+                .map_err(|source| AtomicError::Create { dir: self.dir.clone(), source })?;
+            tmps.push(tmp);
+        }
+        let written: Vec<io::Result<()>> =
+            tmps.par_iter_mut().zip(files).map(|(tmp, f)| fill(tmp, |w| w.write_all(&f.bytes))).collect();
+        let mut failed = None;
+        for ((tmp, f), result) in tmps.into_iter().zip(files).zip(written) {
+            let target = self.dir.join(&f.name);
+            match result {
+                Ok(()) => self.files.push((tmp, target)),
+                Err(source) => {
+                    discard(&mut live(), tmp);
+                    failed.get_or_insert(AtomicError::Write { path: target, source });
+                }
+            }
+        }
+        failed.map_or(Ok(()), Err)
+    }
+
     /// Renames every staged temporary onto its target, in staging order, then syncs the folder. A
     /// signal waits until the renames are done, then kills the process by that signal.
     pub fn commit(mut self) -> Result<(), AtomicError> {
@@ -165,9 +193,7 @@ fn fill(tmp: &mut NamedTempFile, write: impl FnOnce(&mut dyn Write) -> io::Resul
 /// Writes `files` into `dir` as one set ([`Staged`]).
 pub fn write_files(dir: &OutputDir, files: &[OutputFile], progress: &mut dyn Progress) -> Result<(), AtomicError> {
     let mut staged = Staged::begin(dir, progress)?;
-    for f in files {
-        staged.stage(&f.name, |w| w.write_all(&f.bytes))?;
-    }
+    staged.stage_all(files)?;
     staged.commit()
 }
 

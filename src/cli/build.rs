@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
-use super::atomic::{AtomicError, Staged};
+use super::atomic::Staged;
 use super::folder::OutputDir;
 use super::progress::Spinner;
 use super::{CliError, SpecInput};
@@ -45,12 +45,7 @@ fn build_into(spec: &Spec, dir: &OutputDir, progress: &mut dyn Progress) -> anyh
     // Under the folder's lock (a wait for another run is not "writing"): stage (write + sync) every
     // file, then the manifest with the staging time, then rename them all.
     let mut staged = Staged::begin(dir, progress)?;
-    build.timings.stage(progress, "writing files", || -> Result<(), AtomicError> {
-        for f in &build.files {
-            staged.stage(&f.name, |w| w.write_all(&f.bytes))?;
-        }
-        Ok(())
-    })?;
+    build.timings.stage(progress, "writing files", || staged.stage_all(&build.files))?;
     let json = to_json(&build.manifest, &build.timings).context("serialising build.json")?;
     staged.stage("build.json", |w| w.write_all(&json))?;
     staged.commit()?;

@@ -7,6 +7,7 @@
 //! Nothing is written: the caller gets the files in the order `build.json` lists them and writes them
 //! (the CLI atomically, with `build.json` serialized by [`crate::report::build::to_json`] last).
 
+use std::borrow::Cow;
 use std::io;
 
 use rayon::prelude::*;
@@ -153,14 +154,23 @@ pub fn build<'s>(spec: &'s Spec, options: &BuildOptions, progress: &mut dyn Prog
     });
     let parts = Parts { lens, mold, plate, lens_mesh, mold_mesh, plate_mesh, sheet_drawing, shop_drawing, machined };
 
-    let encoded = {
+    let encoded: Vec<(&'static str, Hashed)> = {
         let jobs = jobs(spec, options, &parts, &fabrication, &programs, machining.as_ref());
-        timings.steps(progress, "encoding and hashing files", jobs.len() as u64, |progress| encode_all(&jobs, progress))
+        let encoded = timings
+            .steps(progress, "encoding and hashing files", jobs.len() as u64, |progress| encode_all(&jobs, progress));
+        // The programs were encoded before (their bytes are only hashed here): they move in below.
+        let owned = |bytes: Cow<'_, [u8]>| match bytes {
+            Cow::Owned(bytes) => Some(bytes),
+            Cow::Borrowed(_) => None,
+        };
+        encoded.into_iter().map(|(file, r)| (file, r.map(|(sha, bytes)| (sha, owned(bytes))))).collect()
     };
+    let mut programs: std::collections::HashMap<&str, Vec<u8>> = programs.into_iter().collect();
     let mut entries = Vec::with_capacity(encoded.len());
     let mut files = Vec::with_capacity(encoded.len());
     for (file, result) in encoded {
         let (sha256, bytes) = result.map_err(|source| BuildError::Encoding { file, source })?;
+        let bytes = bytes.unwrap_or_else(|| programs.remove(file).expect("a file not encoded here is a program"));
         entries.push(FileEntry { name: file.to_string(), bytes: bytes.len() as u64, sha256 });
         files.push(OutputFile::new(file, bytes));
     }
@@ -180,18 +190,21 @@ pub fn build<'s>(spec: &'s Spec, options: &BuildOptions, progress: &mut dyn Prog
     Ok(Build { parts, manifest, files, timings })
 }
 
-/// Encodes one file into memory.
-type Job<'a> = Box<dyn Fn() -> Result<Vec<u8>, EncodeError> + Sync + 'a>;
+/// Encodes one file into memory (or lends the bytes of one encoded before).
+type Job<'a> = Box<dyn Fn() -> Result<Cow<'a, [u8]>, EncodeError> + Sync + 'a>;
+
+/// A file's hash and its bytes (`None`: a program's, encoded before), or why its writer refused.
+type Hashed = Result<(String, Option<Vec<u8>>), EncodeError>;
 
 /// A file's encoding and its hash, or why its writer refused.
-type Encoded = Result<(String, Vec<u8>), EncodeError>;
+type Encoded<'a> = Result<(String, Cow<'a, [u8]>), EncodeError>;
 
 /// Runs every job in parallel while this thread tells `progress` of each file as it is done: the jobs
 /// run from a scoped thread and report over a channel, because a [`Progress`] need not be `Sync`.
 /// Called from inside a rayon pool (builds run in parallel, e.g. one per Monte Carlo sample) this
 /// thread must not block on the channel — every worker waiting so would leave none to run the jobs —
 /// so the jobs run here and the files are reported when all are done.
-fn encode_all(jobs: &[(&'static str, Job<'_>)], progress: &mut dyn Progress) -> Vec<(&'static str, Encoded)> {
+fn encode_all<'a>(jobs: &[(&'static str, Job<'a>)], progress: &mut dyn Progress) -> Vec<(&'static str, Encoded<'a>)> {
     let encode = |done: &(dyn Fn(&'static str) + Sync)| {
         jobs.par_iter()
             .map(|(name, job)| {
@@ -281,7 +294,7 @@ fn jobs<'a>(
     ];
     if let (Some(m), Some(report)) = (&parts.machined, machining) {
         for (file, bytes) in programs {
-            jobs.push((file, Box::new(move || Ok(bytes.clone()))));
+            jobs.push((file, Box::new(move || Ok(Cow::Borrowed(bytes.as_slice())))));
         }
         jobs.push(("setup.md", Box::new(move || encode(|w| write_setup_md(spec, &m.config, &m.programs, report, w)))));
         jobs.push((
@@ -297,10 +310,12 @@ fn jobs<'a>(
     jobs
 }
 
-fn encode<E: Into<EncodeError>>(f: impl FnOnce(&mut Vec<u8>) -> Result<(), E>) -> Result<Vec<u8>, EncodeError> {
+fn encode<'a, E: Into<EncodeError>>(
+    f: impl FnOnce(&mut Vec<u8>) -> Result<(), E>,
+) -> Result<Cow<'a, [u8]>, EncodeError> {
     let mut buf = Vec::new();
     f(&mut buf).map_err(Into::into)?;
-    Ok(buf)
+    Ok(Cow::Owned(buf))
 }
 
 fn sha256_hex(bytes: &[u8]) -> String {

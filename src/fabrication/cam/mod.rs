@@ -240,46 +240,47 @@ pub struct Machine {
 /// Plus one tool change.
 pub fn cycle_time(p: &Program, machine: &Machine) -> f64 {
     let a = machine.acceleration;
-    // (length mm, speed mm/s, start direction, end direction, is rapid)
-    let moves: Vec<(f64, f64, DVec3, DVec3, bool)> = p
-        .walk()
-        .map(|(from, m)| {
-            let len = motion_length(from, m);
-            let (dir0, dir1, feed, rapid) = match *m {
-                Motion::Rapid(to) => {
-                    let d = (to - from).normalize_or_zero();
-                    (d, d, machine.rapid_feed, true)
-                }
-                Motion::Line { to, feed } => {
-                    let d = (to - from).normalize_or_zero();
-                    (d, d, feed, false)
-                }
-                Motion::Arc { to, centre, plane, ccw, feed } => {
-                    let n = match plane {
-                        Plane::Xy => DVec3::Z,
-                        Plane::Xz => DVec3::Y,
-                        Plane::Yz => DVec3::X,
-                    } * if ccw { 1.0 } else { -1.0 };
-                    let tangent = |p: DVec3| n.cross(p - centre).normalize_or_zero();
-                    (tangent(from), tangent(to), feed, false)
-                }
-            };
-            (len, feed / 60.0, dir0, dir1, rapid)
-        })
-        .collect();
-    let junction = |k: usize| -> f64 {
-        if k == 0 || k == moves.len() {
-            return 0.0;
-        }
-        let (prev, next) = (&moves[k - 1], &moves[k]);
-        if prev.4 || next.4 {
-            return 0.0;
-        }
-        prev.1.min(next.1) * prev.3.dot(next.2).max(0.0)
+    // (length mm, speed mm/s, start direction, end direction, is rapid) of one move.
+    let figures = |(from, m): (DVec3, &Motion)| {
+        let len = motion_length(from, m);
+        let (dir0, dir1, feed, rapid) = match *m {
+            Motion::Rapid(to) => {
+                let d = (to - from).normalize_or_zero();
+                (d, d, machine.rapid_feed, true)
+            }
+            Motion::Line { to, feed } => {
+                let d = (to - from).normalize_or_zero();
+                (d, d, feed, false)
+            }
+            Motion::Arc { to, centre, plane, ccw, feed } => {
+                let n = match plane {
+                    Plane::Xy => DVec3::Z,
+                    Plane::Xz => DVec3::Y,
+                    Plane::Yz => DVec3::X,
+                } * if ccw { 1.0 } else { -1.0 };
+                let tangent = |p: DVec3| n.cross(p - centre).normalize_or_zero();
+                (tangent(from), tangent(to), feed, false)
+            }
+        };
+        (len, feed / 60.0, dir0, dir1, rapid)
     };
+    // The junction speed between two moves (zero at a program's ends and at either end of a rapid).
+    type Figures = (f64, f64, DVec3, DVec3, bool);
+    let junction = |prev: Option<&Figures>, next: Option<&Figures>| -> f64 {
+        match (prev, next) {
+            (Some(prev), Some(next)) if !prev.4 && !next.4 => prev.1.min(next.1) * prev.3.dot(next.2).max(0.0),
+            _ => 0.0,
+        }
+    };
+    // One pass, each move with its neighbours (no list of a million moves' figures).
+    let mut moves = p.walk().map(figures);
     let mut t = machine.tool_change_s;
-    for (k, &(len, v, ..)) in moves.iter().enumerate() {
-        t += trapezoid(len, junction(k).min(v), junction(k + 1).min(v), v, a);
+    let (mut prev, mut cur) = (None, moves.next());
+    while let Some(c) = cur {
+        let next = moves.next();
+        let (len, v) = (c.0, c.1);
+        t += trapezoid(len, junction(prev.as_ref(), Some(&c)).min(v), junction(Some(&c), next.as_ref()).min(v), v, a);
+        (prev, cur) = (Some(c), next);
     }
     t
 }

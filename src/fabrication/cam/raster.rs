@@ -122,7 +122,9 @@ fn raster_program(
             (cavity.ball_centre(a.x, a.y, r).0 - r, out)
         })
         .collect();
-    let mut m = vec![Motion::Rapid(DVec3::new(first.x, first.y, link))];
+    // Sized once: the finishing program holds a million and a half moves.
+    let mut m = Vec::with_capacity(cut.iter().map(|(_, c)| c.len() + 3).sum::<usize>() + 2);
+    m.push(Motion::Rapid(DVec3::new(first.x, first.y, link)));
     let mut strokes = Vec::with_capacity(lines.len());
     for (&(a, b, along), (z0, moves)) in lines.iter().zip(cut) {
         let at = m.last().map(|m| m.end()).unwrap_or_default();
