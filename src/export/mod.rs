@@ -7,3 +7,4 @@ pub mod png;
 pub mod step;
 pub mod stl;
 pub mod svg;
+pub mod svg_png;

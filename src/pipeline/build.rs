@@ -18,7 +18,6 @@ use crate::export::dxf::write_dxf;
 use crate::export::excellon::write_excellon;
 use crate::export::gcode::{write_gcode, Header};
 use crate::export::gltf::{write_glb, GlbError, GlbOptions};
-use crate::export::png::{write_png, Channels};
 use crate::export::step::{write_step, StepMeta};
 use crate::export::stl::write_stl;
 use crate::export::svg::write_svg;
@@ -301,8 +300,8 @@ fn jobs<'a>(
             cam::RESIDUAL_IMAGE,
             Box::new(move || {
                 encode(|w| {
-                    let (width, height, rgb) = m.residual_image(spec.mold().tolerance, 1200);
-                    write_png(w, width, height, Channels::Rgb, &rgb)
+                    w.extend_from_slice(&m.residual_png(spec.mold().tolerance)?);
+                    Ok::<_, io::Error>(())
                 })
             }),
         ));

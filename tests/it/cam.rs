@@ -336,15 +336,19 @@ fn simulation_meets_the_scallop_budget_without_a_gouge_and_the_map_reads_back() 
     let (big_r, w) = (SMALL.scale() * SMALL.radius, SMALL.scale() * SMALL.pitch);
     let corner_depth = big_r - (big_r * big_r - 0.5 * w * w).sqrt();
     assert!(num(s, "rough_max_left_mm") <= corner_depth + allowance - num(m, "dimple_stepdown"), "{s:#}");
+    // The map as a person reads it (Pillow): a picture wide enough for its 16 px type, and over the map
+    // (a 200 px square inside it, from its top-left corner at (90, 70)) a full colour range — the
+    // scallops' 0 … 10 µm spread over the scale's lower two thirds, not the near-white of a scale that
+    // ran to the tolerance (74 colours there) — and no pixel of the gouge colour.
     let r = run_python_check(
-        "check_png_colours.py",
-        &[b.out("machining-residual.png").as_os_str(), "220".as_ref(), "0".as_ref(), "0".as_ref()],
+        "check_residual_png.py",
+        &[b.out("machining-residual.png").as_os_str(), "95".as_ref(), "75".as_ref(), "295".as_ref(), "275".as_ref()],
     );
-    assert_eq!(r["format"], "PNG");
-    assert_eq!(r["mode"], "RGB");
-    let nodes = s["nodes"].as_array().unwrap();
-    assert!(num(&r, "width") >= 100.0 && num(&r, "width") <= nodes[0].as_f64().unwrap());
-    assert_eq!(r["counts"]["220 0 0"], 0, "the map shows a gouge");
+    assert_eq!((r["format"].as_str(), r["mode"].as_str()), (Some("PNG"), Some("RGB")), "{r}");
+    assert!(num(&r, "width") >= 800.0 && num(&r, "height") >= 700.0, "{r}");
+    assert!(num(&r, "distinct") >= 200.0 && num(&r, "luminance_stddev") >= 20.0, "an empty colour range: {r}");
+    assert!(num(&r, "white_share") < 0.05, "the map is blank: {r}");
+    assert_eq!(num(&r, "gouge"), 0.0, "the map shows a gouge: {r}");
     let setup = std::fs::read_to_string(b.out("setup.md")).unwrap();
     for p in b.manifest["machining"]["programs"].as_array().unwrap() {
         assert!(setup.contains(p["file"].as_str().unwrap()), "setup.md lists {}", p["file"]);

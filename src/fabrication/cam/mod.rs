@@ -15,6 +15,7 @@ pub mod cavity;
 pub mod dimples;
 pub mod front;
 pub mod raster;
+pub mod residual_map;
 pub mod rough;
 pub mod setup;
 pub mod simulate;
@@ -538,55 +539,6 @@ impl Machined {
             },
             cycle_time_model: setup::cycle_time_model(&self.config),
         }
-    }
-
-    /// The residual height map as RGB rows (top row = largest y), at most `max_px` pixels a side: each
-    /// pixel shows the extreme residual of the nodes it covers (a gouge wins over material left); with
-    /// trim rings, the pixels the trim outline crosses are dark grey.
-    pub fn residual_image(&self, tolerance: f64, max_px: usize) -> (u32, u32, Vec<u8>) {
-        let f = &self.simulation.field;
-        let step = f.nx.max(f.ny).div_ceil(max_px).max(1);
-        let (w, h) = (f.nx.div_ceil(step), f.ny.div_ceil(step));
-        let err = self.simulation.error;
-        let mut data = Vec::with_capacity(w * h * 3);
-        for py in 0..h {
-            for px in 0..w {
-                let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-                let j_top = f.ny - 1 - py * step;
-                for j in (j_top + 1).saturating_sub(step)..=j_top {
-                    for i in px * step..((px + 1) * step).min(f.nx) {
-                        let p = f.node(i, j);
-                        let d = f.z[j * f.nx + i] - self.cavity.floor_z(p.x, p.y);
-                        lo = lo.min(d);
-                        hi = hi.max(d);
-                    }
-                }
-                let (n0, n1) = (
-                    f.node(px * step, (j_top + 1).saturating_sub(step)),
-                    f.node(((px + 1) * step).min(f.nx) - 1, j_top),
-                );
-                let half = 0.5 * f.spacing;
-                let crosses = |v: f64, a: f64, b: f64| v >= a - half && v < b + half;
-                let [tlo, thi] = self.cavity.lenses;
-                let on_trim = tlo.x > 0.0
-                    && ((crosses(tlo.x, n0.x, n1.x) || crosses(thi.x, n0.x, n1.x)) && n1.y >= tlo.y && n0.y <= thi.y
-                        || (crosses(tlo.y, n0.y, n1.y) || crosses(thi.y, n0.y, n1.y))
-                            && n1.x >= tlo.x
-                            && n0.x <= thi.x);
-                let rgb = if on_trim {
-                    [60, 60, 60]
-                } else if lo < -err {
-                    [220, 0, 0]
-                } else if hi > tolerance {
-                    [255, 150, 0]
-                } else {
-                    let t = (hi.max(0.0) / tolerance).min(1.0);
-                    [(255.0 * (1.0 - t)) as u8, (255.0 * (1.0 - 0.8 * t)) as u8, 255]
-                };
-                data.extend_from_slice(&rgb);
-            }
-        }
-        (w as u32, h as u32, data)
     }
 }
 
