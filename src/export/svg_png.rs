@@ -3,8 +3,8 @@
 //!
 //! Fonts: the one face is DejaVu Sans, embedded in the binary (the `dejavu` crate), and every family
 //! (`sans-serif` included) resolves to it, so the pixels depend on the SVG alone, never on the fonts a
-//! machine has. Rendering is resvg's (tiny-skia, CPU, deterministic); the PNG is [`write_png`]'s RGB
-//! over white.
+//! machine has. Rendering is resvg's (tiny-skia, CPU, deterministic); the PNG is [`write_png`]'s, RGB
+//! or grey, over white.
 
 use std::io::{self, Write};
 use std::sync::Arc;
@@ -29,11 +29,21 @@ pub struct Underlay {
     pub rgb: Vec<u8>,
 }
 
-/// Renders `svg` at `scale` pixels per SVG unit over `underlays` (on white) and writes it as an RGB
-/// PNG into `w`; returns the picture's size in pixels.
-pub fn write_svg_png<W: Write>(svg: &str, scale: f32, underlays: &[Underlay], w: W) -> io::Result<(u32, u32)> {
+/// Renders `svg` at `scale` pixels per SVG unit over `underlays` (on white) and writes it as a PNG of
+/// `channels` into `w` (grey: the red samples, for a figure drawn in greys); returns the picture's
+/// size in pixels.
+pub fn write_svg_png<W: Write>(
+    svg: &str,
+    scale: f32,
+    underlays: &[Underlay],
+    channels: Channels,
+    w: W,
+) -> io::Result<(u32, u32)> {
     let (width, height, rgb) = rasterise(svg, scale, underlays)?;
-    write_png(w, width, height, Channels::Rgb, &rgb)?;
+    match channels {
+        Channels::Rgb => write_png(w, width, height, channels, &rgb)?,
+        Channels::Grey => write_png(w, width, height, channels, &rgb.iter().step_by(3).copied().collect::<Vec<u8>>())?,
+    }
     Ok((width, height))
 }
 

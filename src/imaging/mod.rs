@@ -35,7 +35,6 @@
 //!   ([`Captured::aliasing_over`]). Across the bend both arrays sample alike (the sheet stays flat), so
 //!   the split is along the bend only.
 
-pub mod font;
 pub mod raster;
 pub mod scene;
 

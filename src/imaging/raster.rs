@@ -2,7 +2,6 @@
 //! ray's point on the scene surface, bicubic between them, the paper's Fig 15c), the scene itself over
 //! the same field, 8-bit sRGB bytes for the PNG writer, and the labelled Fig-11 sheet.
 
-use super::font;
 use super::scene::{srgb_encode, SceneTexture};
 use super::{Capture, Sampling};
 
@@ -36,29 +35,6 @@ impl Raster {
     /// The capture itself, one pixel per lens.
     pub fn of_capture(c: &Capture) -> Self {
         Self { width: c.cols, height: c.rows, channels: c.channels, data: c.values.clone() }
-    }
-
-    /// Copy `src` with its top-left corner at `(x0, y0)` (same channel count).
-    fn blit(&mut self, src: &Raster, x0: usize, y0: usize) {
-        for y in 0..src.height {
-            for x in 0..src.width {
-                for k in 0..self.channels {
-                    self.set(x0 + x, y0 + y, k, src.get(x, y, k.min(src.channels - 1)));
-                }
-            }
-        }
-    }
-
-    /// `text` in black with its top-left corner at `(x0, y0)`, clipped to the image.
-    fn text(&mut self, text: &str, x0: usize, y0: usize, scale: usize) {
-        let (w, h, ch) = (self.width, self.height, self.channels);
-        font::draw(text, x0, y0, scale, |x, y| {
-            if x < w && y < h {
-                for k in 0..ch {
-                    self.data[(y * w + x) * ch + k] = 0.0;
-                }
-            }
-        });
     }
 }
 
@@ -156,39 +132,80 @@ pub struct SheetRow<'a> {
     pub rigid: (&'a Raster, String),
 }
 
-/// Text scale and spacing of the sheet.
-const SCALE: usize = 2;
-const GAP: usize = 12;
+/// Smallest side of a panel on the sheet (pixels): smaller panels are drawn at a whole multiple.
+const MIN_PANEL: usize = 320;
+/// Type sizes (pixels) and the gap between panels.
+const TITLE: f64 = 22.0;
+const TEXT: f64 = 18.0;
+const GAP: f64 = 24.0;
 
-/// The Fig-11 sheet: the scene on top (with `caption`), then one row per curvature, adaptive left and
-/// rigid right, each labelled; white background.
-pub fn sheet(scene: &Raster, caption: &str, rows: &[SheetRow]) -> Raster {
-    let line = font::HEIGHT * SCALE;
-    let (pw, ph) = (scene.width, scene.height);
-    let label_w = rows.iter().map(|r| font::width(&r.label, SCALE)).max().unwrap_or(0).max(font::width("scene", SCALE));
-    let width = GAP + label_w + GAP + pw + GAP + pw + GAP;
-    let row_h = ph + line + GAP;
-    let height = GAP + line + ph + line + GAP + line + rows.len() * row_h + GAP;
-    let mut out =
-        Raster::filled(width.max(GAP + label_w + GAP + font::width(caption, SCALE)), height, scene.channels, 1.0);
-    let x1 = GAP + label_w + GAP;
+/// A conservative width of `text` set at `size` in DejaVu Sans (its widest common glyphs are about
+/// 0.7 em; most are narrower), so that no text is laid out past the sheet's edge.
+fn text_width(text: &str, size: f64) -> f64 {
+    0.7 * size * text.chars().count() as f64
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+/// The Fig-11 sheet as a PNG: `caption` on top, the scene, then one row per design or curvature,
+/// adaptive left and rigid right, each labelled and with its text under it. Real type (an SVG over the
+/// panels as pixel underlays, [`crate::export::svg_png`]); panels smaller than [`MIN_PANEL`] are
+/// drawn at a whole multiple of their size, each pixel a block; the sheet is as wide as its longest
+/// text needs. Grey when the panels are.
+pub fn sheet(scene: &Raster, caption: &str, rows: &[SheetRow]) -> std::io::Result<Vec<u8>> {
+    use crate::export::png::Channels;
+    use crate::export::svg_png::{write_svg_png, Underlay};
+    let zoom = MIN_PANEL.div_ceil(scene.width.min(scene.height).max(1)).max(1);
+    let (pw, ph) = ((scene.width * zoom) as f64, (scene.height * zoom) as f64);
+    let label_w = rows.iter().map(|r| text_width(&r.label, TEXT)).fold(text_width("scene", TEXT), f64::max);
+    let (x1, line) = ((GAP + label_w + GAP).ceil(), TEXT * 1.5);
     let x2 = x1 + pw + GAP;
+    let under_w =
+        rows.iter().flat_map(|r| [text_width(&r.adaptive.1, TEXT), text_width(&r.rigid.1, TEXT)]).fold(0.0, f64::max);
+    let width = (x2 + pw.max(under_w) + GAP).max(GAP + text_width(caption, TITLE) + GAP).ceil();
+    let row_h = ph + line + GAP;
+    let height = (GAP + TITLE * 1.5 + ph + GAP + line + rows.len() as f64 * row_h + GAP).ceil();
+    let mut svg = format!(
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" viewBox="0 0 {width} {height}" font-family="sans-serif" font-size="{TEXT}">"#
+    );
+    let mut under = Vec::new();
+    let mut panel = |r: &Raster, x: f64, y: f64| {
+        let grey = r.srgb8();
+        let rgb = if r.channels == 1 { grey.iter().flat_map(|&v| [v, v, v]).collect() } else { grey };
+        under.push(Underlay {
+            x: x as u32,
+            y: y as u32,
+            width: r.width as u32,
+            height: r.height as u32,
+            zoom: zoom as u32,
+            rgb,
+        });
+    };
     let mut y = GAP;
-    out.text(caption, x1, y, SCALE);
-    y += line;
-    out.text("scene", GAP, y + ph / 2 - line / 2, SCALE);
-    out.blit(scene, x1, y);
-    y += ph + line + GAP;
-    out.text("adaptive", x1, y, SCALE);
-    out.text("rigid", x2, y, SCALE);
+    svg.push_str(&format!(r#"<text x="{GAP}" y="{:.1}" font-size="{TITLE}">{}</text>"#, y + TITLE, esc(caption)));
+    y += TITLE * 1.5;
+    svg.push_str(&format!(r#"<text x="{GAP}" y="{:.1}">scene</text>"#, y + ph / 2.0 + TEXT / 3.0));
+    panel(scene, x1, y.round());
+    y = y.round() + ph + GAP;
+    for (x, name) in [(x1, "adaptive sheet"), (x2, "rigid sheet")] {
+        svg.push_str(&format!(r#"<text x="{x}" y="{:.1}" font-weight="bold">{name}</text>"#, y + TEXT));
+    }
     y += line;
     for r in rows {
-        out.text(&r.label, GAP, y + ph / 2 - line / 2, SCALE);
-        out.blit(r.adaptive.0, x1, y);
-        out.blit(r.rigid.0, x2, y);
-        out.text(&r.adaptive.1, x1, y + ph + 2, SCALE);
-        out.text(&r.rigid.1, x2, y + ph + 2, SCALE);
+        let top = y.round();
+        svg.push_str(&format!(r#"<text x="{GAP}" y="{:.1}">{}</text>"#, top + ph / 2.0 + TEXT / 3.0, esc(&r.label)));
+        panel(r.adaptive.0, x1, top);
+        panel(r.rigid.0, x2, top);
+        for (x, text) in [(x1, &r.adaptive.1), (x2, &r.rigid.1)] {
+            svg.push_str(&format!(r#"<text x="{x}" y="{:.1}">{}</text>"#, top + ph + TEXT * 1.2, esc(text)));
+        }
         y += row_h;
     }
-    out
+    svg.push_str("</svg>");
+    let channels = if scene.channels == 1 { Channels::Grey } else { Channels::Rgb };
+    let mut png = Vec::new();
+    write_svg_png(&svg, 1.0, &under, channels, &mut png)?;
+    Ok(png)
 }

@@ -290,7 +290,7 @@ pub fn render(
         apparent_frequency, capture_with_aliasing, default_frequencies, ArrayPsfs, Bend, Captured, ImagingConfig,
         ImagingError, LineSpread, Sampling,
     };
-    use crate::pipeline::render::{png_file, unit_scale};
+    use crate::pipeline::render::unit_scale;
     use crate::report::check::{CaptureRow, RenderedDesign, WorstSampleRender};
     use crate::report::render::ContrastRow;
     use crate::tolerance::deviation::{LensDeviation, Sample};
@@ -379,7 +379,10 @@ pub fn render(
         })
         .collect();
     let caption = format!("κT {kt}: two sinusoids {:.3} and {:.3} cycles/{unit}", lo / scale, hi / scale);
-    let png = png_file(check_doc::RENDER_PNG.into(), &sheet(&panel, &caption, &rows_png));
+    let png = OutputFile::new(
+        check_doc::RENDER_PNG,
+        sheet(&panel, &caption, &rows_png).expect("a sheet of its own panels is drawn"),
+    );
     let design = |k: usize| RenderedDesign {
         adaptive: row(&captures[k].0, &captures[k].2),
         rigid: row(&captures[k].1, &captures[k].3),

@@ -223,7 +223,7 @@ pub fn render(
             rigid: (rr, format!("aliasing {ar:.3}")),
         })
         .collect();
-    let sheet_png = sheet(&scene_png, &caption, &rows);
+    let sheet_png = sheet(&scene_png, &caption, &rows).expect("a sheet of its own panels is drawn");
     let report = RenderReport {
         spec_name: name.to_string(),
         model: kind.name().to_string(),
@@ -247,7 +247,7 @@ pub fn render(
     };
     let mut files = vec![
         json("render.json", &report),
-        png_file("render.png".into(), &sheet_png),
+        OutputFile::new("render.png", sheet_png),
         png_file("scene.png".into(), &scene_png),
     ];
     files.extend(images);

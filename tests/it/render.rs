@@ -194,6 +194,18 @@ fn the_pngs_read_back_in_pillow_with_their_sizes_modes_and_values() {
     assert_eq!(file("scene.png")["size"], serde_json::json!([64, 48]));
     assert_eq!(file("adaptive-kt0.085.png")["size"], serde_json::json!([64, 48]));
     assert_eq!(file("rigid-kt0.085-lenses.png")["size"], serde_json::json!([9, 5]));
+    // The sheet as a reader sees it: panels of 64x48 drawn at least 320 px high (whole multiples: 7x),
+    // two side by side, the scene above; the caption in real type, a line of it at least 16 pixel rows tall (22 px
+    // DejaVu Sans with its descenders; the old 5x7 bitmap font at 2x drew 14) and ending inside the
+    // picture, not at its edge.
+    let text = crate::interop::run_python_check(
+        "check_text_band.py",
+        &[dir.path().join("out/render.png").as_os_str(), "0".as_ref(), "50".as_ref()],
+    );
+    let (w, dark_rows) = (text["width"].as_f64().unwrap(), text["dark_rows"].as_f64().unwrap());
+    assert!(w >= 2.0 * 7.0 * 64.0 && text["height"].as_f64().unwrap() >= 2.0 * 336.0, "{text}");
+    assert!(dark_rows >= 16.0, "the caption is {dark_rows} rows tall: {text}");
+    assert!(text["dark_x"][1].as_f64().unwrap() < w - 12.0, "the caption runs to the edge: {text}");
     for n in ["render.png", "scene.png", "adaptive-kt0.085.png", "rigid-kt0.085-lenses.png"] {
         assert_eq!(file(n)["mode"], "L", "{n}");
         assert_eq!(file(n)["srgb"], true, "{n}");

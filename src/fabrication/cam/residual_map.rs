@@ -13,6 +13,7 @@ use std::io;
 use glam::DVec2;
 
 use super::Machined;
+use crate::export::png::Channels;
 use crate::export::svg_png::{write_svg_png, Underlay};
 
 /// The colour scale: residual (mm) to sRGB. Zero to the scallop budget spans a perceptual ramp
@@ -300,7 +301,7 @@ impl Machined {
         ));
         line("</svg>".to_string());
         let mut png = Vec::new();
-        write_svg_png(&svg, 1.0, &underlays, &mut png)?;
+        write_svg_png(&svg, 1.0, &underlays, Channels::Rgb, &mut png)?;
         Ok(png)
     }
 }
