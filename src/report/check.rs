@@ -56,7 +56,8 @@
 //!   `machined_error` (stated error of the machined cavity's edge shift, see `machined[]`; 0 without it),
 //!   `rel_tol` (the sampling accuracy the rest of the budget leaves), `why` (every rung tried and its
 //!   measured error)}.
-//! - `psf`: the centre lens's PSF at the limiting κT, nominal vs the worst sample: {`kappa_t`,
+//! - `psf`: the PSF of the first lens of the pair where the worst case's margin is lowest, at its κT,
+//!   nominal vs the worst sample: {`kappa_t`,
 //!   `angle_deg[]`, `nominal[]`, `worst[]`}.
 //! - `render`: what the sheet captures (the `lensmold render` model, [`crate::imaging`]) at the check's
 //!   scene distance and its highest κT, uniform bend, the built-in two sinusoids at their default

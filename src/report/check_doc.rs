@@ -668,14 +668,16 @@ fn margins_plot(r: &CheckReport) -> Histogram {
 fn psf_plot(r: &CheckReport) -> LinePlot {
     let p = &r.psf;
     let zero = vec![0.0; p.nominal.len()];
-    LinePlot::new(format!("Centre-lens PSF at κT = {}", g(p.kappa_t)), "angle from the lens axis (deg)", "PSF")
-        .with(Series::band("nominal (area)", &p.angle_deg, &zero, &p.nominal).coloured(colour::PSF_NOMINAL))
-        .with(
-            Series::new("nominal", p.angle_deg.clone(), p.nominal.clone(), Style::Solid).coloured(colour::PSF_NOMINAL),
-        )
-        .with(
-            Series::new("worst sample", p.angle_deg.clone(), p.worst.clone(), Style::Solid).coloured(colour::PSF_WORST),
-        )
+    // The lens is the first of the pair where the worst case's margin is lowest (tolerance::check), not
+    // necessarily the centre lens; the report does not carry its name yet, so the title says what it is.
+    LinePlot::new(
+        format!("PSF of the worst case's limiting lens (first of its pair) at κT = {}", g(p.kappa_t)),
+        "angle from the lens axis (deg)",
+        "PSF",
+    )
+    .with(Series::band("nominal (area)", &p.angle_deg, &zero, &p.nominal).coloured(colour::PSF_NOMINAL))
+    .with(Series::new("nominal", p.angle_deg.clone(), p.nominal.clone(), Style::Solid).coloured(colour::PSF_NOMINAL))
+    .with(Series::new("worst sample", p.angle_deg.clone(), p.worst.clone(), Style::Solid).coloured(colour::PSF_WORST))
 }
 
 fn tornado_plot(r: &CheckReport) -> BarChart {
