@@ -245,7 +245,7 @@ pub fn bench(spec: &Spec, quick: bool, progress: &mut dyn Progress) -> Result<Be
     let mut json = serde_json::to_vec_pretty(&report).expect("plain fields serialize");
     json.push(b'\n');
     let mut files = vec![OutputFile::new("speed-accuracy.json", json)];
-    let [svg, data] = report.plot().files("speed-accuracy.svg", "speed-accuracy-plot.json");
+    let [svg, data] = report.chart_files("speed-accuracy.svg", "speed-accuracy-plot.json");
     files.push(svg);
     files.push(data);
     Ok(Bench { text: report.table(), report, files })

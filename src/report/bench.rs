@@ -1,6 +1,6 @@
 //! The `lensmold bench` report: `speed-accuracy.json` (stable, documented field names), its chart
-//! (`speed-accuracy.svg`: error against time, log-log, one marker set per family with its Pareto front)
-//! and its table.
+//! (`speed-accuracy.svg`: error against time, log-log, one panel per family in its own unit, each rung
+//! labelled, the reference rungs marked, each family's Pareto front) and its table.
 //!
 //! JSON fields:
 //! - `name` (the spec's), `quick` (the `--quick` ladder: fewer knobs and repeats), `kappa_t` (the
@@ -20,7 +20,8 @@
 
 use serde::Serialize;
 
-use super::plot::{LinePlot, Series, Style};
+use super::plot::{write_panels_svg, LinePlot, Note, Series, Style};
+use crate::pipeline::OutputFile;
 
 /// The error every family's cheapest rung is picked within (in the family's unit).
 pub const THRESHOLD: f64 = 1e-3;
@@ -164,36 +165,93 @@ impl BenchReport {
         s
     }
 
-    /// Error against time, log-log: per family its rungs as markers and its Pareto front (no rung both
-    /// faster and more accurate) as a line in the same colour; rungs with error 0 (a reference
-    /// against itself) have no place on a log axis and are only in the JSON.
-    pub fn plot(&self) -> LinePlot {
-        const COLOURS: [&str; 5] = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd"];
-        let mut plot = LinePlot::new(
-            format!("{}: speed against accuracy at κT {}", self.name, self.kappa_t),
-            "time per answer (s)",
-            "error (unit per family, in the legend)",
-        );
-        plot.log_x = true;
-        plot.log_y = true;
-        for (&family, colour) in FAMILIES.iter().zip(COLOURS) {
-            let pts: Vec<&BenchPoint> = self.points.iter().filter(|p| p.family == family && p.error > 0.0).collect();
-            if pts.is_empty() {
-                continue;
+    /// Error against time, one log-log panel per family and error unit: each method's rungs as
+    /// markers (a colour per method, the legend names it), each marker labelled with its knob, the
+    /// family's Pareto front (no rung both faster and more accurate) dashed, and the reference rungs
+    /// (error 0 against themselves, which a log axis cannot place) as black markers on the panel's
+    /// floor, a quarter of its smallest error, labelled "reference".
+    pub fn panels(&self) -> Vec<LinePlot> {
+        const COLOURS: [&str; 6] = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b"];
+        let mut panels = Vec::new();
+        // Long names are cut for the panel (the JSON of the report keeps them whole).
+        let cut = |s: &str, n: usize| {
+            if s.chars().count() <= n {
+                s.to_string()
+            } else {
+                format!("{}…", s.chars().take(n - 1).collect::<String>())
             }
-            let units: Vec<&str> = {
-                let mut u: Vec<&str> = pts.iter().map(|p| p.error_unit).collect();
-                u.dedup();
-                u
-            };
-            let label = format!("{family} ({})", units.join(", "));
-            let (x, y): (Vec<f64>, Vec<f64>) = pts.iter().map(|p| (p.time_s, p.error)).unzip();
-            plot = plot.with(Series::new(label, x, y, Style::Points).coloured(colour));
-            let front = pareto(&pts);
-            let (x, y): (Vec<f64>, Vec<f64>) = front.iter().map(|p| (p.time_s, p.error)).unzip();
-            plot = plot.with(Series::new(format!("{family}: Pareto front"), x, y, Style::Dashed).coloured(colour));
+        };
+        let mut groups: Vec<(&str, &str)> = Vec::new();
+        for &family in &FAMILIES {
+            for p in self.points.iter().filter(|p| p.family == family) {
+                if !groups.contains(&(family, p.error_unit)) {
+                    groups.push((family, p.error_unit));
+                }
+            }
         }
-        plot
+        for (family, unit) in groups {
+            let all: Vec<&BenchPoint> =
+                self.points.iter().filter(|p| p.family == family && p.error_unit == unit).collect();
+            let mut plot = LinePlot::new(
+                cut(&format!("{family} ({unit}) against {}", all[0].reference), 76),
+                "time per answer (s)",
+                format!("error ({unit})"),
+            );
+            (plot.log_x, plot.log_y) = (true, true);
+            let measured: Vec<&BenchPoint> = all.iter().copied().filter(|p| p.error > 0.0).collect();
+            let mut methods: Vec<&str> = Vec::new();
+            for p in &measured {
+                if !methods.contains(&p.method.as_str()) {
+                    methods.push(&p.method);
+                }
+            }
+            for (m, colour) in methods.iter().zip(COLOURS.iter().cycle()) {
+                let (x, y): (Vec<f64>, Vec<f64>) =
+                    measured.iter().filter(|p| p.method == *m).map(|p| (p.time_s, p.error)).unzip();
+                plot = plot.with(Series::new(cut(m, 22), x, y, Style::Points).coloured(colour));
+            }
+            let front = pareto(&measured);
+            if front.len() > 1 {
+                let (x, y): (Vec<f64>, Vec<f64>) = front.iter().map(|p| (p.time_s, p.error)).unzip();
+                plot = plot.with(Series::new("Pareto front", x, y, Style::Dashed).coloured("#888888"));
+            }
+            let floor = 0.25 * measured.iter().map(|p| p.error).fold(f64::INFINITY, f64::min);
+            let floor = if floor.is_finite() { floor } else { 1.0 };
+            let refs: Vec<&BenchPoint> = all.iter().copied().filter(|p| p.error == 0.0).collect();
+            if !refs.is_empty() {
+                let (x, y): (Vec<f64>, Vec<f64>) = refs.iter().map(|p| (p.time_s, floor)).unzip();
+                plot = plot.with(Series::new("reference (error 0)", x, y, Style::Points).coloured("#000000"));
+            }
+            // Less than a decade of data (one rung, say) still gets a readable axis: a decade around it.
+            let span = |v: &mut dyn Iterator<Item = f64>| {
+                let (lo, hi) = v.fold((f64::INFINITY, 0.0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+                (hi < 10.0 * lo).then_some((lo / 3.0, hi * 3.0))
+            };
+            plot.x_range = span(&mut all.iter().map(|p| p.time_s));
+            plot.y_range = span(&mut measured.iter().map(|p| p.error).chain(refs.iter().map(|_| floor)));
+            plot.notes = measured
+                .iter()
+                .map(|p| Note { x: p.time_s, y: p.error, text: p.knob.clone() })
+                .chain(refs.iter().map(|p| Note {
+                    x: p.time_s,
+                    y: floor,
+                    text: cut(&format!("reference: {}", p.method), 40),
+                }))
+                .collect();
+            panels.push(plot);
+        }
+        panels
+    }
+
+    /// `speed-accuracy.svg` (the [`BenchReport::panels`], two to a row) and its data, the panels' JSON.
+    pub fn chart_files(&self, svg_name: &str, json_name: &str) -> [OutputFile; 2] {
+        let panels = self.panels();
+        let mut svg = Vec::new();
+        let title = format!("{}: speed against accuracy at κT {}", self.name, self.kappa_t);
+        write_panels_svg(&title, &panels, 2, &mut svg).expect("writing into a Vec");
+        let mut json = serde_json::to_vec_pretty(&panels).expect("plot data serializes");
+        json.push(b'\n');
+        [OutputFile::new(svg_name, svg), OutputFile::new(json_name, json)]
     }
 }
 

@@ -87,6 +87,17 @@ pub struct LinePlot {
     /// Left out of the JSON when false, so the data of every linear-x plot reads as before.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub log_x: bool,
+    /// Text beside data points (a rung's name beside its marker); left out of the JSON when empty.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<Note>,
+}
+
+/// A label at a data point, written just above and right of it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Note {
+    pub x: f64,
+    pub y: f64,
+    pub text: String,
 }
 
 const PALETTE: [&str; 8] = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf"];
@@ -108,6 +119,7 @@ impl LinePlot {
             y_range: None,
             log_y: false,
             log_x: false,
+            notes: Vec::new(),
         }
     }
 
@@ -266,8 +278,36 @@ impl LinePlot {
             }
             writeln!(out, r#"<text x="{:.1}" y="{:.1}">{}</text>"#, lx + 30.0, ly + 4.0, esc(&s.label))?;
         }
+        for n in &self.notes {
+            if let (Some(x), Some(y)) = (self.tx(n.x), self.ty(n.y)) {
+                let (x, y) = (sx(x), sy(y));
+                writeln!(out, r#"<text x="{:.2}" y="{:.2}" font-size="10">{}</text>"#, x + 5.0, y - 5.0, esc(&n.text))?;
+            }
+        }
         writeln!(out, "</svg>")
     }
+}
+
+/// Several plots as one SVG document, `cols` to a row under `title`, each panel the plot's own SVG
+/// nested at its place (its clip path renamed `p<k>-clip`, so the panels keep their own).
+pub fn write_panels_svg(title: &str, panels: &[LinePlot], cols: usize, out: &mut impl Write) -> io::Result<()> {
+    let cols = cols.max(1);
+    let rows = panels.len().div_ceil(cols);
+    let (w, h) = (W * cols.min(panels.len()).max(1) as f64, 36.0 + H * rows as f64);
+    writeln!(
+        out,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12">"#
+    )?;
+    writeln!(out, r#"<rect width="{w}" height="{h}" fill="white"/>"#)?;
+    writeln!(out, r#"<text x="{:.1}" y="24" text-anchor="middle" font-size="17">{}</text>"#, w / 2.0, esc(title))?;
+    for (k, p) in panels.iter().enumerate() {
+        let mut svg = Vec::new();
+        p.write_svg(&mut svg)?;
+        let svg = inline_svg(&String::from_utf8(svg).expect("the writer writes UTF-8"), &format!("p{k}"));
+        let (x, y) = (W * (k % cols) as f64, 36.0 + H * (k / cols) as f64);
+        out.write_all(svg.replacen("<svg ", &format!(r#"<svg x="{x}" y="{y}" "#), 1).as_bytes())?;
+    }
+    writeln!(out, "</svg>")
 }
 
 fn esc(s: &str) -> String {

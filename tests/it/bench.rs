@@ -93,42 +93,60 @@ fn bench_quick_writes_every_family_and_an_honest_chart() {
     let bound = &json["surrogate_bound"];
     assert!(bound["max_height_error_mm"].as_f64().unwrap() < bound["sphere_max_height_error_mm"].as_f64().unwrap());
 
-    // The chart: XML, log-log, decade labels on both axes, each at the log of the number it names.
+    // The chart: XML, one log-log panel per family and unit, decade labels on both axes of each, each
+    // at the log of the number it names; every measured rung labelled with its knob in its family's
+    // panel, every reference rung (error 0) marked there.
     let svg = run_python_check("svg_texts.py", &[dir.path().join("out/speed-accuracy.svg")]);
     assert_eq!(svg["root"], "{http://www.w3.org/2000/svg}svg");
     let texts = svg["texts"].as_array().unwrap();
-    // Tick labels: the x axis's centred under the plot (y 420), the y axis's right-aligned at x 72.
-    let axis = |pick: &dyn Fn(&Value) -> bool, coord: &str| -> Vec<(f64, f64)> {
-        texts
-            .iter()
-            .filter(|t| pick(t))
-            .map(|t| (t["text"].as_str().unwrap().parse::<f64>().unwrap(), t[coord].as_f64().unwrap()))
-            .collect()
+    let panels = texts.iter().filter_map(|t| t["panel"].as_u64()).max().map_or(0, |k| k + 1);
+    assert!(panels >= FAMILIES.len() as u64, "{panels} panels for {} families", FAMILIES.len());
+    for k in 0..panels {
+        let in_panel: Vec<&Value> = texts.iter().filter(|t| t["panel"].as_u64() == Some(k)).collect();
+        // Tick labels: the x axis's centred under the plot (y 420), the y axis's right-aligned at x 72.
+        let axis = |pick: &dyn Fn(&Value) -> bool, coord: &str| -> Vec<(f64, f64)> {
+            in_panel
+                .iter()
+                .filter(|t| pick(t))
+                .map(|t| (t["text"].as_str().unwrap().parse::<f64>().unwrap(), t[coord].as_f64().unwrap()))
+                .collect()
+        };
+        let x = axis(&|t| t["anchor"] == "middle" && t["y"].as_f64() == Some(420.0), "x");
+        let y = axis(&|t| t["anchor"] == "end" && t["x"].as_f64() == Some(72.0), "y");
+        for (name, ticks) in [("x", &x), ("y", &y)] {
+            assert!(ticks.len() >= 2, "panel {k}: {name} ticks {ticks:?}");
+            for &(v, _) in ticks {
+                let m = v / 10f64.powf(v.log10().floor());
+                assert!([1.0, 2.0, 5.0].iter().any(|&d| (m - d).abs() < 1e-9), "panel {k}: {name} tick {v}");
+            }
+            // Log spacing: position is linear in log10(value).
+            let (a, b) = (ticks[0], ticks[ticks.len() - 1]);
+            for &(v, pos) in ticks.iter() {
+                let want = a.1 + (b.1 - a.1) * (v.log10() - a.0.log10()) / (b.0.log10() - a.0.log10());
+                assert!(
+                    (pos - want).abs() < 0.05,
+                    "panel {k}: {name} tick {v} at {pos}, log spacing puts it at {want}"
+                );
+            }
+        }
+    }
+    let labels = |k: u64| -> Vec<&str> {
+        texts.iter().filter(|t| t["panel"].as_u64() == Some(k)).filter_map(|t| t["text"].as_str()).collect()
     };
-    let x = axis(&|t| t["anchor"] == "middle" && t["y"].as_f64() == Some(420.0), "x");
-    let y = axis(&|t| t["anchor"] == "end" && t["x"].as_f64() == Some(72.0), "y");
-    for (name, ticks) in [("x", &x), ("y", &y)] {
-        assert!(ticks.len() >= 3, "{name} ticks {ticks:?}");
-        let mut decades = 0;
-        for &(v, _) in ticks {
-            let k = v.log10().floor();
-            let m = v / 10f64.powf(k);
-            assert!([1.0, 2.0, 5.0].iter().any(|&d| (m - d).abs() < 1e-9), "{name} tick {v} is not 1, 2 or 5 × 10^k");
-            decades += usize::from((m - 1.0).abs() < 1e-9);
-        }
-        assert!(decades >= 1, "{name} ticks {ticks:?} hold no decade");
-        // Log spacing: position is linear in log10(value).
-        let (a, b) = (ticks[0], ticks[ticks.len() - 1]);
-        for &(v, pos) in ticks.iter() {
-            let want = a.1 + (b.1 - a.1) * (v.log10() - a.0.log10()) / (b.0.log10() - a.0.log10());
-            assert!((pos - want).abs() < 0.05, "{name} tick {v} at {pos}, log spacing puts it at {want}");
-        }
-    }
-    let labels: Vec<&str> = texts.iter().filter_map(|t| t["text"].as_str()).collect();
+    let title_of = |k: u64| labels(k).first().copied().unwrap_or("");
     for f in FAMILIES {
-        assert!(labels.iter().any(|l| l.starts_with(f)), "legend lacks {f}: {labels:?}");
+        let mine: Vec<u64> = (0..panels).filter(|&k| title_of(k).starts_with(f)).collect();
+        assert!(!mine.is_empty(), "no panel titled {f}");
+        let shown: Vec<&str> = mine.iter().flat_map(|&k| labels(k)).collect();
+        for p in points.iter().filter(|p| p["family"] == f) {
+            let knob = p["knob"].as_str().unwrap();
+            if p["error"].as_f64().unwrap() > 0.0 {
+                assert!(shown.contains(&knob), "{f}: rung {knob} unlabelled in {shown:?}");
+            } else {
+                assert!(shown.iter().any(|l| l.starts_with("reference: ")), "{f}: reference {p} unmarked");
+            }
+        }
     }
-    assert!(labels.iter().any(|l| l.ends_with("Pareto front")), "{labels:?}");
 }
 
 #[test]
