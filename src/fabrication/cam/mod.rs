@@ -15,6 +15,7 @@ pub mod cavity;
 pub mod dimples;
 pub mod front;
 pub mod raster;
+pub mod residual_map;
 pub mod rough;
 pub mod setup;
 pub mod simulate;
@@ -240,46 +241,47 @@ pub struct Machine {
 /// Plus one tool change.
 pub fn cycle_time(p: &Program, machine: &Machine) -> f64 {
     let a = machine.acceleration;
-    // (length mm, speed mm/s, start direction, end direction, is rapid)
-    let moves: Vec<(f64, f64, DVec3, DVec3, bool)> = p
-        .walk()
-        .map(|(from, m)| {
-            let len = motion_length(from, m);
-            let (dir0, dir1, feed, rapid) = match *m {
-                Motion::Rapid(to) => {
-                    let d = (to - from).normalize_or_zero();
-                    (d, d, machine.rapid_feed, true)
-                }
-                Motion::Line { to, feed } => {
-                    let d = (to - from).normalize_or_zero();
-                    (d, d, feed, false)
-                }
-                Motion::Arc { to, centre, plane, ccw, feed } => {
-                    let n = match plane {
-                        Plane::Xy => DVec3::Z,
-                        Plane::Xz => DVec3::Y,
-                        Plane::Yz => DVec3::X,
-                    } * if ccw { 1.0 } else { -1.0 };
-                    let tangent = |p: DVec3| n.cross(p - centre).normalize_or_zero();
-                    (tangent(from), tangent(to), feed, false)
-                }
-            };
-            (len, feed / 60.0, dir0, dir1, rapid)
-        })
-        .collect();
-    let junction = |k: usize| -> f64 {
-        if k == 0 || k == moves.len() {
-            return 0.0;
-        }
-        let (prev, next) = (&moves[k - 1], &moves[k]);
-        if prev.4 || next.4 {
-            return 0.0;
-        }
-        prev.1.min(next.1) * prev.3.dot(next.2).max(0.0)
+    // (length mm, speed mm/s, start direction, end direction, is rapid) of one move.
+    let figures = |(from, m): (DVec3, &Motion)| {
+        let len = motion_length(from, m);
+        let (dir0, dir1, feed, rapid) = match *m {
+            Motion::Rapid(to) => {
+                let d = (to - from).normalize_or_zero();
+                (d, d, machine.rapid_feed, true)
+            }
+            Motion::Line { to, feed } => {
+                let d = (to - from).normalize_or_zero();
+                (d, d, feed, false)
+            }
+            Motion::Arc { to, centre, plane, ccw, feed } => {
+                let n = match plane {
+                    Plane::Xy => DVec3::Z,
+                    Plane::Xz => DVec3::Y,
+                    Plane::Yz => DVec3::X,
+                } * if ccw { 1.0 } else { -1.0 };
+                let tangent = |p: DVec3| n.cross(p - centre).normalize_or_zero();
+                (tangent(from), tangent(to), feed, false)
+            }
+        };
+        (len, feed / 60.0, dir0, dir1, rapid)
     };
+    // The junction speed between two moves (zero at a program's ends and at either end of a rapid).
+    type Figures = (f64, f64, DVec3, DVec3, bool);
+    let junction = |prev: Option<&Figures>, next: Option<&Figures>| -> f64 {
+        match (prev, next) {
+            (Some(prev), Some(next)) if !prev.4 && !next.4 => prev.1.min(next.1) * prev.3.dot(next.2).max(0.0),
+            _ => 0.0,
+        }
+    };
+    // One pass, each move with its neighbours (no list of a million moves' figures).
+    let mut moves = p.walk().map(figures);
     let mut t = machine.tool_change_s;
-    for (k, &(len, v, ..)) in moves.iter().enumerate() {
-        t += trapezoid(len, junction(k).min(v), junction(k + 1).min(v), v, a);
+    let (mut prev, mut cur) = (None, moves.next());
+    while let Some(c) = cur {
+        let next = moves.next();
+        let (len, v) = (c.0, c.1);
+        t += trapezoid(len, junction(prev.as_ref(), Some(&c)).min(v), junction(Some(&c), next.as_ref()).min(v), v, a);
+        (prev, cur) = (Some(c), next);
     }
     t
 }
@@ -416,18 +418,28 @@ impl CamConfig {
 pub const TOOL_CHANGE_S: f64 = 10.0;
 
 /// Every program for `spec`, in machining order: rough, dimples, walls and reliefs, finish, and the rim
-/// pass when the trim rings do not hold the finishing ball's fillet.
+/// pass when the trim rings do not hold the finishing ball's fillet. The programs are independent of
+/// each other, so they are planned in parallel.
 pub fn programs(spec: &Spec) -> Result<Vec<Program>, CamError> {
     let cfg = CamConfig::from_spec(spec)?;
     let design = spec.design();
     let cavity = Cavity::new(&design);
-    let mut out = vec![
-        rough::rough(&cavity, &cfg),
-        dimples::dimples(&cavity, &cfg),
-        walls::walls(&cavity, &design, &cfg),
-        raster::finish(&cavity, &cfg),
-    ];
-    out.extend(cfg.rim.map(|rim| raster::rim(&cavity, &cfg, &rim)));
+    let ((rough, dimples), (walls, (finish, rim))) = rayon::join(
+        || rayon::join(|| rough::rough(&cavity, &cfg), || dimples::dimples(&cavity, &cfg)),
+        || {
+            rayon::join(
+                || walls::walls(&cavity, &design, &cfg),
+                || {
+                    rayon::join(
+                        || raster::finish(&cavity, &cfg),
+                        || cfg.rim.map(|rim| raster::rim(&cavity, &cfg, &rim)),
+                    )
+                },
+            )
+        },
+    );
+    let mut out = vec![rough, dimples, walls, finish];
+    out.extend(rim);
     Ok(out)
 }
 
@@ -442,21 +454,31 @@ pub struct Machined {
     pub chord_gouge: f64,
 }
 
-/// Plans every program and simulates them at the resolution [`simulate::spacing_for`] the scallop
-/// budget and the smallest ball.
+/// Plans every program and simulates them ([`Machined::cut`]).
 pub fn machine(spec: &Spec) -> Result<Machined, CamError> {
-    let config = CamConfig::from_spec(spec)?;
-    let cavity = Cavity::new(&spec.design());
-    let programs = programs(spec)?;
-    let r_min = config.smallest_ball_radius();
-    let spacing = simulate::spacing_for(config.scallop, r_min, simulate::scallop_slope(&config));
-    let simulation = simulate::simulate(&cavity, &config, &programs, spacing);
-    let chord_gouge = programs
-        .iter()
-        .filter(|p| p.tool.kind == ToolKind::Ball)
-        .map(|p| raster::max_chord_gouge(&cavity, p))
-        .fold(0.0, f64::max);
-    Ok(Machined { config, cavity, programs, simulation, chord_gouge })
+    Machined::cut(spec, programs(spec)?)
+}
+
+impl Machined {
+    /// Simulates `spec`'s `programs` at the resolution [`simulate::spacing_for`] the scallop budget and
+    /// the smallest ball, and measures the ball rasters' chord error (the two in parallel).
+    pub fn cut(spec: &Spec, programs: Vec<Program>) -> Result<Machined, CamError> {
+        let config = CamConfig::from_spec(spec)?;
+        let cavity = Cavity::new(&spec.design());
+        let r_min = config.smallest_ball_radius();
+        let spacing = simulate::spacing_for(config.scallop, r_min, simulate::scallop_slope(&config));
+        let (simulation, chord_gouge) = rayon::join(
+            || simulate::simulate(&cavity, &config, &programs, spacing),
+            || {
+                programs
+                    .iter()
+                    .filter(|p| p.tool.kind == ToolKind::Ball)
+                    .map(|p| raster::max_chord_gouge(&cavity, p))
+                    .fold(0.0, f64::max)
+            },
+        );
+        Ok(Machined { config, cavity, programs, simulation, chord_gouge })
+    }
 }
 
 /// File name of the residual height map.
@@ -518,59 +540,10 @@ impl Machined {
             cycle_time_model: setup::cycle_time_model(&self.config),
         }
     }
-
-    /// The residual height map as RGB rows (top row = largest y), at most `max_px` pixels a side: each
-    /// pixel shows the extreme residual of the nodes it covers (a gouge wins over material left); with
-    /// trim rings, the pixels the trim outline crosses are dark grey.
-    pub fn residual_image(&self, tolerance: f64, max_px: usize) -> (u32, u32, Vec<u8>) {
-        let f = &self.simulation.field;
-        let step = f.nx.max(f.ny).div_ceil(max_px).max(1);
-        let (w, h) = (f.nx.div_ceil(step), f.ny.div_ceil(step));
-        let err = self.simulation.error;
-        let mut data = Vec::with_capacity(w * h * 3);
-        for py in 0..h {
-            for px in 0..w {
-                let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-                let j_top = f.ny - 1 - py * step;
-                for j in (j_top + 1).saturating_sub(step)..=j_top {
-                    for i in px * step..((px + 1) * step).min(f.nx) {
-                        let p = f.node(i, j);
-                        let d = f.z[j * f.nx + i] - self.cavity.floor_z(p.x, p.y);
-                        lo = lo.min(d);
-                        hi = hi.max(d);
-                    }
-                }
-                let (n0, n1) = (
-                    f.node(px * step, (j_top + 1).saturating_sub(step)),
-                    f.node(((px + 1) * step).min(f.nx) - 1, j_top),
-                );
-                let half = 0.5 * f.spacing;
-                let crosses = |v: f64, a: f64, b: f64| v >= a - half && v < b + half;
-                let [tlo, thi] = self.cavity.lenses;
-                let on_trim = tlo.x > 0.0
-                    && ((crosses(tlo.x, n0.x, n1.x) || crosses(thi.x, n0.x, n1.x)) && n1.y >= tlo.y && n0.y <= thi.y
-                        || (crosses(tlo.y, n0.y, n1.y) || crosses(thi.y, n0.y, n1.y))
-                            && n1.x >= tlo.x
-                            && n0.x <= thi.x);
-                let rgb = if on_trim {
-                    [60, 60, 60]
-                } else if lo < -err {
-                    [220, 0, 0]
-                } else if hi > tolerance {
-                    [255, 150, 0]
-                } else {
-                    let t = (hi.max(0.0) / tolerance).min(1.0);
-                    [(255.0 * (1.0 - t)) as u8, (255.0 * (1.0 - 0.8 * t)) as u8, 255]
-                };
-                data.extend_from_slice(&rgb);
-            }
-        }
-        (w as u32, h as u32, data)
-    }
 }
 
-/// Rapid height: `safe_clearance` above the block top.
-fn safe_z(cavity: &Cavity, cfg: &CamConfig) -> f64 {
+/// Rapid height: `safe_clearance` above the block top (every program's, and its final retract).
+pub fn safe_z(cavity: &Cavity, cfg: &CamConfig) -> f64 {
     cavity.top_z + cfg.safe_clearance
 }
 
