@@ -553,6 +553,8 @@ fn report(spec: &Spec, ctx: &Context, plan: &Plan, c: &Check, timings: &Timings)
                     worst_margin: l.worst_margin,
                     limiting_kappa_t: l.limiting_kappa_t,
                     pass: l.worst_margin >= 0.0,
+                    margin_error: l.margin_error.clone(),
+                    refined: l.refined.clone(),
                 })
                 .collect(),
             limiting_lens: limiting.map_or("", |l| l.site).into(),

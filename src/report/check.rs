@@ -14,8 +14,10 @@
 //!   lens's traced `FOV_sim`, what a rigid array keeps, as an angle from `o`); `lenses[]`, one per lens
 //!   evaluated: `lens`, `fov_sim_deg[]` (traced, per κT, angle from `o`), `ratio_low[]`/`ratio_high[]`
 //!   (the pair's boundary ratio ρ per κT; one boundary per pair, so both carry the same ρ, tested
-//!   against `1 − gap` and `1 + overlap`), `margin[]` (per κT), `worst_margin`,
-//!   `limiting_kappa_t`, `pass`; `limiting_lens`; `scene_scan[]`: {`distance_mm`, `margin_centre`,
+//!   against `1 − gap` and `1 + overlap`), `margin[]` (per κT), `margin_error[]` (its stated error:
+//!   both lenses' sampling, front rung and machined-cavity errors), `refined[]` (whether the pair was
+//!   traced again at `check.accuracy` because its coarse margin, sampling 4x looser, lay within its
+//!   error of the pass line), `worst_margin`, `limiting_kappa_t`, `pass`; `limiting_lens`; `scene_scan[]`: {`distance_mm`, `margin_centre`,
 //!   `margin_edge` (`null` when not evaluated), `pass`} from the two-stop model calibrated on the trace;
 //!   `adapts_mm[]`: the distance intervals [from, to] where the scan passes.
 //! - `tolerance`: `pass`, `status` (`"pass"`, `"fail"`, `"inconclusive"`), `samples`, `passed`, `yield`,
@@ -139,6 +141,11 @@ pub struct LensRow {
     pub worst_margin: f64,
     pub limiting_kappa_t: f64,
     pub pass: bool,
+    /// Per κT: the margin's stated error (both lenses' edges: sampling, front rung, machined cavity).
+    pub margin_error: Vec<f64>,
+    /// Per κT: whether the pair was traced again at the rung's accuracy (its coarse margin lay within
+    /// its error of the pass line) or kept the coarse pass.
+    pub refined: Vec<bool>,
 }
 
 #[derive(Debug, Clone, Serialize)]

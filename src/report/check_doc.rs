@@ -906,6 +906,8 @@ mod tests {
                 worst_margin: worst,
                 limiting_kappa_t: k[i],
                 pass: worst >= 0.0,
+                margin_error: vec![0.004; 5],
+                refined: vec![false; 5],
             }
         };
         let sens = |p: &str, b: f64, lo: f64, hi: f64| SensitivityRow {

@@ -53,6 +53,8 @@ fn report() -> CheckReport {
             worst_margin: margin[i],
             limiting_kappa_t: k[i],
             pass: margin[i] >= 0.0,
+            margin_error: vec![0.004; k.len()],
+            refined: vec![false; k.len()],
             margin,
         }
     };
