@@ -34,6 +34,7 @@ use super::atanc;
 use super::rng::jitter;
 use super::surrogate::{FILTER_NEWTON, SURROGATE_DEGREE};
 use super::trace::{round_i32, Fate, FieldGrid, Frame, Front, LensSystem, Ray};
+use crate::mechanics::analytic::sinc;
 
 /// Margin (mm) of every positional decision of the `f32` filter (and its square analogue for the
 /// squared radii). The chain has ~70 operations on values below 40 mm with no ill-conditioned step
@@ -202,9 +203,11 @@ struct FilterPlan {
     /// The surrogate front's height correction: monomial coefficients (`f32`, as
     /// `Surrogate::coeffs`) and `1/scale`; `None` for a sphere front.
     poly: Option<(Vec<f32>, f32)>,
-    /// The exact mapped front's Q9 elements and the patch's protrusion; `None` for a sphere or
-    /// surrogate front.
-    mapped: Option<Arc<(MappedPlan, f64)>>,
+    /// The exact mapped front's Q9 elements; `None` for a sphere or surrogate front.
+    mapped: Option<Arc<MappedPlan>>,
+    /// The centre `c` of the prism's arc range `[c − q, c + q]` (local frame): a lane batch is traced in
+    /// the frame `k = round((arc − c)/w)` of its first lane's launch arc.
+    prism_c: f64,
     /// The band table ([`LensSystem::wall_band`]): entry `i`, the highest point (relative to the sphere
     /// centre) of the patch within `(i + 1)·BAND_STEP` of a wall `y = ±w/2`.
     band: Arc<[f32]>,
@@ -292,9 +295,16 @@ struct FilterConsts {
     nf: f32,
     kap: f32,
     sh: f32,
-    wc: f32,
-    ws: f32,
-    wd: f32,
+    /// The prism's radial walls at arcs `a± = c ± q`, less the margin: inside iff
+    /// `x·pc − z·ps <= pd` (`arc < a+ `) and `z·ms − x·mc <= md` (`arc > a−`), with `pc, ps = cos, sin κa+`,
+    /// `pd = a+ sinc(κa+) − g` and `mc, ms = cos, sin κa−`, `md = −a− sinc(κa−) − g` (the radial plane at
+    /// arc `a` is `x cos κa − z sin κa = a sinc κa`).
+    pc: f32,
+    ps: f32,
+    pd: f32,
+    mc: f32,
+    ms: f32,
+    md: f32,
     yh: f32,
     rh2_out: f32,
     rh2_in: f32,
@@ -349,15 +359,29 @@ impl LensSystem {
             Front::Mapped { map, centre, .. } => self.mapped_plan(map.as_ref(), *centre, guard).map(Arc::new),
             _ => None,
         };
+        // The prism a batch is traced in: the cell's own `[−w/2, w/2]` for a front clipped to its cell;
+        // for a mapped patch (clipped in material coordinates, so on a strip's lens it leans out of its
+        // cell's radial walls), the patch's own arc range `[c − h, c + h]` ([`LensSystem::patch_arcs`])
+        // narrowed to `q = w − h` where the neighbours' copies (at `c ± w`, as wide) would reach into it.
+        // Inside the prism the front is this patch alone, whatever the lean.
+        let w = self.cell().pitch();
+        let (prism_c, q) = match &self.front {
+            Front::Mapped { .. } => {
+                let (lo, hi) = self.patch_arcs;
+                let h = 0.5 * (hi - lo);
+                (0.5 * (lo + hi), (0.5 * w).min(w - h))
+            }
+            _ => (0.0, 0.5 * w),
+        };
+        let (a_lo, a_hi) = (prism_c - q, prism_c + q);
         let usable = match &self.front {
-            Front::Mapped { .. } => mapped.is_some(),
+            Front::Mapped { .. } => mapped.is_some() && q > 4.0 * guard && prism_c.is_finite(),
             _ => true,
         };
         let filter = match sphere {
             Some((centre, radius, surrogate))
                 if usable && self.filter && downward && z0 >= self.z_top && den > 0.0 && cpu_has_avx2_fma() =>
             {
-                let w = self.cell().pitch();
                 let r_hole = self.r_hole2.sqrt();
                 let g = guard;
                 let frames = (-self.ring..=self.ring)
@@ -382,9 +406,12 @@ impl LensSystem {
                     nf: (self.eta() / self.aperture().fill_index()) as f32,
                     kap: self.kappa as f32,
                     sh: self.aperture().sheet_thickness() as f32,
-                    wc: self.wedge_c as f32,
-                    ws: self.wedge_s as f32,
-                    wd: (self.wedge_d - g - mapped.as_ref().map_or(0.0, |m| m.1)) as f32,
+                    pc: (self.kappa * a_hi).cos() as f32,
+                    ps: (self.kappa * a_hi).sin() as f32,
+                    pd: (a_hi * sinc(self.kappa * a_hi) - g) as f32,
+                    mc: (self.kappa * a_lo).cos() as f32,
+                    ms: (self.kappa * a_lo).sin() as f32,
+                    md: (-a_lo * sinc(self.kappa * a_lo) - g) as f32,
                     yh: (0.5 * w - g) as f32,
                     rh2_out: ((r_hole + g) * (r_hole + g)) as f32,
                     rh2_in: ((r_hole - g).max(0.0) * (r_hole - g).max(0.0)) as f32,
@@ -392,7 +419,7 @@ impl LensSystem {
                 };
                 let poly = surrogate.map(|s| (s.coeffs.iter().map(|&c| c as f32).collect(), (1.0 / s.scale) as f32));
                 let band = Arc::clone(self.band_cache.get_or_init(|| self.wall_band(centre.z)));
-                Some(FilterPlan { inv_den: 1.0 / den, inv_w: 1.0 / w, w, frames, c, poly, mapped, band })
+                Some(FilterPlan { inv_den: 1.0 / den, inv_w: 1.0 / w, w, frames, c, poly, mapped, prism_c, band })
             }
             _ => None,
         };
@@ -428,20 +455,9 @@ impl LensSystem {
         band.into()
     }
 
-    /// The mapped front's [`MappedPlan`] and its patch's protrusion (mm) beyond the cell's radial walls,
-    /// or `None` when the map has no Q9 form or the front's field no grid (those rays go to `f64`).
-    ///
-    /// The protrusion: the patch of a strip's lens is bounded by the images of its material walls,
-    /// which are near, not on, the radial planes of the wedge test, so a neighbour's copy can reach
-    /// into this cell's prism by as much as this patch reaches out of it. The filter shrinks the prism
-    /// test by it (measured on the patch's rim and just inside it, plus 1e-6 mm): a segment from the
-    /// launch point to the hit inside the shrunk prism met no other patch.
-    fn mapped_plan(
-        &self,
-        map: &dyn crate::mechanics::PlaneMap,
-        centre: DVec3,
-        guard: f64,
-    ) -> Option<(MappedPlan, f64)> {
+    /// The mapped front's [`MappedPlan`], or `None` when the map has no Q9 form or the front's field
+    /// no grid (those rays go to `f64`).
+    fn mapped_plan(&self, map: &dyn crate::mechanics::PlaneMap, centre: DVec3, guard: f64) -> Option<MappedPlan> {
         let w = self.cell().pitch();
         let half = 0.5 * w;
         let q9 = map.q9_cell(half)?;
@@ -546,13 +562,6 @@ impl LensSystem {
             nx: g.nx as i32,
             values: g.values.iter().map(|&v| v as f32).collect(),
         });
-        let mut protrusion: f64 = 0.0;
-        for x in [-half, -0.99 * half, 0.99 * half, half] {
-            for b in 0..=n {
-                let p = self.front_point_local(x, w * (b as f64 / n as f64 - 0.5));
-                protrusion = protrusion.max(p.x.abs() * self.wedge_c - p.z * self.wedge_s - self.wedge_d);
-            }
-        }
         let plan = MappedPlan {
             col_breaks: q9.xb[1..nc].iter().map(|&b| b as f32).collect(),
             cols,
@@ -566,7 +575,7 @@ impl LensSystem {
             field,
             steep,
         };
-        Some((plan, protrusion.max(0.0) + 1e-6))
+        Some(plan)
     }
 
     /// Trace every stratum of `col` along the plan's direction and report each fate to `sink`:
@@ -635,13 +644,14 @@ impl LensSystem {
             (D::splat(col.x0), D::splat(col.dx), D::splat(col.y0), D::splat(col.dy), D::splat(col.a as f64));
         let s = V::splat;
         let (one, zero, two) = (s(1.0), s(0.0), s(2.0));
-        let (wc, ws, wd, yh) = (s(c.wc), s(c.ws), s(c.wd), s(c.yh));
+        let (pc, ps, pd, mc, ms, md, yh) = (s(c.pc), s(c.ps), s(c.pd), s(c.mc), s(c.ms), s(c.md), s(c.yh));
         let half = s((0.5 * fp.w) as f32);
         let (cx, cz, kap) = (s(c.cx), s(c.cz), s(c.kap));
         let (rh2_out, rh2_in) = (s(c.rh2_out), s(c.rh2_in));
         let (wf, inv_wf, theta) = (s(fp.w as f32), s((1.0 / fp.w) as f32), s((self.kappa * fp.w) as f32));
         let (ring_f, ring1_f) = (s(ring as f32), s((ring + 1) as f32));
-        let inside = |x: V, y: V, z: V| y.abs().le(yh).and(x.abs().fms(wc, z.mul(ws)).le(wd));
+        let in_arcs = |x: V, z: V| x.fms(pc, z.mul(ps)).le(pd).and(z.fms(ms, x.mul(mc)).le(md));
+        let inside = |x: V, y: V, z: V| y.abs().le(yh).and(in_arcs(x, z));
         // Distance-to-axis coordinates of a point p (frame k) in the frame of cell k + dk, rotated
         // about o by φ = dk·κw: x' = p_x cos φ − p_z sin φ − dk·w·sinc φ (exact, no 1/κ), with the
         // even series of cos and sinc (|φ| < 0.65 here: truncation < 1e-7 relative).
@@ -665,7 +675,7 @@ impl LensSystem {
             }
             None => ([zero; DP * DP], zero),
         };
-        let mapped = fp.mapped.as_deref().map(|m| &m.0);
+        let mapped = fp.mapped.as_deref();
         let poly = |x: V, y: V| {
             let (u, v) = (x.mul(inv_scale), y.mul(inv_scale));
             let (mut r, mut ru, mut rv) = (zero, zero, zero);
@@ -690,11 +700,11 @@ impl LensSystem {
             let (ux, uy) = (x16::jitter24(base, k1), x16::jitter24(base, k2));
             let xs = x0.add(av.add(ux).mul(dx));
             let ys = y0.add(D::iota(b as f64).add(uy).mul(dy));
-            // The cell column k of lane 0 (as `cell_index`), the row j of every lane; lanes launched
-            // over another column fail `inside`.
+            // The prism k of lane 0 (as `cell_index`, about the prism's centre), the row j of every
+            // lane; lanes launched over another prism fail `inside`.
             let xa = xs.first();
             let arc = xa * fp.inv_den * atanc(self.kappa * xa * fp.inv_den);
-            let k = round_i32(arc * fp.inv_w);
+            let k = round_i32((arc - fp.prism_c) * fp.inv_w);
             let mut lanes = LaneCells {
                 entry_k: k,
                 entry_j: [0; 16],
@@ -757,11 +767,8 @@ impl LensSystem {
                     let nb = fp.band.len() as f32;
                     // SAFETY: the index is clamped to the table (lanes past it fail `bin < nb`).
                     let zb = unsafe { V::gather(fp.band.as_ptr(), bin.max(zero).min(s(nb - 1.0)), 0) };
-                    let across = bin
-                        .lt(s(nb))
-                        .and(tw.gt(zero))
-                        .and(xw.add(cx).abs().fms(wc, zw.add(cz).mul(ws)).le(wd))
-                        .and(zw.ge(zb.add(s(c.g))));
+                    let across =
+                        bin.lt(s(nb)).and(tw.gt(zero)).and(in_arcs(xw.add(cx), zw.add(cz))).and(zw.ge(zb.add(s(c.g))));
                     crossing.select(across, inside(px, oy_launch, pz))
                 } else {
                     inside(px, oy_launch, pz)
@@ -1489,7 +1496,7 @@ mod tests {
             let ap = Aperture::new(2.0, 0.5, 1.0).unwrap();
             let sys = LensSystem::deformed(cell, 1.41, ap, &d, FrontModel::Exact, 1).unwrap();
             let Front::Mapped { map, centre, .. } = &sys.front else { panic!("mapped") };
-            let (mp, _) = sys.mapped_plan(map.as_ref(), *centre, FILTER_GUARD).unwrap();
+            let mp = sys.mapped_plan(map.as_ref(), *centre, FILTER_GUARD).unwrap();
             let mut rng = crate::optics::rng::SplitMix64::new(3, 3);
             for k in 0..400 {
                 let pts: Vec<(f64, f64)> = (0..16)

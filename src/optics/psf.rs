@@ -596,11 +596,39 @@ fn level_grid(runs: &[(f64, f64)], coarse: f64, opts: &FovOptions, l: u32) -> (V
 /// `FOV_sim` to relative accuracy `rel_tol`: refine until two successive levels agree, report the
 /// level, the rays and the estimate. Deterministic for a given seed, whatever the thread count.
 pub fn fov_sim(sys: &LensSystem, opts: &FovOptions) -> Result<FovSim, OpticsError> {
-    let (runs, coarse, mut rays_total) = support(sys, opts)?;
+    let found = support(sys, opts)?;
+    // A lit run end is not expected here (the search widens every run two coarse steps past its
+    // last lit coordinate); should it happen, the answer still stands on the search's own runs.
+    Ok(refine(sys, opts, &found, found.2)?.0)
+}
+
+/// [`fov_sim`] on a support found for a nearby system (a deviated lens on its nominal's support,
+/// widened for the deviation: [`support`] costs ~20 M rays, several times the levels of a loose
+/// `FOV_sim`). The support is trusted only while every run's two end coordinates stay dark at every
+/// level traced; a lit end means this system's PSF reaches past it, and the search is done afresh.
+/// `rays_total` counts only this call's rays (the hint's search was paid for where it was made).
+pub fn fov_sim_within(sys: &LensSystem, opts: &FovOptions, hint: &Support) -> Result<FovSim, OpticsError> {
+    match refine(sys, opts, hint, 0)? {
+        (sim, false) => Ok(sim),
+        (_, true) => fov_sim(sys, opts),
+    }
+}
+
+/// The levels of [`fov_sim`] on `support`, `rays_total` rays already spent; with the answer, whether
+/// any level lit a run's end coordinate (the support may be too narrow for this system).
+fn refine(
+    sys: &LensSystem,
+    opts: &FovOptions,
+    support: &Support,
+    mut rays_total: u64,
+) -> Result<(FovSim, bool), OpticsError> {
+    let (runs, coarse, _) = support;
+    let (runs, coarse) = (runs.as_slice(), *coarse);
+    let mut edge_lit = false;
     let mut prev: Option<f64> = None;
     let mut history: Vec<(u64, f64)> = Vec::new();
     for l in 0..16u32 {
-        let (coords, n) = level_grid(&runs, coarse, opts, l);
+        let (coords, n) = level_grid(runs, coarse, opts, l);
         let level_rays = coords.len() as u64 * rays_per_coord(sys, n);
         if rays_total + level_rays > opts.max_rays {
             let est = match (prev, history.len()) {
@@ -615,6 +643,9 @@ pub fn fov_sim(sys: &LensSystem, opts: &FovOptions) -> Result<FovSim, OpticsErro
         }
         let psf = scan(sys, opts.scene, opts.axis, &coords, n, opts.seed.wrapping_add(l as u64));
         rays_total += psf.rays();
+        edge_lit |= runs.iter().any(|&(lo, hi)| {
+            psf.coords.iter().zip(&psf.power).any(|(&c, &p)| p > 0.0 && (c <= lo + 1e-12 || c >= hi - 1e-12))
+        });
         let (a, b) =
             equal_tail(&psf.coords, &psf.power, opts.energy).ok_or(OpticsError::NoSignal { half_range_deg: 30.0 })?;
         let width = b - a;
@@ -631,7 +662,7 @@ pub fn fov_sim(sys: &LensSystem, opts: &FovOptions) -> Result<FovSim, OpticsErro
                     Scene::Infinite => width,
                     Scene::Finite(z) => super::closed::eq1_fov(width, z, sys.kappa()),
                 };
-                return Ok(FovSim {
+                let sim = FovSim {
                     width,
                     angle,
                     lo: a,
@@ -642,7 +673,8 @@ pub fn fov_sim(sys: &LensSystem, opts: &FovOptions) -> Result<FovSim, OpticsErro
                     rays_per_axis: n,
                     psf,
                     history,
-                });
+                };
+                return Ok((sim, edge_lit));
             }
         }
         prev = Some(width);

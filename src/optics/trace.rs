@@ -288,7 +288,7 @@ pub struct LensSystem {
     /// Conservative range of the arc coordinate ([`LensSystem::arc_of`], local frame) of the mapped
     /// front patch over its cell (`(−∞, ∞)` for other fronts): a ray segment or radial line outside it
     /// cannot meet the patch, so Newton and the bracketing search are skipped ([`Self::bound_front`]).
-    patch_arcs: (f64, f64),
+    pub(super) patch_arcs: (f64, f64),
     /// Wedge test of a local point: inside iff `|x| cos β − z sin β <= wedge_d`, `β = κw/2`.
     pub(super) wedge_c: f64,
     pub(super) wedge_s: f64,
@@ -303,7 +303,7 @@ pub struct LensSystem {
     pub(super) filter: bool,
     /// The filter's plan of the mapped front at the default margin ([`LensSystem::column_plan`] runs per
     /// tile of every scan coordinate; the plan depends only on the front): built on first use.
-    pub(super) mapped_cache: std::sync::OnceLock<Option<Arc<(super::column::MappedPlan, f64)>>>,
+    pub(super) mapped_cache: std::sync::OnceLock<Option<Arc<super::column::MappedPlan>>>,
     /// The filter's wall-band table ([`LensSystem::column_plan`]), built on first use.
     pub(super) band_cache: std::sync::OnceLock<Arc<[f32]>>,
 }
@@ -653,13 +653,24 @@ impl LensSystem {
         if l1 <= 0.0 {
             return Ok(None);
         }
-        // Cell ranges spanned by the segment, widened by a hair so a ray exactly on a cell edge
-        // (the marginal ray at x = w/2) tries both cells; ties go to the cell nearer the centre.
+        // The cells whose patch the segment's arc range (monotone along a line) can meet. A mapped
+        // patch spans `k·w + patch_arcs`, which on a strip's lens leans out of its cell's radial walls
+        // (1.95 mm for the outermost lens at κT 0.085): a neighbour's patch reaches into this cell's
+        // arc range, so the candidates come from the patch's range, not the cell's. Other fronts are
+        // clipped to their cell: the cells the segment spans, widened by a hair so a ray exactly on a
+        // cell edge (the marginal ray at x = w/2) tries both. Ties go to the cell nearer the centre.
         let w = self.cell.pitch();
         let (pa, pb) = (p + l0 * d, p + l1 * d);
-        let (ka, kb) = (self.arc_of(pa.x, pa.z) / w, self.arc_of(pb.x, pb.z) / w);
+        let (ka, kb) = (self.arc_of(pa.x, pa.z), self.arc_of(pb.x, pb.z));
+        let (s0, s1) = (ka.min(kb), ka.max(kb));
         let idx = round_i32;
-        let (klo, khi) = (idx(ka.min(kb) - 1e-9), idx(ka.max(kb) + 1e-9));
+        let (klo, khi) = match self.front {
+            // An unbounded range (as the tests' full search sets it) saturates to every cell of the ring.
+            Front::Mapped { .. } => {
+                (((s0 - self.patch_arcs.1) / w).ceil() as i32, ((s1 - self.patch_arcs.0) / w).floor() as i32)
+            }
+            _ => (idx(s0 / w - 1e-9), idx(s1 / w + 1e-9)),
+        };
         let (ya, yb) = (pa.y / w, pb.y / w);
         let (jlo, jhi) = (idx(ya.min(yb) - 1e-9), idx(ya.max(yb) + 1e-9));
         let mut best: Option<(f64, (i32, i32), DVec3)> = None;
@@ -1171,9 +1182,10 @@ mod tests {
     fn arc_range_skip_changes_no_ray_and_saves_the_edge_lens_work() {
         // The outermost lens of a bent FEM strip leans: rays through the gap between its patch and the
         // neighbour's copy meet neither, and without the skip each cost a failed Newton (40 steps) and
-        // a bracketing search. The same system with the range opened to (−∞, ∞) is the full search:
-        // every ray must end identically, bit for bit, for fewer map evaluations (measured: 2505 of
-        // 8000 rays missed, 27 080 evaluations with the skip, 114 771 without).
+        // a bracketing search. The same system with the range opened to (−∞, ∞) is the full search (every
+        // cell of the ring tried): every ray must end identically, bit for bit, for fewer map
+        // evaluations (measured: 659 of 8000 rays missed, 36 045 evaluations with the skip, 2 198 858
+        // without).
         use crate::mechanics::fem::{FemOptions, FemStrip};
         use crate::mechanics::NeoHookean;
         let cell = LensCell::new(7.0, 7.5, 23.0).unwrap();

@@ -36,7 +36,7 @@ use crate::geometry::cell::LensCell;
 use crate::mechanics::{DeformationModel, DeformedCell, FemCell, FemOptions, FemStrip, MechanicsError, NeoHookean};
 use crate::optics::closed::eq1_fov;
 use crate::optics::ladder::FRONT_RUNGS;
-use crate::optics::psf::{fov_at_level, fov_sim, support, FovOptions, FovSim, Scene, Support};
+use crate::optics::psf::{fov_at_level, fov_sim, fov_sim_within, support, FovOptions, FovSim, Scene, Support};
 use crate::optics::stops::{Rays, StopModel};
 use crate::optics::sweep::ring_for;
 use crate::optics::trace::FrontField;
@@ -248,7 +248,7 @@ impl Context {
         let cell = self.deviated_cell(d)?;
         let kappa = kappa_t / self.cell.thickness();
         let def = self.deformed(kind, &cell, d.poisson, kappa)?;
-        // The fitted sphere's centre off the hole's axis (an edge lens of the strip leans outward) is a
+        // The fitted sphere's centre off the hole's axis (an edge lens of the strip shifts toward the interior, its axis turned inward) is a
         // hole offset for the model, as it is for the tracer, which builds the same sphere.
         let axis = DVec2::new(kappa * def.apex.x, 1.0 + kappa * def.apex.y).normalize();
         let lean = (def.apex - def.r_prime * axis).x;
@@ -462,7 +462,10 @@ impl Context {
         let rung = self.choose_front(kind, kappa_t, max_offset)?;
         let sys = self.system_with(kind, d, kappa_t, rung.front)?;
         let opts = FovOptions { rel_tol: (rung.rel_tol * loosen).min(MAX_REL_TOL.max(rung.rel_tol)), ..self.fov };
-        let mut sim = fov_sim(&sys, &opts)?;
+        // On the nominal's support (searched once per lens and κT): the search would cost more rays
+        // than the levels of a loose pass; a PSF that lights the support's end is searched afresh.
+        let support = self.support_of(kind, kappa_t, max_offset)?;
+        let mut sim = fov_sim_within(&sys, &opts, &support)?;
         let shift = rung.machined.as_ref().map_or([0.0; 2], |m| m.shift);
         sim.lo += rung.correction[0] + shift[0];
         sim.hi += rung.correction[1] + shift[1];

@@ -353,6 +353,40 @@ fn mapped_front_filter_agrees_with_the_exact_tracer_ray_by_ray() {
     assert!(a.settled as f64 > 0.7 * a.checked as f64, "{a:?}");
 }
 
+/// A strip's outermost lens's mapped patch leans out of its cell's radial walls (its material walls map
+/// near, not onto, them: at κT 0.085 its rim lies at arcs −1.6 and +4.8 mm against walls at ±3.5): the
+/// vertical ray through any point of the patch meets it there. The tracer once searched only the cells
+/// whose arc range a ray spans, so rays through the part of the patch beyond its cell's wall missed.
+#[test]
+fn a_strip_lens_s_leaning_patch_is_found_where_it_leans() {
+    let material = NeoHookean::from_shore_a(5.0, 0.49).unwrap();
+    let cell = proto();
+    let strip = FemStrip::new(material, FemOptions::default(), 9).solve(&cell, 0.085 / 23.0).unwrap();
+    let edge = strip.lens(&cell, 0).unwrap().deformed;
+    let sys = LensSystem::deformed(cell, ETA, air_holes(), &edge, FrontModel::Exact, 2).unwrap();
+    let arc = |p: DVec3| (sys.kappa() * p.x).atan2(1.0 + sys.kappa() * p.z) / sys.kappa();
+    let lean = (arc(sys.front_point(-3.5, 0.0)) + 3.5).abs().max((arc(sys.front_point(3.5, 0.0)) - 3.5).abs());
+    assert!(lean > 1.0, "the outermost lens's patch leans {lean} mm: the case this test is for");
+    let (mut wrong, mut beyond) = (Vec::new(), 0);
+    for a in 0..=138 {
+        for b in 0..=12 {
+            let q = sys.front_point(-3.45 + 6.9 * a as f64 / 138.0, -3.0 + 6.0 * b as f64 / 12.0);
+            beyond += usize::from(arc(q).abs() > 3.5);
+            let o = sys.trace(Ray { origin: DVec3::new(q.x, q.y, sys.z_top() + 0.01), dir: DVec3::NEG_Z });
+            if o.entry != (0, 0) {
+                wrong.push((q.x, q.y, o.entry));
+            }
+        }
+    }
+    assert!(beyond > 100, "{beyond} points beyond the cell's walls");
+    assert!(
+        wrong.is_empty(),
+        "{} of 1807 vertical rays missed the patch point they aim at: {:?}",
+        wrong.len(),
+        &wrong[..wrong.len().min(5)]
+    );
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 400, rng_algorithm: proptest::test_runner::RngAlgorithm::ChaCha, ..ProptestConfig::default() })]
 
