@@ -481,6 +481,17 @@ pub struct FovSim {
 /// The support search's answer: the intervals (ascending), the coarse step and the rays spent.
 pub type Support = (Vec<(f64, f64)>, f64, u64);
 
+/// Rays per axis of the support search's tiles. 96² rays per tile: a cross-talk lobe of ~1e-3 of the
+/// main lobe's power still gets ~10 detected rays per coordinate (at 64², one side's lobe was missed
+/// now and then, biasing FOV_sim ~0.4 %).
+const SUPPORT_RAYS: usize = 96;
+
+/// The power below which a support's run end counts as dark for [`fov_sim_within`]: what one ray of
+/// the search's centre tile carries at normal incidence on a `w × w` tile (the tile is slightly larger,
+/// the incidence oblique; the two nearly cancel). Less than that at a coarse coordinate the search
+/// could not have seen either, so a borrowed support is held to the search's own detection limit.
+const DARK: f64 = 1.0 / (SUPPORT_RAYS * SUPPORT_RAYS) as f64;
+
 /// Support of the PSF: a coarse scan (241 coordinates over ±30° at infinity, the same angle at a
 /// finite distance, 96² rays in every tile) finds the lit runs of coordinates; each run is widened by two coarse
 /// steps and overlapping runs merged. A lobe whose throughput stays below one coarse ray's weight at
@@ -492,9 +503,7 @@ pub fn support(sys: &LensSystem, opts: &FovOptions) -> Result<Support, OpticsErr
         Scene::Finite(z) => (z + sys.cell().thickness()) * 30f64.to_radians().tan(),
     };
     let m = 241;
-    // 96² rays per tile: a cross-talk lobe of ~1e-3 of the main lobe's power still gets ~10 detected
-    // rays per coordinate (at 64², one side's lobe was missed now and then, biasing FOV_sim ~0.4 %).
-    let n = 96;
+    let n = SUPPORT_RAYS;
     let coords: Vec<f64> = (0..m).map(|i| -half + 2.0 * half * i as f64 / (m - 1) as f64).collect();
     let psf = scan_with(sys, opts.scene, opts.axis, &coords, n, opts.seed ^ 0x00C0_A25E, 1);
     let step = coords[1] - coords[0];
@@ -604,8 +613,9 @@ pub fn fov_sim(sys: &LensSystem, opts: &FovOptions) -> Result<FovSim, OpticsErro
 
 /// [`fov_sim`] on a support found for a nearby system (a deviated lens on its nominal's support,
 /// widened for the deviation: [`support`] costs ~20 M rays, several times the levels of a loose
-/// `FOV_sim`). The support is trusted only while every run's two end coordinates stay dark at every
-/// level traced; a lit end means this system's PSF reaches past it, and the search is done afresh.
+/// `FOV_sim`). The support is trusted only while every run's two end coordinates stay dark ([`DARK`])
+/// at every level traced; a lit end means this system's PSF reaches past it, and the search is done
+/// afresh.
 /// `rays_total` counts only this call's rays (the hint's search was paid for where it was made).
 pub fn fov_sim_within(sys: &LensSystem, opts: &FovOptions, hint: &Support) -> Result<FovSim, OpticsError> {
     match refine(sys, opts, hint, 0)? {
@@ -644,7 +654,8 @@ fn refine(
         let psf = scan(sys, opts.scene, opts.axis, &coords, n, opts.seed.wrapping_add(l as u64));
         rays_total += psf.rays();
         edge_lit |= runs.iter().any(|&(lo, hi)| {
-            psf.coords.iter().zip(&psf.power).any(|(&c, &p)| p > 0.0 && (c <= lo + 1e-12 || c >= hi - 1e-12))
+            let end = |c: f64| (c - lo).abs().min((c - hi).abs()) <= 1e-9 * (1.0 + c.abs());
+            psf.coords.iter().zip(&psf.power).any(|(&c, &p)| p >= DARK && end(c))
         });
         let (a, b) =
             equal_tail(&psf.coords, &psf.power, opts.energy).ok_or(OpticsError::NoSignal { half_range_deg: 30.0 })?;

@@ -221,3 +221,22 @@ fn fov_gap_study_finds_where_fov_sim_meets_fov_des() {
     assert_eq!(v["z_design_mm"], z);
     assert_eq!(v["apertures"].as_array().unwrap().len(), 1);
 }
+
+/// `fov_sim_within` on a borrowed support: on the system's own support it is `fov_sim` without the
+/// search (same levels, same rays, the same width to the bit); on a support that cuts the PSF (one
+/// narrow run about the main lobe's centre) its run ends are lit, and it must search afresh and give
+/// `fov_sim`'s answer, not the truncated one.
+#[test]
+fn a_borrowed_support_is_used_only_while_its_ends_stay_dark() {
+    let c = bent_case("bent", 7.0, 7.5, 0.05);
+    let opts = psf::FovOptions { rel_tol: 5e-3, ..Default::default() };
+    let own = psf::support(&c.sys, &opts).unwrap();
+    let full = psf::fov_sim(&c.sys, &opts).unwrap();
+    let within = psf::fov_sim_within(&c.sys, &opts, &own).unwrap();
+    assert_eq!((within.lo, within.hi, within.level), (full.lo, full.hi, full.level));
+    assert_eq!(within.rays_total + own.2, full.rays_total, "the search's rays are not counted twice");
+    let mid = 0.5 * (full.lo + full.hi);
+    let cut = (vec![(mid - 0.1 * full.width, mid + 0.1 * full.width)], own.1, 0);
+    let refound = psf::fov_sim_within(&c.sys, &opts, &cut).unwrap();
+    assert_eq!((refound.lo, refound.hi), (full.lo, full.hi), "a cut support was trusted");
+}
