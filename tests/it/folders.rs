@@ -99,7 +99,9 @@ fn interrupt_a_write(dir: &Dir, signal: i32, started_ignoring_it: bool) -> (Exit
         previous_set(dir);
         let previous = dir.read("o/build.json");
         let mut child =
-            if started_ignoring_it { spawn_ignoring(dir, signal, &args) } else { dir.command().args(args).spawn() };
+            // The disposition is set either way: a test harness started as a shell's background job
+            // (no job control) runs with SIGINT ignored, and the child would inherit that.
+            spawn_with(dir, signal, if started_ignoring_it { libc::SIG_IGN } else { libc::SIG_DFL }, &args);
         let pid = child.id() as libc::pid_t;
         // Poll for a temporary of an output (not the folder check's probe); no clock involved.
         while temporaries() == 0 {
@@ -136,9 +138,10 @@ fn stopped(pid: libc::pid_t) -> bool {
     }
 }
 
-/// `lensmold ARGS` started with `signal` ignored, as `nohup` starts a command with SIGHUP.
+/// `lensmold ARGS` started with `signal` at `disposition`: ignored, as `nohup` starts a command with
+/// SIGHUP, or default.
 #[cfg(unix)]
-fn spawn_ignoring(dir: &Dir, signal: i32, args: &[&str]) -> std::process::Child {
+fn spawn_with(dir: &Dir, signal: i32, disposition: libc::sighandler_t, args: &[&str]) -> std::process::Child {
     use std::os::unix::process::CommandExt;
     use std::process::Stdio;
     let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_lensmold"));
@@ -146,7 +149,7 @@ fn spawn_ignoring(dir: &Dir, signal: i32, args: &[&str]) -> std::process::Child 
     // SAFETY: signal(2) is async-signal-safe, as a hook between fork and exec must be.
     unsafe {
         cmd.pre_exec(move || {
-            libc::signal(signal, libc::SIG_IGN);
+            libc::signal(signal, disposition);
             Ok(())
         })
     };
