@@ -16,7 +16,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use lensmold::geometry::array::{lens_array_solid, lens_field};
 use lensmold::geometry::tessellate::{lens_array_mesh, triangle_sphere_deviation};
 use lensmold::pipeline::build::{build, BuildOptions};
-use lensmold::pipeline::Silent;
+use lensmold::run::Silent;
 use lensmold::spec::Spec;
 
 fn bench_build(c: &mut Criterion) {

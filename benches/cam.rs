@@ -19,8 +19,8 @@
 //! program the path length, G-code lines and cycle time.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use lensmold::export::gcode::{write_gcode, Header};
 use lensmold::fabrication::cam::cavity::Cavity;
+use lensmold::fabrication::cam::gcode::{write_gcode, Header};
 use lensmold::fabrication::cam::{dimples, programs, raster, rough, simulate, walls, CamConfig, Program};
 use lensmold::spec::Spec;
 

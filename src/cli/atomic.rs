@@ -36,7 +36,7 @@ use rayon::prelude::*;
 use tempfile::NamedTempFile;
 
 use super::folder::OutputDir;
-use crate::pipeline::{OutputFile, Progress};
+use crate::run::{OutputFile, Progress};
 
 /// The file every writer of a folder locks (the folder itself cannot be opened for writing); it stays.
 pub const LOCK_FILE: &str = ".lensmold.lock";
@@ -396,7 +396,7 @@ fn ignored(signal: libc::c_int) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::pipeline::Silent;
+    use crate::run::Silent;
 
     fn listing(dir: &Path) -> Vec<String> {
         let mut v: Vec<String> =

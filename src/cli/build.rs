@@ -11,9 +11,10 @@ use super::atomic::Staged;
 use super::folder::OutputDir;
 use super::progress::Spinner;
 use super::{CliError, SpecInput};
+use crate::pipeline;
 use crate::pipeline::build::BuildOptions;
-use crate::pipeline::{self, Progress};
 use crate::report::build::to_json;
+use crate::run::Progress;
 use crate::spec::Spec;
 
 #[derive(Debug, clap::Args)]

@@ -5,12 +5,12 @@ use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use crate::pipeline::Progress;
+use crate::run::Progress;
 
 /// The CLI's [`Progress`], one line redrawn in place: the time since the run started, the stage and
 /// its latest step's message; a stage with a step count (files to encode, κT values, ray levels)
 /// also shows how many of them are done, `[00:01:23] tracing … 3/12 κT = 0.02: …`. The times
-/// themselves are recorded by the pipeline's [`crate::pipeline::Timings`]; this only draws.
+/// themselves are recorded by the pipeline's [`crate::run::Timings`]; this only draws.
 pub struct Spinner {
     /// The current stage's line: each stage gets a fresh bar, set up before it first draws.
     bar: ProgressBar,

@@ -23,7 +23,8 @@ use crate::optics::gap::{traced_points, GapConfig, STUDY_FRONT, STUDY_KAPPA_T, S
 use crate::optics::psf::{FovOptions, Scene};
 use crate::optics::sweep::SweepConfig;
 use crate::optics::FrontModel;
-use crate::pipeline::{trace, OutputFile, Progress};
+use crate::pipeline::trace;
+use crate::run::{OutputFile, Progress};
 use crate::spec::{OpticsSpec, Spec};
 
 /// A study run instead of the sweep.

@@ -15,19 +15,8 @@ use std::io::{self, Write};
 
 use glam::DVec2;
 
-use crate::fabrication::drawing::{Align, Drawing, LineType, Shape};
-
-/// A DXF real: the shortest decimal that reads back as the same f64 (Rust's `Display`, which never
-/// uses an exponent), always with a decimal point, `-0` folded to `0`. Exact, so bulges and radii
-/// survive a round trip bit for bit. Also used by the SVG and Excellon writers (one formatter).
-pub fn num(v: f64) -> String {
-    let v = if v == 0.0 { 0.0 } else { v };
-    let mut s = format!("{v}");
-    if !s.contains('.') && v.is_finite() {
-        s.push_str(".0");
-    }
-    s
-}
+use super::drawing::{Align, Drawing, LineType, Shape};
+use crate::num::shortest;
 
 /// Encode text for a DXF R2000 string value: ASCII as is, AutoCAD's `%%c` (Ø), `%%p` (±) and `%%d`
 /// (°) codes, `\U+XXXX` for anything else; control characters dropped.
@@ -58,7 +47,7 @@ impl Out {
         let _ = write!(self.s, "{code:>3}\n{value}\n");
     }
     fn real(&mut self, code: u16, v: f64) {
-        self.pair(code, num(v));
+        self.pair(code, shortest(v));
     }
     fn point(&mut self, code: u16, p: DVec2) {
         self.real(code, p.x);
@@ -553,18 +542,6 @@ fn objects(o: &mut Out, hd: &Handles) {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn numbers_round_trip_without_exponents() {
-        assert_eq!(num(7.0), "7.0");
-        assert_eq!(num(-0.0), "0.0");
-        assert_eq!(num(0.25), "0.25");
-        assert_eq!(num(1e-12), "0.000000000001");
-        for v in [1.0 / 3.0, 24.499999999999996, -7.142857142857143, 1e20] {
-            assert_eq!(num(v).parse::<f64>().unwrap(), v);
-            assert!(!num(v).contains('e'));
-        }
-    }
 
     #[test]
     fn text_uses_autocad_codes_and_unicode_escapes() {

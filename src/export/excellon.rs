@@ -6,7 +6,7 @@ use std::io::{self, Write};
 
 use glam::DVec2;
 
-use super::dxf::num;
+use crate::num::shortest;
 
 /// Write a drill file for `holes` (mm, lens-array frame) of one `diameter`. `comment` goes into the
 /// header (Excellon `;` comment lines).
@@ -25,14 +25,14 @@ pub fn write_excellon(
         s.push('\n');
     }
     s.push_str("METRIC,TZ\n");
-    s.push_str(&format!("T1C{}\n", num(diameter)));
+    s.push_str(&format!("T1C{}\n", shortest(diameter)));
     s.push_str("%\nG90\nG05\nT1\n");
     // Rows alternate direction (boustrophedon); `holes` is row-major with `cols` per row.
     for (j, row) in holes.chunks(cols.max(1)).enumerate() {
         let ordered: Box<dyn Iterator<Item = &DVec2>> =
             if j % 2 == 0 { Box::new(row.iter()) } else { Box::new(row.iter().rev()) };
         for p in ordered {
-            s.push_str(&format!("X{}Y{}\n", num(p.x), num(p.y)));
+            s.push_str(&format!("X{}Y{}\n", shortest(p.x), shortest(p.y)));
         }
     }
     s.push_str("T0\nM30\n");

@@ -1,7 +1,7 @@
 //! Exporters: one file per format, each a pure, deterministic writer into `impl Write`.
+pub mod drawing;
 pub mod dxf;
 pub mod excellon;
-pub mod gcode;
 pub mod gltf;
 pub mod png;
 pub mod step;

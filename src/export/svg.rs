@@ -13,8 +13,8 @@ use std::io::{self, Write};
 
 use glam::DVec2;
 
-use super::dxf::num;
-use crate::fabrication::drawing::{Align, Drawing, LineType, Shape, Vertex, CAP_HEIGHT_EM};
+use super::drawing::{Align, Drawing, LineType, Shape, Vertex, CAP_HEIGHT_EM};
+use crate::num::shortest;
 
 /// sRGB for the AutoCAD Color Index values drawings use (others fall back to black).
 fn aci_rgb(aci: u8) -> &'static str {
@@ -36,7 +36,7 @@ fn escape(s: &str) -> String {
 
 /// `x y` of a drawing point in SVG coordinates.
 fn pt(p: DVec2) -> String {
-    format!("{} {}", num(p.x), num(-p.y))
+    format!("{} {}", shortest(p.x), shortest(-p.y))
 }
 
 /// The SVG arc command from `a` to `b` for a DXF bulge (θ = 4·atan(bulge), > 0 counter-clockwise).
@@ -48,7 +48,7 @@ fn arc_to(a: DVec2, b: DVec2, bulge: f64) -> String {
     // is SVG's negative sweep.
     let sweep = u8::from(theta < 0.0);
     let large = u8::from(theta.abs() > std::f64::consts::PI);
-    format!("A{r} {r} 0 {large} {sweep} {}", pt(b), r = num(radius))
+    format!("A{r} {r} 0 {large} {sweep} {}", pt(b), r = shortest(radius))
 }
 
 /// Blank border around the drawing's extents (mm).
@@ -71,10 +71,10 @@ pub fn write_svg(drawing: &Drawing, w: &mut impl Write) -> io::Result<()> {
     let _ = writeln!(
         s,
         "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"{w}mm\" height=\"{h}mm\" viewBox=\"{x} {y} {w} {h}\">",
-        w = num(size.x),
-        h = num(size.y),
-        x = num(lo.x),
-        y = num(-hi.y),
+        w = shortest(size.x),
+        h = shortest(size.y),
+        x = shortest(lo.x),
+        y = shortest(-hi.y),
     );
     let _ = writeln!(s, "<title>{}</title>", escape(&drawing.title));
     if !drawing.notes.is_empty() {
@@ -87,7 +87,7 @@ pub fn write_svg(drawing: &Drawing, w: &mut impl Write) -> io::Result<()> {
         let dash = if layer.linetype == LineType::Continuous {
             String::new()
         } else {
-            let d: Vec<String> = pattern.iter().map(|v| num(v.abs())).collect();
+            let d: Vec<String> = pattern.iter().map(|v| shortest(v.abs())).collect();
             format!(" stroke-dasharray=\"{}\"", d.join(" "))
         };
         let name = escape(&layer.name);
@@ -108,7 +108,7 @@ pub fn write_svg(drawing: &Drawing, w: &mut impl Write) -> io::Result<()> {
         let _ = writeln!(
             s,
             "<g id=\"{name}\"{marks} fill=\"none\" stroke=\"{colour}\" stroke-width=\"{}\" stroke-linecap=\"round\" stroke-linejoin=\"round\"{dash}>",
-            num(width)
+            shortest(width)
         );
         for e in drawing.entities.iter().filter(|e| e.layer == li) {
             match &e.shape {
@@ -119,9 +119,9 @@ pub fn write_svg(drawing: &Drawing, w: &mut impl Write) -> io::Result<()> {
                     let _ = writeln!(
                         s,
                         "<circle cx=\"{}\" cy=\"{}\" r=\"{}\"/>",
-                        num(centre.x),
-                        num(-centre.y),
-                        num(*radius)
+                        shortest(centre.x),
+                        shortest(-centre.y),
+                        shortest(*radius)
                     );
                 }
                 Shape::Arc { centre, radius, start, end } => {
@@ -154,16 +154,21 @@ pub fn write_svg(drawing: &Drawing, w: &mut impl Write) -> io::Result<()> {
                     };
                     // DXF text height is the cap height; a sans-serif em is 1/CAP_HEIGHT_EM of it.
                     let rotate = if *angle != 0.0 {
-                        format!(" transform=\"rotate({} {} {})\"", num(-angle.to_degrees()), num(at.x), num(-at.y))
+                        format!(
+                            " transform=\"rotate({} {} {})\"",
+                            shortest(-angle.to_degrees()),
+                            shortest(at.x),
+                            shortest(-at.y)
+                        )
                     } else {
                         String::new()
                     };
                     let _ = writeln!(
                         s,
                         "<text x=\"{}\" y=\"{}\" font-size=\"{}\" font-family=\"sans-serif\" text-anchor=\"{anchor}\" fill=\"{colour}\" stroke=\"none\"{rotate}>{}</text>",
-                        num(at.x),
-                        num(-at.y),
-                        num(height / CAP_HEIGHT_EM),
+                        shortest(at.x),
+                        shortest(-at.y),
+                        shortest(height / CAP_HEIGHT_EM),
                         escape(text)
                     );
                 }

@@ -6,9 +6,9 @@ use std::io::{self, Write};
 
 use super::machining::{MAX_FILLET_BAND_FRACTION, SCALLOP_FRACTION};
 use super::sheet::{drawn_hole_diameter, fiducial_arm, fiducial_points};
-use super::shop::fmt_dim;
 use crate::geometry::aperture::sheet_layout;
 use crate::geometry::array::mold_levels;
+use crate::num::fmt_dim;
 use crate::report::fabrication::Fabrication;
 use crate::spec::Spec;
 

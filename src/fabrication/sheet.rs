@@ -16,9 +16,9 @@
 
 use glam::DVec2;
 
-use super::drawing::{text_width, Align, Drawing, LineType};
-use super::shop::fmt_dim;
+use crate::export::drawing::{text_width, Align, Drawing, LineType};
 use crate::geometry::aperture::sheet_layout;
+use crate::num::fmt_dim;
 use crate::spec::Spec;
 
 /// Layer names, as the cut-file checks and laser operators know them.
@@ -183,7 +183,7 @@ fn wrap(line: &str, h: f64, width: f64) -> Vec<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fabrication::drawing::Shape;
+    use crate::export::drawing::Shape;
 
     #[test]
     fn label_shrinks_to_the_sheet_then_wraps_at_the_minimum_height() {

@@ -10,10 +10,11 @@
 
 use glam::DVec2;
 
-use super::drawing::{bulge, Align, Drawing, LineType, Shape, Vertex};
+use crate::export::drawing::{bulge, Align, Drawing, LineType, Shape, Vertex};
 use crate::geometry::array::{
     mold_field, mold_levels, mold_reliefs, pocket_plan, trim_outline, Field, MoldLevels, PocketPlan, Reliefs,
 };
+use crate::num::{fmt_dim, trimmed};
 use crate::report::fabrication::Fabrication;
 use crate::spec::Spec;
 
@@ -34,21 +35,6 @@ pub const TRIM_LINE: &str = "TRIM_LINE";
 /// Text height (mm) of dimensions and notes, ISO 3098's 3.5 mm for titles and 2.5 mm otherwise.
 const TEXT: f64 = 2.5;
 const ARROW: f64 = 2.5;
-
-/// A length for a dimension text: at most 3 decimals, trailing zeros trimmed.
-pub fn fmt_dim(v: f64) -> String {
-    let mut s = format!("{v:.3}");
-    while s.ends_with('0') {
-        s.pop();
-    }
-    if s.ends_with('.') {
-        s.pop();
-    }
-    if s == "-0" {
-        s = "0".into();
-    }
-    s
-}
 
 /// Where the views sit and what they show; the drawing is built from it, and tests read it.
 #[derive(Debug, Clone, PartialEq)]
@@ -541,7 +527,7 @@ fn title_block(d: &mut Drawing, v: &Views, fab: &Fabrication) {
             TEXT,
             format!(
                 "Cavity scaled x{} for {} % linear cure shrinkage: values as machined",
-                fmt_dim_fine(lv.cavity_scale),
+                trimmed(lv.cavity_scale, 5),
                 fmt_dim(100.0 * spec.material().linear_shrinkage)
             ),
         ),
@@ -624,29 +610,9 @@ fn tool_notes(fab: &Fabrication) -> (String, Option<String>) {
     }
 }
 
-/// A scale factor for text: 5 decimals, trailing zeros trimmed.
-fn fmt_dim_fine(v: f64) -> String {
-    let mut s = format!("{v:.5}");
-    while s.ends_with('0') {
-        s.pop();
-    }
-    if s.ends_with('.') {
-        s.pop();
-    }
-    s
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn dimension_text_is_trimmed() {
-        assert_eq!(fmt_dim(7.0), "7");
-        assert_eq!(fmt_dim(7.5), "7.5");
-        assert_eq!(fmt_dim(0.86698), "0.867");
-        assert_eq!(fmt_dim(-0.0001), "0");
-    }
 
     #[test]
     fn section_arcs_are_great_circles_of_the_cavity() {

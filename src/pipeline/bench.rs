@@ -32,7 +32,6 @@ use std::time::Instant;
 
 use glam::DVec3;
 
-use super::{OutputFile, Progress};
 use crate::geometry::cell::LensCell;
 use crate::geometry::design::ArrayDesign;
 use crate::geometry::tessellate::lens_array_mesh;
@@ -46,6 +45,7 @@ use crate::optics::stops::{Rays, StopModel, FOV_SAMPLES};
 use crate::optics::sweep::{system_at, system_of, SweepConfig};
 use crate::optics::{FrontModel, LensSystem, OpticsError};
 use crate::report::bench::{BenchPoint, BenchReport, BoundRow, Timing};
+use crate::run::{OutputFile, Progress};
 use crate::spec::Spec;
 
 /// Elements across and through the reference FEM unit cell (`FemOptions::for_accuracy`'s finest rung).

@@ -13,16 +13,15 @@ use std::io;
 use rayon::prelude::*;
 use sha2::{Digest, Sha256};
 
-use super::{OutputFile, Progress, Timings};
+use crate::export::drawing::Drawing;
 use crate::export::dxf::write_dxf;
 use crate::export::excellon::write_excellon;
-use crate::export::gcode::{write_gcode, Header};
 use crate::export::gltf::{write_glb, GlbError, GlbOptions};
 use crate::export::step::{write_step, StepMeta};
 use crate::export::stl::write_stl;
 use crate::export::svg::write_svg;
+use crate::fabrication::cam::gcode::{write_gcode, Header};
 use crate::fabrication::cam::{self, setup::write_setup_md, Machined};
-use crate::fabrication::drawing::Drawing;
 use crate::fabrication::machining;
 use crate::fabrication::notes::{write_fabrication_md, PlateMeshFigures};
 use crate::fabrication::{sheet, shop};
@@ -33,6 +32,7 @@ use crate::geometry::tessellate::{self, TessError, Tessellation};
 use crate::report::build::{FileEntry, LevelsReport, Manifest, PartReport, SheetReport};
 use crate::report::fabrication::Fabrication;
 use crate::report::machining::MachiningReport;
+use crate::run::{OutputFile, Progress, Timings};
 use crate::spec::Spec;
 
 /// How a build runs, besides its spec.
@@ -393,7 +393,7 @@ fn sheet_report(spec: &Spec, plate: &Solid, mesh: &Tessellation) -> SheetReport 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::pipeline::Silent;
+    use crate::run::Silent;
 
     #[test]
     fn step_timestamps_are_civil_utc_dates() {
@@ -415,7 +415,7 @@ mod tests {
             "name = \"t\"\n[array]\nrows = 2\ncols = 2\npitch = 7\nlens_radius = 7.5\nthickness = 23\n",
         )
         .unwrap();
-        let mut progress = crate::pipeline::Recorded::default();
+        let mut progress = crate::run::Recorded::default();
         let b = build(&spec, &BuildOptions::default(), &mut progress).unwrap();
         let (last, uncounted) = progress.stages.split_last().unwrap();
         assert!(uncounted.iter().all(|(_, steps, done)| steps.is_none() && done.is_empty()), "{uncounted:?}");
@@ -430,7 +430,7 @@ mod tests {
         // From inside a rayon pool (parallel builds) the files are encoded in place: the same bytes,
         // every file still reported.
         let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-        let mut in_pool = crate::pipeline::Recorded::default();
+        let mut in_pool = crate::run::Recorded::default();
         let c = pool.install(|| build(&spec, &BuildOptions::default(), &mut in_pool)).unwrap();
         assert_eq!(c.files, b.files);
         let (_, steps, mut done) = in_pool.stages.pop().unwrap();

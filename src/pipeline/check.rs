@@ -5,7 +5,6 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use super::{OutputFile, Progress, Timings};
 use crate::fabrication::cam::{front::CellFront, machine};
 use crate::geometry::array::mold_cell;
 use crate::mechanics::FemOptions;
@@ -14,6 +13,7 @@ use crate::optics::trace::FrontField;
 use crate::optics::FrontModel;
 use crate::report::check::*;
 use crate::report::check_doc;
+use crate::run::{OutputFile, Progress, Timings};
 use crate::spec::{LensSite, Spec};
 use crate::tolerance::check::{run, Check, CheckError, MachinedCell, Plan, Site};
 use crate::tolerance::criterion::Criterion;

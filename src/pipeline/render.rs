@@ -4,7 +4,6 @@
 
 use serde::Serialize;
 
-use super::{OutputFile, Progress};
 use crate::export::png::{write_png, Channels};
 use crate::imaging::raster::{reconstruct, scene_panel, sheet, Raster, SheetRow};
 use crate::imaging::scene::{Decoded, SceneImage, SceneTexture, Sinusoids};
@@ -17,6 +16,7 @@ use crate::optics::psf::Scene;
 use crate::report::render::{
     ArrayRow, BendRow, ContrastRow, CurvatureRow, RegionArray, RegionRow, RenderReport, SceneRow,
 };
+use crate::run::{OutputFile, Progress};
 
 /// Why a render failed.
 #[derive(Debug, thiserror::Error)]

@@ -7,7 +7,6 @@
 
 use serde::Serialize;
 
-use super::{OutputFile, Progress};
 use crate::mechanics::{build_model, MechanicsError, Memoized, ModelConfig, ModelKind};
 use crate::optics::gap::{study, study_steps, traced_points, GapConfig};
 use crate::optics::psf::{fov_levels, Scene};
@@ -16,6 +15,7 @@ use crate::optics::{FrontModel, OpticsError};
 use crate::report::gap::GapReport;
 use crate::report::mechanics::MechanicsReport;
 use crate::report::trace::{ConvergenceCurve, ConvergenceLevel, ConvergenceReport, TraceReport};
+use crate::run::{OutputFile, Progress};
 
 /// Why a trace run failed; the variant says in which step, the source what went wrong.
 #[derive(Debug, thiserror::Error)]

@@ -21,7 +21,7 @@
 use serde::Serialize;
 
 use super::plot::{write_panels_svg, LinePlot, Note, Series, Style};
-use crate::pipeline::OutputFile;
+use crate::run::OutputFile;
 
 /// The error every family's cheapest rung is picked within (in the family's unit).
 pub const THRESHOLD: f64 = 1e-3;

@@ -6,10 +6,10 @@ use std::time::Duration;
 
 use serde::Serialize;
 
-use crate::fabrication::shop::fmt_dim;
-use crate::pipeline::Timings;
+use crate::num::fmt_dim;
 use crate::report::fabrication::Fabrication;
 use crate::report::machining::MachiningReport;
+use crate::run::Timings;
 use crate::spec::Spec;
 
 /// One written file, as listed in `build.json`.

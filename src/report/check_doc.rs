@@ -15,7 +15,8 @@ use pulldown_cmark::{html::push_html, CowStr, Event, Options, Parser, Tag, TagEn
 
 use super::check::{CheckReport, CriterionRow, LensRow, SensitivityRow};
 use super::plot::{inline_svg, BarChart, BarSeries, Histogram, LinePlot, Mark, Series, Style};
-use crate::pipeline::OutputFile;
+use crate::num::trimmed;
+use crate::run::OutputFile;
 
 /// The fixed colours of the check plots (`#rrggbb`). Each plot has one colour no other plot on the
 /// page uses (the centre lens's band, the tornado bars, the histogram bars, the nominal PSF's fill), so
@@ -839,14 +840,8 @@ fn g(v: f64) -> String {
         // Small numbers (a relative tolerance, a mesh bound): 3 significant digits.
         (2 - a.log10().floor() as i32).clamp(3, 12) as usize
     };
-    let s = format!("{v:.digits$}");
-    let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.') } else { &s };
-    if s == "-0" {
-        "0".into()
-    } else {
-        // The typographic minus, as in the signed margins.
-        s.replace('-', "−")
-    }
+    // The typographic minus, as in the signed margins.
+    trimmed(v, digits).replace('-', "−")
 }
 
 /// A signed number with `digits` decimals (`+1.2`, `−0.4`).

@@ -24,7 +24,8 @@
 use serde::Serialize;
 use std::io::{self, Write};
 
-use crate::pipeline::OutputFile;
+use crate::num::trimmed;
+use crate::run::OutputFile;
 
 /// How a series is drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -328,7 +329,7 @@ fn axis_value(log: bool, v: f64) -> Option<f64> {
 /// many, and 2 and 5 within each decade when fewer than three decades fit.
 fn axis_ticks(log: bool, a: f64, b: f64) -> Vec<(f64, String)> {
     if !log {
-        return ticks(a, b).into_iter().map(|t| (t, fmt_tick(t))).collect();
+        return ticks(a, b).into_iter().map(|t| (t, trimmed(t, 4))).collect();
     }
     if !(a.is_finite() && b.is_finite() && b > a) {
         return vec![(a, decade_label(a.round() as i32, 1.0))];
@@ -358,7 +359,7 @@ fn axis_ticks(log: bool, a: f64, b: f64) -> Vec<(f64, String)> {
 /// (`1e-3`, `2e-5`, `1e4`).
 fn decade_label(k: i32, m: f64) -> String {
     if (-2..=3).contains(&k) {
-        fmt_tick(m * 10f64.powi(k))
+        trimmed(m * 10f64.powi(k), 4)
     } else {
         format!("{m}e{k}")
     }
@@ -376,17 +377,6 @@ fn ticks(a: f64, b: f64) -> Vec<f64> {
     let first = (a / step).ceil() as i64;
     let last = (b / step).floor() as i64;
     (first..=last).map(|i| i as f64 * step).collect()
-}
-
-fn fmt_tick(t: f64) -> String {
-    let t = if t.abs() < 1e-12 { 0.0 } else { t };
-    let s = format!("{t:.4}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" {
-        "0".into()
-    } else {
-        s.into()
-    }
 }
 
 /// Opacity of a [`Style::Fill`] series, so that overlapping bands and the grid stay visible.
@@ -456,7 +446,7 @@ fn write_x_ticks(
     for t in ticks(x0, x1) {
         let x = sx(t);
         writeln!(out, r##"<line x1="{x:.2}" y1="{bottom:.2}" x2="{x:.2}" y2="{top:.2}" stroke="#ddd"/>"##)?;
-        writeln!(out, r#"<text x="{x:.2}" y="{:.2}" text-anchor="middle">{}</text>"#, bottom + 16.0, fmt_tick(t))?;
+        writeln!(out, r#"<text x="{x:.2}" y="{:.2}" text-anchor="middle">{}</text>"#, bottom + 16.0, trimmed(t, 4))?;
     }
     Ok(())
 }
@@ -627,7 +617,13 @@ impl Histogram {
         for t in ticks(0.0, y1).into_iter().filter(|t| t.fract() == 0.0) {
             let y = sy(t);
             writeln!(out, r##"<line x1="{ML}" y1="{y:.2}" x2="{:.2}" y2="{y:.2}" stroke="#ddd"/>"##, ML + pw)?;
-            writeln!(out, r#"<text x="{:.2}" y="{:.2}" text-anchor="end">{}</text>"#, ML - 6.0, y + 4.0, fmt_tick(t))?;
+            writeln!(
+                out,
+                r#"<text x="{:.2}" y="{:.2}" text-anchor="end">{}</text>"#,
+                ML - 6.0,
+                y + 4.0,
+                trimmed(t, 4)
+            )?;
         }
         writeln!(
             out,
@@ -699,7 +695,7 @@ mod tests {
     #[test]
     fn ticks_are_nice() {
         assert_eq!(ticks(0.0, 1.0), vec![0.0, 0.2, 0.4, 0.6000000000000001, 0.8, 1.0]);
-        assert_eq!(fmt_tick(0.6000000000000001), "0.6");
+        assert_eq!(trimmed(0.6000000000000001, 4), "0.6");
         assert_eq!(ticks(-3.0, 3.0), vec![-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0]);
     }
 

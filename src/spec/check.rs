@@ -5,8 +5,9 @@
 use serde::Serialize;
 
 use super::optics::{kappa_t_rule, read_scene_distance};
-use super::read::{fmt_num, Reader};
+use super::read::Reader;
 use crate::fabrication::machining::SHRINKAGE_ERROR;
+use crate::num::shortest;
 
 /// `[tolerance]`: ± bounds of every deviation of the as-molded, as-assembled array. Each is drawn
 /// uniformly within its bound (the form error's peak too, see `tolerance::deviation`); a bound of 0
@@ -160,7 +161,7 @@ pub(super) fn read_tolerance(r: &mut Reader, poisson: f64, pitch: f64) -> Tolera
             key,
             v,
             v.is_finite() && v >= 0.0 && v <= max,
-            format!("must be a ± bound in [0, {}] {unit} ({why}); 0 switches it off", fmt_num(max)),
+            format!("must be a ± bound in [0, {}] {unit} ({why}); 0 switches it off", shortest(max)),
         );
         v
     };
@@ -206,16 +207,16 @@ pub(super) fn read_tolerance(r: &mut Reader, poisson: f64, pitch: f64) -> Tolera
             if !ok {
                 r.problem(
                     "tolerance.poisson_ratio",
-                    Some(format!("[{}, {}]", fmt_num(v[0]), fmt_num(v[1]))),
+                    Some(format!("[{}, {}]", shortest(v[0]), shortest(v[1]))),
                     "must be [min, max] with -1 < min <= max < 0.5; fix: e.g. [0.48, 0.49] (the paper's range)",
                 );
             } else if !covers {
                 r.problem(
                     "tolerance.poisson_ratio",
-                    Some(format!("[{}, {}]", fmt_num(v[0]), fmt_num(v[1]))),
+                    Some(format!("[{}, {}]", shortest(v[0]), shortest(v[1]))),
                     format!(
                         "must contain material.poisson_ratio = {}; widen the range or change the material",
-                        fmt_num(poisson)
+                        shortest(poisson)
                     ),
                 );
             }
@@ -258,11 +259,11 @@ pub(super) fn read_check(r: &mut Reader, thickness: f64, optics_scene: Option<f6
     }
     for (i, &kt) in kappa_t.iter().enumerate() {
         if let Err(m) = kappa_t_rule(kt) {
-            r.problem(&format!("check.kappa_t[{i}]"), Some(fmt_num(kt)), m);
+            r.problem(&format!("check.kappa_t[{i}]"), Some(shortest(kt)), m);
         } else if kt <= 0.0 {
             r.problem(
                 &format!("check.kappa_t[{i}]"),
-                Some(fmt_num(kt)),
+                Some(shortest(kt)),
                 "must be > 0: the criterion compares FOV_sim with FOV_des = wκ, which is 0 when flat and negative when \
                  concave; fix: list convex curvatures such as [0.0125, 0.085]",
             );

@@ -9,10 +9,11 @@ mod design;
 pub mod optics;
 mod read;
 
+use crate::num::shortest;
 pub use check::{CheckSpec, LensSite, ToleranceSpec};
 pub use optics::OpticsSpec;
 pub use read::Problem;
-use read::{fmt_num, quoted_names, Reader, SectionKeys};
+use read::{quoted_names, Reader, SectionKeys};
 use serde::Serialize;
 
 use crate::fabrication::machining::STANDARD_END_MILLS_MM;
@@ -293,7 +294,7 @@ impl Spec {
         if spec.mesh.max_deviation < floor {
             r.problem(
                 "mesh.max_deviation",
-                Some(fmt_num(spec.mesh.max_deviation)),
+                Some(shortest(spec.mesh.max_deviation)),
                 format!(
                     "is below what the STL/glB's f32 coordinates hold at this part's size (a vertex moves by up to {:.2e} mm when stored); use at least {floor:.2e} mm",
                     0.5 * floor
@@ -402,7 +403,7 @@ fn read_array(r: &mut Reader) -> ArraySpec {
             array.lens_radius > half_diag,
             format!(
                 "is not larger than the cell half-diagonal {} mm (pitch/√2): the sphere must cover its square cell; increase array.lens_radius or decrease array.pitch",
-                fmt_num(half_diag)
+                shortest(half_diag)
             ),
         );
         if array.lens_radius > half_diag {
@@ -414,7 +415,7 @@ fn read_array(r: &mut Reader) -> ArraySpec {
                 array.thickness > sag,
                 format!(
                     "is not larger than the corner sag {} mm: the cell corners would have no material; increase array.thickness",
-                    fmt_num(sag)
+                    shortest(sag)
                 ),
             );
         }
@@ -480,7 +481,7 @@ fn read_aperture(r: &mut Reader, array: &ArraySpec) -> ApertureSpec {
             aperture.hole_diameter < array.pitch,
             format!(
                 "must be smaller than array.pitch = {} mm or neighbouring holes merge; reduce aperture.hole_diameter",
-                fmt_num(array.pitch)
+                shortest(array.pitch)
             ),
         );
     }
@@ -495,7 +496,7 @@ fn read_aperture(r: &mut Reader, array: &ArraySpec) -> ApertureSpec {
     let k = aperture.kerf;
     r.check(p, "kerf", k, k.is_finite() && k >= 0.0, "must be a finite width >= 0 mm");
     if k.is_finite() && k > 0.0 && aperture.hole_diameter.is_finite() {
-        r.check(p, "kerf", k, k < aperture.hole_diameter, format!("must be smaller than aperture.hole_diameter = {} mm (the cut path would vanish); check the laser's kerf", fmt_num(aperture.hole_diameter)));
+        r.check(p, "kerf", k, k < aperture.hole_diameter, format!("must be smaller than aperture.hole_diameter = {} mm (the cut path would vanish); check the laser's kerf", shortest(aperture.hole_diameter)));
     }
     aperture
 }
@@ -559,7 +560,7 @@ fn read_mold(r: &mut Reader, array: &ArraySpec, linear_shrinkage: f64) -> (MoldS
     let corner_radius = tool_or(r, o, "corner_radius", fitting.map(|d| 0.5 * d), || {
         format!(
             "no standard end mill (smallest Ø{} mm) makes corner reliefs within mold.wall, below 2 x array.pitch and with its diameter below the pocket's smaller side; set mold.corner_radius to a special end mill's radius or increase mold.wall",
-            fmt_num(STANDARD_END_MILLS_MM[STANDARD_END_MILLS_MM.len() - 1])
+            shortest(STANDARD_END_MILLS_MM[STANDARD_END_MILLS_MM.len() - 1])
         )
     });
     let mold = MoldSpec { tolerance, wall, floor, pour_margin, corner_radius, trim_rings };
@@ -571,13 +572,13 @@ fn read_mold(r: &mut Reader, array: &ArraySpec, linear_shrinkage: f64) -> (MoldS
     let cr = mold.corner_radius;
     if cr.is_finite() && cr > 0.0 && mold.wall.is_finite() && mold.wall > 0.0 {
         let reach = crate::geometry::array::relief_reach(cr);
-        r.check(o, "corner_radius", cr, reach < mold.wall, format!("makes corner reliefs reaching {} mm into the wall, which is only mold.wall = {} mm; reduce mold.corner_radius or increase mold.wall", fmt_num(reach), fmt_num(mold.wall)));
+        r.check(o, "corner_radius", cr, reach < mold.wall, format!("makes corner reliefs reaching {} mm into the wall, which is only mold.wall = {} mm; reduce mold.corner_radius or increase mold.wall", shortest(reach), shortest(mold.wall)));
     }
     if cr.is_finite() && cr > 0.0 && array.pitch.is_finite() && array.pitch > 0.0 {
-        r.check(o, "corner_radius", cr, in_cell(cr), format!("must be below 2 x array.pitch = {} mm so the relief stays within the corner lens's cell; use a smaller end mill", fmt_num(2.0 * array.pitch)));
+        r.check(o, "corner_radius", cr, in_cell(cr), format!("must be below 2 x array.pitch = {} mm so the relief stays within the corner lens's cell; use a smaller end mill", shortest(2.0 * array.pitch)));
     }
     if cr.is_finite() && cr > 0.0 {
-        r.check(o, "corner_radius", cr, in_pocket(cr), format!("makes a wall end mill Ø{} mm (2 x mold.corner_radius) that does not fit the pocket's smaller side {} mm; use a smaller end mill", fmt_num(2.0 * cr), fmt_num(pocket_min)));
+        r.check(o, "corner_radius", cr, in_pocket(cr), format!("makes a wall end mill Ø{} mm (2 x mold.corner_radius) that does not fit the pocket's smaller side {} mm; use a smaller end mill", shortest(2.0 * cr), shortest(pocket_min)));
     }
     (mold, pocket_min)
 }
@@ -589,7 +590,7 @@ fn read_mesh(r: &mut Reader, mold: &MoldSpec) -> MeshSpec {
     let dev = mesh.max_deviation;
     positive(r, "mesh", "max_deviation", dev, "the largest triangle-to-surface distance");
     if dev.is_finite() && dev > 0.0 && mold.tolerance.is_finite() && mold.tolerance > 0.0 {
-        r.check("mesh", "max_deviation", dev, dev <= mold.tolerance, format!("must not exceed mold.tolerance = {} mm or the STL itself is out of tolerance; reduce mesh.max_deviation", fmt_num(mold.tolerance)));
+        r.check("mesh", "max_deviation", dev, dev <= mold.tolerance, format!("must not exceed mold.tolerance = {} mm or the STL itself is out of tolerance; reduce mesh.max_deviation", shortest(mold.tolerance)));
     }
     mesh
 }
@@ -637,12 +638,12 @@ fn read_machining(r: &mut Reader, mold: &MoldSpec, pocket_min: f64, mold_pitch: 
     // The dimple end mill helixes on a radius of a quarter of its diameter and keeps the allowance
     // from the walls in the outer cells: 0.75·D + allowance ≤ pitch/2 (`cam::dimples`).
     let dimple_fits = |d: f64| !known(mold_pitch) || 0.75 * d + allow <= 0.5 * mold_pitch + FIT_SLACK_MM;
-    let smallest = fmt_num(STANDARD_END_MILLS_MM[STANDARD_END_MILLS_MM.len() - 1]);
+    let smallest = shortest(STANDARD_END_MILLS_MM[STANDARD_END_MILLS_MM.len() - 1]);
     let rough_diameter = tool_or(r, c, "rough_diameter", fitting_end_mill(10.0, rough_fits), || {
-        format!("no standard end mill (smallest Ø{smallest} mm) is narrower than the pocket's smaller side {} mm less twice machining.stock_allowance ({} mm); lower machining.stock_allowance or set machining.rough_diameter to a special end mill that fits", fmt_num(pocket_min), fmt_num(allow))
+        format!("no standard end mill (smallest Ø{smallest} mm) is narrower than the pocket's smaller side {} mm less twice machining.stock_allowance ({} mm); lower machining.stock_allowance or set machining.rough_diameter to a special end mill that fits", shortest(pocket_min), shortest(allow))
     });
     let dimple_diameter = tool_or(r, c, "dimple_diameter", fitting_end_mill(4.0, dimple_fits), || {
-        format!("no standard end mill (smallest Ø{smallest} mm) satisfies 0.75 x D + machining.stock_allowance ({} mm) <= half the mold pitch {} mm; lower machining.stock_allowance or set machining.dimple_diameter to a special end mill that fits", fmt_num(allow), fmt_num(0.5 * mold_pitch))
+        format!("no standard end mill (smallest Ø{smallest} mm) satisfies 0.75 x D + machining.stock_allowance ({} mm) <= half the mold pitch {} mm; lower machining.stock_allowance or set machining.dimple_diameter to a special end mill that fits", shortest(allow), shortest(0.5 * mold_pitch))
     });
     let m = MachiningSpec {
         spindle_speed: r.f64_or(c, "spindle_speed", 12_000.0),
@@ -668,7 +669,7 @@ fn read_machining(r: &mut Reader, mold: &MoldSpec, pocket_min: f64, mold_pitch: 
             key,
             v,
             v.is_finite() && v >= lo && v <= hi,
-            format!("must be in [{}, {}] ({what})", fmt_num(lo), fmt_num(hi)),
+            format!("must be in [{}, {}] ({what})", shortest(lo), shortest(hi)),
         );
     };
     range(r, "spindle_speed", m.spindle_speed, 100.0, 100_000.0, "rpm of every tool");
@@ -687,7 +688,7 @@ fn read_machining(r: &mut Reader, mold: &MoldSpec, pocket_min: f64, mold_pitch: 
     range(r, "dimple_diameter", m.dimple_diameter, 0.2, 50.0, "mm, the flat end mill that roughs each dimple");
     range(r, "dimple_stepdown", m.dimple_stepdown, 0.05, 5.0, "mm per dimple-roughing level");
     if mold_pitch.is_finite() && m.dimple_diameter.is_finite() && m.stock_allowance.is_finite() {
-        r.check(c, "dimple_diameter", m.dimple_diameter, dimple_fits(m.dimple_diameter), format!("must satisfy 0.75 x D + machining.stock_allowance <= half the mold pitch {} mm (the helix of radius D/4 and the allowance from the walls in the outer dimples); use a smaller end mill, or leave the key out for the largest standard one that fits", fmt_num(0.5 * mold_pitch)));
+        r.check(c, "dimple_diameter", m.dimple_diameter, dimple_fits(m.dimple_diameter), format!("must satisfy 0.75 x D + machining.stock_allowance <= half the mold pitch {} mm (the helix of radius D/4 and the allowance from the walls in the outer dimples); use a smaller end mill, or leave the key out for the largest standard one that fits", shortest(0.5 * mold_pitch)));
     }
     range(r, "stock_allowance", m.stock_allowance, 0.0, 5.0, "mm left for the finishing tools");
     range(r, "ramp_angle", m.ramp_angle, 0.5, 30.0, "degrees of the helical and ramped entries");
@@ -696,12 +697,12 @@ fn read_machining(r: &mut Reader, mold: &MoldSpec, pocket_min: f64, mold_pitch: 
     range(r, "rapid_feed", m.rapid_feed, 100.0, 200_000.0, "mm/min of the cycle-time model");
     let need = m.rough_diameter + 2.0 * m.stock_allowance;
     if pocket_min.is_finite() && pocket_min > 0.0 && need.is_finite() {
-        r.check(c, "rough_diameter", m.rough_diameter, need < pocket_min, format!("plus twice machining.stock_allowance ({} mm) must be below the pocket's smaller side {} mm; use a smaller rough end mill, or leave the key out for the largest standard one that fits", fmt_num(need), fmt_num(pocket_min)));
+        r.check(c, "rough_diameter", m.rough_diameter, need < pocket_min, format!("plus twice machining.stock_allowance ({} mm) must be below the pocket's smaller side {} mm; use a smaller rough end mill, or leave the key out for the largest standard one that fits", shortest(need), shortest(pocket_min)));
     }
     let budget = crate::fabrication::machining::SCALLOP_FRACTION * mold.tolerance;
     let ct = m.chord_tolerance;
     if budget.is_finite() && budget > 0.0 {
-        r.check(c, "chord_tolerance", ct, ct.is_finite() && ct >= 1e-4 && ct <= 0.25 * budget, format!("must be in [0.0001, {}] mm: a quarter of the scallop budget {} x mold.tolerance, so the polylines stay well inside it (below 0.0001 mm the segments get shorter than a machine can follow)", fmt_num(0.25 * budget), crate::fabrication::machining::SCALLOP_FRACTION));
+        r.check(c, "chord_tolerance", ct, ct.is_finite() && ct >= 1e-4 && ct <= 0.25 * budget, format!("must be in [0.0001, {}] mm: a quarter of the scallop budget {} x mold.tolerance, so the polylines stay well inside it (below 0.0001 mm the segments get shorter than a machine can follow)", shortest(0.25 * budget), crate::fabrication::machining::SCALLOP_FRACTION));
     }
     m
 }
@@ -718,7 +719,7 @@ fn check_size(r: &mut Reader, array: &ArraySpec, dev: f64) {
     if tris > MAX_TRIANGLES {
         r.problem(
             "mesh.max_deviation",
-            Some(fmt_num(dev)),
+            Some(shortest(dev)),
             format!(
                 "needs about {tris} triangles, more than the {MAX_TRIANGLES} one build holds in memory; increase mesh.max_deviation or build fewer lenses"
             ),

@@ -6,8 +6,9 @@
 
 use serde::Serialize;
 
-use super::read::{fmt_num, Reader};
+use super::read::Reader;
 use crate::mechanics::{check_kappa_t, KAPPA_T_RULE};
+use crate::num::shortest;
 use crate::optics::ladder::DEFAULT_FOV_BUDGET_DEG;
 use crate::optics::psf::FovOptions;
 use crate::optics::sweep::DEFAULT_KAPPA_T;
@@ -82,7 +83,7 @@ pub fn scene_distance_rule(z: f64, thickness: f64) -> Result<(), String> {
         Err(format!(
             "must be a distance in mm from the base greater than {} (2 x array.thickness: a bent lens's apex rises up to \
              that and the scene must lie above it), or \"infinity\"; fix: e.g. 200, or \"infinity\" for plane waves",
-            fmt_num(min)
+            shortest(min)
         ))
     }
 }
@@ -144,7 +145,7 @@ pub(super) fn read(r: &mut Reader, thickness: f64) -> OpticsSpec {
     }
     for (i, &kt) in kappa_t.iter().enumerate() {
         if let Err(m) = kappa_t_rule(kt) {
-            r.problem(&format!("optics.kappa_t[{i}]"), Some(fmt_num(kt)), m);
+            r.problem(&format!("optics.kappa_t[{i}]"), Some(shortest(kt)), m);
         }
     }
 

@@ -7,6 +7,8 @@
 use clap::ValueEnum;
 use toml::{Table, Value};
 
+use crate::num::shortest;
+
 /// One thing wrong with a spec: the dotted key, the offending value (if any) and what to do.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Problem {
@@ -289,7 +291,7 @@ impl<'a> Reader<'a> {
             return;
         }
         if !ok {
-            self.problem(&Self::dotted(section, key), Some(fmt_num(value)), message);
+            self.problem(&Self::dotted(section, key), Some(shortest(value)), message);
         }
     }
 }
@@ -299,13 +301,4 @@ pub fn quoted_names<E: ValueEnum>() -> String {
     let names: Vec<String> =
         E::value_variants().iter().filter_map(E::to_possible_value).map(|v| format!("{:?}", v.get_name())).collect();
     names.join(", ")
-}
-
-/// Shortest round-trip decimal for messages (`7.5`, not `7.500000`).
-pub fn fmt_num(v: f64) -> String {
-    if v.is_finite() && v == v.trunc() && v.abs() < 1e15 {
-        format!("{v:.1}")
-    } else {
-        format!("{v}")
-    }
 }

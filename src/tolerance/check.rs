@@ -21,7 +21,7 @@ use super::criterion::{wilson95, Criterion};
 use super::deviation::{Bounds, LensDeviation, LensPlace, Parameter, Sample, PARAMETERS};
 use super::evaluate::{Context, EvalError, FrontRung, Interval, LensKind, Quadratic, Ranges, Surface, AXES};
 use crate::optics::psf::{FovSim, Psf, Scene};
-use crate::pipeline::Progress;
+use crate::run::Progress;
 
 /// One evaluated pair of adjacent lenses: A, and B one pitch further along the bend.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -5,7 +5,7 @@
 
 use crate::cli_util::Dir;
 use lensmold::pipeline::check::check;
-use lensmold::pipeline::Silent;
+use lensmold::run::Silent;
 use lensmold::spec::Spec;
 
 /// The paper's lens in a small array, checked at the centre lens over [0.05, 0.085] at 120 mm, with

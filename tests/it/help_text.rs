@@ -9,7 +9,8 @@ use lensmold::mechanics::ModelKind;
 use lensmold::optics::gap::GapConfig;
 use lensmold::optics::psf::FovOptions;
 use lensmold::optics::FrontModel;
-use lensmold::pipeline::{trace, Silent};
+use lensmold::pipeline::trace;
+use lensmold::run::Silent;
 use lensmold::spec::Spec;
 
 use crate::cli_util::Dir;

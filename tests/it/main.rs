@@ -23,6 +23,7 @@ mod golden;
 mod help_text;
 mod interop;
 mod ladder;
+mod layers;
 mod mechanics;
 mod mesh_deviation;
 mod optics;

@@ -141,7 +141,7 @@ struct Recorder {
     steps: Vec<String>,
 }
 
-impl lensmold::pipeline::Progress for Recorder {
+impl lensmold::run::Progress for Recorder {
     fn stage(&mut self, name: &str, steps: Option<u64>) {
         self.stages.push((name.to_string(), steps));
     }

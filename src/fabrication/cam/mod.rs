@@ -5,7 +5,7 @@
 //! [`cavity`]), [`walls`] (the wall contour and the corner reliefs with the relief end mill);
 //! [`simulate`] cuts them all into a height field of the stock and compares it with the exact
 //! cavity; [`front`] turns one cell of the simulated cavity into a lens front error for the check;
-//! [`setup`] renders `setup.md`. The G-code writer is [`crate::export::gcode`].
+//! [`setup`] renders `setup.md`. The G-code writer is [`gcode`].
 //!
 //! Coordinates are the mold frame of `mold.step` (block bottom at `z = 0`, pocket from the origin) and
 //! program the tool tip (tool length measured to the tip), so a program can be checked against the
@@ -14,6 +14,7 @@
 pub mod cavity;
 pub mod dimples;
 pub mod front;
+pub mod gcode;
 pub mod raster;
 pub mod residual_map;
 pub mod rough;

@@ -5,22 +5,16 @@
 //! mills too), spindle `S… M3`, flood coolant `M8`, arcs as `G2`/`G3` with `I J K` offsets in the plane
 //! `G17`/`G18`/`G19` they lie in (`G2` clockwise about the plane's positive normal axis, as RS-274
 //! defines it), words modal (an axis or feed is written only when it changes). One number formatter
-//! ([`num`]: 4 decimals, 0.1 µm, trailing zeros trimmed), so the bytes depend only on the program.
+//! ([`trimmed`]`(v, 4)`: 4 decimals, 0.1 µm, trailing zeros trimmed), so the bytes depend only on the program.
 
 use std::io::{self, Write};
 
 use glam::DVec3;
 
-use crate::fabrication::cam::{Motion, Plane, Program, ToolKind};
+use super::{Motion, Plane, Program, ToolKind};
+use crate::num::trimmed;
 
-/// A coordinate or feed: 4 decimals, trailing zeros and a trailing point trimmed, no `-0`.
-pub fn num(v: f64) -> String {
-    let mut s = Vec::new();
-    push_num(&mut s, quantize(v));
-    String::from_utf8(s).expect("digits are ASCII")
-}
-
-/// `v` in units of the last written decimal (0.1 µm) as [`num`] writes it: the text is a function of
+/// `v` in units of the last written decimal (0.1 µm) as [`trimmed`]`(v, 4)` writes it: the text is a function of
 /// this integer alone, so the modal words compare integers instead of formatting twice. `v·10⁴` is
 /// within 1e-9 of exact for any coordinate of a mold, so rounding it agrees with the standard
 /// library's exact decimal rounding except within that of a tie; there (and for huge values) the
@@ -86,7 +80,7 @@ pub fn write_gcode<W: Write>(p: &Program, header: &Header, mut w: W) -> io::Resu
         w,
         "(T{} {kind} D{} mm, {} flutes, tool length measured to the tip)",
         t.number,
-        num(t.diameter),
+        trimmed(t.diameter, 4),
         t.flutes
     )?;
     writeln!(w, "(G54 at the mold datum of mold.step: x = y = 0 at the pocket corner, z = 0 at the block bottom)")?;
@@ -94,10 +88,10 @@ pub fn write_gcode<W: Write>(p: &Program, header: &Header, mut w: W) -> io::Resu
     writeln!(w, "G54")?;
     writeln!(w, "T{} M6", t.number)?;
     writeln!(w, "G43 H{}", t.number)?;
-    writeln!(w, "S{} M3", num(t.spindle_rpm))?;
+    writeln!(w, "S{} M3", trimmed(t.spindle_rpm, 4))?;
     writeln!(w, "M8")?;
     let mut state = State { at: [None; 3], feed: None, plane: Plane::Xy };
-    writeln!(w, "G0 Z{}", num(p.start.z))?;
+    writeln!(w, "G0 Z{}", trimmed(p.start.z, 4))?;
     state.at[2] = Some(quantize(p.start.z));
     // One line buffer for the whole program: a finishing raster has a million lines.
     let mut line = Vec::with_capacity(96);
@@ -157,7 +151,7 @@ pub fn write_gcode<W: Write>(p: &Program, header: &Header, mut w: W) -> io::Resu
     if state.plane != Plane::Xy {
         writeln!(w, "G17")?;
     }
-    writeln!(w, "G0 Z{}", num(header.safe_z.max(from.z)))?;
+    writeln!(w, "G0 Z{}", trimmed(header.safe_z.max(from.z), 4))?;
     writeln!(w, "M9")?;
     writeln!(w, "M5")?;
     writeln!(w, "M30")?;
@@ -216,28 +210,14 @@ fn comment(s: &str) -> String {
 mod tests {
     use super::*;
 
-    #[test]
-    fn numbers_are_trimmed_and_signed_zero_free() {
-        assert_eq!(num(1.0), "1");
-        assert_eq!(num(-0.00001), "0");
-        assert_eq!(num(12.34567), "12.3457");
-        assert_eq!(num(-3.5), "-3.5");
-        assert_eq!(num(-0.00015), "-0.0001");
-        assert_eq!(num(100.05), "100.05");
-    }
-
-    /// The fast formatter agrees with the standard library's exact decimal rounding (trimmed as the
-    /// files write it) over a deterministic scatter of mold-sized values, ties and near-ties included.
+    /// The fast path (quantize, then write the integer) agrees with the crate's formatter,
+    /// [`trimmed`]`(v, 4)`, over a deterministic scatter of mold-sized values, ties and near-ties included.
     #[test]
     fn numbers_match_the_standard_formatter() {
-        let reference = |v: f64| {
-            let s = format!("{v:.4}");
-            let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s };
-            if s == "-0" {
-                "0".to_string()
-            } else {
-                s
-            }
+        let fast = |v: f64| {
+            let mut s = Vec::new();
+            push_num(&mut s, quantize(v));
+            String::from_utf8(s).expect("digits are ASCII")
         };
         let mut x = 0x9E37_79B9_7F4A_7C15u64;
         for k in 0..200_000 {
@@ -252,7 +232,7 @@ mod tests {
                 2 => ((u * 2e6).floor() + 0.5) / 1e4,
                 _ => ((u * 2e6).floor() + 0.5) / 1e4 + (u - 0.5) * 1e-12,
             };
-            assert_eq!(num(v), reference(v), "{v:e}");
+            assert_eq!(fast(v), trimmed(v, 4), "{v:e}");
         }
     }
 }
