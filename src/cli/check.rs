@@ -9,7 +9,7 @@ use super::folder::OutputDir;
 use super::progress::Spinner;
 use super::{CliError, SpecInput};
 use crate::pipeline;
-use crate::report::check::CheckReport;
+use crate::report::check::{CheckReport, Verdict};
 
 #[derive(Debug, clap::Args)]
 pub struct CheckArgs {
@@ -34,8 +34,8 @@ pub fn run(args: &CheckArgs, quiet: bool) -> Result<(), CliError> {
     spinner.finish();
     let run = result?;
     println!("checked {} into {}\n{}", spec.name(), dir.path().display(), summary(&run.report));
-    match run.report.verdict.as_str() {
-        "pass" => Ok(()),
+    match run.report.verdict {
+        Verdict::Pass => Ok(()),
         v => Err(CliError::CheckFailed(format!("verdict {v} (see {})", dir.path().join("check.md").display()))),
     }
 }
@@ -48,7 +48,7 @@ pub fn summary(r: &CheckReport) -> String {
     let lens = d.lenses.iter().find(|l| l.lens == d.limiting_lens);
     s += &format!(
         "design: {} (limiting: {} lens, worst margin {:+.3} at κT {})\n",
-        if d.pass { "pass" } else { "fail" },
+        Verdict::of(d.pass),
         d.limiting_lens,
         lens.map_or(f64::NAN, |l| l.worst_margin),
         lens.map_or(f64::NAN, |l| l.limiting_kappa_t),

@@ -24,6 +24,7 @@ use crate::optics::psf::{FovOptions, Scene};
 use crate::optics::sweep::SweepConfig;
 use crate::optics::FrontModel;
 use crate::pipeline::trace;
+use crate::report::trace::front_label;
 use crate::run::{OutputFile, Progress};
 use crate::spec::{OpticsSpec, Spec};
 
@@ -255,7 +256,11 @@ pub fn run(args: &TraceArgs, quiet: bool) -> Result<(), CliError> {
         let run = result.map_err(anyhow::Error::from)?;
         if !quiet {
             let rays: u64 = run.report.curves.iter().map(|c| c.fov_sim_rays).sum();
-            eprintln!("traced {rays} rays in {:.1} s ({} front)", t0.elapsed().as_secs_f64(), run.report.front);
+            eprintln!(
+                "traced {rays} rays in {:.1} s ({} front)",
+                t0.elapsed().as_secs_f64(),
+                front_label(run.report.front)
+            );
         }
         write(&dir, &run.files, &mut progress)?;
         if args.json {

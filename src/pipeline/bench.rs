@@ -433,7 +433,7 @@ fn deformation(
     };
     let reference_text = format!("fem-cell {n_ref}x{n_ref} Q9/P1 at κT {kt} (R' and T', the larger relative error)");
     let mut out = Vec::new();
-    let mut previous: Option<DeformedCell> = None;
+    let mut deformed = Vec::new();
     for (method, knob, model) in &rungs {
         let (d, t) = time(&ladder.timing, || model.deform(&cfg.cell, kappa));
         let d = d?;
@@ -443,15 +443,15 @@ fn deformation(
         p.fov_error_deg = Some(fov_err);
         progress.step(&format!("{method} {knob}: {:.2e} relative, FOV_sim {fov_err:.4}°", p.error));
         out.push(p);
-        if method == "fem-cell" {
-            previous = Some(d);
-        }
+        deformed.push(d);
     }
-    let note = match previous {
+    // The finest fem-cell rung: the ladder's last, after the analytic rung.
+    let finest_cell = ladder.fem_elements.len();
+    let note = match (finest_cell > 0).then(|| &deformed[finest_cell]) {
         Some(d) => format!(
             "deformation reference fem-cell {n_ref}x{n_ref}: the finest ladder rung differs from it by {:.2e} relative (R', T'); \
              FOV_sim errors of the rungs: surrogate front, level {}, the reference's support and rays",
-            rel(&d),
+            rel(d),
             ladder.level
         ),
         None => format!("deformation reference fem-cell {n_ref}x{n_ref}"),

@@ -452,14 +452,15 @@ fn deg(v: &[f64]) -> Vec<f64> {
     v.iter().map(|x| x.to_degrees()).collect()
 }
 
-/// The tolerance verdict's status.
-pub fn status(y: &crate::tolerance::check::Yield, min_yield: f64) -> &'static str {
+/// The tolerance verdict of a yield against `min_yield`: its 95 % interval above it, below it, or
+/// straddling it.
+fn status(y: &crate::tolerance::check::Yield, min_yield: f64) -> Verdict {
     if y.ci95[0] >= min_yield {
-        "pass"
+        Verdict::Pass
     } else if y.ci95[1] < min_yield {
-        "fail"
+        Verdict::Fail
     } else {
-        "inconclusive"
+        Verdict::Inconclusive
     }
 }
 
@@ -468,14 +469,8 @@ fn report(spec: &Spec, ctx: &Context, plan: &Plan, c: &Check, timings: &Timings)
     // The machined cavity alone beyond mold.tolerance leaves no zone for the random form error: no
     // mold made by these programs is inside the tolerance, whatever the samples say.
     let machined_over = plan.bounds.machined > spec.mold().tolerance;
-    let tol_status = if machined_over { "fail" } else { status(&c.raw, plan.min_yield) };
-    let verdict = if !design_pass || tol_status == "fail" {
-        "fail"
-    } else if tol_status == "inconclusive" {
-        "inconclusive"
-    } else {
-        "pass"
-    };
+    let tol_status = if machined_over { Verdict::Fail } else { status(&c.raw, plan.min_yield) };
+    let verdict = Verdict::of(design_pass).max(tol_status);
     let limiting = c.lenses.iter().min_by(|a, b| a.worst_margin.total_cmp(&b.worst_margin));
     let scan = c
         .scan
@@ -521,7 +516,7 @@ fn report(spec: &Spec, ctx: &Context, plan: &Plan, c: &Check, timings: &Timings)
     let cpass = c.compensated.passed;
     CheckReport {
         spec_name: spec.name().into(),
-        verdict: verdict.into(),
+        verdict,
         seed: plan.seed,
         criterion: CriterionRow {
             scene_distance_mm: match ctx.scene {
@@ -562,8 +557,8 @@ fn report(spec: &Spec, ctx: &Context, plan: &Plan, c: &Check, timings: &Timings)
             adapts_mm: adapts,
         },
         tolerance: ToleranceRow {
-            pass: tol_status == "pass",
-            status: tol_status.into(),
+            pass: tol_status == Verdict::Pass,
+            status: tol_status,
             samples: c.raw.samples,
             passed: c.raw.passed,
             yield_: c.raw.value(),
@@ -626,7 +621,7 @@ fn report(spec: &Spec, ctx: &Context, plan: &Plan, c: &Check, timings: &Timings)
             .map(|(kind, kt, r)| MethodRow {
                 lens: kind.name().into(),
                 kappa_t: *kt,
-                front: r.front.name().into(),
+                front: r.front,
                 corrected: r.correction != [0.0; 2],
                 correction_deg: r.correction.map(|v| ctx.angle_at(v, *kt).to_degrees()),
                 front_error: r.error,

@@ -227,7 +227,7 @@ pub fn render(
     let report = RenderReport {
         spec_name: name.to_string(),
         model: kind.name().to_string(),
-        front: sweep.front.name().to_string(),
+        front: sweep.front,
         rel_tol: sweep.fov.rel_tol,
         scene_distance_mm: match scene_at {
             Scene::Infinite => None,

@@ -151,12 +151,7 @@ pub fn convergence(
             reference_rays: reference.rays,
         });
     }
-    let report = ConvergenceReport {
-        curves,
-        front: cfg.front.name().to_string(),
-        target: cfg.fov.rel_tol,
-        reference_level: finest,
-    };
+    let report = ConvergenceReport { curves, front: cfg.front, target: cfg.fov.rel_tol, reference_level: finest };
     let mut files = vec![json("convergence.json", &report)];
     files.extend(report.plot().files("convergence.svg", "convergence-plot.json"));
     Ok(Convergence { text: report.table(), report, files })

@@ -72,12 +72,52 @@
 //!   the sheet: scene, then the nominal and the worst sample, adaptive left, rigid right)}, or `null`.
 //! - `timings_ms`: wall-clock per stage (the only run-dependent content).
 
+use std::fmt;
+
 use serde::Serialize;
+
+use crate::optics::FrontModel;
+
+/// A verdict: `"pass"`, `"fail"` or `"inconclusive"` in `check.json` (ordered so that the worse of two
+/// is their `max`: a failure decides, then an undecided Monte Carlo).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Verdict {
+    Pass,
+    Inconclusive,
+    Fail,
+}
+
+impl Verdict {
+    /// `Pass` or `Fail`.
+    pub fn of(pass: bool) -> Self {
+        if pass {
+            Verdict::Pass
+        } else {
+            Verdict::Fail
+        }
+    }
+
+    /// The name `check.json` and the documents use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Verdict::Pass => "pass",
+            Verdict::Inconclusive => "inconclusive",
+            Verdict::Fail => "fail",
+        }
+    }
+}
+
+impl fmt::Display for Verdict {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
 
 #[derive(Debug, Clone, Serialize)]
 pub struct CheckReport {
     pub spec_name: String,
-    pub verdict: String,
+    pub verdict: Verdict,
     pub seed: u64,
     pub criterion: CriterionRow,
     pub design: DesignRow,
@@ -109,7 +149,8 @@ pub struct CriterionRow {
 pub struct MethodRow {
     pub lens: String,
     pub kappa_t: f64,
-    pub front: String,
+    #[serde(serialize_with = "super::front_name")]
+    pub front: FrontModel,
     pub corrected: bool,
     pub correction_deg: [f64; 2],
     pub front_error: f64,
@@ -159,7 +200,7 @@ pub struct SceneRow {
 #[derive(Debug, Clone, Serialize)]
 pub struct ToleranceRow {
     pub pass: bool,
-    pub status: String,
+    pub status: Verdict,
     pub samples: usize,
     pub passed: usize,
     #[serde(rename = "yield")]
@@ -295,5 +336,34 @@ impl CheckReport {
         let mut v = serde_json::to_vec_pretty(self).expect("a report of plain fields always serializes");
         v.push(b'\n');
         v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `check.json` spells each verdict as it always has, and the worse of two verdicts is their `max`.
+    #[test]
+    fn verdicts_keep_their_names_and_the_worse_one_decides() {
+        for (v, name) in [(Verdict::Pass, "pass"), (Verdict::Inconclusive, "inconclusive"), (Verdict::Fail, "fail")] {
+            assert_eq!(serde_json::to_value(v).unwrap(), name);
+            assert_eq!(v.to_string(), name);
+        }
+        assert_eq!(Verdict::of(true).max(Verdict::Inconclusive), Verdict::Inconclusive);
+        assert_eq!(Verdict::of(false).max(Verdict::Inconclusive), Verdict::Fail);
+        assert_eq!(Verdict::of(true).max(Verdict::Pass), Verdict::Pass);
+    }
+
+    /// A front serializes as its clap value name, the name `--front` takes.
+    #[test]
+    fn fronts_serialize_as_their_clap_names() {
+        use clap::ValueEnum;
+        for f in FrontModel::value_variants() {
+            let mut json = Vec::new();
+            super::super::front_name(f, &mut serde_json::Serializer::new(&mut json)).unwrap();
+            let name = f.to_possible_value().unwrap().get_name().to_string();
+            assert_eq!(String::from_utf8(json).unwrap(), format!("\"{name}\""));
+        }
     }
 }

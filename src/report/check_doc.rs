@@ -13,7 +13,7 @@ use std::fmt::Write as _;
 
 use pulldown_cmark::{html::push_html, CowStr, Event, Options, Parser, Tag, TagEnd};
 
-use super::check::{CheckReport, CriterionRow, LensRow, SensitivityRow};
+use super::check::{CheckReport, CriterionRow, LensRow, SensitivityRow, Verdict};
 use super::plot::{inline_svg, BarChart, BarSeries, Histogram, LinePlot, Mark, Series, Style};
 use crate::num::trimmed;
 use crate::run::OutputFile;
@@ -52,7 +52,7 @@ pub fn markdown(r: &CheckReport) -> String {
     let c = &r.criterion;
     let t = &r.tolerance;
     let _ = writeln!(md, "# {}: tolerance check\n", r.spec_name);
-    let _ = writeln!(md, "**Verdict: {}.** {}\n", r.verdict.to_uppercase(), overall_sentence(r));
+    let _ = writeln!(md, "**Verdict: {}.** {}\n", r.verdict.name().to_uppercase(), overall_sentence(r));
 
     let design_numbers = match limiting(r) {
         Some(l) => format!(
@@ -68,10 +68,14 @@ pub fn markdown(r: &CheckReport) -> String {
     md.push_str(&table(
         &["verdict", "result", "the numbers"],
         vec![
-            vec!["design: does the nominal design adapt?".into(), pass_word(r.design.pass).into(), design_numbers],
+            vec![
+                "design: does the nominal design adapt?".into(),
+                Verdict::of(r.design.pass).name().into(),
+                design_numbers,
+            ],
             vec![
                 "tolerance: do molds made inside the tolerances still adapt?".into(),
-                t.status.clone(),
+                t.status.name().into(),
                 format!(
                     "yield {} of {} samples, 95 % interval {}–{}, against min_yield {}",
                     pct0(t.yield_),
@@ -94,7 +98,7 @@ pub fn markdown(r: &CheckReport) -> String {
                     list_or(&comp.compensators, "no compensator")
                 ),
             ],
-            vec!["overall".into(), r.verdict.clone(), "pass only when both verdicts pass".into()],
+            vec!["overall".into(), r.verdict.name().into(), "pass only when both verdicts pass".into()],
         ],
     ));
     md.push_str(
@@ -310,7 +314,7 @@ fn design_section(md: &mut String, r: &CheckReport) {
                     pct(l.worst_margin),
                     g(l.limiting_kappa_t),
                     side(l, &d.kappa_t, c).1,
-                    pass_word(l.pass).into(),
+                    Verdict::of(l.pass).name().into(),
                 ]
             })
             .collect(),
@@ -354,15 +358,19 @@ fn tolerance_section(md: &mut String, r: &CheckReport) {
             g(t.machined_max_mm)
         );
     }
-    let rule = match t.status.as_str() {
-        "pass" => {
+    let rule = match t.status {
+        Verdict::Pass => {
             format!("its lower end {} is at least min_yield {}: **pass**", pct0(t.yield_ci95[0]), pct0(t.min_yield))
         }
-        "fail" if t.machined_exceeds_tolerance => {
+        Verdict::Fail if t.machined_exceeds_tolerance => {
             format!("against min_yield {} it does not decide the verdict here (above): **fail**", pct0(t.min_yield))
         }
-        "fail" => format!("its upper end {} is below min_yield {}: **fail**", pct0(t.yield_ci95[1]), pct0(t.min_yield)),
-        _ => format!("it straddles min_yield {} and the sample cap was reached: **{}**", pct0(t.min_yield), t.status),
+        Verdict::Fail => {
+            format!("its upper end {} is below min_yield {}: **fail**", pct0(t.yield_ci95[1]), pct0(t.min_yield))
+        }
+        Verdict::Inconclusive => {
+            format!("it straddles min_yield {} and the sample cap was reached: **{}**", pct0(t.min_yield), t.status)
+        }
     };
     let _ = writeln!(
         md,
@@ -443,7 +451,7 @@ fn scene_section(md: &mut String, r: &CheckReport) {
                         distance(s.distance_mm),
                         s.margin_centre.map_or("–".into(), pct),
                         s.margin_edge.map_or("not evaluated".into(), pct),
-                        pass_word(s.pass).into(),
+                        Verdict::of(s.pass).name().into(),
                     ]
                 })
                 .collect(),
@@ -473,7 +481,7 @@ fn methods_section(md: &mut String, r: &CheckReport) {
                 vec![
                     m.lens.clone(),
                     g(m.kappa_t),
-                    if m.corrected { format!("{} corrected", m.front) } else { m.front.clone() },
+                    if m.corrected { format!("{} corrected", m.front.name()) } else { m.front.name().into() },
                     g(m.front_error),
                     format!("{:+.4}° / {:+.4}°", m.correction_deg[0], m.correction_deg[1]),
                     g(m.machined_error),
@@ -719,13 +727,15 @@ fn overall_sentence(r: &CheckReport) -> String {
     if !r.design.pass {
         why.push("the nominal design does not adapt".to_string());
     }
-    match r.tolerance.status.as_str() {
-        "pass" => {}
-        "fail" if r.tolerance.machined_exceeds_tolerance => {
+    match r.tolerance.status {
+        Verdict::Pass => {}
+        Verdict::Fail if r.tolerance.machined_exceeds_tolerance => {
             why.push("the simulated machined cavity alone exceeds mold.tolerance under the lenses".into())
         }
-        "fail" => why.push("too few molds made inside the tolerances keep the adaptation".into()),
-        _ => why.push("the Monte Carlo could not decide the tolerance verdict within its sample cap".into()),
+        Verdict::Fail => why.push("too few molds made inside the tolerances keep the adaptation".into()),
+        Verdict::Inconclusive => {
+            why.push("the Monte Carlo could not decide the tolerance verdict within its sample cap".into())
+        }
     }
     if why.is_empty() {
         "The nominal design adapts, and molds made anywhere inside the tolerances keep the adaptation with \
@@ -789,14 +799,6 @@ fn table(head: &[&str], rows: Vec<Vec<String>>) -> String {
 
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
-}
-
-fn pass_word(pass: bool) -> &'static str {
-    if pass {
-        "pass"
-    } else {
-        "fail"
-    }
 }
 
 fn list_or(items: &[String], none: &str) -> String {
@@ -881,6 +883,7 @@ fn distance(mm: Option<f64>) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::optics::FrontModel;
     use crate::report::check::*;
 
     /// A plausible passing report: gap 0.05, overlap 0.3; the edge lens limits at κT 0.5 on the
@@ -915,7 +918,7 @@ mod tests {
         };
         CheckReport {
             spec_name: "sims2016".into(),
-            verdict: "pass".into(),
+            verdict: Verdict::Pass,
             seed: 7,
             criterion: CriterionRow {
                 scene_distance_mm: Some(500.0),
@@ -956,7 +959,7 @@ mod tests {
             },
             tolerance: ToleranceRow {
                 pass: true,
-                status: "pass".into(),
+                status: Verdict::Pass,
                 samples: 400,
                 passed: 384,
                 yield_: 0.96,
@@ -1017,7 +1020,7 @@ mod tests {
             methods: vec![MethodRow {
                 lens: "interior".into(),
                 kappa_t: 0.3,
-                front: "fitted-sphere".into(),
+                front: FrontModel::FittedSphere,
                 corrected: true,
                 correction_deg: [-0.01, 0.02],
                 front_error: 0.002,
@@ -1112,10 +1115,10 @@ mod tests {
     #[test]
     fn a_failing_report_says_what_failed() {
         let mut r = report();
-        r.verdict = "inconclusive".into();
+        r.verdict = Verdict::Inconclusive;
         r.design.pass = false;
         r.design.lenses[1].pass = false;
-        r.tolerance.status = "inconclusive".into();
+        r.tolerance.status = Verdict::Inconclusive;
         r.mesh_trace = None;
         r.design.adapts_mm.clear();
         let md = markdown(&r);
@@ -1134,8 +1137,8 @@ mod tests {
         }
         // A machined cavity beyond the tolerance fails the verdict by itself and says so.
         let mut over = report();
-        over.verdict = "fail".into();
-        over.tolerance.status = "fail".into();
+        over.verdict = Verdict::Fail;
+        over.tolerance.status = Verdict::Fail;
         (over.tolerance.machined_max_mm, over.tolerance.form_zone_mm) = (0.41, 0.0);
         over.tolerance.machined_exceeds_tolerance = true;
         let md = markdown(&over);

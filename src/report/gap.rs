@@ -22,6 +22,7 @@ use serde::Serialize;
 use super::plot::{LinePlot, Series, Style};
 use crate::optics::gap::{GapConfig, GapStudy, TracedPoint};
 use crate::optics::stops::Widths;
+use crate::optics::FrontModel;
 
 #[derive(Debug, Clone, Serialize)]
 pub struct WidthsRow {
@@ -103,7 +104,8 @@ pub struct LensRow {
 pub struct GapReport {
     pub spec_name: String,
     pub model: String,
-    pub front: String,
+    #[serde(serialize_with = "super::front_name")]
+    pub front: FrontModel,
     pub rel_tol: f64,
     pub fov_energy: f64,
     pub model_samples: usize,
@@ -159,7 +161,7 @@ impl GapReport {
         Self {
             spec_name: spec_name.to_string(),
             model: s.model_name.to_string(),
-            front: cfg.front.name().to_string(),
+            front: cfg.front,
             rel_tol: cfg.fov.rel_tol,
             fov_energy: cfg.fov.energy,
             model_samples: cfg.model_samples,
@@ -229,7 +231,7 @@ impl GapReport {
             "lensmold trace --study fov-gap: {} (model {}, {} front, FOV_sim at {:.0} % energy to {:.0e})\n",
             self.spec_name,
             self.model,
-            self.front,
+            self.front.name(),
             100.0 * self.fov_energy,
             self.rel_tol
         );

@@ -17,3 +17,12 @@ pub mod mechanics;
 pub mod plot;
 pub mod render;
 pub mod trace;
+
+use crate::optics::FrontModel;
+
+/// A front model as the reports name it (`"exact"`, `"fitted-sphere"`, `"surrogate"`: its clap name),
+/// for `#[serde(serialize_with)]`: the optics enum derives no serde, so it can change without
+/// changing a file format.
+pub fn front_name<S: serde::Serializer>(front: &FrontModel, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(front.name())
+}

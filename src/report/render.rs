@@ -29,6 +29,8 @@
 
 use serde::Serialize;
 
+use crate::optics::FrontModel;
+
 #[derive(Debug, Clone, Serialize)]
 pub struct SceneRow {
     pub kind: String,
@@ -94,7 +96,8 @@ pub struct CurvatureRow {
 pub struct RenderReport {
     pub spec_name: String,
     pub model: String,
-    pub front: String,
+    #[serde(serialize_with = "super::front_name")]
+    pub front: FrontModel,
     pub rel_tol: f64,
     pub scene_distance_mm: Option<f64>,
     pub unit: String,
@@ -120,7 +123,7 @@ impl RenderReport {
             "lensmold render: {} (model {}, {} front, PSF target {:.0e}, scene {})\n",
             self.spec_name,
             self.model,
-            self.front,
+            self.front.name(),
             self.rel_tol,
             match self.scene_distance_mm {
                 None => "at infinity".to_string(),

@@ -42,7 +42,8 @@ pub struct CurveRow {
     pub crosstalk_fraction: f64,
     pub ring: u32,
     /// The front traced at this κT (chosen under a budget).
-    pub front: String,
+    #[serde(serialize_with = "super::front_name")]
+    pub front: FrontModel,
     /// Under a budget: the stated error of `fov_sim_deg` against the finest rung, and the choices.
     pub stated_error_deg: Option<f64>,
     pub methods: Vec<MethodRow>,
@@ -84,11 +85,22 @@ pub struct PsfRow {
     pub cross_power: Vec<f64>,
 }
 
+/// A sweep's front as its text and `trace.json` name it: the model's name, or `chosen per κT`.
+pub fn front_label(front: Option<FrontModel>) -> &'static str {
+    front.map_or("chosen per κT", FrontModel::name)
+}
+
+fn front_or_chosen<S: serde::Serializer>(front: &Option<FrontModel>, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(front_label(*front))
+}
+
 #[derive(Debug, Clone, Serialize)]
 pub struct TraceReport {
     pub spec_name: String,
     pub model: String,
-    pub front: String,
+    /// The front traced at every κT, or `None` (`"chosen per κT"`): chosen under `fov_budget_deg`.
+    #[serde(serialize_with = "front_or_chosen")]
+    pub front: Option<FrontModel>,
     /// The accuracy budget (degrees of `FOV_sim`) the rungs were chosen for; `null`: `front` and
     /// `rel_tol` as given.
     pub fov_budget_deg: Option<f64>,
@@ -132,7 +144,7 @@ impl TraceReport {
                 fov_sim_est_rel_error: p.sim.est_rel_error,
                 crosstalk_fraction: p.sim.psf.crosstalk_fraction(),
                 ring: p.ring,
-                front: p.front.name().to_string(),
+                front: p.front,
                 stated_error_deg: p.stated_error_deg,
                 methods: p
                     .methods
@@ -166,7 +178,7 @@ impl TraceReport {
         Self {
             spec_name: spec_name.to_string(),
             model: s.model.to_string(),
-            front: if fov_budget_deg.is_some() { "chosen per κT".to_string() } else { front.name().to_string() },
+            front: if fov_budget_deg.is_some() { None } else { Some(front) },
             fov_budget_deg,
             scene_distance_mm,
             fov_energy,
@@ -197,7 +209,7 @@ impl TraceReport {
             "lensmold trace: {} (model {}, {} front, FOV at {:.0} % energy, {accuracy})\n",
             self.spec_name,
             self.model,
-            self.front,
+            front_label(self.front),
             100.0 * self.fov_energy,
         );
         s.push_str(
@@ -252,7 +264,7 @@ impl TraceReport {
         let x: Vec<f64> = rows.iter().map(|c| c.kappa_t).collect();
         let col = |f: fn(&CurveRow) -> f64| rows.iter().map(|c| f(c)).collect::<Vec<f64>>();
         let mut p = LinePlot::new(
-            format!("Field of view vs curvature ({}, {} front)", self.spec_name, self.front),
+            format!("Field of view vs curvature ({}, {} front)", self.spec_name, front_label(self.front)),
             "κT",
             "FOV (deg)",
         )
@@ -268,7 +280,7 @@ impl TraceReport {
             Style::Dashed,
         ));
         if self.curves.iter().any(|c| c.fov_sim_other_deg.is_some()) {
-            let other = if self.front == "exact" { "fitted sphere" } else { "exact front" };
+            let other = if self.front == Some(FrontModel::Exact) { "fitted sphere" } else { "exact front" };
             p = p.with(Series::new(
                 format!("FOV_sim ({other})"),
                 x.clone(),
@@ -321,7 +333,8 @@ impl TraceReport {
 #[derive(Debug, Clone, Serialize)]
 pub struct ConvergenceReport {
     pub curves: Vec<ConvergenceCurve>,
-    pub front: String,
+    #[serde(serialize_with = "super::front_name")]
+    pub front: FrontModel,
     /// Target relative accuracy of `FOV_sim`.
     pub target: f64,
     /// Level of the reference (not in the JSON: the table names it).
@@ -353,7 +366,9 @@ impl ConvergenceReport {
     pub fn table(&self) -> String {
         let mut s = format!(
             "FOV_sim convergence ({} front, target {:.0e}; reference = level {})\n",
-            self.front, self.target, self.reference_level
+            self.front.name(),
+            self.target,
+            self.reference_level
         );
         for c in &self.curves {
             s.push_str(&format!(
@@ -411,7 +426,7 @@ mod tests {
             .collect();
         let curve =
             ConvergenceCurve { kappa_t: 0.085, levels, rays_for_target: None, reference_deg: 3.0, reference_rays: 1 };
-        let r = ConvergenceReport { curves: vec![curve], front: "exact".into(), target: 1e-3, reference_level: 7 };
+        let r = ConvergenceReport { curves: vec![curve], front: FrontModel::Exact, target: 1e-3, reference_level: 7 };
         let [svg, _] = r.plot().files("c.svg", "c.json");
         let svg = String::from_utf8(svg.bytes).unwrap();
         for label in [">1e7<", ">2e7<", ">1e-4<", ">1e-3<", ">0.01<"] {

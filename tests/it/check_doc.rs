@@ -6,6 +6,7 @@
 //! this is about rendering. The same check run on a page with two plots broken must fail on exactly
 //! those two, or it would prove nothing.
 
+use lensmold::optics::FrontModel;
 use lensmold::report::check::*;
 use lensmold::report::check_doc::{colour, html};
 use lensmold::report::plot::FILL_OPACITY;
@@ -100,7 +101,7 @@ fn report() -> CheckReport {
     let gauss = |a: f64, x: f64, s: f64| a * (-(x / s).powi(2)).exp();
     CheckReport {
         spec_name: "render-test".into(),
-        verdict: "pass".into(),
+        verdict: Verdict::Pass,
         seed: 2016,
         criterion: CriterionRow {
             scene_distance_mm: Some(400.0),
@@ -138,7 +139,7 @@ fn report() -> CheckReport {
         },
         tolerance: ToleranceRow {
             pass: true,
-            status: "pass".into(),
+            status: Verdict::Pass,
             samples: margins.len(),
             passed,
             yield_: passed as f64 / margins.len() as f64,
@@ -197,7 +198,7 @@ fn report() -> CheckReport {
         methods: vec![MethodRow {
             lens: "interior".into(),
             kappa_t: 0.5,
-            front: "exact".into(),
+            front: FrontModel::Exact,
             corrected: false,
             correction_deg: [0.0, 0.0],
             front_error: 0.0,
