@@ -55,8 +55,6 @@ pub enum ImagingError {
     NoLight { kappa_t: f64, axis: &'static str },
     #[error("a scene at infinity seen by a flat sheet is one direction: give at least one κT other than 0")]
     NoField,
-    #[error("{0}")]
-    Scene(String),
 }
 
 /// A line spread as quadrature: `∫ g(u) P(u) du / ∫P ≈ Σ weights[k]·g(coords[k])`, only points with

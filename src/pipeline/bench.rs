@@ -34,7 +34,7 @@ use glam::DVec3;
 
 use crate::geometry::cell::LensCell;
 use crate::geometry::design::ArrayDesign;
-use crate::geometry::tessellate::lens_array_mesh;
+use crate::geometry::tessellate::{lens_array_mesh, TessError};
 use crate::mechanics::analytic::Analytic;
 use crate::mechanics::fem::{FemCell, FemOptions, FemStrip};
 use crate::mechanics::{DeformationModel, DeformedCell, MechanicsError};
@@ -67,8 +67,18 @@ pub enum BenchError {
     Mechanics(#[source] MechanicsError),
     #[error("tracing failed")]
     Optics(#[source] OpticsError),
-    #[error("tessellating failed: {0}")]
-    Mesh(String),
+    #[error("tessellating the lens array")]
+    Tessellate(#[source] TessError),
+    #[error("writing our STEP for truck-stepio")]
+    Step(#[source] std::io::Error),
+    #[error("our STEP is not UTF-8")]
+    StepText(#[source] std::string::FromUtf8Error),
+    /// truck-stepio's own error is a `Box<dyn Error>` that is not `Send`, so it cannot ride as a
+    /// source of an error the CLI hands to anyhow: its message is kept instead.
+    #[error("truck-stepio could not read our STEP: {0}")]
+    StepRead(String),
+    #[error("the exported STL of the front family")]
+    Stl(#[source] super::check::StlError),
 }
 
 impl From<MechanicsError> for BenchError {
@@ -264,7 +274,7 @@ fn tessellation(
     let label = format!("{}x{} array", array.cols, array.rows);
     for &dev in &ladder.mesh_deviations {
         let (tess, t) = time(&ladder.timing, || lens_array_mesh(array, dev));
-        let tess = tess.map_err(|e| BenchError::Mesh(e.to_string()))?;
+        let tess = tess.map_err(BenchError::Tessellate)?;
         // Measured on the coordinates an STL stores (f32).
         let tris: Vec<[DVec3; 3]> = tess
             .mesh
@@ -289,12 +299,12 @@ fn tessellation(
     let mut buf = Vec::new();
     let meta = crate::export::step::StepMeta { name: "bench", description: "bench", timestamp: "1970-01-01T00:00:00" };
     let solid = crate::geometry::array::lens_array_solid(array);
-    crate::export::step::write_step(&solid, &meta, &mut buf).map_err(|e| BenchError::Mesh(e.to_string()))?;
-    let text = String::from_utf8(buf).map_err(|e| BenchError::Mesh(e.to_string()))?;
+    crate::export::step::write_step(&solid, &meta, &mut buf).map_err(BenchError::Step)?;
+    let text = String::from_utf8(buf).map_err(BenchError::StepText)?;
     let table = truck_stepio::r#in::Table::from_step(&text)
-        .ok_or_else(|| BenchError::Mesh("truck-stepio could not read our STEP".into()))?;
-    let step_shell = table.shell.values().next().ok_or_else(|| BenchError::Mesh("our STEP has no shell".into()))?;
-    let shell = table.to_compressed_shell(step_shell).map_err(|e| BenchError::Mesh(format!("truck-stepio: {e:?}")))?;
+        .ok_or_else(|| BenchError::StepRead("no table of entities".into()))?;
+    let step_shell = table.shell.values().next().ok_or_else(|| BenchError::StepRead("no shell".into()))?;
+    let shell = table.to_compressed_shell(step_shell).map_err(|e| BenchError::StepRead(e.to_string()))?;
     for &tol in &ladder.truck_tolerances {
         use truck_meshalgo::prelude::*;
         let (poly, t) = time(&ladder.timing, || shell.triangulation(tol).to_polygon());
@@ -501,16 +511,12 @@ fn fronts(
     other("fitted sphere", "", &|| system_at(cfg, model, kt, FrontModel::FittedSphere), &mut out, progress)?;
     let surrogate = other("surrogate", ", degree 10", &|| exact.surrogate_of(), &mut out, progress)?;
     let stl_extra = format!(", STL at max_deviation {max_deviation} mm");
+    let tris = super::check::stl_triangles(cfg.cell, max_deviation).map_err(BenchError::Stl)?;
     other(
         "exported STL facets",
         &stl_extra,
         &|| {
             use crate::tolerance::mesh_trace::{field, FacetField};
-            let tris = super::check::stl_triangles(cfg.cell, max_deviation).map_err(|_| OpticsError::BadParameter {
-                name: "mesh.max_deviation",
-                value: max_deviation,
-                constraint: "a bound the tessellator meets",
-            })?;
             let w = cfg.cell.pitch();
             exact.clone().with_front_field(field(FacetField::new(&tris, cfg.cell, 1.5 * w, 1.5 * w)))
         },

@@ -5,7 +5,7 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use crate::fabrication::cam::{front::CellFront, machine};
+use crate::fabrication::cam::{front::CellFront, machine, CamError};
 use crate::geometry::array::mold_cell;
 use crate::mechanics::FemOptions;
 use crate::optics::psf::{fov_sim, FovOptions, Scene};
@@ -60,8 +60,19 @@ pub enum CheckRunError {
     Check(#[from] CheckError),
     #[error("rendering what the sheet captures")]
     Render(#[source] crate::imaging::ImagingError),
-    #[error("tessellating the lens array for the STL trace failed: {0}")]
-    Mesh(String),
+    #[error("the toolpaths whose cavity the check traces")]
+    Cam(#[source] CamError),
+    #[error("the exported STL for the mesh trace")]
+    Mesh(#[source] StlError),
+}
+
+/// Why the exported `lens-array.stl` could not be made and read back.
+#[derive(Debug, thiserror::Error)]
+pub enum StlError {
+    #[error("tessellating the lens array")]
+    Tessellate(#[source] crate::geometry::tessellate::TessError),
+    #[error("writing or reading back the STL")]
+    Io(#[source] std::io::Error),
 }
 
 /// The evaluation context and plan of `spec`.
@@ -84,12 +95,17 @@ pub fn setup(spec: &Spec) -> Result<(Context, Plan), CheckRunError> {
     // The deterministic part of the as-molded front: `lensmold build`'s toolpaths cut in its simulation,
     // each checked lens kind's cell of the machined cavity (scallops included) as a front field; the
     // random form error gets the zone its largest residual under the lenses leaves. A spec whose
-    // dimples no standard ball fits has no programs (`fabrication.md` says why): the report says so.
+    // dimples no standard ball fits has no programs (`fabrication.md` says why): the report says so; any
+    // other reason the programs cannot be made fails the check, as it fails the build.
     let mut machined_cells = Vec::new();
     let mut fields: HashMap<LensKind, Arc<dyn FrontField>> = HashMap::new();
     let mut machined_max = 0.0;
     if t.scallop {
-        if let Ok(m) = machine(spec) {
+        let machined = match machine(spec) {
+            Err(CamError::NoBall) => None,
+            m => Some(m.map_err(CheckRunError::Cam)?),
+        };
+        if let Some(m) = machined {
             machined_max = m.simulation.max_residual_optical.max(0.0) / spec.cavity_scale();
             for site in &c.lenses {
                 let kinds: &[(LensKind, u32)] = match site {
@@ -258,14 +274,14 @@ pub fn mesh_trace(spec: &Spec, ctx: &Context, plan: &Plan) -> Result<MeshTraceRo
 pub fn stl_triangles(
     cell: crate::geometry::cell::LensCell,
     max_deviation: f64,
-) -> Result<Vec<[glam::DVec3; 3]>, String> {
+) -> Result<Vec<[glam::DVec3; 3]>, StlError> {
     use crate::geometry::design::ArrayDesign;
     use crate::geometry::tessellate::lens_array_mesh;
     let array = ArrayDesign { rows: 3, cols: 3, cell };
-    let tess = lens_array_mesh(&array, max_deviation).map_err(|e| e.to_string())?;
+    let tess = lens_array_mesh(&array, max_deviation).map_err(StlError::Tessellate)?;
     let mut bytes = Vec::new();
-    crate::export::stl::write_stl(&tess.mesh, &mut bytes).map_err(|e| e.to_string())?;
-    let back = stl_io::read_stl(&mut std::io::Cursor::new(&bytes)).map_err(|e| e.to_string())?;
+    crate::export::stl::write_stl(&tess.mesh, &mut bytes).map_err(StlError::Io)?;
+    let back = stl_io::read_stl(&mut std::io::Cursor::new(&bytes)).map_err(StlError::Io)?;
     Ok(back.faces.iter().map(|f| f.vertices.map(|i| glam::DVec3::from(back.vertices[i].0.map(|c| c as f64)))).collect())
 }
 

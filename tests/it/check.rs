@@ -303,3 +303,18 @@ fn the_machined_cavity_traces_like_the_exact_lens_within_its_slope_bound() {
         assert!(d <= bound, "κT {kt}: |Δ FOV_sim| {d} exceeds the bound {bound}");
     }
 }
+
+/// A bound no grid meets (1 nm) fails the exported-mesh trace with the
+/// tessellator's own error as its source, not its text flattened into a string.
+#[test]
+fn the_stl_traces_failure_keeps_the_tessellators_error_as_its_source() {
+    use lensmold::geometry::cell::LensCell;
+    use lensmold::geometry::tessellate::TessError;
+    use lensmold::pipeline::check::{stl_triangles, StlError};
+    let cell = LensCell::new(7.0, 7.5, 23.0).unwrap();
+    let err = stl_triangles(cell, 1e-9).unwrap_err();
+    assert!(matches!(err, StlError::Tessellate(TessError::Unreachable { .. })), "{err:?}");
+    let source = std::error::Error::source(&err).expect("a source");
+    assert!(source.is::<TessError>(), "{source}");
+    assert!(!err.to_string().contains(&source.to_string()), "the message leaves the cause to {{:#}}: {err}");
+}
