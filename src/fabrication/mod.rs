@@ -8,5 +8,6 @@
 pub mod cam;
 pub mod machining;
 pub mod notes;
+pub mod rules;
 pub mod sheet;
 pub mod shop;

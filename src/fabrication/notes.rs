@@ -4,7 +4,7 @@
 
 use std::io::{self, Write};
 
-use super::machining::{MAX_FILLET_BAND_FRACTION, SCALLOP_FRACTION};
+use super::rules::{MAX_FILLET_BAND_FRACTION, SCALLOP_FRACTION};
 use super::sheet::{drawn_hole_diameter, fiducial_arm, fiducial_points};
 use crate::geometry::aperture::sheet_layout;
 use crate::geometry::array::mold_levels;

@@ -28,7 +28,7 @@ pub struct MoldDesign {
     /// Radius of the end mill that cuts the dog-bone reliefs in the pocket corners.
     pub corner_radius: f64,
     /// Rings of sacrificial dimples around the array's cells in the mold's field; the casting is trimmed
-    /// to the array's outline, so the walls' fillet ([`crate::fabrication::machining::wall_fillet_band`])
+    /// to the array's outline, so the walls' fillet ([`crate::fabrication::rules::wall_fillet_band`])
     /// lies in the rings, outside every lens.
     pub trim_rings: u32,
 }

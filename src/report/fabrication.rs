@@ -25,10 +25,10 @@ pub struct BallRow {
     pub passes_per_cell: Option<u32>,
     pub finishing_path_m: Option<f64>,
     /// Width along the pocket walls that this ball cannot finish (see
-    /// [`wall_fillet_band`](crate::fabrication::machining::wall_fillet_band)).
+    /// [`wall_fillet_band`](crate::fabrication::rules::wall_fillet_band)).
     pub wall_fillet_band_mm: Option<f64>,
     /// Height of the material this ball leaves against a wall, at an outer dimple's middle (see
-    /// [`wall_fillet_height`](crate::fabrication::machining::wall_fillet_height)).
+    /// [`wall_fillet_height`](crate::fabrication::rules::wall_fillet_height)).
     pub wall_fillet_height_mm: Option<f64>,
     /// Depth from the block top to the dimple bottoms over the tool diameter.
     pub reach_to_diameter: f64,

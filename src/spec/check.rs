@@ -6,7 +6,7 @@ use serde::Serialize;
 
 use super::optics::{kappa_t_rule, read_scene_distance};
 use super::read::Reader;
-use crate::fabrication::machining::SHRINKAGE_ERROR;
+use crate::fabrication::rules::SHRINKAGE_ERROR;
 use crate::num::shortest;
 
 /// `[tolerance]`: ± bounds of every deviation of the as-molded, as-assembled array. Each is drawn

@@ -16,7 +16,7 @@ pub use read::Problem;
 use read::{quoted_names, Reader, SectionKeys};
 use serde::Serialize;
 
-use crate::fabrication::machining::STANDARD_END_MILLS_MM;
+use crate::fabrication::rules::STANDARD_END_MILLS_MM;
 use crate::geometry::cell::LensCell;
 use crate::mechanics::ModelKind;
 
@@ -699,10 +699,10 @@ fn read_machining(r: &mut Reader, mold: &MoldSpec, pocket_min: f64, mold_pitch: 
     if pocket_min.is_finite() && pocket_min > 0.0 && need.is_finite() {
         r.check(c, "rough_diameter", m.rough_diameter, need < pocket_min, format!("plus twice machining.stock_allowance ({} mm) must be below the pocket's smaller side {} mm; use a smaller rough end mill, or leave the key out for the largest standard one that fits", shortest(need), shortest(pocket_min)));
     }
-    let budget = crate::fabrication::machining::SCALLOP_FRACTION * mold.tolerance;
+    let budget = crate::fabrication::rules::SCALLOP_FRACTION * mold.tolerance;
     let ct = m.chord_tolerance;
     if budget.is_finite() && budget > 0.0 {
-        r.check(c, "chord_tolerance", ct, ct.is_finite() && ct >= 1e-4 && ct <= 0.25 * budget, format!("must be in [0.0001, {}] mm: a quarter of the scallop budget {} x mold.tolerance, so the polylines stay well inside it (below 0.0001 mm the segments get shorter than a machine can follow)", shortest(0.25 * budget), crate::fabrication::machining::SCALLOP_FRACTION));
+        r.check(c, "chord_tolerance", ct, ct.is_finite() && ct >= 1e-4 && ct <= 0.25 * budget, format!("must be in [0.0001, {}] mm: a quarter of the scallop budget {} x mold.tolerance, so the polylines stay well inside it (below 0.0001 mm the segments get shorter than a machine can follow)", shortest(0.25 * budget), crate::fabrication::rules::SCALLOP_FRACTION));
     }
     m
 }

@@ -24,7 +24,7 @@ pub mod walls;
 
 use glam::DVec3;
 
-use crate::fabrication::machining;
+use crate::fabrication::{machining, rules};
 use crate::spec::Spec;
 use cavity::Cavity;
 
@@ -408,7 +408,7 @@ impl CamConfig {
             ramp_angle_deg: m.ramp_angle,
             safe_clearance: m.safe_clearance,
             chord_tolerance: m.chord_tolerance,
-            scallop: machining::SCALLOP_FRACTION * spec.mold().tolerance,
+            scallop: rules::SCALLOP_FRACTION * spec.mold().tolerance,
             finish_stepover: stepover(finish_d)?,
             machine: Machine { acceleration: m.acceleration, rapid_feed: m.rapid_feed, tool_change_s: TOOL_CHANGE_S },
         })

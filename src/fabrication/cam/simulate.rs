@@ -742,7 +742,7 @@ fn roughing(cavity: &Cavity, cfg: &CamConfig, field: &HeightField) -> Roughing {
 /// The band along the walls the finishing ball cannot reach (its wall fillet).
 fn field_band(cavity: &Cavity, cfg: &CamConfig) -> f64 {
     let (big_r, half) = (cavity.field.radius, 0.5 * cavity.field.pitch);
-    crate::fabrication::machining::wall_fillet_band(cfg.finish.radius(), big_r, half).unwrap_or(half).max(0.0)
+    crate::fabrication::rules::wall_fillet_band(cfg.finish.radius(), big_r, half).unwrap_or(half).max(0.0)
 }
 
 /// Horizontal bounding box of a sweep's footprint.
