@@ -10,7 +10,7 @@
 //! - `cam/simulate/<Δ>`: the height-field simulation of those programs at node spacing Δ, the default
 //!   (half the scallop budget as the stated error) and twice and four times coarser;
 //! - `cam/chord_gouge`: the finishing raster's chord check, which runs beside the simulation
-//!   (stage "cutting simulation" is `Machined::cut`, both);
+//!   (stage "cutting simulation" is `Toolpaths::cut`, both);
 //! - `cam/cycle_times`: path lengths and cycle times of the four programs (stage "path lengths and
 //!   cycle times").
 //!
@@ -19,9 +19,8 @@
 //! program the path length, G-code lines and cycle time.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use lensmold::fabrication::cam::cavity::Cavity;
 use lensmold::fabrication::cam::gcode::{write_gcode, Header};
-use lensmold::fabrication::cam::{dimples, programs, raster, rough, simulate, walls, CamConfig, Program};
+use lensmold::fabrication::cam::{dimples, raster, rough, simulate, walls, Program, Toolpaths};
 use lensmold::spec::Spec;
 
 fn encode(progs: &[Program]) -> Vec<Vec<u8>> {
@@ -37,10 +36,9 @@ fn encode(progs: &[Program]) -> Vec<Vec<u8>> {
 
 fn bench_cam(c: &mut Criterion) {
     let spec = Spec::default_spec();
-    let cfg = CamConfig::from_spec(&spec).unwrap();
-    let design = spec.design();
-    let cavity = Cavity::new(&design);
-    let progs = programs(&spec).unwrap();
+    let job = spec.job();
+    let design = job.design;
+    let Toolpaths { config: cfg, cavity, programs: progs } = Toolpaths::plan(&job).unwrap();
     for (p, buf) in progs.iter().zip(encode(&progs)) {
         let lines = buf.iter().filter(|&&b| b == b'\n').count();
         println!(
@@ -68,7 +66,7 @@ fn bench_cam(c: &mut Criterion) {
     }
     let mut g = c.benchmark_group("cam");
     g.sample_size(10);
-    g.bench_function("programs", |b| b.iter(|| programs(&spec).unwrap()));
+    g.bench_function("programs", |b| b.iter(|| Toolpaths::plan(&job).unwrap()));
     g.bench_function("program/rough", |b| b.iter(|| rough::rough(&cavity, &cfg)));
     g.bench_function("program/dimples", |b| b.iter(|| dimples::dimples(&cavity, &cfg)));
     g.bench_function("program/walls", |b| b.iter(|| walls::walls(&cavity, &design, &cfg)));

@@ -16,10 +16,11 @@
 
 use glam::DVec2;
 
+use super::Job;
 use crate::export::drawing::{text_width, Align, Drawing, LineType};
 use crate::geometry::aperture::sheet_layout;
+use crate::geometry::design::{ArrayDesign, SheetDesign};
 use crate::num::fmt_dim;
-use crate::spec::Spec;
 
 /// Layer names, as the cut-file checks and laser operators know them.
 pub const HOLES: &str = "HOLES";
@@ -43,12 +44,11 @@ const LABEL_MIN_CHARS: usize = 12;
 const LABEL_LINE_SPACING: f64 = 1.8;
 
 /// Grid points carrying fiducial crosses (empty when the array has no interior cell corner).
-pub fn fiducial_points(spec: &Spec) -> Vec<DVec2> {
-    let a = spec.array();
+pub fn fiducial_points(a: &ArrayDesign) -> Vec<DVec2> {
     if a.rows < 2 || a.cols < 2 {
         return Vec::new();
     }
-    let w = a.pitch;
+    let w = a.cell.pitch();
     let mut pts: Vec<DVec2> = Vec::new();
     for (i, j) in [(1, 1), (a.cols - 1, 1), (a.cols - 1, a.rows - 1), (1, a.rows - 1)] {
         let p = DVec2::new(i as f64 * w, j as f64 * w);
@@ -60,25 +60,25 @@ pub fn fiducial_points(spec: &Spec) -> Vec<DVec2> {
 }
 
 /// Half the length of a fiducial cross's arm: a fifth of the pitch, at most 1.5 mm.
-pub fn fiducial_arm(spec: &Spec) -> f64 {
-    (0.2 * spec.array().pitch).min(1.5)
+pub fn fiducial_arm(a: &ArrayDesign) -> f64 {
+    (0.2 * a.cell.pitch()).min(1.5)
 }
 
-/// Diameter of the hole paths in the cut file: `hole_diameter − kerf`.
-pub fn drawn_hole_diameter(spec: &Spec) -> f64 {
-    spec.aperture().hole_diameter - spec.aperture().kerf
+/// Diameter of the hole paths in the cut file for a laser of `kerf`: `hole_diameter − kerf`.
+pub fn drawn_hole_diameter(sheet: &SheetDesign, kerf: f64) -> f64 {
+    sheet.hole_diameter - kerf
 }
 
-pub fn aperture_sheet_drawing(spec: &Spec) -> Drawing {
-    let l = sheet_layout(&spec.design());
-    let (a, p) = (spec.array(), spec.aperture());
-    let k = p.kerf;
-    let mut d = Drawing::new(format!("lensmold {}: {} aperture sheet", env!("CARGO_PKG_VERSION"), spec.name()));
+pub fn aperture_sheet_drawing(job: &Job) -> Drawing {
+    let l = sheet_layout(&job.design);
+    let (a, p) = (&job.design.array, &job.design.sheet);
+    let (k, pitch) = (job.kerf, a.cell.pitch());
+    let mut d = Drawing::new(format!("lensmold {}: {} aperture sheet", env!("CARGO_PKG_VERSION"), job.name));
     let kerf_note = if k > 0.0 {
         format!(
             "kerf compensated for aperture.kerf = {} mm: HOLES drawn at diameter {} = {} - {} mm, OUTLINE offset {} mm outward",
             fmt_dim(k),
-            fmt_dim(drawn_hole_diameter(spec)),
+            fmt_dim(drawn_hole_diameter(p, k)),
             fmt_dim(p.hole_diameter),
             fmt_dim(k),
             fmt_dim(0.5 * k)
@@ -87,7 +87,7 @@ pub fn aperture_sheet_drawing(spec: &Spec) -> Drawing {
         "no kerf compensation (aperture.kerf = 0): paths are the finished edges".to_string()
     };
     d.notes = vec![
-        format!("{} x {} holes, finished diameter {} mm, pitch {} mm, sheet thickness {} mm; units mm", a.cols, a.rows, p.hole_diameter, a.pitch, p.sheet_thickness),
+        format!("{} x {} holes, finished diameter {} mm, pitch {} mm, sheet thickness {} mm; units mm", a.cols, a.rows, p.hole_diameter, pitch, p.thickness),
         "frame: lens-array frame (lens-array.step), origin at the sheet corner, hole axes under the cured lens axes".to_string(),
         kerf_note.clone(),
         "layers: HOLES and OUTLINE cut through (holes first); FIDUCIALS engrave only, on the cell corners; LABEL not cut".to_string(),
@@ -97,7 +97,7 @@ pub fn aperture_sheet_drawing(spec: &Spec) -> Drawing {
     let fid = d.layer(FIDUCIALS, 5, LineType::Continuous, 0);
     let label = d.annotation_layer(LABEL, 8, 18);
 
-    let r_cut = 0.5 * drawn_hole_diameter(spec);
+    let r_cut = 0.5 * drawn_hole_diameter(p, k);
     for c in &l.centres {
         d.circle(holes, *c, r_cut);
     }
@@ -111,8 +111,8 @@ pub fn aperture_sheet_drawing(spec: &Spec) -> Drawing {
             DVec2::new(-o, l.size.y + o),
         ],
     );
-    let arm = fiducial_arm(spec);
-    for f in fiducial_points(spec) {
+    let arm = fiducial_arm(a);
+    for f in fiducial_points(a) {
         d.line(fid, f - DVec2::X * arm, f + DVec2::X * arm);
         d.line(fid, f - DVec2::Y * arm, f + DVec2::Y * arm);
     }
@@ -120,12 +120,7 @@ pub fn aperture_sheet_drawing(spec: &Spec) -> Drawing {
     let lines = [
         format!(
             "{} aperture sheet - {} x {} holes Ø{} on {} mm pitch - sheet {} mm",
-            spec.name(),
-            a.cols,
-            a.rows,
-            p.hole_diameter,
-            a.pitch,
-            p.sheet_thickness
+            job.name, a.cols, a.rows, p.hole_diameter, pitch, p.thickness
         ),
         kerf_note,
         "cut HOLES then OUTLINE; FIDUCIALS engrave only (crosses on lens-cell corners); units mm".to_string(),
@@ -184,6 +179,7 @@ fn wrap(line: &str, h: f64, width: f64) -> Vec<String> {
 mod tests {
     use super::*;
     use crate::export::drawing::Shape;
+    use crate::spec::Spec;
 
     #[test]
     fn label_shrinks_to_the_sheet_then_wraps_at_the_minimum_height() {
@@ -217,10 +213,10 @@ mod tests {
                 "[array]\nrows = {rows}\ncols = {cols}\npitch = 7\nlens_radius = 7.5\nthickness = 23\n"
             ))
             .unwrap();
-            let f = fiducial_points(&sp);
+            let f = fiducial_points(&sp.design().array);
             let expect = if rows < 2 || cols < 2 { 0 } else { 4.min(((cols - 1).min(2) * (rows - 1).min(2)) as usize) };
             assert_eq!(f.len(), expect, "{rows}x{cols}");
-            let d = aperture_sheet_drawing(&sp);
+            let d = aperture_sheet_drawing(&sp.job());
             let l = sheet_layout(&sp.design());
             for e in d.entities.iter().filter(|e| d.layers[e.layer].name == FIDUCIALS) {
                 let Shape::Line { a, b } = e.shape else { panic!("fiducials are lines") };

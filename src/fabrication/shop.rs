@@ -10,13 +10,14 @@
 
 use glam::DVec2;
 
+use super::machining::MachiningAids;
+use super::Job;
 use crate::export::drawing::{bulge, Align, Drawing, LineType, Shape, Vertex};
 use crate::geometry::array::{
     mold_field, mold_levels, mold_reliefs, pocket_plan, trim_outline, Field, MoldLevels, PocketPlan, Reliefs,
 };
+use crate::geometry::design::Design;
 use crate::num::{fmt_dim, trimmed};
-use crate::report::fabrication::Fabrication;
-use crate::spec::Spec;
 
 /// Layer names of the shop drawing.
 pub const TOP_VIEW: &str = "TOP_VIEW";
@@ -68,10 +69,9 @@ fn detail_scale(pitch: f64) -> f64 {
     [50.0, 20.0, 10.0, 5.0, 2.0, 1.0].into_iter().find(|&k| k <= target).unwrap_or(1.0)
 }
 
-pub fn shop_layout(spec: &Spec) -> ShopLayout {
-    let design = spec.design();
-    let lv = mold_levels(&design);
-    let f = mold_field(&design);
+pub fn shop_layout(design: &Design) -> ShopLayout {
+    let lv = mold_levels(design);
+    let f = mold_field(design);
     let wall = design.mold.wall;
     let row = f.rows / 2;
     let section_origin_y = -wall - 40.0 - lv.top_z;
@@ -156,10 +156,9 @@ fn control_frame(d: &mut Drawing, layer: usize, at: DVec2, symbol: &str, value: 
 /// The section profile through a row of dimple centres, in section coordinates `(x, z)`: the closed
 /// boundary of the cut block, counter-clockwise, with each dimple an exact arc of radius `s·R` (a
 /// bulged vertex). The section plane contains the sphere centres, so the arcs are great circles.
-pub fn section_profile(spec: &Spec) -> Vec<Vertex> {
-    let design = spec.design();
-    let lv = mold_levels(&design);
-    let f = mold_field(&design);
+pub fn section_profile(design: &Design) -> Vec<Vertex> {
+    let lv = mold_levels(design);
+    let f = mold_field(design);
     let wall = design.mold.wall;
     let [px, _] = lv.pocket;
     let top = lv.top_z;
@@ -181,8 +180,8 @@ pub fn section_profile(spec: &Spec) -> Vec<Vertex> {
 /// The pocket's outline in the top view, counter-clockwise: the four walls, each corner replaced by
 /// its dog-bone relief — an arc of the corner radius the long way round, outside the pocket, from
 /// where it cuts the arriving wall to where it cuts the leaving one.
-pub fn pocket_outline(spec: &Spec) -> Vec<Vertex> {
-    let plan = pocket_plan(&spec.design());
+pub fn pocket_outline(design: &Design) -> Vec<Vertex> {
+    let plan = pocket_plan(design);
     (0..4)
         .flat_map(|k| {
             let (p_in, p_out) = (plan.relief_in[k], plan.relief_out[k]);
@@ -227,7 +226,7 @@ impl Layers {
 
 /// What every view of the shop drawing reads: the mold as designed, where the views sit, the layers.
 struct Views<'a> {
-    spec: &'a Spec,
+    job: &'a Job,
     lv: MoldLevels,
     /// The dimple field.
     f: Field,
@@ -241,27 +240,23 @@ struct Views<'a> {
 }
 
 /// Build the shop drawing; `fab` supplies the tolerance zone and the tool notes.
-pub fn shop_drawing(spec: &Spec, fab: &Fabrication) -> Drawing {
-    let design = spec.design();
+pub fn shop_drawing(job: &Job, fab: &MachiningAids) -> Drawing {
+    let design = job.design;
     let lv = mold_levels(&design);
     let f = mold_field(&design);
-    let mut d = Drawing::new(format!("lensmold {}: {} mold shop drawing", env!("CARGO_PKG_VERSION"), spec.name()));
+    let mut d = Drawing::new(format!("lensmold {}: {} mold shop drawing", env!("CARGO_PKG_VERSION"), job.name));
     d.notes = vec![
         "units mm; mold frame of mold.step (block bottom z = 0, pocket corner at the origin); all values as machined"
             .to_string(),
-        format!(
-            "cavity scaled x{} for material.linear_shrinkage = {}",
-            lv.cavity_scale,
-            spec.material().linear_shrinkage
-        ),
+        format!("cavity scaled x{} for material.linear_shrinkage = {}", lv.cavity_scale, job.linear_shrinkage),
     ];
     let v = Views {
-        spec,
+        job,
         lv,
         f,
         plan: pocket_plan(&design),
         rel: mold_reliefs(&design),
-        lay: shop_layout(spec),
+        lay: shop_layout(&design),
         wall: design.mold.wall,
         z_edge: f.edge_z(),
         layers: Layers::declare(&mut d),
@@ -279,7 +274,7 @@ fn top_view(d: &mut Drawing, v: &Views) {
     let (f, l, wall) = (&v.f, &v.layers, v.wall);
     let [px, py] = v.lv.pocket;
     d.polygon(l.top_view, &v.plan.block);
-    d.add(l.top_view, Shape::Polyline { vertices: pocket_outline(v.spec), closed: true });
+    d.add(l.top_view, Shape::Polyline { vertices: pocket_outline(&v.job.design), closed: true });
     relief_leader(d, v);
     for i in 1..f.cols {
         d.line(l.ridges, DVec2::new(f.x(i), 0.0), DVec2::new(f.x(i), py));
@@ -306,13 +301,13 @@ fn top_view(d: &mut Drawing, v: &Views) {
         d.text(l.section_line, base + DVec2::new(0.0, 6.0 + ARROW + 1.5), 3.5, "A", Align::Centre);
     }
     top_dimensions(d, v);
-    let a = v.spec.array();
-    let rings = v.spec.mold().trim_rings;
+    let a = &v.job.design.array;
+    let rings = v.job.design.mold.trim_rings;
     let caption = if rings == 0 {
         format!("TOP VIEW - {} x {} DIMPLES SR{} ON {} GRID", a.cols, a.rows, fmt_dim(f.radius), fmt_dim(f.pitch))
     } else {
         // The outline the casting is trimmed to, between the lenses and the sacrificial ring(s).
-        let [lo, hi] = trim_outline(&v.spec.design());
+        let [lo, hi] = trim_outline(&v.job.design);
         d.polygon(l.trim, &[lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)]);
         format!(
             "TOP VIEW - {} x {} DIMPLES SR{} ON {} GRID: {} x {} LENSES INSIDE {} TRIM RING{} (PHANTOM: TRIM LINE)",
@@ -371,7 +366,7 @@ fn top_dimensions(d: &mut Drawing, v: &Views) {
 fn section_view(d: &mut Drawing, v: &Views) {
     let (lv, f, lay, l, wall, z_edge) = (&v.lv, &v.f, &v.lay, &v.layers, v.wall, v.z_edge);
     let [px, _] = lv.pocket;
-    let prof = section_profile(v.spec);
+    let prof = section_profile(&v.job.design);
     let mapped: Vec<Vertex> = prof.iter().map(|p| Vertex { p: lay.section(p.p.x, p.p.y), bulge: p.bulge }).collect();
     d.add(l.section, Shape::Polyline { vertices: mapped, closed: true });
     d.line(l.fill, lay.section(0.0, lv.fill_z), lay.section(px, lv.fill_z));
@@ -407,7 +402,7 @@ fn section_view(d: &mut Drawing, v: &Views) {
 
 /// Detail B: the first two dimples at the pocket wall, enlarged, with their centre lines, pitch,
 /// radius, ridge depth, the profile tolerance and the caption.
-fn detail_view(d: &mut Drawing, v: &Views, fab: &Fabrication) {
+fn detail_view(d: &mut Drawing, v: &Views, fab: &MachiningAids) {
     let (lv, f, lay, l, z_edge) = (&v.lv, &v.f, &v.lay, &v.layers, v.z_edge);
     let half = 0.5 * f.pitch;
     let ncells = f.cols.min(2);
@@ -478,7 +473,7 @@ fn detail_view(d: &mut Drawing, v: &Views, fab: &Fabrication) {
 
 /// ISO 1101 profile of a surface on every dimple (zone 2·tol about the nominal sphere): the feature
 /// control frame below detail B and its leader to the first dimple.
-fn profile_frame(d: &mut Drawing, v: &Views, fab: &Fabrication) {
+fn profile_frame(d: &mut Drawing, v: &Views, fab: &MachiningAids) {
     let (f, lay, tolerance) = (&v.f, &v.lay, v.layers.tolerance);
     let half = 0.5 * f.pitch;
     let target = DVec2::new(f.x(0) + 0.3 * f.pitch, 0.0);
@@ -489,7 +484,7 @@ fn profile_frame(d: &mut Drawing, v: &Views, fab: &Fabrication) {
     let t = lay.detail(target.x, target.y);
     d.line(tolerance, attach - DVec2::new(4.0, 0.0), t);
     arrow(d, tolerance, t, (t - (attach - DVec2::new(4.0, 0.0))).normalize());
-    let a = v.spec.array();
+    let a = &v.job.design.array;
     d.text(
         tolerance,
         frame_at + DVec2::new(0.0, 2.4 * TEXT + 1.5),
@@ -501,15 +496,15 @@ fn profile_frame(d: &mut Drawing, v: &Views, fab: &Fabrication) {
 
 /// Title block and notes, right of detail B: part, scale, block, shrinkage, the numbered machining
 /// notes and the finishing tools from `fab`.
-fn title_block(d: &mut Drawing, v: &Views, fab: &Fabrication) {
-    let (spec, lv, f, lay, wall) = (v.spec, &v.lv, &v.f, &v.lay, v.wall);
-    let (a, m) = (spec.array(), spec.mold());
+fn title_block(d: &mut Drawing, v: &Views, fab: &MachiningAids) {
+    let (job, lv, f, lay, wall) = (v.job, &v.lv, &v.f, &v.lay, v.wall);
+    let (a, rings) = (&job.design.array, job.design.mold.trim_rings);
     let [px, py] = lv.pocket;
     let half = 0.5 * f.pitch;
     let tb = DVec2::new(lay.detail(2.2 * f.pitch, 0.0).x + 25.0, lay.detail(0.0, f.centre_z).y + 16.0);
     let (tool, rim) = tool_notes(fab);
     let mut lines = vec![
-        (3.5, format!("{} - ALUMINIUM MOLD, {} x {} LENS ARRAY", spec.name().to_uppercase(), a.cols, a.rows)),
+        (3.5, format!("{} - ALUMINIUM MOLD, {} x {} LENS ARRAY", job.name.to_uppercase(), a.cols, a.rows)),
         (
             TEXT,
             format!("lensmold {} - units mm - scale 1:1 (detail B {}:1)", env!("CARGO_PKG_VERSION"), lay.detail_scale),
@@ -528,7 +523,7 @@ fn title_block(d: &mut Drawing, v: &Views, fab: &Fabrication) {
             format!(
                 "Cavity scaled x{} for {} % linear cure shrinkage: values as machined",
                 trimmed(lv.cavity_scale, 5),
-                fmt_dim(100.0 * spec.material().linear_shrinkage)
+                fmt_dim(100.0 * job.linear_shrinkage)
             ),
         ),
         (
@@ -536,7 +531,7 @@ fn title_block(d: &mut Drawing, v: &Views, fab: &Fabrication) {
             format!(
                 "1. Dimples: profile of a surface {} (2 x ±{}, ISO 1101) about spheres SR{}",
                 fmt_dim(fab.profile_tolerance_zone_mm),
-                fmt_dim(m.tolerance),
+                fmt_dim(job.tolerance),
                 fmt_dim(f.radius)
             ),
         ),
@@ -565,15 +560,15 @@ fn title_block(d: &mut Drawing, v: &Views, fab: &Fabrication) {
         lines.push((TEXT, rim));
     }
     lines.push((TEXT, "5. Cavity finish as fine as practical: the lens surfaces are cast from it".to_string()));
-    if m.trim_rings > 0 {
+    if rings > 0 {
         lines.push((
             TEXT,
             format!(
                 "6. Outer {} ring{} of dimples sacrificial: trim the casting on the phantom line ({} x {})",
-                m.trim_rings,
-                if m.trim_rings == 1 { "" } else { "s" },
-                fmt_dim(a.cols as f64 * a.pitch),
-                fmt_dim(a.rows as f64 * a.pitch)
+                rings,
+                if rings == 1 { "" } else { "s" },
+                fmt_dim(a.cols as f64 * a.cell.pitch()),
+                fmt_dim(a.rows as f64 * a.cell.pitch())
             ),
         ));
     }
@@ -588,7 +583,7 @@ fn title_block(d: &mut Drawing, v: &Views, fab: &Fabrication) {
 
 /// Note 4 of the title block, the dimple finishing tool, and its continuation line for a separate
 /// rim-pass tool.
-fn tool_notes(fab: &Fabrication) -> (String, Option<String>) {
+fn tool_notes(fab: &MachiningAids) -> (String, Option<String>) {
     let ball = &fab.ball_end_mill;
     match (
         ball.recommended_diameter_mm,
@@ -613,12 +608,13 @@ fn tool_notes(fab: &Fabrication) -> (String, Option<String>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::spec::Spec;
 
     #[test]
     fn section_arcs_are_great_circles_of_the_cavity() {
         let sp = Spec::from_toml("[array]\nrows = 3\ncols = 4\npitch = 7\nlens_radius = 7.5\nthickness = 23\n[material]\nlinear_shrinkage = 0.02\n").unwrap();
         let f = mold_field(&sp.design());
-        let prof = section_profile(&sp);
+        let prof = section_profile(&sp.design());
         let arcs: Vec<_> = prof.iter().enumerate().filter(|(_, v)| v.bulge != 0.0).collect();
         // The 4 lens columns and the trim ring's one column either side.
         assert_eq!(arcs.len(), 4 + 2);

@@ -21,17 +21,18 @@ use crate::export::step::{write_step, StepMeta};
 use crate::export::stl::write_stl;
 use crate::export::svg::write_svg;
 use crate::fabrication::cam::gcode::{write_gcode, Header};
-use crate::fabrication::cam::{self, setup::write_setup_md, Machined};
+use crate::fabrication::cam::{self, Machined, Toolpaths};
 use crate::fabrication::machining;
-use crate::fabrication::notes::{write_fabrication_md, PlateMeshFigures};
-use crate::fabrication::{sheet, shop};
+use crate::fabrication::{sheet, shop, Job};
 use crate::geometry::aperture::{self, sheet_layout, PlateMeshError};
 use crate::geometry::array::{self, MoldLevels, Reliefs};
 use crate::geometry::brep::{BrepError, Solid};
 use crate::geometry::tessellate::{self, TessError, Tessellation};
 use crate::report::build::{FileEntry, LevelsReport, Manifest, PartReport, SheetReport};
 use crate::report::fabrication::Fabrication;
+use crate::report::fabrication_md::{write_fabrication_md, PlateMeshFigures};
 use crate::report::machining::MachiningReport;
+use crate::report::setup_md::write_setup_md;
 use crate::run::{OutputFile, Progress, Timings};
 use crate::spec::Spec;
 
@@ -102,7 +103,8 @@ pub enum EncodeError {
 /// meshes, then every file's encoding and hash).
 pub fn build<'s>(spec: &'s Spec, options: &BuildOptions, progress: &mut dyn Progress) -> Result<Build<'s>, BuildError> {
     let mut timings = Timings::default();
-    let design = spec.design();
+    let job = spec.job();
+    let design = job.design;
     let (lens, mold) = timings.stage(progress, "building exact B-reps", || {
         rayon::join(|| array::lens_array_solid(&design.array), || array::mold_solid(&design))
     });
@@ -121,21 +123,22 @@ pub fn build<'s>(spec: &'s Spec, options: &BuildOptions, progress: &mut dyn Prog
             let plate = aperture::plate_solid(&design);
             plate.check(tol).map_err(|source| BuildError::SelfCheck { part: "aperture sheet", source })?;
             let plate_mesh = aperture::plate_mesh(&design, dev).map_err(BuildError::PlateMesh)?;
-            let fabrication = machining::fabrication(spec);
-            let sheet_drawing = sheet::aperture_sheet_drawing(spec);
-            let shop_drawing = shop::shop_drawing(spec, &fabrication);
+            let aids = machining::aids(&job);
+            let sheet_drawing = sheet::aperture_sheet_drawing(&job);
+            let shop_drawing = shop::shop_drawing(&job, &aids);
+            let fabrication = Fabrication::from(&aids);
             Ok::<_, BuildError>((plate, plate_mesh, fabrication, sheet_drawing, shop_drawing))
         })?;
     // No ball fits: no programs (fabrication.md's `no-ball-fits` warning says why).
-    let planned = timings.stage(progress, "toolpaths", || cam::programs(spec).ok());
+    let planned = timings.stage(progress, "toolpaths", || Toolpaths::plan(&job).ok());
     // The programs are encoded here, not in the parallel pass below: setup.md and build.json give
     // their line counts.
     let programs: Vec<(&'static str, Vec<u8>)> = timings.stage(progress, "encoding G-code", || {
         let Some(planned) = &planned else { return Vec::new() };
         let title = format!("lensmold {}: {} mold", env!("CARGO_PKG_VERSION"), spec.name());
-        let cfg = cam::CamConfig::from_spec(spec).expect("the programs were planned from this config");
-        let header = Header { title: &title, safe_z: cam::safe_z(&cam::cavity::Cavity::new(&design), &cfg) };
+        let header = Header { title: &title, safe_z: cam::safe_z(&planned.cavity, &planned.config) };
         planned
+            .programs
             .par_iter()
             .map(|p| {
                 let mut buf = Vec::new();
@@ -144,17 +147,17 @@ pub fn build<'s>(spec: &'s Spec, options: &BuildOptions, progress: &mut dyn Prog
             })
             .collect()
     });
-    let machined = timings.stage(progress, "cutting simulation", || planned.and_then(|p| Machined::cut(spec, p).ok()));
+    let machined = timings.stage(progress, "cutting simulation", || planned.map(Toolpaths::cut));
     let machining = timings.stage(progress, "path lengths and cycle times", || {
         machined.as_ref().map(|m| {
             let lines: Vec<usize> = programs.iter().map(|(_, b)| b.iter().filter(|&&c| c == b'\n').count()).collect();
-            m.report(spec, &lines)
+            MachiningReport::new(m, spec.mold().trim_rings, spec.mold().tolerance, &lines)
         })
     });
     let parts = Parts { lens, mold, plate, lens_mesh, mold_mesh, plate_mesh, sheet_drawing, shop_drawing, machined };
 
     let encoded: Vec<(&'static str, Hashed)> = {
-        let jobs = jobs(spec, options, &parts, &fabrication, &programs, machining.as_ref());
+        let jobs = encoders(spec, options, &parts, &fabrication, &programs, machining.as_ref());
         let encoded = timings
             .steps(progress, "encoding and hashing files", jobs.len() as u64, |progress| encode_all(&jobs, progress));
         // The programs were encoded before (their bytes are only hashed here): they move in below.
@@ -181,7 +184,7 @@ pub fn build<'s>(spec: &'s Spec, options: &BuildOptions, progress: &mut dyn Prog
         lens_array: part_report(&parts.lens, array::lens_array_volume(&design.array), &parts.lens_mesh),
         mold: part_report(&parts.mold, array::mold_volume(&design), &parts.mold_mesh),
         mold_levels: levels_report(&array::mold_levels(&design), &array::mold_reliefs(&design)),
-        aperture_sheet: sheet_report(spec, &parts.plate, &parts.plate_mesh),
+        aperture_sheet: sheet_report(&job, &parts.plate, &parts.plate_mesh),
         fabrication,
         machining,
         tessellator: "structured meridian-angle grid per cell, exact per-triangle deviation",
@@ -190,7 +193,7 @@ pub fn build<'s>(spec: &'s Spec, options: &BuildOptions, progress: &mut dyn Prog
 }
 
 /// Encodes one file into memory (or lends the bytes of one encoded before).
-type Job<'a> = Box<dyn Fn() -> Result<Cow<'a, [u8]>, EncodeError> + Sync + 'a>;
+type Encoder<'a> = Box<dyn Fn() -> Result<Cow<'a, [u8]>, EncodeError> + Sync + 'a>;
 
 /// A file's hash and its bytes (`None`: a program's, encoded before), or why its writer refused.
 type Hashed = Result<(String, Option<Vec<u8>>), EncodeError>;
@@ -203,7 +206,10 @@ type Encoded<'a> = Result<(String, Cow<'a, [u8]>), EncodeError>;
 /// Called from inside a rayon pool (builds run in parallel, e.g. one per Monte Carlo sample) this
 /// thread must not block on the channel — every worker waiting so would leave none to run the jobs —
 /// so the jobs run here and the files are reported when all are done.
-fn encode_all<'a>(jobs: &[(&'static str, Job<'a>)], progress: &mut dyn Progress) -> Vec<(&'static str, Encoded<'a>)> {
+fn encode_all<'a>(
+    jobs: &[(&'static str, Encoder<'a>)],
+    progress: &mut dyn Progress,
+) -> Vec<(&'static str, Encoded<'a>)> {
     let encode = |done: &(dyn Fn(&'static str) + Sync)| {
         jobs.par_iter()
             .map(|(name, job)| {
@@ -238,17 +244,17 @@ fn encode_all<'a>(jobs: &[(&'static str, Job<'a>)], progress: &mut dyn Progress)
 }
 
 /// Every output file but `build.json`, in the order `build.json` lists them, as jobs to run in parallel.
-fn jobs<'a>(
+fn encoders<'a>(
     spec: &'a Spec,
     options: &BuildOptions,
     parts: &'a Parts,
     fabrication: &'a Fabrication,
     programs: &'a [(&'static str, Vec<u8>)],
     machining: Option<&'a MachiningReport>,
-) -> Vec<(&'static str, Job<'a>)> {
+) -> Vec<(&'static str, Encoder<'a>)> {
     let timestamp = step_timestamp(options.timestamp_secs);
     let name = spec.name();
-    let step = move |solid: &'a Solid, file_stem: &'static str, description: String| -> Job<'a> {
+    let step = move |solid: &'a Solid, file_stem: &'static str, description: String| -> Encoder<'a> {
         let timestamp = timestamp.clone();
         Box::new(move || {
             encode(|w| {
@@ -268,7 +274,7 @@ fn jobs<'a>(
         measured_deviation_mm: parts.plate_mesh.measured_deviation,
     };
     let glb = GlbOptions { name: format!("{name} mold"), ..GlbOptions::default() };
-    let mut jobs: Vec<(&'static str, Job<'a>)> = vec![
+    let mut jobs: Vec<(&'static str, Encoder<'a>)> = vec![
         ("lens-array.step", step(&parts.lens, "lens-array", format!("{name} lens array"))),
         ("mold.step", step(&parts.mold, "mold", format!("{name} mold"))),
         ("lens-array.stl", Box::new(move || encode(|w| write_stl(&parts.lens_mesh.mesh, w)))),
@@ -369,15 +375,15 @@ fn levels_report(lv: &MoldLevels, rel: &Reliefs) -> LevelsReport {
     }
 }
 
-fn sheet_report(spec: &Spec, plate: &Solid, mesh: &Tessellation) -> SheetReport {
+fn sheet_report(job: &Job, plate: &Solid, mesh: &Tessellation) -> SheetReport {
     let (lo, hi) = mesh.mesh.bounds().unwrap_or_default();
-    let design = spec.design();
+    let design = &job.design;
     SheetReport {
-        volume_mm3: aperture::plate_volume(&design),
-        holes: sheet_layout(&design).centres.len(),
-        hole_diameter_mm: spec.aperture().hole_diameter,
-        drawn_hole_diameter_mm: sheet::drawn_hole_diameter(spec),
-        kerf_mm: spec.aperture().kerf,
+        volume_mm3: aperture::plate_volume(design),
+        holes: sheet_layout(design).centres.len(),
+        hole_diameter_mm: design.sheet.hole_diameter,
+        drawn_hole_diameter_mm: sheet::drawn_hole_diameter(&design.sheet, job.kerf),
+        kerf_mm: job.kerf,
         faces: plate.faces.len(),
         cylindrical_faces: aperture::cylinder_faces(plate),
         edges: plate.edges.len(),

@@ -101,7 +101,7 @@ pub fn setup(spec: &Spec) -> Result<(Context, Plan), CheckRunError> {
     let mut fields: HashMap<LensKind, Arc<dyn FrontField>> = HashMap::new();
     let mut machined_max = 0.0;
     if t.scallop {
-        let machined = match machine(spec) {
+        let machined = match machine(&spec.job()) {
             Err(CamError::NoBall) => None,
             m => Some(m.map_err(CheckRunError::Cam)?),
         };

@@ -7,13 +7,17 @@
 
 use serde::Serialize;
 
-use crate::mechanics::{build_model, MechanicsError, Memoized, ModelConfig, ModelKind};
+use crate::geometry::cell::LensCell;
+use crate::mechanics::analytic::r_prime_appendix_b;
+use crate::mechanics::{
+    build_model, DeformationModel, FemCell, FemOptions, MechanicsError, Memoized, ModelConfig, ModelKind,
+};
 use crate::optics::gap::{study, study_steps, traced_points, GapConfig};
 use crate::optics::psf::{fov_levels, Scene};
 use crate::optics::sweep::{self, system_at, SweepConfig};
 use crate::optics::{FrontModel, OpticsError};
 use crate::report::gap::GapReport;
-use crate::report::mechanics::MechanicsReport;
+use crate::report::mechanics::{Bent, MechanicsReport};
 use crate::report::trace::{ConvergenceCurve, ConvergenceLevel, ConvergenceReport, TraceReport};
 use crate::run::{OutputFile, Progress};
 
@@ -74,6 +78,28 @@ fn model(kind: ModelKind, config: &ModelConfig) -> Result<Memoized, TraceError> 
     Ok(Memoized::new(build_model(kind, config).map_err(TraceError::Model)?))
 }
 
+/// `model` (the FEM unit cell and the closed form beside it) at every κT of `kappa_t`: what
+/// `mechanics.json` reports.
+fn bend(
+    cell: &LensCell,
+    kind: ModelKind,
+    cfg: &ModelConfig,
+    model: &dyn DeformationModel,
+    kappa_t: &[f64],
+) -> Result<Vec<Bent>, MechanicsError> {
+    let fem_cell = FemCell::new(cfg.material, FemOptions::for_accuracy(cfg.accuracy));
+    kappa_t
+        .iter()
+        .map(|&kappa_t| {
+            let k = kappa_t / cell.thickness();
+            let deformed = model.deform(cell, k)?;
+            let r_prime_fem_cell =
+                if kind == ModelKind::FemCell { deformed.r_prime } else { fem_cell.deform(cell, k)?.r_prime };
+            Ok(Bent { kappa_t, deformed, r_prime_appendix_b: r_prime_appendix_b(cell, k), r_prime_fem_cell })
+        })
+        .collect()
+}
+
 /// Pretty JSON of a report (plain fields: serializing cannot fail).
 fn json(name: &str, report: &impl Serialize) -> OutputFile {
     OutputFile::new(name, serde_json::to_vec_pretty(report).expect("a report serializes"))
@@ -95,7 +121,8 @@ pub fn sweep(
         progress.step(&format!("κT {}: FOV_sim {:.3}°, {} rays", p.kappa_t, p.sim.angle.to_degrees(), p.sim.rays_total))
     })
     .map_err(TraceError::Tracing)?;
-    let mechanics = MechanicsReport::new(&cfg.cell, kind, config, &model, kts).map_err(TraceError::MechanicsReport)?;
+    let bent = bend(&cfg.cell, kind, config, &model, kts).map_err(TraceError::MechanicsReport)?;
+    let mechanics = MechanicsReport::new(&cfg.cell, kind, config, &bent);
     let scene_distance = match cfg.fov.scene {
         Scene::Infinite => None,
         Scene::Finite(z) => Some(z),

@@ -1,9 +1,11 @@
 //! The `fabrication` section of `build.json`, which `fabrication.md` and the shop drawing render too:
 //! the ball-end mill table, the shrinkage registration and the design-for-manufacture warnings.
-//! Plain serialized data; [`crate::fabrication::machining`] computes it. Field names and order are
-//! the JSON's.
+//! Serialized data: [`crate::fabrication::machining`] computes the plain [`MachiningAids`], this is
+//! its `From` mapping. Field names and order are the JSON's.
 
 use serde::Serialize;
+
+use crate::fabrication::machining::{BallChoice, BallOption, MachiningAids, Registration, Warning};
 
 /// One row of the ball-end mill table.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -102,4 +104,75 @@ pub struct Fabrication {
     /// ISO 1101 / ASME Y14.5 surface-profile zone width for the dimples: `2 × mold.tolerance`.
     pub profile_tolerance_zone_mm: f64,
     pub warnings: Vec<DfmWarning>,
+}
+
+impl From<&BallOption> for BallRow {
+    fn from(b: &BallOption) -> Self {
+        BallRow {
+            diameter_mm: b.diameter_mm,
+            radius_mm: b.radius_mm,
+            usable: b.usable,
+            limited_by: b.limited_by.clone(),
+            stepover_mm: b.stepover_mm,
+            raster_stepover_mm: b.raster_stepover_mm,
+            exact_scallop_mm: b.exact_scallop_mm,
+            passes_per_cell: b.passes_per_cell,
+            finishing_path_m: b.finishing_path_m,
+            wall_fillet_band_mm: b.wall_fillet_band_mm,
+            wall_fillet_height_mm: b.wall_fillet_height_mm,
+            reach_to_diameter: b.reach_to_diameter,
+        }
+    }
+}
+
+impl From<&BallChoice> for BallEndMill {
+    fn from(b: &BallChoice) -> Self {
+        BallEndMill {
+            cavity_radius_mm: b.cavity_radius_mm,
+            pocket_corner_radius_mm: b.pocket_corner_radius_mm,
+            max_radius_mm: b.max_radius_mm,
+            scallop_fraction_of_tolerance: b.scallop_fraction_of_tolerance,
+            scallop_target_mm: b.scallop_target_mm,
+            max_slope_deg: b.max_slope_deg,
+            reach_depth_mm: b.reach_depth_mm,
+            recommended_diameter_mm: b.recommended_diameter_mm,
+            trim_rings: b.trim_rings,
+            trim_ring_width_mm: b.trim_ring_width_mm,
+            rim_diameter_mm: b.rim_diameter_mm,
+            table: b.table.iter().map(BallRow::from).collect(),
+        }
+    }
+}
+
+impl From<&Registration> for ShrinkageRegistration {
+    fn from(r: &Registration) -> Self {
+        ShrinkageRegistration {
+            linear_shrinkage: r.linear_shrinkage,
+            cavity_scale: r.cavity_scale,
+            shrinkage_error: r.shrinkage_error,
+            centre_to_edge_lens_mm: r.centre_to_edge_lens_mm,
+            centre_to_corner_lens_mm: r.centre_to_corner_lens_mm,
+            edge_misregistration_mm: r.edge_misregistration_mm,
+            corner_misregistration_mm: r.corner_misregistration_mm,
+            hole_radius_mm: r.hole_radius_mm,
+            max_shrinkage_error_for_hole_radius: r.max_shrinkage_error_for_hole_radius,
+        }
+    }
+}
+
+impl From<&Warning> for DfmWarning {
+    fn from(w: &Warning) -> Self {
+        DfmWarning { code: w.code, message: w.message.clone() }
+    }
+}
+
+impl From<&MachiningAids> for Fabrication {
+    fn from(a: &MachiningAids) -> Self {
+        Fabrication {
+            ball_end_mill: (&a.ball_end_mill).into(),
+            shrinkage: (&a.shrinkage).into(),
+            profile_tolerance_zone_mm: a.profile_tolerance_zone_mm,
+            warnings: a.warnings.iter().map(DfmWarning::from).collect(),
+        }
+    }
 }

@@ -1,8 +1,10 @@
 //! The `machining` section of `build.json`: one entry per G-code program and the cutting simulation's
-//! figures. Plain serialized data computed by [`crate::fabrication::cam`]; deterministic (no timings:
+//! figures, mapped from [`crate::fabrication::cam::Machined`] ([`MachiningReport::new`]); deterministic (no timings:
 //! the stage's wall clock is in `timings_ms` with the other stages). Field names and order are the JSON's.
 
 use serde::Serialize;
+
+use crate::fabrication::cam::{Machined, RESIDUAL_IMAGE};
 
 /// A program's tool.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -75,4 +77,62 @@ pub struct MachiningReport {
     pub simulation: SimulationReport,
     /// The machine model of the cycle times, in words.
     pub cycle_time_model: String,
+}
+
+impl MachiningReport {
+    /// `m`'s programs and simulation as `build.json` has them, for a mold of `trim_rings` rings and
+    /// profile tolerance `tolerance` (mm); `lines[k]` is the line count of program `k` as encoded.
+    pub fn new(m: &Machined, trim_rings: u32, tolerance: f64, lines: &[usize]) -> Self {
+        let s = &m.simulation;
+        let xy = |p: glam::DVec2| [p.x, p.y];
+        MachiningReport {
+            programs: m
+                .programs
+                .iter()
+                .zip(lines)
+                .map(|(p, &lines)| ProgramReport {
+                    file: p.file.to_string(),
+                    operation: p.operation.name(),
+                    tool: ToolReport {
+                        kind: p.tool.kind.name(),
+                        diameter: p.tool.diameter,
+                        number: p.tool.number,
+                        flutes: p.tool.flutes,
+                        spindle_rpm: p.tool.spindle_rpm,
+                        feed_mm_min: p.tool.feed,
+                    },
+                    lines,
+                    path_length_mm: p.path_length(),
+                    cycle_time_s: p.cycle_time(&m.config.machine),
+                })
+                .collect(),
+            simulation: SimulationReport {
+                resolution_mm: s.field.spacing,
+                error_mm: s.error,
+                max_gouge_mm: s.max_gouge,
+                max_gouge_at: xy(s.max_gouge_at),
+                max_residual_mm: s.max_residual,
+                max_residual_at: xy(s.max_residual_at),
+                rms_residual_mm: s.rms_residual,
+                max_residual_optical_mm: s.max_residual_optical,
+                max_residual_optical_at: xy(s.max_residual_optical_at),
+                lenses_mm: m.cavity.lenses.map(xy),
+                trim_rings,
+                field_band_mm: s.field_band,
+                scallop_budget_mm: m.config.scallop,
+                tolerance_mm: tolerance,
+                max_wall_gouge_mm: s.max_wall_gouge,
+                max_chord_gouge_mm: m.chord_gouge,
+                stock_allowance_mm: m.config.stock_allowance,
+                rough_min_left_mm: s.roughing.min_left,
+                rough_min_left_at: xy(s.roughing.min_left_at),
+                rough_max_left_mm: s.roughing.max_left,
+                rough_max_left_at: xy(s.roughing.max_left_at),
+                nodes: [s.field.nx, s.field.ny],
+                moves: s.moves,
+                image: RESIDUAL_IMAGE.to_string(),
+            },
+            cycle_time_model: super::setup_md::cycle_time_model(&m.config),
+        }
+    }
 }

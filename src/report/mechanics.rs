@@ -1,5 +1,6 @@
 //! The mechanics part of the `lensmold trace` report: how the chosen deformation model bends the
-//! lens at each κT, next to the closed form (appendix B) and the FEM unit cell, and its plots.
+//! lens at each κT, next to the closed form (appendix B) and the FEM unit cell, and its plots. It
+//! renders [`Bent`]s: `pipeline::trace` runs the models.
 //!
 //! `mechanics.json` fields (lengths in mm, lens frame of the centre lens: origin on the bent base under
 //! the lens axis, z along the outward normal):
@@ -17,8 +18,7 @@ use serde::Serialize;
 
 use super::plot::{LinePlot, Series, Style};
 use crate::geometry::cell::LensCell;
-use crate::mechanics::analytic::r_prime_appendix_b;
-use crate::mechanics::{DeformationModel, DeformedCell, FemCell, FemOptions, MechanicsError, ModelConfig, ModelKind};
+use crate::mechanics::{DeformedCell, ModelConfig, ModelKind};
 
 /// One κT of the mechanics report.
 #[derive(Debug, Clone, Serialize)]
@@ -76,25 +76,27 @@ fn strip_outline(cell: &LensCell, lenses: usize, d: &DeformedCell) -> Vec<[f64; 
     pts.into_iter().map(|p| d.map.map(p)).map(|q| [q.x, q.y]).collect()
 }
 
+/// One κT as the pipeline computed it: the model's deformed cell and the two references beside it.
+#[derive(Debug, Clone)]
+pub struct Bent {
+    pub kappa_t: f64,
+    pub deformed: DeformedCell,
+    /// R' of the closed form (appendix B, eq 13) at the same curvature.
+    pub r_prime_appendix_b: f64,
+    /// R' of the FEM unit cell at the model's accuracy.
+    pub r_prime_fem_cell: f64,
+}
+
 impl MechanicsReport {
-    /// Evaluate `model` (and the closed form and FEM unit cell beside it) at every κT.
-    pub fn new(
-        cell: &LensCell,
-        kind: ModelKind,
-        cfg: &ModelConfig,
-        model: &dyn DeformationModel,
-        kappa_t: &[f64],
-    ) -> Result<Self, MechanicsError> {
+    /// The report of `kind` (at `cfg`'s accuracy and strip width) from its deformations, one per κT.
+    pub fn new(cell: &LensCell, kind: ModelKind, cfg: &ModelConfig, bent: &[Bent]) -> Self {
         let t = cell.thickness();
-        let fem_cell = FemCell::new(cfg.material, FemOptions::for_accuracy(cfg.accuracy));
         // the analytic and unit-cell fields are periodic, so any model can draw the whole strip
         let lenses = cfg.strip_lenses.max(1);
-        let mut rows = Vec::with_capacity(kappa_t.len());
+        let mut rows = Vec::with_capacity(bent.len());
         let mut sections = Vec::new();
-        for &kt in kappa_t {
-            let k = kt / t;
-            let d = model.deform(cell, k)?;
-            let r_fem = if kind == ModelKind::FemCell { d.r_prime } else { fem_cell.deform(cell, k)?.r_prime };
+        for b in bent {
+            let d = &b.deformed;
             let w = cell.pitch();
             let profile = (0..=PROFILE_POINTS)
                 .map(|i| {
@@ -103,18 +105,18 @@ impl MechanicsReport {
                     [q.x, q.y]
                 })
                 .collect();
-            sections.push((kt, strip_outline(cell, lenses, &d)));
+            sections.push((b.kappa_t, strip_outline(cell, lenses, d)));
             rows.push(MechanicsRow {
-                kappa_t: kt,
+                kappa_t: b.kappa_t,
                 t_prime_over_t: d.t_prime / t,
                 r_prime_mm: d.r_prime,
-                r_prime_appendix_b_mm: r_prime_appendix_b(cell, k),
-                r_prime_fem_cell_mm: r_fem,
+                r_prime_appendix_b_mm: b.r_prime_appendix_b,
+                r_prime_fem_cell_mm: b.r_prime_fem_cell,
                 apex_mm: [d.apex.x, d.apex.y],
                 profile_mm: profile,
             });
         }
-        Ok(Self { model: kind.name().to_string(), accuracy: cfg.accuracy, strip_lenses: lenses, rows, sections })
+        Self { model: kind.name().to_string(), accuracy: cfg.accuracy, strip_lenses: lenses, rows, sections }
     }
 
     /// The flat state and the extreme curvatures of the sweep, as outlines of the whole strip.

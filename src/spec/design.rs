@@ -1,8 +1,11 @@
-//! The one place a validated [`Spec`] becomes the plain parameter types geometry, mechanics and optics
-//! take ([`Design`], the deformation model's [`ModelConfig`], the tracer's [`SweepConfig`]).
+//! The one place a validated [`Spec`] becomes the plain parameter types geometry, fabrication,
+//! mechanics and optics take ([`Design`], fabrication's [`Job`], the deformation model's
+//! [`ModelConfig`], the tracer's [`SweepConfig`]).
 //! Downstream code never sees a `Spec`.
 
 use super::{OpticsSpec, Spec};
+use crate::fabrication::cam::CuttingData;
+use crate::fabrication::Job;
 use crate::geometry::design::{ArrayDesign, Design, MoldDesign, SheetDesign};
 use crate::mechanics::material::MaterialError;
 use crate::mechanics::{ModelConfig, ModelKind, NeoHookean};
@@ -25,6 +28,36 @@ impl Spec {
                 trim_rings: m.trim_rings,
             },
             sheet: SheetDesign { thickness: p.sheet_thickness, hole_diameter: p.hole_diameter },
+        }
+    }
+
+    /// The design with what the shop adds to it, as fabrication takes it.
+    pub fn job(&self) -> Job {
+        let m = self.machining();
+        Job {
+            name: self.name().to_string(),
+            design: self.design(),
+            linear_shrinkage: self.material().linear_shrinkage,
+            tolerance: self.mold().tolerance,
+            kerf: self.aperture().kerf,
+            cutting: CuttingData {
+                spindle_speed: m.spindle_speed,
+                rough_diameter: m.rough_diameter,
+                rough_flutes: m.rough_flutes,
+                ball_flutes: m.ball_flutes,
+                rough_chip_load: m.rough_chip_load,
+                finish_chip_load: m.finish_chip_load,
+                rough_stepdown: m.rough_stepdown,
+                rough_stepover: m.rough_stepover,
+                dimple_diameter: m.dimple_diameter,
+                dimple_stepdown: m.dimple_stepdown,
+                stock_allowance: m.stock_allowance,
+                ramp_angle: m.ramp_angle,
+                safe_clearance: m.safe_clearance,
+                chord_tolerance: m.chord_tolerance,
+                acceleration: m.acceleration,
+                rapid_feed: m.rapid_feed,
+            },
         }
     }
 }

@@ -183,7 +183,7 @@ fn a_looser_check_accuracy_picks_cheaper_fronts_and_the_stated_error_holds() {
     // machined cavity as a shift measured once on the nominal; both its error and the front's are stated.
     let ctx = &loose.0;
     let spec = Spec::from_toml(&spec_text_at(0.05, 0.5, "", 0.1)).unwrap();
-    let m = machine(&spec).unwrap();
+    let m = machine(&spec.job()).unwrap();
     let a = spec.array();
     let (di, dj) = lensmold::geometry::array::mold_cell(&spec.design(), a.cols / 2, a.rows / 2);
     let field = CellFront::new(&m, spec.cavity_scale(), di, dj).field();
@@ -274,7 +274,7 @@ fn the_machined_cavity_traces_like_the_exact_lens_within_its_slope_bound() {
     let text = "name = \"machined\"\n[array]\nrows = 3\ncols = 3\npitch = 7\nlens_radius = 7.5\nthickness = 23\n\
                 [check]\nscene_distance = \"infinity\"\n";
     let spec = Spec::from_toml(text).unwrap();
-    let m = machine(&spec).unwrap();
+    let m = machine(&spec.job()).unwrap();
     // The centre lens's dimple: (2, 2) of the 5 x 5 field with the default trim ring.
     let (di, dj) = lensmold::geometry::array::mold_cell(&spec.design(), 1, 1);
     assert_eq!((di, dj), (2, 2));

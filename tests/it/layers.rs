@@ -116,36 +116,10 @@ fn every_module_is_in_the_documented_layer_list_once() {
     assert_eq!(listed, modules(), "ARCHITECTURE.md's layer list and src/'s modules differ");
 }
 
-/// Upward imports issue 24 has not removed yet, as `file -> module`: the test fails on any other and
-/// on an entry that no longer happens, so the list only shrinks.
-const PENDING: &[&str] = &[
-    "src/fabrication/cam/mod.rs -> report",
-    "src/fabrication/cam/mod.rs -> spec",
-    "src/fabrication/cam/setup.rs -> report",
-    "src/fabrication/cam/setup.rs -> spec",
-    "src/fabrication/machining.rs -> report",
-    "src/fabrication/machining.rs -> spec",
-    "src/fabrication/notes.rs -> report",
-    "src/fabrication/notes.rs -> spec",
-    "src/fabrication/sheet.rs -> spec",
-    "src/fabrication/shop.rs -> report",
-    "src/fabrication/shop.rs -> spec",
-];
-
 #[test]
 fn no_module_imports_a_module_above_it() {
     let up = upward_imports(&layers());
-    let found: Vec<String> = up.iter().map(|u| key(u)).collect();
-    let new: Vec<&str> = up.iter().filter(|u| !PENDING.contains(&key(u).as_str())).map(String::as_str).collect();
-    let stale: Vec<&&str> = PENDING.iter().filter(|p| !found.iter().any(|f| f == *p)).collect();
-    assert!(new.is_empty(), "upward imports (ARCHITECTURE.md, Layers):\n{}", new.join("\n"));
-    assert!(stale.is_empty(), "PENDING entries that no longer happen (delete them): {stale:?}");
-}
-
-/// `file:line: own -> named` as `file -> named`.
-fn key(upward: &str) -> String {
-    let (file, rest) = upward.split_once(':').expect("file:line");
-    format!("{file} -> {}", rest.rsplit(" -> ").next().expect("-> module"))
+    assert!(up.is_empty(), "upward imports (ARCHITECTURE.md, Layers):\n{}", up.join("\n"));
 }
 
 /// The scanner sees what it must: an upward path in code, not in a comment nor in the test module,

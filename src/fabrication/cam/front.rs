@@ -154,7 +154,7 @@ mod tests {
         )
         .unwrap();
         let cavity = Cavity::new(&spec.design());
-        let config = CamConfig::from_spec(&spec).unwrap();
+        let config = CamConfig::new(&spec.job()).unwrap();
         let spacing = 0.05;
         let (nx, ny) = ((cavity.pocket.x / spacing) as usize, (cavity.pocket.y / spacing) as usize);
         let (a, b, c) = (1e-3, -2e-3, 5e-3);

@@ -5,7 +5,8 @@
 //! [`cavity`]), [`walls`] (the wall contour and the corner reliefs with the relief end mill);
 //! [`simulate`] cuts them all into a height field of the stock and compares it with the exact
 //! cavity; [`front`] turns one cell of the simulated cavity into a lens front error for the check;
-//! [`setup`] renders `setup.md`. The G-code writer is [`gcode`].
+//! the G-code writer is [`gcode`]; `report::setup_md` renders `setup.md` and `report::machining` maps
+//! [`Machined`] to `build.json`'s `machining`.
 //!
 //! Coordinates are the mold frame of `mold.step` (block bottom at `z = 0`, pocket from the origin) and
 //! program the tool tip (tool length measured to the tip), so a program can be checked against the
@@ -18,14 +19,13 @@ pub mod gcode;
 pub mod raster;
 pub mod residual_map;
 pub mod rough;
-pub mod setup;
 pub mod simulate;
 pub mod walls;
 
 use glam::DVec3;
 
-use crate::fabrication::{machining, rules};
-use crate::spec::Spec;
+use crate::fabrication::{machining, rules, Job};
+use crate::geometry::design::Design;
 use cavity::Cavity;
 
 /// Flat or ball-end mill.
@@ -302,7 +302,45 @@ fn trapezoid(len: f64, v0: f64, v1: f64, v: f64, a: f64) -> f64 {
     (vp - v0).max(0.0) / a + (vp - v1).max(0.0) / a + cruise / vp.max(1e-9)
 }
 
-/// Cutting data and tools of the `[machining]` section, resolved against the design (plain type).
+/// The toolpaths' tools and cutting data as a spec's `[machining]` gives them (plain type; defaults
+/// for 6061-T6 with carbide tools on a 12 000 rpm spindle).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CuttingData {
+    /// Spindle speed of every tool (rpm).
+    pub spindle_speed: f64,
+    /// Flat end mill that roughs the pocket (mm).
+    pub rough_diameter: f64,
+    /// Flutes of the flat end mills (rough, walls and reliefs).
+    pub rough_flutes: u32,
+    /// Flutes of the ball-end mills.
+    pub ball_flutes: u32,
+    /// Chip load of the rough end mill (mm per tooth); feed = rpm × flutes × chip load.
+    pub rough_chip_load: f64,
+    /// Chip load of the finishing tools: balls and the wall/relief end mill (mm per tooth).
+    pub finish_chip_load: f64,
+    /// Depth of each roughing and wall level (mm).
+    pub rough_stepdown: f64,
+    /// Roughing stepover as a fraction of the rough diameter.
+    pub rough_stepover: f64,
+    /// Flat end mill that roughs each dimple below the pocket level (mm).
+    pub dimple_diameter: f64,
+    /// Depth of each dimple-roughing level (mm).
+    pub dimple_stepdown: f64,
+    /// Material the roughing leaves above the finished surface and on the walls (mm).
+    pub stock_allowance: f64,
+    /// Helix and ramp angle of the entries (degrees).
+    pub ramp_angle: f64,
+    /// Rapid plane above the block top (mm).
+    pub safe_clearance: f64,
+    /// Largest distance of a programmed polyline from the exact ball-centre path (mm).
+    pub chord_tolerance: f64,
+    /// Path acceleration of the cycle-time model (mm/s²).
+    pub acceleration: f64,
+    /// G0 speed of the cycle-time model (mm/min).
+    pub rapid_feed: f64,
+}
+
+/// Cutting data and tools of a [`Job`], resolved against its design (plain type).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CamConfig {
     pub rough: Tool,
@@ -347,7 +385,7 @@ impl CamConfig {
     }
 }
 
-/// Why no programs could be planned for a spec (the spec is valid, but no tool fits).
+/// Why no programs could be planned for a job (the spec is valid, but no tool fits).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CamError {
     #[error("no standard ball-end mill fits the dimples (see fabrication.md): no finishing program can be written")]
@@ -359,9 +397,9 @@ pub enum CamError {
 impl CamConfig {
     /// The tools `fabrication.md` names (the recommended ball, the rim ball, the corner-relief end mill)
     /// and the rough end mill of `[machining]`, with their cutting data.
-    pub fn from_spec(spec: &Spec) -> Result<Self, CamError> {
-        let m = spec.machining();
-        let ball = machining::ball_end_mill(spec);
+    pub fn new(job: &Job) -> Result<Self, CamError> {
+        let m = &job.cutting;
+        let ball = machining::ball_end_mill(job);
         let finish_d = ball.recommended_diameter_mm.ok_or(CamError::NoBall)?;
         let rim_d = ball.rim_diameter_mm;
         let tool = |number, kind, diameter, flutes: u32, chip_load: f64| {
@@ -376,7 +414,7 @@ impl CamConfig {
                 entry_feed: ENTRY_FEED_FRACTION * feed,
             }
         };
-        let pitch = crate::geometry::array::mold_field(&spec.design()).pitch;
+        let pitch = crate::geometry::array::mold_field(&job.design).pitch;
         let stepover = |d: f64| {
             ball.table
                 .iter()
@@ -399,7 +437,7 @@ impl CamConfig {
                 }),
                 None => None,
             },
-            walls: tool(4, ToolKind::Flat, 2.0 * spec.mold().corner_radius, m.rough_flutes, m.finish_chip_load),
+            walls: tool(4, ToolKind::Flat, 2.0 * job.design.mold.corner_radius, m.rough_flutes, m.finish_chip_load),
             dimples: tool(5, ToolKind::Flat, m.dimple_diameter, m.rough_flutes, m.rough_chip_load),
             stock_allowance: m.stock_allowance,
             rough_stepdown: m.rough_stepdown,
@@ -408,7 +446,7 @@ impl CamConfig {
             ramp_angle_deg: m.ramp_angle,
             safe_clearance: m.safe_clearance,
             chord_tolerance: m.chord_tolerance,
-            scallop: rules::SCALLOP_FRACTION * spec.mold().tolerance,
+            scallop: rules::SCALLOP_FRACTION * job.tolerance,
             finish_stepover: stepover(finish_d)?,
             machine: Machine { acceleration: m.acceleration, rapid_feed: m.rapid_feed, tool_change_s: TOOL_CHANGE_S },
         })
@@ -418,54 +456,28 @@ impl CamConfig {
 /// Tool change time of the cycle-time model (s).
 pub const TOOL_CHANGE_S: f64 = 10.0;
 
-/// Every program for `spec`, in machining order: rough, dimples, walls and reliefs, finish, and the rim
-/// pass when the trim rings do not hold the finishing ball's fillet. The programs are independent of
-/// each other, so they are planned in parallel.
-pub fn programs(spec: &Spec) -> Result<Vec<Program>, CamError> {
-    let cfg = CamConfig::from_spec(spec)?;
-    let design = spec.design();
-    let cavity = Cavity::new(&design);
-    let ((rough, dimples), (walls, (finish, rim))) = rayon::join(
-        || rayon::join(|| rough::rough(&cavity, &cfg), || dimples::dimples(&cavity, &cfg)),
-        || {
-            rayon::join(
-                || walls::walls(&cavity, &design, &cfg),
-                || {
-                    rayon::join(
-                        || raster::finish(&cavity, &cfg),
-                        || cfg.rim.map(|rim| raster::rim(&cavity, &cfg, &rim)),
-                    )
-                },
-            )
-        },
-    );
-    let mut out = vec![rough, dimples, walls, finish];
-    out.extend(rim);
-    Ok(out)
-}
-
-/// The programs of a spec with their simulation.
+/// A job's programs with the config and the exact cavity they were planned on (each built once).
 #[derive(Debug, Clone)]
-pub struct Machined {
+pub struct Toolpaths {
     pub config: CamConfig,
     pub cavity: Cavity,
     pub programs: Vec<Program>,
-    pub simulation: simulate::Simulation,
-    /// Largest measured chord error of the ball rasters below the exact path (mm).
-    pub chord_gouge: f64,
 }
 
-/// Plans every program and simulates them ([`Machined::cut`]).
-pub fn machine(spec: &Spec) -> Result<Machined, CamError> {
-    Machined::cut(spec, programs(spec)?)
-}
+impl Toolpaths {
+    /// Every program for `job`, in machining order: rough, dimples, walls and reliefs, finish, and the
+    /// rim pass when the trim rings do not hold the finishing ball's fillet.
+    pub fn plan(job: &Job) -> Result<Self, CamError> {
+        let config = CamConfig::new(job)?;
+        let cavity = Cavity::new(&job.design);
+        let programs = programs(&cavity, &job.design, &config);
+        Ok(Self { config, cavity, programs })
+    }
 
-impl Machined {
-    /// Simulates `spec`'s `programs` at the resolution [`simulate::spacing_for`] the scallop budget and
-    /// the smallest ball, and measures the ball rasters' chord error (the two in parallel).
-    pub fn cut(spec: &Spec, programs: Vec<Program>) -> Result<Machined, CamError> {
-        let config = CamConfig::from_spec(spec)?;
-        let cavity = Cavity::new(&spec.design());
+    /// Simulates the programs at the resolution [`simulate::spacing_for`] the scallop budget and the
+    /// smallest ball, and measures the ball rasters' chord error (the two in parallel).
+    pub fn cut(self) -> Machined {
+        let Toolpaths { config, cavity, programs } = self;
         let r_min = config.smallest_ball_radius();
         let spacing = simulate::spacing_for(config.scallop, r_min, simulate::scallop_slope(&config));
         let (simulation, chord_gouge) = rayon::join(
@@ -478,70 +490,45 @@ impl Machined {
                     .fold(0.0, f64::max)
             },
         );
-        Ok(Machined { config, cavity, programs, simulation, chord_gouge })
+        Machined { config, cavity, programs, simulation, chord_gouge }
     }
+}
+
+/// The programs on `cavity` of `design` for `cfg`, in machining order. They are independent of each
+/// other, so they are planned in parallel.
+fn programs(cavity: &Cavity, design: &Design, cfg: &CamConfig) -> Vec<Program> {
+    let ((rough, dimples), (walls, (finish, rim))) = rayon::join(
+        || rayon::join(|| rough::rough(cavity, cfg), || dimples::dimples(cavity, cfg)),
+        || {
+            rayon::join(
+                || walls::walls(cavity, design, cfg),
+                || rayon::join(|| raster::finish(cavity, cfg), || cfg.rim.map(|rim| raster::rim(cavity, cfg, &rim))),
+            )
+        },
+    );
+    let mut out = vec![rough, dimples, walls, finish];
+    out.extend(rim);
+    out
+}
+
+/// The programs of a job with their simulation.
+#[derive(Debug, Clone)]
+pub struct Machined {
+    pub config: CamConfig,
+    pub cavity: Cavity,
+    pub programs: Vec<Program>,
+    pub simulation: simulate::Simulation,
+    /// Largest measured chord error of the ball rasters below the exact path (mm).
+    pub chord_gouge: f64,
+}
+
+/// Plans every program and simulates them ([`Toolpaths::cut`]).
+pub fn machine(job: &Job) -> Result<Machined, CamError> {
+    Ok(Toolpaths::plan(job)?.cut())
 }
 
 /// File name of the residual height map.
 pub const RESIDUAL_IMAGE: &str = "machining-residual.png";
-
-impl Machined {
-    /// `build.json`'s `machining`; `lines[k]` is the line count of program `k` as encoded.
-    pub fn report(&self, spec: &Spec, lines: &[usize]) -> crate::report::machining::MachiningReport {
-        use crate::report::machining::{MachiningReport, ProgramReport, SimulationReport, ToolReport};
-        let s = &self.simulation;
-        let xy = |p: glam::DVec2| [p.x, p.y];
-        MachiningReport {
-            programs: self
-                .programs
-                .iter()
-                .zip(lines)
-                .map(|(p, &lines)| ProgramReport {
-                    file: p.file.to_string(),
-                    operation: p.operation.name(),
-                    tool: ToolReport {
-                        kind: p.tool.kind.name(),
-                        diameter: p.tool.diameter,
-                        number: p.tool.number,
-                        flutes: p.tool.flutes,
-                        spindle_rpm: p.tool.spindle_rpm,
-                        feed_mm_min: p.tool.feed,
-                    },
-                    lines,
-                    path_length_mm: p.path_length(),
-                    cycle_time_s: p.cycle_time(&self.config.machine),
-                })
-                .collect(),
-            simulation: SimulationReport {
-                resolution_mm: s.field.spacing,
-                error_mm: s.error,
-                max_gouge_mm: s.max_gouge,
-                max_gouge_at: xy(s.max_gouge_at),
-                max_residual_mm: s.max_residual,
-                max_residual_at: xy(s.max_residual_at),
-                rms_residual_mm: s.rms_residual,
-                max_residual_optical_mm: s.max_residual_optical,
-                max_residual_optical_at: xy(s.max_residual_optical_at),
-                lenses_mm: self.cavity.lenses.map(xy),
-                trim_rings: spec.mold().trim_rings,
-                field_band_mm: s.field_band,
-                scallop_budget_mm: self.config.scallop,
-                tolerance_mm: spec.mold().tolerance,
-                max_wall_gouge_mm: s.max_wall_gouge,
-                max_chord_gouge_mm: self.chord_gouge,
-                stock_allowance_mm: self.config.stock_allowance,
-                rough_min_left_mm: s.roughing.min_left,
-                rough_min_left_at: xy(s.roughing.min_left_at),
-                rough_max_left_mm: s.roughing.max_left,
-                rough_max_left_at: xy(s.roughing.max_left_at),
-                nodes: [s.field.nx, s.field.ny],
-                moves: s.moves,
-                image: RESIDUAL_IMAGE.to_string(),
-            },
-            cycle_time_model: setup::cycle_time_model(&self.config),
-        }
-    }
-}
 
 /// Rapid height: `safe_clearance` above the block top (every program's, and its final retract).
 pub fn safe_z(cavity: &Cavity, cfg: &CamConfig) -> f64 {

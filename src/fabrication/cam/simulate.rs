@@ -965,12 +965,10 @@ mod tests {
             "[array]\nrows = 3\ncols = 3\npitch = 7\nlens_radius = 7.5\nthickness = 23\n[mold]\ntrim_rings = 0\n",
         )
         .unwrap();
-        let (cfg, cavity) = (CamConfig::from_spec(&spec).unwrap(), Cavity::new(&spec.design()));
-        let rasters: Vec<Program> = super::super::programs(&spec)
-            .unwrap()
-            .into_iter()
-            .filter(|p| matches!(p.operation, Operation::Finish | Operation::Rim))
-            .collect();
+        let super::super::Toolpaths { config: cfg, cavity, programs } =
+            super::super::Toolpaths::plan(&spec.job()).unwrap();
+        let rasters: Vec<Program> =
+            programs.into_iter().filter(|p| matches!(p.operation, Operation::Finish | Operation::Rim)).collect();
         assert_eq!(rasters.len(), 2, "a finishing raster and a rim pass");
         let sim = simulate(&cavity, &cfg, &rasters, 0.1);
         let f = &sim.field;

@@ -4,9 +4,9 @@
 
 use std::io::{self, Write};
 
-use super::{CamConfig, Program, ToolKind};
+use super::machining::MachiningReport;
+use crate::fabrication::cam::{CamConfig, Program, ToolKind, ENTRY_FEED_FRACTION};
 use crate::geometry::array::{mold_field, mold_levels};
-use crate::report::machining::MachiningReport;
 use crate::spec::Spec;
 
 /// The machine model in words (setup.md and build.json).
@@ -85,7 +85,7 @@ pub fn write_setup_md(
     }
     let m = spec.machining();
     let s = &report.simulation;
-    writeln!(w, "\nCutting data (`[machining]`): feed = rpm × flutes × chip load ({} mm/tooth roughing, {} mm/tooth finishing), entries at {:.0} % of the feed; roughing step-down {} (pocket) and {} (dimples), stepover {} x D, stock allowance {}; the finishing ball removes in one pass at most {:.3} of material over the dimple field (simulated after the two roughing programs, at ({:.2}, {:.2}); without the dimple roughing it would be the dimple depth plus the allowance, {:.3}).", m.rough_chip_load, m.finish_chip_load, 100.0 * super::ENTRY_FEED_FRACTION, m.rough_stepdown, m.dimple_stepdown, m.rough_stepover, m.stock_allowance, s.rough_max_left_mm, s.rough_max_left_at[0], s.rough_max_left_at[1], mold_field(&design).corner_z() + m.stock_allowance - lv.dimple_bottom_z)?;
+    writeln!(w, "\nCutting data (`[machining]`): feed = rpm × flutes × chip load ({} mm/tooth roughing, {} mm/tooth finishing), entries at {:.0} % of the feed; roughing step-down {} (pocket) and {} (dimples), stepover {} x D, stock allowance {}; the finishing ball removes in one pass at most {:.3} of material over the dimple field (simulated after the two roughing programs, at ({:.2}, {:.2}); without the dimple roughing it would be the dimple depth plus the allowance, {:.3}).", m.rough_chip_load, m.finish_chip_load, 100.0 * ENTRY_FEED_FRACTION, m.rough_stepdown, m.dimple_stepdown, m.rough_stepover, m.stock_allowance, s.rough_max_left_mm, s.rough_max_left_at[0], s.rough_max_left_at[1], mold_field(&design).corner_z() + m.stock_allowance - lv.dimple_bottom_z)?;
     writeln!(w, "The relief end mill leaves its own radius along each wall between the relief and one tool radius from the corner; a square corner there needs a smaller end mill.\n")?;
     writeln!(w, "## Cutting simulation\n")?;
     writeln!(w, "All {} programs cut into a height field of the stock, one node every {:.4} ({} x {} nodes, {} moves), each node exact for the programmed moves; a residual read off it is within ±{:.5} of the true one (the sagitta of the smallest ball between nodes plus the scallop slope term).\n", programs.len(), s.resolution_mm, s.nodes[0], s.nodes[1], s.moves, s.error_mm)?;

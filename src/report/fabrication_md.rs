@@ -4,12 +4,12 @@
 
 use std::io::{self, Write};
 
-use super::rules::{MAX_FILLET_BAND_FRACTION, SCALLOP_FRACTION};
-use super::sheet::{drawn_hole_diameter, fiducial_arm, fiducial_points};
+use super::fabrication::Fabrication;
+use crate::fabrication::rules::{MAX_FILLET_BAND_FRACTION, SCALLOP_FRACTION};
+use crate::fabrication::sheet::{drawn_hole_diameter, fiducial_arm, fiducial_points};
 use crate::geometry::aperture::sheet_layout;
 use crate::geometry::array::mold_levels;
 use crate::num::fmt_dim;
-use crate::report::fabrication::Fabrication;
 use crate::spec::Spec;
 
 /// Figures of the aperture plate's mesh, measured by the build.
@@ -80,16 +80,16 @@ pub fn write_fabrication_md(
     )?;
     writeln!(w, "- Frame: the lens-array frame of `lens-array.step` (the sheet is glued under the base plane `z = 0`); hole (i, j) at ((i + 1/2)·{w}, (j + 1/2)·{w}), under the lens axes of the cured array.", w = a.pitch)?;
     if p.kerf > 0.0 {
-        writeln!(w, "- Kerf: `aperture.kerf` = {k}. The DXF/SVG hole paths are drawn at {d} = {h} − {k} and the outline {o} outside the sheet, so the laser (which removes kerf/2 each side of its path) leaves the finished sizes. The Excellon file and the STEP/STL use the finished diameter.", k = fmt_dim(p.kerf), d = fmt_dim(drawn_hole_diameter(spec)), h = fmt_dim(p.hole_diameter), o = fmt_dim(0.5 * p.kerf))?;
+        writeln!(w, "- Kerf: `aperture.kerf` = {k}. The DXF/SVG hole paths are drawn at {d} = {h} − {k} and the outline {o} outside the sheet, so the laser (which removes kerf/2 each side of its path) leaves the finished sizes. The Excellon file and the STEP/STL use the finished diameter.", k = fmt_dim(p.kerf), d = fmt_dim(drawn_hole_diameter(&design.sheet, p.kerf)), h = fmt_dim(p.hole_diameter), o = fmt_dim(0.5 * p.kerf))?;
     } else {
         writeln!(w, "- Kerf: `aperture.kerf` = 0, so the cut paths are the finished edges; set it to your laser's kerf to compensate.")?;
     }
-    let fids = fiducial_points(spec);
+    let fids = fiducial_points(&design.array);
     if fids.is_empty() {
         writeln!(w, "- Fiducials: none (the array has no interior cell corner); register the sheet by its outline.")?;
     } else {
         let list: Vec<String> = fids.iter().map(|f| format!("({}, {})", fmt_dim(f.x), fmt_dim(f.y))).collect();
-        writeln!(w, "- Fiducials (layer FIDUCIALS, engrave only): crosses of arm ±{} on the cell corners {}. On the cast part these points are where four lens faces meet (visible through the clear base); on the mold, the peaks between four dimples. Align each cross under its cusp.", fmt_dim(fiducial_arm(spec)), list.join(", "))?;
+        writeln!(w, "- Fiducials (layer FIDUCIALS, engrave only): crosses of arm ±{} on the cell corners {}. On the cast part these points are where four lens faces meet (visible through the clear base); on the mold, the peaks between four dimples. Align each cross under its cusp.", fmt_dim(fiducial_arm(&design.array)), list.join(", "))?;
     }
     writeln!(w, "- Plate mesh: {} segments per hole; measured largest distance of the hole walls from the exact cylinders {:.5} (bound `mesh.max_deviation` = {}).", plate.segments_per_hole, plate.measured_deviation_mm, spec.mesh().max_deviation)?;
 
