@@ -4,6 +4,7 @@
 
 use super::scene::{srgb_encode, SceneTexture};
 use super::{Capture, Sampling};
+use crate::optics::psf::Scene;
 
 /// A linear-intensity image, `data[(y·width + x)·channels + k]`, row 0 at the top.
 #[derive(Debug, Clone, PartialEq)]
@@ -130,6 +131,24 @@ pub struct SheetRow<'a> {
     pub label: String,
     pub adaptive: (&'a Raster, String),
     pub rigid: (&'a Raster, String),
+}
+
+impl<'a> SheetRow<'a> {
+    /// The row of two captures' reconstructions, each captioned with its aliasing.
+    pub fn captured(label: String, adaptive: (&'a Raster, f64), rigid: (&'a Raster, f64)) -> Self {
+        let text = |aliasing: f64| format!("aliasing {aliasing:.3}");
+        Self { label, adaptive: (adaptive.0, text(adaptive.1)), rigid: (rigid.0, text(rigid.1)) }
+    }
+}
+
+/// Half the scene panel's extent across the bend, for an array of `rows` at `pitch` whose along-bend
+/// field is `field` and a panel `aspect` (height over width) tall: the rows' extent at a finite
+/// distance; at infinity (every row looks the same way) the panel keeps its aspect over the field.
+pub fn across_half(scene: Scene, rows: usize, pitch: f64, field: (f64, f64), aspect: f64) -> f64 {
+    match scene {
+        Scene::Finite(_) => 0.5 * rows as f64 * pitch,
+        Scene::Infinite => 0.5 * (field.1 - field.0) * aspect,
+    }
 }
 
 /// Smallest side of a panel on the sheet (pixels): smaller panels are drawn at a whole multiple.

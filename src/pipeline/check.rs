@@ -52,10 +52,6 @@ pub struct CheckRun {
 pub enum CheckRunError {
     #[error("material.shore_a = 100 has no finite modulus (Gent's relation); the check needs the deformation")]
     Material,
-    #[error("check.lenses = [\"edge\"] needs at least 2 lenses along the bend (array.cols = {0})")]
-    EdgeNeedsTwo(u32),
-    #[error("check.lenses = [\"edge\"] needs mechanics.strip_lenses >= 2 (it is {0})")]
-    StripTooShort(u32),
     #[error("the check failed")]
     Check(#[from] CheckError),
     #[error("rendering what the sheet captures")]
@@ -157,22 +153,15 @@ pub fn setup(spec: &Spec) -> Result<(Context, Plan), CheckRunError> {
                 kinds: [LensKind::Interior, LensKind::Interior],
                 places: [LensPlace { along: 0.0, across: 0.0 }, LensPlace { along: w, across: 0.0 }],
             },
-            LensSite::Edge => {
-                if a.cols < 2 {
-                    return Err(CheckRunError::EdgeNeedsTwo(a.cols));
-                }
-                if mc.strip_lenses < 2 {
-                    return Err(CheckRunError::StripTooShort(mc.strip_lenses as u32));
-                }
-                Site {
-                    name: "edge",
-                    kinds: [LensKind::EdgeOuter, LensKind::EdgeInner],
-                    places: [
-                        LensPlace { along: -half_cols, across: 0.0 },
-                        LensPlace { along: -half_cols + w, across: 0.0 },
-                    ],
-                }
-            }
+            // The spec admits "edge" only with 2 lenses along the bend, in the array and in the strip.
+            LensSite::Edge => Site {
+                name: "edge",
+                kinds: [LensKind::EdgeOuter, LensKind::EdgeInner],
+                places: [
+                    LensPlace { along: -half_cols, across: 0.0 },
+                    LensPlace { along: -half_cols + w, across: 0.0 },
+                ],
+            },
         });
     }
     // The fiducials sit one pitch in from the array's corners (fabrication::sheet).
@@ -300,7 +289,7 @@ pub fn render(
     c: &Check,
     progress: &mut dyn Progress,
 ) -> Result<(CheckRenderRow, OutputFile), CheckRunError> {
-    use crate::imaging::raster::{reconstruct, scene_panel, sheet, SheetRow};
+    use crate::imaging::raster::{across_half, reconstruct, scene_panel, sheet, SheetRow};
     use crate::imaging::scene::{SceneTexture, Sinusoids};
     use crate::imaging::{
         apparent_frequency, capture_with_aliasing, default_frequencies, ArrayPsfs, Bend, Captured, ImagingConfig,
@@ -369,12 +358,9 @@ pub fn render(
             .collect(),
     };
     let field = sampling.field();
-    let (size, half) = (176, 0.5 * rows as f64 * w);
-    let across = match ctx.scene {
-        Scene::Finite(_) => (half, -half),
-        Scene::Infinite => (0.5 * (field.1 - field.0), -0.5 * (field.1 - field.0)),
-    };
-    let panel = scene_panel(&scene, field, across, size, size);
+    let size = 176;
+    let half = across_half(ctx.scene, rows, w, field, 1.0);
+    let panel = scene_panel(&scene, field, (half, -half), size, size);
     let recon: Vec<_> = captures
         .iter()
         .map(|(ad, ri, _, _)| {
@@ -388,10 +374,8 @@ pub fn render(
         .iter()
         .zip(&captures)
         .zip(["nominal", "worst sample"])
-        .map(|(((ra, rr), (ad, ri, _, _)), label)| SheetRow {
-            label: label.into(),
-            adaptive: (ra, format!("aliasing {:.3}", ad.aliasing)),
-            rigid: (rr, format!("aliasing {:.3}", ri.aliasing)),
+        .map(|(((ra, rr), (ad, ri, _, _)), label)| {
+            SheetRow::captured(label.into(), (ra, ad.aliasing), (rr, ri.aliasing))
         })
         .collect();
     let caption = format!("κT {kt}: two sinusoids {:.3} and {:.3} cycles/{unit}", lo / scale, hi / scale);

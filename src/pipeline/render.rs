@@ -5,7 +5,7 @@
 use serde::Serialize;
 
 use crate::export::png::{write_png, Channels};
-use crate::imaging::raster::{reconstruct, scene_panel, sheet, Raster, SheetRow};
+use crate::imaging::raster::{across_half, reconstruct, scene_panel, sheet, Raster, SheetRow};
 use crate::imaging::scene::{Decoded, SceneImage, SceneTexture, Sinusoids};
 use crate::imaging::{
     apparent_frequency, default_frequencies, field as field_of, lens_count, samplings, study, ArrayPsfs, Bend,
@@ -89,14 +89,8 @@ pub fn render(
     let (scale, unit) = unit_scale(scene_at);
     let samps = samplings(&cfg.imaging).map_err(RenderError::Imaging)?;
     let field = field_of(&samps);
-    let (w, rows) = (sweep.cell.pitch(), cfg.imaging.rows as f64);
     let (width, height) = cfg.size;
-    // Across the bend: the rows' extent at a finite distance; at infinity (every row looks the same
-    // way) the image keeps its aspect over the field.
-    let across_half = |aspect: f64| match scene_at {
-        Scene::Finite(_) => 0.5 * rows * w,
-        Scene::Infinite => 0.5 * (field.1 - field.0) * aspect,
-    };
+    let half_across = |aspect: f64| across_half(scene_at, cfg.imaging.rows, sweep.cell.pitch(), field, aspect);
     let (texture, frequencies, scene_row) = match &cfg.scene {
         SceneChoice::TwoSinusoids { low, high } => {
             let (dl, dh) = default_frequencies(&cfg.imaging).map_err(RenderError::Imaging)?;
@@ -113,7 +107,7 @@ pub fn render(
             (SceneTexture::Sinusoids(Sinusoids::two(lo, hi)), Some([lo / scale, hi / scale]), row)
         }
         SceneChoice::Image { file, image } => {
-            let half = across_half(image.height as f64 / image.width as f64);
+            let half = half_across(image.height as f64 / image.width as f64);
             let row = SceneRow {
                 kind: "image".into(),
                 file: Some(file.clone()),
@@ -126,7 +120,7 @@ pub fn render(
             (SceneTexture::Image(SceneImage::new(image.clone(), field, (half, -half))), None, row)
         }
     };
-    let panel_half = across_half(height as f64 / width as f64);
+    let panel_half = half_across(height as f64 / width as f64);
     let traced = lens_count(&cfg.imaging, kind).map_err(RenderError::Imaging)?;
     progress.stage("tracing PSFs", Some(traced as u64));
     let result =
@@ -217,11 +211,7 @@ pub fn render(
     };
     let rows: Vec<SheetRow> = sheet_rows
         .iter()
-        .map(|(label, ra, rr, aa, ar)| SheetRow {
-            label: label.clone(),
-            adaptive: (ra, format!("aliasing {aa:.3}")),
-            rigid: (rr, format!("aliasing {ar:.3}")),
-        })
+        .map(|(label, ra, rr, aa, ar)| SheetRow::captured(label.clone(), (ra, *aa), (rr, *ar)))
         .collect();
     let sheet_png = sheet(&scene_png, &caption, &rows).expect("a sheet of its own panels is drawn");
     let report = RenderReport {

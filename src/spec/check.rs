@@ -107,6 +107,8 @@ pub struct CheckSpec {
     pub accuracy: f64,
     /// The tolerance verdict passes when the yield's 95 % interval lies above this.
     pub min_yield: f64,
+    /// The checked pairs; default both, the centre alone when the array (`array.cols`) or the strip
+    /// (`mechanics.strip_lenses`) has fewer than 2 lenses along the bend, which the edge pair needs.
     pub lenses: Vec<LensSite>,
     pub seed: u64,
     /// Monte Carlo batch size and cap.
@@ -248,7 +250,13 @@ pub(super) fn read_tolerance(r: &mut Reader, poisson: f64, pitch: f64) -> Tolera
     }
 }
 
-pub(super) fn read_check(r: &mut Reader, thickness: f64, optics_scene: Option<f64>) -> CheckSpec {
+pub(super) fn read_check(
+    r: &mut Reader,
+    thickness: f64,
+    optics_scene: Option<f64>,
+    cols: u32,
+    strip_lenses: u32,
+) -> CheckSpec {
     let s = "check";
     let d = CheckSpec::defaults(optics_scene);
     let kappa_t = r
@@ -305,8 +313,11 @@ pub(super) fn read_check(r: &mut Reader, thickness: f64, optics_scene: Option<f6
         min_yield.is_finite() && min_yield > 0.0 && min_yield < 1.0,
         "must be a fraction in (0, 1) (0.9: nine good arrays in ten)",
     );
+    // The edge pair is the outermost two lenses along the bend, traced in the fem-strip's edge lens.
+    let edge_fits = cols >= 2 && strip_lenses >= 2;
     let lenses = match r.value(s, "lenses") {
-        None => d.lenses.clone(),
+        None if edge_fits => d.lenses.clone(),
+        None => vec![LensSite::Centre],
         Some(toml::Value::Array(items)) if !items.is_empty() => {
             let mut out = Vec::new();
             for (i, v) in items.iter().enumerate() {
@@ -321,6 +332,19 @@ pub(super) fn read_check(r: &mut Reader, thickness: f64, optics_scene: Option<f6
                 }
             }
             out.dedup();
+            if out.contains(&LensSite::Edge) && cols < 2 {
+                r.problem(
+                    "check.lenses",
+                    Some(Reader::fmt_value(&items.clone().into())),
+                    format!("\"edge\" needs at least 2 lenses along the bend (array.cols = {cols}); fix: [\"centre\"]"),
+                );
+            } else if out.contains(&LensSite::Edge) && strip_lenses < 2 {
+                r.problem(
+                    "check.lenses",
+                    Some(Reader::fmt_value(&items.clone().into())),
+                    format!("\"edge\" needs mechanics.strip_lenses >= 2 (it is {strip_lenses}); fix: raise mechanics.strip_lenses or [\"centre\"]"),
+                );
+            }
             out
         }
         Some(v) => {

@@ -281,7 +281,8 @@ impl Spec {
         let mold_pitch = array.pitch / (1.0 - material.linear_shrinkage);
         let machining = read_machining(&mut r, &mold, pocket_min, mold_pitch);
         let tolerance = check::read_tolerance(&mut r, material.poisson_ratio, array.pitch);
-        let check = check::read_check(&mut r, array.thickness, optics.scene_distance);
+        let check =
+            check::read_check(&mut r, array.thickness, optics.scene_distance, array.cols, mechanics.strip_lenses);
         check_size(&mut r, &array, mesh.max_deviation);
         if !r.problems.is_empty() {
             return Err(SpecError::Invalid(r.problems));

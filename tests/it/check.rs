@@ -145,6 +145,29 @@ fn bad_check_and_tolerance_keys_are_one_error_each_naming_the_key() {
     }
 }
 
+/// The edge pair is the outermost two lenses along the bend, traced in the FEM strip: listing it
+/// needs two lenses there in the array and in the strip, a spec rule named with its key and its fix;
+/// left out, `check.lenses` checks the edge pair only where there is one.
+#[test]
+fn the_edge_pair_needs_two_lenses_along_the_bend() {
+    use lensmold::spec::LensSite;
+    let spec = |cols: u32, rest: &str| {
+        Spec::from_toml(&format!(
+            "[array]\nrows = 1\ncols = {cols}\npitch = 7\nlens_radius = 7.5\nthickness = 23\n{rest}"
+        ))
+    };
+    for (cols, rest, needle) in [
+        (1, "[check]\nlenses = [\"edge\"]\n", "array.cols = 1"),
+        (2, "[mechanics]\nstrip_lenses = 1\n[check]\nlenses = [\"centre\", \"edge\"]\n", "mechanics.strip_lenses >= 2"),
+    ] {
+        let err = format!("{:#}", spec(cols, rest).unwrap_err());
+        assert!(err.contains("check.lenses") && err.contains(needle), "{err}");
+    }
+    assert_eq!(spec(1, "").unwrap().check().lenses, [LensSite::Centre]);
+    assert_eq!(spec(2, "[mechanics]\nstrip_lenses = 1\n").unwrap().check().lenses, [LensSite::Centre]);
+    assert_eq!(spec(2, "").unwrap().check().lenses, [LensSite::Centre, LensSite::Edge]);
+}
+
 /// Model no more than the verdict needs: a looser `check.accuracy` picks a cheaper (or the same) front
 /// rung for the centre lens at κT 0.085, the loose one is cheaper than the exact front, and its traced
 /// footprint edges lie within their stated error (front + machined cavity + sampling) of an exact-front
