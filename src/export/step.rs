@@ -11,7 +11,7 @@ use std::io::{self, Write};
 
 use glam::DVec3;
 
-use crate::geometry::brep::{Curve, Solid, Surface};
+use crate::geometry::brep::{Curve, FaceSurface, Solid};
 
 /// Header fields of a STEP file.
 #[derive(Debug, Clone)]
@@ -68,17 +68,17 @@ impl Writer {
             }
         }
     }
-    fn surface(&mut self, s: &Surface) -> usize {
+    fn surface(&mut self, s: &FaceSurface) -> usize {
         match *s {
-            Surface::Plane { origin, normal, ref_dir } => {
+            FaceSurface::Plane { origin, normal, ref_dir } => {
                 let pl = self.placement(origin, normal, ref_dir);
                 self.add(format_args!("PLANE('',#{pl})"))
             }
-            Surface::Sphere { centre, radius, axis, ref_dir } => {
+            FaceSurface::Sphere { centre, radius, axis, ref_dir } => {
                 let pl = self.placement(centre, axis, ref_dir);
                 self.add(format_args!("SPHERICAL_SURFACE('',#{pl},{})", real(radius)))
             }
-            Surface::Cylinder { origin, axis, ref_dir, radius } => {
+            FaceSurface::Cylinder { origin, axis, ref_dir, radius } => {
                 let pl = self.placement(origin, axis, ref_dir);
                 self.add(format_args!("CYLINDRICAL_SURFACE('',#{pl},{})", real(radius)))
             }

@@ -9,7 +9,7 @@
 
 use glam::{DVec2, DVec3};
 
-use super::brep::{Curve, EdgeUse, Face, Solid, Surface};
+use super::brep::{Curve, EdgeUse, Face, FaceSurface, Solid};
 use super::design::Design;
 use super::mesh::TriMesh;
 use super::tessellate::Tessellation;
@@ -106,7 +106,7 @@ pub fn plate_solid(design: &Design) -> Solid {
     let bot = grid(&mut s, -t);
     let plane = |origin: DVec3, normal: DVec3| {
         let ref_dir = if normal.z.abs() > 0.9 { DVec3::X } else { DVec3::Z };
-        Surface::Plane { origin, normal, ref_dir }
+        FaceSurface::Plane { origin, normal, ref_dir }
     };
     let mut walls = Vec::with_capacity(l.centres.len());
     let mut circles = Vec::with_capacity(l.centres.len());
@@ -128,7 +128,7 @@ pub fn plate_solid(design: &Design) -> Solid {
             // Seen from outside (from the hole's axis) the wall's interior lies below the top circle
             // walked counter-clockwise about +z, and above the bottom circle walked clockwise.
             walls.push(Face {
-                surface: Surface::Cylinder {
+                surface: FaceSurface::Cylinder {
                     origin: DVec3::new(c.x, c.y, -t),
                     axis: DVec3::Z,
                     ref_dir: DVec3::X,
@@ -199,7 +199,7 @@ pub fn plate_solid(design: &Design) -> Solid {
 
 /// Count of faces whose surface is a cylinder.
 pub fn cylinder_faces(solid: &Solid) -> usize {
-    solid.faces.iter().filter(|f| matches!(f.surface, Surface::Cylinder { .. })).count()
+    solid.faces.iter().filter(|f| matches!(f.surface, FaceSurface::Cylinder { .. })).count()
 }
 
 /// Segments of an inscribed polygon whose chord sagitta `r·(1 − cos(π/m))` is at most

@@ -10,7 +10,7 @@
 
 use glam::{DVec2, DVec3};
 
-use super::brep::{EdgeUse, Face, Solid, Surface};
+use super::brep::{EdgeUse, Face, FaceSurface, Solid};
 use super::design::{ArrayDesign, Design};
 
 /// A `cols × rows` grid of equal spheres (one per cell) and which cap of them is the surface.
@@ -87,9 +87,9 @@ fn rev(edge: u32) -> EdgeUse {
     EdgeUse { edge, forward: false }
 }
 
-fn plane(origin: DVec3, normal: DVec3) -> Surface {
+fn plane(origin: DVec3, normal: DVec3) -> FaceSurface {
     let ref_dir = if normal.z.abs() > 0.9 { DVec3::X } else { DVec3::Z };
-    Surface::Plane { origin, normal, ref_dir }
+    FaceSurface::Plane { origin, normal, ref_dir }
 }
 
 /// Add the field's corner vertices, arcs and cell faces to `solid`. Loops are counter-clockwise seen
@@ -127,7 +127,7 @@ fn add_field(solid: &mut Solid, f: &Field) -> FieldEdges {
         for i in 0..f.cols as usize {
             let centre = f.centre(i as u32, j as u32);
             // Pole axis horizontal and seam meridian pointing away from the cap: both off the patch.
-            let surface = Surface::Sphere { centre, radius: f.radius, axis: DVec3::X, ref_dir: -DVec3::Z * s };
+            let surface = FaceSurface::Sphere { centre, radius: f.radius, axis: DVec3::X, ref_dir: -DVec3::Z * s };
             let lp = vec![fwd(h[j][i]), fwd(v[i + 1][j]), rev(h[j + 1][i]), rev(v[i][j])];
             solid.faces.push(Face { surface, same_sense: f.up, loops: vec![lp] });
         }
@@ -425,7 +425,7 @@ pub fn mold_solid(design: &Design) -> Solid {
         // Relief wall: aluminium outside the cylinder, so the solid's normal points to the axis.
         let ref_dir = (plan.corners[k] - centre).normalize().extend(0.0);
         s.faces.push(Face {
-            surface: Surface::Cylinder { origin: centre.extend(zb), axis: DVec3::Z, ref_dir, radius: rel.radius },
+            surface: FaceSurface::Cylinder { origin: centre.extend(zb), axis: DVec3::Z, ref_dir, radius: rel.radius },
             same_sense: false,
             loops: vec![vec![fwd(c.v_in), fwd(c.arc_top), rev(c.v_out), rev(c.arc_low)]],
         });
@@ -444,7 +444,7 @@ pub fn mold_solid(design: &Design) -> Solid {
     }
     let p0 = DVec3::new(0.0, 0.0, zt);
     let (o0, o2) = (plan.block[0].extend(0.0), plan.block[2].extend(0.0));
-    let faces: Vec<(Vec<Vec<EdgeUse>>, Surface)> = vec![
+    let faces: Vec<(Vec<Vec<EdgeUse>>, FaceSurface)> = vec![
         (vec![vec![fwd(t[0]), fwd(t[1]), fwd(t[2]), fwd(t[3])], hole], plane(p0, DVec3::Z)),
         (vec![vec![fwd(b[0]), fwd(u[1]), rev(t[0]), rev(u[0])]], plane(o0, -DVec3::Y)),
         (vec![vec![fwd(b[1]), fwd(u[2]), rev(t[1]), rev(u[1])]], plane(o2, DVec3::X)),

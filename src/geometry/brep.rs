@@ -21,7 +21,7 @@ pub enum Curve {
 
 /// An unbounded analytic surface with a local frame (`axis`, `ref_dir`), as STEP writes it.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Surface {
+pub enum FaceSurface {
     /// Plane through `origin` with unit `normal`.
     Plane { origin: DVec3, normal: DVec3, ref_dir: DVec3 },
     /// Sphere; `axis` is its pole axis and `ref_dir` its seam meridian — both are chosen to keep poles
@@ -31,14 +31,14 @@ pub enum Surface {
     Cylinder { origin: DVec3, axis: DVec3, ref_dir: DVec3, radius: f64 },
 }
 
-impl Surface {
+impl FaceSurface {
     /// Signed distance of `p` from the surface along the surface's natural normal (outward for
     /// spheres and cylinders, `normal` for planes).
     pub fn signed_distance(&self, p: DVec3) -> f64 {
         match *self {
-            Surface::Plane { origin, normal, .. } => (p - origin).dot(normal),
-            Surface::Sphere { centre, radius, .. } => (p - centre).length() - radius,
-            Surface::Cylinder { origin, axis, radius, .. } => {
+            FaceSurface::Plane { origin, normal, .. } => (p - origin).dot(normal),
+            FaceSurface::Sphere { centre, radius, .. } => (p - centre).length() - radius,
+            FaceSurface::Cylinder { origin, axis, radius, .. } => {
                 let d = p - origin;
                 (d - axis * d.dot(axis)).length() - radius
             }
@@ -66,7 +66,7 @@ pub struct EdgeUse {
 /// surface's natural normal (false for the concave dimples of a mold).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Face {
-    pub surface: Surface,
+    pub surface: FaceSurface,
     pub same_sense: bool,
     pub loops: Vec<Vec<EdgeUse>>,
 }
@@ -203,6 +203,6 @@ impl Solid {
 
     /// Count of faces whose surface is a sphere.
     pub fn sphere_faces(&self) -> usize {
-        self.faces.iter().filter(|f| matches!(f.surface, Surface::Sphere { .. })).count()
+        self.faces.iter().filter(|f| matches!(f.surface, FaceSurface::Sphere { .. })).count()
     }
 }

@@ -72,7 +72,7 @@ pub enum StlError {
 }
 
 /// The evaluation context and plan of `spec`.
-pub fn setup(spec: &Spec) -> Result<(Context, Plan), CheckRunError> {
+pub fn plan(spec: &Spec) -> Result<(Context, Plan), CheckRunError> {
     let (_, mc) = spec.model().map_err(|_| CheckRunError::Material)?;
     let (a, o, t, c) = (spec.array(), spec.optics(), spec.tolerance(), spec.check());
     let sweep = spec.sweep_config(o);
@@ -206,7 +206,7 @@ pub fn check(spec: &Spec, progress: &mut dyn Progress) -> Result<CheckRun, Check
     let mut timings = Timings::default();
     let t0 = std::time::Instant::now();
     progress.stage("the toolpaths cut in their simulation (the machined cavity)", None);
-    let (ctx, plan) = setup(spec)?;
+    let (ctx, plan) = plan(spec)?;
     timings.stages.push(("setup and machined cavity".into(), t0.elapsed()));
     let check = run(&ctx, &plan, progress)?;
     timings.stages.extend(check.stage_times.iter().cloned());
@@ -217,7 +217,7 @@ pub fn check(spec: &Spec, progress: &mut dyn Progress) -> Result<CheckRun, Check
     timings.stages.push(("mesh trace".into(), t0.elapsed()));
     let t0 = std::time::Instant::now();
     progress.stage("what the sheet captures (nominal and worst sample)", Some(4));
-    let (render, render_png) = render(spec, &ctx, &plan, &check, progress)?;
+    let (render, render_png) = captures(spec, &ctx, &plan, &check, progress)?;
     timings.stages.push(("render".into(), t0.elapsed()));
     let mut report = report(spec, &ctx, &plan, &check, &timings);
     report.mesh_trace = Some(mesh);
@@ -282,7 +282,7 @@ pub fn stl_triangles(
 /// taking that lens's PSF. The worst sample's lens is its lens A at the first checked site's draws,
 /// at the array's centre. The across-the-bend PSF is left out (a delta): the scene does not vary across
 /// the bend, so it cannot change a capture. Returns the report row and `render.png`.
-pub fn render(
+pub fn captures(
     spec: &Spec,
     ctx: &Context,
     plan: &Plan,

@@ -177,7 +177,7 @@ fn a_looser_check_accuracy_picks_cheaper_fronts_and_the_stated_error_holds() {
     use lensmold::fabrication::cam::{front::CellFront, machine};
     use lensmold::optics::psf::{fov_sim, FovOptions};
     use lensmold::optics::FrontModel;
-    use lensmold::pipeline::check::setup;
+    use lensmold::pipeline::check::plan;
     use lensmold::tolerance::deviation::LensDeviation;
     use lensmold::tolerance::evaluate::LensKind;
     let kt = 0.085;
@@ -192,7 +192,7 @@ fn a_looser_check_accuracy_picks_cheaper_fronts_and_the_stated_error_holds() {
     let mut chosen = Vec::new();
     for accuracy in [0.1, 0.01] {
         let spec = Spec::from_toml(&spec_text_at(0.05, 0.5, "", accuracy)).unwrap();
-        let (ctx, _) = setup(&spec).unwrap();
+        let (ctx, _) = plan(&spec).unwrap();
         let rung = ctx.choose_front(LensKind::Interior, kt, 0.0).unwrap();
         chosen.push((ctx, rung));
     }
@@ -246,7 +246,7 @@ fn a_looser_check_accuracy_picks_cheaper_fronts_and_the_stated_error_holds() {
 #[test]
 fn the_exported_stl_traces_like_the_exact_lens_within_its_bound() {
     use lensmold::pipeline::build::{build, BuildOptions};
-    use lensmold::pipeline::check::setup;
+    use lensmold::pipeline::check::plan;
     use lensmold::tolerance::evaluate::LensKind;
     use lensmold::tolerance::mesh_trace::{facet_direction_bound, field, FacetField};
     let mut diffs = Vec::new();
@@ -264,7 +264,7 @@ fn the_exported_stl_traces_like_the_exact_lens_within_its_bound() {
             .iter()
             .map(|f| f.vertices.map(|i| glam::DVec3::from(back.vertices[i].0.map(|c| c as f64))))
             .collect();
-        let (ctx, _) = setup(&spec).unwrap();
+        let (ctx, _) = plan(&spec).unwrap();
         let bound = 2.0 * facet_direction_bound(dev, 7.5, 1.41);
         for kt in [0.0, 0.085] {
             let facets = FacetField::new(&tris, ctx.cell, 10.5, 10.5);
@@ -292,7 +292,7 @@ fn the_exported_stl_traces_like_the_exact_lens_within_its_bound() {
 fn the_machined_cavity_traces_like_the_exact_lens_within_its_slope_bound() {
     use lensmold::fabrication::cam::{front::CellFront, machine};
     use lensmold::optics::trace::FrontField;
-    use lensmold::pipeline::check::setup;
+    use lensmold::pipeline::check::plan;
     use lensmold::tolerance::evaluate::LensKind;
     let text = "name = \"machined\"\n[array]\nrows = 3\ncols = 3\npitch = 7\nlens_radius = 7.5\nthickness = 23\n\
                 [check]\nscene_distance = \"infinity\"\n";
@@ -308,7 +308,7 @@ fn the_machined_cavity_traces_like_the_exact_lens_within_its_slope_bound() {
     let c = m.cavity.field.centre(di, dj);
     let r = m.simulation.field.residual(&m.cavity, c.x, c.y);
     assert!((front.height(0.0, 0.0) + r).abs() < 1e-12, "{} vs {r}", front.height(0.0, 0.0));
-    let (ctx, _) = setup(&spec).unwrap();
+    let (ctx, _) = plan(&spec).unwrap();
     let bound = 2.0 * (ctx.eta - 1.0) * front.max_slope;
     for kt in [0.0, 0.085] {
         let (ideal, machined) = ctx

@@ -20,7 +20,7 @@ use super::{arc_sweep, plane_coords, Along, CamConfig, Motion, Operation, Plane,
 
 /// One cutting primitive: a tool swept along one move (tool-tip coordinates).
 #[derive(Debug, Clone, Copy)]
-struct Sweep {
+struct CutterSweep {
     kind: ToolKind,
     radius: f64,
     from: DVec3,
@@ -40,8 +40,8 @@ struct Helix {
     start: f64,
 }
 
-impl Sweep {
-    /// [`Sweep::cut`] at `u` along and `v` across a raster line running along `along`.
+impl CutterSweep {
+    /// [`CutterSweep::cut`] at `u` along and `v` across a raster line running along `along`.
     fn cut_at(&self, along: Along, u: f64, v: f64) -> f64 {
         if along == Along::X {
             self.cut(u, v)
@@ -338,7 +338,7 @@ struct Line {
     z: Vec<f64>,
     pieces: Vec<Piece>,
     /// Sweeps of the [`Piece::Exact`] moves.
-    exact: Vec<Sweep>,
+    exact: Vec<CutterSweep>,
     /// A move off the line's plane: every move is then cut as its exact sweep, no vertex is used.
     off_plane: bool,
 }
@@ -548,7 +548,7 @@ impl Raster {
 }
 
 /// The cutting primitive of move `m` of `p` from `from`.
-fn sweep(p: &Program, from: DVec3, m: &Motion) -> Sweep {
+fn sweep(p: &Program, from: DVec3, m: &Motion) -> CutterSweep {
     let lowest = match *m {
         Motion::Arc { centre, plane: Plane::Xz | Plane::Yz, .. } => centre.z - (from - centre).length(),
         _ => from.z.min(m.end().z),
@@ -557,7 +557,7 @@ fn sweep(p: &Program, from: DVec3, m: &Motion) -> Sweep {
         (ToolKind::Flat, Motion::Arc { to, centre, ccw, .. }) => Some(Helix::new(from, to, centre, ccw)),
         _ => None,
     };
-    Sweep { kind: p.tool.kind, radius: p.tool.radius(), from, motion: *m, lowest, helix }
+    CutterSweep { kind: p.tool.kind, radius: p.tool.radius(), from, motion: *m, lowest, helix }
 }
 
 /// Simulates `programs` on the stock (block top `cavity.top_z`) over the pocket at node spacing
@@ -651,7 +651,7 @@ struct Buckets {
 }
 
 impl Buckets {
-    fn new(sweeps: &[Sweep], pocket: DVec2) -> Self {
+    fn new(sweeps: &[CutterSweep], pocket: DVec2) -> Self {
         let size = 2.0f64;
         let (bx, by) = ((pocket.x / size).ceil() as usize, (pocket.y / size).ceil() as usize);
         let mut lists: Vec<Vec<u32>> = vec![Vec::new(); bx * by];
@@ -675,7 +675,7 @@ impl Buckets {
 
     /// Lowers every node of `z` (rows of `nx` at `spacing`) to the lowest point of the sweeps over it,
     /// lowest sweep first, until none can go below the node's value.
-    fn cut(&self, sweeps: &[Sweep], spacing: f64, nx: usize, z: &mut [f64]) {
+    fn cut(&self, sweeps: &[CutterSweep], spacing: f64, nx: usize, z: &mut [f64]) {
         z.par_chunks_mut(nx).enumerate().for_each(|(j, row)| {
             let y = (j as f64 + 0.5) * spacing;
             let bj = ((y / self.size) as usize).min(self.by - 1);
@@ -746,7 +746,7 @@ fn field_band(cavity: &Cavity, cfg: &CamConfig) -> f64 {
 }
 
 /// Horizontal bounding box of a sweep's footprint.
-fn footprint(s: &Sweep) -> (DVec2, DVec2) {
+fn footprint(s: &CutterSweep) -> (DVec2, DVec2) {
     let (a, b) = (s.from.truncate(), s.motion.end().truncate());
     let (mut lo, mut hi) = (a.min(b), a.max(b));
     if let Motion::Arc { centre, plane, .. } = s.motion {
@@ -972,7 +972,7 @@ mod tests {
         assert_eq!(rasters.len(), 2, "a finishing raster and a rim pass");
         let sim = simulate(&cavity, &cfg, &rasters, 0.1);
         let f = &sim.field;
-        let sweeps: Vec<Sweep> =
+        let sweeps: Vec<CutterSweep> =
             rasters.iter().flat_map(|p| p.walk().map(move |(from, m)| sweep(p, from, m))).collect();
         let boxes: Vec<(DVec2, DVec2)> = sweeps.iter().map(footprint).collect();
         let (mut cut, mut checked) = (0, 0);
