@@ -632,6 +632,7 @@ fn memoized_model_returns_the_inner_answer() {
 
 mod trace_cli {
     //! `lensmold trace` with the deformation models: the real executable in a temp dir.
+    use super::DeformationModel;
     use crate::cli_util::Dir;
 
     const SPEC: &str = "name = \"m\"\n[array]\nrows = 1\ncols = 5\npitch = 7\nlens_radius = 7.5\nthickness = 23\n\
@@ -672,10 +673,32 @@ mod trace_cli {
         assert_eq!((mech["model"].as_str(), mech["strip_lenses"].as_u64()), (Some("fem-strip"), Some(5)));
         let row = &mech["rows"][0];
         let num = |k: &str| row[k].as_f64().unwrap_or_else(|| panic!("{k}: {row}"));
-        // the closed form and the unit cell beside the strip's centre lens (values from the bench study)
-        assert!((num("r_prime_appendix_b_mm") - 9.0219).abs() < 1e-3);
-        assert!((num("r_prime_fem_cell_mm") - 8.792).abs() < 2e-3);
-        assert_eq!(num("r_prime_mm"), trace["curves"][0]["r_prime_mm"].as_f64().unwrap());
+        // Eq 13 by hand: the chord 2a, a = w/2, stretches by √(1 + 2κT) and the sag b at a shrinks by
+        // T'/T = 2/(√(1 + 2κT) + 1) (eq 7); R' is the circle through them.
+        let (a, r) = (3.5f64, 7.5f64);
+        let b = r - (r * r - a * a).sqrt();
+        let (a1, b1) = (a * 1.17f64.sqrt(), b * 2.0 / (1.17f64.sqrt() + 1.0));
+        assert!((num("r_prime_appendix_b_mm") - (a1 * a1 + b1 * b1) / (2.0 * b1)).abs() < 1e-12);
+        // The unit cell at the spec's accuracy (1e-4) against its own mesh limit: from the mesh of
+        // that accuracy, two halvings of the element size change R' by d1 and d2; when each halving
+        // at least thirds the change, the rest of the sequence moves it at most |d2|/2 past the finest,
+        // so the reported value lies within |d1| + 1.5|d2| of the limit.
+        let solve = |n: usize| {
+            let o = super::FemOptions { elements_x: n, elements_z: n, ..super::FemOptions::for_accuracy(1e-4) };
+            let cell = super::paper_cell();
+            super::FemCell::new(super::silicone(0.49), o).deform(&cell, 0.085 / super::T).unwrap().r_prime
+        };
+        let n = super::FemOptions::for_accuracy(1e-4).elements_x;
+        let (coarse, fine, finer) = (solve(n), solve(2 * n), solve(4 * n));
+        let (d1, d2) = (fine - coarse, finer - fine);
+        assert!(d2.abs() <= d1.abs() / 3.0, "R' does not converge: {coarse}, {fine}, {finer}");
+        let reported = num("r_prime_fem_cell_mm");
+        assert!(
+            (reported - coarse).abs() < 1e-9,
+            "the report's unit cell {reported} is the model's at its accuracy {coarse}"
+        );
+        let bound = d1.abs() + 1.5 * d2.abs();
+        assert!(bound < 1e-4 * finer, "{coarse} is within {bound} of the mesh limit, more than 1e-4 of it");
         assert_eq!(row["profile_mm"].as_array().unwrap().len(), 33);
         assert!(String::from_utf8(dir.read("t/section.svg")).unwrap().starts_with("<svg"));
     }

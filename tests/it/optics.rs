@@ -524,7 +524,10 @@ fn cli_trace_writes_json_and_plots() {
     // Closed forms checked by hand: FOV_des = 7·0.085/23 rad, T'/T = 2/(√1.17 + 1) (eq 7).
     assert!((curves[1]["fov_des_deg"].as_f64().unwrap() - (7.0 * 0.085 / 23.0f64).to_degrees()).abs() < 1e-12);
     assert!((curves[1]["t_prime_over_t"].as_f64().unwrap() - 2.0 / (1.17f64.sqrt() + 1.0)).abs() < 1e-12);
-    assert!((v["flat"]["paraxial_focus_mm"].as_f64().unwrap() - 24.980_626_189_240_616).abs() < 1e-9);
+    // Paraxial focus from the apex: the front focuses at f = ηR/(η − 1), past the base T, so the rest
+    // refracts into the air-filled hole and scales by 1/η: T + (f − T)/η.
+    let f = 1.41 * 7.5 / 0.41;
+    assert!((v["flat"]["paraxial_focus_mm"].as_f64().unwrap() - (23.0 + (f - 23.0) / 1.41)).abs() < 1e-9);
     assert!(v["flat"]["marginal_focus_mm"].as_f64().unwrap() < 24.0);
     // FOV_sim grows with curvature (the adaptation the paper is about).
     assert!(curves[1]["fov_sim_deg"].as_f64().unwrap() > curves[0]["fov_sim_deg"].as_f64().unwrap());
