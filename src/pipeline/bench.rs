@@ -32,10 +32,9 @@ use std::time::Instant;
 
 use glam::DVec3;
 
-use super::{OutputFile, Progress};
 use crate::geometry::cell::LensCell;
 use crate::geometry::design::ArrayDesign;
-use crate::geometry::tessellate::lens_array_mesh;
+use crate::geometry::tessellate::{lens_array_mesh, TessError};
 use crate::mechanics::analytic::Analytic;
 use crate::mechanics::fem::{FemCell, FemOptions, FemStrip};
 use crate::mechanics::{DeformationModel, DeformedCell, MechanicsError};
@@ -46,6 +45,7 @@ use crate::optics::stops::{Rays, StopModel, FOV_SAMPLES};
 use crate::optics::sweep::{system_at, system_of, SweepConfig};
 use crate::optics::{FrontModel, LensSystem, OpticsError};
 use crate::report::bench::{BenchPoint, BenchReport, BoundRow, Timing};
+use crate::run::{OutputFile, Progress};
 use crate::spec::Spec;
 
 /// Elements across and through the reference FEM unit cell (`FemOptions::for_accuracy`'s finest rung).
@@ -67,8 +67,18 @@ pub enum BenchError {
     Mechanics(#[source] MechanicsError),
     #[error("tracing failed")]
     Optics(#[source] OpticsError),
-    #[error("tessellating failed: {0}")]
-    Mesh(String),
+    #[error("tessellating the lens array")]
+    Tessellate(#[source] TessError),
+    #[error("writing our STEP for truck-stepio")]
+    Step(#[source] std::io::Error),
+    #[error("our STEP is not UTF-8")]
+    StepText(#[source] std::string::FromUtf8Error),
+    /// truck-stepio's own error is a `Box<dyn Error>` that is not `Send`, so it cannot ride as a
+    /// source of an error the CLI hands to anyhow: its message is kept instead.
+    #[error("truck-stepio could not read our STEP: {0}")]
+    StepRead(String),
+    #[error("the exported STL of the front family")]
+    Stl(#[source] super::check::StlError),
 }
 
 impl From<MechanicsError> for BenchError {
@@ -264,7 +274,7 @@ fn tessellation(
     let label = format!("{}x{} array", array.cols, array.rows);
     for &dev in &ladder.mesh_deviations {
         let (tess, t) = time(&ladder.timing, || lens_array_mesh(array, dev));
-        let tess = tess.map_err(|e| BenchError::Mesh(e.to_string()))?;
+        let tess = tess.map_err(BenchError::Tessellate)?;
         // Measured on the coordinates an STL stores (f32).
         let tris: Vec<[DVec3; 3]> = tess
             .mesh
@@ -289,12 +299,12 @@ fn tessellation(
     let mut buf = Vec::new();
     let meta = crate::export::step::StepMeta { name: "bench", description: "bench", timestamp: "1970-01-01T00:00:00" };
     let solid = crate::geometry::array::lens_array_solid(array);
-    crate::export::step::write_step(&solid, &meta, &mut buf).map_err(|e| BenchError::Mesh(e.to_string()))?;
-    let text = String::from_utf8(buf).map_err(|e| BenchError::Mesh(e.to_string()))?;
+    crate::export::step::write_step(&solid, &meta, &mut buf).map_err(BenchError::Step)?;
+    let text = String::from_utf8(buf).map_err(BenchError::StepText)?;
     let table = truck_stepio::r#in::Table::from_step(&text)
-        .ok_or_else(|| BenchError::Mesh("truck-stepio could not read our STEP".into()))?;
-    let step_shell = table.shell.values().next().ok_or_else(|| BenchError::Mesh("our STEP has no shell".into()))?;
-    let shell = table.to_compressed_shell(step_shell).map_err(|e| BenchError::Mesh(format!("truck-stepio: {e:?}")))?;
+        .ok_or_else(|| BenchError::StepRead("no table of entities".into()))?;
+    let step_shell = table.shell.values().next().ok_or_else(|| BenchError::StepRead("no shell".into()))?;
+    let shell = table.to_compressed_shell(step_shell).map_err(|e| BenchError::StepRead(e.to_string()))?;
     for &tol in &ladder.truck_tolerances {
         use truck_meshalgo::prelude::*;
         let (poly, t) = time(&ladder.timing, || shell.triangulation(tol).to_polygon());
@@ -433,7 +443,7 @@ fn deformation(
     };
     let reference_text = format!("fem-cell {n_ref}x{n_ref} Q9/P1 at κT {kt} (R' and T', the larger relative error)");
     let mut out = Vec::new();
-    let mut previous: Option<DeformedCell> = None;
+    let mut deformed = Vec::new();
     for (method, knob, model) in &rungs {
         let (d, t) = time(&ladder.timing, || model.deform(&cfg.cell, kappa));
         let d = d?;
@@ -443,15 +453,15 @@ fn deformation(
         p.fov_error_deg = Some(fov_err);
         progress.step(&format!("{method} {knob}: {:.2e} relative, FOV_sim {fov_err:.4}°", p.error));
         out.push(p);
-        if method == "fem-cell" {
-            previous = Some(d);
-        }
+        deformed.push(d);
     }
-    let note = match previous {
+    // The finest fem-cell rung: the ladder's last, after the analytic rung.
+    let finest_cell = ladder.fem_elements.len();
+    let note = match (finest_cell > 0).then(|| &deformed[finest_cell]) {
         Some(d) => format!(
             "deformation reference fem-cell {n_ref}x{n_ref}: the finest ladder rung differs from it by {:.2e} relative (R', T'); \
              FOV_sim errors of the rungs: surrogate front, level {}, the reference's support and rays",
-            rel(&d),
+            rel(d),
             ladder.level
         ),
         None => format!("deformation reference fem-cell {n_ref}x{n_ref}"),
@@ -501,16 +511,12 @@ fn fronts(
     other("fitted sphere", "", &|| system_at(cfg, model, kt, FrontModel::FittedSphere), &mut out, progress)?;
     let surrogate = other("surrogate", ", degree 10", &|| exact.surrogate_of(), &mut out, progress)?;
     let stl_extra = format!(", STL at max_deviation {max_deviation} mm");
+    let tris = super::check::stl_triangles(cfg.cell, max_deviation).map_err(BenchError::Stl)?;
     other(
         "exported STL facets",
         &stl_extra,
         &|| {
             use crate::tolerance::mesh_trace::{field, FacetField};
-            let tris = super::check::stl_triangles(cfg.cell, max_deviation).map_err(|_| OpticsError::BadParameter {
-                name: "mesh.max_deviation",
-                value: max_deviation,
-                constraint: "a bound the tessellator meets",
-            })?;
             let w = cfg.cell.pitch();
             exact.clone().with_front_field(field(FacetField::new(&tris, cfg.cell, 1.5 * w, 1.5 * w)))
         },

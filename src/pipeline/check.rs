@@ -5,8 +5,7 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use super::{OutputFile, Progress, Timings};
-use crate::fabrication::cam::{front::CellFront, machine};
+use crate::fabrication::cam::{front::CellFront, machine, CamError};
 use crate::geometry::array::mold_cell;
 use crate::mechanics::FemOptions;
 use crate::optics::psf::{fov_sim, FovOptions, Scene};
@@ -14,6 +13,7 @@ use crate::optics::trace::FrontField;
 use crate::optics::FrontModel;
 use crate::report::check::*;
 use crate::report::check_doc;
+use crate::run::{OutputFile, Progress, Timings};
 use crate::spec::{LensSite, Spec};
 use crate::tolerance::check::{run, Check, CheckError, MachinedCell, Plan, Site};
 use crate::tolerance::criterion::Criterion;
@@ -52,20 +52,27 @@ pub struct CheckRun {
 pub enum CheckRunError {
     #[error("material.shore_a = 100 has no finite modulus (Gent's relation); the check needs the deformation")]
     Material,
-    #[error("check.lenses = [\"edge\"] needs at least 2 lenses along the bend (array.cols = {0})")]
-    EdgeNeedsTwo(u32),
-    #[error("check.lenses = [\"edge\"] needs mechanics.strip_lenses >= 2 (it is {0})")]
-    StripTooShort(u32),
     #[error("the check failed")]
     Check(#[from] CheckError),
     #[error("rendering what the sheet captures")]
     Render(#[source] crate::imaging::ImagingError),
-    #[error("tessellating the lens array for the STL trace failed: {0}")]
-    Mesh(String),
+    #[error("the toolpaths whose cavity the check traces")]
+    Cam(#[source] CamError),
+    #[error("the exported STL for the mesh trace")]
+    Mesh(#[source] StlError),
+}
+
+/// Why the exported `lens-array.stl` could not be made and read back.
+#[derive(Debug, thiserror::Error)]
+pub enum StlError {
+    #[error("tessellating the lens array")]
+    Tessellate(#[source] crate::geometry::tessellate::TessError),
+    #[error("writing or reading back the STL")]
+    Io(#[source] std::io::Error),
 }
 
 /// The evaluation context and plan of `spec`.
-pub fn setup(spec: &Spec) -> Result<(Context, Plan), CheckRunError> {
+pub fn plan(spec: &Spec) -> Result<(Context, Plan), CheckRunError> {
     let (_, mc) = spec.model().map_err(|_| CheckRunError::Material)?;
     let (a, o, t, c) = (spec.array(), spec.optics(), spec.tolerance(), spec.check());
     let sweep = spec.sweep_config(o);
@@ -84,12 +91,17 @@ pub fn setup(spec: &Spec) -> Result<(Context, Plan), CheckRunError> {
     // The deterministic part of the as-molded front: `lensmold build`'s toolpaths cut in its simulation,
     // each checked lens kind's cell of the machined cavity (scallops included) as a front field; the
     // random form error gets the zone its largest residual under the lenses leaves. A spec whose
-    // dimples no standard ball fits has no programs (`fabrication.md` says why): the report says so.
+    // dimples no standard ball fits has no programs (`fabrication.md` says why): the report says so; any
+    // other reason the programs cannot be made fails the check, as it fails the build.
     let mut machined_cells = Vec::new();
     let mut fields: HashMap<LensKind, Arc<dyn FrontField>> = HashMap::new();
     let mut machined_max = 0.0;
     if t.scallop {
-        if let Ok(m) = machine(spec) {
+        let machined = match machine(&spec.job()) {
+            Err(CamError::NoBall) => None,
+            m => Some(m.map_err(CheckRunError::Cam)?),
+        };
+        if let Some(m) = machined {
             machined_max = m.simulation.max_residual_optical.max(0.0) / spec.cavity_scale();
             for site in &c.lenses {
                 let kinds: &[(LensKind, u32)] = match site {
@@ -141,22 +153,15 @@ pub fn setup(spec: &Spec) -> Result<(Context, Plan), CheckRunError> {
                 kinds: [LensKind::Interior, LensKind::Interior],
                 places: [LensPlace { along: 0.0, across: 0.0 }, LensPlace { along: w, across: 0.0 }],
             },
-            LensSite::Edge => {
-                if a.cols < 2 {
-                    return Err(CheckRunError::EdgeNeedsTwo(a.cols));
-                }
-                if mc.strip_lenses < 2 {
-                    return Err(CheckRunError::StripTooShort(mc.strip_lenses as u32));
-                }
-                Site {
-                    name: "edge",
-                    kinds: [LensKind::EdgeOuter, LensKind::EdgeInner],
-                    places: [
-                        LensPlace { along: -half_cols, across: 0.0 },
-                        LensPlace { along: -half_cols + w, across: 0.0 },
-                    ],
-                }
-            }
+            // The spec admits "edge" only with 2 lenses along the bend, in the array and in the strip.
+            LensSite::Edge => Site {
+                name: "edge",
+                kinds: [LensKind::EdgeOuter, LensKind::EdgeInner],
+                places: [
+                    LensPlace { along: -half_cols, across: 0.0 },
+                    LensPlace { along: -half_cols + w, across: 0.0 },
+                ],
+            },
         });
     }
     // The fiducials sit one pitch in from the array's corners (fabrication::sheet).
@@ -201,7 +206,7 @@ pub fn check(spec: &Spec, progress: &mut dyn Progress) -> Result<CheckRun, Check
     let mut timings = Timings::default();
     let t0 = std::time::Instant::now();
     progress.stage("the toolpaths cut in their simulation (the machined cavity)", None);
-    let (ctx, plan) = setup(spec)?;
+    let (ctx, plan) = plan(spec)?;
     timings.stages.push(("setup and machined cavity".into(), t0.elapsed()));
     let check = run(&ctx, &plan, progress)?;
     timings.stages.extend(check.stage_times.iter().cloned());
@@ -212,7 +217,7 @@ pub fn check(spec: &Spec, progress: &mut dyn Progress) -> Result<CheckRun, Check
     timings.stages.push(("mesh trace".into(), t0.elapsed()));
     let t0 = std::time::Instant::now();
     progress.stage("what the sheet captures (nominal and worst sample)", Some(4));
-    let (render, render_png) = render(spec, &ctx, &plan, &check, progress)?;
+    let (render, render_png) = captures(spec, &ctx, &plan, &check, progress)?;
     timings.stages.push(("render".into(), t0.elapsed()));
     let mut report = report(spec, &ctx, &plan, &check, &timings);
     report.mesh_trace = Some(mesh);
@@ -258,14 +263,14 @@ pub fn mesh_trace(spec: &Spec, ctx: &Context, plan: &Plan) -> Result<MeshTraceRo
 pub fn stl_triangles(
     cell: crate::geometry::cell::LensCell,
     max_deviation: f64,
-) -> Result<Vec<[glam::DVec3; 3]>, String> {
+) -> Result<Vec<[glam::DVec3; 3]>, StlError> {
     use crate::geometry::design::ArrayDesign;
     use crate::geometry::tessellate::lens_array_mesh;
     let array = ArrayDesign { rows: 3, cols: 3, cell };
-    let tess = lens_array_mesh(&array, max_deviation).map_err(|e| e.to_string())?;
+    let tess = lens_array_mesh(&array, max_deviation).map_err(StlError::Tessellate)?;
     let mut bytes = Vec::new();
-    crate::export::stl::write_stl(&tess.mesh, &mut bytes).map_err(|e| e.to_string())?;
-    let back = stl_io::read_stl(&mut std::io::Cursor::new(&bytes)).map_err(|e| e.to_string())?;
+    crate::export::stl::write_stl(&tess.mesh, &mut bytes).map_err(StlError::Io)?;
+    let back = stl_io::read_stl(&mut std::io::Cursor::new(&bytes)).map_err(StlError::Io)?;
     Ok(back.faces.iter().map(|f| f.vertices.map(|i| glam::DVec3::from(back.vertices[i].0.map(|c| c as f64)))).collect())
 }
 
@@ -277,14 +282,14 @@ pub fn stl_triangles(
 /// taking that lens's PSF. The worst sample's lens is its lens A at the first checked site's draws,
 /// at the array's centre. The across-the-bend PSF is left out (a delta): the scene does not vary across
 /// the bend, so it cannot change a capture. Returns the report row and `render.png`.
-pub fn render(
+pub fn captures(
     spec: &Spec,
     ctx: &Context,
     plan: &Plan,
     c: &Check,
     progress: &mut dyn Progress,
 ) -> Result<(CheckRenderRow, OutputFile), CheckRunError> {
-    use crate::imaging::raster::{reconstruct, scene_panel, sheet, SheetRow};
+    use crate::imaging::raster::{across_half, reconstruct, scene_panel, sheet, SheetRow};
     use crate::imaging::scene::{SceneTexture, Sinusoids};
     use crate::imaging::{
         apparent_frequency, capture_with_aliasing, default_frequencies, ArrayPsfs, Bend, Captured, ImagingConfig,
@@ -353,12 +358,9 @@ pub fn render(
             .collect(),
     };
     let field = sampling.field();
-    let (size, half) = (176, 0.5 * rows as f64 * w);
-    let across = match ctx.scene {
-        Scene::Finite(_) => (half, -half),
-        Scene::Infinite => (0.5 * (field.1 - field.0), -0.5 * (field.1 - field.0)),
-    };
-    let panel = scene_panel(&scene, field, across, size, size);
+    let size = 176;
+    let half = across_half(ctx.scene, rows, w, field, 1.0);
+    let panel = scene_panel(&scene, field, (half, -half), size, size);
     let recon: Vec<_> = captures
         .iter()
         .map(|(ad, ri, _, _)| {
@@ -372,10 +374,8 @@ pub fn render(
         .iter()
         .zip(&captures)
         .zip(["nominal", "worst sample"])
-        .map(|(((ra, rr), (ad, ri, _, _)), label)| SheetRow {
-            label: label.into(),
-            adaptive: (ra, format!("aliasing {:.3}", ad.aliasing)),
-            rigid: (rr, format!("aliasing {:.3}", ri.aliasing)),
+        .map(|(((ra, rr), (ad, ri, _, _)), label)| {
+            SheetRow::captured(label.into(), (ra, ad.aliasing), (rr, ri.aliasing))
         })
         .collect();
     let caption = format!("κT {kt}: two sinusoids {:.3} and {:.3} cycles/{unit}", lo / scale, hi / scale);
@@ -452,14 +452,15 @@ fn deg(v: &[f64]) -> Vec<f64> {
     v.iter().map(|x| x.to_degrees()).collect()
 }
 
-/// The tolerance verdict's status.
-pub fn status(y: &crate::tolerance::check::Yield, min_yield: f64) -> &'static str {
+/// The tolerance verdict of a yield against `min_yield`: its 95 % interval above it, below it, or
+/// straddling it.
+fn status(y: &crate::tolerance::check::Yield, min_yield: f64) -> Verdict {
     if y.ci95[0] >= min_yield {
-        "pass"
+        Verdict::Pass
     } else if y.ci95[1] < min_yield {
-        "fail"
+        Verdict::Fail
     } else {
-        "inconclusive"
+        Verdict::Inconclusive
     }
 }
 
@@ -468,14 +469,8 @@ fn report(spec: &Spec, ctx: &Context, plan: &Plan, c: &Check, timings: &Timings)
     // The machined cavity alone beyond mold.tolerance leaves no zone for the random form error: no
     // mold made by these programs is inside the tolerance, whatever the samples say.
     let machined_over = plan.bounds.machined > spec.mold().tolerance;
-    let tol_status = if machined_over { "fail" } else { status(&c.raw, plan.min_yield) };
-    let verdict = if !design_pass || tol_status == "fail" {
-        "fail"
-    } else if tol_status == "inconclusive" {
-        "inconclusive"
-    } else {
-        "pass"
-    };
+    let tol_status = if machined_over { Verdict::Fail } else { status(&c.raw, plan.min_yield) };
+    let verdict = Verdict::of(design_pass).max(tol_status);
     let limiting = c.lenses.iter().min_by(|a, b| a.worst_margin.total_cmp(&b.worst_margin));
     let scan = c
         .scan
@@ -521,7 +516,7 @@ fn report(spec: &Spec, ctx: &Context, plan: &Plan, c: &Check, timings: &Timings)
     let cpass = c.compensated.passed;
     CheckReport {
         spec_name: spec.name().into(),
-        verdict: verdict.into(),
+        verdict,
         seed: plan.seed,
         criterion: CriterionRow {
             scene_distance_mm: match ctx.scene {
@@ -562,8 +557,8 @@ fn report(spec: &Spec, ctx: &Context, plan: &Plan, c: &Check, timings: &Timings)
             adapts_mm: adapts,
         },
         tolerance: ToleranceRow {
-            pass: tol_status == "pass",
-            status: tol_status.into(),
+            pass: tol_status == Verdict::Pass,
+            status: tol_status,
             samples: c.raw.samples,
             passed: c.raw.passed,
             yield_: c.raw.value(),
@@ -626,7 +621,7 @@ fn report(spec: &Spec, ctx: &Context, plan: &Plan, c: &Check, timings: &Timings)
             .map(|(kind, kt, r)| MethodRow {
                 lens: kind.name().into(),
                 kappa_t: *kt,
-                front: r.front.name().into(),
+                front: r.front,
                 corrected: r.correction != [0.0; 2],
                 correction_deg: r.correction.map(|v| ctx.angle_at(v, *kt).to_degrees()),
                 front_error: r.error,

@@ -5,8 +5,9 @@
 use serde::Serialize;
 
 use super::optics::{kappa_t_rule, read_scene_distance};
-use super::read::{fmt_num, Reader};
-use crate::fabrication::machining::SHRINKAGE_ERROR;
+use super::read::Reader;
+use crate::fabrication::rules::SHRINKAGE_ERROR;
+use crate::num::shortest;
 
 /// `[tolerance]`: ± bounds of every deviation of the as-molded, as-assembled array. Each is drawn
 /// uniformly within its bound (the form error's peak too, see `tolerance::deviation`); a bound of 0
@@ -106,6 +107,8 @@ pub struct CheckSpec {
     pub accuracy: f64,
     /// The tolerance verdict passes when the yield's 95 % interval lies above this.
     pub min_yield: f64,
+    /// The checked pairs; default both, the centre alone when the array (`array.cols`) or the strip
+    /// (`mechanics.strip_lenses`) has fewer than 2 lenses along the bend, which the edge pair needs.
     pub lenses: Vec<LensSite>,
     pub seed: u64,
     /// Monte Carlo batch size and cap.
@@ -160,7 +163,7 @@ pub(super) fn read_tolerance(r: &mut Reader, poisson: f64, pitch: f64) -> Tolera
             key,
             v,
             v.is_finite() && v >= 0.0 && v <= max,
-            format!("must be a ± bound in [0, {}] {unit} ({why}); 0 switches it off", fmt_num(max)),
+            format!("must be a ± bound in [0, {}] {unit} ({why}); 0 switches it off", shortest(max)),
         );
         v
     };
@@ -206,16 +209,16 @@ pub(super) fn read_tolerance(r: &mut Reader, poisson: f64, pitch: f64) -> Tolera
             if !ok {
                 r.problem(
                     "tolerance.poisson_ratio",
-                    Some(format!("[{}, {}]", fmt_num(v[0]), fmt_num(v[1]))),
+                    Some(format!("[{}, {}]", shortest(v[0]), shortest(v[1]))),
                     "must be [min, max] with -1 < min <= max < 0.5; fix: e.g. [0.48, 0.49] (the paper's range)",
                 );
             } else if !covers {
                 r.problem(
                     "tolerance.poisson_ratio",
-                    Some(format!("[{}, {}]", fmt_num(v[0]), fmt_num(v[1]))),
+                    Some(format!("[{}, {}]", shortest(v[0]), shortest(v[1]))),
                     format!(
                         "must contain material.poisson_ratio = {}; widen the range or change the material",
-                        fmt_num(poisson)
+                        shortest(poisson)
                     ),
                 );
             }
@@ -247,7 +250,13 @@ pub(super) fn read_tolerance(r: &mut Reader, poisson: f64, pitch: f64) -> Tolera
     }
 }
 
-pub(super) fn read_check(r: &mut Reader, thickness: f64, optics_scene: Option<f64>) -> CheckSpec {
+pub(super) fn read_check(
+    r: &mut Reader,
+    thickness: f64,
+    optics_scene: Option<f64>,
+    cols: u32,
+    strip_lenses: u32,
+) -> CheckSpec {
     let s = "check";
     let d = CheckSpec::defaults(optics_scene);
     let kappa_t = r
@@ -258,11 +267,11 @@ pub(super) fn read_check(r: &mut Reader, thickness: f64, optics_scene: Option<f6
     }
     for (i, &kt) in kappa_t.iter().enumerate() {
         if let Err(m) = kappa_t_rule(kt) {
-            r.problem(&format!("check.kappa_t[{i}]"), Some(fmt_num(kt)), m);
+            r.problem(&format!("check.kappa_t[{i}]"), Some(shortest(kt)), m);
         } else if kt <= 0.0 {
             r.problem(
                 &format!("check.kappa_t[{i}]"),
-                Some(fmt_num(kt)),
+                Some(shortest(kt)),
                 "must be > 0: the criterion compares FOV_sim with FOV_des = wκ, which is 0 when flat and negative when \
                  concave; fix: list convex curvatures such as [0.0125, 0.085]",
             );
@@ -304,8 +313,11 @@ pub(super) fn read_check(r: &mut Reader, thickness: f64, optics_scene: Option<f6
         min_yield.is_finite() && min_yield > 0.0 && min_yield < 1.0,
         "must be a fraction in (0, 1) (0.9: nine good arrays in ten)",
     );
+    // The edge pair is the outermost two lenses along the bend, traced in the fem-strip's edge lens.
+    let edge_fits = cols >= 2 && strip_lenses >= 2;
     let lenses = match r.value(s, "lenses") {
-        None => d.lenses.clone(),
+        None if edge_fits => d.lenses.clone(),
+        None => vec![LensSite::Centre],
         Some(toml::Value::Array(items)) if !items.is_empty() => {
             let mut out = Vec::new();
             for (i, v) in items.iter().enumerate() {
@@ -320,6 +332,19 @@ pub(super) fn read_check(r: &mut Reader, thickness: f64, optics_scene: Option<f6
                 }
             }
             out.dedup();
+            if out.contains(&LensSite::Edge) && cols < 2 {
+                r.problem(
+                    "check.lenses",
+                    Some(Reader::fmt_value(&items.clone().into())),
+                    format!("\"edge\" needs at least 2 lenses along the bend (array.cols = {cols}); fix: [\"centre\"]"),
+                );
+            } else if out.contains(&LensSite::Edge) && strip_lenses < 2 {
+                r.problem(
+                    "check.lenses",
+                    Some(Reader::fmt_value(&items.clone().into())),
+                    format!("\"edge\" needs mechanics.strip_lenses >= 2 (it is {strip_lenses}); fix: raise mechanics.strip_lenses or [\"centre\"]"),
+                );
+            }
             out
         }
         Some(v) => {

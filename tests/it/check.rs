@@ -5,7 +5,7 @@
 
 use crate::cli_util::Dir;
 use lensmold::pipeline::check::check;
-use lensmold::pipeline::Silent;
+use lensmold::run::Silent;
 use lensmold::spec::Spec;
 
 /// The paper's lens in a small array, checked at the centre lens over [0.05, 0.085] at 120 mm, with
@@ -145,6 +145,29 @@ fn bad_check_and_tolerance_keys_are_one_error_each_naming_the_key() {
     }
 }
 
+/// The edge pair is the outermost two lenses along the bend, traced in the FEM strip: listing it
+/// needs two lenses there in the array and in the strip, a spec rule named with its key and its fix;
+/// left out, `check.lenses` checks the edge pair only where there is one.
+#[test]
+fn the_edge_pair_needs_two_lenses_along_the_bend() {
+    use lensmold::spec::LensSite;
+    let spec = |cols: u32, rest: &str| {
+        Spec::from_toml(&format!(
+            "[array]\nrows = 1\ncols = {cols}\npitch = 7\nlens_radius = 7.5\nthickness = 23\n{rest}"
+        ))
+    };
+    for (cols, rest, needle) in [
+        (1, "[check]\nlenses = [\"edge\"]\n", "array.cols = 1"),
+        (2, "[mechanics]\nstrip_lenses = 1\n[check]\nlenses = [\"centre\", \"edge\"]\n", "mechanics.strip_lenses >= 2"),
+    ] {
+        let err = format!("{:#}", spec(cols, rest).unwrap_err());
+        assert!(err.contains("check.lenses") && err.contains(needle), "{err}");
+    }
+    assert_eq!(spec(1, "").unwrap().check().lenses, [LensSite::Centre]);
+    assert_eq!(spec(2, "[mechanics]\nstrip_lenses = 1\n").unwrap().check().lenses, [LensSite::Centre]);
+    assert_eq!(spec(2, "").unwrap().check().lenses, [LensSite::Centre, LensSite::Edge]);
+}
+
 /// Model no more than the verdict needs: a looser `check.accuracy` picks a cheaper (or the same) front
 /// rung for the centre lens at κT 0.085, the loose one is cheaper than the exact front, and its traced
 /// footprint edges lie within their stated error (front + machined cavity + sampling) of an exact-front
@@ -154,7 +177,7 @@ fn a_looser_check_accuracy_picks_cheaper_fronts_and_the_stated_error_holds() {
     use lensmold::fabrication::cam::{front::CellFront, machine};
     use lensmold::optics::psf::{fov_sim, FovOptions};
     use lensmold::optics::FrontModel;
-    use lensmold::pipeline::check::setup;
+    use lensmold::pipeline::check::plan;
     use lensmold::tolerance::deviation::LensDeviation;
     use lensmold::tolerance::evaluate::LensKind;
     let kt = 0.085;
@@ -169,7 +192,7 @@ fn a_looser_check_accuracy_picks_cheaper_fronts_and_the_stated_error_holds() {
     let mut chosen = Vec::new();
     for accuracy in [0.1, 0.01] {
         let spec = Spec::from_toml(&spec_text_at(0.05, 0.5, "", accuracy)).unwrap();
-        let (ctx, _) = setup(&spec).unwrap();
+        let (ctx, _) = plan(&spec).unwrap();
         let rung = ctx.choose_front(LensKind::Interior, kt, 0.0).unwrap();
         chosen.push((ctx, rung));
     }
@@ -183,7 +206,7 @@ fn a_looser_check_accuracy_picks_cheaper_fronts_and_the_stated_error_holds() {
     // machined cavity as a shift measured once on the nominal; both its error and the front's are stated.
     let ctx = &loose.0;
     let spec = Spec::from_toml(&spec_text_at(0.05, 0.5, "", 0.1)).unwrap();
-    let m = machine(&spec).unwrap();
+    let m = machine(&spec.job()).unwrap();
     let a = spec.array();
     let (di, dj) = lensmold::geometry::array::mold_cell(&spec.design(), a.cols / 2, a.rows / 2);
     let field = CellFront::new(&m, spec.cavity_scale(), di, dj).field();
@@ -223,7 +246,7 @@ fn a_looser_check_accuracy_picks_cheaper_fronts_and_the_stated_error_holds() {
 #[test]
 fn the_exported_stl_traces_like_the_exact_lens_within_its_bound() {
     use lensmold::pipeline::build::{build, BuildOptions};
-    use lensmold::pipeline::check::setup;
+    use lensmold::pipeline::check::plan;
     use lensmold::tolerance::evaluate::LensKind;
     use lensmold::tolerance::mesh_trace::{facet_direction_bound, field, FacetField};
     let mut diffs = Vec::new();
@@ -241,7 +264,7 @@ fn the_exported_stl_traces_like_the_exact_lens_within_its_bound() {
             .iter()
             .map(|f| f.vertices.map(|i| glam::DVec3::from(back.vertices[i].0.map(|c| c as f64))))
             .collect();
-        let (ctx, _) = setup(&spec).unwrap();
+        let (ctx, _) = plan(&spec).unwrap();
         let bound = 2.0 * facet_direction_bound(dev, 7.5, 1.41);
         for kt in [0.0, 0.085] {
             let facets = FacetField::new(&tris, ctx.cell, 10.5, 10.5);
@@ -269,12 +292,12 @@ fn the_exported_stl_traces_like_the_exact_lens_within_its_bound() {
 fn the_machined_cavity_traces_like_the_exact_lens_within_its_slope_bound() {
     use lensmold::fabrication::cam::{front::CellFront, machine};
     use lensmold::optics::trace::FrontField;
-    use lensmold::pipeline::check::setup;
+    use lensmold::pipeline::check::plan;
     use lensmold::tolerance::evaluate::LensKind;
     let text = "name = \"machined\"\n[array]\nrows = 3\ncols = 3\npitch = 7\nlens_radius = 7.5\nthickness = 23\n\
                 [check]\nscene_distance = \"infinity\"\n";
     let spec = Spec::from_toml(text).unwrap();
-    let m = machine(&spec).unwrap();
+    let m = machine(&spec.job()).unwrap();
     // The centre lens's dimple: (2, 2) of the 5 x 5 field with the default trim ring.
     let (di, dj) = lensmold::geometry::array::mold_cell(&spec.design(), 1, 1);
     assert_eq!((di, dj), (2, 2));
@@ -285,7 +308,7 @@ fn the_machined_cavity_traces_like_the_exact_lens_within_its_slope_bound() {
     let c = m.cavity.field.centre(di, dj);
     let r = m.simulation.field.residual(&m.cavity, c.x, c.y);
     assert!((front.height(0.0, 0.0) + r).abs() < 1e-12, "{} vs {r}", front.height(0.0, 0.0));
-    let (ctx, _) = setup(&spec).unwrap();
+    let (ctx, _) = plan(&spec).unwrap();
     let bound = 2.0 * (ctx.eta - 1.0) * front.max_slope;
     for kt in [0.0, 0.085] {
         let (ideal, machined) = ctx
@@ -302,4 +325,19 @@ fn the_machined_cavity_traces_like_the_exact_lens_within_its_slope_bound() {
         );
         assert!(d <= bound, "κT {kt}: |Δ FOV_sim| {d} exceeds the bound {bound}");
     }
+}
+
+/// A bound no grid meets (1 nm) fails the exported-mesh trace with the
+/// tessellator's own error as its source, not its text flattened into a string.
+#[test]
+fn the_stl_traces_failure_keeps_the_tessellators_error_as_its_source() {
+    use lensmold::geometry::cell::LensCell;
+    use lensmold::geometry::tessellate::TessError;
+    use lensmold::pipeline::check::{stl_triangles, StlError};
+    let cell = LensCell::new(7.0, 7.5, 23.0).unwrap();
+    let err = stl_triangles(cell, 1e-9).unwrap_err();
+    assert!(matches!(err, StlError::Tessellate(TessError::Unreachable { .. })), "{err:?}");
+    let source = std::error::Error::source(&err).expect("a source");
+    assert!(source.is::<TessError>(), "{source}");
+    assert!(!err.to_string().contains(&source.to_string()), "the message leaves the cause to {{:#}}: {err}");
 }
