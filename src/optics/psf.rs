@@ -608,7 +608,7 @@ pub fn fov_sim(sys: &LensSystem, opts: &FovOptions) -> Result<FovSim, OpticsErro
     let found = support(sys, opts)?;
     // A lit run end is not expected here (the search widens every run two coarse steps past its
     // last lit coordinate); should it happen, the answer still stands on the search's own runs.
-    Ok(refine(sys, opts, &found, found.2)?.0)
+    Ok(refine(sys, opts, &found, found.2, &[])?.0)
 }
 
 /// [`fov_sim`] on a support found for a nearby system (a deviated lens on its nominal's support,
@@ -617,8 +617,16 @@ pub fn fov_sim(sys: &LensSystem, opts: &FovOptions) -> Result<FovSim, OpticsErro
 /// at every level traced; a lit end means this system's PSF reaches past it, and the search is done
 /// afresh.
 /// `rays_total` counts only this call's rays (the hint's search was paid for where it was made).
-pub fn fov_sim_within(sys: &LensSystem, opts: &FovOptions, hint: &Support) -> Result<FovSim, OpticsError> {
-    match refine(sys, opts, hint, 0)? {
+///
+/// `known[l]`, where given, is this system's PSF at level `l` on `hint` ([`fov_at_level`] with the same
+/// options but `rel_tol`, which the levels do not depend on): the same rays, so it is used as traced.
+pub fn fov_sim_within(
+    sys: &LensSystem,
+    opts: &FovOptions,
+    hint: &Support,
+    known: &[Psf],
+) -> Result<FovSim, OpticsError> {
+    match refine(sys, opts, hint, 0, known)? {
         (sim, false) => Ok(sim),
         (_, true) => fov_sim(sys, opts),
     }
@@ -631,6 +639,7 @@ fn refine(
     opts: &FovOptions,
     support: &Support,
     mut rays_total: u64,
+    known: &[Psf],
 ) -> Result<(FovSim, bool), OpticsError> {
     let (runs, coarse, _) = support;
     let (runs, coarse) = (runs.as_slice(), *coarse);
@@ -651,7 +660,10 @@ fn refine(
                 estimate: est,
             });
         }
-        let psf = scan(sys, opts.scene, opts.axis, &coords, n, opts.seed.wrapping_add(l as u64));
+        let psf = match known.get(l as usize) {
+            Some(p) => p.clone(),
+            None => scan(sys, opts.scene, opts.axis, &coords, n, opts.seed.wrapping_add(l as u64)),
+        };
         rays_total += psf.rays();
         edge_lit |= runs.iter().any(|&(lo, hi)| {
             let end = |c: f64| (c - lo).abs().min((c - hi).abs()) <= 1e-9 * (1.0 + c.abs());

@@ -36,7 +36,7 @@ use crate::geometry::cell::LensCell;
 use crate::mechanics::{DeformationModel, DeformedCell, FemCell, FemOptions, FemStrip, MechanicsError, NeoHookean};
 use crate::optics::closed::eq1_fov;
 use crate::optics::ladder::FRONT_RUNGS;
-use crate::optics::psf::{fov_at_level, fov_sim, fov_sim_within, support, FovOptions, FovSim, Scene, Support};
+use crate::optics::psf::{fov_at_level, fov_sim, fov_sim_within, support, FovOptions, FovSim, Psf, Scene, Support};
 use crate::optics::stops::{Rays, StopModel};
 use crate::optics::sweep::ring_for;
 use crate::optics::trace::FrontField;
@@ -111,8 +111,18 @@ pub struct Context {
     pub accuracy: f64,
     fronts: Mutex<HashMap<(LensKind, u64), FrontRung>>,
     cache: Mutex<HashMap<CellKey, DeformedCell>>,
+    /// Held while a FEM strip is solved: the strip's two lenses (both edge kinds) come from one solve,
+    /// which a second thread asking for either waits for instead of repeating it (and its ~0.3 GB).
+    strip_solve: Mutex<()>,
     supports: Mutex<HashMap<(LensKind, u64), Arc<Support>>>,
+    /// The nominal lens's PSFs on the exact front at levels 0, 1 (and 2 with a machined cavity), by
+    /// lens kind, κT and max offset: traced for [`Context::choose_front`], and the first levels of that
+    /// lens's `FOV_sim` ([`Context::traced_loose`]), which are the same rays.
+    exact_levels: Mutex<HashMap<LevelsKey, Arc<Vec<Psf>>>>,
 }
+
+/// Lens kind, κT and max offset (their bits).
+type LevelsKey = (LensKind, u64, u64);
 
 impl Context {
     #[allow(clippy::too_many_arguments)] // the nominal design's plain parts, built once by the check
@@ -145,7 +155,9 @@ impl Context {
             accuracy,
             fronts: Mutex::new(HashMap::new()),
             cache: Mutex::new(HashMap::new()),
+            strip_solve: Mutex::new(()),
             supports: Mutex::new(HashMap::new()),
+            exact_levels: Mutex::new(HashMap::new()),
         }
     }
 
@@ -179,15 +191,27 @@ impl Context {
             return Ok(d.clone());
         }
         let material = self.material(poisson)?;
-        let d = match kind {
-            LensKind::Interior => FemCell::new(material, self.fem).deform(cell, kappa)?,
-            LensKind::EdgeOuter | LensKind::EdgeInner => {
-                let i = if kind == LensKind::EdgeOuter { 0 } else { 1 };
-                FemStrip::new(material, self.fem, lenses).solve(cell, kappa)?.lens(cell, i)?.deformed
+        match kind {
+            LensKind::Interior => {
+                let d = FemCell::new(material, self.fem).deform(cell, kappa)?;
+                self.cache.lock().unwrap_or_else(|e| e.into_inner()).insert(key, d.clone());
+                Ok(d)
             }
-        };
-        self.cache.lock().unwrap_or_else(|e| e.into_inner()).insert(key, d.clone());
-        Ok(d)
+            LensKind::EdgeOuter | LensKind::EdgeInner => {
+                let _solving = self.strip_solve.lock().unwrap_or_else(|e| e.into_inner());
+                if let Some(d) = self.cache.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
+                    return Ok(d.clone());
+                }
+                let strip = FemStrip::new(material, self.fem, lenses).solve(cell, kappa)?;
+                let mut cache = self.cache.lock().unwrap_or_else(|e| e.into_inner());
+                for (k, i) in
+                    [(LensKind::EdgeOuter, 0), (LensKind::EdgeInner, 1)].into_iter().filter(|&(_, i)| i < lenses)
+                {
+                    cache.insert((k, key.1, key.2), strip.lens(cell, i)?.deformed);
+                }
+                Ok(cache[&key].clone())
+            }
+        }
     }
 
     /// The deformed lens of a deviated cell at curvature `kappa`.
@@ -313,7 +337,13 @@ impl Context {
             Ok(e)
         };
         let exact_sys = self.system_with(kind, &nominal, kappa_t, FrontModel::Exact)?;
-        let exact = edges(&exact_sys)?;
+        let mut levels = Vec::new();
+        let mut exact = [[0.0; 2]; 2];
+        for (l, v) in exact.iter_mut().enumerate() {
+            let (lo, hi, psf) = fov_at_level(&exact_sys, &self.fov, &support, l as u32)?;
+            *v = [lo, hi];
+            levels.push(psf);
+        }
         // The machined cavity's effect on the edges, on the exact front (a field needs it), by the same
         // rule as a corrected rung one level finer: the level-2 difference, stated as twice its change
         // from level 1 (at level 0 the coarse ray grid aliases with the scallops, tenths of a mm apart).
@@ -325,7 +355,9 @@ impl Context {
                     Ok([lo, hi])
                 };
                 let with_sys = exact_sys.clone().with_front_field(Arc::clone(field))?;
-                let (e2, w1, w2) = (at(&exact_sys, 2)?, at(&with_sys, 1)?, at(&with_sys, 2)?);
+                let (lo, hi, psf) = fov_at_level(&exact_sys, &self.fov, &support, 2)?;
+                levels.push(psf);
+                let (e2, w1, w2) = ([lo, hi], at(&with_sys, 1)?, at(&with_sys, 2)?);
                 let (d1, d2) = ([w1[0] - exact[1][0], w1[1] - exact[1][1]], [w2[0] - e2[0], w2[1] - e2[1]]);
                 Some(MachinedEffect {
                     shift: d2,
@@ -335,6 +367,10 @@ impl Context {
                 })
             }
         };
+        self.exact_levels
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .insert((kind, kappa_t.to_bits(), max_offset.to_bits()), Arc::new(levels));
         let machined_error = machined.as_ref().map_or(0.0, |m| m.error);
         let mut why = Vec::new();
         let mut chosen = None;
@@ -465,7 +501,16 @@ impl Context {
         // On the nominal's support (searched once per lens and κT): the search would cost more rays
         // than the levels of a loose pass; a PSF that lights the support's end is searched afresh.
         let support = self.support_of(kind, kappa_t, max_offset)?;
-        let mut sim = fov_sim_within(&sys, &opts, &support)?;
+        let known = match rung.front == FrontModel::Exact && *d == LensDeviation::nominal(self.poisson) {
+            true => self
+                .exact_levels
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .get(&(kind, kappa_t.to_bits(), max_offset.to_bits()))
+                .cloned(),
+            false => None,
+        };
+        let mut sim = fov_sim_within(&sys, &opts, &support, known.as_deref().map_or(&[], |v| v.as_slice()))?;
         let shift = rung.machined.as_ref().map_or([0.0; 2], |m| m.shift);
         sim.lo += rung.correction[0] + shift[0];
         sim.hi += rung.correction[1] + shift[1];

@@ -232,11 +232,11 @@ fn a_borrowed_support_is_used_only_while_its_ends_stay_dark() {
     let opts = psf::FovOptions { rel_tol: 5e-3, ..Default::default() };
     let own = psf::support(&c.sys, &opts).unwrap();
     let full = psf::fov_sim(&c.sys, &opts).unwrap();
-    let within = psf::fov_sim_within(&c.sys, &opts, &own).unwrap();
+    let within = psf::fov_sim_within(&c.sys, &opts, &own, &[]).unwrap();
     assert_eq!((within.lo, within.hi, within.level), (full.lo, full.hi, full.level));
     assert_eq!(within.rays_total + own.2, full.rays_total, "the search's rays are not counted twice");
     let mid = 0.5 * (full.lo + full.hi);
     let cut = (vec![(mid - 0.1 * full.width, mid + 0.1 * full.width)], own.1, 0);
-    let refound = psf::fov_sim_within(&c.sys, &opts, &cut).unwrap();
+    let refound = psf::fov_sim_within(&c.sys, &opts, &cut, &[]).unwrap();
     assert_eq!((refound.lo, refound.hi), (full.lo, full.hi), "a cut support was trusted");
 }
