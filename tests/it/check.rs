@@ -56,7 +56,10 @@ fn a_three_millimetre_hole_fails_the_design_by_overlap() {
     // The design criterion alone: the deviations off, and the machined cavity too (its traced shifts are
     // the costliest part of a check, and `the_machined_cavity_…` and the default run test them).
     let off = "position = 0\nshrinkage = 0\nrefractive_index = 0\nhole_diameter = 0\nsheet_thickness = 0\nregistration = 0\nregistration_rotation = 0\nscallop = false";
-    let (out, j, _dir) = run_cli(&spec_text(0.05, 3.0, off));
+    // At the top of the range only: the overlap is largest there (ratio ~11), and a 3 mm hole's wide
+    // PSF makes each κT cost ~50 s of CPU.
+    let text = spec_text(0.05, 3.0, off).replace("kappa_t = [0.05, 0.085]", "kappa_t = [0.085]");
+    let (out, j, _dir) = run_cli(&text);
     assert_eq!(out.code, Some(1));
     assert_eq!(j["design"]["pass"], false);
     let overlap = j["criterion"]["overlap"].as_f64().unwrap();
