@@ -655,7 +655,7 @@ impl LensSystem {
         }
         // The cells whose patch the segment's arc range (monotone along a line) can meet. A mapped
         // patch spans `k·w + patch_arcs`, which on a strip's lens leans out of its cell's radial walls
-        // (1.95 mm for the outermost lens at κT 0.085): a neighbour's patch reaches into this cell's
+        // (`a_strip_lens_s_leaning_patch_is_found_where_it_leans`): a neighbour's patch reaches into this cell's
         // arc range, so the candidates come from the patch's range, not the cell's. Other fronts are
         // clipped to their cell: the cells the segment spans, widened by a hair so a ray exactly on a
         // cell edge (the marginal ray at x = w/2) tries both. Ties go to the cell nearer the centre.

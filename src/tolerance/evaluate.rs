@@ -17,10 +17,10 @@
 //!
 //! The common-random-numbers rung ([`Context::traced_level`]) stays on the fitted sphere: it serves
 //! differences between samples and the nominal, calibrated at the nominal, and the check measures its
-//! error against [`Context::traced`] on samples (the "level 1" shortcut). On the default spec that
-//! error is 0.106 of `FOV_des` (the sphere's error does not cancel in the differences at the edge
-//! lens); on the exact front it is 0.003, but the edge lens's exact front still takes the `f64` path
-//! for most rays (its patch leans ~2 mm out of its cell), which made the check 10 minutes slower.
+//! error against [`Context::traced`] on samples (the "level 1" shortcut, `check.json` `shortcuts`): at
+//! the edge lens the sphere's error does not cancel in the differences, and the default spec's figure
+//! is well above `check.accuracy` (see the README's check section). Moving it to the exact front is
+//! still to do.
 //!
 //! The deformation of a deviated cell is solved again (FEM unit cell: ~20 ms) for the centre lens; the
 //! edge lenses take the nominal full-length strip plus the change a 9-lens strip predicts for the
@@ -272,8 +272,9 @@ impl Context {
         let cell = self.deviated_cell(d)?;
         let kappa = kappa_t / self.cell.thickness();
         let def = self.deformed(kind, &cell, d.poisson, kappa)?;
-        // The fitted sphere's centre off the hole's axis (an edge lens of the strip shifts toward the interior, its axis turned inward) is a
-        // hole offset for the model, as it is for the tracer, which builds the same sphere.
+        // The fitted sphere's centre off the hole's axis (an edge lens of the strip shifts toward the
+        // interior, its axis turned inward) is a hole offset for the model, as it is for the tracer,
+        // which builds the same sphere.
         let axis = DVec2::new(kappa * def.apex.x, 1.0 + kappa * def.apex.y).normalize();
         let lean = (def.apex - def.r_prime * axis).x;
         let m = StopModel::deformed(cell.pitch(), self.eta + d.d_eta, &self.aperture_of(d)?, &def, Rays::Isoplanatic)?
