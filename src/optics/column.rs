@@ -77,11 +77,11 @@ impl Column {
     }
 }
 
-/// The cells of one settled batch, lane by lane: every lane entered through the front patch
-/// `(entry_k, entry_j[i])` and ended in cell `(end_k[i], end_j[i])`.
+/// The cells of one settled batch, lane by lane: lane `i` entered through the front patch
+/// `(entry_k[i], entry_j[i])` and ended in cell `(end_k[i], end_j[i])`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct LaneCells {
-    pub entry_k: i32,
+    pub entry_k: [i32; LANES as usize],
     pub entry_j: [i32; LANES as usize],
     pub end_k: [i32; LANES as usize],
     pub end_j: [i32; LANES as usize],
@@ -113,7 +113,7 @@ pub trait Sink {
     fn settled(&mut self, b0: u32, mut mask: u32, fate: Fate, lanes: &LaneCells) {
         while mask != 0 {
             let i = mask.trailing_zeros() as usize;
-            self.ray(b0 + i as u32, fate, (lanes.entry_k, lanes.entry_j[i]), (lanes.end_k[i], lanes.end_j[i]));
+            self.ray(b0 + i as u32, fate, (lanes.entry_k[i], lanes.entry_j[i]), (lanes.end_k[i], lanes.end_j[i]));
             mask &= mask - 1;
         }
     }
@@ -211,6 +211,11 @@ struct FilterPlan {
     /// The band table ([`LensSystem::wall_band`]): entry `i`, the highest point (relative to the sphere
     /// centre) of the patch within `(i + 1)·BAND_STEP` of a wall `y = ±w/2`.
     band: Arc<[f32]>,
+    /// The radial-band table ([`LensSystem::radial_band`]): entry `i` (and `n + i`), the highest point
+    /// (relative to the sphere centre) of the patch within `(i + 1)·BAND_STEP` of the prism's wall
+    /// plane at `c + q` (and at `c − q`); `None` where the neighbouring prisms do not share those walls
+    /// (a leaning patch wider than the cell narrows them).
+    radial_band: Option<Arc<[f32]>>,
 }
 
 /// The exact mapped front as the filter evaluates it: the FEM field's own Q9 elements
@@ -273,6 +278,19 @@ const MAPPED_INNER: f32 = 1e-3;
 /// `y` may cross it before their hit (the steepest scan rays drift ~0.2 mm over the patch's depth).
 const BAND_STEP: f64 = 0.02;
 const BAND_STEPS: usize = 24;
+/// The radial-band table's distance bins ([`BAND_STEP`] each: 1.28 mm from a wall's plane) and `y`
+/// bins across the row.
+const RADIAL_STEPS: usize = 64;
+const RADIAL_YBINS: usize = 32;
+/// Largest `y` drift (mm) between a lane's launch point and its wall crossing that the radial-band
+/// table's `y` bins allow for (each entry covers its bin widened by this).
+const RADIAL_DRIFT: f64 = 0.2;
+/// How far in from each side of the cell (material `x`, mm) [`LensSystem::radial_band`] samples the
+/// patch: past the table's reach (1.28 mm) by more than the patch's lean across its depth.
+const RADIAL_REACH: f64 = 1.8;
+/// The distance to a wall plane a radial-band sample may differ by from the patch points within half
+/// its `x` step (`RADIAL_REACH/96` ≈ 0.019 mm, the patch's `|∂p/∂x|` ≤ ~1.5 there, ×2; mm).
+const RADIAL_SLOP: f64 = 0.03;
 /// What the band table's sampling may miss (mm): the patch's slope (≤ ~1 near the walls) over half a
 /// grid step of `w/128`, ×2.
 const BAND_SLACK: f64 = 0.06;
@@ -419,7 +437,22 @@ impl LensSystem {
                 };
                 let poly = surrogate.map(|s| (s.coeffs.iter().map(|&c| c as f32).collect(), (1.0 / s.scale) as f32));
                 let band = Arc::clone(self.band_cache.get_or_init(|| self.wall_band(centre.z)));
-                Some(FilterPlan { inv_den: 1.0 / den, inv_w: 1.0 / w, w, frames, c, poly, mapped, prism_c, band })
+                let radial_band = self
+                    .radial_band_cache
+                    .get_or_init(|| (q >= 0.5 * w).then(|| self.radial_band(centre.z, a_lo, a_hi)))
+                    .clone();
+                Some(FilterPlan {
+                    inv_den: 1.0 / den,
+                    inv_w: 1.0 / w,
+                    w,
+                    frames,
+                    c,
+                    poly,
+                    mapped,
+                    prism_c,
+                    band,
+                    radial_band,
+                })
             }
             _ => None,
         };
@@ -453,6 +486,64 @@ impl LensSystem {
             band.push((top - cz + BAND_SLACK) as f32);
         }
         band.into()
+    }
+
+    /// The radial-band table of [`FilterPlan`], per wall (the one at arc `a_hi` first, then `a_lo`), per
+    /// `y` bin `j < RADIAL_YBINS` of the row (`w/RADIAL_YBINS` wide), per distance bin
+    /// `i < RADIAL_STEPS`: the highest local `z` (less `cz`) of the front patch within
+    /// `(i + 1)·BAND_STEP` of the wall's plane and within [`RADIAL_DRIFT`] of bin `j` in `y`, plus
+    /// [`BAND_SLACK`]. Sampled over material `x` within [`RADIAL_REACH`] of each side of the cell (the
+    /// patch's points nearest a wall: a mapped patch is clipped there; a sphere or surrogate patch is
+    /// clipped by the prism, so its samples run past the cell and are kept inside it) by
+    /// `RADIAL_REACH/96`, and `y` by `w/128`. The wall planes have no `y` component, so a sample's
+    /// distance is within [`RADIAL_SLOP`] of every point within half an `x` step of it: each is binned
+    /// at its distance less that, and in every `y` bin within the drift and half a `y` step of it.
+    fn radial_band(&self, cz: f64, a_lo: f64, a_hi: f64) -> Arc<[f32]> {
+        let w = self.cell().pitch();
+        let half = 0.5 * w;
+        let k = self.kappa;
+        let (pc, ps, pd) = ((k * a_hi).cos(), (k * a_hi).sin(), a_hi * sinc(k * a_hi));
+        let (mc, ms, md) = ((k * a_lo).cos(), (k * a_lo).sin(), -a_lo * sinc(k * a_lo));
+        let mapped = matches!(self.front, Front::Mapped { .. });
+        let past = if mapped { 0.0 } else { 0.2 * half };
+        let (nd, ny) = (RADIAL_STEPS, RADIAL_YBINS);
+        let bw = w / ny as f64;
+        let reach_y = 0.5 * bw + RADIAL_DRIFT + 0.5 * w / 128.0;
+        let mut top = vec![f64::NEG_INFINITY; 2 * ny * nd];
+        let bin = |d: f64| ((d - RADIAL_SLOP) / BAND_STEP).floor().max(0.0) as usize;
+        let steps = 96;
+        for side in [-1.0, 1.0] {
+            for a in 0..=steps {
+                let x = side * (half - RADIAL_REACH + (RADIAL_REACH + past) * a as f64 / steps as f64);
+                for b in 0..=128 {
+                    let y = w * (b as f64 / 128.0 - 0.5);
+                    let p = self.front_point_local(x, y);
+                    if !mapped && !self.in_cell_local(p) {
+                        continue;
+                    }
+                    let (dp, dm) = (pd - (p.x * pc - p.z * ps), md - (p.z * ms - p.x * mc));
+                    let j_lo = (((y - reach_y + half) / bw).floor().max(0.0) as usize).min(ny - 1);
+                    let j_hi = (((y + reach_y + half) / bw).floor().max(0.0) as usize).min(ny - 1);
+                    for j in j_lo..=j_hi {
+                        for (wall, d) in [(0, dp), (1, dm)] {
+                            let i = bin(d);
+                            if i < nd {
+                                let t = &mut top[(wall * ny + j) * nd + i];
+                                *t = t.max(p.z);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        for row in top.chunks_mut(nd) {
+            let mut m = f64::NEG_INFINITY;
+            for t in row {
+                m = m.max(*t);
+                *t = m;
+            }
+        }
+        top.iter().map(|&t| (t - cz + BAND_SLACK) as f32).collect::<Vec<_>>().into()
     }
 
     /// The mapped front's [`MappedPlan`], or `None` when the map has no Q9 form or the front's field
@@ -706,7 +797,7 @@ impl LensSystem {
             let arc = xa * fp.inv_den * atanc(self.kappa * xa * fp.inv_den);
             let k = round_i32((arc - fp.prism_c) * fp.inv_w);
             let mut lanes = LaneCells {
-                entry_k: k,
+                entry_k: [k; 16],
                 entry_j: [0; 16],
                 end_k: [0; 16],
                 end_j: [0; 16],
@@ -715,34 +806,101 @@ impl LensSystem {
             };
             let (mut sheet, mut det, mut wall, mut missed) = (0u32, 0u32, 0u32, 0u32);
             if k.abs() <= ring {
-                let f = &fp.frames[(k + ring) as usize];
                 let jd = ys.mul(D::splat(fp.inv_w)).round();
                 let jf_launch = jd.to_f32();
-                // Cell frame, relative to the sphere centre, then f32 (|o| < 2R).
-                let ex = xs.sub(D::splat(f.f.tx));
-                let ox = ex.fms(D::splat(f.f.c), D::splat(f.kx)).to_f32();
-                let oz = ex.fma(D::splat(f.f.s), D::splat(f.kz)).to_f32();
                 let oy_launch = ys.sub(jd.mul(D::splat(fp.w))).to_f32();
-                let (ddx, ddy, ddz) = match plan.light {
-                    Light::Point(src) if POINT => {
-                        // Per lane: (origin − source)/|…| (as `ColumnPlan::dir`), into the cell frame.
-                        let (vx, vy, vz) = (xs.sub(D::splat(src.x)), ys.sub(D::splat(src.y)), D::splat(z0 - src.z));
-                        let r = vx.mul(vx).add(vy.mul(vy)).add(vz.mul(vz)).sqrt();
-                        let (gx, gy, gz) = (vx.div(r), vy.div(r), vz.div(r));
-                        let (fc, fs) = (D::splat(f.f.c), D::splat(f.f.s));
-                        (gx.mul(fc).sub(gz.mul(fs)).to_f32(), gy.to_f32(), gx.mul(fs).add(gz.mul(fc)).to_f32())
-                    }
-                    _ => (s(f.dl[0]), s(f.dl[1]), s(f.dl[2])),
+                // The launch point (cell frame `f`, relative to the sphere centre, then f32: |o| < 2R)
+                // and the direction, lane by lane.
+                let launch = |f: &FramePlan| -> [V; 5] {
+                    let ex = xs.sub(D::splat(f.f.tx));
+                    let ox = ex.fms(D::splat(f.f.c), D::splat(f.kx)).to_f32();
+                    let oz = ex.fma(D::splat(f.f.s), D::splat(f.kz)).to_f32();
+                    let (ddx, ddy, ddz) = match plan.light {
+                        Light::Point(src) if POINT => {
+                            // Per lane: (origin − source)/|…| (as `ColumnPlan::dir`), into the cell frame.
+                            let (vx, vy, vz) = (xs.sub(D::splat(src.x)), ys.sub(D::splat(src.y)), D::splat(z0 - src.z));
+                            let r = vx.mul(vx).add(vy.mul(vy)).add(vz.mul(vz)).sqrt();
+                            let (gx, gy, gz) = (vx.div(r), vy.div(r), vz.div(r));
+                            let (fc, fs) = (D::splat(f.f.c), D::splat(f.f.s));
+                            (gx.mul(fc).sub(gz.mul(fs)).to_f32(), gy.to_f32(), gx.mul(fs).add(gz.mul(fc)).to_f32())
+                        }
+                        _ => (s(f.dl[0]), s(f.dl[1]), s(f.dl[2])),
+                    };
+                    [ox, oz, ddx, ddy, ddz]
                 };
-                let (px, pz) = (ox.add(cx), oz.add(cz));
+                let [mut ox, mut oz, mut ddx, mut ddy, mut ddz] = launch(&fp.frames[(k + ring) as usize]);
                 // Front sphere (|d| = 1): λ = −b − √(b² − c).
-                let sphere = |oy: V| {
+                let sphere = |ox: V, oy: V, oz: V, ddx: V, ddy: V, ddz: V| {
                     let bq = ox.fma(ddx, oy.fma(ddy, oz.mul(ddz)));
                     let cq = ox.fma(ox, oy.fma(oy, oz.fms(oz, s(c.r2))));
                     let disc = bq.fms(bq, cq);
                     (disc, zero.sub(bq).sub(disc.max(zero).sqrt()))
                 };
-                let (mut disc, mut t) = sphere(oy_launch);
+                let (mut disc, mut t) = sphere(ox, oy_launch, oz, ddx, ddy, ddz);
+                // Per lane: the frame its ray is traced in (the prism of its hit) and whether it was
+                // launched over that prism.
+                let mut kf = s(k as f32);
+                let mut xlanes = zero;
+                let mut xcross_ok = zero;
+                // A lane whose sphere hit lies beyond a radial wall of the launch prism is traced in the
+                // next prism's frame (frame k ± 1, when modelled). The ray crosses the wall at W before
+                // its hit; it met no patch of the launch prism if it was launched inside that prism, W
+                // lies on the wall inside the row (so L→W stays in the prism and the row: both convex),
+                // the ray descends there, and W lies above every point of the launch prism's patch
+                // within the launch point's distance of the wall's plane (the radial band table,
+                // [`BAND_STEP`] per entry): the segment lies within that distance, above W. Past W
+                // the segment lies in the next prism, where the front is that prism's patch alone.
+                if let Some(xb) = fp.radial_band.as_deref() {
+                    let (hx, hz) = (t.fma(ddx, ox.add(cx)), t.fma(ddz, oz.add(cz)));
+                    let to_p = hx.fms(pc, hz.mul(ps)).gt(s(c.pd + c.g));
+                    let to_m = hz.fms(ms, hx.mul(mc)).gt(s(c.md + c.g));
+                    let aimed = disc.gt(zero);
+                    let mask_p = if k < ring { to_p.and(aimed).mask() & live } else { 0 };
+                    let mask_m = if k > -ring { to_m.and(aimed).mask() & live } else { 0 };
+                    if mask_p | mask_m != 0 {
+                        let (px, pz) = (ox.add(cx), oz.add(cz));
+                        let lanes_p = to_p.and(aimed);
+                        let dist_p = s(c.pd + c.g).sub(px.fms(pc, pz.mul(ps)));
+                        let dist_m = s(c.md + c.g).sub(pz.fms(ms, px.mul(mc)));
+                        let (den_p, den_m) = (ddx.fms(pc, ddz.mul(ps)), ddz.fms(ms, ddx.mul(mc)));
+                        let dist = lanes_p.select(dist_p, dist_m);
+                        let den = lanes_p.select(den_p, den_m);
+                        let tw = dist.div(den);
+                        let (yw, zw) = (tw.fma(ddy, oy_launch), tw.fma(ddz, oz));
+                        let (nd, nyb) = (RADIAL_STEPS as f32, RADIAL_YBINS as f32);
+                        let bin = dist.mul(s(1.0 / BAND_STEP as f32)).floor();
+                        let jy = yw.add(half).mul(s(nyb / fp.w as f32)).floor().max(zero).min(s(nyb - 1.0));
+                        let wall_off = lanes_p.select(zero, s(nyb * nd));
+                        let idx = bin.max(zero).min(s(nd - 1.0)).add(jy.fma(s(nd), wall_off));
+                        // SAFETY: every part of the index is clamped to its range (lanes past the
+                        // distance bins fail `bin < nd`).
+                        let zb = unsafe { V::gather(xb.as_ptr(), idx, 0) };
+                        xcross_ok = inside(px, oy_launch, pz)
+                            .and(bin.lt(s(nd)))
+                            .and(den.gt(s(1e-3)))
+                            .and(ddz.lt(zero))
+                            .and(tw.gt(zero))
+                            .and(yw.abs().le(yh))
+                            .and(yw.sub(oy_launch).abs().le(s(RADIAL_DRIFT as f32)))
+                            .and(zw.ge(zb.add(s(c.g))));
+                        let mut pick = |mask: u32, dk: i32, sel: V| {
+                            if mask != 0 {
+                                let [a, b, cc, d, e] = launch(&fp.frames[(k + dk + ring) as usize]);
+                                ox = sel.select(a, ox);
+                                oz = sel.select(b, oz);
+                                ddx = sel.select(cc, ddx);
+                                ddy = sel.select(d, ddy);
+                                ddz = sel.select(e, ddz);
+                                kf = sel.select(s((k + dk) as f32), kf);
+                                xlanes = xlanes.or(sel);
+                            }
+                        };
+                        pick(mask_p, 1, lanes_p);
+                        pick(mask_m, -1, to_m.and(aimed).andnot(lanes_p));
+                        (disc, t) = sphere(ox, oy_launch, oz, ddx, ddy, ddz);
+                    }
+                }
+                let (px, pz) = (ox.add(cx), oz.add(cz));
                 // A lane whose sphere hit lies in the next row across y (the rows are translates: the
                 // same frame) is traced in that row's frame. The ray then crosses the shared wall
                 // `y = ±w/2` at W before its hit; it met no patch of the launch row if W lies in the
@@ -755,7 +913,7 @@ impl LensSystem {
                 let cross_mask = crossing.mask() & live;
                 let (oy, jf) = if cross_mask != 0 {
                     let oy = shift.fnma(wf, oy_launch);
-                    (disc, t) = sphere(oy);
+                    (disc, t) = sphere(ox, oy, oz, ddx, ddy, ddz);
                     (oy, jf_launch.add(shift))
                 } else {
                     (oy_launch, jf_launch)
@@ -773,6 +931,8 @@ impl LensSystem {
                 } else {
                     inside(px, oy_launch, pz)
                 };
+                // A lane traced in the next prism's frame must not also cross a row wall.
+                let launch_ok = xlanes.select(xcross_ok.andnot(crossing), launch_ok);
                 let (mut sx, mut sy, mut sz) = (t.fma(ddx, ox), t.fma(ddy, oy), t.fma(ddz, oz));
                 let ir = s(c.inv_r);
                 let (mut nx, mut ny, mut nz) = (sx.mul(ir), sy.mul(ir), sz.mul(ir));
@@ -906,7 +1066,7 @@ impl LensSystem {
                 let dk = arc.mul(inv_wf).round();
                 let dj = by.mul(inv_wf).round();
                 let cell_ok = arc.sub(dk.mul(wf)).abs().le(yh).and(by.sub(dj.mul(wf)).abs().le(yh)).and(arc_ok);
-                let (kb, jb) = (dk.add(s(k as f32)), dj.add(jf));
+                let (kb, jb) = (dk.add(kf), dj.add(jf));
                 let ok = in0
                     .and(front_ok)
                     .and(disc.gt(s(FILTER_DISC)))
@@ -976,7 +1136,8 @@ impl LensSystem {
                 lanes.end_k = kb.to_i32();
                 lanes.end_j = jb.to_i32();
                 let centre_j = jf.abs().lt(s(0.5)).mask();
-                lanes.entry_centre = if k == 0 { centre_j } else { 0 };
+                lanes.entry_k = kf.to_i32();
+                lanes.entry_centre = kf.abs().lt(s(0.5)).mask() & centre_j;
                 lanes.end_centre = kb.abs().lt(s(0.5)).and(jb.abs().lt(s(0.5))).mask();
             }
             sink.settled(b, sheet, Fate::AbsorbedSheet, &lanes);

@@ -306,6 +306,9 @@ pub struct LensSystem {
     pub(super) mapped_cache: std::sync::OnceLock<Option<Arc<super::column::MappedPlan>>>,
     /// The filter's wall-band table ([`LensSystem::column_plan`]), built on first use.
     pub(super) band_cache: std::sync::OnceLock<Arc<[f32]>>,
+    /// The filter's radial-band table ([`LensSystem::column_plan`]; `None` where the prisms are not
+    /// adjacent), built on first use.
+    pub(super) radial_band_cache: std::sync::OnceLock<Option<Arc<[f32]>>>,
 }
 
 /// A smooth height perturbation of the undeformed front, `z = front_z(x, y) + δ(x, y)` in the cell's
@@ -412,6 +415,7 @@ impl LensSystem {
         self.field = Some(field);
         self.mapped_cache = std::sync::OnceLock::new();
         self.band_cache = std::sync::OnceLock::new();
+        self.radial_band_cache = std::sync::OnceLock::new();
         self.bound_front();
         Ok(self)
     }
@@ -480,6 +484,7 @@ impl LensSystem {
             filter: true,
             mapped_cache: std::sync::OnceLock::new(),
             band_cache: std::sync::OnceLock::new(),
+            radial_band_cache: std::sync::OnceLock::new(),
         };
         sys.bound_front();
         Ok(sys)
@@ -633,7 +638,7 @@ impl LensSystem {
 
     /// Inside the local cell `(0, 0)` prism (walls on radial planes, `|y| <= w/2`)?
     #[inline]
-    fn in_cell_local(&self, p: DVec3) -> bool {
+    pub(super) fn in_cell_local(&self, p: DVec3) -> bool {
         p.y.abs() <= 0.5 * self.cell.pitch() && p.x.abs() * self.wedge_c - p.z * self.wedge_s <= self.wedge_d
     }
 

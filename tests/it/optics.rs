@@ -154,7 +154,7 @@ impl Sink for Record {
         while mask != 0 {
             let i = mask.trailing_zeros() as usize;
             self.2.insert(b0 + i as u32);
-            self.ray(b0 + i as u32, fate, (lanes.entry_k, lanes.entry_j[i]), (lanes.end_k[i], lanes.end_j[i]));
+            self.ray(b0 + i as u32, fate, (lanes.entry_k[i], lanes.entry_j[i]), (lanes.end_k[i], lanes.end_j[i]));
             mask &= mask - 1;
         }
     }

@@ -27,6 +27,53 @@ pub struct Mesh {
     /// `2/(xb[k+1] − xb[k])` and `2/(sb[k+1] − sb[k])`: [`Mesh::locate`] multiplies instead of dividing.
     inv_x: Vec<f64>,
     inv_s: Vec<f64>,
+    /// [`Mesh::locate`]'s O(1) starts into `xb` and `sb`.
+    x_index: BreakIndex,
+    s_index: BreakIndex,
+}
+
+/// A uniform bucketing of increasing breaks, so that `#{b <= x}` (the `partition_point` that locates a
+/// point) starts one bucket back and steps over at most a few breaks instead of bisecting: the
+/// tracer's exact path locates a point in the mesh for every map evaluation, and a 33-lens strip has
+/// hundreds of element columns. Buckets are as wide as the narrowest interval, so at most two breaks
+/// fall in one.
+#[derive(Debug, Clone)]
+struct BreakIndex {
+    x0: f64,
+    inv: f64,
+    /// Per bucket `i`: `#{b <= x0 + (i − 1)/inv}`, a lower bound of the count anywhere in bucket `i`.
+    start: Vec<u32>,
+}
+
+impl BreakIndex {
+    fn new(b: &[f64]) -> Self {
+        let (x0, x1) = (b[0], b[b.len() - 1]);
+        let narrowest = b.windows(2).map(|p| p[1] - p[0]).fold(f64::INFINITY, f64::min);
+        // At most 2^16 buckets: a mesh graded below (span / 65536) steps over more breaks, still exact.
+        let n = ((x1 - x0) / narrowest).ceil().clamp(1.0, 65536.0) as usize;
+        let inv = n as f64 / (x1 - x0);
+        let start = (0..=n + 1)
+            .map(|i| {
+                let at = x0 + (i as f64 - 1.0) / inv;
+                b.partition_point(|&v| v <= at) as u32
+            })
+            .collect();
+        Self { x0, inv, start }
+    }
+
+    /// `b.partition_point(|&v| v <= x)`, exactly.
+    #[inline]
+    fn count_le(&self, b: &[f64], x: f64) -> usize {
+        let f = (x - self.x0) * self.inv;
+        if !(f >= 0.0 && f < (self.start.len() - 1) as f64) {
+            return b.partition_point(|&v| v <= x);
+        }
+        let mut k = self.start[f as usize] as usize;
+        while k < b.len() && b[k] <= x {
+            k += 1;
+        }
+        k
+    }
 }
 
 /// Where [`Mesh::locate`] puts a point: the element, its column, the reference coordinates, and the
@@ -70,7 +117,8 @@ impl Mesh {
         }
         let inv = |b: &[f64]| b.windows(2).map(|p| 2.0 / (p[1] - p[0])).collect();
         let (inv_x, inv_s) = (inv(&xb), inv(&sb));
-        Self { xb, sb, h, nodes, elements, inv_x, inv_s }
+        let (x_index, s_index) = (BreakIndex::new(&xb), BreakIndex::new(&sb));
+        Self { xb, sb, h, nodes, elements, inv_x, inv_s, x_index, s_index }
     }
 
     /// Node columns and rows.
@@ -88,7 +136,7 @@ impl Mesh {
     /// coordinates outside `[−1, 1]` (the field is then extrapolated, never undefined).
     pub fn locate(&self, p: DVec2) -> Location {
         let nex = self.xb.len() - 1;
-        let ex = match self.xb.partition_point(|&b| b <= p.x) {
+        let ex = match self.x_index.count_le(&self.xb, p.x) {
             0 => 0,
             k => (k - 1).min(nex - 1),
         };
@@ -96,7 +144,7 @@ impl Mesh {
         let (h, dh) = self.h_interp_d(ex, xi);
         let s = p.y / h;
         let nez = self.sb.len() - 1;
-        let ez = match self.sb.partition_point(|&b| b <= s) {
+        let ez = match self.s_index.count_le(&self.sb, s) {
             0 => 0,
             k => (k - 1).min(nez - 1),
         };
@@ -139,4 +187,29 @@ pub fn graded_both(a: f64, b: f64, n: usize, g: f64) -> Vec<f64> {
 /// `n` intervals of `[0, 1]` refined toward `1` by the power `g >= 1`: `s = 1 − (1 − t)^g`.
 pub fn graded_top(n: usize, g: f64) -> Vec<f64> {
     (0..=n).map(|k| if k == n { 1.0 } else { 1.0 - (1.0 - k as f64 / n as f64).powf(g) }).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The bucketed count is `partition_point` exactly: at every break, a hair either side of it, at
+    /// seeded random points over and past the range, and at the non-finite values.
+    #[test]
+    fn break_index_counts_as_partition_point() {
+        for b in [graded_both(-115.5, 115.5, 396, 2.0), graded_top(12, 1.6), uniform(0.0, 1.0, 1)] {
+            let index = BreakIndex::new(&b);
+            let mut xs = vec![f64::NAN, f64::INFINITY, f64::NEG_INFINITY, b[0] - 1.0, b[b.len() - 1] + 1.0];
+            for &v in &b {
+                xs.extend([v, v.next_up(), v.next_down()]);
+            }
+            // A Weyl sequence: every part of the range, deterministic.
+            let span = b[b.len() - 1] - b[0];
+            let golden = 0.5 * (5f64.sqrt() - 1.0);
+            xs.extend((0..20_000).map(|i| b[0] - 0.1 * span + 1.2 * span * (i as f64 * golden).fract()));
+            for x in xs {
+                assert_eq!(index.count_le(&b, x), b.partition_point(|&v| v <= x), "x = {x}");
+            }
+        }
+    }
 }
