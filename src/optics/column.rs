@@ -282,6 +282,10 @@ const BAND_STEPS: usize = 24;
 /// bins across the row.
 const RADIAL_STEPS: usize = 64;
 const RADIAL_YBINS: usize = 32;
+/// The radial-band table's slope classes (mm of height per mm of distance from the wall): a lane
+/// takes the steepest class its segment's slope `−d_z/(d·n)` reaches (a ray 30° off the wall plane
+/// rises 1.7, one 5° off 11).
+const RADIAL_SLOPES: [f64; 8] = [0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0];
 /// Largest `y` drift (mm) between a lane's launch point and its wall crossing that the radial-band
 /// table's `y` bins allow for (each entry covers its bin widened by this).
 const RADIAL_DRIFT: f64 = 0.2;
@@ -489,10 +493,12 @@ impl LensSystem {
     }
 
     /// The radial-band table of [`FilterPlan`], per wall (the one at arc `a_hi` first, then `a_lo`), per
-    /// `y` bin `j < RADIAL_YBINS` of the row (`w/RADIAL_YBINS` wide), per distance bin
-    /// `i < RADIAL_STEPS`: the highest local `z` (less `cz`) of the front patch within
-    /// `(i + 1)·BAND_STEP` of the wall's plane and within [`RADIAL_DRIFT`] of bin `j` in `y`, plus
-    /// [`BAND_SLACK`]. Sampled over material `x` within [`RADIAL_REACH`] of each side of the cell (the
+    /// `y` bin `j < RADIAL_YBINS` of the row (`w/RADIAL_YBINS` wide), per slope `σ` of
+    /// [`RADIAL_SLOPES`], per distance bin `I < RADIAL_STEPS`: the highest `z_P − u·σ` (local `z` less
+    /// `cz`, plus [`BAND_SLACK`]) over the front patch's points `P` within `(I + 1)·BAND_STEP` of the
+    /// wall's plane and within [`RADIAL_DRIFT`] of bin `j` in `y`, `u = i·BAND_STEP` the lower edge of
+    /// the distance bin `i` holding `P`. A ray segment that rises by at least `σ` per mm of distance
+    /// from the wall is above every such point if its crossing `W` is above the entry. Sampled over material `x` within [`RADIAL_REACH`] of each side of the cell (the
     /// patch's points nearest a wall: a mapped patch is clipped there; a sphere or surrogate patch is
     /// clipped by the prism, so its samples run past the cell and are kept inside it) by
     /// `RADIAL_REACH/96`, and `y` by `w/128`. The wall planes have no `y` component, so a sample's
@@ -536,14 +542,18 @@ impl LensSystem {
                 }
             }
         }
-        for row in top.chunks_mut(nd) {
-            let mut m = f64::NEG_INFINITY;
-            for t in row {
-                m = m.max(*t);
-                *t = m;
+        // Per slope class: the running maximum of `top[i] − i·BAND_STEP·σ` over the distance bins.
+        let mut out = Vec::with_capacity(2 * ny * RADIAL_SLOPES.len() * nd);
+        for row in top.chunks(nd) {
+            for &sigma in &RADIAL_SLOPES {
+                let mut m = f64::NEG_INFINITY;
+                for (i, &t) in row.iter().enumerate() {
+                    m = m.max(t - i as f64 * BAND_STEP * sigma);
+                    out.push((m - cz + BAND_SLACK) as f32);
+                }
             }
         }
-        top.iter().map(|&t| (t - cz + BAND_SLACK) as f32).collect::<Vec<_>>().into()
+        out.into()
     }
 
     /// The mapped front's [`MappedPlan`], or `None` when the map has no Q9 form or the front's field
@@ -870,8 +880,14 @@ impl LensSystem {
                         let (nd, nyb) = (RADIAL_STEPS as f32, RADIAL_YBINS as f32);
                         let bin = dist.mul(s(1.0 / BAND_STEP as f32)).floor();
                         let jy = yw.add(half).mul(s(nyb / fp.w as f32)).floor().max(zero).min(s(nyb - 1.0));
-                        let wall_off = lanes_p.select(zero, s(nyb * nd));
-                        let idx = bin.max(zero).min(s(nd - 1.0)).add(jy.fma(s(nd), wall_off));
+                        let ns = RADIAL_SLOPES.len() as f32;
+                        let sigma = zero.sub(ddz).div(den);
+                        let mut class = zero;
+                        for &m in &RADIAL_SLOPES[1..] {
+                            class = class.add(sigma.ge(s(m as f32)).and(one));
+                        }
+                        let row = lanes_p.select(zero, s(nyb)).add(jy).fma(s(ns), class);
+                        let idx = bin.max(zero).min(s(nd - 1.0)).add(row.mul(s(nd)));
                         // SAFETY: every part of the index is clamped to its range (lanes past the
                         // distance bins fail `bin < nd`).
                         let zb = unsafe { V::gather(xb.as_ptr(), idx, 0) };

@@ -178,6 +178,9 @@ struct Agreement {
     settled: u64,
     near_edge: u64,
     crossed: u64,
+    /// Settled by the filter through a patch of another column than the one launched over (the
+    /// lanes it traces in the next prism's frame).
+    settled_across: u64,
     at_guard: u64,
     max_err: f64,
 }
@@ -244,6 +247,13 @@ fn filter_against_f64(systems: &[LensSystem], columns: usize, seed: u64) -> Agre
                         sys.front_model()
                     );
                     a.checked += 1;
+                    let kappa = sys.kappa();
+                    let arc =
+                        if kappa == 0.0 { origin.x } else { (kappa * origin.x).atan2(1.0 + kappa * origin.z) / kappa };
+                    let k_launch = (arc / 7.0).round() as i32;
+                    if rec.2.contains(&b) && entry.0 != k_launch && o.fate != Fate::Missed {
+                        a.settled_across += 1;
+                    }
                     if o.fate == Fate::Detected || o.fate == Fate::AbsorbedWall {
                         a.near_edge += 1;
                     }
@@ -288,6 +298,7 @@ fn column_filter_agrees_with_double_precision_ray_by_ray() {
     ];
     let a = filter_against_f64(&systems, 500, 11);
     assert!(a.checked > 500_000 && a.near_edge > 50_000 && a.crossed > 50_000 && a.at_guard > 100, "{a:?}");
+    assert!(a.settled_across > 5_000, "{a:?}");
     // The measured f32 error of the decision positions is far inside the margin.
     eprintln!("{a:?}: largest f32 position error of the column filter {:.3e} mm (margin {FILTER_GUARD} mm)", a.max_err);
     assert!(a.max_err > 0.0 && a.max_err < FILTER_GUARD / 10.0, "{}", a.max_err);
@@ -348,7 +359,7 @@ fn mapped_front_filter_agrees_with_the_exact_tracer_ray_by_ray() {
     let systems = [sys(&fem(0.085)), sys(&fem(-0.085)), sys(&edge), scalloped];
     let a = filter_against_f64(&systems, 120, 17);
     eprintln!("{a:?}: settled by the filter {:.3}", a.settled as f64 / a.checked as f64);
-    assert!(a.checked > 100_000 && a.near_edge > 5_000 && a.crossed > 5_000, "{a:?}");
+    assert!(a.checked > 100_000 && a.near_edge > 5_000 && a.crossed > 5_000 && a.settled_across > 500, "{a:?}");
     assert!(a.max_err > 0.0 && a.max_err < FILTER_GUARD / 10.0, "{}", a.max_err);
     assert!(a.settled as f64 > 0.7 * a.checked as f64, "{a:?}");
 }
