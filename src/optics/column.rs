@@ -327,6 +327,15 @@ struct FilterConsts {
     mc: f32,
     ms: f32,
     md: f32,
+    /// The crossing planes at arcs `c ± (w − q)`, the neighbouring prisms' near walls (the prism's own
+    /// when `q = w/2`, else past the strip between the prisms where both patches may lie), unshrunk:
+    /// `x·xpc − z·xps = xpd` and `z·xms − x·xmc = xmd`, as the walls above.
+    xpc: f32,
+    xps: f32,
+    xpd: f32,
+    xmc: f32,
+    xms: f32,
+    xmd: f32,
     yh: f32,
     rh2_out: f32,
     rh2_in: f32,
@@ -396,6 +405,7 @@ impl LensSystem {
             _ => (0.0, 0.5 * w),
         };
         let (a_lo, a_hi) = (prism_c - q, prism_c + q);
+        let (x_lo, x_hi) = (prism_c - (w - q), prism_c + (w - q));
         let usable = match &self.front {
             Front::Mapped { .. } => mapped.is_some() && q > 4.0 * guard && prism_c.is_finite(),
             _ => true,
@@ -434,6 +444,12 @@ impl LensSystem {
                     mc: (self.kappa * a_lo).cos() as f32,
                     ms: (self.kappa * a_lo).sin() as f32,
                     md: (-a_lo * sinc(self.kappa * a_lo) - g) as f32,
+                    xpc: (self.kappa * x_hi).cos() as f32,
+                    xps: (self.kappa * x_hi).sin() as f32,
+                    xpd: (x_hi * sinc(self.kappa * x_hi)) as f32,
+                    xmc: (self.kappa * x_lo).cos() as f32,
+                    xms: (self.kappa * x_lo).sin() as f32,
+                    xmd: (-x_lo * sinc(self.kappa * x_lo)) as f32,
                     yh: (0.5 * w - g) as f32,
                     rh2_out: ((r_hole + g) * (r_hole + g)) as f32,
                     rh2_in: ((r_hole - g).max(0.0) * (r_hole - g).max(0.0)) as f32,
@@ -441,10 +457,8 @@ impl LensSystem {
                 };
                 let poly = surrogate.map(|s| (s.coeffs.iter().map(|&c| c as f32).collect(), (1.0 / s.scale) as f32));
                 let band = Arc::clone(self.band_cache.get_or_init(|| self.wall_band(centre.z)));
-                let radial_band = self
-                    .radial_band_cache
-                    .get_or_init(|| (q >= 0.5 * w).then(|| self.radial_band(centre.z, a_lo, a_hi)))
-                    .clone();
+                let radial_band =
+                    self.radial_band_cache.get_or_init(|| Some(self.radial_band(centre.z, x_lo, x_hi))).clone();
                 Some(FilterPlan {
                     inv_den: 1.0 / den,
                     inv_w: 1.0 / w,
@@ -492,13 +506,15 @@ impl LensSystem {
         band.into()
     }
 
-    /// The radial-band table of [`FilterPlan`], per wall (the one at arc `a_hi` first, then `a_lo`), per
-    /// `y` bin `j < RADIAL_YBINS` of the row (`w/RADIAL_YBINS` wide), per slope `σ` of
-    /// [`RADIAL_SLOPES`], per distance bin `I < RADIAL_STEPS`: the highest `z_P − u·σ` (local `z` less
-    /// `cz`, plus [`BAND_SLACK`]) over the front patch's points `P` within `(I + 1)·BAND_STEP` of the
-    /// wall's plane and within [`RADIAL_DRIFT`] of bin `j` in `y`, `u = i·BAND_STEP` the lower edge of
-    /// the distance bin `i` holding `P`. A ray segment that rises by at least `σ` per mm of distance
-    /// from the wall is above every such point if its crossing `W` is above the entry. Sampled over material `x` within [`RADIAL_REACH`] of each side of the cell (the
+    /// The radial-band table of [`FilterPlan`], per crossing plane (the one at arc `a_hi` first, then
+    /// `a_lo`: the neighbouring prisms' near walls), per `y` bin `j < RADIAL_YBINS` of the row
+    /// (`w/RADIAL_YBINS` wide), per slope `σ` of [`RADIAL_SLOPES`], per distance bin `I < RADIAL_STEPS`:
+    /// the highest `z_P − u·σ` (local `z` less `cz`, plus [`BAND_SLACK`]) over the points `P` of the
+    /// front patch and of its copy in the prism beyond the plane that lie on the patch's side of the
+    /// plane, within `(I + 1)·BAND_STEP` of it and within [`RADIAL_DRIFT`] of bin `j` in `y`,
+    /// `u = i·BAND_STEP` the lower edge of the distance bin `i` holding `P`. A ray segment that rises by
+    /// at least `σ` per mm of distance from the plane is above every such point if its crossing `W`
+    /// is above the entry. Sampled over material `x` within [`RADIAL_REACH`] of each side of the cell (the
     /// patch's points nearest a wall: a mapped patch is clipped there; a sphere or surrogate patch is
     /// clipped by the prism, so its samples run past the cell and are kept inside it) by
     /// `RADIAL_REACH/96`, and `y` by `w/128`. The wall planes have no `y` component, so a sample's
@@ -516,7 +532,10 @@ impl LensSystem {
         let bw = w / ny as f64;
         let reach_y = 0.5 * bw + RADIAL_DRIFT + 0.5 * w / 128.0;
         let mut top = vec![f64::NEG_INFINITY; 2 * ny * nd];
-        let bin = |d: f64| ((d - RADIAL_SLOP) / BAND_STEP).floor().max(0.0) as usize;
+        // A sample at distance `d` stands for points down to `d − RADIAL_SLOP`: those past the plane
+        // (the neighbour's patch beyond its wall) are not on the segment's side.
+        let bin = |d: f64| (d >= -RADIAL_SLOP).then(|| ((d - RADIAL_SLOP) / BAND_STEP).floor().max(0.0) as usize);
+        let (next, prev) = (self.frame(1), self.frame(-1));
         let steps = 96;
         for side in [-1.0, 1.0] {
             for a in 0..=steps {
@@ -527,16 +546,22 @@ impl LensSystem {
                     if !mapped && !self.in_cell_local(p) {
                         continue;
                     }
-                    let (dp, dm) = (pd - (p.x * pc - p.z * ps), md - (p.z * ms - p.x * mc));
                     let j_lo = (((y - reach_y + half) / bw).floor().max(0.0) as usize).min(ny - 1);
                     let j_hi = (((y + reach_y + half) / bw).floor().max(0.0) as usize).min(ny - 1);
-                    for j in j_lo..=j_hi {
-                        for (wall, d) in [(0, dp), (1, dm)] {
-                            let i = bin(d);
-                            if i < nd {
-                                let t = &mut top[(wall * ny + j) * nd + i];
-                                *t = t.max(p.z);
-                            }
+                    // The patch itself against both planes, its copies in the next and the previous
+                    // prism against the plane on their side.
+                    let (pn, pp) = (next.to_global_p(p), prev.to_global_p(p));
+                    let hits = [
+                        (0, p, pd - (p.x * pc - p.z * ps)),
+                        (1, p, md - (p.z * ms - p.x * mc)),
+                        (0, pn, pd - (pn.x * pc - pn.z * ps)),
+                        (1, pp, md - (pp.z * ms - pp.x * mc)),
+                    ];
+                    for (wall, q, d) in hits {
+                        let Some(i) = bin(d).filter(|&i| i < nd) else { continue };
+                        for j in j_lo..=j_hi {
+                            let t = &mut top[(wall * ny + j) * nd + i];
+                            *t = t.max(q.z);
                         }
                     }
                 }
@@ -815,6 +840,8 @@ impl LensSystem {
                 end_centre: 0,
             };
             let (mut sheet, mut det, mut wall, mut missed) = (0u32, 0u32, 0u32, 0u32);
+            // Lanes shown to leave the ring without meeting a front patch.
+            let mut escaped = 0u32;
             if k.abs() <= ring {
                 let jd = ys.mul(D::splat(fp.inv_w)).round();
                 let jf_launch = jd.to_f32();
@@ -853,26 +880,39 @@ impl LensSystem {
                 let mut xlanes = zero;
                 let mut xcross_ok = zero;
                 // A lane whose sphere hit lies beyond a radial wall of the launch prism is traced in the
-                // next prism's frame (frame k ± 1, when modelled). The ray crosses the wall at W before
-                // its hit; it met no patch of the launch prism if it was launched inside that prism, W
-                // lies on the wall inside the row (so L→W stays in the prism and the row: both convex),
-                // the ray descends there, and W lies above every point of the launch prism's patch
-                // within the launch point's distance of the wall's plane (the radial band table,
-                // [`BAND_STEP`] per entry): the segment lies within that distance, above W. Past W
-                // the segment lies in the next prism, where the front is that prism's patch alone.
+                // next prism's frame (frame k ± 1, when modelled). The ray crosses that prism's near
+                // wall (the launch prism's own when the prisms touch) at W before its hit; it met no
+                // patch on the way if it was launched inside its prism, W lies inside the row (so L→W
+                // stays in the row: convex), the ray descends there, and W lies above every point of
+                // the launch prism's patch and the next one's on this side of W's plane within the
+                // launch point's distance of it (the radial band table, [`BAND_STEP`] per entry): the
+                // segment lies within that distance, above W. Past W the segment lies in the next
+                // prism, where the front is that prism's patch alone.
                 if let Some(xb) = fp.radial_band.as_deref() {
                     let (hx, hz) = (t.fma(ddx, ox.add(cx)), t.fma(ddz, oz.add(cz)));
                     let to_p = hx.fms(pc, hz.mul(ps)).gt(s(c.pd + c.g));
                     let to_m = hz.fms(ms, hx.mul(mc)).gt(s(c.md + c.g));
                     let aimed = disc.gt(zero);
-                    let mask_p = if k < ring { to_p.and(aimed).mask() & live } else { 0 };
-                    let mask_m = if k > -ring { to_m.and(aimed).mask() & live } else { 0 };
-                    if mask_p | mask_m != 0 {
+                    let all = one.ge(zero);
+                    let (den_p, den_m) = (ddx.fms(s(c.xpc), ddz.mul(s(c.xps))), ddz.fms(s(c.xms), ddx.mul(s(c.xmc))));
+                    // Crossing into the next modelled prism (predicted by the sphere hit), or leaving
+                    // the ring through its outermost prism's outer wall (any lane heading for it).
+                    let cross_p = if k < ring { to_p.and(aimed) } else { zero };
+                    let cross_m = if k > -ring { to_m.and(aimed).andnot(cross_p) } else { zero };
+                    let crossing_x = cross_p.or(cross_m);
+                    let esc_p = if k == ring {
+                        den_p.gt(s(1e-3)).and(if k == -ring { den_p.ge(den_m) } else { all }).andnot(crossing_x)
+                    } else {
+                        zero
+                    };
+                    let esc_m = if k == -ring { den_m.gt(s(1e-3)).andnot(esc_p).andnot(crossing_x) } else { zero };
+                    let tested = crossing_x.or(esc_p).or(esc_m);
+                    if tested.mask() & live != 0 {
                         let (px, pz) = (ox.add(cx), oz.add(cz));
-                        let lanes_p = to_p.and(aimed);
-                        let dist_p = s(c.pd + c.g).sub(px.fms(pc, pz.mul(ps)));
-                        let dist_m = s(c.md + c.g).sub(pz.fms(ms, px.mul(mc)));
-                        let (den_p, den_m) = (ddx.fms(pc, ddz.mul(ps)), ddz.fms(ms, ddx.mul(mc)));
+                        let lanes_p = cross_p.or(esc_p);
+                        let (xpc, xps, xmc, xms) = (s(c.xpc), s(c.xps), s(c.xmc), s(c.xms));
+                        let dist_p = s(c.xpd).sub(px.fms(xpc, pz.mul(xps)));
+                        let dist_m = s(c.xmd).sub(pz.fms(xms, px.mul(xmc)));
                         let dist = lanes_p.select(dist_p, dist_m);
                         let den = lanes_p.select(den_p, den_m);
                         let tw = dist.div(den);
@@ -899,8 +939,12 @@ impl LensSystem {
                             .and(yw.abs().le(yh))
                             .and(yw.sub(oy_launch).abs().le(s(RADIAL_DRIFT as f32)))
                             .and(zw.ge(zb.add(s(c.g))));
-                        let mut pick = |mask: u32, dk: i32, sel: V| {
-                            if mask != 0 {
+                        // Past the outermost prism's outer wall the ray's arc only grows away from the
+                        // ring (it is monotone along a line): it meets no front patch, and the f64
+                        // tracer calls it missed, with no entry, in the cell of its launch point.
+                        escaped = esc_p.or(esc_m).and(xcross_ok).mask() & live;
+                        let mut pick = |sel: V, dk: i32| {
+                            if sel.mask() & live != 0 {
                                 let [a, b, cc, d, e] = launch(&fp.frames[(k + dk + ring) as usize]);
                                 ox = sel.select(a, ox);
                                 oz = sel.select(b, oz);
@@ -911,9 +955,11 @@ impl LensSystem {
                                 xlanes = xlanes.or(sel);
                             }
                         };
-                        pick(mask_p, 1, lanes_p);
-                        pick(mask_m, -1, to_m.and(aimed).andnot(lanes_p));
-                        (disc, t) = sphere(ox, oy_launch, oz, ddx, ddy, ddz);
+                        pick(cross_p, 1);
+                        pick(cross_m, -1);
+                        if crossing_x.mask() & live != 0 {
+                            (disc, t) = sphere(ox, oy_launch, oz, ddx, ddy, ddz);
+                        }
                     }
                 }
                 let (px, pz) = (ox.add(cx), oz.add(cz));
@@ -1156,11 +1202,24 @@ impl LensSystem {
                 lanes.entry_centre = kf.abs().lt(s(0.5)).mask() & centre_j;
                 lanes.end_centre = kb.abs().lt(s(0.5)).and(jb.abs().lt(s(0.5))).mask();
             }
+            (sheet, det, wall, missed) = (sheet & !escaped, det & !escaped, wall & !escaped, missed & !escaped);
+            if escaped != 0 {
+                // As the f64 tracer reports a ray that met no patch: no entry, the launch point's cell.
+                let mut gone = LaneCells { entry_k: [i32::MIN; 16], entry_j: [0; 16], ..lanes };
+                let mut esc = escaped;
+                while esc != 0 {
+                    let i = esc.trailing_zeros() as usize;
+                    (gone.end_k[i], gone.end_j[i]) = self.cell_index(col.origin(b + i as u32, z0));
+                    esc &= esc - 1;
+                }
+                (gone.entry_centre, gone.end_centre) = (0, 0);
+                sink.settled(b, escaped, Fate::Missed, &gone);
+            }
             sink.settled(b, sheet, Fate::AbsorbedSheet, &lanes);
             sink.settled(b, det, Fate::Detected, &lanes);
             sink.settled(b, wall, Fate::AbsorbedWall, &lanes);
             sink.settled(b, missed, Fate::Missed, &lanes);
-            let mut rest = !(sheet | det | wall | missed) & live;
+            let mut rest = !(sheet | det | wall | missed | escaped) & live;
             while rest != 0 {
                 let i = rest.trailing_zeros();
                 let origin = col.origin(b + i, z0);

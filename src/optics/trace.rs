@@ -230,7 +230,7 @@ impl Frame {
         DVec3::new(d.x * self.c - d.z * self.s, d.y, d.x * self.s + d.z * self.c)
     }
     #[inline]
-    fn to_global_p(self, p: DVec3) -> DVec3 {
+    pub(super) fn to_global_p(self, p: DVec3) -> DVec3 {
         DVec3::new(p.x * self.c + p.z * self.s + self.tx, p.y, -p.x * self.s + p.z * self.c + self.tz)
     }
     #[inline]
@@ -631,7 +631,7 @@ impl LensSystem {
     }
 
     #[inline]
-    fn cell_index(&self, p: DVec3) -> (i32, i32) {
+    pub(super) fn cell_index(&self, p: DVec3) -> (i32, i32) {
         let w = self.cell.pitch();
         (round_i32(self.arc_of(p.x, p.z) / w), round_i32(p.y / w))
     }
