@@ -98,6 +98,9 @@ pub struct LaneCells {
 pub struct Probe {
     pub base: [[f32; LANES as usize]; 2],
     pub det: Option<[[f32; LANES as usize]; 2]>,
+    /// The factor each lane's margins after the front took (1 but in a fast-turning element of a mapped
+    /// front: [`MAPPED_BEND`]).
+    pub scale: [f32; LANES as usize],
 }
 
 /// Where a column's ray fates go.
@@ -244,9 +247,10 @@ pub(super) struct MappedPlan {
     /// `w/2 − guard`: the material clip, the f64 tracer's `|x|, |y| <= w/2` with the margin.
     half_in: f32,
     field: Option<GridPlan>,
-    /// Per element: whether the front's normal turns faster than [`MAPPED_BEND`] in it (those hits go
-    /// to `f64`).
-    steep: Vec<bool>,
+    /// Per element: the factor its hits' margins take, `max(1, bend/MAPPED_BEND)` for a front whose
+    /// normal turns at `bend` there (infinite where it turns faster than [`MAPPED_BEND_MAX`] or was
+    /// not sampled: those hits go to `f64`).
+    scale: Vec<f32>,
 }
 
 /// A [`FieldGrid`] in `f32`.
@@ -298,13 +302,18 @@ const RADIAL_SLOP: f64 = 0.03;
 /// What the band table's sampling may miss (mm): the patch's slope (≤ ~1 near the walls) over half a
 /// grid step of `w/128`, ×2.
 const BAND_SLACK: f64 = 0.06;
-/// Fastest turn of the front's normal (rad per mm of material position) at which the filter keeps a
-/// mapped-front hit. The `f32` hit carries ~2e-6 mm of rounding in its material position, so the normal
-/// carries `bend · 2e-6` rad, which the ~25 mm to the sheet (less the refraction, ×0.3) turns into
-/// ~`bend · 1.5e-5` mm at the base: 3e-5 mm at this limit, against [`FILTER_GUARD`] / 10 = 5e-5 (measured:
-/// the valley's wall elements of the concave cell, 11 rad/mm, put 1.2e-4 mm there). The sphere turns at
-/// 0.13; the limit leaves only the valley boundary layer's few elements to `f64`.
+/// Fastest turn of the front's normal (rad per mm of material position) at which a mapped-front hit's
+/// decisions after the front keep the filter's margin. The `f32` hit carries ~2e-6 mm of rounding in its
+/// material position, so the normal carries `bend · 2e-6` rad, which the ~25 mm to the sheet (less the
+/// refraction, ×0.3) turns into ~`bend · 1.5e-5` mm at the base: 3e-5 mm at this limit, against
+/// [`FILTER_GUARD`] / 10 = 5e-5 (measured: the valley's wall elements of the concave cell, 11 rad/mm, put
+/// 1.2e-4 mm there). The sphere turns at 0.13. In an element that turns faster the margins of the base,
+/// hole and detector decisions grow in proportion (`bend/MAPPED_BEND` times the margin), so the same
+/// safety factor holds: the valley boundary layer's hits settle unless they fall near an edge.
 const MAPPED_BEND: f64 = 2.0;
+/// Fastest turn (rad/mm) the scaled margin is used for (40x the margin, 0.02 mm at the default): hits
+/// in elements turning faster go to `f64`.
+const MAPPED_BEND_MAX: f64 = 80.0;
 
 /// The filter's scalar constants (broadcast once per column).
 #[derive(Debug, Clone, Copy)]
@@ -339,6 +348,8 @@ struct FilterConsts {
     yh: f32,
     rh2_out: f32,
     rh2_in: f32,
+    /// The hole's radius (mm).
+    rh: f32,
     /// The margin `guard` (mm).
     g: f32,
 }
@@ -453,6 +464,7 @@ impl LensSystem {
                     yh: (0.5 * w - g) as f32,
                     rh2_out: ((r_hole + g) * (r_hole + g)) as f32,
                     rh2_in: ((r_hole - g).max(0.0) * (r_hole - g).max(0.0)) as f32,
+                    rh: r_hole as f32,
                     g: g as f32,
                 };
                 let poly = surrogate.map(|s| (s.coeffs.iter().map(|&c| c as f32).collect(), (1.0 / s.scale) as f32));
@@ -649,7 +661,17 @@ impl LensSystem {
             }
             t * (g.b.x * g.b.y).abs()
         });
-        let steep = bend.iter().map(|&b| b + twist > MAPPED_BEND || b.is_nan()).collect();
+        let scale = bend
+            .iter()
+            .map(|&b| {
+                let b = b + twist;
+                if b <= MAPPED_BEND_MAX {
+                    (b / MAPPED_BEND).max(1.0) as f32
+                } else {
+                    f32::INFINITY
+                }
+            })
+            .collect();
         let elems = (row0..nrow)
             .flat_map(|r| (0..nc).map(move |c| r * nc + c))
             .map(|e| {
@@ -699,7 +721,7 @@ impl LensSystem {
             t: self.cell().thickness() as f32,
             half_in: (half - guard) as f32,
             field,
-            steep,
+            scale,
         };
         Some(plan)
     }
@@ -1002,6 +1024,9 @@ impl LensSystem {
                 // ζ = √(r² − X² − Y²)) from the sphere's root; converged when the last step is tiny
                 // and the hit stays well on the cap; the normal ∝ (−Z_x, −Z_y, 1) at the last point.
                 let mut front_ok = one.ge(zero);
+                // The margin factor of the decisions after the front (> 1 in a fast-turning element of
+                // the mapped front: `MAPPED_BEND`).
+                let mut gscale = one;
                 if FRONT == SURR {
                     let r2v = s(c.r2);
                     let mut step = zero;
@@ -1057,6 +1082,7 @@ impl LensSystem {
                         let (fyx, fyz) = (e.fzx.mul(hy), e.fzz.mul(hy));
                         if it == MAPPED_NEWTON {
                             (na, nb, nc, nd, inner) = (jxx, jxz, fyx, fyz, e.inner.and(ok_field));
+                            gscale = e.scale;
                             break;
                         }
                         let gx = e.px.sub(t.fma(ddx, ox));
@@ -1127,7 +1153,15 @@ impl LensSystem {
                 };
                 let dk = arc.mul(inv_wf).round();
                 let dj = by.mul(inv_wf).round();
-                let cell_ok = arc.sub(dk.mul(wf)).abs().le(yh).and(by.sub(dj.mul(wf)).abs().le(yh)).and(arc_ok);
+                // The decisions from here on, with the margin scaled for a fast-turning mapped element.
+                let (yh_l, rh2_out_l, rh2_in_l) = if FRONT == MAPPED {
+                    let gl = s(c.g).mul(gscale);
+                    let (ro, ri) = (s(c.rh).add(gl), s(c.rh).sub(gl).max(zero));
+                    (half.sub(gl), ro.mul(ro), ri.mul(ri))
+                } else {
+                    (yh, rh2_out, rh2_in)
+                };
+                let cell_ok = arc.sub(dk.mul(wf)).abs().le(yh_l).and(by.sub(dj.mul(wf)).abs().le(yh_l)).and(arc_ok);
                 let (kb, jb) = (dk.add(kf), dj.add(jf));
                 let ok = in0
                     .and(front_ok)
@@ -1149,10 +1183,13 @@ impl LensSystem {
                 };
                 let hy0 = by.sub(dj.mul(wf));
                 let r2 = hx0.fma(hx0, hy0.mul(hy0));
-                sheet = ok.and(r2.ge(rh2_out)).mask() & live;
-                let hole = ok.and(r2.le(rh2_in));
-                let mut probe =
-                    if S::PROBE { Some(Probe { base: [hx0.to_array(), hy0.to_array()], det: None }) } else { None };
+                sheet = ok.and(r2.ge(rh2_out_l)).mask() & live;
+                let hole = ok.and(r2.le(rh2_in_l));
+                let mut probe = if S::PROBE {
+                    Some(Probe { base: [hx0.to_array(), hy0.to_array()], det: None, scale: gscale.to_array() })
+                } else {
+                    None
+                };
                 if hole.mask() & live != 0 {
                     // Into the fill medium at the base normal ∝ (κX, 0, 1 + κZ), then the detector
                     // κ(X² + Z² − s²) + 2(Z + s) = 0 (near root). The hole is convex and the ray starts
@@ -1185,8 +1222,8 @@ impl LensSystem {
                     let ey = ey.sub(dj.mul(wf));
                     let re2 = ex.fma(ex, ey.mul(ey));
                     let h = hole.and(kh.gt(s(1e-2))).and(det_ok).and(td.gt(zero));
-                    det = h.and(re2.le(rh2_in)).mask() & live;
-                    wall = h.and(re2.ge(rh2_out)).mask() & live;
+                    det = h.and(re2.le(rh2_in_l)).mask() & live;
+                    wall = h.and(re2.ge(rh2_out_l)).mask() & live;
                     if let Some(p) = probe.as_mut() {
                         p.det = Some([ex.to_array(), ey.to_array()]);
                     }
@@ -1246,6 +1283,8 @@ struct Q9Out {
     fzx: x16::V,
     fzz: x16::V,
     inner: x16::V,
+    /// The margin factor of the element each lane lies in ([`MappedPlan::scale`]).
+    scale: x16::V,
 }
 
 /// `(L₀, L₁, L₂)(t)` and their derivatives: the quadratic Lagrange basis on the nodes −1, 0, 1
@@ -1301,8 +1340,8 @@ fn q9_eval(mp: &MappedPlan, x: x16::V, zr: x16::V, cand: u32) -> Q9Out {
     let ra = row.to_array();
     let (lx, dlx) = lagrange3(xi);
     let (sdh, ihdx) = (sv.mul(dh), one.div(hdx));
-    let mut out = Q9Out { px: zero, pz: zero, fxx: one, fxz: zero, fzx: zero, fzz: one, inner: zero };
-    let (mut eta_all, mut steep) = (zero, zero);
+    let mut out = Q9Out { px: zero, pz: zero, fxx: one, fxz: zero, fzx: zero, fzz: one, inner: zero, scale: one };
+    let mut eta_all = zero;
     let nc = mp.cols.len();
     let mut todo = cand;
     while todo != 0 {
@@ -1340,13 +1379,11 @@ fn q9_eval(mp: &MappedPlan, x: x16::V, zr: x16::V, cand: u32) -> Q9Out {
         out.fzx = m.select(fzx, out.fzx);
         out.fzz = m.select(fzz, out.fzz);
         eta_all = m.select(eta, eta_all);
-        if mp.steep[r as usize * nc + c as usize] {
-            steep = steep.or(m);
-        }
+        out.scale = m.select(s(mp.scale[r as usize * nc + c as usize]), out.scale);
         todo &= !m.mask();
     }
     let lim = s(1.0 - MAPPED_INNER);
-    out.inner = xi.abs().le(lim).and(eta_all.abs().le(lim)).andnot(steep);
+    out.inner = xi.abs().le(lim).and(eta_all.abs().le(lim)).and(out.scale.lt(s(f32::INFINITY)));
     out
 }
 

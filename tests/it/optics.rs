@@ -139,7 +139,8 @@ fn fast_path_agrees_with_general_tracer() {
 /// One reported ray: stratum, fate, entry cell, end cell.
 type RayRecord = (u32, Fate, (i32, i32), (i32, i32));
 /// The filter's f32 base and detector positions of one stratum.
-type ProbeRecord = ([f32; 2], Option<[f32; 2]>);
+/// Base point, detector point, the lane's margin factor.
+type ProbeRecord = ([f32; 2], Option<[f32; 2]>, f32);
 
 /// Records every ray a column reports, and the filter's f32 positions.
 #[derive(Default)]
@@ -160,7 +161,7 @@ impl Sink for Record {
     }
     fn probe(&mut self, b0: u32, p: &Probe) {
         for i in 0..16 {
-            self.1.insert(b0 + i as u32, ([p.base[0][i], p.base[1][i]], p.det.map(|d| [d[0][i], d[1][i]])));
+            self.1.insert(b0 + i as u32, ([p.base[0][i], p.base[1][i]], p.det.map(|d| [d[0][i], d[1][i]]), p.scale[i]));
         }
     }
 }
@@ -178,6 +179,8 @@ struct Agreement {
     settled: u64,
     near_edge: u64,
     crossed: u64,
+    /// Settled with a margin widened for a fast-turning element of a mapped front.
+    scaled: u64,
     /// Settled by the filter through a patch of another column than the one launched over (the
     /// lanes it traces in the next prism's frame).
     settled_across: u64,
@@ -228,7 +231,7 @@ fn filter_against_f64(systems: &[LensSystem], columns: usize, seed: u64) -> Agre
                     let o = sys.trace_fast(Ray { origin, dir: plan.dir(origin) });
                     // The filter's positions against f64 where both describe the same point: the
                     // base point of sheet rays, the detector point of detected rays it settled.
-                    if let (true, Some((base, det))) = (rec.2.contains(&b), rec.1.get(&b)) {
+                    if let (true, Some((base, det, scale))) = (rec.2.contains(&b), rec.1.get(&b)) {
                         let err = |p: [f32; 2]| {
                             ((p[0] as f64 - o.local.x).powi(2) + (p[1] as f64 - o.local.y).powi(2)).sqrt()
                         };
@@ -237,7 +240,9 @@ fn filter_against_f64(systems: &[LensSystem], columns: usize, seed: u64) -> Agre
                             (Fate::Detected, Some(e)) => err(*e),
                             _ => 0.0,
                         };
-                        a.max_err = a.max_err.max(e);
+                        // Against the lane's own margin: a fast-turning mapped element widens it.
+                        a.max_err = a.max_err.max(e / *scale as f64);
+                        a.scaled += u64::from(*scale > 1.0);
                     }
                     assert_eq!(
                         (fate, entry, cell),
@@ -360,6 +365,8 @@ fn mapped_front_filter_agrees_with_the_exact_tracer_ray_by_ray() {
     let a = filter_against_f64(&systems, 120, 17);
     eprintln!("{a:?}: settled by the filter {:.3}", a.settled as f64 / a.checked as f64);
     assert!(a.checked > 100_000 && a.near_edge > 5_000 && a.crossed > 5_000 && a.settled_across > 500, "{a:?}");
+    // Hits in the valley's fast-turning elements settled with their widened margins.
+    assert!(a.scaled > 100, "{a:?}");
     assert!(a.max_err > 0.0 && a.max_err < FILTER_GUARD / 10.0, "{}", a.max_err);
     assert!(a.settled as f64 > 0.7 * a.checked as f64, "{a:?}");
 }
