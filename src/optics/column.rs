@@ -7,7 +7,8 @@
 //! refraction and the detector root: about 40 `f64` operations with six square roots and three
 //! divisions, on one ray at a time. Here the same chain runs in `f32`, 8 rays per AVX2 instruction
 //! with FMA. Every decision on the way (the launch point and the sphere hit lie in one cell's prism,
-//! so no other patch was met first; the sphere is hit, not grazed; refraction, no total
+//! so no other patch was met first — or the ray crossed into the next prism, or out of the ring, above
+//! every patch point it could have met, by the band tables; the sphere is hit, not grazed; refraction, no total
 //! reflection; heading down; the near base root; outside or inside the hole; inside the cell; the
 //! detector point inside or outside the hole, which decides detector vs. wall because the hole is
 //! convex; which cell's base and hole the ray reaches; whether that cell is outside the modelled
