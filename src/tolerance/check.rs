@@ -18,7 +18,7 @@
 use rayon::prelude::*;
 
 use super::criterion::{wilson95, Criterion};
-use super::deviation::{Bounds, LensDeviation, LensPlace, Parameter, Sample, PARAMETERS};
+use super::deviation::{Bounds, LensDeviation, LensDraw, LensPlace, Parameter, Sample, PARAMETERS};
 use super::evaluate::{Context, EvalError, FrontRung, Interval, LensKind, Quadratic, Ranges, Surface, AXES};
 use crate::optics::psf::{FovSim, Psf, Scene};
 use crate::run::Progress;
@@ -296,32 +296,34 @@ fn one_at_a_time(plan: &Plan, p: Parameter, e: f64, nominal: &Sample) -> Sample 
     let b = &plan.bounds;
     let mut s = nominal.clone();
     let zone = b.zone;
-    for pair in s.lenses.iter_mut() {
-        for (j, l) in pair.iter_mut().enumerate() {
-            match p {
-                Parameter::FormDepth => l.form.depth = e * zone,
-                Parameter::FormRadius => l.form.radius = e * zone,
-                // Opposite dimple offsets on the two lenses: the largest change of their spacing.
-                Parameter::Position => l.position[0] = if j == 0 { e } else { -e } * b.position,
-                Parameter::HoleDiameter => l.d_hole = e * b.hole_diameter,
-                _ => {}
+    // Every lens of every pair, with its place in the pair.
+    let each_lens = |s: &mut Sample, f: &dyn Fn(usize, &mut LensDraw)| {
+        for pair in s.lenses.iter_mut() {
+            for (j, l) in pair.iter_mut().enumerate() {
+                f(j, l);
             }
         }
-    }
+    };
     match p {
+        Parameter::FormDepth => each_lens(&mut s, &|_, l| l.form.depth = e * zone),
+        Parameter::FormRadius => each_lens(&mut s, &|_, l| l.form.radius = e * zone),
+        // Opposite dimple offsets on the two lenses: the largest change of their spacing.
+        Parameter::Position => each_lens(&mut s, &|j, l| l.position[0] = if j == 0 { e } else { -e } * b.position),
+        Parameter::HoleDiameter => each_lens(&mut s, &|_, l| l.d_hole = e * b.hole_diameter),
+        // The residual form error has no end: a random shape per dimple, traced in a stage of its own.
+        Parameter::FormResidual => {}
         Parameter::Shrinkage => s.d_shrinkage = e * b.shrinkage,
         Parameter::RefractiveIndex => s.d_eta = e * b.refractive_index,
         Parameter::PoissonRatio => s.poisson = if e < 0.0 { b.poisson[0] } else { b.poisson[1] },
         Parameter::SheetThickness => s.d_sheet = e * b.sheet_thickness,
         Parameter::Registration => s.registration = [e * b.registration, 0.0],
         Parameter::RegistrationRotation => s.rotation = e * b.rotation,
-        _ => {}
     }
     s
 }
 
 fn nominal_sample(plan: &Plan, poisson: f64) -> Sample {
-    use super::deviation::{Form, LensDraw};
+    use super::deviation::Form;
     let zero =
         LensDraw { form: Form { depth: 0.0, radius: 0.0, residual: 0.0, seed: 0 }, position: [0.0; 2], d_hole: 0.0 };
     Sample {
@@ -883,6 +885,13 @@ const RESIDUAL_SHAPES: usize = 2;
 
 /// Copy parameter `p`'s value from `from` into `into`.
 fn merge(into: &mut Sample, from: &Sample, p: Parameter) {
+    let each_lens = |into: &mut Sample, f: &dyn Fn(&mut LensDraw, &LensDraw)| {
+        for (a, b) in into.lenses.iter_mut().zip(&from.lenses) {
+            for (x, y) in a.iter_mut().zip(b) {
+                f(x, y);
+            }
+        }
+    };
     match p {
         Parameter::Shrinkage => into.d_shrinkage = from.d_shrinkage,
         Parameter::RefractiveIndex => into.d_eta = from.d_eta,
@@ -890,19 +899,12 @@ fn merge(into: &mut Sample, from: &Sample, p: Parameter) {
         Parameter::SheetThickness => into.d_sheet = from.d_sheet,
         Parameter::Registration => into.registration = from.registration,
         Parameter::RegistrationRotation => into.rotation = from.rotation,
-        _ => {
-            for (a, b) in into.lenses.iter_mut().zip(&from.lenses) {
-                for (x, y) in a.iter_mut().zip(b) {
-                    match p {
-                        Parameter::FormDepth => x.form.depth = y.form.depth,
-                        Parameter::FormRadius => x.form.radius = y.form.radius,
-                        Parameter::Position => x.position = y.position,
-                        Parameter::HoleDiameter => x.d_hole = y.d_hole,
-                        _ => {}
-                    }
-                }
-            }
-        }
+        Parameter::FormDepth => each_lens(into, &|x, y| x.form.depth = y.form.depth),
+        Parameter::FormRadius => each_lens(into, &|x, y| x.form.radius = y.form.radius),
+        Parameter::Position => each_lens(into, &|x, y| x.position = y.position),
+        Parameter::HoleDiameter => each_lens(into, &|x, y| x.d_hole = y.d_hole),
+        // The residual form error is not on the response surfaces: nothing of it to merge.
+        Parameter::FormResidual => {}
     }
 }
 
