@@ -215,11 +215,9 @@ struct FilterPlan {
     /// The band table ([`LensSystem::wall_band`]): entry `i`, the highest point (relative to the sphere
     /// centre) of the patch within `(i + 1)·BAND_STEP` of a wall `y = ±w/2`.
     band: Arc<[f32]>,
-    /// The radial-band table ([`LensSystem::radial_band`]): entry `i` (and `n + i`), the highest point
-    /// (relative to the sphere centre) of the patch within `(i + 1)·BAND_STEP` of the prism's wall
-    /// plane at `c + q` (and at `c − q`); `None` where the neighbouring prisms do not share those walls
-    /// (a leaning patch wider than the cell narrows them).
-    radial_band: Option<Arc<[f32]>>,
+    /// The radial-band table ([`LensSystem::radial_band`]): per crossing plane at `c ± (w − q)`, `y`
+    /// bin, slope class and distance bin, the height a lane's crossing must clear.
+    radial_band: Arc<[f32]>,
 }
 
 /// The exact mapped front as the filter evaluates it: the FEM field's own Q9 elements
@@ -471,7 +469,7 @@ impl LensSystem {
                 let poly = surrogate.map(|s| (s.coeffs.iter().map(|&c| c as f32).collect(), (1.0 / s.scale) as f32));
                 let band = Arc::clone(self.band_cache.get_or_init(|| self.wall_band(centre.z)));
                 let radial_band =
-                    self.radial_band_cache.get_or_init(|| Some(self.radial_band(centre.z, x_lo, x_hi))).clone();
+                    Arc::clone(self.radial_band_cache.get_or_init(|| self.radial_band(centre.z, x_lo, x_hi)));
                 Some(FilterPlan {
                     inv_den: 1.0 / den,
                     inv_w: 1.0 / w,
@@ -911,7 +909,8 @@ impl LensSystem {
                 // launch point's distance of it (the radial band table, [`BAND_STEP`] per entry): the
                 // segment lies within that distance, above W. Past W the segment lies in the next
                 // prism, where the front is that prism's patch alone.
-                if let Some(xb) = fp.radial_band.as_deref() {
+                {
+                    let xb: &[f32] = &fp.radial_band;
                     let (hx, hz) = (t.fma(ddx, ox.add(cx)), t.fma(ddz, oz.add(cz)));
                     let to_p = hx.fms(pc, hz.mul(ps)).gt(s(c.pd + c.g));
                     let to_m = hz.fms(ms, hx.mul(mc)).gt(s(c.md + c.g));

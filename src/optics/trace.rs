@@ -306,9 +306,8 @@ pub struct LensSystem {
     pub(super) mapped_cache: std::sync::OnceLock<Option<Arc<super::column::MappedPlan>>>,
     /// The filter's wall-band table ([`LensSystem::column_plan`]), built on first use.
     pub(super) band_cache: std::sync::OnceLock<Arc<[f32]>>,
-    /// The filter's radial-band table ([`LensSystem::column_plan`]; `None` where the prisms are not
-    /// adjacent), built on first use.
-    pub(super) radial_band_cache: std::sync::OnceLock<Option<Arc<[f32]>>>,
+    /// The filter's radial-band table ([`LensSystem::column_plan`]), built on first use.
+    pub(super) radial_band_cache: std::sync::OnceLock<Arc<[f32]>>,
 }
 
 /// A smooth height perturbation of the undeformed front, `z = front_z(x, y) + δ(x, y)` in the cell's

@@ -184,6 +184,8 @@ struct Agreement {
     /// Settled by the filter through a patch of another column than the one launched over (the
     /// lanes it traces in the next prism's frame).
     settled_across: u64,
+    /// Settled by the filter as leaving the ring without meeting a patch (no entry).
+    settled_escaped: u64,
     at_guard: u64,
     max_err: f64,
 }
@@ -259,6 +261,9 @@ fn filter_against_f64(systems: &[LensSystem], columns: usize, seed: u64) -> Agre
                     if rec.2.contains(&b) && entry.0 != k_launch && o.fate != Fate::Missed {
                         a.settled_across += 1;
                     }
+                    if rec.2.contains(&b) && entry.0 == i32::MIN {
+                        a.settled_escaped += 1;
+                    }
                     if o.fate == Fate::Detected || o.fate == Fate::AbsorbedWall {
                         a.near_edge += 1;
                     }
@@ -303,7 +308,7 @@ fn column_filter_agrees_with_double_precision_ray_by_ray() {
     ];
     let a = filter_against_f64(&systems, 500, 11);
     assert!(a.checked > 500_000 && a.near_edge > 50_000 && a.crossed > 50_000 && a.at_guard > 100, "{a:?}");
-    assert!(a.settled_across > 5_000, "{a:?}");
+    assert!(a.settled_across > 5_000 && a.settled_escaped > 500, "{a:?}");
     // The measured f32 error of the decision positions is far inside the margin.
     eprintln!("{a:?}: largest f32 position error of the column filter {:.3e} mm (margin {FILTER_GUARD} mm)", a.max_err);
     assert!(a.max_err > 0.0 && a.max_err < FILTER_GUARD / 10.0, "{}", a.max_err);
