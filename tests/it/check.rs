@@ -1,5 +1,5 @@
 //! `lensmold check`: it can fail, each way the issue names (a loose mold tolerance fails the tolerance
-//! verdict, a 3 mm hole the design by overlap, a 0.2 mm hole the design by gaps); it is deterministic
+//! verdict, a 1 mm hole the design by overlap, a 0.2 mm hole the design by gaps); it is deterministic
 //! for a seed; bad `[tolerance]`/`[check]` keys are one clear error each with exit code 2 and nothing on
 //! disk. Small, centre-lens checks keep this topic to about a minute.
 
@@ -52,13 +52,14 @@ fn a_one_millimetre_mold_tolerance_fails_the_tolerance_verdict() {
 }
 
 #[test]
-fn a_three_millimetre_hole_fails_the_design_by_overlap() {
+fn a_one_millimetre_hole_fails_the_design_by_overlap() {
     // The design criterion alone: the deviations off, and the machined cavity too (its traced shifts are
     // the costliest part of a check, and `the_machined_cavity_…` and the default run test them).
     let off = "position = 0\nshrinkage = 0\nrefractive_index = 0\nhole_diameter = 0\nsheet_thickness = 0\nregistration = 0\nregistration_rotation = 0\nscallop = false";
-    // At the top of the range only: the overlap is largest there (ratio ~11), and a 3 mm hole's wide
-    // PSF makes each κT cost ~50 s of CPU.
-    let text = spec_text(0.05, 3.0, off).replace("kappa_t = [0.05, 0.085]", "kappa_t = [0.085]");
+    // At the top of the range only, where the overlap is largest. A 1 mm hole (twice the paper's)
+    // already overlaps (ratio ~10, against 1.25), at a fifth of the cost of the 3 mm hole this test
+    // used (a wide PSF costs rays at every stage: 13 s against 74 s for the command).
+    let text = spec_text(0.05, 1.0, off).replace("kappa_t = [0.05, 0.085]", "kappa_t = [0.085]");
     let (out, j, _dir) = run_cli(&text);
     assert_eq!(out.code, Some(1));
     assert_eq!(j["design"]["pass"], false);

@@ -27,10 +27,11 @@ type Tri = [DVec3; 3];
 
 /// Barycentric subdivisions of each triangle edge in the dense sampling.
 const SAMPLES: usize = 24;
-/// Sample points per cell edge on the exact caps (the exact-to-mesh direction), and the buckets per
-/// cell edge that find the triangles near each.
+/// Sample points per cell edge on the exact caps (the exact-to-mesh direction), and the triangles a
+/// bucket of the search that finds the triangles near each holds on average (the buckets per cell
+/// edge follow the cell's triangle count, so a fine mesh costs no more per point than a coarse one).
 const CAP_SAMPLES: usize = 200;
-const BUCKETS: usize = 32;
+const PER_BUCKET: usize = 4;
 /// How far a stored corner may sit from a plane or cylinder it is on: f32 rounding of coordinates
 /// below 100 mm is at most 3.8e-6 mm.
 const ON: f64 = 2e-5;
@@ -299,10 +300,6 @@ fn mesh_to_exact(e: &Exact, s: &Sorted) -> (Worst, Worst) {
         for i in 0..e.cols {
             let o = e.centre(i, j);
             for t in &s.cells[(j * e.cols + i) as usize] {
-                let w = sphere_worst(t, o, e.radius);
-                if w.exact > 0.9 * 9.909790e-4 && e.part == "lens-array.stl" && e.cell == 5.0 {
-                    eprintln!("DBG {} {:?} near {:?}", w.exact, t, closest_point(o, t));
-                }
                 field = field.max(sphere_worst(t, o, e.radius));
             }
         }
@@ -320,24 +317,30 @@ fn distance_to(p: DVec3, tris: &[Tri]) -> f64 {
     tris.iter().map(|t| (closest_point(p, t) - p).length()).fold(f64::INFINITY, f64::min)
 }
 
-/// One cell's triangles bucketed by their horizontal extent (`BUCKETS²` squares over the cell), so
+/// One cell's triangles bucketed by their horizontal extent (`n²` squares over the cell), so
 /// the triangles near a point are found without a scan of the cell.
 struct Buckets<'a> {
     corner: DVec2,
+    /// Buckets per cell edge, and their width.
+    n: usize,
     size: f64,
     tris: &'a [Tri],
     lists: Vec<Vec<usize>>,
 }
 
 impl<'a> Buckets<'a> {
-    fn new(tris: &'a [Tri], corner: DVec2, cell: f64) -> Buckets<'a> {
-        let mut b = Buckets { corner, size: cell / BUCKETS as f64, tris, lists: vec![Vec::new(); BUCKETS * BUCKETS] };
+    /// `bound`: the mesh's deviation bound. A bucket is wider than it, so the nearest point of a mesh
+    /// within the bound lies in the 3 x 3 buckets around a point.
+    fn new(tris: &'a [Tri], corner: DVec2, cell: f64, bound: f64) -> Buckets<'a> {
+        let n = ((tris.len() / PER_BUCKET) as f64).sqrt().ceil().max(1.0) as usize;
+        let n = n.min((cell / bound).floor() as usize).max(1);
+        let mut b = Buckets { corner, n, size: cell / n as f64, tris, lists: vec![Vec::new(); n * n] };
         for (k, t) in tris.iter().enumerate() {
             let lo = b.bucket(t.iter().map(|p| p.truncate()).reduce(DVec2::min).unwrap());
             let hi = b.bucket(t.iter().map(|p| p.truncate()).reduce(DVec2::max).unwrap());
             for j in lo[1]..=hi[1] {
                 for i in lo[0]..=hi[0] {
-                    b.lists[j * BUCKETS + i].push(k);
+                    b.lists[j * b.n + i].push(k);
                 }
             }
         }
@@ -345,7 +348,7 @@ impl<'a> Buckets<'a> {
     }
 
     fn bucket(&self, q: DVec2) -> [usize; 2] {
-        ((q - self.corner) / self.size).to_array().map(|u| (u.floor().max(0.0) as usize).min(BUCKETS - 1))
+        ((q - self.corner) / self.size).to_array().map(|u| (u.floor().max(0.0) as usize).min(self.n - 1))
     }
 
     /// Distance from `p` to the triangles of its bucket and the eight around it: never less than the
@@ -354,9 +357,9 @@ impl<'a> Buckets<'a> {
     fn distance(&self, p: DVec3) -> f64 {
         let [i, j] = self.bucket(p.truncate());
         let mut d = f64::INFINITY;
-        for bj in j.saturating_sub(1)..=(j + 1).min(BUCKETS - 1) {
-            for bi in i.saturating_sub(1)..=(i + 1).min(BUCKETS - 1) {
-                for &k in &self.lists[bj * BUCKETS + bi] {
+        for bj in j.saturating_sub(1)..=(j + 1).min(self.n - 1) {
+            for bi in i.saturating_sub(1)..=(i + 1).min(self.n - 1) {
+                for &k in &self.lists[bj * self.n + bi] {
                     d = d.min((closest_point(p, &self.tris[k]) - p).length());
                 }
             }
@@ -370,7 +373,7 @@ impl<'a> Buckets<'a> {
 /// its height) from that relief's triangles. Each distance bounds the one to the whole mesh from
 /// above; the grid's maximum approaches the true one from below. The cap grid is uniform in the
 /// angle from the centre along x and along y, so the steep edges are sampled as densely as the top.
-fn exact_to_mesh(e: &Exact, s: &Sorted) -> f64 {
+fn exact_to_mesh(e: &Exact, s: &Sorted, bound: f64) -> f64 {
     let mut worst = 0.0f64;
     let half = (0.5 * e.cell / e.radius).asin();
     let offsets: Vec<f64> = (0..=CAP_SAMPLES)
@@ -383,7 +386,7 @@ fn exact_to_mesh(e: &Exact, s: &Sorted) -> f64 {
     for j in 0..e.rows {
         for i in 0..e.cols {
             let o = e.centre(i, j);
-            let near = Buckets::new(&s.cells[(j * e.cols + i) as usize], o.truncate() - 0.5 * e.cell, e.cell);
+            let near = Buckets::new(&s.cells[(j * e.cols + i) as usize], o.truncate() - 0.5 * e.cell, e.cell, bound);
             for dx in &offsets {
                 for dy in &offsets {
                     let h = (e.radius.powi(2) - dx * dx - dy * dy).sqrt();
@@ -416,7 +419,7 @@ fn check(c: &Case) {
         let s = sort(&e, &tris);
         let (field, relief) = mesh_to_exact(&e, &s);
         let worst = field.max(relief);
-        let back = exact_to_mesh(&e, &s);
+        let back = exact_to_mesh(&e, &s, c.max_dev);
         let reported = b.manifest[key]["measured_max_deviation_mm"].as_f64().unwrap();
         eprintln!(
             "{} {}: {} triangles ({} planar); mesh to exact: sampled {:.6e}, with nearest points {:.6e} \
