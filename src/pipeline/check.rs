@@ -15,7 +15,7 @@ use crate::report::check::*;
 use crate::report::check_doc;
 use crate::run::{OutputFile, Progress, Timings};
 use crate::spec::{LensSite, Spec};
-use crate::tolerance::check::{run, Check, CheckError, MachinedCell, Plan, Site};
+use crate::tolerance::check::{run, Check, CheckError, MachinedCell, Plan, Site, COARSE};
 use crate::tolerance::criterion::Criterion;
 use crate::tolerance::deviation::{Bounds, FormShape, LensPlace};
 use crate::tolerance::evaluate::{Context, LensKind};
@@ -276,12 +276,15 @@ pub fn stl_triangles(
 
 /// What the sheet captures at the check's scene distance and its highest κT (uniform bend, the built-in
 /// two sinusoids at their default frequencies), for the nominal design and for the worst Monte Carlo
-/// sample (the lowest margin): both re-traced through the check's deviated-lens system (the front rung
-/// the check chose for the centre lens at that κT, its seed and cached deformations) at
-/// [`RENDER_REL_TOL`], bent (the adaptive array) and flat (the rigid one), every lens of the array
-/// taking that lens's PSF. The worst sample's lens is its lens A at the first checked site's draws,
-/// at the array's centre. The across-the-bend PSF is left out (a delta): the scene does not vary across
-/// the bend, so it cannot change a capture. Returns the report row and `render.png`.
+/// sample (the lowest margin), through the check's deviated-lens system (the front rung the check chose
+/// for each lens at that κT, its seed and cached deformations). The adaptive (bent) array's columns take
+/// the PSFs of the lenses the check traces ([`column_kinds`]: the strip's two outermost lenses at each
+/// end where it checks the edge pair, so the lenses that limit the design are drawn as they are); the
+/// rigid (flat) array's every column the flat interior lens's. The nominal bent lenses are the check's
+/// own traces; the worst sample's (each kind its own site's draw) are traced as the check traces a
+/// deviated lens, its coarse pass on the nominal's support; the flat lens at [`RENDER_REL_TOL`]. The
+/// across-the-bend PSF is left out (a delta): the scene does not vary across the bend, so it cannot
+/// change a capture. Returns the report row and `render.png`.
 pub fn captures(
     spec: &Spec,
     ctx: &Context,
@@ -299,6 +302,7 @@ pub fn captures(
     use crate::report::check::{CaptureRow, RenderedDesign, WorstSampleRender};
     use crate::report::render::ContrastRow;
     use crate::tolerance::deviation::{LensDeviation, Sample};
+    use rayon::prelude::*;
     let kt = plan.kappa_t.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let a = spec.array();
     let (cols, rows) = (a.cols as usize, a.rows as usize);
@@ -316,33 +320,93 @@ pub fn captures(
     let (scale, unit) = unit_scale(ctx.scene);
     // The worst Monte Carlo sample: its draw index is its place in `margins` (draw order).
     let worst = c.margins.iter().enumerate().min_by(|x, y| x.1.total_cmp(y.1)).map_or(0, |(i, _)| i);
-    let centre = crate::tolerance::deviation::LensPlace { along: 0.0, across: 0.0 };
     let sample = Sample::draw(plan.seed, worst as u64, plan.sites.len(), &plan.bounds, &ctx.shape);
-    let devs = [LensDeviation::nominal(ctx.poisson), sample.lens(0, 0, centre, plan.nominal_shrinkage, false)];
-    let mut rays = 0;
-    let mut spread = |d: &LensDeviation, k: f64, what: &str| -> Result<LineSpread, CheckRunError> {
-        let eval = |e| CheckRunError::Check(CheckError::Eval(e));
-        let front = if k == 0.0 {
-            FrontModel::FittedSphere // the flat lens's front is its sphere
-        } else {
-            ctx.choose_front(LensKind::Interior, k, 0.0).map_err(eval)?.front
-        };
-        let sys = ctx.system_with(LensKind::Interior, d, k, front).map_err(eval)?;
-        let fov = FovOptions { rel_tol: RENDER_REL_TOL, ..ctx.fov };
-        let sim = fov_sim(&sys, &fov).map_err(|e| eval(e.into()))?;
-        rays += sim.rays_total;
-        progress.step(&format!("{what} at κT {k}: PSF of {} rays", sim.rays_total));
-        LineSpread::from_psf(&sim.psf).ok_or(CheckRunError::Render(ImagingError::NoLight { kappa_t: k, axis: "bend" }))
+    let columns = column_kinds(plan, cols);
+    let mut kinds: Vec<LensKind> = Vec::new();
+    for &(kind, _) in &columns {
+        if !kinds.contains(&kind) {
+            kinds.push(kind);
+        }
+    }
+    // Each kind's worst-sample deviation: its own site's draws where the check has that lens (the
+    // interior lens without a centre site: the first site's lens A drawn at the array's centre).
+    let worst_dev = |kind: LensKind| {
+        let at = plan
+            .sites
+            .iter()
+            .enumerate()
+            .find_map(|(i, site)| (0..2).find(|&j| site.kinds[j] == kind).map(|j| (i, j, site.places[j])));
+        let (i, j, place) = at.unwrap_or((0, 0, crate::tolerance::deviation::LensPlace { along: 0.0, across: 0.0 }));
+        sample.lens(i, j, place, plan.nominal_shrinkage, false)
+    };
+    let nominal = LensDeviation::nominal(ctx.poisson);
+    // Every PSF the sheet needs: per design, each kind's bent lens and the interior lens flat (a flat
+    // array has no edge: its lenses are alike). The nominal bent lenses are the check's own traces; the
+    // worst sample's are traced as the check traces a deviated lens (its coarse pass on the nominal's
+    // support); the flat lenses at RENDER_REL_TOL. Traced in parallel, reported in this order.
+    let mut jobs: Vec<(usize, LensKind, f64, LensDeviation)> = Vec::new();
+    for design in 0..2 {
+        for &kind in &kinds {
+            jobs.push((design, kind, kt, if design == 0 { nominal } else { worst_dev(kind) }));
+        }
+        jobs.push((design, LensKind::Interior, 0.0, if design == 0 { nominal } else { worst_dev(LensKind::Interior) }));
+    }
+    let eval = |e| CheckRunError::Check(CheckError::Eval(e));
+    let no_light = |k: f64| CheckRunError::Render(ImagingError::NoLight { kappa_t: k, axis: "bend" });
+    let traced: Vec<(LineSpread, u64)> = jobs
+        .par_iter()
+        .map(|(design, kind, k, d)| -> Result<(LineSpread, u64), CheckRunError> {
+            if *k == 0.0 {
+                // The flat lens's front is its sphere.
+                let sys = ctx.system_with(*kind, d, 0.0, FrontModel::FittedSphere).map_err(eval)?;
+                let sim =
+                    fov_sim(&sys, &FovOptions { rel_tol: RENDER_REL_TOL, ..ctx.fov }).map_err(|e| eval(e.into()))?;
+                return Ok((LineSpread::from_psf(&sim.psf).ok_or(no_light(0.0))?, sim.rays_total));
+            }
+            let sim = match c.top.iter().find(|t| t.kind == *kind) {
+                Some(top) if *design == 0 => return Ok((LineSpread::from_psf(&top.psf).ok_or(no_light(*k))?, 0)),
+                Some(top) => ctx.traced_loose(*kind, d, *k, top.max_offset, COARSE).map_err(eval)?.1,
+                // The interior lens of a check without the centre pair: traced here, on its own rung.
+                None => {
+                    let front = ctx.choose_front(*kind, *k, 0.0).map_err(eval)?.front;
+                    let sys = ctx.system_with(*kind, d, *k, front).map_err(eval)?;
+                    fov_sim(&sys, &FovOptions { rel_tol: RENDER_REL_TOL, ..ctx.fov }).map_err(|e| eval(e.into()))?
+                }
+            };
+            Ok((LineSpread::from_psf(&sim.psf).ok_or(no_light(*k))?, sim.rays_total))
+        })
+        .collect::<Result<_, _>>()?;
+    let rays = traced.iter().map(|t| t.1).sum();
+    for ((design, kind, k, _), (_, n)) in jobs.iter().zip(&traced) {
+        let what = ["nominal", "worst sample"][*design];
+        let source = if *n == 0 { "the check's nominal trace".to_string() } else { format!("PSF of {n} rays") };
+        progress.step(&format!("{what} {} lens at κT {k}: {source}", kind.name()));
+    }
+    let spread_of = |design: usize, kind: LensKind, k: f64| {
+        let at = jobs.iter().position(|j| j.0 == design && j.1 == kind && j.2 == k).expect("traced above");
+        traced[at].0.clone()
     };
     let mut captures: Vec<(Captured, Captured, LineSpread, LineSpread)> = Vec::new();
-    for (d, what) in devs.iter().zip(["nominal lens", "worst sample's lens"]) {
-        let bent = spread(d, kt, what)?;
-        let flat = spread(d, 0.0, what)?;
-        let of = |psf: &LineSpread| ArrayPsfs::uniform(cols, psf.clone(), LineSpread::delta());
+    for design in 0..2 {
+        // Column i takes its kind's PSF, mirrored (u -> -u) on the far half of the strip.
+        let mut along: Vec<LineSpread> = Vec::new();
+        let mut psf_of_column = Vec::with_capacity(cols);
+        let mut used: Vec<(LensKind, bool)> = Vec::new();
+        for &(kind, mirrored) in &columns {
+            let at = used.iter().position(|&u| u == (kind, mirrored)).unwrap_or_else(|| {
+                let spread = spread_of(design, kind, kt);
+                along.push(if mirrored { spread.mirrored() } else { spread });
+                used.push((kind, mirrored));
+                used.len() - 1
+            });
+            psf_of_column.push(at);
+        }
+        let adaptive = ArrayPsfs { along, psf_of_column, across: LineSpread::delta() };
+        let flat = spread_of(design, LensKind::Interior, 0.0);
         captures.push((
-            capture_with_aliasing(&scene, &sampling, &of(&bent)),
-            capture_with_aliasing(&scene, &sampling, &of(&flat)),
-            bent,
+            capture_with_aliasing(&scene, &sampling, &adaptive),
+            capture_with_aliasing(&scene, &sampling, &ArrayPsfs::uniform(cols, flat.clone(), LineSpread::delta())),
+            spread_of(design, columns[cols / 2].0, kt),
             flat,
         ));
     }
@@ -403,10 +467,29 @@ pub fn captures(
                 rigid: worst_design.rigid,
             },
             rays,
+            column_lens: columns.iter().map(|c| c.0.name().to_string()).collect(),
             png: check_doc::RENDER_PNG.into(),
         },
         png,
     ))
+}
+
+/// The traced lens whose PSF each column of the check's render takes, and whether mirrored (`u → −u`,
+/// the far half of the strip): the strip's outermost and next lenses where the check traces them
+/// (`LensKind::EdgeOuter` is lens 0 of the strip, as `imaging::study` takes it), the interior lens
+/// elsewhere.
+fn column_kinds(plan: &Plan, cols: usize) -> Vec<(LensKind, bool)> {
+    let traced = |kind: LensKind| plan.sites.iter().any(|s| s.kinds.contains(&kind));
+    (0..cols)
+        .map(|i| {
+            let kind = match i.min(cols - 1 - i) {
+                0 if traced(LensKind::EdgeOuter) => LensKind::EdgeOuter,
+                1 if traced(LensKind::EdgeInner) => LensKind::EdgeInner,
+                _ => LensKind::Interior,
+            };
+            (kind, i > cols - 1 - i)
+        })
+        .collect()
 }
 
 /// Each checked lens kind's cell of the simulated machined cavity and what it does to the nominal
@@ -632,10 +715,12 @@ fn report(spec: &Spec, ctx: &Context, plan: &Plan, c: &Check, timings: &Timings)
             .collect(),
         render: None,
         psf: PsfCompareRow {
-            kappa_t: c.psf.0,
-            angle_deg: deg(&c.psf.1),
-            nominal: c.psf.2.clone(),
-            worst: c.psf.3.clone(),
+            site: c.psf.site.into(),
+            lens: c.psf.lens.name().into(),
+            kappa_t: c.psf.kappa_t,
+            angle_deg: deg(&c.psf.angle),
+            nominal: c.psf.nominal.clone(),
+            worst: c.psf.worst.clone(),
         },
         timings_ms: timings.stages.iter().map(|(n, d)| (n.clone(), d.as_millis() as u64)).collect(),
     }

@@ -58,9 +58,9 @@
 //!   `machined_error` (stated error of the machined cavity's edge shift, see `machined[]`; 0 without it),
 //!   `rel_tol` (the sampling accuracy the rest of the budget leaves), `why` (every rung tried and its
 //!   measured error)}.
-//! - `psf`: the PSF of the first lens of the pair where the worst case's margin is lowest, at its κT,
-//!   nominal vs the worst sample: {`kappa_t`,
-//!   `angle_deg[]`, `nominal[]`, `worst[]`}.
+//! - `psf`: the PSF of the worst case's limiting lens, the first lens of the pair where its margin is
+//!   lowest, at that κT, nominal vs the worst case: {`site` (the pair, as `design.lenses[].site`),
+//!   `lens` (its kind, as `methods[].lens`), `kappa_t`, `angle_deg[]`, `nominal[]`, `worst[]`}.
 //! - `render`: what the sheet captures (the `lensmold render` model, [`crate::imaging`]) at the check's
 //!   scene distance and its highest κT, uniform bend, the built-in two sinusoids at their default
 //!   frequencies, for the nominal design and for the worst Monte Carlo sample (the lowest margin),
@@ -68,8 +68,12 @@
 //!   distance), `frequencies` `[low, high]` (cycles per `unit`), `nyquist` (the bent array's, same unit),
 //!   `nominal` and `worst_sample`, each {`adaptive`, `rigid`: {`aliasing` (share of the captured signal
 //!   energy that is alias, [0, 1]), `contrast[]` {`frequency`, `kept`, `appears_at`}}}, with the worst
-//!   sample's `index` (its draw) and `margin`; `rays` (traced for the four PSFs), `png` (`render.png`,
-//!   the sheet: scene, then the nominal and the worst sample, adaptive left, rigid right)}, or `null`.
+//!   sample's `index` (its draw) and `margin`; `rays` (traced for its PSFs), `column_lens[]` (per
+//!   column of the adaptive array, left to right, the traced lens whose PSF it takes, as
+//!   `methods[].lens`: the strip's outermost and next lenses where the check traces them, mirrored on
+//!   the far side, the interior lens elsewhere; the rigid array's lenses all take the flat lens's;
+//!   `contrast[].kept` is the centre column's lens's), `png` (`render.png`, the sheet: scene, then the
+//!   nominal and the worst sample, adaptive left, rigid right)}, or `null`.
 //! - `timings_ms`: wall-clock per stage (the only run-dependent content).
 
 use std::fmt;
@@ -294,6 +298,9 @@ pub struct ShortcutRow {
 
 #[derive(Debug, Clone, Serialize)]
 pub struct PsfCompareRow {
+    /// The pair (`design.lenses[].site`) and its lens (`methods[].lens`).
+    pub site: String,
+    pub lens: String,
     pub kappa_t: f64,
     pub angle_deg: Vec<f64>,
     pub nominal: Vec<f64>,
@@ -327,6 +334,9 @@ pub struct CheckRenderRow {
     pub nominal: RenderedDesign,
     pub worst_sample: WorstSampleRender,
     pub rays: u64,
+    /// Per column of the array, left to right: the traced lens whose PSF it takes (mirrored on the
+    /// far half), as `methods[].lens`.
+    pub column_lens: Vec<String>,
     pub png: String,
 }
 

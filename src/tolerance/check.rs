@@ -125,6 +125,29 @@ pub struct Shortcut {
     pub redone: usize,
 }
 
+/// The PSF of the worst case's limiting lens (the first lens of the pair and κT where its margin is
+/// lowest), nominal against the worst case, on the nominal's coordinates (angles from `o`, rad).
+#[derive(Debug, Clone)]
+pub struct PsfCompare {
+    /// The pair (`Site::name`) and the lens of it.
+    pub site: &'static str,
+    pub lens: LensKind,
+    pub kappa_t: f64,
+    pub angle: Vec<f64>,
+    pub nominal: Vec<f64>,
+    pub worst: Vec<f64>,
+}
+
+/// One lens kind's nominal trace at the check's highest κT.
+#[derive(Debug, Clone)]
+pub struct TopLens {
+    pub kind: LensKind,
+    /// The largest hole offset its site sees (the support a re-trace of a deviated lens of this kind
+    /// shares, [`Context::traced_loose`]).
+    pub max_offset: f64,
+    pub psf: Psf,
+}
+
 /// Everything the report needs.
 #[derive(Debug, Clone)]
 pub struct Check {
@@ -146,7 +169,9 @@ pub struct Check {
     pub shortcuts: Vec<Shortcut>,
     /// The front rung of every lens kind at every κT (in the order chosen).
     pub fronts: Vec<(LensKind, f64, FrontRung)>,
-    pub psf: (f64, Vec<f64>, Vec<f64>, Vec<f64>),
+    pub psf: PsfCompare,
+    /// Every checked lens kind's nominal, as traced, at the highest κT (the render's).
+    pub top: Vec<TopLens>,
     /// Wall-clock time of each stage, in order.
     pub stage_times: Vec<(String, std::time::Duration)>,
 }
@@ -796,12 +821,24 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
     let nominal_psf: &Psf = &nom.traced[wi][0][wk].1.psf;
     let worst_psf = &worst_sim.psf;
     let angle = |c: f64| ctx.angle_at(c, plan.kappa_t[wk]);
-    let psf = (
-        plan.kappa_t[wk],
-        nominal_psf.coords.iter().map(|&c| angle(c)).collect(),
-        nominal_psf.power.clone(),
-        nominal_psf.coords.iter().map(|&c| interp(&worst_psf.coords, &worst_psf.power, c)).collect(),
-    );
+    let psf = PsfCompare {
+        site: plan.sites[wi].name,
+        lens: plan.sites[wi].kinds[0],
+        kappa_t: plan.kappa_t[wk],
+        angle: nominal_psf.coords.iter().map(|&c| angle(c)).collect(),
+        nominal: nominal_psf.power.clone(),
+        worst: nominal_psf.coords.iter().map(|&c| interp(&worst_psf.coords, &worst_psf.power, c)).collect(),
+    };
+
+    let top_k = (0..nk).fold(0, |a, k| if plan.kappa_t[k] > plan.kappa_t[a] { k } else { a });
+    let mut top: Vec<TopLens> = Vec::new();
+    for (i, site) in plan.sites.iter().enumerate() {
+        for (j, &kind) in site.kinds.iter().enumerate() {
+            if !top.iter().any(|t| t.kind == kind) {
+                top.push(TopLens { kind, max_offset: nom.max_offset[i], psf: nom.traced[i][j][top_k].1.psf.clone() });
+            }
+        }
+    }
 
     let shortcuts = vec![
         Shortcut {
@@ -846,6 +883,7 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
         shortcuts,
         fronts,
         psf,
+        top,
         stage_times: clock.finish(),
     })
 }

@@ -111,6 +111,13 @@ fn the_same_seed_gives_the_same_report_apart_from_timings() {
         let kept = |array: &str| j[design][array]["contrast"][1]["kept"].as_f64().unwrap();
         assert!(kept("rigid") > kept("adaptive"), "{design}");
     }
+    // The real command's check.html in Chromium: every plot drawn, in a page that fits the window.
+    let html = a.files.iter().find(|f| f.name == "check.html").expect("check.html is written");
+    let shots = Dir::new();
+    let real = &crate::check_doc::REAL_PAGE;
+    let shot = crate::check_doc::shoot(&shots, std::str::from_utf8(&html.bytes).expect("check.html is UTF-8"), real);
+    let bad = crate::check_doc::render_failures(&shot, real);
+    assert!(bad.is_empty(), "the real check.html: {bad:?}\n{shot:#}");
     // render.png ships beside check.json and reads back in Pillow: scene + two rows of two panels.
     let png = a.files.iter().find(|f| f.name == "render.png").expect("render.png is written");
     let dir = crate::cli_util::Dir::new();

@@ -5,7 +5,8 @@
 //! lens's Monte Carlo band, the histogram bars, the nominal PSF's fill, the tornado bars), so the
 //! pixels tell that every plot was drawn, and where. The report's values are plausible, not physics:
 //! this is about rendering. The same check run on a page with two plots broken must fail on exactly
-//! those two, or it would prove nothing.
+//! those two, or it would prove nothing. The real command's page gets the same screenshot check in
+//! `check::the_same_seed_gives_the_same_report_apart_from_timings`, which has one at hand.
 
 use lensmold::report::check_doc::example::report;
 use lensmold::report::check_doc::{colour, html};
@@ -15,42 +16,50 @@ use serde_json::Value;
 use crate::cli_util::Dir;
 use crate::interop::run_python_check;
 
-/// Tall enough for the whole page at 1400 px wide (with this report it ends near 5 000 px).
-const WINDOW: (u32, u32) = (1400, 6000);
+/// A screenshot's window and the fewest pixels of each of [`PLOT_COLOURS`] that count as drawn.
+pub(crate) struct Screen {
+    pub window: (u32, u32),
+    pub mins: [u64; 5],
+}
 
-/// The plots' identifying colours, in page order, each with the opacity it is drawn at and the fewest
-/// pixels that count as drawn. Chromium 156 drew, with this report: the centre band alone 4 299 px,
-/// histogram bars 127 442, the PSF fill 34 268, tornado bars 4 665 and 4 258; the minimums are a
-/// third of those or less, and above what a legend swatch (24 x 12 = 288 px) shows on its own (the
-/// broken band below leaves 300).
-const PLOT_COLOURS: [(&str, &str, f64, u64); 5] = [
-    ("fov band", colour::CENTRE, FILL_OPACITY, 1400),
-    ("margin histogram", colour::HISTOGRAM, 1.0, 10_000),
-    ("psf fill", colour::PSF_NOMINAL, FILL_OPACITY, 8000),
-    ("tornado low", colour::TORNADO_LOW, 1.0, 1400),
-    ("tornado high", colour::TORNADO_HIGH, 1.0, 1400),
+/// For the example report: tall enough for the whole page at 1400 px wide (it ends near 5 000 px).
+const EXAMPLE: Screen = Screen { window: (1400, 6000), mins: [1400, 10_000, 8000, 1400, 1400] };
+
+/// For a real command's page (a small check's ends near 6 000 px), whose plots have the data's shapes
+/// (a centre lens's narrow PSF fills 7 766 px where the example's fills 34 268): three legend swatches'
+/// worth of each colour, so a plot counts as drawn only if more than its legend is on the page.
+pub(crate) const REAL_PAGE: Screen = Screen { window: (1400, 12_000), mins: [3 * 288; 5] };
+
+/// The plots' identifying colours, in page order, each with the opacity it is drawn at. Chromium 156
+/// drew, with the example report: the centre band alone 4 299 px, histogram bars 127 442, the PSF fill
+/// 34 268, tornado bars 4 665 and 4 258; [`EXAMPLE`]'s minimums are a third of those or less, and above
+/// what a legend swatch (24 x 12 = 288 px) shows on its own (the broken band below leaves 300).
+const PLOT_COLOURS: [(&str, &str, f64); 5] = [
+    ("fov band", colour::CENTRE, FILL_OPACITY),
+    ("margin histogram", colour::HISTOGRAM, 1.0),
+    ("psf fill", colour::PSF_NOMINAL, FILL_OPACITY),
+    ("tornado low", colour::TORNADO_LOW, 1.0),
+    ("tornado high", colour::TORNADO_HIGH, 1.0),
 ];
 
-/// Chromium's screenshot of `page` (written into `dir`), measured for every plot colour.
-fn shoot(dir: &Dir, page: &str) -> Value {
+/// Chromium's screenshot of `page` (written into `dir`) in `screen`'s window, measured for every plot
+/// colour.
+pub(crate) fn shoot(dir: &Dir, page: &str, screen: &Screen) -> Value {
     let html = dir.create("check.html", page);
     let png = dir.path().join("shot.png");
-    let mut args = vec![
-        html.display().to_string(),
-        png.display().to_string(),
-        "--window".into(),
-        format!("{},{}", WINDOW.0, WINDOW.1),
-    ];
-    for (name, c, alpha, _) in PLOT_COLOURS {
+    let (w, h) = screen.window;
+    let mut args = vec![html.display().to_string(), png.display().to_string(), "--window".into(), format!("{w},{h}")];
+    for (name, c, alpha) in PLOT_COLOURS {
         args.extend(["--colour".into(), format!("{name}={c}@{alpha}")]);
     }
     run_python_check("check_html_shot.py", &args)
 }
 
-/// What is wrong with a screenshot: blank, too little text, or a plot's colour (nearly) missing.
-fn render_failures(shot: &Value) -> Vec<String> {
+/// What is wrong with a screenshot: not the window's size, blank, too little text, a plot's colour
+/// (nearly) missing, or the page running past the window.
+pub(crate) fn render_failures(shot: &Value, screen: &Screen) -> Vec<String> {
     let mut bad = Vec::new();
-    if shot["width"] != WINDOW.0 || shot["height"] != WINDOW.1 {
+    if shot["width"] != screen.window.0 || shot["height"] != screen.window.1 {
         bad.push(format!("screenshot is {}x{}", shot["width"], shot["height"]));
     }
     if shot["non_white"].as_f64().unwrap_or(0.0) < 0.02 {
@@ -59,11 +68,14 @@ fn render_failures(shot: &Value) -> Vec<String> {
     if shot["dark"].as_u64().unwrap_or(0) < 20_000 {
         bad.push(format!("almost no text: {} dark pixels", shot["dark"]));
     }
-    for (name, _, _, min) in PLOT_COLOURS {
+    for ((name, _, _), &min) in PLOT_COLOURS.iter().zip(&screen.mins) {
         let count = shot["colours"][name]["count"].as_u64().unwrap_or(0);
         if count < min {
             bad.push(format!("{name}: {count} pixels < {min}"));
         }
+    }
+    if shot["last_ink_row"].as_u64().is_none_or(|ink| ink + 100 >= u64::from(screen.window.1)) {
+        bad.push(format!("the page runs past the window (ink down to row {}): make it taller", shot["last_ink_row"]));
     }
     bad
 }
@@ -71,14 +83,9 @@ fn render_failures(shot: &Value) -> Vec<String> {
 #[test]
 fn check_html_renders_every_plot_in_chromium() {
     let dir = Dir::new();
-    let shot = shoot(&dir, &html(&report(), None));
-    let bad = render_failures(&shot);
+    let shot = shoot(&dir, &html(&report(), None), &EXAMPLE);
+    let bad = render_failures(&shot, &EXAMPLE);
     assert!(bad.is_empty(), "{bad:?}\n{shot:#}");
-    let ink = shot["last_ink_row"].as_u64().unwrap();
-    assert!(
-        ink + 100 < u64::from(WINDOW.1),
-        "the page runs past the window (ink down to row {ink}): make WINDOW taller"
-    );
     // Each plot is drawn in its own place, in the page's order: FOV, margins, PSF, tornado.
     let bbox = |name: &str| -> [u64; 4] {
         let b = &shot["colours"][name]["bbox"];
@@ -106,7 +113,7 @@ fn a_page_whose_plots_do_not_render_fails_the_screenshot_check() {
     let tornado = broken.rfind("<svg ").expect("the tornado chart is the last plot");
     broken.replace_range(tornado..tornado + 4, "<svgx");
     let dir = Dir::new();
-    let bad = render_failures(&shoot(&dir, &broken));
+    let bad = render_failures(&shoot(&dir, &broken, &EXAMPLE), &EXAMPLE);
     let names: Vec<&str> = bad.iter().map(|b| b.split(':').next().unwrap()).collect();
     assert_eq!(names, ["fov band", "tornado low", "tornado high"], "{bad:?}");
 }

@@ -133,6 +133,8 @@ pub fn report() -> CheckReport {
             why: "fitted-sphere corrected".into(),
         }],
         psf: PsfCompareRow {
+            site: "edge".into(),
+            lens: "edge-outer".into(),
             kappa_t: 0.5,
             angle_deg: (0..41).map(|i| -20.0 + i as f64).collect(),
             nominal: (0..41).map(|i| (-((i as f64 - 20.0) / 6.0).powi(2)).exp()).collect(),
@@ -152,6 +154,9 @@ pub fn report() -> CheckReport {
                 rigid: capture(0.33, 0.72),
             },
             rays: 1000,
+            column_lens: ["edge-outer", "edge-inner", "interior", "edge-inner", "edge-outer"]
+                .map(String::from)
+                .to_vec(),
             png: RENDER_PNG.into(),
         }),
         timings_ms: vec![("trace".into(), 1234)],

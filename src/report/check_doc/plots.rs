@@ -42,7 +42,7 @@ pub const MARGINS: Plot = Plot {
 /// `check-psf`.
 pub const PSF: Plot = Plot {
     stem: "check-psf",
-    caption: "PSF of the limiting pair's first lens at the limiting κT: nominal and the worst sample",
+    caption: "PSF of the worst case's limiting lens at its κT: nominal and the worst case",
     draw: |r, svg, json| psf_plot(r).files(svg, json),
 };
 
@@ -116,16 +116,15 @@ fn margins_plot(r: &CheckReport) -> Histogram {
 fn psf_plot(r: &CheckReport) -> LinePlot {
     let p = &r.psf;
     let zero = vec![0.0; p.nominal.len()];
-    // The lens is the first of the pair where the worst case's margin is lowest (tolerance::check), not
-    // necessarily the centre lens; the report does not carry its name yet, so the title says what it is.
+    // The first lens of the pair where the worst case's margin is lowest (tolerance::check).
     LinePlot::new(
-        format!("PSF of the worst case's limiting lens (first of its pair) at κT = {}", g(p.kappa_t)),
+        format!("PSF of the limiting lens ({} pair, {} lens) at κT = {}", p.site, p.lens, g(p.kappa_t)),
         "angle from the lens axis (deg)",
         "PSF",
     )
     .with(Series::band("nominal (area)", &p.angle_deg, &zero, &p.nominal).coloured(colour::PSF_NOMINAL))
     .with(Series::new("nominal", p.angle_deg.clone(), p.nominal.clone(), Style::Solid).coloured(colour::PSF_NOMINAL))
-    .with(Series::new("worst sample", p.angle_deg.clone(), p.worst.clone(), Style::Solid).coloured(colour::PSF_WORST))
+    .with(Series::new("worst case", p.angle_deg.clone(), p.worst.clone(), Style::Solid).coloured(colour::PSF_WORST))
 }
 
 fn tornado_plot(r: &CheckReport) -> BarChart {

@@ -241,10 +241,37 @@ fn tolerance(md: &mut String, r: &CheckReport) {
     figure(md, &MARGINS);
     let _ = writeln!(
         md,
-        "The PSF of the limiting pair's first lens at κT = {}, nominal and for the worst sample:\n",
+        "The PSF of the lens that limits the worst case, the {} pair's {} lens, at κT = {}: nominal and for the \
+         worst case:\n",
+        r.psf.site,
+        r.psf.lens,
         g(r.psf.kappa_t)
     );
     figure(md, &PSF);
+}
+
+/// Which traced lens's PSF the adaptive array's columns take, as a sentence (columns counted from 1).
+pub(super) fn column_lenses(column_lens: &[String]) -> String {
+    let mut kinds: Vec<(&str, Vec<usize>)> = Vec::new();
+    for (i, lens) in column_lens.iter().enumerate() {
+        match kinds.iter_mut().find(|k| k.0 == lens) {
+            Some(k) => k.1.push(i + 1),
+            None => kinds.push((lens, vec![i + 1])),
+        }
+    }
+    let columns = |c: &[usize]| match c {
+        [one] => format!("column {one}"),
+        [a, b] => format!("columns {a} and {b}"),
+        _ if c.windows(2).all(|w| w[1] == w[0] + 1) => format!("columns {}–{}", c[0], c[c.len() - 1]),
+        _ => format!("columns {}", c.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(", ")),
+    };
+    let parts: Vec<String> = kinds.iter().map(|(lens, c)| format!("{} the {lens} lens's", columns(c))).collect();
+    format!(
+        "Each column of the adaptive array takes the PSF the check traced for its lens: {} (mirrored on \
+         the far half); every lens of the rigid array takes the flat lens's. The contrast kept is the \
+         centre column's.",
+        parts.join(", ")
+    )
 }
 
 /// What the sheet captures, nominal and worst sample (`lensmold render`'s model at the check's scene).
@@ -269,6 +296,7 @@ fn captures(md: &mut String, r: &CheckReport) {
         x.worst_sample.index,
         pct(x.worst_sample.margin)
     );
+    let _ = writeln!(md, "{}\n", column_lenses(&x.column_lens));
     let kept = |c: &CaptureRow| c.contrast.iter().map(|k| g(k.kept)).collect::<Vec<_>>().join(" / ");
     let rows = [
         ("nominal", &x.nominal.adaptive, &x.nominal.rigid),

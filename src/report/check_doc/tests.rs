@@ -190,7 +190,14 @@ fn an_empty_or_degenerate_report_still_renders() {
     r.tolerance.band.clear();
     r.tolerance.margins = vec![f64::NAN, 0.01];
     r.tolerance.yield_ci95 = [f64::NAN, f64::INFINITY];
-    r.psf = PsfCompareRow { kappa_t: f64::NAN, angle_deg: vec![], nominal: vec![], worst: vec![] };
+    r.psf = PsfCompareRow {
+        site: String::new(),
+        lens: String::new(),
+        kappa_t: f64::NAN,
+        angle_deg: vec![],
+        nominal: vec![],
+        worst: vec![],
+    };
     let md = markdown(&r);
     assert!(md.contains("No deviation was evaluated.") && md.contains("Every sample went the full path"));
     assert!(md.contains("no lens evaluated"), "{md}");
@@ -210,4 +217,18 @@ fn numbers_read_as_written() {
     assert_eq!(pct(-0.031), "−3.10 %");
     assert_eq!(pct0(0.9366), "93.7 %");
     assert_eq!(distance(None), "infinity");
+}
+
+/// The render section names the lens each column takes, columns counted from 1, as runs and pairs.
+#[test]
+fn the_render_says_which_lens_each_column_takes() {
+    let lens = ["edge-outer", "edge-inner", "interior", "interior", "interior", "edge-inner", "edge-outer"];
+    let text = super::sections::column_lenses(&lens.map(String::from));
+    assert!(
+        text.contains(
+            "columns 1 and 7 the edge-outer lens's, columns 2 and 6 the edge-inner lens's, columns 3–5 the interior lens's"
+        ),
+        "{text}"
+    );
+    assert!(super::sections::column_lenses(&["interior".to_string()]).contains("column 1 the interior lens's"));
 }
