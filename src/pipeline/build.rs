@@ -21,7 +21,7 @@ use crate::export::step::{write_step, StepMeta};
 use crate::export::stl::write_stl;
 use crate::export::svg::write_svg;
 use crate::fabrication::cam::gcode::{write_gcode, Header};
-use crate::fabrication::cam::{self, Machined, Toolpaths};
+use crate::fabrication::cam::{self, Toolpaths};
 use crate::fabrication::machining;
 use crate::fabrication::{sheet, shop, Job};
 use crate::geometry::aperture::{self, sheet_layout, PlateMeshError};
@@ -58,9 +58,6 @@ pub struct Parts {
     pub sheet_drawing: Drawing,
     /// The mold's shop drawing (DXF and SVG).
     pub shop_drawing: Drawing,
-    /// The G-code programs and their cutting simulation; `None` when no ball-end mill fits the dimples
-    /// (fabrication.md's `no-ball-fits` warning says so).
-    pub machined: Option<Machined>,
 }
 
 /// A finished build of one spec.
@@ -154,25 +151,43 @@ pub fn build<'s>(spec: &'s Spec, options: &BuildOptions, progress: &mut dyn Prog
             MachiningReport::new(m, spec.mold().trim_rings, spec.mold().tolerance, &lines)
         })
     });
-    let parts = Parts { lens, mold, plate, lens_mesh, mold_mesh, plate_mesh, sheet_drawing, shop_drawing, machined };
+    // The setup sheet and the residual map are all the files need of the programs' paths and their
+    // simulated height field (~130 MB on the default spec): encoded here, so both are freed before the
+    // other files are encoded (the build's memory peak), and kept beside the programs' bytes.
+    let mut encoded_before = programs;
+    timings.stage(progress, "setup sheet and residual map", || -> Result<(), BuildError> {
+        let (Some(m), Some(report)) = (machined, &machining) else { return Ok(()) };
+        let (setup, map) = rayon::join(
+            || encode(|w| write_setup_md(spec, &m.config, &m.programs, report, w)),
+            || encode(|w| m.residual_png(spec.mold().tolerance).map(|png| w.extend_from_slice(&png))),
+        );
+        for (file, bytes) in [("setup.md", setup), (cam::RESIDUAL_IMAGE, map)] {
+            let bytes = bytes.map_err(|source| BuildError::Encoding { file, source })?;
+            encoded_before.push((file, bytes.into_owned()));
+        }
+        Ok(())
+    })?;
+    let parts = Parts { lens, mold, plate, lens_mesh, mold_mesh, plate_mesh, sheet_drawing, shop_drawing };
 
     let encoded: Vec<(&'static str, Hashed)> = {
-        let jobs = encoders(spec, options, &parts, &fabrication, &programs, machining.as_ref());
+        let jobs = encoders(spec, options, &parts, &fabrication, &encoded_before);
         let encoded = timings
             .steps(progress, "encoding and hashing files", jobs.len() as u64, |progress| encode_all(&jobs, progress));
-        // The programs were encoded before (their bytes are only hashed here): they move in below.
+        // The programs, the setup sheet and the residual map were encoded before (their bytes are only
+        // hashed here): they move in below.
         let owned = |bytes: Cow<'_, [u8]>| match bytes {
             Cow::Owned(bytes) => Some(bytes),
             Cow::Borrowed(_) => None,
         };
         encoded.into_iter().map(|(file, r)| (file, r.map(|(sha, bytes)| (sha, owned(bytes))))).collect()
     };
-    let mut programs: std::collections::HashMap<&str, Vec<u8>> = programs.into_iter().collect();
+    let mut encoded_before: std::collections::HashMap<&str, Vec<u8>> = encoded_before.into_iter().collect();
     let mut entries = Vec::with_capacity(encoded.len());
     let mut files = Vec::with_capacity(encoded.len());
     for (file, result) in encoded {
         let (sha256, bytes) = result.map_err(|source| BuildError::Encoding { file, source })?;
-        let bytes = bytes.unwrap_or_else(|| programs.remove(file).expect("a file not encoded here is a program"));
+        let bytes =
+            bytes.unwrap_or_else(|| encoded_before.remove(file).expect("a file not encoded here was encoded before"));
         entries.push(FileEntry { name: file.to_string(), bytes: bytes.len() as u64, sha256 });
         files.push(OutputFile::new(file, bytes));
     }
@@ -249,8 +264,7 @@ fn encoders<'a>(
     options: &BuildOptions,
     parts: &'a Parts,
     fabrication: &'a Fabrication,
-    programs: &'a [(&'static str, Vec<u8>)],
-    machining: Option<&'a MachiningReport>,
+    encoded_before: &'a [(&'static str, Vec<u8>)],
 ) -> Vec<(&'static str, Encoder<'a>)> {
     let timestamp = step_timestamp(options.timestamp_secs);
     let name = spec.name();
@@ -297,20 +311,9 @@ fn encoders<'a>(
         ("mold-drawing.svg", Box::new(move || encode(|w| write_svg(&parts.shop_drawing, w)))),
         ("fabrication.md", Box::new(move || encode(|w| write_fabrication_md(spec, fabrication, figures, w)))),
     ];
-    if let (Some(m), Some(report)) = (&parts.machined, machining) {
-        for (file, bytes) in programs {
-            jobs.push((file, Box::new(move || Ok(Cow::Borrowed(bytes.as_slice())))));
-        }
-        jobs.push(("setup.md", Box::new(move || encode(|w| write_setup_md(spec, &m.config, &m.programs, report, w)))));
-        jobs.push((
-            cam::RESIDUAL_IMAGE,
-            Box::new(move || {
-                encode(|w| {
-                    w.extend_from_slice(&m.residual_png(spec.mold().tolerance)?);
-                    Ok::<_, io::Error>(())
-                })
-            }),
-        ));
+    // The programs, then setup.md and the residual map (encoded with the paths at hand).
+    for (file, bytes) in encoded_before {
+        jobs.push((file, Box::new(move || Ok(Cow::Borrowed(bytes.as_slice())))));
     }
     jobs
 }
@@ -498,6 +501,7 @@ mod tests {
                 "encoding G-code",
                 "cutting simulation",
                 "path lengths and cycle times",
+                "setup sheet and residual map",
                 "encoding and hashing files"
             ]
         );
