@@ -42,6 +42,7 @@ use crate::mechanics::{build_model, FemOptions, FemStrip, MechanicsError, Memoiz
 use crate::optics::psf::{fov_sim, trapezoid_weights, Psf, Scene};
 use crate::optics::sweep::{self, SweepConfig};
 use crate::optics::OpticsError;
+use rayon::prelude::*;
 use scene::{luminance, SceneTexture};
 
 /// Why an image cannot be rendered.
@@ -320,11 +321,12 @@ fn pixel(scene: &SceneTexture, sampling: &Sampling, psfs: &ArrayPsfs, i: usize, 
 pub fn capture(scene: &SceneTexture, sampling: &Sampling, psfs: &ArrayPsfs) -> Capture {
     let ch = scene.channels();
     let mut values = vec![0.0; sampling.cols * sampling.rows * ch];
-    for j in 0..sampling.rows {
-        for i in 0..sampling.cols {
-            pixel(scene, sampling, psfs, i, j, &mut values[(j * sampling.cols + i) * ch..][..ch]);
+    // Row by row in parallel: each pixel is its own sum, so the values do not depend on the threads.
+    values.par_chunks_mut(sampling.cols * ch).enumerate().for_each(|(j, row)| {
+        for (i, out) in row.chunks_mut(ch).enumerate() {
+            pixel(scene, sampling, psfs, i, j, out);
         }
-    }
+    });
     Capture { cols: sampling.cols, rows: sampling.rows, channels: ch, values }
 }
 
@@ -366,6 +368,8 @@ pub fn capture_with_aliasing(scene: &SceneTexture, sampling: &Sampling, psfs: &A
     let mut splits: Vec<(f64, SceneTexture, SceneTexture)> = Vec::new();
     let n = sampling.cols * sampling.rows * ch;
     let (mut inband, mut outband) = (vec![0.0; n], vec![0.0; n]);
+    // Column i's split of the scene at its Nyquist frequency (one per distinct frequency).
+    let mut split_of = Vec::with_capacity(sampling.cols);
     for i in 0..sampling.cols {
         let nyq = sampling.nyquist_at(i);
         let k = match splits.iter().position(|s| s.0 == nyq || (s.0 - nyq).abs() <= NYQUIST_MATCH * nyq) {
@@ -376,12 +380,16 @@ pub fn capture_with_aliasing(scene: &SceneTexture, sampling: &Sampling, psfs: &A
                 splits.len() - 1
             }
         };
-        for j in 0..sampling.rows {
-            let at = (j * sampling.cols + i) * ch;
-            pixel(&splits[k].1, sampling, psfs, i, j, &mut inband[at..][..ch]);
-            pixel(&splits[k].2, sampling, psfs, i, j, &mut outband[at..][..ch]);
-        }
+        split_of.push(k);
     }
+    // Row by row in parallel: each pixel is its own sum, so the values do not depend on the threads.
+    let row_len = sampling.cols * ch;
+    inband.par_chunks_mut(row_len).zip(outband.par_chunks_mut(row_len)).enumerate().for_each(|(j, (a, b))| {
+        for (i, (a, b)) in a.chunks_mut(ch).zip(b.chunks_mut(ch)).enumerate() {
+            pixel(&splits[split_of[i]].1, sampling, psfs, i, j, a);
+            pixel(&splits[split_of[i]].2, sampling, psfs, i, j, b);
+        }
+    });
     let a = Capture { cols: sampling.cols, rows: sampling.rows, channels: ch, values: inband };
     let b = Capture { values: outband, ..a.clone() };
     let (ea, eb) = (a.energy(), b.energy());

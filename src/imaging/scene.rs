@@ -143,11 +143,16 @@ impl SceneImage {
         self.data[(r * self.width + c) * self.channels + k]
     }
 
+    /// The two columns and the weight of the second that interpolate a row linearly at fractional
+    /// column `x`: `(1 − t)·px(c0) + t·px(c1)`.
+    fn tap(&self, x: f64) -> (usize, usize, f64) {
+        let c0 = x.floor() as usize;
+        (c0, (c0 + 1).min(self.width - 1), x - c0 as f64)
+    }
+
     /// Row `r` at fractional column `x`, channel `k`, by linear interpolation.
     fn along(&self, r: usize, x: f64, k: usize) -> f64 {
-        let c0 = x.floor() as usize;
-        let c1 = (c0 + 1).min(self.width - 1);
-        let t = x - c0 as f64;
+        let (c0, c1, t) = self.tap(x);
         (1.0 - t) * self.px(c0, r, k) + t * self.px(c1, r, k)
     }
 
@@ -169,10 +174,17 @@ impl SceneImage {
         let rows: Vec<f64> = across.coords.iter().map(|&b| self.row(y + b)).collect();
         let lo = rows.iter().fold(f64::INFINITY, |a, &r| a.min(r)).floor() as usize;
         let hi = (rows.iter().fold(0.0f64, |a, &r| a.max(r)).floor() as usize + 1).min(self.height - 1);
-        let cols: Vec<f64> = along.coords.iter().map(|&a| self.col(u + a)).collect();
+        // Each along-the-bend sample's two columns and weight (`along`'s interpolation), found once for
+        // every row and channel.
+        let taps: Vec<(usize, usize, f64)> = along.coords.iter().map(|&a| self.tap(self.col(u + a))).collect();
         for (k, o) in out.iter_mut().enumerate() {
             let sums: Vec<f64> = (lo..=hi)
-                .map(|r| cols.iter().zip(&along.weights).map(|(&x, &w)| w * self.along(r, x, k)).sum())
+                .map(|r| {
+                    taps.iter()
+                        .zip(&along.weights)
+                        .map(|(&(c0, c1, t), &w)| w * ((1.0 - t) * self.px(c0, r, k) + t * self.px(c1, r, k)))
+                        .sum()
+                })
                 .collect();
             *o = rows
                 .iter()
