@@ -6,9 +6,9 @@
 //! - [`Context::model`]: the isoplanatic two-stop model (`optics::stops`) of the deviated lens,
 //!   offset by the traced nominal (`calibrate`): milliseconds;
 //! - [`Context::traced`]: the exact tracer through the front rung chosen for the lens and κT
-//!   ([`Context::choose_front`]: the cheapest of the fitted sphere, the surrogate and the exact mapped
-//!   front whose error on the footprint edges, measured against the exact front, fits the check's
-//!   accuracy) on the deformed, deviated cell (the hole offset as a lens shift along the bend), with
+//!   ([`Context::choose_front`]: `lensmold trace`'s rung rule, `optics::ladder::pick_front`, on the
+//!   footprint's two edges: the cheapest of the fitted sphere, the surrogate and the exact mapped
+//!   front whose error on them, measured against the exact front, fits the check's accuracy) on the deformed, deviated cell (the hole offset as a lens shift along the bend), with
 //!   the sampling accuracy the same budget leaves, on the nominal's seed (common random numbers).
 //!
 //! Every traced edge also carries its lens kind's [`MachinedEffect`]: the simulated machined cavity of
@@ -35,7 +35,7 @@ use super::deviation::{FormShape, LensDeviation, Residual, ResidualField};
 use crate::geometry::cell::LensCell;
 use crate::mechanics::{DeformationModel, DeformedCell, FemCell, FemOptions, FemStrip, MechanicsError, NeoHookean};
 use crate::optics::closed::eq1_fov;
-use crate::optics::ladder::FRONT_RUNGS;
+use crate::optics::ladder::{pick_front, Levels};
 use crate::optics::psf::{fov_at_level, fov_sim, fov_sim_within, support, FovOptions, FovSim, Psf, Scene, Support};
 use crate::optics::stops::{Rays, StopModel};
 use crate::optics::sweep::ring_for;
@@ -329,7 +329,7 @@ impl Context {
         // Edge coordinates → margin units (eq 1 is linear in the coordinate).
         let margin = |c: f64| self.angle(c, kappa).abs() / fov_des;
         let share = 0.25 * self.accuracy;
-        let edges = |sys: &LensSystem| -> Result<[[f64; 2]; 2], EvalError> {
+        let edges = |sys: &LensSystem| -> Result<Levels<2>, EvalError> {
             let mut e = [[0.0; 2]; 2];
             for (l, v) in e.iter_mut().enumerate() {
                 let (lo, hi, _) = fov_at_level(sys, &self.fov, &support, l as u32)?;
@@ -373,45 +373,19 @@ impl Context {
             .unwrap_or_else(|e| e.into_inner())
             .insert((kind, kappa_t.to_bits(), max_offset.to_bits()), Arc::new(levels));
         let machined_error = machined.as_ref().map_or(0.0, |m| m.error);
-        let mut why = Vec::new();
-        let mut chosen = None;
-        for front in FRONT_RUNGS {
-            if front == FrontModel::Exact {
-                why.push("exact: the reference (error 0 against itself)".to_string());
-                chosen = Some((front, [0.0; 2], 0.0));
-                break;
-            }
-            let name = front.name();
-            // A front whose PSF leaves the reference's support is no rung for this lens.
-            let f = match edges(&self.system_with(kind, &nominal, kappa_t, front)?) {
-                Ok(f) => f,
-                Err(EvalError::Optics(OpticsError::NoSignal { .. })) => {
-                    why.push(format!("{name}: no signal on the exact front's support"));
-                    continue;
-                }
-                Err(e) => return Err(e),
-            };
-            let d = |l: usize, e: usize| f[l][e] - exact[l][e];
-            let stated = (0..2).map(|e| margin(d(0, e).abs().max(d(1, e).abs()) + (d(1, e) - d(0, e)).abs()));
-            let err = stated.fold(0.0, f64::max);
-            if err <= share {
-                why.push(format!("{name}: {err:.4} of FOV_des per edge from exact (levels 0-1) <= {share:.4}: chosen"));
-                chosen = Some((front, [0.0; 2], err));
-                break;
-            }
-            why.push(format!("{name}: {err:.4} > {share:.4}"));
-            let residual = (0..2).map(|e| margin(2.0 * (d(1, e) - d(0, e)).abs())).fold(0.0, f64::max);
-            if residual <= share {
-                why.push(format!(
-                    "{name} corrected by the level-1 difference: {residual:.4} (twice the change from level 0) <= \
-                     {share:.4}: chosen"
-                ));
-                chosen = Some((front, [-d(1, 0), -d(1, 1)], residual));
-                break;
-            }
-            why.push(format!("{name} corrected: {residual:.4} > {share:.4}"));
-        }
-        let (front, correction, error) = chosen.expect("the exact front ends FRONT_RUNGS");
+        let rung = pick_front(
+            &exact,
+            |front| match edges(&self.system_with(kind, &nominal, kappa_t, front)?) {
+                Ok(f) => Ok(Some(f)),
+                Err(EvalError::Optics(OpticsError::NoSignal { .. })) => Ok(None),
+                Err(e) => Err(e),
+            },
+            margin,
+            share,
+            " of FOV_des",
+        )?;
+        let (front, correction, error) = (rung.front, rung.correction, rung.error);
+        let mut why = rung.why;
         if let Some(m) = &machined {
             why.push(format!(
                 "machined cavity (exact front with and without it): edges {:+.5} / {:+.5}, stated {:.4} of FOV_des",
