@@ -28,8 +28,9 @@ fn bench_build(c: &mut Criterion) {
     g.finish();
     let timings = build(&spec, &options, &mut Silent).unwrap().timings;
     println!("stage breakdown of one default build:");
-    for (name, d) in &timings.stages {
-        println!("  {name:<24} {:8.1} ms", d.as_secs_f64() * 1e3);
+    for s in &timings.stages {
+        let cpu = s.cpu.map_or("?".to_string(), |c| format!("{:.1}", c.as_secs_f64() * 1e3));
+        println!("  {:<40} {:8.1} ms wall, {cpu:>8} ms CPU", s.name, s.wall.as_secs_f64() * 1e3);
     }
     println!("  {:<24} {:8.1} ms", "total", timings.total().as_secs_f64() * 1e3);
 }

@@ -1,6 +1,6 @@
 //! Run plumbing every layer shares, importing nothing of the crate: an encoded output file
-//! ([`OutputFile`]), what a long run reports as it goes ([`Progress`], [`Silent`]) and its wall clock
-//! per stage ([`Timings`]). A pipeline returns its files as bytes and the CLI writes them; progress goes
+//! ([`OutputFile`]), what a long run reports as it goes ([`Progress`], [`Silent`]) and its wall-clock
+//! and CPU time per stage ([`Timings`]). A pipeline returns its files as bytes and the CLI writes them; progress goes
 //! to a [`Progress`] the caller supplies (the CLI's draws on stderr, [`Silent`] draws nothing).
 
 use std::time::{Duration, Instant};
@@ -53,17 +53,47 @@ impl Progress for Recorded {
     }
 }
 
-/// Wall-clock time per named stage, in the order run. Reports carry it as their one run-dependent
-/// content (`build.json`'s `timings_ms`).
+/// One timed stage: its name, wall-clock time and the process's CPU time over it (user + system, every
+/// thread; `None` where the platform does not say), so a stage whose CPU is near its wall time shows it
+/// keeps one core busy, not two.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StageTime {
+    pub name: String,
+    pub wall: Duration,
+    pub cpu: Option<Duration>,
+}
+
+/// Wall-clock and CPU time per named stage, in the order run. Reports carry them as their one
+/// run-dependent content (`timings_ms` and `cpu_ms`). A stage is a closure ([`Timings::stage`]) or
+/// a lap ([`Timings::lap`]: from one call to the next), whichever the code's shape suits.
 #[derive(Debug, Clone)]
 pub struct Timings {
     started: Instant,
-    pub stages: Vec<(String, Duration)>,
+    open: Option<(String, Instant, Option<Duration>)>,
+    pub stages: Vec<StageTime>,
 }
 
 impl Default for Timings {
     fn default() -> Self {
-        Self { started: Instant::now(), stages: Vec::new() }
+        Self { started: Instant::now(), open: None, stages: Vec::new() }
+    }
+}
+
+/// The process's CPU time so far (user + system, every thread).
+pub fn cpu_time() -> Option<Duration> {
+    #[cfg(unix)]
+    {
+        // SAFETY: getrusage writes only into the struct it is given, which outlives the call.
+        let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+        if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut usage) } != 0 {
+            return None;
+        }
+        let t = |v: libc::timeval| Duration::new(v.tv_sec as u64, v.tv_usec as u32 * 1000);
+        Some(t(usage.ru_utime) + t(usage.ru_stime))
+    }
+    #[cfg(not(unix))]
+    {
+        None
     }
 }
 
@@ -91,11 +121,31 @@ impl Timings {
         steps: Option<u64>,
         f: impl FnOnce(&mut dyn Progress) -> T,
     ) -> T {
+        self.close();
         progress.stage(name, steps);
-        let t0 = Instant::now();
+        let (t0, c0) = (Instant::now(), cpu_time());
         let out = f(progress);
-        self.stages.push((name.to_string(), t0.elapsed()));
+        self.push(name.to_string(), t0, c0);
         out
+    }
+
+    /// Ends the open lap (if any) and starts the stage `name`, which runs until the next lap, stage or
+    /// [`Timings::close`]. The caller announces it to its progress (a lap has no closure to hand one).
+    pub fn lap(&mut self, name: &str) {
+        self.close();
+        self.open = Some((name.to_string(), Instant::now(), cpu_time()));
+    }
+
+    /// Ends the open lap, if any.
+    pub fn close(&mut self) {
+        if let Some((name, t0, c0)) = self.open.take() {
+            self.push(name, t0, c0);
+        }
+    }
+
+    fn push(&mut self, name: String, t0: Instant, c0: Option<Duration>) {
+        let cpu = c0.zip(cpu_time()).map(|(a, b)| b.saturating_sub(a));
+        self.stages.push(StageTime { name, wall: t0.elapsed(), cpu });
     }
 
     /// Time since this record was started.

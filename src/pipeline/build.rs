@@ -490,7 +490,7 @@ mod tests {
             let text = String::from_utf8(b.files.iter().find(|f| f.name == step).unwrap().bytes.clone()).unwrap();
             assert!(text.contains("'2023-11-14T22:13:20'"), "{step}: {}", &text[..400]);
         }
-        let stages: Vec<&str> = b.timings.stages.iter().map(|(n, _)| n.as_str()).collect();
+        let stages: Vec<&str> = b.timings.stages.iter().map(|s| s.name.as_str()).collect();
         assert_eq!(
             stages,
             [

@@ -204,21 +204,15 @@ pub fn plan(spec: &Spec) -> Result<(Context, Plan), CheckRunError> {
 /// Run the check of `spec`.
 pub fn check(spec: &Spec, progress: &mut dyn Progress) -> Result<CheckRun, CheckRunError> {
     let mut timings = Timings::default();
-    let t0 = std::time::Instant::now();
-    progress.stage("the toolpaths cut in their simulation (the machined cavity)", None);
-    let (ctx, plan) = plan(spec)?;
-    timings.stages.push(("setup and machined cavity".into(), t0.elapsed()));
-    let check = run(&ctx, &plan, progress)?;
-    timings.stages.extend(check.stage_times.iter().cloned());
-    let t0 = std::time::Instant::now();
-    progress.stage("the exported STL traced against the exact front", Some(1));
-    let mesh = mesh_trace(spec, &ctx, &plan)?;
-    progress.step(&format!("FOV_sim {:.4}° vs {:.4}°", mesh.fov_sim_mesh_deg, mesh.fov_sim_exact_deg));
-    timings.stages.push(("mesh trace".into(), t0.elapsed()));
-    let t0 = std::time::Instant::now();
-    progress.stage("what the sheet captures (nominal and worst sample)", Some(4));
-    let (render, render_png) = captures(spec, &ctx, &plan, &check, progress)?;
-    timings.stages.push(("render".into(), t0.elapsed()));
+    let (ctx, plan) = timings.stage(progress, "setup and machined cavity", || plan(spec))?;
+    let check = run(&ctx, &plan, &mut timings, progress)?;
+    let mesh = timings.steps(progress, "mesh trace", 1, |progress| {
+        let mesh = mesh_trace(spec, &ctx, &plan)?;
+        progress.step(&format!("FOV_sim {:.4}° vs {:.4}°", mesh.fov_sim_mesh_deg, mesh.fov_sim_exact_deg));
+        Ok::<_, CheckRunError>(mesh)
+    })?;
+    let (render, render_png) =
+        timings.steps(progress, "render", 4, |progress| captures(spec, &ctx, &plan, &check, progress))?;
     let mut report = report(spec, &ctx, &plan, &check, &timings);
     report.mesh_trace = Some(mesh);
     report.render = Some(render);
@@ -722,6 +716,7 @@ fn report(spec: &Spec, ctx: &Context, plan: &Plan, c: &Check, timings: &Timings)
             nominal: c.psf.nominal.clone(),
             worst: c.psf.worst.clone(),
         },
-        timings_ms: timings.stages.iter().map(|(n, d)| (n.clone(), d.as_millis() as u64)).collect(),
+        timings_ms: timings.stages.iter().map(|s| (s.name.clone(), s.wall.as_millis() as u64)).collect(),
+        cpu_ms: timings.stages.iter().map(|s| (s.name.clone(), s.cpu.map(|c| c.as_millis() as u64))).collect(),
     }
 }

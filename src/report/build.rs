@@ -149,21 +149,26 @@ impl Manifest<'_> {
     }
 }
 
-/// `build.json`'s bytes: `manifest`, then `timings_ms`, every stage of `timings` and their total so far.
+/// `build.json`'s bytes: `manifest`, then `timings_ms` and `cpu_ms`, every stage of `timings` and
+/// their total so far (the process's CPU time for `cpu_ms`).
 pub fn to_json(manifest: &Manifest, timings: &Timings) -> serde_json::Result<Vec<u8>> {
     #[derive(Serialize)]
     struct Document<'a> {
         #[serde(flatten)]
         manifest: &'a Manifest<'a>,
-        /// Wall-clock per stage (ms): the only run-dependent content of any output.
+        /// Wall-clock per stage (ms) and CPU time (ms, every thread; null where the platform does not
+        /// say): the only run-dependent content of any output.
         timings_ms: Vec<(&'a str, f64)>,
+        cpu_ms: Vec<(&'a str, Option<f64>)>,
     }
-    let mut timings_ms: Vec<(&str, f64)> = timings.stages.iter().map(|(n, d)| (n.as_str(), ms(*d))).collect();
+    let mut timings_ms: Vec<(&str, f64)> = timings.stages.iter().map(|s| (s.name.as_str(), ms(s.wall))).collect();
     timings_ms.push(("total", ms(timings.total())));
-    serde_json::to_vec_pretty(&Document { manifest, timings_ms })
+    let mut cpu_ms: Vec<(&str, Option<f64>)> =
+        timings.stages.iter().map(|s| (s.name.as_str(), s.cpu.map(ms))).collect();
+    cpu_ms.push(("total", crate::run::cpu_time().map(ms)));
+    serde_json::to_vec_pretty(&Document { manifest, timings_ms, cpu_ms })
 }
 
-/// Milliseconds rounded to the microsecond: finer digits are noise.
 fn ms(d: Duration) -> f64 {
     (d.as_secs_f64() * 1e6).round() / 1e3
 }

@@ -74,7 +74,9 @@
 //!   the far side, the interior lens elsewhere; the rigid array's lenses all take the flat lens's;
 //!   `contrast[].kept` is the centre column's lens's), `png` (`render.png`, the sheet: scene, then the
 //!   nominal and the worst sample, adaptive left, rigid right)}, or `null`.
-//! - `timings_ms`: wall-clock per stage (the only run-dependent content).
+//! - `timings_ms`: wall-clock per stage; `cpu_ms`: the process's CPU time over each (ms, every thread,
+//!   `null` where the platform does not say; near `timings_ms`, the stage kept one core busy). The
+//!   only run-dependent content.
 
 use std::fmt;
 
@@ -135,6 +137,7 @@ pub struct CheckReport {
     pub psf: PsfCompareRow,
     pub render: Option<CheckRenderRow>,
     pub timings_ms: Vec<(String, u64)>,
+    pub cpu_ms: Vec<(String, Option<u64>)>,
 }
 
 #[derive(Debug, Clone, Serialize)]

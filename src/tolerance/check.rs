@@ -21,7 +21,7 @@ use super::criterion::{wilson95, Criterion};
 use super::deviation::{Bounds, LensDeviation, LensDraw, LensPlace, Parameter, Sample, PARAMETERS};
 use super::evaluate::{Context, EvalError, FrontRung, Interval, LensKind, Quadratic, Ranges, Surface, AXES};
 use crate::optics::psf::{FovSim, Psf, Scene};
-use crate::run::Progress;
+use crate::run::{Progress, Timings};
 
 /// One evaluated pair of adjacent lenses: A, and B one pitch further along the bend.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -172,8 +172,6 @@ pub struct Check {
     pub psf: PsfCompare,
     /// Every checked lens kind's nominal, as traced, at the highest κT (the render's).
     pub top: Vec<TopLens>,
-    /// Wall-clock time of each stage, in order.
-    pub stage_times: Vec<(String, std::time::Duration)>,
 }
 
 impl Check {
@@ -377,13 +375,17 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 }
 
 /// Run the check.
-pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Check, CheckError> {
-    let mut clock = Clock::new();
+pub fn run(
+    ctx: &Context,
+    plan: &Plan,
+    timings: &mut Timings,
+    progress: &mut dyn Progress,
+) -> Result<Check, CheckError> {
     let nk = plan.kappa_t.len();
     let nominal_dev = LensDeviation::nominal(ctx.poisson);
 
     // 0. The front rung of every lens kind at every κT, measured against the exact front.
-    clock.lap("front rungs (against the exact front)");
+    timings.lap("front rungs (against the exact front)");
     let max_offset: Vec<f64> = plan
         .sites
         .iter()
@@ -411,7 +413,7 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
     }
 
     // 1. Nominal: traced and model footprints of every lens.
-    clock.lap("nominal design (traced)");
+    timings.lap("nominal design (traced)");
     progress.stage("nominal design (traced)", Some((plan.sites.len() * 2 * nk) as u64));
     let mut nom = Nominal { max_offset: Vec::new(), model: Vec::new(), level: Vec::new(), traced: Vec::new() };
     for (i, site) in plan.sites.iter().enumerate() {
@@ -523,7 +525,7 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
     let fov_fix: Vec<f64> = plan.kappa_t.iter().map(|&kt| ctx.angle_at(flat.width, kt)).collect();
 
     // 2. Scene scan on the calibrated model: ratio scaled by traced/model at the design distance.
-    clock.lap("scene-distance scan (model)");
+    timings.lap("scene-distance scan (model)");
     progress.stage("scene-distance scan (model)", Some(plan.scan.len() as u64));
     let mut scan = Vec::new();
     for &z in &plan.scan {
@@ -573,7 +575,7 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
         })
         .filter(|&(i, j, _, a, _)| ranges[i][j].half[a] > 0.0 && !(j == 1 && shared(i)))
         .collect();
-    clock.lap("response surfaces (traced, common random numbers)");
+    timings.lap("response surfaces (traced, common random numbers)");
     progress.stage("response surfaces (traced, common random numbers)", Some(jobs.len() as u64));
     let values: Vec<Interval> = jobs
         .par_iter()
@@ -634,7 +636,7 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
     // the margin is traced (surrogate front, common random numbers) for RESIDUAL_SHAPES shapes at ± the
     // full zone on both lenses of each site at the nominal's limiting κT. Shape 0 is its tornado row;
     // the largest effect is the error the surfaces carry by leaving it out.
-    clock.lap("residual form error (traced)");
+    timings.lap("residual form error (traced)");
     progress.stage("residual form error (traced)", Some((plan.sites.len() * RESIDUAL_SHAPES * 2) as u64));
     let zone = plan.bounds.zone;
     let mut residual_error: f64 = 0.0;
@@ -686,7 +688,7 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
     }
     let worst_devs = deviations(plan, &worst_sample, false);
     let (worst_predicted, wi, wk) = surfaces.margin(ctx, plan, &worst_devs);
-    clock.lap("worst case (traced)");
+    timings.lap("worst case (traced)");
     progress.stage("worst case (traced)", Some(1));
     // Coarse first; at the rung's accuracy only if the coarse margin lies within its error of the line.
     let (worst_traced, worst_sim) = {
@@ -704,7 +706,7 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
     let mut samples: Vec<Sample> = Vec::new();
     let mut margins: Vec<f64> = Vec::new();
     let mut comp: Vec<f64> = Vec::new();
-    clock.lap("monte carlo (response surfaces)");
+    timings.lap("monte carlo (response surfaces)");
     progress.stage("monte carlo (response surfaces)", Some(plan.max_samples as u64));
     let shape = &ctx.shape;
     while samples.len() < plan.max_samples {
@@ -734,7 +736,7 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
 
     // Surface → common-random-numbers trace: measured on the lowest and the first samples; the
     // samples within that error of the pass line are re-done on the trace.
-    clock.lap("verifying the shortcuts");
+    timings.lap("verifying the shortcuts");
     progress.stage("verifying the shortcuts", None);
     let mut order: Vec<usize> = (0..margins.len()).collect();
     order.sort_by(|&a, &b| margins[a].total_cmp(&margins[b]));
@@ -866,6 +868,7 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
             redone: traced_redone,
         },
     ];
+    timings.close();
     Ok(Check {
         kappa_t: plan.kappa_t.clone(),
         fov_des,
@@ -884,33 +887,7 @@ pub fn run(ctx: &Context, plan: &Plan, progress: &mut dyn Progress) -> Result<Ch
         fronts,
         psf,
         top,
-        stage_times: clock.finish(),
     })
-}
-
-/// Stage laps: each `lap` closes the stage before it.
-struct Clock {
-    t0: std::time::Instant,
-    name: Option<String>,
-    laps: Vec<(String, std::time::Duration)>,
-}
-
-impl Clock {
-    fn new() -> Self {
-        Self { t0: std::time::Instant::now(), name: None, laps: Vec::new() }
-    }
-    fn lap(&mut self, name: &str) {
-        let now = std::time::Instant::now();
-        if let Some(n) = self.name.take() {
-            self.laps.push((n, now - self.t0));
-        }
-        self.t0 = now;
-        self.name = Some(name.to_string());
-    }
-    fn finish(mut self) -> Vec<(String, std::time::Duration)> {
-        self.lap("");
-        self.laps
-    }
 }
 
 /// Samples re-done on the model, and on the trace, at most.

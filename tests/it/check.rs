@@ -85,6 +85,7 @@ fn the_same_seed_gives_the_same_report_apart_from_timings() {
     let spec = Spec::from_toml(&spec_text(0.05, 0.5, "")).unwrap();
     let strip = |mut v: serde_json::Value| {
         v.as_object_mut().unwrap().remove("timings_ms");
+        v.as_object_mut().unwrap().remove("cpu_ms");
         v
     };
     let a = check(&spec, &mut Silent).unwrap();

@@ -160,6 +160,7 @@ pub fn report() -> CheckReport {
             png: RENDER_PNG.into(),
         }),
         timings_ms: vec![("trace".into(), 1234)],
+        cpu_ms: vec![("trace".into(), Some(2300))],
     }
 }
 

@@ -175,6 +175,7 @@ fn output_is_deterministic() {
     assert_eq!(plots(&r), plots(&r));
     let mut later = r.clone();
     later.timings_ms = vec![("trace".into(), 99999)];
+    later.cpu_ms = vec![("trace".into(), None)];
     assert_eq!(html(&r, Some(PNG)), html(&later, Some(PNG)), "timings must not reach the document");
 }
 
