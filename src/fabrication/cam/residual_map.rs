@@ -8,6 +8,7 @@
 //! residual of the nodes it covers (a gouge beyond the simulation's stated error wins over material
 //! left), so no peak is averaged away; the inset shows every node.
 
+use rayon::prelude::*;
 use std::io;
 
 use glam::DVec2;
@@ -97,10 +98,11 @@ impl Machined {
         // The map: each pixel the extreme of its nodes (a gouge wins), top row the largest y.
         let step = f.nx.max(f.ny).div_ceil(MAP_PX).max(1);
         let (w, h) = (f.nx.div_ceil(step), f.ny.div_ceil(step));
-        let mut map = Vec::with_capacity(w * h * 3);
-        for py in 0..h {
+        // Row by row in parallel (each pixel is its own extreme: the bytes do not depend on the threads).
+        let mut map = vec![0u8; w * h * 3];
+        map.par_chunks_mut(w * 3).enumerate().for_each(|(py, row)| {
             let j_top = f.ny - 1 - py * step;
-            for px in 0..w {
+            for (px, rgb) in row.chunks_mut(3).enumerate() {
                 let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
                 for j in (j_top + 1).saturating_sub(step)..=j_top {
                     for i in px * step..((px + 1) * step).min(f.nx) {
@@ -108,9 +110,9 @@ impl Machined {
                         (lo, hi) = (lo.min(d), hi.max(d));
                     }
                 }
-                map.extend_from_slice(&scale.colour(if lo < -s.error { lo } else { hi }));
+                rgb.copy_from_slice(&scale.colour(if lo < -s.error { lo } else { hi }));
             }
-        }
+        });
         // The inset: the cell holding the largest residual, every node.
         let field = &self.cavity.field;
         let at = s.max_residual_at;
