@@ -2,18 +2,28 @@
 //! sensitivities, the worst-case corner, the Monte Carlo yield before and after the compensators, and
 //! the measured error of every shortcut. Plain data in, plain data out ([`Check`]); no IO.
 //!
-//! Stages (the cost model: one traced `FOV_sim` ≈ 1 s, one model evaluation ≈ 10 ms, one response
-//! surface evaluation ≈ 1 µs):
-//! 1. *Nominal*: each evaluated lens traced at every check κT (the design verdict), and by the model;
-//!    the traced − model difference of each footprint edge calibrates the model.
-//! 2. *Scene scan*: the calibrated model's margins at scene distances from 3T to infinity.
-//! 3. *Response surfaces*: per lens of each pair and κT, the model at ±1 on every axis of
-//!    [`evaluate::AXES`] (`Ranges` spans each deviation's whole range at that lens).
-//! 4. *Sensitivities* (the tornado): each [`Parameter`] at its low and high end, the others nominal, on
-//!    the surfaces. *Worst case*: every parameter at the end that hurts most, traced.
+//! Stages, in the order [`run`] times them (`check.json` `timings_ms`):
+//! 0. *Front rungs*: per lens kind and κT, the cheapest front whose footprint edges are within a
+//!    quarter of `check.accuracy` of the exact front's ([`Context::choose_front`]), with the machined
+//!    cavity's measured edge shift.
+//! 1. *Nominal*: each evaluated lens traced at every κT on its rung, coarse first and again at the
+//!    rung's accuracy only for a pair within its stated error of the pass line (the design verdict);
+//!    the two-stop model and the common-random-numbers level trace of the same lens beside it.
+//! 2. *Scene scan*: the model's margins at scene distances from 3T to infinity, scaled by the traced /
+//!    model ratio at the design distance.
+//! 3. *Response surfaces*: per lens of each pair and κT, the common-random-numbers level trace
+//!    ([`Context::traced_level`]: fitted sphere, fixed level, the nominal's support and seed) at the
+//!    two nodes of every axis of [`evaluate::AXES`] (`Ranges` spans each deviation's whole range at
+//!    that lens), shifted by the nominal's traced − level difference: a diagonal quadratic per edge.
+//! 4. *Residual form error*: each dimple's random residual traced on a few shapes, its largest effect
+//!    the error the surfaces carry by leaving it out. *Sensitivities* (the tornado): each
+//!    [`Parameter`] at its low and high end, the others nominal, on the surfaces. *Worst case*: every
+//!    parameter at the end that hurts most, traced (coarse first).
 //! 5. *Monte Carlo*: seeded samples on the surfaces in batches until the yield's 95 % interval is
-//!    decisive or the cap is reached; surface → model error and model → trace error measured on
-//!    samples; samples within an error of the pass line re-done on the finer rung.
+//!    decisive or the cap is reached.
+//! 6. *Verifying the shortcuts*: the surfaces against the level trace on probed samples (the lowest and
+//!    the first drawn), the level trace against the adaptive trace on two of them; samples within
+//!    either error of the pass line re-done on the finer path.
 
 use rayon::prelude::*;
 
@@ -555,7 +565,8 @@ pub fn run(
         progress.step(&z.map_or("infinity".to_string(), |z| format!("{z} mm")));
     }
 
-    // 3. Response surfaces on the model, calibrated to the trace at u = 0.
+    // 3. Response surfaces on the common-random-numbers level trace, shifted to the adaptive trace at
+    // u = 0.
     // Both lenses of a pair get the wider of their two ranges, so a pair of like lenses shares one surface.
     let ranges: Vec<[Ranges; 2]> = plan
         .sites
