@@ -496,7 +496,8 @@ pub fn machined_rows(ctx: &Context, plan: &Plan, c: &Check) -> Vec<MachinedRow> 
     let kt = plan.kappa_t.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let mut rows = Vec::new();
     for m in &plan.machined {
-        let Some(effect) = c.fronts.iter().find(|f| f.0 == m.kind && f.1 == kt).and_then(|f| f.2.machined.as_ref())
+        let Some(effect) =
+            c.fronts.iter().find(|f| f.kind == m.kind && f.kappa_t == kt).and_then(|f| f.rung.machined.as_ref())
         else {
             continue;
         };
@@ -695,12 +696,13 @@ fn report(spec: &Spec, ctx: &Context, plan: &Plan, c: &Check, timings: &Timings)
         methods: c
             .fronts
             .iter()
+            .map(|f| (f.kind, f.kappa_t, &f.rung))
             .map(|(kind, kt, r)| MethodRow {
                 lens: kind.name().into(),
-                kappa_t: *kt,
+                kappa_t: kt,
                 front: r.front,
                 corrected: r.correction != [0.0; 2],
-                correction_deg: r.correction.map(|v| ctx.angle_at(v, *kt).to_degrees()),
+                correction_deg: r.correction.map(|v| ctx.angle_at(v, kt).to_degrees()),
                 front_error: r.error,
                 machined_error: r.machined.as_ref().map_or(0.0, |m| m.error),
                 rel_tol: r.rel_tol,

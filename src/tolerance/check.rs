@@ -148,6 +148,25 @@ pub struct PsfCompare {
     pub worst: Vec<f64>,
 }
 
+/// The front rung chosen for one lens kind at one κT.
+#[derive(Debug, Clone)]
+pub struct KindRung {
+    pub kind: LensKind,
+    pub kappa_t: f64,
+    pub rung: FrontRung,
+}
+
+/// One traced level of a response surface: the lens (`site`, `lens` of its pair), the κT index, the
+/// axis of [`AXES`] and which of its two nodes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct SurfaceNode {
+    site: usize,
+    lens: usize,
+    k: usize,
+    axis: usize,
+    node: usize,
+}
+
 /// One lens kind's nominal trace at the check's highest κT.
 #[derive(Debug, Clone)]
 pub struct TopLens {
@@ -178,7 +197,7 @@ pub struct Check {
     pub band: Vec<(Vec<f64>, Vec<f64>)>,
     pub shortcuts: Vec<Shortcut>,
     /// The front rung of every lens kind at every κT (in the order chosen).
-    pub fronts: Vec<(LensKind, f64, FrontRung)>,
+    pub fronts: Vec<KindRung>,
     pub psf: PsfCompare,
     /// Every checked lens kind's nominal, as traced, at the highest κT (the render's).
     pub top: Vec<TopLens>,
@@ -419,7 +438,7 @@ pub fn run(
     let mut fronts = Vec::new();
     for ((kind, kt, _), rung) in jobs.into_iter().zip(rungs) {
         progress.step(&format!("{kind:?} at κT {kt}: {}", rung.front.name()));
-        fronts.push((kind, kt, rung));
+        fronts.push(KindRung { kind, kappa_t: kt, rung });
     }
 
     // 1. Nominal: traced and model footprints of every lens.
@@ -471,7 +490,7 @@ pub fn run(
     // the pass line has both lenses traced again at the rung's accuracy; the others keep the coarse
     // footprints, and the error they carry is stated with their margin.
     let rung_of = |kind: LensKind, kt: f64| {
-        fronts.iter().find(|f| f.0 == kind && f.1 == kt).map(|f| &f.2).expect("a rung per lens kind and κT")
+        fronts.iter().find(|f| f.kind == kind && f.kappa_t == kt).map(|f| &f.rung).expect("a rung per lens kind and κT")
     };
     // Stated error of one lens's edge (margin units): sampling, front rung and machined cavity.
     let edge_error = |t: &(Interval, FovSim), kind: LensKind, k: usize| {
@@ -578,26 +597,29 @@ pub fn run(
         })
         .collect();
     let shared = |i: usize| plan.sites[i].kinds[0] == plan.sites[i].kinds[1];
-    let jobs: Vec<(usize, usize, usize, usize, usize)> = (0..plan.sites.len())
-        .flat_map(|i| {
-            (0..2).flat_map(move |j| {
-                (0..nk).flat_map(move |k| (0..AXES).flat_map(move |a| [(i, j, k, a, 0), (i, j, k, a, 1)]))
+    let jobs: Vec<SurfaceNode> = (0..plan.sites.len())
+        .flat_map(|site| {
+            (0..2).flat_map(move |lens| {
+                (0..nk).flat_map(move |k| {
+                    (0..AXES).flat_map(move |axis| (0..2).map(move |node| SurfaceNode { site, lens, k, axis, node }))
+                })
             })
         })
-        .filter(|&(i, j, _, a, _)| ranges[i][j].half[a] > 0.0 && !(j == 1 && shared(i)))
+        .filter(|n| ranges[n.site][n.lens].half[n.axis] > 0.0 && !(n.lens == 1 && shared(n.site)))
         .collect();
     timings.lap("response surfaces (traced, common random numbers)");
     progress.stage("response surfaces (traced, common random numbers)", Some(jobs.len() as u64));
     let values: Vec<Interval> = jobs
         .par_iter()
-        .map(|&(i, j, k, a, n)| {
+        .map(|n| {
+            let range = &ranges[n.site][n.lens];
             let mut u = [0.0; AXES];
-            u[a] = ranges[i][j].nodes[a][n];
+            u[n.axis] = range.nodes[n.axis][n.node];
             ctx.traced_level(
-                plan.sites[i].kinds[j],
-                &ranges[i][j].deviation(&u, &nominal_dev),
-                plan.kappa_t[k],
-                nom.max_offset[i],
+                plan.sites[n.site].kinds[n.lens],
+                &range.deviation(&u, &nominal_dev),
+                plan.kappa_t[n.k],
+                nom.max_offset[n.site],
             )
         })
         .collect::<Result<_, _>>()?;
@@ -613,10 +635,10 @@ pub fn run(
                 let t = nom.traced[i][j][k].0;
                 // Level values shifted by the adaptive − level difference at the nominal.
                 let (mut lo, mut hi) = ([[t.lo; 2]; AXES], [[t.hi; 2]; AXES]);
-                for (job, v) in jobs.iter().zip(&values) {
-                    if (job.0, job.1, job.2) == (i, j, k) {
-                        lo[job.3][job.4] = v.lo + t.lo - m0.lo;
-                        hi[job.3][job.4] = v.hi + t.hi - m0.hi;
+                for (n, v) in jobs.iter().zip(&values) {
+                    if (n.site, n.lens, n.k) == (i, j, k) {
+                        lo[n.axis][n.node] = v.lo + t.lo - m0.lo;
+                        hi[n.axis][n.node] = v.hi + t.hi - m0.hi;
                     }
                 }
                 let nodes = &ranges[i][j].nodes;
