@@ -152,8 +152,8 @@ pub fn build<'s>(spec: &'s Spec, options: &BuildOptions, progress: &mut dyn Prog
         })
     });
     // The setup sheet and the residual map are all the files need of the programs' paths and their
-    // simulated height field (~130 MB on the default spec): encoded here, so both are freed before the
-    // other files are encoded (the build's memory peak), and kept beside the programs' bytes.
+    // simulated height field: encoded here, so both are freed before the other files are encoded (the
+    // build's memory peak), and kept beside the programs' bytes.
     let mut encoded_before = programs;
     timings.stage(progress, "setup sheet and residual map", || -> Result<(), BuildError> {
         let (Some(m), Some(report)) = (machined, &machining) else { return Ok(()) };

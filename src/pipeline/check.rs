@@ -15,7 +15,7 @@ use crate::report::check::*;
 use crate::report::check_doc;
 use crate::run::{OutputFile, Progress, Timings};
 use crate::spec::{LensSite, Spec};
-use crate::tolerance::check::{run, Check, CheckError, MachinedCell, Plan, Site, COARSE};
+use crate::tolerance::check::{run, Check, CheckError, KindRung, MachinedCell, Plan, Site, COARSE};
 use crate::tolerance::criterion::Criterion;
 use crate::tolerance::deviation::{Bounds, FormShape, LensPlace};
 use crate::tolerance::evaluate::{Context, LensKind};
@@ -211,8 +211,9 @@ pub fn check(spec: &Spec, progress: &mut dyn Progress) -> Result<CheckRun, Check
         progress.step(&format!("FOV_sim {:.4}° vs {:.4}°", mesh.fov_sim_mesh_deg, mesh.fov_sim_exact_deg));
         Ok::<_, CheckRunError>(mesh)
     })?;
-    let (render, render_png) =
-        timings.steps(progress, "render", 4, |progress| captures(spec, &ctx, &plan, &check, progress))?;
+    let (render, render_png) = timings.steps(progress, "render", capture_psfs(spec, &plan), |progress| {
+        captures(spec, &ctx, &plan, &check, progress)
+    })?;
     let mut report = report(spec, &ctx, &plan, &check, &timings);
     report.mesh_trace = Some(mesh);
     report.render = Some(render);
@@ -316,12 +317,7 @@ pub fn captures(
     let worst = c.margins.iter().enumerate().min_by(|x, y| x.1.total_cmp(y.1)).map_or(0, |(i, _)| i);
     let sample = Sample::draw(plan.seed, worst as u64, plan.sites.len(), &plan.bounds, &ctx.shape);
     let columns = column_kinds(plan, cols);
-    let mut kinds: Vec<LensKind> = Vec::new();
-    for &(kind, _) in &columns {
-        if !kinds.contains(&kind) {
-            kinds.push(kind);
-        }
-    }
+    let kinds = kinds_of(&columns);
     // Each kind's worst-sample deviation: its own site's draws where the check has that lens (the
     // interior lens without a centre site: the first site's lens A drawn at the array's centre).
     let worst_dev = |kind: LensKind| {
@@ -382,7 +378,7 @@ pub fn captures(
     };
     let mut captures: Vec<(Captured, Captured, LineSpread, LineSpread)> = Vec::new();
     for design in 0..2 {
-        // Column i takes its kind's PSF, mirrored (u -> -u) on the far half of the strip.
+        // Column i takes its kind's PSF, an edge lens's mirrored (u -> -u) at the far end of the strip.
         let mut along: Vec<LineSpread> = Vec::new();
         let mut psf_of_column = Vec::with_capacity(cols);
         let mut used: Vec<(LensKind, bool)> = Vec::new();
@@ -468,10 +464,9 @@ pub fn captures(
     ))
 }
 
-/// The traced lens whose PSF each column of the check's render takes, and whether mirrored (`u → −u`,
-/// the far half of the strip): the strip's outermost and next lenses where the check traces them
-/// (`LensKind::EdgeOuter` is lens 0 of the strip, as `imaging::study` takes it), the interior lens
-/// elsewhere.
+/// The traced lens whose PSF each column of the check's render takes, and whether mirrored (`u → −u`):
+/// the strip's outermost and next lenses where the check traces them (`LensKind::EdgeOuter` is lens 0
+/// of the strip, mirrored for the far end, as `imaging::study` takes it), the interior lens elsewhere.
 fn column_kinds(plan: &Plan, cols: usize) -> Vec<(LensKind, bool)> {
     let traced = |kind: LensKind| plan.sites.iter().any(|s| s.kinds.contains(&kind));
     (0..cols)
@@ -481,9 +476,27 @@ fn column_kinds(plan: &Plan, cols: usize) -> Vec<(LensKind, bool)> {
                 1 if traced(LensKind::EdgeInner) => LensKind::EdgeInner,
                 _ => LensKind::Interior,
             };
-            (kind, i > cols - 1 - i)
+            // The interior lens is symmetric: only the edge lenses turn around on the far side.
+            (kind, kind != LensKind::Interior && i > cols - 1 - i)
         })
         .collect()
+}
+
+/// The distinct lens kinds of [`column_kinds`], in column order.
+fn kinds_of(columns: &[(LensKind, bool)]) -> Vec<LensKind> {
+    let mut kinds: Vec<LensKind> = Vec::new();
+    for &(kind, _) in columns {
+        if !kinds.contains(&kind) {
+            kinds.push(kind);
+        }
+    }
+    kinds
+}
+
+/// The PSFs [`captures`] traces or takes for `plan` (its progress steps): per design (nominal and the
+/// worst sample), each lens kind of [`column_kinds`] bent and the interior lens flat.
+fn capture_psfs(spec: &Spec, plan: &Plan) -> u64 {
+    2 * (kinds_of(&column_kinds(plan, spec.array().cols as usize)).len() as u64 + 1)
 }
 
 /// Each checked lens kind's cell of the simulated machined cavity and what it does to the nominal
@@ -696,13 +709,12 @@ fn report(spec: &Spec, ctx: &Context, plan: &Plan, c: &Check, timings: &Timings)
         methods: c
             .fronts
             .iter()
-            .map(|f| (f.kind, f.kappa_t, &f.rung))
-            .map(|(kind, kt, r)| MethodRow {
+            .map(|KindRung { kind, kappa_t: kt, rung: r }| MethodRow {
                 lens: kind.name().into(),
-                kappa_t: kt,
+                kappa_t: *kt,
                 front: r.front,
                 corrected: r.correction != [0.0; 2],
-                correction_deg: r.correction.map(|v| ctx.angle_at(v, kt).to_degrees()),
+                correction_deg: r.correction.map(|v| ctx.angle_at(v, *kt).to_degrees()),
                 front_error: r.error,
                 machined_error: r.machined.as_ref().map_or(0.0, |m| m.error),
                 rel_tol: r.rel_tol,
