@@ -70,8 +70,8 @@
 //!   energy that is alias, [0, 1]), `contrast[]` {`frequency`, `kept`, `appears_at`}}}, with the worst
 //!   sample's `index` (its draw) and `margin`; `rays` (traced for its PSFs), `column_lens[]` (per
 //!   column of the adaptive array, left to right, the traced lens whose PSF it takes, as
-//!   `methods[].lens`: the strip's outermost and next lenses where the check traces them, mirrored on
-//!   the far side, the interior lens elsewhere; the rigid array's lenses all take the flat lens's;
+//!   `methods[].lens`: the strip's outermost and next lenses where the check traces them, mirrored at
+//!   the far end, the interior lens elsewhere; the rigid array's lenses all take the flat lens's;
 //!   `contrast[].kept` is the centre column's lens's), `png` (`render.png`, the sheet: scene, then the
 //!   nominal and the worst sample, adaptive left, rigid right)}, or `null`.
 //! - `timings_ms`: wall-clock per stage; `cpu_ms`: the process's CPU time over each (ms, every thread,
@@ -337,8 +337,8 @@ pub struct CheckRenderRow {
     pub nominal: RenderedDesign,
     pub worst_sample: WorstSampleRender,
     pub rays: u64,
-    /// Per column of the array, left to right: the traced lens whose PSF it takes (mirrored on the
-    /// far half), as `methods[].lens`.
+    /// Per column of the array, left to right: the traced lens whose PSF it takes (an edge lens's
+    /// mirrored at the far end), as `methods[].lens`.
     pub column_lens: Vec<String>,
     pub png: String,
 }

@@ -267,9 +267,9 @@ pub(super) fn column_lenses(column_lens: &[String]) -> String {
     };
     let parts: Vec<String> = kinds.iter().map(|(lens, c)| format!("{} the {lens} lens's", columns(c))).collect();
     format!(
-        "Each column of the adaptive array takes the PSF the check traced for its lens (mirrored on the \
-         far half of the array): {}; every lens of the rigid array takes the flat lens's. The contrast \
-         kept is the centre column's.",
+        "Each column of the adaptive array takes the PSF the check traced for its lens (an edge lens's \
+         mirrored at the far end of the array): {}; every lens of the rigid array takes the flat lens's. \
+         The contrast kept is the centre column's.",
         parts.join(", ")
     )
 }
