@@ -15,7 +15,7 @@
 use glam::{DMat2, DVec2};
 use std::sync::Arc;
 
-use super::{check_kappa_t, DeformationModel, DeformedCell, MechanicsError, PlaneMap};
+use super::{check_kappa_t, DeformationModel, DeformedCell, MechanicsError, Neighbours, PlaneMap};
 use crate::geometry::cell::LensCell;
 
 /// `sin(u)/u`, exact to rounding for every `u` (the Taylor branch below 1e-4 covers the `0/0` at the
@@ -107,6 +107,7 @@ impl DeformationModel for Analytic {
             r_prime: r_prime_appendix_b(cell, kappa),
             apex: DVec2::new(0.0, t_prime),
             map: Arc::new(RivlinFlexure { kappa }),
+            neighbours: Neighbours::default(),
         })
     }
 }

@@ -74,6 +74,24 @@ pub struct DeformedCell {
     pub apex: DVec2,
     /// The whole deformation field, to carry the exact 3-D front surface (and the cell walls).
     pub map: Arc<dyn PlaneMap>,
+    /// The lenses the array has beside this one along the bend.
+    pub neighbours: Neighbours,
+}
+
+/// How many lenses an array has on each side of one lens along the bend: `None` where the field
+/// repeats without end (a unit cell's periodic extension, the analytic flexure); a strip's lens `i` of
+/// `n` has `i` before it and `n − 1 − i` after it, and past the last one the free face (no lens, no
+/// hole: a tracer models no patch there).
+#[derive(Debug, Clone, Default)]
+pub struct Neighbours {
+    /// Lenses on the side of decreasing `x`.
+    pub before: Option<u32>,
+    /// Lenses on the side of increasing `x`.
+    pub after: Option<u32>,
+    /// Each lens's own field, the first before this one to the last after it (this lens's at index
+    /// `before`), each in its own lens frame: a strip's real neighbours. `None`: the neighbours are
+    /// this lens's copies (a unit cell's periodic extension).
+    pub maps: Option<Arc<[Arc<dyn PlaneMap>]>>,
 }
 
 /// Errors a deformation model reports instead of returning NaN.

@@ -209,6 +209,10 @@ struct FilterPlan {
     poly: Option<(Vec<f32>, f32)>,
     /// The exact mapped front's Q9 elements; `None` for a sphere or surrogate front.
     mapped: Option<Arc<MappedPlan>>,
+    /// With real neighbours ([`LensSystem::patch_maps`]): each prism's own patch's elements (index
+    /// `k − k_lo`), which a lane's Newton takes by the frame it is traced in; `None`: every prism's
+    /// patch is `mapped`.
+    patches: Option<Arc<[Arc<MappedPlan>]>>,
     /// The centre `c` of the prism's arc range `[c − q, c + q]` (local frame): a lane batch is traced in
     /// the frame `k = round((arc − c)/w)` of its first lane's launch arc.
     prism_c: f64,
@@ -268,6 +272,9 @@ struct GridPlan {
 /// ~0.3 mm, the steps converge quadratically (~0.3 → 1e-2 → 1e-5 → rounding), and a lane whose last
 /// step exceeds [`MAPPED_STEP`] goes to `f64`.
 const MAPPED_NEWTON: usize = 4;
+/// The same with real neighbours ([`FilterPlan::patches`]): a neighbour's patch lies up to ~1 mm from
+/// this lens's sphere in its frame (a strip's outermost lens leans toward its neighbour), two steps more.
+const MAPPED_NEWTON_NEIGHBOURS: usize = 6;
 /// Largest last Newton step (mm) the filter accepts on the mapped front: 10x the `f32` rounding floor
 /// of the position (~2e-6 mm at |p| < 10 mm from the sphere centre), 1/25 of [`FILTER_GUARD`].
 const MAPPED_STEP: f32 = 2e-5;
@@ -400,6 +407,17 @@ impl LensSystem {
             Front::Mapped { map, centre, .. } => self.mapped_plan(map.as_ref(), *centre, guard).map(Arc::new),
             _ => None,
         };
+        // Real neighbours: each patch's own plan, relative to this lens's sphere centre in its frame
+        // (the Newton start there); every patch must have one, or the rays go to `f64`.
+        let patch_plans = |guard: f64| -> Option<Arc<[Arc<MappedPlan>]>> {
+            let (maps, Front::Mapped { centre, .. }) = (self.patch_maps.as_ref()?, &self.front) else { return None };
+            maps.iter().map(|m| self.mapped_plan(m.as_ref(), *centre, guard).map(Arc::new)).collect()
+        };
+        let patches = match (&self.patch_maps, guard == FILTER_GUARD) {
+            (None, _) => None,
+            (Some(_), true) => self.patch_plans_cache.get_or_init(|| patch_plans(guard)).clone(),
+            (Some(_), false) => patch_plans(guard),
+        };
         // The prism a batch is traced in: the cell's own `[−w/2, w/2]` for a front clipped to its cell;
         // for a mapped patch (clipped in material coordinates, so on a strip's lens it leans out of its
         // cell's radial walls), the patch's own arc range `[c − h, c + h]` ([`LensSystem::patch_arcs`])
@@ -417,7 +435,12 @@ impl LensSystem {
         let (a_lo, a_hi) = (prism_c - q, prism_c + q);
         let (x_lo, x_hi) = (prism_c - (w - q), prism_c + (w - q));
         let usable = match &self.front {
-            Front::Mapped { .. } => mapped.is_some() && q > 4.0 * guard && prism_c.is_finite(),
+            Front::Mapped { .. } => {
+                mapped.is_some()
+                    && q > 4.0 * guard
+                    && prism_c.is_finite()
+                    && (self.patch_maps.is_none() || patches.is_some())
+            }
             _ => true,
         };
         let filter = match sphere {
@@ -426,7 +449,7 @@ impl LensSystem {
             {
                 let r_hole = self.r_hole2.sqrt();
                 let g = guard;
-                let frames = (-self.ring..=self.ring)
+                let frames = (self.k_lo..=self.k_hi)
                     .map(|k| {
                         let f = self.frame(k);
                         let dl = f.to_local_d(d);
@@ -478,6 +501,7 @@ impl LensSystem {
                     c,
                     poly,
                     mapped,
+                    patches,
                     prism_c,
                     band,
                     radial_band,
@@ -491,25 +515,29 @@ impl LensSystem {
     /// The band table of [`FilterPlan`]: for `i < BAND_STEPS`, the highest local `z` (less `cz`, the
     /// filter's sphere centre) of the front patch over `|y| >= w/2 − (i + 1)·BAND_STEP`, sampled on
     /// a grid of `w/128` in `x` and `BAND_STEP/4` in `y`, plus [`BAND_SLACK`] for what the grid misses.
+    /// With real neighbours, the highest over every patch of the ring, each in its own frame.
     fn wall_band(&self, cz: f64) -> Arc<[f32]> {
         let w = self.cell().pitch();
         let half = 0.5 * w;
         let mut band = Vec::with_capacity(BAND_STEPS);
         let mut top = f64::NEG_INFINITY;
+        let patches = if self.patch_maps.is_some() { self.k_lo..=self.k_hi } else { 0..=0 };
+        let height =
+            |x: f64, y: f64| patches.clone().map(|k| self.patch_point_local(k, x, y).z).fold(f64::MIN, f64::max);
         for i in 0..BAND_STEPS {
             for q in 0..4 {
                 let y = half - (i as f64 + (q as f64 + 1.0) / 4.0) * BAND_STEP;
                 for a in 0..=128 {
                     let x = w * (a as f64 / 128.0 - 0.5);
                     for y in [y, -y] {
-                        top = top.max(self.front_point_local(x, y).z);
+                        top = top.max(height(x, y));
                     }
                 }
             }
             if i == 0 {
                 for a in 0..=128 {
                     let x = w * (a as f64 / 128.0 - 0.5);
-                    top = top.max(self.front_point_local(x, half).z).max(self.front_point_local(x, -half).z);
+                    top = top.max(height(x, half)).max(height(x, -half));
                 }
             }
             band.push((top - cz + BAND_SLACK) as f32);
@@ -548,6 +576,9 @@ impl LensSystem {
         let bin = |d: f64| (d >= -RADIAL_SLOP).then(|| ((d - RADIAL_SLOP) / BAND_STEP).floor().max(0.0) as usize);
         let (next, prev) = (self.frame(1), self.frame(-1));
         let steps = 96;
+        // With real neighbours every prism of the ring as the launch prism: its patch against both
+        // planes, its neighbours' against the plane on their side (one table holds the highest of all).
+        let launch = if self.patch_maps.is_some() { self.k_lo..=self.k_hi } else { 0..=0 };
         for side in [-1.0, 1.0] {
             for a in 0..=steps {
                 let x = side * (half - RADIAL_REACH + (RADIAL_REACH + past) * a as f64 / steps as f64);
@@ -559,15 +590,23 @@ impl LensSystem {
                     }
                     let j_lo = (((y - reach_y + half) / bw).floor().max(0.0) as usize).min(ny - 1);
                     let j_hi = (((y + reach_y + half) / bw).floor().max(0.0) as usize).min(ny - 1);
-                    // The patch itself against both planes, its copies in the next and the previous
-                    // prism against the plane on their side.
-                    let (pn, pp) = (next.to_global_p(p), prev.to_global_p(p));
-                    let hits = [
-                        (0, p, pd - (p.x * pc - p.z * ps)),
-                        (1, p, md - (p.z * ms - p.x * mc)),
-                        (0, pn, pd - (pn.x * pc - pn.z * ps)),
-                        (1, pp, md - (pp.z * ms - pp.x * mc)),
-                    ];
+                    // The patch itself against both planes, its copies (or real neighbours) in the
+                    // next and the previous prism against the plane on their side.
+                    let mut hits = Vec::with_capacity(4);
+                    for k in launch.clone() {
+                        let p = self.patch_point_local(k, x, y);
+                        hits.push((0, p, pd - (p.x * pc - p.z * ps)));
+                        hits.push((1, p, md - (p.z * ms - p.x * mc)));
+                        let real = self.patch_maps.is_some();
+                        if !real || k < self.k_hi {
+                            let pn = next.to_global_p(if real { self.patch_point_local(k + 1, x, y) } else { p });
+                            hits.push((0, pn, pd - (pn.x * pc - pn.z * ps)));
+                        }
+                        if !real || k > self.k_lo {
+                            let pp = prev.to_global_p(if real { self.patch_point_local(k - 1, x, y) } else { p });
+                            hits.push((1, pp, md - (pp.z * ms - pp.x * mc)));
+                        }
+                    }
                     for (wall, q, d) in hits {
                         let Some(i) = bin(d).filter(|&i| i < nd) else { continue };
                         for j in j_lo..=j_hi {
@@ -785,6 +824,8 @@ impl LensSystem {
         use x16::{D, V};
         let c = &fp.c;
         let ring = self.ring;
+        // The prisms along the bend that hold a patch (`fp.frames[k − k_lo]`), and the holes.
+        let (k_lo, k_hi) = (self.k_lo, self.k_hi);
         let z0 = plan.z0;
         let (k1, k2) = (col.key as u32, (col.key >> 32) as u32);
         let (x0, dx, y0, dy, av) =
@@ -797,6 +838,7 @@ impl LensSystem {
         let (rh2_out, rh2_in) = (s(c.rh2_out), s(c.rh2_in));
         let (wf, inv_wf, theta) = (s(fp.w as f32), s((1.0 / fp.w) as f32), s((self.kappa * fp.w) as f32));
         let (ring_f, ring1_f) = (s(ring as f32), s((ring + 1) as f32));
+        let (hole_lo_f, hole_hi_f) = (s(self.hole_lo as f32), s(self.hole_hi as f32));
         let in_arcs = |x: V, z: V| x.fms(pc, z.mul(ps)).le(pd).and(z.fms(ms, x.mul(mc)).le(md));
         let inside = |x: V, y: V, z: V| y.abs().le(yh).and(in_arcs(x, z));
         // Distance-to-axis coordinates of a point p (frame k) in the frame of cell k + dk, rotated
@@ -863,7 +905,7 @@ impl LensSystem {
             let (mut sheet, mut det, mut wall, mut missed) = (0u32, 0u32, 0u32, 0u32);
             // Lanes shown to leave the ring without meeting a front patch.
             let mut escaped = 0u32;
-            if k.abs() <= ring {
+            if (k_lo..=k_hi).contains(&k) {
                 let jd = ys.mul(D::splat(fp.inv_w)).round();
                 let jf_launch = jd.to_f32();
                 let oy_launch = ys.sub(jd.mul(D::splat(fp.w))).to_f32();
@@ -886,7 +928,7 @@ impl LensSystem {
                     };
                     [ox, oz, ddx, ddy, ddz]
                 };
-                let [mut ox, mut oz, mut ddx, mut ddy, mut ddz] = launch(&fp.frames[(k + ring) as usize]);
+                let [mut ox, mut oz, mut ddx, mut ddy, mut ddz] = launch(&fp.frames[(k - k_lo) as usize]);
                 // Front sphere (|d| = 1): λ = −b − √(b² − c).
                 let sphere = |ox: V, oy: V, oz: V, ddx: V, ddy: V, ddz: V| {
                     let bq = ox.fma(ddx, oy.fma(ddy, oz.mul(ddz)));
@@ -919,15 +961,15 @@ impl LensSystem {
                     let (den_p, den_m) = (ddx.fms(s(c.xpc), ddz.mul(s(c.xps))), ddz.fms(s(c.xms), ddx.mul(s(c.xmc))));
                     // Crossing into the next modelled prism (predicted by the sphere hit), or leaving
                     // the ring through its outermost prism's outer wall (any lane heading for it).
-                    let cross_p = if k < ring { to_p.and(aimed) } else { zero };
-                    let cross_m = if k > -ring { to_m.and(aimed).andnot(cross_p) } else { zero };
+                    let cross_p = if k < k_hi { to_p.and(aimed) } else { zero };
+                    let cross_m = if k > k_lo { to_m.and(aimed).andnot(cross_p) } else { zero };
                     let crossing_x = cross_p.or(cross_m);
-                    let esc_p = if k == ring {
-                        den_p.gt(s(1e-3)).and(if k == -ring { den_p.ge(den_m) } else { all }).andnot(crossing_x)
+                    let esc_p = if k == k_hi {
+                        den_p.gt(s(1e-3)).and(if k == k_lo { den_p.ge(den_m) } else { all }).andnot(crossing_x)
                     } else {
                         zero
                     };
-                    let esc_m = if k == -ring { den_m.gt(s(1e-3)).andnot(esc_p).andnot(crossing_x) } else { zero };
+                    let esc_m = if k == k_lo { den_m.gt(s(1e-3)).andnot(esc_p).andnot(crossing_x) } else { zero };
                     let tested = crossing_x.or(esc_p).or(esc_m);
                     if tested.mask() & live != 0 {
                         let (px, pz) = (ox.add(cx), oz.add(cz));
@@ -967,7 +1009,7 @@ impl LensSystem {
                         escaped = esc_p.or(esc_m).and(xcross_ok).mask() & live;
                         let mut pick = |sel: V, dk: i32| {
                             if sel.mask() & live != 0 {
-                                let [a, b, cc, d, e] = launch(&fp.frames[(k + dk + ring) as usize]);
+                                let [a, b, cc, d, e] = launch(&fp.frames[(k + dk - k_lo) as usize]);
                                 ox = sel.select(a, ox);
                                 oz = sel.select(b, oz);
                                 ddx = sel.select(cc, ddx);
@@ -1063,7 +1105,8 @@ impl LensSystem {
                     // MAPPED_NEWTON steps, then one more evaluation at the last iterate for the
                     // normal: the gradient jumps by up to ~1e-2 per 0.1 mm in the valley boundary
                     // layer, so it is taken at the converged point, as the f64 tracer does.
-                    for it in 0..=MAPPED_NEWTON {
+                    let steps = if fp.patches.is_some() { MAPPED_NEWTON_NEIGHBOURS } else { MAPPED_NEWTON };
+                    for it in 0..=steps {
                         let ym = t.fma(ddy, oy);
                         let q = s(mp.r2).sub(xm.fma(xm, ym.mul(ym)));
                         front_ok = front_ok.and(q.gt(s(0.25)));
@@ -1077,10 +1120,13 @@ impl LensSystem {
                             let (d, dx, dy, ok) = grid_field(g, xm, ym);
                             (hz, hx, hy, ok_field) = (hz.add(d), hx.add(dx), hy.add(dy), ok);
                         }
-                        let e = q9_eval(mp, xm, hz, cand);
+                        let e = match &fp.patches {
+                            None => q9_eval(mp, xm, hz, cand),
+                            Some(plans) => q9_by_frame(plans, k_lo, kf, xm, hz, cand),
+                        };
                         let (jxx, jxz) = (e.fzx.fma(hx, e.fxx), e.fzz.fma(hx, e.fxz));
                         let (fyx, fyz) = (e.fzx.mul(hy), e.fzz.mul(hy));
-                        if it == MAPPED_NEWTON {
+                        if it == steps {
                             (na, nb, nc, nd, inner) = (jxx, jxz, fyx, fyz, e.inner.and(ok_field));
                             gscale = e.scale;
                             break;
@@ -1171,7 +1217,7 @@ impl LensSystem {
                     .and(base_ok)
                     .and(tb.gt(s(1e-2)))
                     .and(cell_ok);
-                let beyond = kb.abs().gt(ring1_f).or(jb.abs().gt(ring1_f));
+                let beyond = kb.lt(hole_lo_f).or(kb.gt(hole_hi_f)).or(jb.abs().gt(ring1_f));
                 missed = ok.and(beyond).mask() & live;
                 let ok = ok.andnot(beyond);
                 // Distance to the axis of that cell's hole (in the lens's own cell, the frame is this one).
@@ -1298,6 +1344,38 @@ fn lagrange3(t: x16::V) -> ([x16::V; 3], [x16::V; 3]) {
     let l = [ht.mul(t.sub(one)), t.fnma(t, one), ht.mul(t.add(one))];
     let d = [t.sub(half), x16::V::splat(-2.0).mul(t), t.add(half)];
     (l, d)
+}
+
+/// [`q9_eval`] with each lane on the plan of the prism it is traced in (`kf`, `plans[k − k_lo]`):
+/// the lanes of one frame at a time (a batch holds one to three).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+fn q9_by_frame(plans: &[Arc<MappedPlan>], k_lo: i32, kf: x16::V, x: x16::V, zr: x16::V, cand: u32) -> Q9Out {
+    let ks = kf.to_array();
+    let mut todo = cand;
+    let mut out: Option<Q9Out> = None;
+    while todo != 0 {
+        let k = ks[todo.trailing_zeros() as usize];
+        let m = kf.eq(x16::V::splat(k));
+        let lanes = todo & m.mask();
+        todo &= !lanes;
+        let e = q9_eval(&plans[(k as i32 - k_lo) as usize], x, zr, lanes);
+        out = Some(match out {
+            None => e,
+            Some(o) => Q9Out {
+                px: m.select(e.px, o.px),
+                pz: m.select(e.pz, o.pz),
+                fxx: m.select(e.fxx, o.fxx),
+                fxz: m.select(e.fxz, o.fxz),
+                fzx: m.select(e.fzx, o.fzx),
+                fzz: m.select(e.fzz, o.fzz),
+                inner: m.select(e.inner, o.inner),
+                scale: m.select(e.scale, o.scale),
+            },
+        });
+    }
+    out.unwrap_or_else(|| q9_eval(&plans[(-k_lo) as usize], x, zr, 0))
 }
 
 #[cfg(target_arch = "x86_64")]

@@ -24,7 +24,7 @@ use super::surrogate::Surrogate;
 use super::{atanc, positive, OpticsError};
 use crate::geometry::cell::LensCell;
 use crate::mechanics::analytic::sinc;
-use crate::mechanics::{check_kappa_t, DeformedCell, PlaneMap};
+use crate::mechanics::{check_kappa_t, DeformedCell, Neighbours, PlaneMap};
 
 /// A ray: origin and unit direction (mm).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -279,6 +279,18 @@ pub struct LensSystem {
     aperture: Aperture,
     pub(super) kappa: f64,
     pub(super) ring: i32,
+    /// The cells along the bend that hold a front patch: `-ring ..= ring`, cut at a strip's free face
+    /// ([`Neighbours`]: past the array's last lens there is no silicone and no hole).
+    pub(super) k_lo: i32,
+    pub(super) k_hi: i32,
+    /// The cells along the bend whose hole a ray may reach: one more than the patches on a side that
+    /// repeats (a hole just outside the ring is still reachable), the patches' own on a free side.
+    pub(super) hole_lo: i32,
+    pub(super) hole_hi: i32,
+    /// A mapped front's patch per cell `k_lo ..= k_hi` (index `k − k_lo`), each its own lens's field in
+    /// its own frame: a strip's real neighbours ([`Neighbours::maps`]). `None`: every patch is a copy
+    /// of this lens's.
+    pub(super) patch_maps: Option<Arc<[Arc<dyn PlaneMap>]>>,
     pub(super) front: Front,
     front_model: FrontModel,
     /// Frames for `k = -(ring + 2) ..= ring + 2` (holes just outside the ring are still reachable).
@@ -289,6 +301,8 @@ pub struct LensSystem {
     /// front patch over its cell (`(−∞, ∞)` for other fronts): a ray segment or radial line outside it
     /// cannot meet the patch, so Newton and the bracketing search are skipped ([`Self::bound_front`]).
     pub(super) patch_arcs: (f64, f64),
+    /// With real neighbours, each patch's own range (index `k − k_lo`; `patch_arcs` is their union).
+    patch_arcs_k: Vec<(f64, f64)>,
     /// Wedge test of a local point: inside iff `|x| cos β − z sin β <= wedge_d`, `β = κw/2`.
     pub(super) wedge_c: f64,
     pub(super) wedge_s: f64,
@@ -304,6 +318,8 @@ pub struct LensSystem {
     /// The filter's plan of the mapped front at the default margin ([`LensSystem::column_plan`] runs per
     /// tile of every scan coordinate; the plan depends only on the front): built on first use.
     pub(super) mapped_cache: std::sync::OnceLock<Option<Arc<super::column::MappedPlan>>>,
+    /// The filter's plans of the real neighbours' patches at the default margin, built on first use.
+    pub(super) patch_plans_cache: std::sync::OnceLock<Option<Arc<[Arc<super::column::MappedPlan>]>>>,
     /// The filter's wall-band table ([`LensSystem::column_plan`]), built on first use.
     pub(super) band_cache: std::sync::OnceLock<Arc<[f32]>>,
     /// The filter's radial-band table ([`LensSystem::column_plan`]), built on first use.
@@ -341,7 +357,7 @@ impl LensSystem {
     /// The undeformed (flat) lens.
     pub fn flat(cell: LensCell, eta: f64, aperture: Aperture, ring: u32) -> Result<Self, OpticsError> {
         let front = Front::Sphere { centre: DVec3::new(0.0, 0.0, cell.centre_z()), radius: cell.radius() };
-        Self::build(cell, eta, aperture, 0.0, ring, front, FrontModel::FittedSphere)
+        Self::build(cell, eta, aperture, 0.0, ring, &Neighbours::default(), front, FrontModel::FittedSphere)
     }
 
     /// A lens deformed by a mechanics model, traced with its fitted sphere or its exact surface.
@@ -365,7 +381,7 @@ impl LensSystem {
             FrontModel::FittedSphere => Front::Sphere { centre, radius: r },
             FrontModel::Exact | FrontModel::Surrogate => Front::Mapped { map: deformed.map.clone(), centre, radius: r },
         };
-        let sys = Self::build(cell, eta, aperture, kappa, ring, front, FrontModel::Exact)?;
+        let sys = Self::build(cell, eta, aperture, kappa, ring, &deformed.neighbours, front, FrontModel::Exact)?;
         if model == FrontModel::Surrogate {
             return sys.surrogate_of();
         }
@@ -393,6 +409,7 @@ impl LensSystem {
             self.aperture,
             self.kappa,
             self.ring as u32,
+            &self.neighbours(),
             front,
             FrontModel::Surrogate,
         )?;
@@ -413,6 +430,7 @@ impl LensSystem {
         }
         self.field = Some(field);
         self.mapped_cache = std::sync::OnceLock::new();
+        self.patch_plans_cache = std::sync::OnceLock::new();
         self.band_cache = std::sync::OnceLock::new();
         self.radial_band_cache = std::sync::OnceLock::new();
         self.bound_front();
@@ -442,12 +460,14 @@ impl LensSystem {
     }
 
     /// `kappa` is in eq 7's domain: [`Self::flat`] passes 0, [`Self::deformed`] checks it.
+    #[allow(clippy::too_many_arguments)] // the cell, its optics, its bend and ring, and its front
     fn build(
         cell: LensCell,
         eta: f64,
         aperture: Aperture,
         kappa: f64,
         ring: u32,
+        neighbours: &Neighbours,
         front: Front,
         front_model: FrontModel,
     ) -> Result<Self, OpticsError> {
@@ -458,6 +478,13 @@ impl LensSystem {
             return Err(OpticsError::HoleTooLarge { hole_diameter: aperture.hole_diameter, pitch: cell.pitch() });
         }
         let ring = ring.min(64) as i32;
+        // Per side along the bend: the patches' reach and the holes' (a lens past the ring still has its
+        // hole; past a free face there is neither).
+        let side = |n: Option<u32>| {
+            let n = n.map_or(i32::MAX, |n| n.min(i32::MAX as u32) as i32);
+            (ring.min(n), (ring + 1).min(n))
+        };
+        let ((lo, hole_lo), (hi, hole_hi)) = (side(neighbours.before), side(neighbours.after));
         let w = cell.pitch();
         let frames = (-(ring + 2)..=ring + 2).map(|k| Frame::new(kappa, w, k)).collect();
         let beta = 0.5 * kappa * w;
@@ -468,12 +495,23 @@ impl LensSystem {
             aperture,
             kappa,
             ring,
+            k_lo: -lo,
+            k_hi: hi,
+            hole_lo: -hole_lo,
+            hole_hi,
+            patch_maps: match (&front, &neighbours.maps, neighbours.before) {
+                (Front::Mapped { .. }, Some(maps), Some(before)) => {
+                    Some((-lo..=hi).map(|k| Arc::clone(&maps[(before as i32 + k) as usize])).collect())
+                }
+                _ => None,
+            },
             front,
             front_model,
             frames,
             z_top: 0.0,
             z_bot: 0.0,
             patch_arcs: (f64::NEG_INFINITY, f64::INFINITY),
+            patch_arcs_k: Vec::new(),
             wedge_c,
             wedge_s,
             wedge_d: 0.5 * w * sinc(beta),
@@ -482,6 +520,7 @@ impl LensSystem {
             field: None,
             filter: true,
             mapped_cache: std::sync::OnceLock::new(),
+            patch_plans_cache: std::sync::OnceLock::new(),
             band_cache: std::sync::OnceLock::new(),
             radial_band_cache: std::sync::OnceLock::new(),
         };
@@ -495,13 +534,13 @@ impl LensSystem {
         let w = self.cell.pitch();
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         let n = 12;
-        for k in -self.ring..=self.ring {
+        for k in self.k_lo..=self.k_hi {
             let f = self.frame(k);
             for a in 0..=n {
                 for b in 0..=n {
                     let x = w * (a as f64 / n as f64 - 0.5);
                     let y = w * (b as f64 / n as f64 - 0.5);
-                    let p = self.front_point_local(x, y);
+                    let p = self.patch_point_local(k, x, y);
                     let g = f.to_global_p(p);
                     lo = lo.min(g.z);
                     hi = hi.max(g.z);
@@ -512,7 +551,12 @@ impl LensSystem {
         self.z_top = hi + margin;
         self.z_bot = lo - margin;
         if matches!(self.front, Front::Mapped { .. }) {
-            self.patch_arcs = self.patch_arc_range();
+            self.patch_arcs_k = self.patch_arc_ranges();
+            let union = |(a, b): (f64, f64), &(c, d): &(f64, f64)| (a.min(c), b.max(d));
+            self.patch_arcs = self.patch_arcs_k.iter().fold((f64::INFINITY, f64::NEG_INFINITY), union);
+            if self.patch_maps.is_none() {
+                self.patch_arcs_k.clear();
+            }
         }
     }
 
@@ -521,29 +565,46 @@ impl LensSystem {
     /// lies between the patch's `x = ±w/2` edges, sampled here densely in `y`. The margin, a thousandth
     /// of the pitch plus twice the largest change between neighbouring samples, covers what the
     /// samples miss of a smooth edge curve; the range only ever skips work that finds nothing.
-    fn patch_arc_range(&self) -> (f64, f64) {
+    /// With real neighbours ([`LensSystem::patch_maps`]) one range per patch, each in its own frame.
+    fn patch_arc_ranges(&self) -> Vec<(f64, f64)> {
         let half = 0.5 * self.cell.pitch();
         let n = 64;
-        let edge = |x: f64, b: usize| {
-            let q = self.front_point_local(x, half * (2.0 * b as f64 / n as f64 - 1.0));
+        let ks = if self.patch_maps.is_some() { self.k_lo..=self.k_hi } else { 0..=0 };
+        let edge = |k: i32, x: f64, b: usize| {
+            let q = self.patch_point_local(k, x, half * (2.0 * b as f64 / n as f64 - 1.0));
             self.arc_of(q.x, q.z)
         };
-        let (lo, hi): (Vec<f64>, Vec<f64>) = (0..=n).map(|b| (edge(-half, b), edge(half, b))).unzip();
         let step = |v: &[f64]| v.windows(2).fold(0.0f64, |m, p| m.max((p[1] - p[0]).abs()));
-        let margin = 1e-3 * half + 2.0 * step(&lo).max(step(&hi));
-        let min = lo.iter().fold(f64::INFINITY, |m, &v| m.min(v));
-        let max = hi.iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v));
-        if min.is_finite() && max.is_finite() {
-            (min - margin, max + margin)
-        } else {
-            (f64::NEG_INFINITY, f64::INFINITY)
-        }
+        ks.map(|k| {
+            let (lo, hi): (Vec<f64>, Vec<f64>) = (0..=n).map(|b| (edge(k, -half, b), edge(k, half, b))).unzip();
+            let margin = 1e-3 * half + 2.0 * step(&lo).max(step(&hi));
+            let min = lo.iter().fold(f64::INFINITY, |m, &v| m.min(v));
+            let max = hi.iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v));
+            if min.is_finite() && max.is_finite() {
+                (min - margin, max + margin)
+            } else {
+                (f64::NEG_INFINITY, f64::INFINITY)
+            }
+        })
+        .collect()
     }
 
     /// A point of the local front surface above material position `(x, y)` of the cell (the one
     /// evaluation of the front: bounds, plots and the surrogate's fit all sample it).
     pub fn front_point(&self, x: f64, y: f64) -> DVec3 {
         self.front_point_local(x, y)
+    }
+
+    /// The front patch of cell `k` above material `(x, y)`, in that cell's own frame: this lens's
+    /// [`LensSystem::front_point_local`] unless the patch is a real neighbour's.
+    pub(super) fn patch_point_local(&self, k: i32, x: f64, y: f64) -> DVec3 {
+        match &self.patch_maps {
+            Some(maps) => {
+                let q = maps[(k - self.k_lo) as usize].map(DVec2::new(x, self.material_front(x, y)));
+                DVec3::new(q.x, y, q.y)
+            }
+            None => self.front_point_local(x, y),
+        }
     }
 
     /// A point of the local front surface above material position `(x, y)` (for bounds and plots).
@@ -592,6 +653,12 @@ impl LensSystem {
     }
     pub fn ring(&self) -> u32 {
         self.ring as u32
+    }
+    /// The lenses beside this one along the bend that the system models as a strip's (within the
+    /// ring), or unbounded ([`Neighbours::default`]) where the ring repeats.
+    pub fn neighbours(&self) -> Neighbours {
+        let cut = |patch: i32, hole: i32| (patch == hole).then_some(patch.unsigned_abs());
+        Neighbours { before: cut(self.k_lo, self.hole_lo), after: cut(self.k_hi, self.hole_hi), maps: None }
     }
     pub fn front_model(&self) -> FrontModel {
         self.front_model
@@ -678,13 +745,13 @@ impl LensSystem {
         let (ya, yb) = (pa.y / w, pb.y / w);
         let (jlo, jhi) = (idx(ya.min(yb) - 1e-9), idx(ya.max(yb) + 1e-9));
         let mut best: Option<(f64, (i32, i32), DVec3)> = None;
-        for k in klo.max(-self.ring)..=khi.min(self.ring) {
+        for k in klo.max(self.k_lo)..=khi.min(self.k_hi) {
             let f = self.frame(k);
             let dl = f.to_local_d(d);
             for j in jlo.max(-self.ring)..=jhi.min(self.ring) {
                 let mut pl = f.to_local_p(p);
                 pl.y -= j as f64 * w;
-                if let Some((t, n)) = self.front_hit_local(pl, dl, inside, (l0, l1))? {
+                if let Some((t, n)) = self.front_hit_local(k, pl, dl, inside, (l0, l1))? {
                     let better = best.is_none_or(|(bt, (bk, bj), _)| {
                         t < bt - 1e-12 || (t <= bt + 1e-12 && k.abs() + j.abs() < bk.abs() + bj.abs())
                     });
@@ -701,6 +768,7 @@ impl LensSystem {
     #[inline]
     fn front_hit_local(
         &self,
+        k: i32,
         p: DVec3,
         d: DVec3,
         inside: bool,
@@ -713,7 +781,11 @@ impl LensSystem {
                 Ok(self.in_cell_local(q).then(|| (t, (q - *centre) / *radius)))
             }
             Front::Mapped { map, centre, radius } => {
-                self.mapped_hit(map.as_ref(), *centre, *radius, p, d, inside, segment)
+                let (map, arcs) = match &self.patch_maps {
+                    Some(m) => (&m[(k - self.k_lo) as usize], self.patch_arcs_k[(k - self.k_lo) as usize]),
+                    None => (map, self.patch_arcs),
+                };
+                self.mapped_hit(map.as_ref(), arcs, *centre, *radius, p, d, inside, segment)
             }
             Front::Surrogate(s) => {
                 let Some((t, n)) = s.hit(p, d, inside) else { return Ok(None) };
@@ -730,6 +802,7 @@ impl LensSystem {
     fn mapped_hit(
         &self,
         map: &dyn PlaneMap,
+        arcs: (f64, f64),
         centre: DVec3,
         radius: f64,
         p: DVec3,
@@ -741,7 +814,7 @@ impl LensSystem {
         // curvature) outside the patch's: no hit, which Newton would only have found after failing.
         let (a0, a1) = (p + l0 * d, p + l1 * d);
         let (a0, a1) = (self.arc_of(a0.x, a0.z), self.arc_of(a1.x, a1.z));
-        if a0.max(a1) < self.patch_arcs.0 || a0.min(a1) > self.patch_arcs.1 {
+        if a0.max(a1) < arcs.0 || a0.min(a1) > arcs.1 {
             return Ok(None);
         }
         match self.mapped_newton(map, centre, radius, p, d) {
@@ -751,7 +824,7 @@ impl LensSystem {
                 let inside_cell = t > 1e-12 && x.abs() <= 0.5 * w && y.abs() <= 0.5 * w;
                 Ok(inside_cell.then(|| (t, self.normal_from(f, x, y))))
             }
-            Newton::Failed => self.mapped_bracketed(map, p, d, inside, l0, l1),
+            Newton::Failed => self.mapped_bracketed(map, arcs, p, d, inside, l0, l1),
         }
     }
 
@@ -824,13 +897,13 @@ impl LensSystem {
     /// the material `x` of the front point on the same radial line, or `None` when that line or `q.y`
     /// is outside the cell. The front point is found by regula falsi on the arc coordinate, which
     /// rises monotonically with `x` along the front of an unfolded map (so the bracket is the cell).
-    fn height_above_front(&self, map: &dyn PlaneMap, q: DVec3) -> Option<(f64, f64)> {
+    fn height_above_front(&self, map: &dyn PlaneMap, arcs: (f64, f64), q: DVec3) -> Option<(f64, f64)> {
         let half = 0.5 * self.cell.pitch();
         if q.y.abs() > half {
             return None;
         }
         let target = self.arc_of(q.x, q.z);
-        if target < self.patch_arcs.0 || target > self.patch_arcs.1 {
+        if target < arcs.0 || target > arcs.1 {
             return None;
         }
         let front = |x: f64| map.map(DVec2::new(x, self.material_front(x, q.y)));
@@ -856,9 +929,11 @@ impl LensSystem {
     /// Newton is not (rays that pass a patch's edge or graze it); a sliver of the patch that the ray
     /// enters and leaves between two samples is not seen. `Err` if the refinement of a sign change
     /// fails (the ray's fate is then `NoConvergence`).
+    #[allow(clippy::too_many_arguments)] // the patch (map, arcs), the ray and its segment
     fn mapped_bracketed(
         &self,
         map: &dyn PlaneMap,
+        arcs: (f64, f64),
         p: DVec3,
         d: DVec3,
         inside: bool,
@@ -867,7 +942,7 @@ impl LensSystem {
     ) -> Result<Option<(f64, DVec3)>, ()> {
         // Entering: height above the front goes from > 0 to <= 0; leaving: from < 0 to >= 0.
         let s = if inside { -1.0 } else { 1.0 };
-        let f = |t: f64| self.height_above_front(map, p + t * d).map(|(h, _)| s * h);
+        let f = |t: f64| self.height_above_front(map, arcs, p + t * d).map(|(h, _)| s * h);
         let mut prev: Option<(f64, f64)> = None;
         for i in 0..=BRACKET_SAMPLES {
             let t = l0 + (l1 - l0) * i as f64 / BRACKET_SAMPLES as f64;
@@ -876,7 +951,7 @@ impl LensSystem {
                 if fa > 0.0 && fb <= 0.0 {
                     let g = |t: f64| f(t).unwrap_or(fa);
                     let t = illinois(g, ta, t, NEWTON_TOL * (1.0 + t.abs())).ok_or(())?;
-                    let (_, x) = self.height_above_front(map, p + t * d).ok_or(())?;
+                    let (_, x) = self.height_above_front(map, arcs, p + t * d).ok_or(())?;
                     let y = p.y + t * d.y;
                     return Ok((t > 1e-12).then(|| (t, self.mapped_normal(map, x, y))));
                 }
@@ -899,7 +974,7 @@ impl LensSystem {
         }
         let w = self.cell.pitch();
         let (k, j) = self.cell_index(o);
-        if k.abs() > self.ring || j.abs() > self.ring {
+        if k < self.k_lo || k > self.k_hi || j.abs() > self.ring {
             return self.trace(ray);
         }
         let f = self.frame(k);
@@ -1008,7 +1083,7 @@ impl LensSystem {
             };
             p += t * d;
             let cell = self.cell_index(p);
-            if cell.0.abs() > self.ring + 1 || cell.1.abs() > self.ring + 1 {
+            if cell.0 < self.hole_lo || cell.0 > self.hole_hi || cell.1.abs() > self.ring + 1 {
                 return self.finish(Fate::Missed, entry, cell, p, d);
             }
             let f = self.frame(cell.0);
@@ -1166,7 +1241,7 @@ mod tests {
 
     /// Counts the map evaluations of the wrapped field.
     #[derive(Debug)]
-    struct Counted(Arc<dyn PlaneMap>, std::sync::atomic::AtomicU64);
+    struct Counted(Arc<dyn PlaneMap>, Arc<std::sync::atomic::AtomicU64>);
     impl PlaneMap for Counted {
         fn map(&self, p: DVec2) -> DVec2 {
             self.1.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
@@ -1184,11 +1259,11 @@ mod tests {
 
     #[test]
     fn arc_range_skip_changes_no_ray_and_saves_the_edge_lens_work() {
-        // The outermost lens of a bent FEM strip leans: rays through the gap between its patch and the
-        // neighbour's copy meet neither, and without the skip each cost a failed Newton (40 steps) and
-        // a bracketing search. The same system with the range opened to (−∞, ∞) is the full search (every
+        // The outermost lens of a bent FEM strip leans: rays past the free face, or through a gap
+        // between patches, meet none, and without the skip each cost a failed Newton (40 steps) and a
+        // bracketing search. The same system with the range opened to (−∞, ∞) is the full search (every
         // cell of the ring tried): every ray must end identically, bit for bit, for fewer map
-        // evaluations (measured: 659 of 8000 rays missed, 36 045 evaluations with the skip, 2 198 858
+        // evaluations (measured: 2 505 of 8000 rays missed, 55 892 evaluations with the skip, 1 471 618
         // without).
         use crate::mechanics::fem::{FemOptions, FemStrip};
         use crate::mechanics::NeoHookean;
@@ -1197,14 +1272,20 @@ mod tests {
         let kappa = 0.085 / 23.0;
         let strip = FemStrip::new(silicone, FemOptions::for_accuracy(1e-3), 33).solve(&cell, kappa).unwrap();
         let mut d = strip.lens(&cell, 0).unwrap().deformed;
-        let counted = Arc::new(Counted(d.map.clone(), Default::default()));
-        d.map = counted.clone();
+        // Every lens's field counted (the patches of the ring are the strip's own lenses).
+        let count = Arc::new(std::sync::atomic::AtomicU64::new(0));
+        fn wrap(m: &Arc<dyn PlaneMap>, count: &Arc<std::sync::atomic::AtomicU64>) -> Arc<dyn PlaneMap> {
+            Arc::new(Counted(m.clone(), count.clone()))
+        }
+        d.map = wrap(&d.map, &count);
+        d.neighbours.maps = d.neighbours.maps.as_ref().map(|m| m.iter().map(|m| wrap(m, &count)).collect());
         let ap = Aperture::new(2.0, 0.5, 1.0).unwrap();
         let skip = LensSystem::deformed(cell, 1.41, ap, &d, FrontModel::Exact, 1).unwrap();
         assert!(skip.patch_arcs.0.is_finite() && skip.patch_arcs.1.is_finite());
-        let full = LensSystem { patch_arcs: (f64::NEG_INFINITY, f64::INFINITY), ..skip.clone() };
+        let open = (f64::NEG_INFINITY, f64::INFINITY);
+        let full = LensSystem { patch_arcs: open, patch_arcs_k: vec![open; skip.patch_arcs_k.len()], ..skip.clone() };
         let evaluations = |sys: &LensSystem| {
-            let before = counted.1.load(std::sync::atomic::Ordering::Relaxed);
+            let before = count.load(std::sync::atomic::Ordering::Relaxed);
             let mut out = Vec::new();
             for psi_deg in [-8.0f64, -3.0, 0.0, 2.0, 6.0] {
                 let (s, c) = psi_deg.to_radians().sin_cos();
@@ -1217,13 +1298,65 @@ mod tests {
                     }
                 }
             }
-            (out, counted.1.load(std::sync::atomic::Ordering::Relaxed) - before)
+            (out, count.load(std::sync::atomic::Ordering::Relaxed) - before)
         };
         let ((a, n_skip), (b, n_full)) = (evaluations(&skip), evaluations(&full));
         assert_eq!(a, b);
         let missed = a.iter().filter(|o| o.fate == Fate::Missed).count();
         assert!(missed > a.len() / 20, "{missed} of {} rays missed: the gap is not exercised", a.len());
         assert!(2 * n_skip < n_full, "{n_skip} map evaluations with the skip, {n_full} without; {missed} missed");
+    }
+
+    /// A strip's lenses traced with their real neighbours describe one body: a ray traced in lens 1's
+    /// system and, moved into lens 0's frame, in lens 0's system ends in the same cell at the same
+    /// point (lens 0 is lens 1's cell −1), whichever lens's patch it entered. With copies for
+    /// neighbours (each lens's ring of itself) the two systems disagree on rays through the other lens.
+    #[test]
+    fn a_strip_s_lenses_see_one_body_through_their_real_neighbours() {
+        use crate::mechanics::fem::{FemOptions, FemStrip};
+        use crate::mechanics::NeoHookean;
+        let cell = LensCell::new(7.0, 7.5, 23.0).unwrap();
+        let silicone = NeoHookean::from_shore_a(5.0, 0.49).unwrap();
+        let kappa = 0.085 / 23.0;
+        let strip = FemStrip::new(silicone, FemOptions::for_accuracy(1e-3), 9).solve(&cell, kappa).unwrap();
+        let ap = Aperture::new(2.0, 0.5, 1.0).unwrap();
+        let systems = |real: bool| {
+            [0, 1].map(|i| {
+                let mut d = strip.lens(&cell, i).unwrap().deformed;
+                if !real {
+                    d.neighbours.maps = None;
+                }
+                LensSystem::deformed(cell, 1.41, ap, &d, FrontModel::Exact, 2).unwrap()
+            })
+        };
+        let differ = |[s0, s1]: &[LensSystem; 2]| {
+            let to0 = s1.frame(-1);
+            let (mut checked, mut differ) = (0, 0);
+            for psi_deg in [-10.0f64, -4.0, 0.0, 4.0, 10.0] {
+                let (sn, c) = psi_deg.to_radians().sin_cos();
+                let dir = DVec3::new(sn, 0.05, -c).normalize();
+                for a in 0..120 {
+                    let origin = DVec3::new(-10.5 + 14.0 * (a as f64 + 0.5) / 120.0, 0.3, s1.z_top() + 0.01);
+                    let o1 = s1.trace(Ray { origin, dir });
+                    let o0 = s0.trace(Ray { origin: to0.to_local_p(origin), dir: to0.to_local_d(dir) });
+                    if o1.entry.0 == i32::MIN || o1.entry.0 > 0 || o1.fate == Fate::Missed {
+                        continue;
+                    }
+                    checked += 1;
+                    let same = o0.fate == o1.fate
+                        && o0.entry == (o1.entry.0 + 1, o1.entry.1)
+                        && o0.cell == (o1.cell.0 + 1, o1.cell.1)
+                        && (o0.local - o1.local).length() < 1e-7;
+                    differ += usize::from(!same);
+                }
+            }
+            (checked, differ)
+        };
+        let (checked, real) = differ(&systems(true));
+        assert!(checked > 300, "{checked} rays through lens 0 or 1");
+        assert_eq!(real, 0, "{real} of {checked} rays end differently in lens 0's and lens 1's systems");
+        let (_, copies) = differ(&systems(false));
+        assert!(copies > checked / 4, "copies: {copies} of {checked} rays differ (the test would not see a copy)");
     }
 
     #[test]

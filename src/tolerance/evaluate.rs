@@ -241,6 +241,7 @@ impl Context {
             r_prime: nominal.r_prime + dr,
             apex: nominal.apex + dt * axis,
             map: Arc::clone(&nominal.map),
+            neighbours: nominal.neighbours.clone(),
         })
     }
 

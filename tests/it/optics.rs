@@ -8,7 +8,7 @@ use proptest::prelude::*;
 use lensmold::geometry::cell::LensCell;
 use lensmold::mechanics::analytic::{r_prime_appendix_b, Analytic};
 use lensmold::mechanics::DeformationModel;
-use lensmold::mechanics::{DeformedCell, FemCell, FemOptions, FemStrip, NeoHookean};
+use lensmold::mechanics::{DeformedCell, FemCell, FemOptions, FemStrip, Neighbours, NeoHookean};
 use lensmold::optics::closed;
 use lensmold::optics::column::{Column, LaneCells, Light, Probe, Sink, Tally, FILTER_GUARD};
 use lensmold::optics::focus::{axis_crossing, flat_focus};
@@ -366,7 +366,10 @@ fn mapped_front_filter_agrees_with_the_exact_tracer_ray_by_ray() {
     let values = (0..nx * ny).map(|_| 0.01 * (rng.next_f64() - 0.5)).collect();
     let grid = FieldGrid { a: DVec2::new(30.0, 30.0), b: DVec2::new(1.0 / h, -1.0 / h), nx, ny, values };
     let scalloped = sys(&fem(0.085)).with_front_field(std::sync::Arc::new(Bilinear(grid))).unwrap();
-    let systems = [sys(&fem(0.085)), sys(&fem(-0.085)), sys(&edge), scalloped];
+    // Lens 1 of the strip with a ring of 2: one lens before it (then the free face), two after.
+    let inner = strip.lens(&cell, 1).unwrap().deformed;
+    let inner = LensSystem::deformed(cell, ETA, air_holes(), &inner, FrontModel::Exact, 2).unwrap();
+    let systems = [sys(&fem(0.085)), sys(&fem(-0.085)), sys(&edge), scalloped, inner];
     let a = filter_against_f64(&systems, 120, 17);
     eprintln!("{a:?}: settled by the filter {:.3}", a.settled as f64 / a.checked as f64);
     assert!(a.checked > 100_000 && a.near_edge > 5_000 && a.crossed > 5_000 && a.settled_across > 500, "{a:?}");
@@ -374,6 +377,48 @@ fn mapped_front_filter_agrees_with_the_exact_tracer_ray_by_ray() {
     assert!(a.scaled > 100, "{a:?}");
     assert!(a.max_err > 0.0 && a.max_err < FILTER_GUARD / 10.0, "{}", a.max_err);
     assert!(a.settled as f64 > 0.7 * a.checked as f64, "{a:?}");
+}
+
+/// Past a strip's free face there is no lens: the outermost lens's ring holds patches only on its
+/// inner side, and no ray enters the array, or reaches a hole, beyond the face. The same lens traced as
+/// if the array repeated past it (a copy of itself where the face is) takes light in through that copy:
+/// the phantom neighbour the tracer once modelled, whose light made a far lobe of the edge lens's PSF.
+#[test]
+fn nothing_lies_past_a_strip_s_free_face() {
+    let material = NeoHookean::from_shore_a(5.0, 0.49).unwrap();
+    let cell = proto();
+    let strip = FemStrip::new(material, FemOptions::default(), 9).solve(&cell, 0.085 / 23.0).unwrap();
+    let mut edge = strip.lens(&cell, 0).unwrap().deformed;
+    let n = &edge.neighbours;
+    assert_eq!((n.before, n.after, n.maps.as_ref().map(|m| m.len())), (Some(0), Some(8), Some(9)));
+    let sys = LensSystem::deformed(cell, ETA, air_holes(), &edge, FrontModel::Exact, 2).unwrap();
+    assert_eq!(sys.neighbours().before, Some(0));
+    edge.neighbours = Neighbours::default();
+    let repeated = LensSystem::deformed(cell, ETA, air_holes(), &edge, FrontModel::Exact, 2).unwrap();
+    // Plane waves at −12°…+12° along the bend over the whole ring's width.
+    let (mut before, mut after, mut phantom, mut sheet) = (0, 0, 0, 0);
+    for psi_deg in [-12.0f64, -6.0, -2.0, 0.0, 2.0, 6.0, 12.0] {
+        let (s, c) = psi_deg.to_radians().sin_cos();
+        let dir = DVec3::new(s, 0.0, -c);
+        for a in 0..200 {
+            for b in 0..10 {
+                let origin =
+                    DVec3::new(-17.5 + 35.0 * (a as f64 + 0.5) / 200.0, -3.0 + 0.6 * b as f64, sys.z_top() + 0.01);
+                let o = sys.trace(Ray { origin, dir });
+                if o.entry.0 != i32::MIN {
+                    (before, after) = (before + usize::from(o.entry.0 < 0), after + usize::from(o.entry.0 > 0));
+                }
+                let at_sheet = matches!(o.fate, Fate::Detected | Fate::AbsorbedSheet | Fate::AbsorbedWall);
+                assert!(!at_sheet || o.cell.0 >= 0, "{o:?}: the sheet past the free face");
+                sheet += usize::from(at_sheet);
+                let r = repeated.trace(Ray { origin, dir });
+                phantom += usize::from(r.entry.0 != i32::MIN && r.entry.0 < 0);
+            }
+        }
+    }
+    assert_eq!(before, 0, "rays entered a lens past the free face");
+    assert!(after > 1000 && sheet > 1000, "{after} rays through the inner neighbours, {sheet} at the sheet");
+    assert!(phantom > 1000, "{phantom} rays entered the repeated ring's copy past the face");
 }
 
 /// A strip's outermost lens's mapped patch leans out of its cell's radial walls (its material walls map
@@ -650,18 +695,19 @@ fn fresnel_losses_on_the_axis_and_their_effect_on_fov_sim() {
 fn fem_exact_front_at_zero_curvature_is_the_closed_form_sphere() {
     // At κT = 0 the FEM nodes stay where they were and the Q9 interpolant of undeformed nodes is the
     // element map itself (x linear in ξ, z = S(η)·H(ξ) with S linear and H quadratic), so the exact
-    // front of an FEM field — the unit cell's and the strip's edge lens (no periodic extension, its
-    // ring copies) — is the lens sphere the flat system intersects in closed form. Every ray must hit
+    // front of an FEM field — the unit cell's and the middle lens of a 5-lens strip (no periodic
+    // extension: its ring is its real neighbours, each its own lens's field, and the holes one further) — is the lens sphere
+    // the flat system intersects in closed form. Every ray must hit
     // the same cell at the same point with the same refracted direction: the FEM field's evaluation,
     // Newton on it and the arc-range skip of patches a ray cannot meet change nothing measurable.
     use lensmold::mechanics::fem::{FemCell, FemOptions, FemStrip};
     use lensmold::mechanics::NeoHookean;
     let silicone = NeoHookean::from_shore_a(5.0, 0.49).unwrap();
     let unit = FemCell::new(silicone, FemOptions::default()).deform(&proto(), 0.0).unwrap();
-    let strip = FemStrip::new(silicone, FemOptions::for_accuracy(1e-3), 3).solve(&proto(), 0.0).unwrap();
-    let edge = strip.lens(&proto(), 0).unwrap().deformed;
+    let strip = FemStrip::new(silicone, FemOptions::for_accuracy(1e-3), 5).solve(&proto(), 0.0).unwrap();
+    let middle = strip.lens(&proto(), 2).unwrap().deformed;
     let sphere = flat();
-    for d in [unit, edge] {
+    for d in [unit, middle] {
         let exact = LensSystem::deformed(proto(), ETA, air_holes(), &d, FrontModel::Exact, 1).unwrap();
         let (mut worst_hit, mut worst_dir, mut hits) = (0.0f64, 0.0f64, 0);
         for psi_deg in [-20.0f64, -4.0, 0.0, 1.5, 12.0] {

@@ -30,7 +30,7 @@ pub use solve::{NewtonOptions, NewtonStats, NodeBc, Problem, SetupError, StepFai
 
 use super::analytic::{sinc, RivlinFlexure};
 use super::material::NeoHookean;
-use super::{check_kappa_t, DeformationModel, DeformedCell, MechanicsError, PlaneMap};
+use super::{check_kappa_t, DeformationModel, DeformedCell, MechanicsError, Neighbours, PlaneMap};
 use crate::geometry::cell::LensCell;
 
 /// How the first trial configuration of a load step is built.
@@ -528,6 +528,16 @@ impl BentState {
                 r_prime: sphere.radius,
                 apex,
                 map: Arc::new(field),
+                neighbours: match self.sides {
+                    Sides::Radial => Neighbours::default(),
+                    Sides::Free => Neighbours {
+                        before: Some(i as u32),
+                        after: Some((self.centres.len() - 1 - i) as u32),
+                        maps: Some(
+                            (0..self.centres.len()).map(|j| Arc::new(self.field(j)) as Arc<dyn PlaneMap>).collect(),
+                        ),
+                    },
+                },
             },
             sphere,
             fit,
