@@ -15,7 +15,7 @@ use crate::report::check::*;
 use crate::report::check_doc;
 use crate::run::{OutputFile, Progress, Timings};
 use crate::spec::{LensSite, Spec};
-use crate::tolerance::check::{run, Check, CheckError, KindRung, MachinedCell, Plan, Site, COARSE};
+use crate::tolerance::check::{run, Check, CheckError, KindRung, MachinedCell, Plan, Site, StripPair, COARSE};
 use crate::tolerance::criterion::Criterion;
 use crate::tolerance::deviation::{Bounds, FormShape, LensPlace};
 use crate::tolerance::evaluate::{Context, LensKind};
@@ -646,6 +646,20 @@ fn report(spec: &Spec, ctx: &Context, plan: &Plan, c: &Check, timings: &Timings)
             limiting_lens: limiting.map_or("", |l| l.site).into(),
             scene_scan: scan,
             adapts_mm: adapts,
+            pairs: c
+                .pairs
+                .iter()
+                .map(|p| PairRow {
+                    columns: [p.lens + 1, p.lens + 2],
+                    kappa_t: p.kappa_t,
+                    ratio: p.ratio,
+                    margin: p.margin,
+                    margin_error: p.margin_error,
+                    refined: p.refined,
+                    traced: p.traced,
+                })
+                .collect(),
+            adapting: adapting(&c.pairs, c.strip_lenses, &c.kappa_t),
         },
         tolerance: ToleranceRow {
             pass: tol_status == Verdict::Pass,
@@ -732,5 +746,79 @@ fn report(spec: &Spec, ctx: &Context, plan: &Plan, c: &Check, timings: &Timings)
         },
         timings_ms: timings.stages.iter().map(|s| (s.name.clone(), s.wall.as_millis() as u64)).collect(),
         cpu_ms: timings.stages.iter().map(|s| (s.name.clone(), s.cpu.map(|c| c.as_millis() as u64))).collect(),
+    }
+}
+
+/// The columns along the bend that adapt, from the strip's boundaries (the half from the free face to
+/// the middle, mirrored): a column adapts when the boundaries on both its sides pass (the outermost
+/// ones have one). At each κT, then at every κT.
+pub fn adapting(pairs: &[StripPair], lenses: usize, kappa_t: &[f64]) -> AdaptingRow {
+    if pairs.is_empty() || lenses < 2 {
+        return AdaptingRow { lenses: 0, per_kappa_t: Vec::new(), columns: Vec::new(), fraction: 0.0 };
+    }
+    let passes = |kt: f64| -> Vec<bool> {
+        // Boundary j (between columns j and j + 1, 0-based) mirrors boundary n − 2 − j.
+        let pass_at = |j: usize| {
+            let i = j.min(lenses - 2 - j);
+            pairs.iter().any(|p| p.lens == i && p.kappa_t == kt && p.margin >= 0.0)
+        };
+        (0..lenses).map(|c| (c == 0 || pass_at(c - 1)) && (c + 1 == lenses || pass_at(c))).collect()
+    };
+    let runs = |ok: &[bool]| {
+        let mut out: Vec<[usize; 2]> = Vec::new();
+        for (c, &a) in ok.iter().enumerate() {
+            match out.last_mut() {
+                Some(r) if a && r[1] == c => r[1] = c + 1,
+                _ if a => out.push([c + 1, c + 1]),
+                _ => {}
+            }
+        }
+        out
+    };
+    let share = |ok: &[bool]| ok.iter().filter(|&&a| a).count() as f64 / lenses as f64;
+    let each: Vec<Vec<bool>> = kappa_t.iter().map(|&kt| passes(kt)).collect();
+    let all: Vec<bool> = (0..lenses).map(|c| each.iter().all(|ok| ok[c])).collect();
+    AdaptingRow {
+        lenses,
+        per_kappa_t: kappa_t
+            .iter()
+            .zip(&each)
+            .map(|(&kt, ok)| AdaptingAt { kappa_t: kt, columns: runs(ok), fraction: share(ok) })
+            .collect(),
+        columns: runs(&all),
+        fraction: share(&all),
+    }
+}
+
+#[cfg(test)]
+mod adapting_tests {
+    use super::*;
+
+    fn pair(lens: usize, kappa_t: f64, margin: f64) -> StripPair {
+        StripPair { lens, kappa_t, ratio: 1.0, margin, margin_error: 0.0, refined: false, traced: true }
+    }
+
+    /// Seven lenses (boundaries 0–2 from the free face, 3–5 their mirror images): at κT 0.1 boundary 0
+    /// fails (a margin of exactly 0 passes), which takes both its lenses, columns 1–2 and 6–7, leaving
+    /// 3–5; at 0.2 boundaries 0 and 1 fail, leaving column 4 alone. Over both, column 4: 1 of 7.
+    #[test]
+    fn a_column_adapts_when_both_its_boundaries_pass_mirrored_about_the_middle() {
+        let pairs = [
+            pair(0, 0.1, -0.1),
+            pair(1, 0.1, 0.0),
+            pair(2, 0.1, 0.2),
+            pair(0, 0.2, -0.3),
+            pair(1, 0.2, -0.01),
+            pair(2, 0.2, 0.1),
+        ];
+        let a = adapting(&pairs, 7, &[0.1, 0.2]);
+        assert_eq!(a.per_kappa_t[0].columns, vec![[3, 5]]);
+        assert_eq!(a.per_kappa_t[1].columns, vec![[4, 4]]);
+        assert_eq!(a.columns, vec![[4, 4]]);
+        assert!((a.fraction - 1.0 / 7.0).abs() < 1e-15 && (a.per_kappa_t[0].fraction - 3.0 / 7.0).abs() < 1e-15);
+        // A failing middle boundary (between columns 3 and 4 of 6) splits the run in two.
+        let pairs = [pair(0, 0.1, 0.1), pair(1, 0.1, 0.1), pair(2, 0.1, -0.1)];
+        assert_eq!(adapting(&pairs, 6, &[0.1]).columns, vec![[1, 2], [5, 6]]);
+        assert_eq!(adapting(&[], 6, &[0.1]).lenses, 0);
     }
 }

@@ -19,7 +19,17 @@
 //!   traced again at `check.accuracy` because its coarse margin, sampling 4x looser, lay within its
 //!   error of the pass line), `worst_margin`, `limiting_kappa_t`, `pass`; `limiting_lens`; `scene_scan[]`: {`distance_mm`, `margin_centre`,
 //!   `margin_edge` (`null` when not evaluated), `pass`} from the two-stop model calibrated on the trace;
-//!   `adapts_mm[]`: the distance intervals [from, to] where the scan passes.
+//!   `adapts_mm[]`: the distance intervals [from, to] where the scan passes; `pairs[]`, every boundary of
+//!   the FEM strip along the bend from its free face to its middle (the strip is symmetric), at every
+//!   κT: {`columns` [a, b] (the columns it lies between, 1-based from the free face), `kappa_t`,
+//!   `ratio`, `margin`, `margin_error` (both lenses' sampling and machined-cavity errors; the exact front
+//!   with the lenses' real neighbours, each lens carrying the machined shift of its checked kind),
+//!   `refined`, `traced` (`false`: inward of the last traced boundaries, which agreed with the centre
+//!   pair at every κT within both errors, the centre pair's figures)}, empty when the strip is not
+//!   modelled (no edge pair); `adapting`: {`lenses` (along the bend), `per_kappa_t[]` {`kappa_t`,
+//!   `columns[]` (runs [first, last] of the columns whose boundaries on both sides pass), `fraction`},
+//!   `columns[]` and `fraction` (the columns that adapt at every κT)}. The design passes when every
+//!   checked pair and every boundary passes at every κT.
 //! - `tolerance`: `pass`, `status` (`"pass"`, `"fail"`, `"inconclusive"`), `samples`, `passed`, `yield`,
 //!   `yield_ci95` [lo, hi] (Wilson score interval), `min_yield`, `machined_max_mm` (the simulated
 //!   machined cavity's largest residual under the lenses, on the lens; 0 without it), `form_zone_mm`
@@ -177,6 +187,40 @@ pub struct DesignRow {
     pub limiting_lens: String,
     pub scene_scan: Vec<SceneRow>,
     pub adapts_mm: Vec<[f64; 2]>,
+    pub pairs: Vec<PairRow>,
+    pub adapting: AdaptingRow,
+}
+
+/// One boundary of the strip along the bend at one κT (`design.pairs[]`).
+#[derive(Debug, Clone, Serialize)]
+pub struct PairRow {
+    /// The two columns the boundary lies between, counted from the free face (1-based).
+    pub columns: [usize; 2],
+    pub kappa_t: f64,
+    pub ratio: f64,
+    pub margin: f64,
+    pub margin_error: f64,
+    pub refined: bool,
+    pub traced: bool,
+}
+
+/// Which lenses along the bend adapt (`design.adapting`).
+#[derive(Debug, Clone, Serialize)]
+pub struct AdaptingRow {
+    /// The strip's lenses along the bend (0: no strip, nothing evaluated).
+    pub lenses: usize,
+    /// Per κT, the columns that adapt.
+    pub per_kappa_t: Vec<AdaptingAt>,
+    /// The columns that adapt at every κT, as runs [first, last] (1-based), and their share.
+    pub columns: Vec<[usize; 2]>,
+    pub fraction: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct AdaptingAt {
+    pub kappa_t: f64,
+    pub columns: Vec<[usize; 2]>,
+    pub fraction: f64,
 }
 
 #[derive(Debug, Clone, Serialize)]

@@ -29,8 +29,10 @@ use rayon::prelude::*;
 
 use super::criterion::{wilson95, Criterion};
 use super::deviation::{Bounds, LensDeviation, LensDraw, LensPlace, Parameter, Sample, PARAMETERS};
-use super::evaluate::{Context, EvalError, FrontRung, Interval, LensKind, Quadratic, Ranges, Surface, AXES};
-use crate::optics::psf::{FovSim, Psf, Scene};
+use super::evaluate::{
+    Context, EvalError, FrontRung, Interval, LensKind, Quadratic, Ranges, Surface, AXES, MAX_REL_TOL,
+};
+use crate::optics::psf::{FovSim, Psf, Scene, Support};
 use crate::run::{Progress, Timings};
 
 /// One evaluated pair of adjacent lenses: A, and B one pitch further along the bend.
@@ -87,6 +89,23 @@ pub struct LensResult {
     /// Per κT: whether the pair was traced again at the rung's accuracy (its coarse margin lay within
     /// its coarse error of the pass line), or kept the coarse pass ([`COARSE`]).
     pub refined: Vec<bool>,
+}
+
+/// One boundary of the strip along the bend at one κT: between lens `lens` (counted from the free face,
+/// 0-based) and the next one inward, both traced on the exact front with their real neighbours.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StripPair {
+    pub lens: usize,
+    pub kappa_t: f64,
+    pub ratio: f64,
+    pub margin: f64,
+    /// The margin's stated error: both lenses' sampling and machined-cavity shifts.
+    pub margin_error: f64,
+    /// Whether both lenses were traced again at `check.accuracy` (the coarse margin lay within its
+    /// error of the pass line).
+    pub refined: bool,
+    /// Traced; `false`: past the boundaries that settled on the centre pair, taken as its.
+    pub traced: bool,
 }
 
 /// The nominal design's coarse pass: each lens's sampling accuracy loosened this many times (the
@@ -201,13 +220,167 @@ pub struct Check {
     pub psf: PsfCompare,
     /// Every checked lens kind's nominal, as traced, at the highest κT (the render's).
     pub top: Vec<TopLens>,
+    /// Every boundary of the strip from its free face to its middle (the strip is symmetric) at every
+    /// κT ([`strip_pairs`]; empty when the plan has no edge pair, so no strip).
+    pub pairs: Vec<StripPair>,
+    /// The strip's lenses along the bend.
+    pub strip_lenses: usize,
 }
 
 impl Check {
+    /// The design verdict: every checked pair and every boundary of the strip at every κT.
     pub fn design_pass(&self) -> bool {
-        self.lenses.iter().all(|l| l.worst_margin >= 0.0)
+        self.lenses.iter().all(|l| l.worst_margin >= 0.0) && self.pairs.iter().all(|p| p.margin >= 0.0)
     }
 }
+
+/// Every boundary of the nominal strip along the bend, from the free face to the middle (the strip is
+/// symmetric: boundary `i` and `n − 2 − i` are mirror images), at every κT. The strip's lenses are
+/// traced from the free face inward on the exact front with their real neighbours, on the union of the
+/// checked lenses' supports, each carrying the machined cavity's shift of its checked kind (the
+/// outermost two their own, the rest the interior lens's): coarse first, at [`COARSE`] times the
+/// sampling a lens as wide as `FOV_des` needs for half of `check.accuracy` per pair, and again at that
+/// accuracy (for its own width) where a boundary's margin lies within its stated error of the pass line.
+/// Inward the strip becomes the unit cell: once the last [`SETTLED`] traced boundaries are the centre
+/// pair's at every κT within both stated errors, the boundaries further in are taken as the centre
+/// pair's (`traced: false`), and no more lenses are traced.
+fn strip_pairs(
+    ctx: &Context,
+    plan: &Plan,
+    fronts: &[KindRung],
+    max_offset: &[f64],
+    fov_des: &[f64],
+    centre: Option<&LensResult>,
+    progress: &mut dyn Progress,
+) -> Result<Vec<StripPair>, CheckError> {
+    let n = ctx.strip_lenses;
+    if n < 2 || !plan.sites.iter().any(|s| s.kinds.contains(&LensKind::EdgeOuter)) {
+        return Ok(Vec::new());
+    }
+    let half = n / 2;
+    let nk = plan.kappa_t.len();
+    let mut kinds: Vec<(LensKind, f64)> = Vec::new();
+    for (i, site) in plan.sites.iter().enumerate() {
+        for &k in &site.kinds {
+            if !kinds.iter().any(|&(kk, _)| kk == k) {
+                kinds.push((k, max_offset[i]));
+            }
+        }
+    }
+    let supports: Vec<Support> =
+        plan.kappa_t.iter().map(|&kt| ctx.strip_support(&kinds, kt)).collect::<Result<_, _>>()?;
+    // The machined cavity of lens i's checked kind: (shift, stated error per edge).
+    let interior =
+        if kinds.iter().any(|k| k.0 == LensKind::Interior) { LensKind::Interior } else { LensKind::EdgeInner };
+    let machined = |i: usize, k: usize| {
+        let kind = [LensKind::EdgeOuter, LensKind::EdgeInner].get(i).copied().unwrap_or(interior);
+        fronts
+            .iter()
+            .find(|f| f.kind == kind && f.kappa_t == plan.kappa_t[k])
+            .and_then(|f| f.rung.machined.as_ref())
+            .map_or(([0.0; 2], 0.0), |m| (m.shift, m.error))
+    };
+    // Sampling per lens: half of a pair's accuracy budget for one lens, relative to its width.
+    let tol = |width: f64, k: usize| (0.5 * ctx.accuracy * fov_des[k] / width).min(MAX_REL_TOL);
+    let coarse = |k: usize| (COARSE * tol(fov_des[k], k)).min(MAX_REL_TOL);
+    // Lens, κT index and sampling accuracy per job.
+    let trace = |jobs: &[(usize, usize, f64)]| -> Result<Vec<(Interval, FovSim)>, CheckError> {
+        Ok(jobs
+            .par_iter()
+            .map(|&(i, k, rel)| ctx.strip_traced(i, plan.kappa_t[k], &supports[k], rel, machined(i, k).0))
+            .collect::<Result<_, _>>()?)
+    };
+    let error = |t: &(Interval, FovSim), i: usize, k: usize| {
+        t.1.est_rel_error * (t.0.hi - t.0.lo) / fov_des[k] + machined(i, k).1
+    };
+    let pair = |lens: &[Vec<(Interval, FovSim)>], i: usize, k: usize| {
+        let (a, b) = (&lens[i][k], &lens[i + 1][k]);
+        let ratio = Criterion::ratio(a.0, b.0, fov_des[k]);
+        (ratio, plan.criterion.margin(ratio), error(a, i, k) + error(b, i + 1, k))
+    };
+    progress.stage("pairs along the bend (traced)", Some(((half + 1) * nk) as u64));
+    // From the free face inward, two lenses at a time (the first batch the edge zone's four).
+    let mut lens: Vec<Vec<(Interval, FovSim)>> = Vec::new();
+    let settled = |lens: &[Vec<(Interval, FovSim)>]| {
+        let Some(c) = centre else { return false };
+        let m = lens.len();
+        m > SETTLED + 1
+            && (m - 1 - SETTLED..m - 1).all(|b| {
+                (0..nk).all(|k| {
+                    let (_, margin, e) = pair(lens, b, k);
+                    (margin - c.margin[k]).abs() <= e + c.margin_error[k]
+                })
+            })
+    };
+    while lens.len() <= half && !settled(&lens) {
+        let from = lens.len();
+        let to = (from + if from == 0 { 4 } else { 2 }).min(half + 1);
+        let jobs: Vec<(usize, usize, f64)> = (from..to).flat_map(|i| (0..nk).map(move |k| (i, k, coarse(k)))).collect();
+        let traced = trace(&jobs)?;
+        for (&(i, k, _), t) in jobs.iter().zip(traced) {
+            progress.step(&format!("lens {} at κT {}", i + 1, plan.kappa_t[k]));
+            if k == 0 {
+                lens.push(Vec::with_capacity(nk));
+            }
+            lens[i].push(t);
+        }
+    }
+    let traced_pairs = lens.len() - 1;
+    let mut again: Vec<(usize, usize)> = Vec::new();
+    let mut refined = vec![vec![false; nk]; traced_pairs];
+    for (i, row) in refined.iter_mut().enumerate() {
+        for (k, r) in row.iter_mut().enumerate() {
+            let (_, m, e) = pair(&lens, i, k);
+            if m.abs() <= e {
+                *r = true;
+                for j in [i, i + 1] {
+                    if !again.contains(&(j, k)) {
+                        again.push((j, k));
+                    }
+                }
+            }
+        }
+    }
+    let jobs: Vec<(usize, usize, f64)> =
+        again.iter().map(|&(i, k)| (i, k, tol(lens[i][k].0.hi - lens[i][k].0.lo, k))).collect();
+    let fine = trace(&jobs)?;
+    for (&(i, k), t) in again.iter().zip(fine) {
+        lens[i][k] = t;
+    }
+    let mut out = Vec::with_capacity(half * nk);
+    for i in 0..half {
+        for (k, &kappa_t) in plan.kappa_t.iter().enumerate() {
+            out.push(match (i < traced_pairs, centre) {
+                (true, _) | (false, None) => {
+                    let (ratio, margin, margin_error) = pair(&lens, i.min(traced_pairs - 1), k);
+                    StripPair {
+                        lens: i,
+                        kappa_t,
+                        ratio,
+                        margin,
+                        margin_error,
+                        refined: refined[i.min(traced_pairs - 1)][k],
+                        traced: i < traced_pairs,
+                    }
+                }
+                (false, Some(c)) => StripPair {
+                    lens: i,
+                    kappa_t,
+                    ratio: c.ratio[k],
+                    margin: c.margin[k],
+                    margin_error: c.margin_error[k],
+                    refined: c.refined[k],
+                    traced: false,
+                },
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// Traced boundaries of the strip that must agree with the centre pair before the rest are taken as
+/// its ([`strip_pairs`]).
+pub const SETTLED: usize = 2;
 
 /// Errors of a check.
 #[derive(Debug, thiserror::Error)]
@@ -552,6 +725,11 @@ pub fn run(
         .collect();
     let flat = ctx.flat_footprint()?;
     let fov_fix: Vec<f64> = plan.kappa_t.iter().map(|&kt| ctx.angle_at(flat.width, kt)).collect();
+
+    // 1c. Every boundary of the strip along the bend (traced).
+    timings.lap("pairs along the bend (traced)");
+    let centre = plan.sites.iter().position(|s| s.kinds == [LensKind::Interior; 2]).map(|i| &lenses[i]);
+    let pairs = strip_pairs(ctx, plan, &fronts, &nom.max_offset, &fov_des, centre, progress)?;
 
     // 2. Scene scan on the calibrated model: ratio scaled by traced/model at the design distance.
     timings.lap("scene-distance scan (model)");
@@ -920,6 +1098,8 @@ pub fn run(
         fronts,
         psf,
         top,
+        pairs,
+        strip_lenses: ctx.strip_lenses,
     })
 }
 

@@ -114,6 +114,8 @@ pub struct Context {
     /// Held while a FEM strip is solved: the strip's two lenses (both edge kinds) come from one solve,
     /// which a second thread asking for either waits for instead of repeating it (and its ~0.3 GB).
     strip_solve: Mutex<()>,
+    /// Every lens of the nominal full strip per κT (its bits), from the solve the edge lenses take.
+    strips: Mutex<HashMap<u64, Arc<Vec<DeformedCell>>>>,
     supports: Mutex<HashMap<(LensKind, u64), Arc<Support>>>,
     /// The nominal lens's PSFs on the exact front at levels 0, 1 (and 2 with a machined cavity), by
     /// lens kind, κT and max offset: traced for [`Context::choose_front`], and the first levels of that
@@ -156,6 +158,7 @@ impl Context {
             fronts: Mutex::new(HashMap::new()),
             cache: Mutex::new(HashMap::new()),
             strip_solve: Mutex::new(()),
+            strips: Mutex::new(HashMap::new()),
             supports: Mutex::new(HashMap::new()),
             exact_levels: Mutex::new(HashMap::new()),
         }
@@ -203,6 +206,12 @@ impl Context {
                     return Ok(d.clone());
                 }
                 let strip = FemStrip::new(material, self.fem, lenses).solve(cell, kappa)?;
+                if *cell == self.cell && poisson == self.poisson && lenses == self.strip_lenses.max(2) {
+                    let all = (0..lenses)
+                        .map(|i| Ok(strip.lens(cell, i)?.deformed))
+                        .collect::<Result<Vec<_>, EvalError>>()?;
+                    self.strips.lock().unwrap_or_else(|e| e.into_inner()).insert(kappa.to_bits(), Arc::new(all));
+                }
                 let mut cache = self.cache.lock().unwrap_or_else(|e| e.into_inner());
                 for (k, i) in
                     [(LensKind::EdgeOuter, 0), (LensKind::EdgeInner, 1)].into_iter().filter(|&(_, i)| i < lenses)
@@ -516,6 +525,69 @@ impl Context {
         Ok(Interval { lo: self.angle(lo, k), hi: self.angle(hi, k) })
     }
 
+    /// Every lens of the nominal strip at `kappa_t` (lens 0 at the free face), each with its real
+    /// neighbours: the solve the edge lenses take (done here if it was not).
+    pub fn strip_at(&self, kappa_t: f64) -> Result<Arc<Vec<DeformedCell>>, EvalError> {
+        let kappa = kappa_t / self.cell.thickness();
+        self.solve(LensKind::EdgeOuter, &self.cell, self.poisson, kappa, self.strip_lenses.max(2))?;
+        let strips = self.strips.lock().unwrap_or_else(|e| e.into_inner());
+        Ok(strips.get(&kappa.to_bits()).cloned().expect("the full strip's solve keeps its lenses"))
+    }
+
+    /// The PSF support a strip lens between the checked ones is traced on at `kappa_t`: the union of
+    /// the runs of `kinds`' supports (each searched once, on the surrogate; `max_offset` per kind as
+    /// the check searched it), which cover where the strip's lenses look, from the free face's to the
+    /// interior's. A PSF that lights a run's end is searched afresh ([`fov_sim_within`]).
+    pub fn strip_support(&self, kinds: &[(LensKind, f64)], kappa_t: f64) -> Result<Support, EvalError> {
+        let mut runs: Vec<(f64, f64)> = Vec::new();
+        let mut coarse = f64::INFINITY;
+        for &(kind, max_offset) in kinds {
+            let s = self.support_of(kind, kappa_t, max_offset)?;
+            runs.extend_from_slice(&s.0);
+            coarse = coarse.min(s.1);
+        }
+        runs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut merged: Vec<(f64, f64)> = Vec::new();
+        for (lo, hi) in runs {
+            match merged.last_mut() {
+                Some(last) if lo <= last.1 => last.1 = last.1.max(hi),
+                _ => merged.push((lo, hi)),
+            }
+        }
+        Ok((merged, coarse, 0))
+    }
+
+    /// The traced footprint of the nominal strip's lens `i` at `kappa_t` on the exact front (real
+    /// neighbours), `FOV_sim` to `rel_tol` on `support`, its edges moved by `shift` (a machined cavity's,
+    /// scene coordinates as [`MachinedEffect::shift`]).
+    pub fn strip_traced(
+        &self,
+        i: usize,
+        kappa_t: f64,
+        support: &Support,
+        rel_tol: f64,
+        shift: [f64; 2],
+    ) -> Result<(Interval, FovSim), EvalError> {
+        let strip = self.strip_at(kappa_t)?;
+        let def = &strip[i];
+        let probe = LensSystem::deformed(self.cell, self.eta, self.aperture, def, FrontModel::FittedSphere, 1)?;
+        let sys = LensSystem::deformed(self.cell, self.eta, self.aperture, def, FrontModel::Exact, ring_for(&probe))?;
+        let opts = FovOptions { rel_tol, ..self.fov };
+        // Only the runs of the union this lens lights at level 0: a run with no detected ray at any of
+        // its level-0 coordinates holds far less than the tail (1 − fov_energy)/2 the edges sit in.
+        let (_, _, psf0) = fov_at_level(&sys, &opts, support, 0)?;
+        let lit =
+            |&(a, b): &(f64, f64)| psf0.coords.iter().zip(&psf0.power).any(|(&c, &p)| c >= a && c <= b && p > 0.0);
+        let runs: Vec<(f64, f64)> = support.0.iter().copied().filter(|r| lit(r)).collect();
+        let mut sim = fov_sim_within(&sys, &opts, &(runs, support.1, 0), &[])?;
+        sim.lo += shift[0];
+        sim.hi += shift[1];
+        sim.width = sim.hi - sim.lo;
+        let k = kappa_t / self.cell.thickness();
+        sim.angle = self.angle(sim.width, k);
+        Ok((Interval { lo: self.angle(sim.lo, k), hi: self.angle(sim.hi, k) }, sim))
+    }
+
     /// The nominal lens's PSF support at `kappa_t`, widened for hole offsets up to `max_offset` (cached).
     fn support_of(&self, kind: LensKind, kappa_t: f64, max_offset: f64) -> Result<Arc<Support>, EvalError> {
         let key = (kind, kappa_t.to_bits() ^ max_offset.to_bits().rotate_left(29));
@@ -568,7 +640,7 @@ impl Context {
 
 /// The loosest traced sampling accuracy (relative error of `FOV_sim`) the budget may leave: above it the
 /// support's coarse step, not the sampling, would set the error.
-const MAX_REL_TOL: f64 = 2e-2;
+pub const MAX_REL_TOL: f64 = 2e-2;
 
 /// The front rung chosen for one lens kind at one κT.
 #[derive(Debug, Clone, PartialEq)]

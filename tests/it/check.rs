@@ -353,3 +353,57 @@ fn the_stl_traces_failure_keeps_the_tessellators_error_as_its_source() {
     assert!(source.is::<TessError>(), "{source}");
     assert!(!err.to_string().contains(&source.to_string()), "the message leaves the cause to {{:#}}: {err}");
 }
+
+/// Every boundary along the bend of a 17-lens strip at κT 0.085, without the machined cavity (so the
+/// checked edge pair and the strip's outermost boundary are the same lenses traced two ways): the
+/// outermost boundary's margin is the edge pair's within their stated errors, and the middle boundary,
+/// eight lenses from the free face, is the unit cell's centre pair — a different FEM model (periodic
+/// sides against free faces) — within their errors and the 2 % of FOV_des the strip's interior is
+/// from the cell there. The adapting columns are those whose boundaries pass.
+#[test]
+fn every_boundary_along_the_bend_runs_from_the_edge_pair_to_the_centre_pair() {
+    let text = spec_text(0.05, 0.5, "scallop = false")
+        .replace("rows = 3\ncols = 3", "rows = 3\ncols = 17")
+        .replace("lenses = [\"centre\"]", "lenses = [\"centre\", \"edge\"]")
+        .replace("kappa_t = [0.05, 0.085]", "kappa_t = [0.085]")
+        + "[mechanics]\nstrip_lenses = 17\n";
+    let (_, j, dir) = run_cli(&text);
+    let pairs = j["design"]["pairs"].as_array().expect("design.pairs");
+    assert_eq!(pairs.len(), 8, "{pairs:?}");
+    let f = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap();
+    for (i, p) in pairs.iter().enumerate() {
+        assert_eq!(p["columns"], serde_json::json!([i + 1, i + 2]));
+        assert_eq!(f(p, "kappa_t"), 0.085);
+    }
+    let site =
+        |name: &str| j["design"]["lenses"].as_array().unwrap().iter().find(|l| l["lens"] == name).unwrap().clone();
+    let (edge, centre) = (site("edge"), site("centre"));
+    let (m_edge, e_edge) = (edge["margin"][0].as_f64().unwrap(), edge["margin_error"][0].as_f64().unwrap());
+    let (m_centre, e_centre) = (centre["margin"][0].as_f64().unwrap(), centre["margin_error"][0].as_f64().unwrap());
+    let (outer, middle) = (&pairs[0], &pairs[7]);
+    assert!(
+        (f(outer, "margin") - m_edge).abs() <= f(outer, "margin_error") + e_edge,
+        "outermost boundary {} ± {} against the edge pair {m_edge} ± {e_edge}",
+        f(outer, "margin"),
+        f(outer, "margin_error")
+    );
+    assert!(
+        (f(middle, "margin") - m_centre).abs() <= f(middle, "margin_error") + e_centre + 0.02,
+        "middle boundary {} ± {} against the centre pair {m_centre} ± {e_centre}",
+        f(middle, "margin"),
+        f(middle, "margin_error")
+    );
+    // The adapting columns: a column adapts when its boundaries pass (mirrored about the middle).
+    let pass: Vec<bool> = pairs.iter().map(|p| f(p, "margin") >= 0.0).collect();
+    let at = |b: usize| pass[b.min(15 - b)];
+    let adapts: Vec<bool> = (0..17).map(|c| (c == 0 || at(c - 1)) && (c == 16 || at(c))).collect();
+    let share = adapts.iter().filter(|&&a| a).count() as f64 / 17.0;
+    assert_eq!(j["design"]["adapting"]["lenses"], 17);
+    assert!(
+        (j["design"]["adapting"]["fraction"].as_f64().unwrap() - share).abs() < 1e-12,
+        "{}",
+        j["design"]["adapting"]
+    );
+    let md = String::from_utf8(dir.read("out/check.md")).unwrap();
+    assert!(md.contains("### Every lens along the bend") && md.contains("check-pairs.svg"), "{md}");
+}

@@ -19,23 +19,27 @@ use crate::interop::run_python_check;
 /// A screenshot's window and the fewest pixels of each of [`PLOT_COLOURS`] that count as drawn.
 pub(crate) struct Screen {
     pub window: (u32, u32),
-    pub mins: [u64; 5],
+    pub mins: [u64; 6],
 }
 
-/// For the example report: tall enough for the whole page at 1400 px wide (it ends near 5 000 px).
-const EXAMPLE: Screen = Screen { window: (1400, 6000), mins: [1400, 10_000, 8000, 1400, 1400] };
+/// For the example report: tall enough for the whole page at 1400 px wide (it ends near 6 000 px).
+const EXAMPLE: Screen = Screen { window: (1400, 7000), mins: [1400, 1400, 10_000, 8000, 1400, 1400] };
 
 /// For a real command's page (a small check's ends near 6 000 px), whose plots have the data's shapes
 /// (a centre lens's narrow PSF fills 7 766 px where the example's fills 34 268): three legend swatches'
 /// worth of each colour, so a plot counts as drawn only if more than its legend is on the page.
-pub(crate) const REAL_PAGE: Screen = Screen { window: (1400, 12_000), mins: [3 * 288; 5] };
+/// The pairs plot is not required there: that check (`lenses = ["centre"]`) models no strip, so its page
+/// has no boundaries along the bend (the example's page has them).
+pub(crate) const REAL_PAGE: Screen =
+    Screen { window: (1400, 12_000), mins: [3 * 288, 0, 3 * 288, 3 * 288, 3 * 288, 3 * 288] };
 
 /// The plots' identifying colours, in page order, each with the opacity it is drawn at. Chromium 156
 /// drew, with the example report: the centre band alone 4 299 px, histogram bars 127 442, the PSF fill
 /// 34 268, tornado bars 4 665 and 4 258; [`EXAMPLE`]'s minimums are a third of those or less, and above
 /// what a legend swatch (24 x 12 = 288 px) shows on its own (the broken band below leaves 300).
-const PLOT_COLOURS: [(&str, &str, f64); 5] = [
+const PLOT_COLOURS: [(&str, &str, f64); 6] = [
     ("fov band", colour::CENTRE, FILL_OPACITY),
+    ("pairs pass band", colour::PASS_BAND, FILL_OPACITY),
     ("margin histogram", colour::HISTOGRAM, 1.0),
     ("psf fill", colour::PSF_NOMINAL, FILL_OPACITY),
     ("tornado low", colour::TORNADO_LOW, 1.0),

@@ -70,6 +70,38 @@ pub fn report() -> CheckReport {
                 SceneRow { distance_mm: None, margin_centre: Some(0.12), margin_edge: None, pass: true },
             ],
             adapts_mm: vec![[300.0, f64::INFINITY]],
+            // A 7-lens strip, every boundary passing: the outermost one at the edge pair's margins, the
+            // middle one at the centre pair's.
+            pairs: (0..3)
+                .flat_map(|b| {
+                    let k = k.clone();
+                    (0..5).map(move |i| {
+                        let m = [
+                            [0.05, 0.10, 0.13, 0.06, 0.021],
+                            [0.08, 0.12, 0.14, 0.09, 0.06],
+                            [0.1, 0.13, 0.15, 0.12, 0.1],
+                        ][b][i];
+                        PairRow {
+                            columns: [b + 1, b + 2],
+                            kappa_t: k[i],
+                            ratio: 1.3 - m,
+                            margin: m,
+                            margin_error: 0.004,
+                            refined: false,
+                            traced: b < 2,
+                        }
+                    })
+                })
+                .collect(),
+            adapting: AdaptingRow {
+                lenses: 7,
+                per_kappa_t: k
+                    .iter()
+                    .map(|&kt| AdaptingAt { kappa_t: kt, columns: vec![[1, 7]], fraction: 1.0 })
+                    .collect(),
+                columns: vec![[1, 7]],
+                fraction: 1.0,
+            },
         },
         tolerance: ToleranceRow {
             pass: true,

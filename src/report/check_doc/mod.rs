@@ -1,5 +1,5 @@
 //! What a designer reads and hands on from `lensmold check`: `check.md`, the self-contained
-//! `check.html` and the plots (`check-fov`, `check-tornado`, `check-margins`, `check-psf`, each as SVG
+//! `check.html` and the plots (`check-fov`, `check-pairs`, `check-tornado`, `check-margins`, `check-psf`, each as SVG
 //! with its JSON data), all rendered from one [`CheckReport`].
 //!
 //! The content is written once, as the Markdown of `check.md`; `check.html` is that Markdown rendered by
@@ -39,6 +39,8 @@ pub mod colour {
     pub const HISTOGRAM: &str = "#7a68a6";
     pub const PSF_NOMINAL: &str = "#2ca02c";
     pub const PSF_WORST: &str = "#ff7f0e";
+    /// The pass band of the boundaries along the bend.
+    pub const PASS_BAND: &str = "#bcbd22";
 }
 
 /// The render's sheet beside `check.json` (embedded in `check.html` as a data URI) and its caption.

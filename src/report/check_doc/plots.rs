@@ -1,13 +1,13 @@
 //! The check's plots, each a [`Plot`]: its file stem, its caption and its drawing (SVG with its JSON
 //! data). [`PLOTS`] is their order in the files and on the page; `check.md` names a figure by its
-//! constant ([`FOV`], [`MARGINS`], [`PSF`], [`TORNADO`]), and `check.html` shows its SVG inline.
+//! constant ([`FOV`], [`PAIRS`], [`MARGINS`], [`PSF`], [`TORNADO`]), and `check.html` shows its SVG inline.
 
 use std::fmt::Write as _;
 
 use super::colour;
 use super::text::{bound, g};
 use crate::report::check::CheckReport;
-use crate::report::plot::{BarChart, BarSeries, Histogram, LinePlot, Mark, Series, Style};
+use crate::report::plot::{BarChart, BarSeries, Histogram, LinePlot, Mark, Note, Series, Style};
 use crate::run::OutputFile;
 
 /// One plot of the report.
@@ -32,6 +32,13 @@ pub const FOV: Plot = Plot {
     draw: |r, svg, json| fov_plot(r).files(svg, json),
 };
 
+/// `check-pairs`.
+pub const PAIRS: Plot = Plot {
+    stem: "check-pairs",
+    caption: "Margin of every boundary along the bend, from the free face to the middle, one curve per κT, with the pass band",
+    draw: |r, svg, json| pairs_plot(r).files(svg, json),
+};
+
 /// `check-margins`.
 pub const MARGINS: Plot = Plot {
     stem: "check-margins",
@@ -54,7 +61,7 @@ pub const TORNADO: Plot = Plot {
 };
 
 /// The plots, in the order [`plots`] returns them and the report lists them.
-pub const PLOTS: [Plot; 4] = [FOV, MARGINS, PSF, TORNADO];
+pub const PLOTS: [Plot; 5] = [FOV, PAIRS, MARGINS, PSF, TORNADO];
 
 /// Every plot of the report as `NAME.svg` and its data `NAME.json`, in [`PLOTS`] order.
 pub fn plots(r: &CheckReport) -> Vec<OutputFile> {
@@ -96,6 +103,60 @@ fn fov_plot(r: &CheckReport) -> LinePlot {
             Series::new(format!("{}, nominal", l.lens), k.clone(), l.fov_sim_deg.clone(), Style::LinePoints)
                 .coloured(lens_colour(r, &l.lens)),
         );
+    }
+    p
+}
+
+/// The boundaries' margins (% of FOV_des) against their place along the bend (x: the boundary between
+/// columns c and c + 1 at c + 0.5), one curve per κT over the pass band (0 up to the largest margin a
+/// boundary can have, `(gap + overlap)/2`).
+/// Margins below −30 % (a ghost lobe's, hundreds of % off) are drawn at the axis's floor, and one note
+/// there says how many and their range: the scale stays on the pass line's neighbourhood.
+fn pairs_plot(r: &CheckReport) -> LinePlot {
+    let d = &r.design;
+    let c = &r.criterion;
+    let mut p = LinePlot::new(
+        format!("Every boundary along the bend ({} lenses, half shown: the strip is symmetric)", d.adapting.lenses),
+        "boundary between columns c and c + 1, from the free face (c + 0.5)",
+        "margin (% of FOV_des)",
+    );
+    let x: Vec<f64> = {
+        let mut x: Vec<f64> = d.pairs.iter().map(|q| q.columns[0] as f64 + 0.5).collect();
+        x.sort_by(f64::total_cmp);
+        x.dedup();
+        x
+    };
+    if x.is_empty() {
+        return p;
+    }
+    let top = 50.0 * (c.gap + c.overlap);
+    let floor = -30.0;
+    p = p.with(
+        Series::band("pass band (margin ≥ 0)", &x, &vec![0.0; x.len()], &vec![top; x.len()])
+            .coloured(colour::PASS_BAND),
+    );
+    let low = d.pairs.iter().map(|q| 100.0 * q.margin).fold(f64::INFINITY, f64::min);
+    let high = d.pairs.iter().map(|q| 100.0 * q.margin).fold(top, f64::max);
+    if low < floor {
+        p.y_range = Some((floor, high + 0.05 * (high - floor)));
+    }
+    for &kt in &d.kappa_t {
+        let (xs, ys): (Vec<f64>, Vec<f64>) = d
+            .pairs
+            .iter()
+            .filter(|q| q.kappa_t == kt)
+            .map(|q| (q.columns[0] as f64 + 0.5, (100.0 * q.margin).max(floor)))
+            .unzip();
+        p = p.with(Series::new(format!("κT = {}", g(kt)), xs, ys, Style::LinePoints));
+    }
+    let off: Vec<f64> = d.pairs.iter().map(|q| 100.0 * q.margin).filter(|&m| m < floor).collect();
+    if let (Some(lo), Some(hi)) = (off.iter().copied().reduce(f64::min), off.iter().copied().reduce(f64::max)) {
+        p.notes.push(Note {
+            x: x[0],
+            y: floor + 0.04 * (high - floor),
+            text: format!("{} margins off the scale ({:.0} … {:.0} %), drawn on the axis", off.len(), hi, lo)
+                .replace('-', "−"),
+        });
     }
     p
 }

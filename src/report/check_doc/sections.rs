@@ -3,19 +3,20 @@
 
 use std::fmt::Write as _;
 
-use super::plots::{figure, Plot, FOV, MARGINS, PLOTS, PSF, TORNADO};
+use super::plots::{figure, Plot, FOV, MARGINS, PAIRS, PLOTS, PSF, TORNADO};
 use super::text::{at, bound, distance, first, g, last, list_or, pct, pct0, signed, table};
 use super::{RENDER_CAPTION, RENDER_PNG};
-use crate::report::check::{CaptureRow, CheckReport, CriterionRow, LensRow, Verdict};
+use crate::report::check::{CaptureRow, CheckReport, CriterionRow, LensRow, PairRow, Verdict};
 
 /// A section of `check.md`: it appends its Markdown.
 pub type Section = fn(&mut String, &CheckReport);
 
 /// The sections of `check.md`, in the order it shows them.
-pub const SECTIONS: [Section; 13] = [
+pub const SECTIONS: [Section; 14] = [
     verdicts,
     top_deviations,
     design,
+    pairs,
     tolerance,
     captures,
     sensitivity,
@@ -175,6 +176,97 @@ fn design(md: &mut String, r: &CheckReport) {
         g(d.fov_fix_deg)
     );
     figure(md, &FOV);
+}
+
+/// Runs of columns as text: "columns 6–28", "columns 1–2 and 5–6", "no column".
+fn columns(runs: &[[usize; 2]]) -> String {
+    let each: Vec<String> =
+        runs.iter().map(|r| if r[0] == r[1] { format!("{}", r[0]) } else { format!("{}–{}", r[0], r[1]) }).collect();
+    match each.len() {
+        0 => "no column".into(),
+        1 if runs[0][0] == runs[0][1] => format!("column {}", each[0]),
+        _ => format!("columns {}", each.join(", ")),
+    }
+}
+
+/// Every boundary of the strip along the bend: the adapting region, a table and the plot.
+fn pairs(md: &mut String, r: &CheckReport) {
+    let d = &r.design;
+    let a = &d.adapting;
+    md.push_str("### Every lens along the bend\n\n");
+    if d.pairs.is_empty() {
+        md.push_str(
+            "The FEM strip is not modelled (`check.lenses` has no edge pair): the boundaries along the bend \
+             are not evaluated.\n\n",
+        );
+        return;
+    }
+    let all = columns(&a.columns);
+    let _ = writeln!(
+        md,
+        "**{} at every κT** ({} of the {} lenses along the bend). A column adapts when the boundaries on \
+         both its sides pass. Per κT: {}.\n",
+        if a.columns.is_empty() { "No column adapts".to_string() } else { format!("{all} adapt") },
+        pct0(a.fraction),
+        a.lenses,
+        a.per_kappa_t
+            .iter()
+            .map(|p| format!("κT {}: {} ({})", g(p.kappa_t), columns(&p.columns), pct0(p.fraction)))
+            .collect::<Vec<_>>()
+            .join("; ")
+    );
+    let traced: Vec<&PairRow> = d.pairs.iter().filter(|p| p.traced).collect();
+    let mut bounds: Vec<[usize; 2]> = d.pairs.iter().map(|p| p.columns).collect();
+    bounds.dedup();
+    let first_untraced = bounds.iter().position(|b| !d.pairs.iter().any(|p| p.columns == *b && p.traced));
+    let _ = writeln!(
+        md,
+        "The model covers the bend direction: the FEM strip's {} lenses in plane strain (every row of the array \
+         bends alike; across the bend each lens's ring holds copies of itself). Each lens is traced on the \
+         exact front with its real neighbours, and past the free face there is none; the strip is symmetric, \
+         so the boundaries from the free face to the middle are all of them. Each lens carries the machined \
+         cavity's shift of its checked kind (the outermost two lenses their own, the others the interior \
+         lens's). Each is traced coarse first and again at `check.accuracy` where a margin lay within its \
+         error of the pass line ({} of {} traced boundaries and κT).{}\n",
+        a.lenses,
+        traced.iter().filter(|p| p.refined).count(),
+        traced.len(),
+        match first_untraced {
+            Some(b) => format!(
+                " Inward the strip becomes the unit cell: the last traced boundaries agree with the centre pair \
+                 at every κT within both errors, so from boundary {} / {} to the middle the figures are the \
+                 centre pair's, and no lens further in is traced.",
+                bounds[b][0], bounds[b][1]
+            ),
+            None => String::new(),
+        }
+    );
+    let mut head = vec!["boundary (columns)".to_string()];
+    head.extend(d.kappa_t.iter().map(|k| format!("margin at κT {}", g(*k))));
+    let shown = first_untraced.map_or(bounds.len(), |b| b + 1);
+    let rows = bounds[..shown]
+        .iter()
+        .enumerate()
+        .map(|(i, b)| {
+            let name = match (first_untraced, bounds.last()) {
+                (Some(f), Some(l)) if f == i && l != b => {
+                    format!("{} / {} … {} / {} (centre pair)", b[0], b[1], l[0], l[1])
+                }
+                (Some(f), _) if f == i => format!("{} / {} (centre pair)", b[0], b[1]),
+                _ => format!("{} / {}", b[0], b[1]),
+            };
+            let mut row = vec![name];
+            for &k in &d.kappa_t {
+                row.push(d.pairs.iter().find(|p| p.columns == *b && p.kappa_t == k).map_or("—".into(), |p| {
+                    format!("{} ± {}", pct(p.margin), pct(p.margin_error).trim_start_matches(['+', '−']))
+                }));
+            }
+            row
+        })
+        .collect();
+    md.push_str(&table(&head.iter().map(String::as_str).collect::<Vec<_>>(), rows));
+    md.push('\n');
+    figure(md, &PAIRS);
 }
 
 fn tolerance(md: &mut String, r: &CheckReport) {

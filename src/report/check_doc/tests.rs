@@ -120,7 +120,7 @@ fn html_is_self_contained_and_shows_the_same_content() {
     let ids: Vec<&str> = h.split("<clipPath id=\"").skip(1).map(|s| &s[..s.find('"').unwrap()]).collect();
     let mut unique = ids.clone();
     unique.dedup();
-    assert_eq!(ids.len(), 2, "the two line plots clip");
+    assert_eq!(ids.len(), 3, "the three line plots clip");
     assert_eq!(unique.len(), ids.len(), "{ids:?}");
     assert_eq!(h.matches("<svg").count(), PLOTS.len());
     assert_eq!(h.matches("</svg>").count(), PLOTS.len());
