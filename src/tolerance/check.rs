@@ -235,8 +235,9 @@ impl Check {
 }
 
 /// Every boundary of the nominal strip along the bend, from the free face to the middle (the strip is
-/// symmetric: boundary `i` and `n − 2 − i` are mirror images), at every κT. The strip's lenses are
-/// traced from the free face inward on the exact front with their real neighbours, on the union of the
+/// symmetric: boundary `i` and `n − 2 − i` are mirror images), at every κT. The outermost two lenses
+/// are the edge pair's nominal traces (`edge`, as the design verdict took them: boundary 1/2 is that
+/// pair). The others are traced from the free face inward on the exact front with their real neighbours, on the union of the
 /// checked lenses' supports, each carrying the machined cavity's shift of its checked kind (the
 /// outermost two their own, the rest the interior lens's): coarse first, at [`COARSE`] times the
 /// sampling a lens as wide as `FOV_des` needs for half of `check.accuracy` per pair, and again at that
@@ -244,6 +245,7 @@ impl Check {
 /// Inward the strip becomes the unit cell: once the last [`SETTLED`] traced boundaries are the centre
 /// pair's at every κT within both stated errors, the boundaries further in are taken as the centre
 /// pair's (`traced: false`), and no more lenses are traced.
+#[allow(clippy::too_many_arguments)] // the check's context and plan, and what its earlier stages found
 fn strip_pairs(
     ctx: &Context,
     plan: &Plan,
@@ -251,12 +253,11 @@ fn strip_pairs(
     max_offset: &[f64],
     fov_des: &[f64],
     centre: Option<&LensResult>,
+    edge: Option<&[Vec<(Interval, FovSim)>; 2]>,
     progress: &mut dyn Progress,
 ) -> Result<Vec<StripPair>, CheckError> {
     let n = ctx.strip_lenses;
-    if n < 2 || !plan.sites.iter().any(|s| s.kinds.contains(&LensKind::EdgeOuter)) {
-        return Ok(Vec::new());
-    }
+    let Some(edge) = edge.filter(|_| n >= 2) else { return Ok(Vec::new()) };
     let half = n / 2;
     let nk = plan.kappa_t.len();
     let mut kinds: Vec<(LensKind, f64)> = Vec::new();
@@ -290,8 +291,15 @@ fn strip_pairs(
             .map(|&(i, k, rel)| ctx.strip_traced(i, plan.kappa_t[k], &supports[k], rel, machined(i, k).0))
             .collect::<Result<_, _>>()?)
     };
+    // The edge pair's lenses also carry their front rung's stated error.
+    let rung_error = |i: usize, k: usize| {
+        let kind = [LensKind::EdgeOuter, LensKind::EdgeInner][i];
+        fronts.iter().find(|f| f.kind == kind && f.kappa_t == plan.kappa_t[k]).map_or(0.0, |f| f.rung.error)
+    };
     let error = |t: &(Interval, FovSim), i: usize, k: usize| {
-        t.1.est_rel_error * (t.0.hi - t.0.lo) / fov_des[k] + machined(i, k).1
+        t.1.est_rel_error * (t.0.hi - t.0.lo) / fov_des[k]
+            + machined(i, k).1
+            + if i < 2 { rung_error(i, k) } else { 0.0 }
     };
     let pair = |lens: &[Vec<(Interval, FovSim)>], i: usize, k: usize| {
         let (a, b) = (&lens[i][k], &lens[i + 1][k]);
@@ -299,8 +307,11 @@ fn strip_pairs(
         (ratio, plan.criterion.margin(ratio), error(a, i, k) + error(b, i + 1, k))
     };
     progress.stage("pairs along the bend (traced)", Some(((half + 1) * nk) as u64));
-    // From the free face inward, two lenses at a time (the first batch the edge zone's four).
-    let mut lens: Vec<Vec<(Interval, FovSim)>> = Vec::new();
+    // From the edge pair inward, two lenses at a time.
+    let mut lens: Vec<Vec<(Interval, FovSim)>> = vec![edge[0].clone(), edge[1].clone()];
+    for (i, k) in (0..2).flat_map(|i| (0..nk).map(move |k| (i, k))) {
+        progress.step(&format!("lens {} at κT {}: the edge pair's", i + 1, plan.kappa_t[k]));
+    }
     let settled = |lens: &[Vec<(Interval, FovSim)>]| {
         let Some(c) = centre else { return false };
         let m = lens.len();
@@ -314,7 +325,7 @@ fn strip_pairs(
     };
     while lens.len() <= half && !settled(&lens) {
         let from = lens.len();
-        let to = (from + if from == 0 { 4 } else { 2 }).min(half + 1);
+        let to = (from + 2).min(half + 1);
         let jobs: Vec<(usize, usize, f64)> = (from..to).flat_map(|i| (0..nk).map(move |k| (i, k, coarse(k)))).collect();
         let traced = trace(&jobs)?;
         for (&(i, k, _), t) in jobs.iter().zip(traced) {
@@ -729,7 +740,9 @@ pub fn run(
     // 1c. Every boundary of the strip along the bend (traced).
     timings.lap("pairs along the bend (traced)");
     let centre = plan.sites.iter().position(|s| s.kinds == [LensKind::Interior; 2]).map(|i| &lenses[i]);
-    let pairs = strip_pairs(ctx, plan, &fronts, &nom.max_offset, &fov_des, centre, progress)?;
+    let edge =
+        plan.sites.iter().position(|s| s.kinds == [LensKind::EdgeOuter, LensKind::EdgeInner]).map(|i| &nom.traced[i]);
+    let pairs = strip_pairs(ctx, plan, &fronts, &nom.max_offset, &fov_des, centre, edge, progress)?;
 
     // 2. Scene scan on the calibrated model: ratio scaled by traced/model at the design distance.
     timings.lap("scene-distance scan (model)");

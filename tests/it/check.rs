@@ -354,12 +354,12 @@ fn the_stl_traces_failure_keeps_the_tessellators_error_as_its_source() {
     assert!(!err.to_string().contains(&source.to_string()), "the message leaves the cause to {{:#}}: {err}");
 }
 
-/// Every boundary along the bend of a 17-lens strip at κT 0.085, without the machined cavity (so the
-/// checked edge pair and the strip's outermost boundary are the same lenses traced two ways): the
-/// outermost boundary's margin is the edge pair's within their stated errors, and the middle boundary,
-/// eight lenses from the free face, is the unit cell's centre pair — a different FEM model (periodic
-/// sides against free faces) — within their errors and the 2 % of FOV_des the strip's interior is
-/// from the cell there. The adapting columns are those whose boundaries pass.
+/// Every boundary along the bend of a 17-lens strip at κT 0.085, without the machined cavity: the
+/// outermost boundary is the checked edge pair (its traces), and the middle boundary, eight lenses from
+/// the free face, is the unit cell's centre pair — a different FEM model (periodic sides against free
+/// faces) — within their errors and the 2 % of FOV_des the strip's interior is from the cell there,
+/// whether traced or taken as the centre pair's once the strip settled on it. The adapting columns are
+/// those whose boundaries pass.
 #[test]
 fn every_boundary_along_the_bend_runs_from_the_edge_pair_to_the_centre_pair() {
     let text = spec_text(0.05, 0.5, "scallop = false")
@@ -381,12 +381,9 @@ fn every_boundary_along_the_bend_runs_from_the_edge_pair_to_the_centre_pair() {
     let (m_edge, e_edge) = (edge["margin"][0].as_f64().unwrap(), edge["margin_error"][0].as_f64().unwrap());
     let (m_centre, e_centre) = (centre["margin"][0].as_f64().unwrap(), centre["margin_error"][0].as_f64().unwrap());
     let (outer, middle) = (&pairs[0], &pairs[7]);
-    assert!(
-        (f(outer, "margin") - m_edge).abs() <= f(outer, "margin_error") + e_edge,
-        "outermost boundary {} ± {} against the edge pair {m_edge} ± {e_edge}",
-        f(outer, "margin"),
-        f(outer, "margin_error")
-    );
+    assert_eq!(f(outer, "margin"), m_edge, "the outermost boundary is the edge pair ({e_edge})");
+    // The boundaries traced before the strip settled: at least the edge zone's first three.
+    assert!(pairs.iter().take(3).all(|p| p["traced"] == true), "{pairs:?}");
     assert!(
         (f(middle, "margin") - m_centre).abs() <= f(middle, "margin_error") + e_centre + 0.02,
         "middle boundary {} ± {} against the centre pair {m_centre} ± {e_centre}",
