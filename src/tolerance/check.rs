@@ -101,8 +101,9 @@ pub struct StripPair {
     pub margin: f64,
     /// The margin's stated error: both lenses' sampling and machined-cavity shifts.
     pub margin_error: f64,
-    /// Whether both lenses were traced again at `check.accuracy` (the coarse margin lay within its
-    /// error of the pass line).
+    /// Whether it was traced again at `check.accuracy` (the coarse margin lay within its error of the
+    /// pass line): its lenses past the edge pair, or, for boundary 1/2, the edge pair as the nominal
+    /// stage refined it.
     pub refined: bool,
     /// Traced; `false`: past the boundaries that settled on the centre pair, taken as its.
     pub traced: bool,
@@ -237,11 +238,11 @@ impl Check {
 /// Every boundary of the nominal strip along the bend, from the free face to the middle (the strip is
 /// symmetric: boundary `i` and `n − 2 − i` are mirror images), at every κT. The outermost two lenses
 /// are the edge pair's nominal traces (`edge`, as the design verdict took them: boundary 1/2 is that
-/// pair). The others are traced from the free face inward on the exact front with their real neighbours, on the union of the
-/// checked lenses' supports, each carrying the machined cavity's shift of its checked kind (the
-/// outermost two their own, the rest the interior lens's): coarse first, at [`COARSE`] times the
-/// sampling a lens as wide as `FOV_des` needs for half of `check.accuracy` per pair, and again at that
-/// accuracy (for its own width) where a boundary's margin lies within its stated error of the pass line.
+/// pair, refined as that stage refines it). The next lenses inward are traced on the exact front with
+/// their real neighbours, on the union of the checked lenses' supports, each carrying the interior
+/// lens's machined-cavity shift: coarse first, at [`COARSE`] times the sampling a lens as wide as
+/// `FOV_des` needs for half of `check.accuracy` per pair, and again at that accuracy (for its own
+/// width) where a boundary's margin lies within its stated error of the pass line.
 /// Inward the strip becomes the unit cell: once the last [`SETTLED`] traced boundaries are the centre
 /// pair's at every κT within both stated errors, the boundaries further in are taken as the centre
 /// pair's (`traced: false`), and no more lenses are traced.
@@ -253,11 +254,11 @@ fn strip_pairs(
     max_offset: &[f64],
     fov_des: &[f64],
     centre: Option<&LensResult>,
-    edge: Option<&[Vec<(Interval, FovSim)>; 2]>,
+    edge: Option<(&[Vec<Traced>; 2], &LensResult)>,
     progress: &mut dyn Progress,
 ) -> Result<Vec<StripPair>, CheckError> {
     let n = ctx.strip_lenses;
-    let Some(edge) = edge.filter(|_| n >= 2) else { return Ok(Vec::new()) };
+    let Some((edge, edge_result)) = edge.filter(|_| n >= 2) else { return Ok(Vec::new()) };
     let half = n / 2;
     let nk = plan.kappa_t.len();
     let mut kinds: Vec<(LensKind, f64)> = Vec::new();
@@ -337,14 +338,22 @@ fn strip_pairs(
         }
     }
     let traced_pairs = lens.len() - 1;
+    for i in lens.len()..=half {
+        for &kt in &plan.kappa_t {
+            progress.step(&format!("lens {} at κT {kt}: the centre pair's", i + 1));
+        }
+    }
     let mut again: Vec<(usize, usize)> = Vec::new();
     let mut refined = vec![vec![false; nk]; traced_pairs];
     for (i, row) in refined.iter_mut().enumerate() {
         for (k, r) in row.iter_mut().enumerate() {
             let (_, m, e) = pair(&lens, i, k);
-            if m.abs() <= e {
+            if i == 0 {
+                // The edge pair, as the nominal stage refined it.
+                *r = edge_result.refined[k];
+            } else if m.abs() <= e {
                 *r = true;
-                for j in [i, i + 1] {
+                for j in [i, i + 1].into_iter().filter(|&j| j >= 2) {
                     if !again.contains(&(j, k)) {
                         again.push((j, k));
                     }
@@ -361,20 +370,22 @@ fn strip_pairs(
     let mut out = Vec::with_capacity(half * nk);
     for i in 0..half {
         for (k, &kappa_t) in plan.kappa_t.iter().enumerate() {
-            out.push(match (i < traced_pairs, centre) {
-                (true, _) | (false, None) => {
-                    let (ratio, margin, margin_error) = pair(&lens, i.min(traced_pairs - 1), k);
+            // Past the traced boundaries (which settled on the centre pair: without one, every lens
+            // to the middle is traced), the centre pair's figures.
+            out.push(match centre.filter(|_| i >= traced_pairs) {
+                None => {
+                    let (ratio, margin, margin_error) = pair(&lens, i, k);
                     StripPair {
                         lens: i,
                         kappa_t,
                         ratio,
                         margin,
                         margin_error,
-                        refined: refined[i.min(traced_pairs - 1)][k],
-                        traced: i < traced_pairs,
+                        refined: refined.get(i).is_some_and(|r| r[k]),
+                        traced: true,
                     }
                 }
-                (false, Some(c)) => StripPair {
+                Some(c) => StripPair {
                     lens: i,
                     kappa_t,
                     ratio: c.ratio[k],
@@ -388,6 +399,9 @@ fn strip_pairs(
     }
     Ok(out)
 }
+
+/// A traced lens: its footprint (angles from `o`) and its `FOV_sim`.
+type Traced = (Interval, FovSim);
 
 /// Traced boundaries of the strip that must agree with the centre pair before the rest are taken as
 /// its ([`strip_pairs`]).
@@ -740,8 +754,11 @@ pub fn run(
     // 1c. Every boundary of the strip along the bend (traced).
     timings.lap("pairs along the bend (traced)");
     let centre = plan.sites.iter().position(|s| s.kinds == [LensKind::Interior; 2]).map(|i| &lenses[i]);
-    let edge =
-        plan.sites.iter().position(|s| s.kinds == [LensKind::EdgeOuter, LensKind::EdgeInner]).map(|i| &nom.traced[i]);
+    let edge = plan
+        .sites
+        .iter()
+        .position(|s| s.kinds == [LensKind::EdgeOuter, LensKind::EdgeInner])
+        .map(|i| (&nom.traced[i], &lenses[i]));
     let pairs = strip_pairs(ctx, plan, &fronts, &nom.max_offset, &fov_des, centre, edge, progress)?;
 
     // 2. Scene scan on the calibrated model: ratio scaled by traced/model at the design distance.

@@ -579,7 +579,9 @@ impl Context {
         let lit =
             |&(a, b): &(f64, f64)| psf0.coords.iter().zip(&psf0.power).any(|(&c, &p)| c >= a && c <= b && p > 0.0);
         let runs: Vec<(f64, f64)> = support.0.iter().copied().filter(|r| lit(r)).collect();
-        let mut sim = fov_sim_within(&sys, &opts, &(runs, support.1, 0), &[])?;
+        // Every run lit: that level 0 is the first level of the `FOV_sim` (the same coordinates and rays).
+        let known = if runs.len() == support.0.len() { vec![psf0] } else { Vec::new() };
+        let mut sim = fov_sim_within(&sys, &opts, &(runs, support.1, 0), &known)?;
         sim.lo += shift[0];
         sim.hi += shift[1];
         sim.width = sim.hi - sim.lo;

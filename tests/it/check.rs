@@ -354,39 +354,39 @@ fn the_stl_traces_failure_keeps_the_tessellators_error_as_its_source() {
     assert!(!err.to_string().contains(&source.to_string()), "the message leaves the cause to {{:#}}: {err}");
 }
 
-/// Every boundary along the bend of a 17-lens strip at κT 0.085, without the machined cavity: the
-/// outermost boundary is the checked edge pair (its traces), and the middle boundary, eight lenses from
-/// the free face, is the unit cell's centre pair — a different FEM model (periodic sides against free
-/// faces) — within their errors and the 2 % of FOV_des the strip's interior is from the cell there,
-/// whether traced or taken as the centre pair's once the strip settled on it. The adapting columns are
-/// those whose boundaries pass.
+/// Every boundary along the bend of a 17-lens strip at κT 0.085, without the machined cavity, checked
+/// with the edge pair alone, so no centre pair to settle on and every lens to the middle is traced: the
+/// outermost boundary is the edge pair (its traces), and the middle boundary, eight lenses from the free
+/// face, is the centre pair of a separate check of the unit cell — a different FEM model (periodic sides
+/// against free faces) — within both stated errors and the 2 % of FOV_des the strip's interior is from
+/// the cell there. The adapting columns are those whose boundaries pass.
 #[test]
 fn every_boundary_along_the_bend_runs_from_the_edge_pair_to_the_centre_pair() {
-    let text = spec_text(0.05, 0.5, "scallop = false")
+    let unit = spec_text(0.05, 0.5, "scallop = false").replace("kappa_t = [0.05, 0.085]", "kappa_t = [0.085]");
+    let strip = unit
         .replace("rows = 3\ncols = 3", "rows = 3\ncols = 17")
-        .replace("lenses = [\"centre\"]", "lenses = [\"centre\", \"edge\"]")
-        .replace("kappa_t = [0.05, 0.085]", "kappa_t = [0.085]")
+        .replace("lenses = [\"centre\"]", "lenses = [\"edge\"]")
         + "[mechanics]\nstrip_lenses = 17\n";
-    let (_, j, dir) = run_cli(&text);
+    let (_, j, dir) = run_cli(&strip);
+    let (_, cell, _cell_dir) = run_cli(&unit);
     let pairs = j["design"]["pairs"].as_array().expect("design.pairs");
     assert_eq!(pairs.len(), 8, "{pairs:?}");
     let f = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap();
     for (i, p) in pairs.iter().enumerate() {
         assert_eq!(p["columns"], serde_json::json!([i + 1, i + 2]));
-        assert_eq!(f(p, "kappa_t"), 0.085);
+        assert_eq!((f(p, "kappa_t"), &p["traced"]), (0.085, &serde_json::json!(true)), "{p}");
     }
-    let site =
-        |name: &str| j["design"]["lenses"].as_array().unwrap().iter().find(|l| l["lens"] == name).unwrap().clone();
-    let (edge, centre) = (site("edge"), site("centre"));
+    let site = |j: &serde_json::Value, name: &str| {
+        j["design"]["lenses"].as_array().unwrap().iter().find(|l| l["lens"] == name).unwrap().clone()
+    };
+    let (edge, centre) = (site(&j, "edge"), site(&cell, "centre"));
     let (m_edge, e_edge) = (edge["margin"][0].as_f64().unwrap(), edge["margin_error"][0].as_f64().unwrap());
     let (m_centre, e_centre) = (centre["margin"][0].as_f64().unwrap(), centre["margin_error"][0].as_f64().unwrap());
     let (outer, middle) = (&pairs[0], &pairs[7]);
     assert_eq!(f(outer, "margin"), m_edge, "the outermost boundary is the edge pair ({e_edge})");
-    // The boundaries traced before the strip settled: at least the edge zone's first three.
-    assert!(pairs.iter().take(3).all(|p| p["traced"] == true), "{pairs:?}");
     assert!(
         (f(middle, "margin") - m_centre).abs() <= f(middle, "margin_error") + e_centre + 0.02,
-        "middle boundary {} ± {} against the centre pair {m_centre} ± {e_centre}",
+        "middle boundary {} ± {} against the unit cell's centre pair {m_centre} ± {e_centre}",
         f(middle, "margin"),
         f(middle, "margin_error")
     );
