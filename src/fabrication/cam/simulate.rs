@@ -341,7 +341,30 @@ struct Line {
     exact: Vec<CutterSweep>,
     /// A move off the line's plane: every move is then cut as its exact sweep, no vertex is used.
     off_plane: bool,
+    /// The pieces in runs of [`CHUNK`], each with what bounds its cut ([`Raster::cut_rows`] skips the
+    /// runs that cannot lower a node).
+    chunks: Vec<Chunk>,
 }
+
+/// Pieces per [`Chunk`]: about a millimetre of the finishing raster, short enough that a run's
+/// lowest point is close to its every point's.
+const CHUNK: usize = 4;
+
+/// A run of a line's pieces `m0..m1` (the line's last run also holds its end vertex), with the
+/// extent along the line of its vertices (and of any exact sweep's footprint) and its lowest ball
+/// centre: no point of the balls it sweeps lies below `z_min − r'` (`r'` the ball's radius in a node
+/// row's plane) or outside `[u_lo − r', u_hi + r']`.
+#[derive(Debug, Clone, Copy)]
+struct Chunk {
+    m0: usize,
+    m1: usize,
+    u_lo: f64,
+    u_hi: f64,
+    z_min: f64,
+}
+
+/// Nodes per block of a row's maxima ([`Raster::cut_rows`]).
+const BLOCK: usize = 8;
 
 #[derive(Debug, Clone, Copy)]
 enum Piece {
@@ -378,6 +401,7 @@ impl Line {
             pieces: Vec::with_capacity(moves.len()),
             exact: Vec::new(),
             off_plane,
+            chunks: Vec::new(),
         };
         let first = if forward { pts[0] } else { pts[pts.len() - 1] };
         line.u.push(along(first));
@@ -413,6 +437,36 @@ impl Line {
             line.u.push(u1);
             line.z.push(z1);
         }
+        let count = line.pieces.len();
+        let along_of = |s: &CutterSweep| {
+            let (lo, hi) = footprint(s);
+            if x_line { (lo.x, hi.x) } else { (lo.y, hi.y) }
+        };
+        line.chunks = (0..count.max(1))
+            .step_by(CHUNK)
+            .map(|m0| {
+                let m1 = (m0 + CHUNK).min(count);
+                let mut c = Chunk { m0, m1, u_lo: f64::INFINITY, u_hi: f64::NEG_INFINITY, z_min: f64::INFINITY };
+                for k in m0..=m1.min(line.u.len() - 1) {
+                    (c.u_lo, c.u_hi, c.z_min) = (c.u_lo.min(line.u[k]), c.u_hi.max(line.u[k]), c.z_min.min(line.z[k]));
+                }
+                for piece in &line.pieces[m0..m1] {
+                    match *piece {
+                        Piece::Segment { .. } => {}
+                        // The lowest point of the circle (the arc's own lowest or below it).
+                        Piece::Arc { cz, rho, .. } => c.z_min = c.z_min.min(cz - rho),
+                        // The footprint holds the tool radius; the lowest tip plus it is the lowest
+                        // ball centre.
+                        Piece::Exact(e) => {
+                            let s = &line.exact[e as usize];
+                            let (lo, hi) = along_of(s);
+                            (c.u_lo, c.u_hi, c.z_min) = (c.u_lo.min(lo), c.u_hi.max(hi), c.z_min.min(s.lowest + r));
+                        }
+                    }
+                }
+                c
+            })
+            .collect();
         line
     }
 
@@ -426,20 +480,33 @@ impl Line {
         }
     }
 
-    /// Lowers the nodes of `rows` (each `(v, z)`: the node row `v` across, `z[k]` at
-    /// `u = (k + ½)·spacing` along) to the lowest point of the ball of radius `r` swept along the line.
-    /// The rows are taken together so that each piece is read once for all of them.
-    fn cut(&self, along: Along, r: f64, spacing: f64, rows: &mut [(f64, &mut [f64])]) {
-        // (row, r', r'²) of the rows the ball reaches.
-        let active: Vec<(usize, f64, f64)> = rows
-            .iter()
+    /// `(row, r', r'²)` of the rows of `rows` the ball of radius `r` reaches (`r'` its radius in the
+    /// row's plane).
+    fn reach(&self, r: f64, rows: &[(f64, &mut [f64])]) -> Vec<(usize, f64, f64)> {
+        rows.iter()
             .enumerate()
             .filter_map(|(i, (v, _))| {
                 let dv = self.offset - v;
                 let rp2 = r * r - dv * dv;
                 (rp2 > 0.0).then(|| (i, rp2.sqrt(), rp2))
             })
-            .collect();
+            .collect()
+    }
+
+    /// Lowers the nodes of the rows `active` ([`Line::reach`]) of `rows` (each `(v, z)`: the node row
+    /// `v` across, `z[k]` at `u = (k + ½)·spacing` along) to the lowest point of the ball swept along
+    /// the line's pieces `m0..m1` (and its end vertex if `m1` is its last). The rows are taken together
+    /// so that each piece is read once for all of them.
+    #[allow(clippy::too_many_arguments)] // the rows, the raster's constants and the run of pieces
+    fn cut(
+        &self,
+        along: Along,
+        spacing: f64,
+        rows: &mut [(f64, &mut [f64])],
+        active: &[(usize, f64, f64)],
+        m0: usize,
+        m1: usize,
+    ) {
         let Some(n) = rows.first().map(|row| row.1.len()) else { return };
         let (inv, nf) = (1.0 / spacing, n as f64);
         // The nodes `first..end` with lo ≤ u ≤ hi, from the same expression for the bands that share an
@@ -455,13 +522,16 @@ impl Line {
         let at = |k: usize| (k as f64 + 0.5) * spacing;
         let count = self.pieces.len();
         // The out-sine of the piece before the vertex (the line's start takes the half disc before it).
-        let mut before = -1.0;
-        for m in 0..=count {
+        let mut before = if m0 == 0 { -1.0 } else { self.sines(m0 - 1).1 };
+        for m in m0..=m1 {
+            if m == m1 && m1 < count {
+                break;
+            }
             let (s0, s1) = if m < count { self.sines(m) } else { (1.0, 1.0) };
             // Vertex m, where the path turns upwards.
             if !self.off_plane && s0 > before {
                 let (um, zm) = (self.u[m], self.z[m]);
-                for &(i, rp, rp2) in &active {
+                for &(i, rp, rp2) in active {
                     let z = &mut *rows[i].1;
                     let (first, end) = nodes(um + rp * before, um + rp * s0);
                     for (k, zk) in z[first..end].iter_mut().enumerate() {
@@ -476,7 +546,7 @@ impl Line {
             let (u0, u1, z0) = (self.u[m], self.u[m + 1], self.z[m]);
             match self.pieces[m] {
                 Piece::Segment { s, kappa, sigma } if !self.off_plane => {
-                    for &(i, rp, _) in &active {
+                    for &(i, rp, _) in active {
                         let (z, drop) = (&mut *rows[i].1, rp * kappa);
                         let (first, end) = nodes(u0 + rp * sigma, u1 + rp * sigma);
                         // A band holds at most a node or two: the first without a branch.
@@ -489,7 +559,7 @@ impl Line {
                     }
                 }
                 Piece::Arc { cu, cz, rho } if !self.off_plane => {
-                    for &(i, rp, _) in &active {
+                    for &(i, rp, _) in active {
                         let (z, big) = (&mut *rows[i].1, rho + rp);
                         let (first, end) = nodes(cu + big * s0, cu + big * s1);
                         for (k, zk) in z[first..end].iter_mut().enumerate() {
@@ -502,7 +572,7 @@ impl Line {
                     let s = &self.exact[e as usize];
                     let (lo, hi) = footprint(s);
                     let (lo, hi) = if along == Along::X { (lo.x, hi.x) } else { (lo.y, hi.y) };
-                    for &(i, _, _) in &active {
+                    for &(i, _, _) in active {
                         let (v, z) = (rows[i].0, &mut *rows[i].1);
                         let (first, end) = nodes(lo, hi);
                         for (k, zk) in z[first..end].iter_mut().enumerate() {
@@ -532,13 +602,54 @@ const BAND: usize = 16;
 impl Raster {
     /// Lowers the nodes of `rows` (as [`Line::cut`] takes them) to the lowest point any of the
     /// raster's balls reaches over them.
+    ///
+    /// The lines nearest the rows go first; before each line, every row's maxima over blocks of
+    /// [`BLOCK`] nodes are taken, and a run of the line's pieces ([`Chunk`]) is cut into a row only if
+    /// its lowest possible point there lies below the highest node it can reach. Nodes only fall, so a
+    /// skipped run could not have lowered any of them: the field is the one every piece would give.
     fn cut_rows(&self, spacing: f64, rows: &mut [(f64, &mut [f64])]) {
         let r = self.radius;
         let (Some(first), Some(last)) = (rows.first().map(|row| row.0), rows.last().map(|row| row.0)) else { return };
         let lo = self.lines.partition_point(|l| l.offset <= first - r);
         let hi = self.lines.partition_point(|l| l.offset < last + r);
-        for line in &self.lines[lo..hi] {
-            line.cut(self.along, r, spacing, rows);
+        let n = rows[0].1.len();
+        if n == 0 {
+            return;
+        }
+        let nb = n.div_ceil(BLOCK);
+        let mid = 0.5 * (first + last);
+        let mut order: Vec<&Line> = self.lines[lo..hi].iter().collect();
+        order.sort_by(|a, b| (a.offset - mid).abs().total_cmp(&(b.offset - mid).abs()));
+        let mut maxima = vec![0.0f64; rows.len() * nb];
+        let inv = 1.0 / spacing;
+        let mut take = Vec::new();
+        for line in order {
+            let reach = line.reach(r, rows);
+            for &(i, _, _) in &reach {
+                for (b, block) in rows[i].1.chunks(BLOCK).enumerate() {
+                    maxima[i * nb + b] = block.iter().fold(f64::NEG_INFINITY, |m, &v| if v > m { v } else { m });
+                }
+            }
+            for c in &line.chunks {
+                take.clear();
+                for &(i, rp, rp2) in &reach {
+                    // The nodes within r' of the run's extent, a node wider on each side.
+                    let (a, b) = ((c.u_lo - rp) * inv - 1.5, (c.u_hi + rp) * inv + 0.5);
+                    if b < 0.0 || a > n as f64 {
+                        continue;
+                    }
+                    let (k0, k1) = ((a.max(0.0) as usize).min(n - 1), (b as usize).min(n - 1));
+                    let top = maxima[i * nb + k0 / BLOCK..=i * nb + k1 / BLOCK]
+                        .iter()
+                        .fold(f64::NEG_INFINITY, |m, &v| if v > m { v } else { m });
+                    if c.z_min - rp < top {
+                        take.push((i, rp, rp2));
+                    }
+                }
+                if !take.is_empty() {
+                    line.cut(self.along, spacing, rows, &take, c.m0, c.m1);
+                }
+            }
         }
     }
 
