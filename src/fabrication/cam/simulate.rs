@@ -440,7 +440,11 @@ impl Line {
         let count = line.pieces.len();
         let along_of = |s: &CutterSweep| {
             let (lo, hi) = footprint(s);
-            if x_line { (lo.x, hi.x) } else { (lo.y, hi.y) }
+            if x_line {
+                (lo.x, hi.x)
+            } else {
+                (lo.y, hi.y)
+            }
         };
         line.chunks = (0..count.max(1))
             .step_by(CHUNK)
