@@ -11,8 +11,8 @@
 //!   (half the scallop budget as the stated error) and twice and four times coarser;
 //! - `cam/chord_gouge`: the finishing raster's chord check, which runs beside the simulation
 //!   (stage "cutting simulation" is `Toolpaths::cut`, both);
-//! - `cam/cycle_times`: path lengths and cycle times of the four programs (stage "path lengths and
-//!   cycle times").
+//! - `cam/cycle_times`: path lengths and cycle times of the four programs (stage "encoding G-code,
+//!   path lengths and cycle times", beside the G-code).
 //!
 //! Before timing, it prints the accuracy side: per spacing the stated error and the measured max gouge
 //! and max/RMS residual (the residuals must converge as Δ falls, the error bound shrinks ~Δ), and per

@@ -129,28 +129,37 @@ pub fn build<'s>(spec: &'s Spec, options: &BuildOptions, progress: &mut dyn Prog
     // No ball fits: no programs (fabrication.md's `no-ball-fits` warning says why).
     let planned = timings.stage(progress, "toolpaths", || Toolpaths::plan(&job).ok());
     // The programs are encoded here, not in the parallel pass below: setup.md and build.json give
-    // their line counts.
-    let programs: Vec<(&'static str, Vec<u8>)> = timings.stage(progress, "encoding G-code", || {
-        let Some(planned) = &planned else { return Vec::new() };
-        let title = format!("lensmold {}: {} mold", env!("CARGO_PKG_VERSION"), spec.name());
-        let header = Header { title: &title, safe_z: cam::safe_z(&planned.cavity, &planned.config) };
-        planned
-            .programs
-            .par_iter()
-            .map(|p| {
-                let mut buf = Vec::new();
-                write_gcode(p, &header, &mut buf).expect("writing into memory cannot fail");
-                (p.file, buf)
-            })
-            .collect()
-    });
+    // their line counts. Their path lengths and cycle times beside them: the finishing program is one
+    // job of each, so the two keep both cores busy.
+    type Encoded = Vec<(&'static str, Vec<u8>)>;
+    let (programs, times): (Encoded, Vec<(f64, f64)>) =
+        timings.stage(progress, "encoding G-code, path lengths and cycle times", || {
+            let Some(planned) = &planned else { return (Vec::new(), Vec::new()) };
+            let title = format!("lensmold {}: {} mold", env!("CARGO_PKG_VERSION"), spec.name());
+            let header = Header { title: &title, safe_z: cam::safe_z(&planned.cavity, &planned.config) };
+            rayon::join(
+                || {
+                    planned
+                        .programs
+                        .par_iter()
+                        .map(|p| {
+                            let mut buf = Vec::new();
+                            write_gcode(p, &header, &mut buf).expect("writing into memory cannot fail");
+                            (p.file, buf)
+                        })
+                        .collect()
+                },
+                || {
+                    let machine = &planned.config.machine;
+                    planned.programs.par_iter().map(|p| (p.path_length(), p.cycle_time(machine))).collect()
+                },
+            )
+        });
     let machined = timings.stage(progress, "cutting simulation", || planned.map(Toolpaths::cut));
-    let machining = timings.stage(progress, "path lengths and cycle times", || {
-        machined.as_ref().map(|m| {
-            let lines: Vec<usize> = programs.iter().map(|(_, b)| b.iter().filter(|&&c| c == b'\n').count()).collect();
-            MachiningReport::new(m, spec.mold().trim_rings, spec.mold().tolerance, &lines)
-        })
-    });
+    let lines: Vec<usize> = programs.iter().map(|(_, b)| b.iter().filter(|&&c| c == b'\n').count()).collect();
+    let machining = machined
+        .as_ref()
+        .map(|m| MachiningReport::new(m, spec.mold().trim_rings, spec.mold().tolerance, &lines, &times));
     // The setup sheet and the residual map are all the files need of the programs' paths and their
     // simulated height field: encoded here, so both are freed before the other files are encoded (the
     // build's memory peak), and kept beside the programs' bytes.
@@ -498,9 +507,8 @@ mod tests {
                 "tessellating",
                 "aperture sheet, drawings, machining aids",
                 "toolpaths",
-                "encoding G-code",
+                "encoding G-code, path lengths and cycle times",
                 "cutting simulation",
-                "path lengths and cycle times",
                 "setup sheet and residual map",
                 "encoding and hashing files"
             ]

@@ -82,7 +82,8 @@ pub struct MachiningReport {
 impl MachiningReport {
     /// `m`'s programs and simulation as `build.json` has them, for a mold of `trim_rings` rings and
     /// profile tolerance `tolerance` (mm); `lines[k]` is the line count of program `k` as encoded.
-    pub fn new(m: &Machined, trim_rings: u32, tolerance: f64, lines: &[usize]) -> Self {
+    /// `lines` and `times` (path length mm, cycle time s) per program, in order.
+    pub fn new(m: &Machined, trim_rings: u32, tolerance: f64, lines: &[usize], times: &[(f64, f64)]) -> Self {
         let s = &m.simulation;
         let xy = |p: glam::DVec2| [p.x, p.y];
         MachiningReport {
@@ -90,7 +91,8 @@ impl MachiningReport {
                 .programs
                 .iter()
                 .zip(lines)
-                .map(|(p, &lines)| ProgramReport {
+                .zip(times)
+                .map(|((p, &lines), &(path_length_mm, cycle_time_s))| ProgramReport {
                     file: p.file.to_string(),
                     operation: p.operation.name(),
                     tool: ToolReport {
@@ -102,8 +104,8 @@ impl MachiningReport {
                         feed_mm_min: p.tool.feed,
                     },
                     lines,
-                    path_length_mm: p.path_length(),
-                    cycle_time_s: p.cycle_time(&m.config.machine),
+                    path_length_mm,
+                    cycle_time_s,
                 })
                 .collect(),
             simulation: SimulationReport {
