@@ -132,12 +132,12 @@ pub fn build<'s>(spec: &'s Spec, options: &BuildOptions, progress: &mut dyn Prog
     // their line counts. Their path lengths and cycle times beside them: the finishing program is one
     // job of each, so the two keep both cores busy.
     type Encoded = Vec<(&'static str, Vec<u8>)>;
-    let (programs, times): (Encoded, Vec<(f64, f64)>) =
+    let (programs, lines, times): (Encoded, Vec<usize>, Vec<(f64, f64)>) =
         timings.stage(progress, "encoding G-code, path lengths and cycle times", || {
-            let Some(planned) = &planned else { return (Vec::new(), Vec::new()) };
+            let Some(planned) = &planned else { return (Vec::new(), Vec::new(), Vec::new()) };
             let title = format!("lensmold {}: {} mold", env!("CARGO_PKG_VERSION"), spec.name());
             let header = Header { title: &title, safe_z: cam::safe_z(&planned.cavity, &planned.config) };
-            rayon::join(
+            let (programs, times): (Encoded, _) = rayon::join(
                 || {
                     planned
                         .programs
@@ -153,10 +153,11 @@ pub fn build<'s>(spec: &'s Spec, options: &BuildOptions, progress: &mut dyn Prog
                     let machine = &planned.config.machine;
                     planned.programs.par_iter().map(|p| (p.path_length(), p.cycle_time(machine))).collect()
                 },
-            )
+            );
+            let lines = programs.par_iter().map(|(_, b)| b.iter().filter(|&&c| c == b'\n').count()).collect();
+            (programs, lines, times)
         });
     let machined = timings.stage(progress, "cutting simulation", || planned.map(Toolpaths::cut));
-    let lines: Vec<usize> = programs.iter().map(|(_, b)| b.iter().filter(|&&c| c == b'\n').count()).collect();
     let machining = machined
         .as_ref()
         .map(|m| MachiningReport::new(m, spec.mold().trim_rings, spec.mold().tolerance, &lines, &times));
