@@ -347,8 +347,8 @@ struct Line {
 }
 
 /// Pieces per [`Chunk`]: about half a millimetre of the default finishing raster, short enough that a
-/// run's lowest point is close to its every point's (runs of 8 with blocks of 16 nodes measured alike,
-/// `cargo bench --bench cam -- cam/simulate`).
+/// run's lowest point is close to its every point's (runs of 8 with blocks of 16 nodes took the same time
+/// on the default build; `cargo bench --bench cam -- cam/simulate` times the stage).
 const CHUNK: usize = 4;
 
 /// A run of a line's pieces `m0..m1` (the line's last run also holds its end vertex), with the
